@@ -1,0 +1,25 @@
+include(GoogleTest)
+
+# Shared test helpers: small hand-built meshes and the R2R data path.
+add_library(law_testing testing/fixtures.cc)
+target_include_directories(law_testing PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(law_testing PUBLIC law_scene GTest::gtest PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
+target_compile_definitions(law_testing PUBLIC LAW_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# One gtest binary per module: law_add_test(NAME SOURCES... LIBS ...)
+function(law_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE law_testing ${T_LIBS} GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+law_add_test(core_test SOURCES core/core_test.cc LIBS law_core)
+law_add_test(geometry_test SOURCES geometry/geometry_test.cc LIBS law_geometry)
+law_add_test(scene_test SOURCES scene/scene_test.cc LIBS law_scene)
+law_add_test(nav_test SOURCES nav/navmesh_test.cc LIBS law_nav)
+law_add_test(render_test SOURCES render/renderer_test.cc LIBS law_render law_image)
+law_add_test(sim_test SOURCES sim/simulator_test.cc LIBS law_sim)
+law_add_test(viz_test SOURCES viz/topdown_map_test.cc LIBS law_viz)
+add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh $<TARGET_FILE:law>)
+set_tests_properties(law_cli_test PROPERTIES TIMEOUT 300)

@@ -1,0 +1,267 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "common/core/fileio.h"
+#include "common/scene/gltf_io.h"
+#include "common/scene/house_generator.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::scene {
+namespace {
+
+namespace fs = std::filesystem;
+
+Scene House(uint64_t seed, int floors = 1) {
+  HouseOptions o;
+  o.seed = seed;
+  o.floors = floors;
+  auto r = GenerateHouse(o);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return std::move(r).value();
+}
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("law_scene_test_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(HouseGenerator, SameSeedGivesByteIdenticalFiles) {
+  for (int floors : {1, 2}) {
+    auto a = EncodeGlb(House(5, floors).mesh);
+    auto b = EncodeGlb(House(5, floors).mesh);
+    auto c = EncodeGlb(House(6, floors).mesh);
+    ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+    EXPECT_EQ(*a, *b);
+    EXPECT_NE(*a, *c);
+    EXPECT_EQ(SemanticsToJson(*House(5, floors).semantics), SemanticsToJson(*House(5, floors).semantics));
+  }
+}
+
+TEST(HouseGenerator, RoomCountsTypesAndCategoriesCoverTheSpec) {
+  std::set<RoomType> types;
+  std::set<Category> categories;
+  for (uint64_t seed = 0; seed < 30; ++seed) {
+    Scene s = House(seed, seed % 3 == 0 ? 2 : 1);
+    const auto& sem = *s.semantics;
+    int rooms = 0;
+    for (const auto& r : sem.rooms) {
+      if (r.type != RoomType::kStairs) ++rooms;
+      types.insert(r.type);
+    }
+    EXPECT_GE(rooms, 4) << "seed " << seed;
+    EXPECT_LE(rooms, 12) << "seed " << seed;
+    for (const auto& o : sem.objects) categories.insert(o.category);
+    // Every triangle is labelled with a valid room and category.
+    ASSERT_EQ(s.mesh.labels.size(), s.mesh.triangles.size());
+    for (const auto& l : s.mesh.labels) {
+      EXPECT_GE(l.category, 0);
+      EXPECT_LT(l.category, kNumCategories);
+      EXPECT_LT(l.room, static_cast<int>(sem.rooms.size()));
+    }
+  }
+  EXPECT_GE(types.size(), 9u);  // 8 room types plus stairs at least
+  int furniture = 0;
+  for (Category c : categories) furniture += static_cast<int>(c) > static_cast<int>(Category::kStairs);
+  EXPECT_GE(furniture, 14);
+}
+
+// A floor's door graph has a cycle iff it has more doors than rooms minus components.
+bool HasLoop(const SceneSemantics& s, int floor) {
+  std::vector<int> parent(s.rooms.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& d : s.doors) {
+    if (s.rooms[d.rooms[0]].floor != floor) continue;
+    int a = find(d.rooms[0]), b = find(d.rooms[1]);
+    if (a == b) return true;
+    parent[a] = b;
+  }
+  return false;
+}
+
+TEST(HouseGenerator, MostHousesHaveALoopAndEveryRoomHasADoor) {
+  int with_loop = 0;
+  const int n = 40;
+  for (uint64_t seed = 100; seed < 100 + n; ++seed) {
+    Scene s = House(seed);
+    with_loop += HasLoop(*s.semantics, 0);
+    for (const auto& r : s.semantics->rooms) EXPECT_FALSE(r.doors.empty()) << "seed " << seed << " room " << r.id;
+  }
+  EXPECT_GE(with_loop, n * 3 / 4);
+}
+
+TEST(HouseGenerator, TwoFloorsAreJoinedByStairs) {
+  Scene s = House(11, 2);
+  const auto& sem = *s.semantics;
+  EXPECT_EQ(sem.floors, 2);
+  int stairs_rooms = 0;
+  std::set<int> floors;
+  for (const auto& r : sem.rooms) {
+    floors.insert(r.floor);
+    stairs_rooms += r.type == RoomType::kStairs;
+  }
+  EXPECT_EQ(floors, (std::set<int>{0, 1}));
+  EXPECT_EQ(stairs_rooms, 2);
+  int step_tris = 0;
+  float top = 0;
+  for (size_t t = 0; t < s.mesh.num_triangles(); ++t)
+    if (s.mesh.labels[t].category == static_cast<int>(Category::kStairs)) {
+      ++step_tris;
+      for (auto v : s.mesh.triangles[t]) top = std::max(top, s.mesh.positions[v].y());
+    }
+  EXPECT_EQ(step_tris, kStairSteps * 12);
+  EXPECT_NEAR(top, kStoreyHeight, 1e-4);
+}
+
+TEST(HouseGenerator, EveryNameIsAnR2RWord) {
+  std::set<std::string> vocab = testing::R2RVocabulary();
+  ASSERT_EQ(vocab.size(), 2504u);
+  for (int i = 0; i < kNumRoomTypes; ++i) {
+    std::istringstream words(RoomTypeName(static_cast<RoomType>(i)));
+    for (std::string w; words >> w;) EXPECT_TRUE(vocab.count(w)) << w;
+  }
+  for (int i = 0; i < kNumCategories; ++i) EXPECT_TRUE(vocab.count(CategoryName(static_cast<Category>(i)))) << CategoryName(static_cast<Category>(i));
+}
+
+TEST(HouseGenerator, RejectsBadOptions) {
+  HouseOptions o;
+  o.floors = 3;
+  EXPECT_EQ(GenerateHouse(o).status().code(), core::StatusCode::kInvalidArgument);
+  o.floors = 1;
+  o.min_rooms = 9;
+  o.max_rooms = 5;
+  EXPECT_EQ(GenerateHouse(o).status().code(), core::StatusCode::kInvalidArgument);
+}
+
+// Triangles as sortable records (the writer regroups them by colour).
+std::vector<std::tuple<int, int, std::array<uint8_t, 3>, std::array<float, 9>>> Canonical(const Mesh& m) {
+  std::vector<std::tuple<int, int, std::array<uint8_t, 3>, std::array<float, 9>>> out;
+  for (size_t t = 0; t < m.num_triangles(); ++t) {
+    std::array<float, 9> p;
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) p[k * 3 + c] = m.positions[m.triangles[t][k]][c];
+    out.emplace_back(m.labels[t].room, m.labels[t].category, m.labels[t].color, p);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(GltfIo, RoundTripPreservesGeometryLabelsAndSemantics) {
+  Scene s = House(3, 2);
+  fs::path dir = TempDir("roundtrip");
+  std::string path = (dir / "h.glb").string();
+  ASSERT_TRUE(WriteScene(s, path).ok());
+  EXPECT_TRUE(fs::exists(SemanticsPathFor(path)));
+  auto back = LoadScene(path);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(Canonical(back->mesh), Canonical(s.mesh));
+  ASSERT_TRUE(back->semantics.has_value());
+  EXPECT_EQ(SemanticsToJson(*back->semantics), SemanticsToJson(*s.semantics));
+  // Written bytes are the encoded bytes.
+  auto bytes = core::ReadFile(path);
+  EXPECT_EQ(*bytes, *EncodeGlb(s.mesh));
+}
+
+TEST(GltfIo, SceneWithoutSidecarOrLabelsLoadsWithDefaults) {
+  Mesh m = testing::BoxRoom(0, 0, 2, 2);
+  for (auto& l : m.labels) l = TriangleLabel{kNoLabel, kNoLabel, {10, 200, 30}};
+  fs::path dir = TempDir("plain");
+  Scene s;
+  s.mesh = m;
+  ASSERT_TRUE(WriteScene(s, (dir / "p.glb").string()).ok());
+  auto back = LoadScene((dir / "p.glb").string());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_FALSE(back->semantics.has_value());
+  ASSERT_EQ(back->mesh.num_triangles(), m.num_triangles());
+  for (const auto& l : back->mesh.labels) {
+    EXPECT_EQ(l.room, kNoLabel);
+    EXPECT_EQ(l.category, kNoLabel);
+    EXPECT_EQ(l.color, (Rgb{10, 200, 30}));  // sRGB -> linear factor -> sRGB is exact
+  }
+}
+
+TEST(GltfIo, ZUpScenesAreRotatedIntoYUp) {
+  Scene s;
+  s.mesh.AddQuad({0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {});  // a quad in the z = 0 plane
+  s.mesh.positions[2] = {1, 1, 2};                                  // one corner lifted along z
+  fs::path dir = TempDir("zup");
+  ASSERT_TRUE(WriteScene(s, (dir / "z.glb").string()).ok());
+  LoadOptions o;
+  o.up_axis = 'z';
+  auto back = LoadScene((dir / "z.glb").string(), o);
+  ASSERT_TRUE(back.ok());
+  float max_y = -1, min_z = 1;
+  for (const auto& p : back->mesh.positions) {
+    max_y = std::max(max_y, p.y());
+    min_z = std::min(min_z, p.z());
+  }
+  EXPECT_FLOAT_EQ(max_y, 2.0f);   // file z becomes y
+  EXPECT_FLOAT_EQ(min_z, -1.0f);  // file y becomes -z
+}
+
+TEST(GltfIo, BadFilesGiveOneClearError) {
+  fs::path dir = TempDir("bad");
+  auto missing = LoadScene((dir / "missing.glb").string());
+  EXPECT_EQ(missing.status().code(), core::StatusCode::kNotFound);
+  EXPECT_NE(missing.status().message().find("missing.glb"), std::string::npos);
+
+  Scene s = House(2);
+  std::string good = *EncodeGlb(s.mesh);
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::string p = (dir / name).string();
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+  };
+  // Truncated at several points, including inside the header and the JSON chunk.
+  for (size_t len : {size_t{0}, size_t{3}, size_t{12}, size_t{40}, good.size() / 2, good.size() - 1}) {
+    auto r = LoadScene(write("trunc.glb", good.substr(0, len)));
+    EXPECT_FALSE(r.ok()) << "length " << len;
+    EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption) << r.status().ToString();
+  }
+  // Garbage with a glTF magic and a consistent length.
+  std::string junk = good;
+  for (size_t i = 20; i < junk.size(); i += 7) junk[i] = static_cast<char>(junk[i] ^ 0x5a);
+  EXPECT_FALSE(LoadScene(write("junk.glb", junk)).ok());
+  // Not glTF at all.
+  EXPECT_EQ(LoadScene(write("text.glb", "hello world")).status().code(), core::StatusCode::kCorruption);
+  // A glTF whose accessor points past its buffer.
+  std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
+    "bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]})";
+  auto r = LoadScene(write("overrun.gltf", gltf));
+  EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(r.status().message().find("needs 36 bytes"), std::string::npos) << r.status().ToString();
+}
+
+TEST(Semantics, SidecarErrorsNameTheField) {
+  Scene s = House(4);
+  std::string json = SemanticsToJson(*s.semantics);
+  EXPECT_TRUE(SemanticsFromJson(json, "x.json").ok());
+  auto bad_version = json;
+  bad_version.replace(bad_version.find("\"version\": 1"), 12, "\"version\": 9");
+  auto r = SemanticsFromJson(bad_version, "x.json");
+  EXPECT_NE(r.status().message().find("unsupported version 9"), std::string::npos) << r.status().ToString();
+  auto bad_type = json;
+  bad_type.replace(bad_type.find("\"type\": \""), 9, "\"type\": \"garage");
+  r = SemanticsFromJson(bad_type, "x.json");
+  EXPECT_NE(r.status().message().find("unknown type 'garage"), std::string::npos) << r.status().ToString();
+  EXPECT_EQ(SemanticsFromJson("{not json", "x.json").status().code(), core::StatusCode::kCorruption);
+  // Unknown extra fields are tolerated.
+  auto extra = json;
+  extra.insert(1, "\"comment\": \"hand edited\",");
+  EXPECT_TRUE(SemanticsFromJson(extra, "x.json").ok());
+}
+
+}  // namespace
+}  // namespace law::scene

@@ -1,0 +1,16 @@
+// Registration of `law` subcommands; each *_commands.cc adds one group.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "common/core/status.h"
+
+namespace law::tools {
+
+void RegisterSceneCommands(CLI::App& app);
+
+// Records the outcome of the command that ran (printed to stderr if an error).
+void Finish(const core::Status& status);
+int ExitCode();
+
+}  // namespace law::tools

@@ -1,0 +1,18 @@
+// `law`: the project's tool. Subcommands register themselves from *_commands.cc.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "tools/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"law: language-aligned waypoint supervision for VLN-CE (scene, bench, ...)"};
+  app.require_subcommand(1);
+  law::tools::RegisterSceneCommands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return law::tools::ExitCode();
+}
