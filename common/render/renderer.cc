@@ -16,7 +16,8 @@ struct Frame {
   // Constant for one frame.
   float org[3];
   float rot[9];  // camera-to-world, row-major
-  float tx, ty;  // tan of half fovs
+  float u0, du;  // camera-space x of pixel column c: u0 + c * du
+  float v0, dv;  // camera-space y of pixel row r: v0 + r * dv
   int width, height;
   float min_depth, max_depth;
   float* depth;
@@ -25,8 +26,8 @@ struct Frame {
 
   // Camera-space direction (u, v, -1) of pixel (x, y), rotated into the world.
   void Dir(int x, int y, float* d) const {
-    float u = (2.0f * (x + 0.5f) / width - 1.0f) * tx;
-    float v = (1.0f - 2.0f * (y + 0.5f) / height) * ty;
+    float u = u0 + x * du;
+    float v = v0 + y * dv;
     d[0] = rot[0] * u + rot[1] * v - rot[2];
     d[1] = rot[3] * u + rot[4] * v - rot[5];
     d[2] = rot[6] * u + rot[7] * v - rot[8];
@@ -38,16 +39,17 @@ struct Frame {
 struct Renderer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
+  TraceMode native = TraceMode::kPacket8;
   std::vector<uint32_t> color;     // per triangle, 0x00BBGGRR
   std::vector<int32_t> category;   // per triangle
+  std::vector<float> normal;       // per triangle, unit, 3 floats
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
   }
 
   // Writes one pixel from a hit (t = tfar, z-depth because dir has unit forward).
-  inline void Shade(const Frame& f, int x, int y, bool hit, unsigned prim, float t, const float* dir,
-                    const float* ng) const {
+  inline void Shade(const Frame& f, int x, int y, bool hit, unsigned prim, float t, const float* dir) const {
     const size_t i = static_cast<size_t>(y) * f.width + x;
     if (f.depth) {
       float d = hit ? std::clamp(t, f.min_depth, f.max_depth) : f.max_depth;
@@ -60,9 +62,9 @@ struct Renderer::Impl {
       out[0] = out[1] = out[2] = 0;
       return;
     }
-    float dn = dir[0] * ng[0] + dir[1] * ng[1] + dir[2] * ng[2];
-    float len2 = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]) * (ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
-    float cosang = len2 > 0 ? std::fabs(dn) / std::sqrt(len2) : 1.0f;
+    const float* n = &normal[3 * prim];
+    float dn = dir[0] * n[0] + dir[1] * n[1] + dir[2] * n[2];
+    float cosang = std::fabs(dn) / std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
     // Headlight plus a little distance falloff, so walls at different depths differ.
     float shade = (0.35f + 0.65f * cosang) * (1.0f - 0.025f * std::min(t, 10.0f));
     uint32_t c = color[prim];
@@ -92,8 +94,7 @@ struct Renderer::Impl {
         rh.ray.time = 0;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(scene, &ctx, &rh);
-        float ng[3] = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
-        Shade(f, x, y, rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.hit.primID, rh.ray.tfar, d, ng);
+        Shade(f, x, y, rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.hit.primID, rh.ray.tfar, d);
       }
   }
 
@@ -131,9 +132,8 @@ struct Renderer::Impl {
         intersect(valid, scene, &ctx, &rh);
         for (int k = 0; k < N; ++k) {
           if (!valid[k]) continue;
-          float ng[3] = {rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]};
           Shade(f, tx + k % TW, ty + k / TW, rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID, rh.hit.primID[k],
-                rh.ray.tfar[k], dirs[k], ng);
+                rh.ray.tfar[k], dirs[k]);
         }
       }
   }
@@ -166,6 +166,7 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
     std::memcpy(v + 3 * i, mesh.positions[i].data(), 3 * sizeof(float));
   }
   impl->color.resize(mesh.triangles.size());
+  impl->normal.reserve(mesh.triangles.size() * 3);
   impl->category.resize(mesh.triangles.size());
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) {
@@ -177,18 +178,24 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
     }
     const auto& c = mesh.labels[t].color;
     impl->color[t] = c[0] | (c[1] << 8) | (c[2] << 16);
+    const geometry::Vec3 n = mesh.TriangleNormal(t);
+    impl->normal.insert(impl->normal.end(), {n.x(), n.y(), n.z()});
     impl->category[t] = mesh.labels[t].category;
   }
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl->scene, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(impl->scene);
+  if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED)) impl->native = TraceMode::kPacket16;
+  else if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) impl->native = TraceMode::kPacket8;
+  else impl->native = TraceMode::kPacket4;
   if (auto err = rtcGetDeviceError(impl->device); err != RTC_ERROR_NONE)
     return Status::Internal("Embree scene build failed (error {})", static_cast<int>(err));
   return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
 }
 
 size_t Renderer::num_triangles() const { return impl_->color.size(); }
+TraceMode Renderer::native_mode() const { return impl_->native; }
 
 core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam, float* depth, uint8_t* rgb,
                               int32_t* category, TraceMode mode) const {
@@ -208,8 +215,13 @@ core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam
   f.org[0] = agent.position.x();
   f.org[1] = agent.position.y() + cam.sensor_height;
   f.org[2] = agent.position.z();
-  f.tx = std::tan(geometry::DegToRad(cam.hfov_deg) / 2);
-  f.ty = f.tx * static_cast<float>(cam.height) / static_cast<float>(cam.width);
+  // Pixel centres: u = (2 (x + 0.5) / W - 1) tan(hfov / 2), v = (1 - 2 (y + 0.5) / H) tan(vfov / 2).
+  const float tx = std::tan(geometry::DegToRad(cam.hfov_deg) / 2);
+  const float ty = tx * static_cast<float>(cam.height) / static_cast<float>(cam.width);
+  f.du = 2.0f * tx / cam.width;
+  f.u0 = -tx + 0.5f * f.du;
+  f.dv = -2.0f * ty / cam.height;
+  f.v0 = ty + 0.5f * f.dv;
   f.width = cam.width;
   f.height = cam.height;
   f.min_depth = cam.min_depth;
@@ -217,7 +229,9 @@ core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam
   f.depth = depth;
   f.rgb = rgb;
   f.category = category;
+  if (mode == TraceMode::kAuto) mode = impl_->native;
   switch (mode) {
+    case TraceMode::kAuto: break;
     case TraceMode::kSingle: impl_->TraceSingle(f); break;
     case TraceMode::kPacket4:
       impl_->TracePackets<4, 2, RTCRayHit4>(f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* r) { rtcIntersect4(v, s, c, r); });

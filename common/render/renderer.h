@@ -2,7 +2,7 @@
 // metres clipped to [min_depth, max_depth] and normalised to [0, 1], as VLN-CE's
 // depth sensor; RGB is the triangle's colour with simple headlight shading.
 // Depth and RGB come from the same rays. Primary rays are traced in coherent
-// packets (8 rays over 4x2 pixel tiles by default) into caller-owned buffers:
+// packets (16 rays over 4x4 pixel tiles where the CPU has AVX-512, else 8 over 4x2) into caller-owned buffers:
 // nothing is allocated per frame.
 //
 // Thread safety: a Renderer is immutable after Create; Render may be called from
@@ -28,6 +28,7 @@ struct CameraSpec {
 };
 
 enum class TraceMode {
+  kAuto = -1,  // the widest packet Embree runs natively on this CPU (16 with AVX-512, else 8)
   kPacket4,   // rtcIntersect4 over 2x2 tiles
   kPacket8,   // rtcIntersect8 over 4x2 tiles (default)
   kPacket16,  // rtcIntersect16 over 4x4 tiles
@@ -47,7 +48,9 @@ class Renderer {
   // from the top-left; either may be null. `category`, if not null, receives the
   // category id of each pixel's triangle (-1 for a miss or an unlabelled mesh).
   core::Status Render(const geometry::Pose& agent, const CameraSpec& cam, float* depth, uint8_t* rgb,
-                      int32_t* category = nullptr, TraceMode mode = TraceMode::kPacket8) const;
+                      int32_t* category = nullptr, TraceMode mode = TraceMode::kAuto) const;
+  // What kAuto resolves to on this machine.
+  TraceMode native_mode() const;
 
   size_t num_triangles() const;
 

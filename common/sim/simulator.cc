@@ -25,7 +25,7 @@ Status Simulator::Observe(ObservationView obs) const {
   float* depth = config_.render_depth ? obs.depth : nullptr;
   uint8_t* rgb = config_.render_rgb ? obs.rgb : nullptr;
   if (!depth && !rgb) return Status::Ok();
-  return world_->renderer().Render(pose_, config_.camera, depth, rgb);
+  return world_->renderer().Render(pose_, config_.camera, depth, rgb, nullptr, config_.trace_mode);
 }
 
 Status Simulator::Reset(const geometry::Pose& start, ObservationView obs) {

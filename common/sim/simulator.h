@@ -23,6 +23,7 @@ struct SimConfig {
   int max_steps = 500;
   bool render_rgb = true;
   bool render_depth = true;
+  render::TraceMode trace_mode = render::TraceMode::kAuto;
 };
 
 // Where a step's observation goes: depth width*height floats, rgb width*height*3

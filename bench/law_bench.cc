@@ -1,0 +1,235 @@
+// Benchmarks of the world: renderer (packets vs the per-ray rtcIntersect1 loop),
+// simulator steps, navmesh queries. Every figure with a baseline is measured side
+// by side in the same run. Writes build/bench-results.json (--results=PATH).
+#include <benchmark/benchmark.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <map>
+
+#include "common/core/fileio.h"
+#include "common/scene/gltf_io.h"
+#include "common/scene/house_generator.h"
+#include "common/sim/simulator.h"
+
+namespace law {
+namespace {
+
+using geometry::Pose;
+
+// The benchmark scene: a furnished 10-room house, fixed seed.
+const sim::World& BenchWorld() {
+  static std::shared_ptr<const sim::World> world = [] {
+    scene::HouseOptions o;
+    o.seed = 2024;
+    o.min_rooms = o.max_rooms = 10;
+    auto w = sim::World::FromScene(std::move(scene::GenerateHouse(o)).value());
+    if (!w.ok()) std::abort();
+    return std::move(w).value();
+  }();
+  return *world;
+}
+
+std::shared_ptr<const sim::World> BenchWorldPtr() {
+  return std::shared_ptr<const sim::World>(&BenchWorld(), [](const sim::World*) {});
+}
+
+std::vector<Pose> Poses(int n) {
+  core::Rng rng(7);
+  std::vector<Pose> poses;
+  for (int i = 0; i < n; ++i)
+    poses.push_back({BenchWorld().navmesh().RandomNavigablePoint(rng),
+                     geometry::QuatFromHeading(static_cast<float>(rng.Uniform(-3.14159, 3.14159)))});
+  return poses;
+}
+
+void BM_Render(benchmark::State& state) {
+  const auto mode = static_cast<render::TraceMode>(state.range(0));
+  render::CameraSpec cam;
+  cam.width = cam.height = static_cast<int>(state.range(1));
+  std::vector<float> depth(cam.width * cam.height);
+  std::vector<uint8_t> rgb(cam.width * cam.height * 3);
+  auto poses = Poses(64);
+  size_t i = 0;
+  for (auto _ : state) {
+    auto st = BenchWorld().renderer().Render(poses[i++ % poses.size()], cam, depth.data(), rgb.data(), nullptr, mode);
+    benchmark::DoNotOptimize(st);
+    benchmark::DoNotOptimize(depth.data());
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["mrays_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * cam.width * cam.height / 1e6,
+                                                     benchmark::Counter::kIsRate);
+}
+
+void RenderArgs(benchmark::internal::Benchmark* b) {
+  for (int res : {128, 256})
+    for (auto mode : {render::TraceMode::kSingle, render::TraceMode::kPacket4, render::TraceMode::kPacket8,
+                      render::TraceMode::kPacket16})
+      b->Args({static_cast<int>(mode), res});
+  b->ArgNames({"mode", "res"})->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+}
+BENCHMARK(BM_Render)->Apply(RenderArgs);
+
+// One simulator step: action, navmesh move, RGB-D render at 128x128.
+void BM_SimStep(benchmark::State& state) {
+  sim::SimConfig c;
+  c.camera.width = c.camera.height = 128;
+  c.trace_mode = static_cast<render::TraceMode>(state.range(0));
+  c.max_steps = 1 << 30;
+  sim::Simulator sim(BenchWorldPtr(), c);
+  std::vector<float> depth(128 * 128);
+  std::vector<uint8_t> rgb(128 * 128 * 3);
+  auto poses = Poses(1);
+  if (!sim.Reset(poses[0]).ok()) std::abort();
+  core::Rng rng(3);
+  for (auto _ : state) {
+    // Mostly forward, as agents are: 60% forward, 20% each turn.
+    double u = rng.Uniform();
+    sim::Action a = u < 0.6 ? sim::Action::kMoveForward : u < 0.8 ? sim::Action::kTurnLeft : sim::Action::kTurnRight;
+    auto r = sim.Step(a, {depth.data(), rgb.data()});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimStep)->Arg(static_cast<int>(render::TraceMode::kSingle))->Arg(static_cast<int>(render::TraceMode::kPacket8))
+    ->ArgName("mode")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
+// Per-query latency distribution: each query is timed on its own.
+template <typename Query>
+void LatencyBench(benchmark::State& state, Query query) {
+  core::Rng rng(11);
+  std::vector<std::pair<geometry::Vec3, geometry::Vec3>> pairs;
+  for (int i = 0; i < 2000; ++i)
+    pairs.emplace_back(BenchWorld().navmesh().RandomNavigablePoint(rng), BenchWorld().navmesh().RandomNavigablePoint(rng));
+  std::vector<double> us;
+  size_t i = 0;
+  for (auto _ : state) {
+    const auto& [a, b] = pairs[i++ % pairs.size()];
+    auto t0 = std::chrono::steady_clock::now();
+    query(a, b);
+    auto t1 = std::chrono::steady_clock::now();
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+  std::sort(us.begin(), us.end());
+  state.counters["median_us"] = us[us.size() / 2];
+  state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+}
+
+void BM_GeodesicDistance(benchmark::State& state) {
+  LatencyBench(state, [](const auto& a, const auto& b) { benchmark::DoNotOptimize(BenchWorld().navmesh().GeodesicDistance(a, b)); });
+}
+BENCHMARK(BM_GeodesicDistance)->Unit(benchmark::kMicrosecond)->Iterations(20000);
+
+void BM_ShortestPath(benchmark::State& state) {
+  LatencyBench(state, [](const auto& a, const auto& b) { benchmark::DoNotOptimize(BenchWorld().navmesh().ShortestPath(a, b)); });
+}
+BENCHMARK(BM_ShortestPath)->Unit(benchmark::kMicrosecond)->Iterations(20000);
+
+// Navmesh: building from triangles vs loading the cache written next to a scene.
+void BM_NavmeshBuild(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(nav::NavMesh::Build(BenchWorld().scene().mesh));
+}
+BENCHMARK(BM_NavmeshBuild)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+void BM_NavmeshCacheLoad(benchmark::State& state) {
+  std::string bytes = BenchWorld().navmesh().Serialize(1);
+  // Serialize writes a zero settings hash for meshes built in memory; stamp the default.
+  uint32_t hash = nav::NavMeshSettings{}.Hash();
+  std::memcpy(bytes.data() + 12, &hash, 4);
+  for (auto _ : state) {
+    auto r = nav::NavMesh::Deserialize(bytes, 1, nav::NavMeshSettings{}, "bench");
+    if (!r.ok()) std::abort();
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_NavmeshCacheLoad)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+// Collects every run so main can write bench-results.json.
+class CollectingReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) runs_.push_back(r);
+    ConsoleReporter::ReportRuns(runs);
+  }
+  const std::vector<Run>& runs() const { return runs_; }
+
+ private:
+  std::vector<Run> runs_;
+};
+
+const char* ModeName(int m) {
+  switch (static_cast<render::TraceMode>(m)) {
+    case render::TraceMode::kSingle: return "single";
+    case render::TraceMode::kPacket4: return "packet4";
+    case render::TraceMode::kPacket8: return "packet8";
+    case render::TraceMode::kPacket16: return "packet16";
+  }
+  return "?";
+}
+
+nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+  std::map<std::string, double> c;  // "<benchmark name>:<counter>"
+  for (const auto& r : runs)
+    for (const auto& [k, v] : r.counters) c[r.benchmark_name() + ":" + k] = v.value;
+  for (const auto& r : runs) c[r.benchmark_name() + ":ms"] = r.GetAdjustedRealTime() * (r.time_unit == benchmark::kMillisecond ? 1.0 : 1e-3);
+  nlohmann::json out = nlohmann::json::array();
+  auto add = [&](const std::string& name, const std::string& key, const std::string& unit, const std::string& base_key = "") {
+    if (!c.count(key)) return;
+    nlohmann::json e = {{"name", name}, {"value", c[key]}, {"unit", unit}};
+    if (!base_key.empty() && c.count(base_key) && c[base_key] > 0) {
+      e["baseline"] = c[base_key];
+      e["ratio"] = c[key] / c[base_key];
+    }
+    out.push_back(e);
+  };
+  for (int res : {128, 256}) {
+    auto key = [&](int mode, const char* counter) {
+      return "BM_Render/mode:" + std::to_string(mode) + "/res:" + std::to_string(res) + "/min_time:1.000:" + counter;
+    };
+    const int single = static_cast<int>(render::TraceMode::kSingle);
+    for (int mode : {1, 0, 2}) {  // packet8 (default), packet4, packet16
+      std::string tag = "render_" + std::to_string(res) + "_" + ModeName(mode);
+      add(tag + "_frames_per_s", key(mode, "frames_per_s"), "frames/s", key(single, "frames_per_s"));
+      add(tag + "_mrays_per_s", key(mode, "mrays_per_s"), "Mrays/s", key(single, "mrays_per_s"));
+    }
+    add("render_" + std::to_string(res) + "_single_frames_per_s", key(single, "frames_per_s"), "frames/s");
+  }
+  add("sim_step_128_rgbd_steps_per_s", "BM_SimStep/mode:1/min_time:1.000:steps_per_s", "steps/s",
+      "BM_SimStep/mode:3/min_time:1.000:steps_per_s");
+  add("geodesic_distance_median_us", "BM_GeodesicDistance/iterations:20000:median_us", "us");
+  add("geodesic_distance_p99_us", "BM_GeodesicDistance/iterations:20000:p99_us", "us");
+  add("shortest_path_median_us", "BM_ShortestPath/iterations:20000:median_us", "us");
+  add("shortest_path_p99_us", "BM_ShortestPath/iterations:20000:p99_us", "us");
+  add("navmesh_cache_load_ms", "BM_NavmeshCacheLoad/min_time:1.000:ms", "ms", "BM_NavmeshBuild/min_time:1.000:ms");
+  add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
+  return out;
+}
+
+}  // namespace
+}  // namespace law
+
+int main(int argc, char** argv) {
+  std::string results = "build/bench-results.json";
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--results=", 10) == 0) results = argv[i] + 10;
+    else args.push_back(argv[i]);
+  }
+  int n = static_cast<int>(args.size());
+  benchmark::Initialize(&n, args.data());
+  law::CollectingReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  auto json = law::Results(reporter.runs());
+  auto st = law::core::WriteFileAtomic(results, json.dump(2) + "\n");
+  if (!st.ok()) {
+    std::fprintf(stderr, "error: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "wrote %s (%zu figures)\n", results.c_str(), json.size());
+  benchmark::Shutdown();
+  return 0;
+}
