@@ -136,10 +136,7 @@ void BM_NavmeshBuild(benchmark::State& state) {
 BENCHMARK(BM_NavmeshBuild)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 void BM_NavmeshCacheLoad(benchmark::State& state) {
-  std::string bytes = BenchWorld().navmesh().Serialize(1);
-  // Serialize writes a zero settings hash for meshes built in memory; stamp the default.
-  uint32_t hash = nav::NavMeshSettings{}.Hash();
-  std::memcpy(bytes.data() + 12, &hash, 4);
+  const std::string bytes = BenchWorld().navmesh().Serialize(1);
   for (auto _ : state) {
     auto r = nav::NavMesh::Deserialize(bytes, 1, nav::NavMeshSettings{}, "bench");
     if (!r.ok()) std::abort();

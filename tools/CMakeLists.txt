@@ -1,2 +1,2 @@
-add_executable(law law_main.cc scene_commands.cc)
+add_executable(law law_main.cc scene_commands.cc sim_commands.cc)
 target_link_libraries(law PRIVATE law_scene law_image law_sim law_viz CLI11::CLI11)

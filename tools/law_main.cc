@@ -6,9 +6,10 @@
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"law: language-aligned waypoint supervision for VLN-CE (scene, bench, ...)"};
+  CLI::App app{"law: language-aligned waypoint supervision for VLN-CE"};
   app.require_subcommand(1);
   law::tools::RegisterSceneCommands(app);
+  law::tools::RegisterSimCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

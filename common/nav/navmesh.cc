@@ -307,7 +307,9 @@ Result<std::unique_ptr<NavMesh>> NavMesh::Build(const scene::Mesh& mesh, const N
   dtFree(data);
   LAW_ASSIGN_OR_RETURN(auto impl, ImplFromTileData(std::move(bytes), "built navmesh"));
   impl->ComputeIslands();
-  return std::unique_ptr<NavMesh>(new NavMesh(std::move(impl)));
+  auto nav = std::unique_ptr<NavMesh>(new NavMesh(std::move(impl)));
+  nav->settings_hash_ = s.Hash();
+  return nav;
 }
 
 std::string NavMesh::CachePathFor(const std::string& scene_path) {
@@ -326,7 +328,7 @@ std::string NavMesh::Serialize(uint32_t scene_crc) const {
   h.data_size = static_cast<uint32_t>(impl_->tile_data.size());
   std::string_view data(reinterpret_cast<const char*>(impl_->tile_data.data()), impl_->tile_data.size());
   h.data_crc = core::Crc32(data);
-  h.settings_hash = settings_hash_for_serialize_;
+  h.settings_hash = settings_hash_;
   std::string out(reinterpret_cast<const char*>(&h), sizeof(h));
   out.append(data);
   return out;
@@ -352,7 +354,7 @@ Result<std::unique_ptr<NavMesh>> NavMesh::Deserialize(const std::string& bytes, 
   LAW_ASSIGN_OR_RETURN(auto impl, ImplFromTileData(std::vector<uint8_t>(data.begin(), data.end()), origin));
   impl->ComputeIslands();
   auto nav = std::unique_ptr<NavMesh>(new NavMesh(std::move(impl)));
-  nav->settings_hash_for_serialize_ = h.settings_hash;
+  nav->settings_hash_ = h.settings_hash;
   return nav;
 }
 
@@ -369,7 +371,6 @@ Result<std::unique_ptr<NavMesh>> NavMesh::LoadOrBuild(const scene::Mesh& mesh, u
     log->info("rebuilding navmesh: {}", loaded.status().message());
   }
   LAW_ASSIGN_OR_RETURN(auto nav, Build(mesh, settings));
-  nav->settings_hash_for_serialize_ = settings.Hash();
   if (auto st = core::WriteFileAtomic(cache_path, nav->Serialize(scene_crc)); !st.ok())
     log->warn("navmesh cache not written: {}", st.ToString());
   if (rebuilt) *rebuilt = true;

@@ -104,7 +104,7 @@ class NavMesh {
   static core::Result<std::unique_ptr<Impl>> ImplFromTileData(std::vector<uint8_t> data,
                                                               const std::string& origin);
   std::unique_ptr<Impl> impl_;
-  uint32_t settings_hash_for_serialize_ = 0;
+  uint32_t settings_hash_ = 0;  // of the settings this navmesh was built with
 };
 
 }  // namespace law::nav

@@ -16,6 +16,7 @@ class VecEnv {
   VecEnv(std::vector<std::shared_ptr<const World>> worlds, const SimConfig& config, int threads);
 
   int num_envs() const { return static_cast<int>(sims_.size()); }
+  int num_threads() const { return pool_.size(); }
   core::Status Reset(int env, const geometry::Pose& start);
   // Steps every environment whose entry in `active` is true (all if empty);
   // returns the first error. Outcomes are in outcome(k).
