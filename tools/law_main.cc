@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   law::tools::RegisterSceneCommands(app);
   law::tools::RegisterSimCommands(app);
+  law::tools::RegisterDatasetCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

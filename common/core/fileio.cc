@@ -54,3 +54,70 @@ uint32_t Crc32(std::string_view data, uint32_t crc) {
 }
 
 }  // namespace law::core
+
+namespace law::core {
+
+Result<std::string> GzipDecompress(std::string_view data, const std::string& origin) {
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) return Status::Internal("inflateInit2 failed");
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  zs.avail_in = static_cast<uInt>(data.size());
+  std::string out;
+  char buf[1 << 16];
+  int rc;
+  do {
+    zs.next_out = reinterpret_cast<Bytef*>(buf);
+    zs.avail_out = sizeof(buf);
+    rc = inflate(&zs, Z_NO_FLUSH);
+    if (rc != Z_OK && rc != Z_STREAM_END) {
+      std::string msg = zs.msg ? zs.msg : (rc == Z_BUF_ERROR ? "unexpected end of data" : "zlib error");
+      inflateEnd(&zs);
+      return Status::Corruption("{}: gzip data is damaged after {} bytes ({})", origin, zs.total_in, msg);
+    }
+    out.append(buf, sizeof(buf) - zs.avail_out);
+    if (rc != Z_STREAM_END && zs.avail_in == 0 && zs.avail_out != 0) {
+      inflateEnd(&zs);
+      return Status::Corruption("{}: gzip data is truncated ({} bytes read)", origin, data.size());
+    }
+  } while (rc != Z_STREAM_END);
+  inflateEnd(&zs);
+  return out;
+}
+
+Result<std::string> GzipCompress(std::string_view data, int level) {
+  z_stream zs{};
+  if (deflateInit2(&zs, level, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    return Status::Internal("deflateInit2 failed");
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  zs.avail_in = static_cast<uInt>(data.size());
+  std::string out;
+  char buf[1 << 16];
+  int rc;
+  do {
+    zs.next_out = reinterpret_cast<Bytef*>(buf);
+    zs.avail_out = sizeof(buf);
+    rc = deflate(&zs, Z_FINISH);
+    out.append(buf, sizeof(buf) - zs.avail_out);
+  } while (rc == Z_OK);
+  deflateEnd(&zs);
+  if (rc != Z_STREAM_END) return Status::Internal("deflate failed ({})", rc);
+  return out;
+}
+
+namespace {
+bool EndsWithGz(const std::string& path) { return path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0; }
+}  // namespace
+
+Result<std::string> ReadMaybeGzip(const std::string& path) {
+  LAW_ASSIGN_OR_RETURN(std::string raw, ReadFile(path));
+  if (!EndsWithGz(path)) return raw;
+  return GzipDecompress(raw, path);
+}
+
+Status WriteMaybeGzipAtomic(const std::string& path, std::string_view data) {
+  if (!EndsWithGz(path)) return WriteFileAtomic(path, data);
+  LAW_ASSIGN_OR_RETURN(std::string z, GzipCompress(data));
+  return WriteFileAtomic(path, z);
+}
+
+}  // namespace law::core

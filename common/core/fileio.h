@@ -16,3 +16,15 @@ Status WriteFileAtomic(const std::string& path, std::string_view data);
 uint32_t Crc32(std::string_view data, uint32_t crc = 0);
 
 }  // namespace law::core
+
+namespace law::core {
+
+// gzip (RFC 1952) through zlib. Decompression accepts gzip or zlib streams and
+// fails with Corruption on truncated or damaged input, naming `origin`.
+Result<std::string> GzipDecompress(std::string_view data, const std::string& origin);
+Result<std::string> GzipCompress(std::string_view data, int level = 6);
+// Whole-file helpers: a path ending in .gz is (de)compressed, any other is raw.
+Result<std::string> ReadMaybeGzip(const std::string& path);
+Status WriteMaybeGzipAtomic(const std::string& path, std::string_view data);
+
+}  // namespace law::core

@@ -31,7 +31,7 @@ int PanelSize(float extent, const MapOptions& o) {
 TopDownMap::TopDownMap(const scene::Scene& scene, const nav::NavMesh* nav, const MapOptions& options)
     : scene_(scene), opt_(options), bounds_(scene.mesh.Bounds()), floor_y_(FloorHeights(scene, bounds_)),
       panel_w_(PanelSize(bounds_.Size().x(), options)), panel_h_(PanelSize(bounds_.Size().z(), options)),
-      canvas_(panel_w_ * static_cast<int>(floor_y_.size()), panel_h_, {250, 250, 250}) {
+      canvas_(panel_w_ * static_cast<int>(floor_y_.size()) + options.side_panel_px, std::max(panel_h_, options.side_panel_px > 0 ? 480 : 0), {250, 250, 250}) {
   for (int f = 0; f < num_floors(); ++f) DrawFloor(f, nav);
 }
 
@@ -146,6 +146,34 @@ void TopDownMap::DrawMarker(const Vec3& p, Rgb color, float radius_px) { canvas_
 
 void TopDownMap::DrawText(Point2 px, const std::string& text, float size, Rgb color) {
   canvas_.Text(px, text, size, color);
+}
+
+float TopDownMap::DrawPanelText(float y, const std::string& text, float size, Rgb color) {
+  const float x0 = static_cast<float>(panel_w_ * num_floors() + 10);
+  const float width = static_cast<float>(opt_.side_panel_px - 20);
+  std::string line, word;
+  auto flush = [&] {
+    if (line.empty()) return;
+    canvas_.Text({x0, y}, line, size, color);
+    y += size * 1.25f;
+    line.clear();
+  };
+  for (size_t i = 0; i <= text.size(); ++i) {
+    if (i == text.size() || text[i] == ' ') {
+      std::string candidate = line.empty() ? word : line + " " + word;
+      if (!line.empty() && canvas_.TextWidth(candidate, size) > width) {
+        flush();
+        line = word;
+      } else {
+        line = candidate;
+      }
+      word.clear();
+    } else {
+      word.push_back(text[i]);
+    }
+  }
+  flush();
+  return y;
 }
 
 }  // namespace law::viz

@@ -17,6 +17,7 @@ struct MapOptions {
   bool draw_navmesh = true;
   bool draw_objects = true;
   bool draw_labels = true;
+  int side_panel_px = 0;  // blank panel right of the map for text (instructions, legends)
 };
 
 class TopDownMap {
@@ -30,8 +31,10 @@ class TopDownMap {
   image::Point2 ToPixel(const geometry::Vec3& p) const;
   void DrawPath(const std::vector<geometry::Vec3>& pts, image::Rgb color, float thickness);
   void DrawMarker(const geometry::Vec3& p, image::Rgb color, float radius_px);
-  // Text beside the last panel's right edge or at a pixel.
   void DrawText(image::Point2 px, const std::string& text, float size, image::Rgb color);
+  // Text wrapped to the side panel's width, starting `y` pixels from its top;
+  // returns the y below the last line.
+  float DrawPanelText(float y, const std::string& text, float size, image::Rgb color);
   core::Status Save(const std::string& png_path) const { return image::WritePng(png_path, canvas_.image()); }
 
  private:

@@ -1,0 +1,81 @@
+// Procedural R2R-like episodes and whole datasets in the VLN-CE layout.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/episodes/episode.h"
+#include "common/episodes/nav_graph.h"
+#include "common/sim/world.h"
+
+namespace law::episodes {
+
+struct GeneratorOptions {
+  float min_geodesic = 5.0f;   // start-goal geodesic distance range (m)
+  float max_geodesic = 20.0f;
+  int min_waypoints = 4;       // reference_path nodes
+  int max_waypoints = 8;
+  // Share of episodes whose route deliberately takes a longer way (through a
+  // room or past an object off the shortest route); each such route has
+  // nDTW(shortest path, step path) < detour_max_ndtw.
+  float detour_share = 0.35f;
+  float detour_max_ndtw = 0.8f;
+  // Each reference waypoint is at least this much nearer the goal (geodesic) than the previous one.
+  float min_progress = 0.5f;
+  // Keep only episodes that the LAW pano and step oracles follow to the goal
+  // (nDTW to the gt path >= validate_min_ndtw): the dataset is consistent with
+  // the supervision it is meant to test.
+  bool validate_law = true;
+  float validate_min_ndtw = 0.85f;
+  float goal_radius = 3.0f;    // goals[].radius as VLN-CE R2R writes it
+  int token_length = 200;      // instruction_tokens padding
+};
+
+struct GeneratedEpisode {
+  Episode episode;
+  GroundTruth gt;
+  float ndtw_shortest = 1.0f;  // nDTW(shortest path, step path)
+  bool detour = false;
+};
+
+// Runs the shortest-path follower from `start` through `targets` in order
+// (switching when within 0.5 m of one), recording the positions after each
+// forward step (start first) and every action, STOP last. Unavailable if a
+// target is unreachable or the step limit is hit.
+core::Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const geometry::Pose& start,
+                                      const std::vector<geometry::Vec3>& targets, int max_steps = 500);
+
+// `count` episodes in one house. Ids start at `first_id`; unknown-word count added to *unknown.
+core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim::World> world,
+                                                             const std::string& scene_id, const NavGraph& graph,
+                                                             const Vocabulary& vocab, const GeneratorOptions& options,
+                                                             int count, uint64_t seed, int64_t first_id,
+                                                             int* unknown = nullptr);
+
+struct DatasetOptions {
+  std::string out_dir;
+  int houses = 4;               // train houses (train and val_seen)
+  int val_unseen_houses = 2;
+  int episodes_per_house = 20;  // train
+  int val_episodes_per_house = 5;
+  uint64_t seed = 0;
+  std::string vocab_path;       // a VLN-CE split file whose instruction_vocab is used
+  int two_floor_every = 4;      // every k-th house gets a second floor (0: never)
+  GeneratorOptions generator;
+};
+
+struct DatasetSummary {
+  int episodes[3] = {0, 0, 0};  // train, val_seen, val_unseen
+  int detours = 0;
+  int below_08 = 0;             // episodes with nDTW(shortest, step) < 0.8
+  int unknown_tokens = 0;
+};
+
+// Writes OUT/scenes/procedural/house_K/house_K.glb (+ sidecar, navmesh) and
+// OUT/{train,val_seen,val_unseen}/{split}.json.gz and {split}_gt.json.gz.
+core::Result<DatasetSummary> GenerateDataset(const DatasetOptions& options,
+                                             const std::function<void(int done, int total)>& progress = {});
+
+}  // namespace law::episodes

@@ -1,0 +1,117 @@
+#include "common/eval/evaluator.h"
+
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+
+#include "common/core/progress.h"
+#include "common/core/thread_pool.h"
+
+namespace law::eval {
+
+using core::Result;
+using core::Status;
+
+Result<std::shared_ptr<const sim::World>> WorldCache::Get(const std::string& scene_id) {
+  auto it = worlds_.find(scene_id);
+  if (it != worlds_.end()) return it->second;
+  std::string path = (std::filesystem::path(dir_) / scene_id).string();
+  LAW_ASSIGN_OR_RETURN(auto w, sim::World::Load(path));
+  worlds_.emplace(scene_id, w);
+  return w;
+}
+
+EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
+                         const episodes::GroundTruth* gt, const AgentFn& agent, const EvalOptions& opt) {
+  EpisodeResult r;
+  r.episode_id = ep.episode_id;
+  sim::SimConfig cfg;
+  cfg.render_rgb = cfg.render_depth = false;
+  cfg.max_steps = opt.max_steps;
+  sim::Simulator sim(world, cfg);
+  auto fail = [&](const Status& s) {
+    r.error = s.ToString();
+    r.metrics.ne = INFINITY;
+    return r;
+  };
+  if (ep.goals.empty()) return fail(Status::InvalidArgument("episode {} has no goal", ep.episode_id));
+  if (auto st = sim.Reset({ep.start_position, ep.StartQuat()}); !st.ok()) return fail(st);
+  r.positions.push_back(sim.pose().position);
+  while (!sim.last().done) {
+    auto a = agent(sim);
+    if (!a.ok()) return fail(a.status());
+    auto o = sim.Step(*a);
+    if (!o.ok()) return fail(o.status());
+    r.positions.push_back(sim.pose().position);
+  }
+  r.stopped = sim.last().stopped;
+  const auto& nav = world->navmesh();
+  metrics::EpisodeInput in;
+  in.positions = r.positions;
+  in.stopped = r.stopped;
+  in.goal = ep.goal();
+  in.start_goal_geodesic = ep.geodesic_distance > 0 ? ep.geodesic_distance : nav.GeodesicDistance(ep.start_position, in.goal);
+  if (gt) in.reference_dense = gt->locations;
+  in.waypoints = ep.reference_path;
+  r.metrics = metrics::Evaluate(in, [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); },
+                                opt.metric_params);
+  return r;
+}
+
+Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& d, const episodes::GroundTruthMap* gt,
+                                            WorldCache& worlds, const AgentFactory& factory, const EvalOptions& opt) {
+  const int n = static_cast<int>(d.episodes.size());
+  std::vector<std::shared_ptr<const sim::World>> ep_world(n);
+  for (int i = 0; i < n; ++i) {
+    auto w = worlds.Get(d.episodes[i].scene_id);
+    if (!w.ok()) return w.status().WithContext("episode " + d.episodes[i].episode_id);
+    ep_world[i] = *w;
+  }
+  std::vector<EpisodeResult> results(n);
+  core::ThreadPool pool(opt.threads);
+  core::Progress progress("eval", static_cast<uint64_t>(n), "episodes");
+  std::mutex mu;
+  pool.ParallelFor(n, [&](int i) {
+    const auto& ep = d.episodes[i];
+    const episodes::GroundTruth* g = nullptr;
+    if (gt) {
+      auto it = gt->find(ep.episode_id);
+      if (it != gt->end()) g = &it->second;
+    }
+    auto agent = factory(*ep_world[i], ep, g);
+    if (!agent.ok()) {
+      results[i].episode_id = ep.episode_id;
+      results[i].error = agent.status().ToString();
+      results[i].metrics.ne = INFINITY;
+    } else {
+      results[i] = RunEpisode(ep_world[i], ep, g, *agent, opt);
+    }
+    if (opt.progress) {
+      std::lock_guard<std::mutex> lock(mu);
+      progress.Add();
+    }
+  });
+  if (opt.progress) progress.Finish();
+  return results;
+}
+
+std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results) {
+  std::vector<metrics::EpisodeMetrics> ms;
+  int errors = 0;
+  for (const auto& r : results) {
+    if (!r.error.empty()) ++errors;
+    else ms.push_back(r.metrics);
+  }
+  auto s = metrics::Aggregate(ms);
+  s["errors"] = errors;
+  return s;
+}
+
+std::string MetricsTable(const std::map<std::string, double>& s) {
+  auto get = [&](const char* k) { auto it = s.find(k); return it == s.end() ? NAN : it->second; };
+  return fmt::format("{:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n{:7.2f} {:7.2f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f}\n",
+                     "TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "WA", get("tl"), get("ne"), get("os"), get("success"),
+                     get("spl"), get("ndtw"), get("sdtw"), get("wa"));
+}
+
+}  // namespace law::eval

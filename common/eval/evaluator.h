@@ -1,0 +1,70 @@
+// Runs an agent over the episodes of a split and scores it with every VLN
+// metric. The agent is any function from the simulator state to an action: an
+// oracle here, a trained policy later (same loop, same results format).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/episodes/episode.h"
+#include "common/metrics/metrics.h"
+#include "common/sim/simulator.h"
+
+namespace law::eval {
+
+struct EpisodeResult {
+  std::string episode_id;
+  std::vector<geometry::Vec3> positions;  // start, then one per step
+  bool stopped = false;
+  metrics::EpisodeMetrics metrics;
+  std::string error;  // non-empty if the episode could not be run (e.g. unreachable goal)
+};
+
+// Resolves scene_id -> World, loading each scene once. Not thread-safe; load first.
+class WorldCache {
+ public:
+  explicit WorldCache(std::string scenes_dir) : dir_(std::move(scenes_dir)) {}
+  core::Result<std::shared_ptr<const sim::World>> Get(const std::string& scene_id);
+
+ private:
+  std::string dir_;
+  std::map<std::string, std::shared_ptr<const sim::World>> worlds_;
+};
+
+// Chooses the next action for the simulator's state (called once per step).
+using AgentFn = std::function<core::Result<sim::Action>(const sim::Simulator&)>;
+// Makes the agent for one episode (e.g. an oracle built for its waypoints).
+using AgentFactory = std::function<core::Result<AgentFn>(const sim::World&, const episodes::Episode&,
+                                                         const episodes::GroundTruth*)>;
+
+struct EvalOptions {
+  int threads = 0;  // 0 = all cores
+  int max_steps = 500;
+  metrics::MetricParams metric_params;
+  bool progress = true;
+};
+
+// One episode: reset at the start pose, step the agent until STOP or the limit,
+// then score. Errors are recorded in the result, not thrown.
+EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
+                         const episodes::GroundTruth* gt, const AgentFn& agent, const EvalOptions& options);
+
+// Every episode of `dataset` (worlds resolved through `worlds`), in parallel.
+core::Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& dataset,
+                                                  const episodes::GroundTruthMap* gt, WorldCache& worlds,
+                                                  const AgentFactory& factory, const EvalOptions& options);
+
+std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results);
+// "TL NE OS SR SPL nDTW SDTW WA" header and one row of values.
+std::string MetricsTable(const std::map<std::string, double>& summary);
+
+// results.json: {"summary": {metric: value}, "episodes": [{"episode_id", "positions",
+// "stopped", "metrics": {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"}}]}
+core::Status WriteResults(const std::string& path, const std::vector<EpisodeResult>& results,
+                          const std::map<std::string, double>& extra_summary = {});
+core::Result<std::vector<EpisodeResult>> ReadResults(const std::string& path);
+
+}  // namespace law::eval

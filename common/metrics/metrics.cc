@@ -1,0 +1,90 @@
+#include "common/metrics/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace law::metrics {
+
+double Dtw(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> prev(b.size() + 1, inf), cur(b.size() + 1, inf);
+  prev[0] = 0;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = inf;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      double cost = (a[i - 1] - b[j - 1]).cast<double>().norm();
+      cur[j] = cost + std::min({prev[j], cur[j - 1], prev[j - 1]});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+double Ndtw(const std::vector<Vec3>& positions, const std::vector<Vec3>& reference, float success_distance) {
+  std::vector<Vec3> p;
+  for (const auto& x : positions)
+    if (p.empty() || x != p.back()) p.push_back(x);
+  if (p.empty() || reference.empty()) return 0.0;
+  return std::exp(-Dtw(p, reference) / (static_cast<double>(reference.size()) * success_distance));
+}
+
+EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, const MetricParams& params) {
+  EpisodeMetrics m;
+  if (in.positions.empty()) return m;
+  for (size_t i = 1; i < in.positions.size(); ++i) m.tl += (in.positions[i] - in.positions[i - 1]).norm();
+  m.ne = geodesic(in.positions.back(), in.goal);
+  for (const auto& p : in.positions) {
+    // Geodesic >= Euclidean: only points within the radius in a straight line can count.
+    if ((p - in.goal).norm() < params.success_distance && geodesic(p, in.goal) < params.success_distance) {
+      m.os = true;
+      break;
+    }
+  }
+  m.success = in.stopped && m.ne < params.success_distance;
+  const float d = in.start_goal_geodesic;
+  m.spl = m.success ? (d > 0 || m.tl > 0 ? d / std::max(d, m.tl) : 1.0f) : 0.0f;
+  m.ndtw = static_cast<float>(Ndtw(in.positions, in.reference_dense, params.success_distance));
+  m.sdtw = m.success ? m.ndtw : 0.0f;
+  if (!in.waypoints.empty()) {
+    int hit = 0;
+    for (const auto& w : in.waypoints) {
+      for (const auto& p : in.positions)
+        if ((p - w).norm() < params.waypoint_threshold && geodesic(p, w) < params.waypoint_threshold) {
+          ++hit;
+          break;
+        }
+    }
+    m.wa = static_cast<float>(hit) / static_cast<float>(in.waypoints.size());
+  }
+  return m;
+}
+
+std::map<std::string, double> Aggregate(const std::vector<EpisodeMetrics>& ms) {
+  std::map<std::string, double> s = {{"tl", 0}, {"ne", 0}, {"os", 0}, {"success", 0}, {"spl", 0},
+                                     {"ndtw", 0}, {"sdtw", 0}, {"wa", 0}};
+  s["episodes"] = static_cast<double>(ms.size());
+  if (ms.empty()) return s;
+  int finite_ne = 0;
+  for (const auto& m : ms) {
+    s["tl"] += m.tl;
+    if (std::isfinite(m.ne)) {
+      s["ne"] += m.ne;
+      ++finite_ne;
+    }
+    s["os"] += m.os;
+    s["success"] += m.success;
+    s["spl"] += m.spl;
+    s["ndtw"] += m.ndtw;
+    s["sdtw"] += m.sdtw;
+    s["wa"] += m.wa;
+  }
+  const double n = static_cast<double>(ms.size());
+  for (auto& [k, v] : s)
+    if (k != "episodes" && k != "ne") v /= n;
+  s["ne"] = finite_ne ? s["ne"] / finite_ne : std::numeric_limits<double>::infinity();
+  return s;
+}
+
+}  // namespace law::metrics

@@ -1,0 +1,168 @@
+#include "common/oracle/oracle.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace law::oracle {
+
+using core::Result;
+using core::Status;
+
+ShortestPathFollower::ShortestPathFollower(const nav::NavMesh& nav, float radius, float turn_angle_deg)
+    : nav_(nav), radius_(radius), turn_angle_(geometry::DegToRad(turn_angle_deg)) {}
+
+Result<sim::Action> ShortestPathFollower::NextAction(const Pose& pose, const Vec3& target) const {
+  LAW_ASSIGN_OR_RETURN(std::vector<Vec3> path, nav_.ShortestPath(pose.position, target));
+  float length = 0;
+  for (size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+  if (length <= radius_) return sim::Action::kStop;
+  // The first corner that is not (horizontally) where the agent stands.
+  Vec3 next = path.back();
+  for (size_t i = 1; i < path.size(); ++i) {
+    Vec3 d = path[i] - pose.position;
+    if (d.x() * d.x() + d.z() * d.z() > 1e-6f) {
+      next = path[i];
+      break;
+    }
+  }
+  const float want = geometry::HeadingOfDirection(next - pose.position);
+  const float have = geometry::HeadingFromQuat(pose.rotation);
+  const float delta = geometry::WrapAngle(want - have);
+  if (std::fabs(delta) <= turn_angle_ + 1e-4f) return sim::Action::kMoveForward;
+  return delta > 0 ? sim::Action::kTurnLeft : sim::Action::kTurnRight;
+}
+
+std::string OracleSpec::Name() const {
+  switch (kind) {
+    case OracleKind::kGoal: return "goal";
+    case OracleKind::kLawPano: return "law-pano";
+    case OracleKind::kLawStep: return "law-step";
+    case OracleKind::kLawN: return "law-" + std::to_string(n);
+  }
+  return "?";
+}
+
+Result<OracleSpec> ParseOracle(const std::string& name) {
+  OracleSpec s;
+  if (name == "goal") s.kind = OracleKind::kGoal;
+  else if (name == "law-pano") s.kind = OracleKind::kLawPano;
+  else if (name == "law-step") s.kind = OracleKind::kLawStep;
+  else if (name.rfind("law-", 0) == 0) {
+    s.kind = OracleKind::kLawN;
+    try {
+      size_t used = 0;
+      s.n = std::stoi(name.substr(4), &used);
+      if (used != name.size() - 4 || s.n < 1) throw std::invalid_argument(name);
+    } catch (...) {
+      return Status::InvalidArgument("unknown oracle '{}' (goal, law-pano, law-step or law-N with N >= 1)", name);
+    }
+  } else {
+    return Status::InvalidArgument("unknown oracle '{}' (goal, law-pano, law-step or law-N with N >= 1)", name);
+  }
+  return s;
+}
+
+GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal) : follower_(nav), nav_(nav), goal_(goal) {}
+
+Result<sim::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
+
+LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal)
+    : follower_(nav), nav_(nav), waypoints_(std::move(waypoints)), goal_(goal) {
+  waypoint_to_goal_.reserve(waypoints_.size());
+  for (const auto& w : waypoints_) waypoint_to_goal_.push_back(nav_.GeodesicDistance(w, goal_));
+}
+
+Result<int> LawOracle::TargetIndex(const Pose& pose) const {
+  if (waypoints_.empty()) return Status::InvalidArgument("LAW oracle has no waypoints");
+  const Vec3& p = pose.position;
+  const int last = static_cast<int>(waypoints_.size()) - 1;
+  if (nav_.GeodesicDistance(p, waypoints_[last]) <= kGoalRadius) return -1;
+  const float agent_to_goal = nav_.GeodesicDistance(p, goal_);
+  if (!std::isfinite(agent_to_goal))
+    return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})", goal_.x(),
+                               goal_.y(), goal_.z(), p.x(), p.y(), p.z());
+  // Candidates by increasing Euclidean distance: geodesic >= Euclidean, so the
+  // search stops once the straight-line distance exceeds the best geodesic found.
+  thread_local std::vector<std::pair<float, int>> order;
+  order.clear();
+  for (int i = 0; i <= last; ++i)
+    if (agent_to_goal > waypoint_to_goal_[i]) order.emplace_back((waypoints_[i] - p).norm(), i);
+  std::sort(order.begin(), order.end());
+  float best = INFINITY;
+  int best_i = -1;
+  for (const auto& [euclid, i] : order) {
+    if (euclid > best + 1e-5f) break;
+    float g = nav_.GeodesicDistance(p, waypoints_[i]);
+    if (g <= kGoalRadius || !std::isfinite(g)) continue;
+    if (g < best - 1e-5f || (std::fabs(g - best) <= 1e-5f && i > best_i)) {
+      best = g;
+      best_i = i;
+    }
+  }
+  return best_i >= 0 ? best_i : last;
+}
+
+Result<Vec3> LawOracle::Target(const Pose& pose) const {
+  LAW_ASSIGN_OR_RETURN(int i, TargetIndex(pose));
+  return waypoints_[i < 0 ? waypoints_.size() - 1 : i];
+}
+
+Result<sim::Action> LawOracle::Label(const Pose& pose) const {
+  LAW_ASSIGN_OR_RETURN(int i, TargetIndex(pose));
+  if (i < 0) return sim::Action::kStop;
+  return follower_.NextAction(pose, waypoints_[i]);
+}
+
+std::vector<Vec3> PanoWaypoints(const episodes::Episode& ep) { return ep.reference_path; }
+
+std::vector<Vec3> StepWaypoints(const episodes::GroundTruth& gt) { return gt.locations; }
+
+std::vector<Vec3> NWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt, int n) {
+  const auto& path = gt.locations;
+  std::vector<Vec3> out = {ep.start_position};
+  if (path.size() >= 2) {
+    std::vector<float> cum(path.size(), 0.0f);
+    for (size_t i = 1; i < path.size(); ++i) cum[i] = cum[i - 1] + (path[i] - path[i - 1]).norm();
+    const float total = cum.back();
+    for (int k = 1; k <= n; ++k) {
+      float s = total * static_cast<float>(k) / static_cast<float>(n + 1);
+      size_t j = std::upper_bound(cum.begin(), cum.end(), s) - cum.begin();
+      j = std::clamp<size_t>(j, 1, path.size() - 1);
+      float seg = cum[j] - cum[j - 1];
+      float t = seg > 0 ? (s - cum[j - 1]) / seg : 0.0f;
+      out.push_back(path[j - 1] + t * (path[j] - path[j - 1]));
+    }
+  }
+  out.push_back(ep.goal());
+  return out;
+}
+
+Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav,
+                                           const episodes::Episode& ep, const episodes::GroundTruth* gt) {
+  if (ep.goals.empty()) return Status::InvalidArgument("episode {} has no goal", ep.episode_id);
+  const Vec3 goal = ep.goal();
+  if (!std::isfinite(nav.GeodesicDistance(ep.start_position, goal)))
+    return Status::Unavailable("episode {}: goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from the start", ep.episode_id,
+                               goal.x(), goal.y(), goal.z());
+  auto need_gt = [&]() -> Status {
+    if (!gt || gt->locations.empty())
+      return Status::NotFound("episode {}: oracle {} needs the ground-truth locations", ep.episode_id, spec.Name());
+    return Status::Ok();
+  };
+  switch (spec.kind) {
+    case OracleKind::kGoal: return std::unique_ptr<Oracle>(new GoalOracle(nav, goal));
+    case OracleKind::kLawPano:
+      if (ep.reference_path.empty()) return Status::NotFound("episode {}: no reference_path for law-pano", ep.episode_id);
+      return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal));
+    case OracleKind::kLawStep:
+      LAW_RETURN_IF_ERROR(need_gt());
+      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(*gt), goal));
+    case OracleKind::kLawN:
+      LAW_RETURN_IF_ERROR(need_gt());
+      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(ep, *gt, spec.n), goal));
+  }
+  return Status::Internal("unhandled oracle kind");
+}
+
+}  // namespace law::oracle

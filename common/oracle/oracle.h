@@ -1,0 +1,106 @@
+// Expert policies that label states: the shortest-path follower, the goal
+// oracle, and the LAW (language-aligned waypoint) oracle with waypoint sets
+// pano, step and #N, exactly as ../shared/DESIGN.md section 4 states.
+//
+// Oracles hold no memory between steps: the label of a state depends only on
+// the agent's pose and the episode. Per-episode constants (geodesic distance of
+// every waypoint to the goal) are computed once in the constructor.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/episodes/episode.h"
+#include "common/nav/navmesh.h"
+#include "common/sim/simulator.h"
+
+namespace law::oracle {
+
+using geometry::Pose;
+using geometry::Vec3;
+
+inline constexpr float kGoalRadius = 0.5f;
+
+// Moves along the navmesh shortest path: if the geodesic distance to the target
+// is <= radius, STOP (arrived); else if the heading to the path's next corner is
+// within one turn angle, MOVE_FORWARD; else turn towards it.
+class ShortestPathFollower {
+ public:
+  explicit ShortestPathFollower(const nav::NavMesh& nav, float radius = kGoalRadius, float turn_angle_deg = 15.0f);
+  // Unavailable if the target cannot be reached from the pose.
+  core::Result<sim::Action> NextAction(const Pose& pose, const Vec3& target) const;
+
+ private:
+  const nav::NavMesh& nav_;
+  float radius_;
+  float turn_angle_;
+};
+
+// Which expert labels the states (the paper's supervision signals).
+enum class OracleKind { kGoal, kLawPano, kLawStep, kLawN };
+
+struct OracleSpec {
+  OracleKind kind = OracleKind::kGoal;
+  int n = 4;  // for kLawN: N interior waypoints
+  std::string Name() const;  // "goal", "law-pano", "law-step", "law-4"
+};
+// Parses "goal", "law-pano", "law-step", "law-N" (N >= 1).
+core::Result<OracleSpec> ParseOracle(const std::string& name);
+
+class Oracle {
+ public:
+  virtual ~Oracle() = default;
+  // The expert action at `pose`; STOP once the oracle's final target is within 0.5 m.
+  virtual core::Result<sim::Action> Label(const Pose& pose) const = 0;
+  // The point the oracle steers to from `pose` (for drawing and tests).
+  virtual core::Result<Vec3> Target(const Pose& pose) const = 0;
+};
+
+// Follower towards the goal; STOP within 0.5 m of it.
+class GoalOracle : public Oracle {
+ public:
+  GoalOracle(const nav::NavMesh& nav, const Vec3& goal);
+  core::Result<sim::Action> Label(const Pose& pose) const override;
+  core::Result<Vec3> Target(const Pose&) const override { return goal_; }
+
+ private:
+  ShortestPathFollower follower_;
+  const nav::NavMesh& nav_;
+  Vec3 goal_;
+};
+
+// LAW: candidates are the waypoints w with geodesic(agent, w) > 0.5 m and
+// geodesic(agent, goal) > geodesic(w, goal); the target is the candidate nearest
+// the agent (geodesic; ties go to the higher index), or the last waypoint when
+// there is none. STOP within 0.5 m of the last waypoint.
+class LawOracle : public Oracle {
+ public:
+  LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal);
+  core::Result<sim::Action> Label(const Pose& pose) const override;
+  core::Result<Vec3> Target(const Pose& pose) const override;
+  const std::vector<Vec3>& waypoints() const { return waypoints_; }
+  // Index of the target waypoint from `pose`, or -1 when the agent is within 0.5 m
+  // of the last waypoint (STOP).
+  core::Result<int> TargetIndex(const Pose& pose) const;
+
+ private:
+  ShortestPathFollower follower_;
+  const nav::NavMesh& nav_;
+  std::vector<Vec3> waypoints_;
+  Vec3 goal_;
+  std::vector<float> waypoint_to_goal_;  // geodesic(w, goal), fixed per episode
+};
+
+// Waypoint sets. pano: reference_path; step: the gt locations; #N: start, N points
+// along the step path at arc lengths k L / (N + 1), goal.
+std::vector<Vec3> PanoWaypoints(const episodes::Episode& ep);
+std::vector<Vec3> StepWaypoints(const episodes::GroundTruth& gt);
+std::vector<Vec3> NWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt, int n);
+
+// The oracle `spec` for an episode (gt needed for law-step and law-N).
+core::Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav,
+                                                 const episodes::Episode& ep, const episodes::GroundTruth* gt);
+
+}  // namespace law::oracle

@@ -1,0 +1,294 @@
+// `law dataset gen|stats`, `law episode show`, `law eval-oracle`.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "common/core/progress.h"
+#include "common/eval/evaluator.h"
+#include "common/episodes/generator.h"
+#include "common/image/canvas.h"
+#include "common/metrics/metrics.h"
+#include "common/oracle/oracle.h"
+#include "common/viz/topdown_map.h"
+#include "tools/commands.h"
+
+namespace law::tools {
+namespace {
+
+namespace fs = std::filesystem;
+using core::Status;
+
+std::string DefaultVocabPath() {
+  // The R2R vocabulary shipped beside the project (../shared/data), from the binary's location.
+  fs::path exe = fs::canonical("/proc/self/exe");
+  return (exe.parent_path().parent_path().parent_path().parent_path() / "shared/data/r2r_vlnce_v1-3/val_seen/val_seen.json.gz")
+      .string();
+}
+
+// ---- dataset gen -----------------------------------------------------------
+
+struct GenArgs {
+  episodes::DatasetOptions o;
+};
+
+Status RunDatasetGen(GenArgs a) {
+  if (a.o.vocab_path.empty()) a.o.vocab_path = DefaultVocabPath();
+  const int total = a.o.houses + a.o.val_unseen_houses;
+  core::Progress progress("dataset gen", static_cast<uint64_t>(total), "houses");
+  LAW_ASSIGN_OR_RETURN(auto sum, episodes::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
+  progress.Finish();
+  const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2];
+  std::printf("wrote %s: train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < 0.8; %d unknown tokens\n",
+              a.o.out_dir.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
+              n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
+  return Status::Ok();
+}
+
+// ---- dataset stats -----------------------------------------------------------
+
+struct StatsArgs {
+  std::string episodes, gt, scenes, plot;
+  bool json = false;
+};
+
+void DrawHistogram(const std::vector<int>& bins, const std::string& title, const std::string& path) {
+  const int w = 640, h = 400, left = 60, bottom = 50, top = 40;
+  image::Canvas c(w, h, {255, 255, 255});
+  int maxv = std::max(1, *std::max_element(bins.begin(), bins.end()));
+  const float bw = static_cast<float>(w - left - 20) / bins.size();
+  for (size_t i = 0; i < bins.size(); ++i) {
+    float x0 = left + i * bw + 2, x1 = left + (i + 1) * bw - 2;
+    float y1 = static_cast<float>(h - bottom), y0 = y1 - (h - bottom - top) * static_cast<float>(bins[i]) / maxv;
+    c.FillPolygon({{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, i < 8 ? image::Rgb{220, 90, 60} : image::Rgb{70, 120, 200});
+    c.Text({x0, y0 - 16}, std::to_string(bins[i]), 13, {0, 0, 0});
+    c.Text({x0, static_cast<float>(h - bottom + 6)}, fmt::format("{:.1f}", i / 10.0), 13, {0, 0, 0});
+  }
+  c.Line({static_cast<float>(left), static_cast<float>(h - bottom)}, {static_cast<float>(w - 10), static_cast<float>(h - bottom)}, 1.5f, {0, 0, 0});
+  c.Text({static_cast<float>(left), 10}, title, 16, {0, 0, 0});
+  c.Text({static_cast<float>(w / 2 - 110), static_cast<float>(h - 22)}, "nDTW(shortest path, step reference)", 14, {0, 0, 0});
+  (void)image::WritePng(path, c.image());
+}
+
+Status RunStats(const StatsArgs& a) {
+  LAW_ASSIGN_OR_RETURN(episodes::Dataset d, episodes::LoadDataset(a.episodes));
+  std::set<std::string> scenes;
+  double gsum = 0, gmin = INFINITY, gmax = -INFINITY, wsum = 0;
+  int64_t unk = 0;
+  for (const auto& ep : d.episodes) {
+    scenes.insert(ep.scene_id);
+    gsum += ep.geodesic_distance;
+    gmin = std::min<double>(gmin, ep.geodesic_distance);
+    gmax = std::max<double>(gmax, ep.geodesic_distance);
+    wsum += ep.reference_path.size();
+    unk += std::count(ep.instruction_tokens.begin(), ep.instruction_tokens.end(), episodes::Vocabulary::kUnk);
+  }
+  const double n = static_cast<double>(d.episodes.size());
+  nlohmann::json j = {{"episodes", d.episodes.size()},
+                      {"scenes", scenes.size()},
+                      {"geodesic_mean", n ? gsum / n : 0.0},
+                      {"geodesic_min", n ? gmin : 0.0},
+                      {"geodesic_max", n ? gmax : 0.0},
+                      {"waypoints_mean", n ? wsum / n : 0.0},
+                      {"gt_locations_mean", nullptr},
+                      {"vocab_size", d.vocab.size()},
+                      {"unk_tokens", unk}};
+  episodes::GroundTruthMap gt;
+  if (!a.gt.empty()) {
+    LAW_ASSIGN_OR_RETURN(gt, episodes::LoadGroundTruth(a.gt));
+    double lsum = 0;
+    int matched = 0;
+    for (const auto& ep : d.episodes)
+      if (auto it = gt.find(ep.episode_id); it != gt.end()) {
+        lsum += it->second.locations.size();
+        ++matched;
+      }
+    j["gt_locations_mean"] = matched ? lsum / matched : 0.0;
+    j["gt_matched"] = matched;
+  }
+  std::vector<int> bins(10, 0);
+  if (!a.scenes.empty()) {
+    if (gt.empty()) return Status::InvalidArgument("the nDTW histogram needs --gt as well as --scenes");
+    eval::WorldCache worlds(a.scenes);
+    core::Progress progress("ndtw(shortest, step)", d.episodes.size(), "episodes");
+    int failed = 0;
+    for (const auto& ep : d.episodes) {
+      auto it = gt.find(ep.episode_id);
+      progress.Add();
+      if (it == gt.end()) continue;
+      LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
+      auto shortest = episodes::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
+      if (!shortest.ok()) {
+        ++failed;
+        continue;
+      }
+      double v = metrics::Ndtw(shortest->locations, it->second.locations);
+      bins[std::min(9, static_cast<int>(v * 10))]++;
+    }
+    progress.Finish();
+    j["ndtw_shortest_step_histogram"] = bins;
+    j["ndtw_below_0_8"] = std::accumulate(bins.begin(), bins.begin() + 8, 0);
+    j["ndtw_failed"] = failed;
+  }
+  if (a.json) {
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("episodes           %zu\nscenes             %zu\ngeodesic (m)       mean %.2f  min %.2f  max %.2f\n"
+                "reference waypoints mean %.2f\n",
+                d.episodes.size(), scenes.size(), j["geodesic_mean"].get<double>(), j["geodesic_min"].get<double>(),
+                j["geodesic_max"].get<double>(), j["waypoints_mean"].get<double>());
+    if (!j["gt_locations_mean"].is_null()) std::printf("gt locations       mean %.2f\n", j["gt_locations_mean"].get<double>());
+    std::printf("vocabulary         %d words\nunknown tokens     %lld\n", d.vocab.size(), static_cast<long long>(unk));
+    if (!a.scenes.empty()) {
+      std::printf("nDTW(shortest path, step reference):\n");
+      int total = std::accumulate(bins.begin(), bins.end(), 0);
+      for (int b = 0; b < 10; ++b)
+        std::printf("  [%.1f, %.1f%s %5d %5.1f%% %s\n", b / 10.0, (b + 1) / 10.0, b == 9 ? "]" : ")", bins[b],
+                    total ? 100.0 * bins[b] / total : 0.0, std::string(total ? 50 * bins[b] / total : 0, '#').c_str());
+      std::printf("  below 0.8: %.1f%%\n", total ? 100.0 * j["ndtw_below_0_8"].get<int>() / total : 0.0);
+    }
+  }
+  if (!a.scenes.empty() && !a.plot.empty()) {
+    DrawHistogram(bins, "episodes by nDTW of the shortest path to the reference", a.plot);
+    std::fprintf(stderr, "wrote %s\n", a.plot.c_str());
+  }
+  return Status::Ok();
+}
+
+// ---- episode show -------------------------------------------------------------
+
+struct ShowArgs {
+  std::string dataset, split, episode, out, scenes;
+};
+
+Status RunShow(const ShowArgs& a) {
+  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
+  LAW_ASSIGN_OR_RETURN(auto gt, episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)));
+  auto it = std::find_if(d.episodes.begin(), d.episodes.end(), [&](const auto& e) { return e.episode_id == a.episode; });
+  if (it == d.episodes.end()) return Status::NotFound("episode '{}' is not in split {} ({} episodes)", a.episode, a.split, d.episodes.size());
+  const auto& ep = *it;
+  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
+  LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
+  viz::MapOptions mo;
+  mo.side_panel_px = 420;
+  mo.draw_navmesh = false;
+  viz::TopDownMap map(world->scene(), &world->navmesh(), mo);
+  auto shortest = world->navmesh().ShortestPath(ep.start_position, ep.goal());
+  if (shortest.ok()) map.DrawPath(*shortest, {220, 40, 40}, 4);
+  auto g = gt.find(ep.episode_id);
+  if (g != gt.end()) map.DrawPath(g->second.locations, {40, 80, 230}, 4);
+  for (size_t i = 0; i < ep.reference_path.size(); ++i) {
+    map.DrawMarker(ep.reference_path[i], {20, 40, 140}, 9);
+    auto px = map.ToPixel(ep.reference_path[i]);
+    map.DrawText({px.x - 4, px.y - 8}, std::to_string(i), 13, {255, 255, 255});
+  }
+  map.DrawMarker(ep.start_position, {250, 160, 20}, 5);
+  float y = 10;
+  y = map.DrawPanelText(y, "episode " + ep.episode_id + " (" + a.split + ")", 16, {0, 0, 0});
+  y = map.DrawPanelText(y, fmt::format("geodesic {:.1f} m, {} waypoints", ep.geodesic_distance, ep.reference_path.size()), 13, {60, 60, 60});
+  if (g != gt.end() && shortest.ok()) {
+    auto follow = episodes::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
+    if (follow.ok())
+      y = map.DrawPanelText(y, fmt::format("nDTW(shortest, reference) = {:.2f}", metrics::Ndtw(follow->locations, g->second.locations)), 13, {60, 60, 60});
+  }
+  y = map.DrawPanelText(y + 6, "blue: reference path   red: shortest path", 13, {60, 60, 60});
+  y += 8;
+  if (ep.sub_instructions.empty()) {
+    map.DrawPanelText(y, ep.instruction_text, 14, {0, 0, 0});
+  } else {
+    for (const auto& s : ep.sub_instructions)
+      y = map.DrawPanelText(y, fmt::format("{}->{}  {}", s.start_waypoint, s.end_waypoint, s.text), 14, {0, 0, 0}) + 4;
+  }
+  LAW_RETURN_IF_ERROR(map.Save(a.out));
+  std::printf("wrote %s: episode %s, %zu waypoints, %zu sub-instructions\n", a.out.c_str(), ep.episode_id.c_str(),
+              ep.reference_path.size(), ep.sub_instructions.size());
+  return Status::Ok();
+}
+
+// ---- eval-oracle ----------------------------------------------------------------
+
+struct EvalArgs {
+  std::string dataset, split, oracle, out, scenes;
+  int threads = 0;
+};
+
+Status RunEvalOracle(const EvalArgs& a) {
+  LAW_ASSIGN_OR_RETURN(auto spec, oracle::ParseOracle(a.oracle));
+  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
+  episodes::GroundTruthMap gt;
+  if (auto g = episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)); g.ok()) gt = std::move(g).value();
+  else if (spec.kind == oracle::OracleKind::kLawStep || spec.kind == oracle::OracleKind::kLawN) return g.status();
+  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
+  eval::EvalOptions opt;
+  opt.threads = a.threads;
+  auto factory = [&](const sim::World& w, const episodes::Episode& ep, const episodes::GroundTruth* g) -> core::Result<eval::AgentFn> {
+    LAW_ASSIGN_OR_RETURN(auto o, oracle::MakeOracle(spec, w.navmesh(), ep, g));
+    std::shared_ptr<oracle::Oracle> shared(std::move(o));
+    return eval::AgentFn([shared](const sim::Simulator& s) { return shared->Label(s.pose()); });
+  };
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, factory, opt));
+  auto summary = eval::Summary(results);
+  std::printf("%s on %s/%s: %zu episodes (%d errors)\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
+              results.size(), static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
+  for (const auto& r : results)
+    if (!r.error.empty()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.error.c_str());
+  if (!a.out.empty()) {
+    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results));
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void RegisterDatasetCommands(CLI::App& app) {
+  auto* ds = app.add_subcommand("dataset", "generate and inspect VLN-CE datasets");
+  ds->require_subcommand(1);
+  auto gen = std::make_shared<GenArgs>();
+  auto* g = ds->add_subcommand("gen", "procedural R2R-like dataset in the VLN-CE layout");
+  g->add_option("--out", gen->o.out_dir, "output directory")->required();
+  g->add_option("--houses", gen->o.houses, "train houses (train and val_seen)")->check(CLI::Range(1, 10000));
+  g->add_option("--val-unseen-houses", gen->o.val_unseen_houses, "houses only in val_unseen")->check(CLI::Range(0, 10000));
+  g->add_option("--episodes-per-house", gen->o.episodes_per_house, "train episodes per house")->check(CLI::Range(1, 100000));
+  g->add_option("--val-episodes-per-house", gen->o.val_episodes_per_house, "val_seen / val_unseen episodes per house")->check(CLI::Range(0, 100000));
+  g->add_option("--seed", gen->o.seed, "dataset seed");
+  g->add_option("--detour-share", gen->o.generator.detour_share, "share of episodes that take a described longer way")->check(CLI::Range(0.0f, 1.0f));
+  g->add_option("--two-floor-every", gen->o.two_floor_every, "every k-th house has two floors (0: none)")->check(CLI::Range(0, 1000));
+  g->add_option("--vocab", gen->o.vocab_path, "VLN-CE split whose instruction_vocab to use (default: the shared R2R val_seen)");
+  g->callback([gen] { Finish(RunDatasetGen(*gen)); });
+
+  auto st = std::make_shared<StatsArgs>();
+  auto* s = ds->add_subcommand("stats", "statistics of a VLN-CE episodes file");
+  s->add_option("--episodes", st->episodes, "{split}.json.gz")->required();
+  s->add_option("--gt", st->gt, "{split}_gt.json.gz");
+  s->add_option("--scenes", st->scenes, "scene directory: adds the nDTW(shortest path, step reference) histogram");
+  s->add_option("--plot", st->plot, "PNG for the histogram (with --scenes)");
+  s->add_flag("--json", st->json, "one JSON object");
+  s->callback([st] { Finish(RunStats(*st)); });
+
+  auto* ep = app.add_subcommand("episode", "look at episodes");
+  ep->require_subcommand(1);
+  auto sh = std::make_shared<ShowArgs>();
+  auto* show = ep->add_subcommand("show", "top-down map of an episode with its paths and sub-instructions");
+  show->add_option("--dataset", sh->dataset, "dataset directory")->required();
+  show->add_option("--split", sh->split, "split")->required();
+  show->add_option("--episode", sh->episode, "episode_id")->required();
+  show->add_option("--out", sh->out, "output PNG")->required();
+  show->add_option("--scenes", sh->scenes, "scene directory (default DATASET/scenes)");
+  show->callback([sh] { Finish(RunShow(*sh)); });
+
+  auto ev = std::make_shared<EvalArgs>();
+  auto* e = app.add_subcommand("eval-oracle", "run an oracle as the agent over a split and print the metrics");
+  e->add_option("--dataset", ev->dataset, "dataset directory")->required();
+  e->add_option("--split", ev->split, "split")->required();
+  e->add_option("--oracle", ev->oracle, "goal | law-pano | law-step | law-N")->required();
+  e->add_option("--out", ev->out, "results.json");
+  e->add_option("--scenes", ev->scenes, "scene directory (default DATASET/scenes)");
+  e->add_option("--threads", ev->threads, "threads (0 = all cores)");
+  e->callback([ev] { Finish(RunEvalOracle(*ev)); });
+}
+
+}  // namespace law::tools
