@@ -160,7 +160,9 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
 
     GeneratedEpisode ge;
     Episode& ep = ge.episode;
-    ep.start_position = start;
+    // The simulator's start (the node snapped again) is where the reference begins.
+    waypoints.front() = gt->locations.front();
+    ep.start_position = gt->locations.front();
     ep.start_rotation = geometry::QuatToXyzw(pose.rotation);
     ep.goals = {{goal, opt.goal_radius}};
     ep.reference_path = waypoints;

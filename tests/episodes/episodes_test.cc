@@ -1,0 +1,167 @@
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/core/fileio.h"
+#include "common/episodes/episode.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::episodes {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string R2R(const std::string& rel) { return testing::SharedDataDir() + "/r2r_vlnce_v1-3/" + rel; }
+
+fs::path Temp(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / "law_episodes_test";
+  fs::create_directories(d);
+  return d / name;
+}
+
+TEST(DatasetIo, RealValSeenLoadsWithEveryField) {
+  auto d = LoadDataset(R2R("val_seen/val_seen.json.gz"));
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  ASSERT_EQ(d->episodes.size(), 778u);
+  EXPECT_EQ(d->vocab.size(), 2504);
+  const Episode& e = d->episodes[0];
+  EXPECT_EQ(e.episode_id, "1");
+  EXPECT_TRUE(e.id_is_int);
+  EXPECT_EQ(e.trajectory_id, 37);
+  EXPECT_EQ(e.scene_id, "mp3d/s8pcmisQ38h/s8pcmisQ38h.glb");
+  EXPECT_FLOAT_EQ(e.start_position.x(), 5.582849979400635f);
+  EXPECT_FLOAT_EQ(e.start_rotation[1], 0.9659258262890683f);
+  EXPECT_FLOAT_EQ(e.geodesic_distance, 10.39185905456543f);
+  ASSERT_EQ(e.goals.size(), 1u);
+  EXPECT_FLOAT_EQ(e.goals[0].radius, 3.0f);
+  EXPECT_EQ(e.reference_path.size(), 6u);
+  EXPECT_EQ(e.instruction_tokens.size(), 200u);
+  EXPECT_EQ(e.instruction_tokens[0], 2384);
+  EXPECT_EQ(d->vocab.words()[2384], "walk");
+}
+
+TEST(DatasetIo, SaveIsLosslessForRealFiles) {
+  for (const char* split : {"val_seen", "val_unseen"}) {
+    std::string src = R2R(std::string(split) + "/" + split + ".json.gz");
+    auto d = LoadDataset(src);
+    ASSERT_TRUE(d.ok());
+    std::string out = Temp(std::string(split) + ".json.gz").string();
+    ASSERT_TRUE(SaveDataset(*d, out).ok());
+    json a = json::parse(testing::ReadGzip(src)), b = json::parse(testing::ReadGzip(out));
+    EXPECT_EQ(a, b) << split;  // every field, every digit
+    auto gt = LoadGroundTruth(R2R(std::string(split) + "/" + split + "_gt.json.gz"));
+    ASSERT_TRUE(gt.ok()) << gt.status().ToString();
+    std::string gout = Temp(std::string(split) + "_gt.json.gz").string();
+    ASSERT_TRUE(SaveGroundTruth(*gt, gout).ok());
+    EXPECT_EQ(json::parse(testing::ReadGzip(R2R(std::string(split) + "/" + split + "_gt.json.gz"))),
+              json::parse(testing::ReadGzip(gout)));
+  }
+}
+
+TEST(DatasetIo, UnknownFieldsAndStringIdsSurviveARoundTrip) {
+  json j = json::parse(testing::ReadGzip(R2R("val_seen/val_seen.json.gz")));
+  j["episodes"].erase(j["episodes"].begin() + 3, j["episodes"].end());
+  j["episodes"][0]["episode_id"] = "rxr-000017";
+  j["episodes"][0]["annotator"] = {{"id", 12}, {"language", "en-US"}};
+  j["episodes"][1]["info"]["difficulty"] = "hard";
+  j["episodes"][1]["goals"][0]["room"] = "kitchen";
+  j["split_note"] = "hand edited";
+  std::string in = Temp("extra.json").string();
+  std::ofstream(in) << j.dump();
+  auto d = LoadDataset(in);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  EXPECT_EQ(d->episodes[0].episode_id, "rxr-000017");
+  EXPECT_FALSE(d->episodes[0].id_is_int);
+  d->episodes[2].instruction_text = "walk forward";  // an edit is written, the rest kept
+  std::string out = Temp("extra_out.json").string();
+  ASSERT_TRUE(SaveDataset(*d, out).ok());
+  json back = json::parse(*core::ReadFile(out));
+  EXPECT_EQ(back["episodes"][0]["episode_id"], "rxr-000017");
+  EXPECT_EQ(back["episodes"][0]["annotator"]["language"], "en-US");
+  EXPECT_EQ(back["episodes"][1]["info"]["difficulty"], "hard");
+  EXPECT_EQ(back["episodes"][1]["goals"][0]["room"], "kitchen");
+  EXPECT_EQ(back["split_note"], "hand edited");
+  EXPECT_EQ(back["episodes"][2]["instruction"]["instruction_text"], "walk forward");
+  EXPECT_EQ(back["episodes"][1]["reference_path"], j["episodes"][1]["reference_path"]);
+}
+
+TEST(Vocabulary, TokenisationMatchesTheRealTokensAndCountsUnknowns) {
+  auto d = LoadDataset(R2R("val_unseen/val_unseen.json.gz"));
+  ASSERT_TRUE(d.ok());
+  int unknown = 0;
+  for (const auto& e : d->episodes)
+    ASSERT_EQ(d->vocab.Encode(e.instruction_text, 200, &unknown), e.instruction_tokens) << e.instruction_text;
+  EXPECT_EQ(unknown, 39);  // as the real files hold <unk> (index 1) 39 times
+  EXPECT_EQ((Vocabulary::Tokenize("Walk past the dog's bed, then STOP?")),
+            (std::vector<std::string>{"walk", "past", "the", "dog", "'", "s", "bed", "then", "stop"}));
+  EXPECT_EQ((Vocabulary::Tokenize("go up-stairs. turn left.")),
+            (std::vector<std::string>{"go", "up-stairs", ".", "turn", "left", "."}));
+  int unk = 0;
+  EXPECT_EQ(d->vocab.Lookup("zzyzx", &unk), Vocabulary::kUnk);
+  EXPECT_EQ(unk, 1);
+  EXPECT_EQ(d->vocab.Lookup("walk", &unk), 2384);
+  EXPECT_EQ(unk, 1);
+  EXPECT_FALSE(Vocabulary::FromWords({"a", "b"}).ok());
+  EXPECT_FALSE(Vocabulary::FromWords({"<pad>", "<unk>", "x", "x"}).ok());
+}
+
+TEST(Embeddings, GloveRowsInVocabularyOrder) {
+  auto e = LoadEmbeddings(R2R("embeddings.json.gz"), 2504);
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  EXPECT_EQ(e->rows, 2504);
+  EXPECT_EQ(e->dim, 50);
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(e->values[k], 0.0f);  // <pad>
+  EXPECT_FLOAT_EQ(e->values[50], 0.09094006568193436f);
+  auto wrong = LoadEmbeddings(R2R("embeddings.json.gz"), 100);
+  EXPECT_NE(wrong.status().message().find("2504 rows"), std::string::npos);
+}
+
+TEST(DatasetIo, BadFilesGiveOneClearError) {
+  auto missing = LoadDataset(Temp("none.json.gz").string());
+  EXPECT_EQ(missing.status().code(), core::StatusCode::kNotFound);
+  // Truncated gzip.
+  std::string gz = *core::ReadFile(R2R("val_seen/val_seen.json.gz"));
+  std::string trunc = Temp("trunc.json.gz").string();
+  std::ofstream(trunc, std::ios::binary) << gz.substr(0, gz.size() / 2);
+  auto t = LoadDataset(trunc);
+  EXPECT_EQ(t.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(t.status().message().find("truncated"), std::string::npos) << t.status().ToString();
+  // Damaged gzip.
+  std::string bad = gz;
+  for (size_t i = 100; i < 200; ++i) bad[i] = static_cast<char>(bad[i] ^ 0xff);
+  std::string dam = Temp("damaged.json.gz").string();
+  std::ofstream(dam, std::ios::binary) << bad;
+  EXPECT_EQ(LoadDataset(dam).status().code(), core::StatusCode::kCorruption);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::string p = Temp(name).string();
+    std::ofstream(p) << text;
+    return p;
+  };
+  EXPECT_EQ(LoadDataset(write("notjson.json", "{episodes: [")).status().code(), core::StatusCode::kCorruption);
+  json j = json::parse(testing::ReadGzip(R2R("val_seen/val_seen.json.gz")));
+  j["episodes"].erase(j["episodes"].begin() + 2, j["episodes"].end());
+  json no_goal = j;
+  no_goal["episodes"][1].erase("goals");
+  auto ng = LoadDataset(write("nogoal.json", no_goal.dump()));
+  EXPECT_NE(ng.status().message().find("episode_id 2"), std::string::npos) << ng.status().ToString();
+  EXPECT_NE(ng.status().message().find("'goals'"), std::string::npos);
+  json bad_pos = j;
+  bad_pos["episodes"][0]["start_position"] = {1.0, "x", 2.0};
+  auto bp = LoadDataset(write("badpos.json", bad_pos.dump()));
+  EXPECT_NE(bp.status().message().find("start_position[1]"), std::string::npos) << bp.status().ToString();
+  json bad_tok = j;
+  bad_tok["episodes"][0]["instruction"]["instruction_tokens"][0] = 99999;
+  auto bt = LoadDataset(write("badtok.json", bad_tok.dump()));
+  EXPECT_NE(bt.status().message().find("token id 99999"), std::string::npos) << bt.status().ToString();
+  json bad_rot = j;
+  bad_rot["episodes"][0]["start_rotation"] = {0.0, 0.0, 0.0, 3.0};
+  EXPECT_NE(LoadDataset(write("badrot.json", bad_rot.dump())).status().message().find("norm 3"), std::string::npos);
+  EXPECT_FALSE(LoadGroundTruth(write("badgt.json", R"({"1": {"locations": [[0,0,0]], "actions": [7]}})")).ok());
+}
+
+}  // namespace
+}  // namespace law::episodes

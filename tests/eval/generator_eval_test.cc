@@ -1,0 +1,193 @@
+// The procedural dataset end to end: generation constraints, determinism, and
+// the oracles scored with the metrics (LAW follows the reference; the goal
+// oracle cuts detours short).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <set>
+
+#include "common/core/fileio.h"
+#include "common/episodes/generator.h"
+#include "common/eval/evaluator.h"
+#include "common/metrics/metrics.h"
+#include "common/oracle/oracle.h"
+#include "common/scene/house_generator.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::episodes {
+namespace {
+
+namespace fs = std::filesystem;
+
+DatasetOptions Options(const std::string& dir) {
+  DatasetOptions o;
+  o.out_dir = dir;
+  o.houses = 3;
+  o.val_unseen_houses = 1;
+  o.episodes_per_house = 12;
+  o.val_episodes_per_house = 4;
+  o.seed = 5;
+  o.two_floor_every = 2;
+  o.vocab_path = testing::SharedDataDir() + "/r2r_vlnce_v1-3/val_seen/val_seen.json.gz";
+  return o;
+}
+
+class GeneratedDataset : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // ctest runs each test case in its own process, in parallel: one directory per process.
+    dir_ = new std::string((fs::temp_directory_path() / ("law_gen_test_" + std::to_string(::getpid()))).string());
+    fs::remove_all(*dir_);
+    auto s = GenerateDataset(Options(*dir_));
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    summary_ = new DatasetSummary(*s);
+  }
+  static void TearDownTestSuite() { fs::remove_all(*dir_); }
+  static std::string* dir_;
+  static DatasetSummary* summary_;
+};
+std::string* GeneratedDataset::dir_ = nullptr;
+DatasetSummary* GeneratedDataset::summary_ = nullptr;
+
+TEST_F(GeneratedDataset, SplitsAndScenesFollowTheVlnCeLayout) {
+  EXPECT_EQ(summary_->episodes[0], 36);
+  EXPECT_EQ(summary_->episodes[1], 12);
+  EXPECT_EQ(summary_->episodes[2], 4);
+  std::set<std::string> scenes[3];
+  std::set<std::string> ids;
+  const char* splits[] = {"train", "val_seen", "val_unseen"};
+  for (int s = 0; s < 3; ++s) {
+    auto d = LoadDataset(SplitPath(*dir_, splits[s]));
+    ASSERT_TRUE(d.ok()) << d.status().ToString();
+    EXPECT_EQ(d->vocab.size(), 2504);
+    for (const auto& e : d->episodes) {
+      scenes[s].insert(e.scene_id);
+      EXPECT_TRUE(ids.insert(e.episode_id).second) << "duplicate id " << e.episode_id;
+      EXPECT_TRUE(fs::exists(fs::path(*dir_) / "scenes" / e.scene_id)) << e.scene_id;
+    }
+  }
+  for (const auto& s : scenes[1]) EXPECT_TRUE(scenes[0].count(s)) << "val_seen scene not in train: " << s;
+  for (const auto& s : scenes[2]) EXPECT_FALSE(scenes[0].count(s)) << "val_unseen scene in train: " << s;
+}
+
+TEST_F(GeneratedDataset, EpisodesMeetTheR2RConstraints) {
+  auto d = *LoadDataset(SplitPath(*dir_, "train"));
+  auto gt = *LoadGroundTruth(GroundTruthPath(*dir_, "train"));
+  for (const auto& e : d.episodes) {
+    SCOPED_TRACE("episode " + e.episode_id);
+    EXPECT_GE(e.geodesic_distance, 5.0f);
+    EXPECT_LE(e.geodesic_distance, 20.0f);
+    EXPECT_GE(e.reference_path.size(), 4u);
+    EXPECT_LE(e.reference_path.size(), 8u);
+    EXPECT_EQ(e.reference_path.front(), e.start_position);
+    EXPECT_EQ(e.reference_path.back(), e.goal());
+    EXPECT_EQ(e.instruction_tokens.size(), 200u);
+    EXPECT_EQ(std::count(e.instruction_tokens.begin(), e.instruction_tokens.end(), Vocabulary::kUnk), 0);
+    EXPECT_EQ(d.vocab.Encode(e.instruction_text, 200), e.instruction_tokens);
+    // Sub-instructions are contiguous and cover every waypoint.
+    ASSERT_FALSE(e.sub_instructions.empty());
+    EXPECT_EQ(e.sub_instructions.front().start_waypoint, 0);
+    EXPECT_EQ(e.sub_instructions.back().end_waypoint, static_cast<int>(e.reference_path.size()) - 1);
+    for (size_t i = 1; i < e.sub_instructions.size(); ++i)
+      EXPECT_EQ(e.sub_instructions[i].start_waypoint, e.sub_instructions[i - 1].end_waypoint);
+    const auto& g = gt.at(e.episode_id);
+    EXPECT_EQ(g.locations.front(), e.start_position);
+    EXPECT_EQ(g.actions.back(), 0);  // STOP last
+    EXPECT_EQ(g.forward_steps, static_cast<int>(g.locations.size()) - 1);
+    EXPECT_EQ(std::count(g.actions.begin(), g.actions.end(), 1), g.forward_steps);
+    for (size_t i = 1; i < g.locations.size(); ++i) {
+      Vec3 step = g.locations[i] - g.locations[i - 1];
+      EXPECT_LE(std::hypot(step.x(), step.z()), 0.25f + 1e-3f);
+    }
+    EXPECT_LT((g.locations.back() - e.goal()).norm(), 0.5f + 0.25f);
+  }
+}
+
+TEST_F(GeneratedDataset, ManyRoutesDifferFromTheShortestPath) {
+  const int total = summary_->episodes[0] + summary_->episodes[1] + summary_->episodes[2];
+  EXPECT_GE(summary_->below_08, total / 4) << summary_->below_08 << " of " << total;
+  EXPECT_EQ(summary_->unknown_tokens, 0);
+}
+
+TEST_F(GeneratedDataset, SameSeedSameBytes) {
+  std::string again = *dir_ + "_again";
+  fs::remove_all(again);
+  ASSERT_TRUE(GenerateDataset(Options(again)).ok());
+  for (const char* f : {"train/train.json.gz", "train/train_gt.json.gz", "val_unseen/val_unseen.json.gz"}) {
+    auto a = core::ReadFile(*dir_ + "/" + f), b = core::ReadFile(again + "/" + f);
+    ASSERT_TRUE(a.ok() && b.ok()) << f;
+    EXPECT_EQ(*a, *b) << f;
+  }
+  fs::remove_all(again);
+}
+
+std::map<std::string, double> EvalOracle(const std::string& dir, const std::string& name, bool detours_only,
+                                         const DatasetSummary&) {
+  auto d = *LoadDataset(SplitPath(dir, "train"));
+  auto gt = *LoadGroundTruth(GroundTruthPath(dir, "train"));
+  auto spec = *oracle::ParseOracle(name);
+  eval::WorldCache worlds(dir + "/scenes");
+  eval::EvalOptions opt;
+  opt.progress = false;
+  auto factory = [&](const sim::World& w, const Episode& ep, const GroundTruth* g) -> core::Result<eval::AgentFn> {
+    LAW_ASSIGN_OR_RETURN(auto o, oracle::MakeOracle(spec, w.navmesh(), ep, g));
+    std::shared_ptr<oracle::Oracle> shared(std::move(o));
+    return eval::AgentFn([shared](const sim::Simulator& s) { return shared->Label(s.pose()); });
+  };
+  auto results = *eval::RunSplit(d, &gt, worlds, factory, opt);
+  if (detours_only) {
+    // Keep the episodes whose reference is far from the shortest path.
+    std::vector<eval::EpisodeResult> kept;
+    for (size_t i = 0; i < results.size(); ++i) {
+      auto world = *worlds.Get(d.episodes[i].scene_id);
+      auto shortest = FollowRoute(world, {d.episodes[i].start_position, d.episodes[i].StartQuat()}, {d.episodes[i].goal()});
+      if (shortest.ok() && metrics::Ndtw(shortest->locations, gt.at(d.episodes[i].episode_id).locations) < 0.8)
+        kept.push_back(results[i]);
+    }
+    results = kept;
+  }
+  return eval::Summary(results);
+}
+
+TEST_F(GeneratedDataset, LawOraclesFollowTheReferenceAndTheGoalOracleDoesNot) {
+  for (const char* name : {"law-pano", "law-step"}) {
+    auto s = EvalOracle(*dir_, name, false, *summary_);
+    EXPECT_EQ(s["errors"], 0) << name;
+    EXPECT_GE(s["success"], 0.97) << name;
+    EXPECT_GE(s["ndtw"], 0.95) << name;
+  }
+  auto law = EvalOracle(*dir_, "law-pano", true, *summary_);
+  auto goal = EvalOracle(*dir_, "goal", true, *summary_);
+  ASSERT_GT(law["episodes"], 5);
+  EXPECT_GE(goal["success"], 0.97);                 // it still reaches the goal ...
+  EXPECT_LT(goal["ndtw"], law["ndtw"] - 0.15);      // ... but not along the described way
+  EXPECT_LT(goal["wa"], law["wa"] - 0.15);
+}
+
+TEST(NavGraph, NodesAreSpacedAndEdgesWalkable) {
+  scene::HouseOptions ho;
+  ho.seed = 9;
+  auto w = *sim::World::FromScene(*scene::GenerateHouse(ho));
+  NavGraph g = NavGraph::Build(*w->scene().semantics, w->navmesh());
+  ASSERT_GE(g.size(), 10);
+  int doorways = 0;
+  for (int i = 0; i < g.size(); ++i) {
+    doorways += g.node(i).door >= 0;
+    for (int j = i + 1; j < g.size(); ++j) EXPECT_GE((g.node(i).position - g.node(j).position).norm(), 0.9f);
+    for (auto [j, len] : g.neighbours(i)) {
+      float e = (g.node(i).position - g.node(j).position).norm();
+      EXPECT_LE(len, e * 1.02f + 0.05f);  // straight segment
+      EXPECT_LE(e, 3.2f);
+    }
+  }
+  EXPECT_GE(doorways, static_cast<int>(w->scene().semantics->doors.size()) / 2);
+  // Connected: a route between any two nodes.
+  for (int j = 1; j < g.size(); ++j) EXPECT_FALSE(g.Route(0, j).empty());
+}
+
+}  // namespace
+}  // namespace law::episodes

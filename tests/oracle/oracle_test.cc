@@ -1,0 +1,132 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/oracle/oracle.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::oracle {
+namespace {
+
+using geometry::QuatFromHeading;
+using geometry::DegToRad;
+
+class OpenRoom : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    mesh_ = testing::BoxRoom(-6, -4, 6, 4);
+    auto nav = nav::NavMesh::Build(mesh_);
+    ASSERT_TRUE(nav.ok()) << nav.status().ToString();
+    nav_ = std::move(nav).value();
+  }
+  Vec3 P(float x, float z) { return *nav_->Snap(Vec3(x, 0, z)); }
+  Pose At(float x, float z, float heading_deg = 0) { return {P(x, z), QuatFromHeading(DegToRad(heading_deg))}; }
+  scene::Mesh mesh_;
+  std::unique_ptr<nav::NavMesh> nav_;
+};
+
+TEST_F(OpenRoom, FollowerGoesForwardTurnsTowardsAndStops) {
+  ShortestPathFollower f(*nav_);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(0, -3)), sim::Action::kMoveForward);  // straight ahead (-z)
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(3, 0)), sim::Action::kTurnRight);     // +x is to the right
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-3, 0)), sim::Action::kTurnLeft);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(0.3f, 0.2f)), sim::Action::kStop);     // within 0.5 m
+  // Within one turn angle (15 deg) counts as ahead; beyond it, turn.
+  const float d = 3;
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(14)), -d * std::cos(DegToRad(14)))), sim::Action::kMoveForward);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(17)), -d * std::cos(DegToRad(17)))), sim::Action::kTurnLeft);
+  // Directly behind: either turn reduces the angle; both are acceptable, but it must turn.
+  auto behind = *f.NextAction(At(0, 0), P(0, 3));
+  EXPECT_TRUE(behind == sim::Action::kTurnLeft || behind == sim::Action::kTurnRight);
+}
+
+TEST_F(OpenRoom, GoalOracleStopsWithinHalfAMetre) {
+  GoalOracle g(*nav_, P(4, 0));
+  EXPECT_EQ(*g.Label(At(3.6f, 0, 90)), sim::Action::kStop);
+  EXPECT_EQ(*g.Label(At(3.4f, 0, -90)), sim::Action::kMoveForward);  // heading -90 looks along +x
+}
+
+TEST_F(OpenRoom, LawTargetsTheNearestCandidateNearerTheGoal) {
+  std::vector<Vec3> w = {P(-4, 0), P(-2, 0), P(0, 0), P(2, 0), P(4, 0)};
+  LawOracle law(*nav_, w, w.back());
+  // 0.2 m from w1: w1 is not a candidate (within 0.5 m), w2 is the nearest one.
+  EXPECT_EQ(*law.TargetIndex(At(-2.2f, 0)), 2);
+  // 0.6 m behind w1 (farther from the goal than w1): w1 is the target again.
+  EXPECT_EQ(*law.TargetIndex(At(-2.6f, 0)), 1);
+  // Off the path: w1 is the nearest waypoint (2.62 m) but farther from the goal than
+  // the agent; the target is w2 (2.77 m), the nearest one nearer the goal.
+  EXPECT_EQ(*law.TargetIndex(At(-1.2f, 2.5f)), 2);
+  // Within 0.5 m of the last waypoint: STOP.
+  EXPECT_EQ(*law.TargetIndex(At(3.6f, 0)), -1);
+  EXPECT_EQ(*law.Label(At(3.6f, 0)), sim::Action::kStop);
+  // Heading -90 looks along +x, towards w2 from (-2.2, 0).
+  EXPECT_EQ(*law.Label(At(-2.2f, 0, -90)), sim::Action::kMoveForward);
+}
+
+TEST_F(OpenRoom, LawTiesGoToTheHigherIndex) {
+  const Vec3 goal = P(4, 0);
+  // From (-1, 0) both side waypoints are sqrt(5) away and nearer the goal than the agent.
+  std::vector<Vec3> w = {P(-3, 0), P(0, 2), P(0, -2), goal};
+  EXPECT_EQ(*LawOracle(*nav_, w, goal).TargetIndex(At(-1, 0)), 2);
+  std::swap(w[1], w[2]);
+  EXPECT_EQ(*LawOracle(*nav_, w, goal).TargetIndex(At(-1, 0)), 2);
+}
+
+TEST_F(OpenRoom, LawFallsBackToTheLastWaypoint) {
+  // Step-like waypoints ending 1 m short of the goal: past them, no waypoint is
+  // nearer the goal than the agent, so the target is the last waypoint.
+  std::vector<Vec3> w = {P(-4, 0), P(0, 0), P(3, 0)};
+  LawOracle law(*nav_, w, P(4, 0));
+  EXPECT_EQ(*law.TargetIndex(At(4.2f, 0)), 2);
+  // Facing 10 degrees left of +x, the target (-x) is 170 degrees to the left.
+  EXPECT_EQ(*law.Label(At(4.2f, 0, -80)), sim::Action::kTurnLeft);
+  EXPECT_EQ(*law.Label(At(3.3f, 0)), sim::Action::kStop);            // within 0.5 m of the last waypoint
+}
+
+TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {
+  episodes::Episode ep;
+  ep.start_position = P(0, 0);
+  ep.goals = {{P(4, 0), 3.0f}};
+  episodes::GroundTruth gt;
+  for (int i = 0; i <= 16; ++i) gt.locations.push_back(P(0.25f * i, 0));
+  auto w = NWaypoints(ep, gt, 3);
+  ASSERT_EQ(w.size(), 5u);
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(w[k].x(), static_cast<float>(k), 1e-3) << k;
+  auto spec = ParseOracle("law-3");
+  ASSERT_TRUE(spec.ok());
+  auto o = MakeOracle(*spec, *nav_, ep, &gt);
+  ASSERT_TRUE(o.ok());
+  EXPECT_EQ(dynamic_cast<LawOracle&>(**o).waypoints().size(), 5u);
+  // law-step and law-N need the ground truth.
+  EXPECT_EQ(MakeOracle(*spec, *nav_, ep, nullptr).status().code(), core::StatusCode::kNotFound);
+}
+
+TEST(Oracle, ParseNames) {
+  EXPECT_EQ(ParseOracle("goal")->kind, OracleKind::kGoal);
+  EXPECT_EQ(ParseOracle("law-pano")->kind, OracleKind::kLawPano);
+  EXPECT_EQ(ParseOracle("law-step")->kind, OracleKind::kLawStep);
+  EXPECT_EQ(ParseOracle("law-4")->n, 4);
+  EXPECT_EQ(ParseOracle("law-4")->Name(), "law-4");
+  for (const char* bad : {"law-0", "law-x", "law-4b", "shortest", ""})
+    EXPECT_EQ(ParseOracle(bad).status().code(), core::StatusCode::kInvalidArgument) << bad;
+}
+
+TEST(Oracle, UnreachableGoalIsAnError) {
+  scene::Mesh m;
+  testing::AddFloor(&m, -5, -1, -1, 1);
+  testing::AddFloor(&m, 1, -1, 5, 1);
+  auto nav = std::move(nav::NavMesh::Build(m)).value();
+  episodes::Episode ep;
+  ep.episode_id = "7";
+  ep.start_position = *nav->Snap({-3, 0, 0});
+  ep.goals = {{*nav->Snap({3, 0, 0}), 3.0f}};
+  ep.reference_path = {ep.start_position, ep.goal()};
+  auto o = MakeOracle({OracleKind::kLawPano, 0}, *nav, ep, nullptr);
+  EXPECT_EQ(o.status().code(), core::StatusCode::kUnavailable);
+  EXPECT_NE(o.status().message().find("episode 7"), std::string::npos);
+  ShortestPathFollower f(*nav);
+  EXPECT_FALSE(f.NextAction({ep.start_position, geometry::Quat::Identity()}, ep.goal()).ok());
+}
+
+}  // namespace
+}  // namespace law::oracle
