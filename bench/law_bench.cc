@@ -14,6 +14,8 @@
 #include "common/core/fileio.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
+#include "common/episodes/generator.h"
+#include "common/oracle/oracle.h"
 #include "common/sim/simulator.h"
 
 namespace law {
@@ -145,6 +147,52 @@ void BM_NavmeshCacheLoad(benchmark::State& state) {
 }
 BENCHMARK(BM_NavmeshCacheLoad)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+// LAW labelling on the actor's hot path: one label per simulator step, measured
+// along the reference path of generated episodes in the benchmark house (poses
+// off the path too: the follower's positions with some random turns).
+struct LabelFixture {
+  std::vector<std::unique_ptr<oracle::Oracle>> oracles;
+  std::vector<Pose> poses;  // poses[i] belongs to oracles[i % oracles.size()]
+};
+
+const LabelFixture& Labels(oracle::OracleKind kind) {
+  static std::map<int, LabelFixture> cache;
+  auto& f = cache[static_cast<int>(kind)];
+  if (!f.oracles.empty()) return f;
+  auto world = BenchWorldPtr();
+  episodes::NavGraph graph = episodes::NavGraph::Build(*world->scene().semantics, world->navmesh());
+  auto vocab = episodes::Vocabulary::FromWords({"<pad>", "<unk>"});
+  auto eps = episodes::GenerateEpisodes(world, "bench", graph, *vocab, {}, 16, 99, 1);
+  if (!eps.ok()) std::abort();
+  core::Rng rng(5);
+  for (const auto& ge : *eps) {
+    auto o = oracle::MakeOracle({kind, 4}, world->navmesh(), ge.episode, &ge.gt);
+    if (!o.ok()) std::abort();
+    f.oracles.push_back(std::move(o).value());
+  }
+  for (int k = 0; k < 64; ++k)
+    for (size_t e = 0; e < eps->size(); ++e) {
+      const auto& locs = (*eps)[e].gt.locations;
+      Pose p{locs[rng.UniformInt(0, static_cast<int64_t>(locs.size()) - 1)],
+             geometry::QuatFromHeading(static_cast<float>(rng.Uniform(-3.14159, 3.14159)))};
+      f.poses.push_back(p);
+    }
+  return f;
+}
+
+void BM_OracleLabel(benchmark::State& state) {
+  const auto& f = Labels(static_cast<oracle::OracleKind>(state.range(0)));
+  size_t i = 0;
+  for (auto _ : state) {
+    const size_t k = i++ % f.poses.size();
+    benchmark::DoNotOptimize(f.oracles[k % f.oracles.size()]->Label(f.poses[k]));
+  }
+}
+BENCHMARK(BM_OracleLabel)
+    ->Arg(static_cast<int>(oracle::OracleKind::kGoal))->Arg(static_cast<int>(oracle::OracleKind::kLawPano))
+    ->Arg(static_cast<int>(oracle::OracleKind::kLawStep))->Arg(static_cast<int>(oracle::OracleKind::kLawN))
+    ->ArgName("oracle")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
 // Collects every run so main can write bench-results.json.
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
@@ -172,7 +220,11 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   std::map<std::string, double> c;  // "<benchmark name>:<counter>"
   for (const auto& r : runs)
     for (const auto& [k, v] : r.counters) c[r.benchmark_name() + ":" + k] = v.value;
-  for (const auto& r : runs) c[r.benchmark_name() + ":ms"] = r.GetAdjustedRealTime() * (r.time_unit == benchmark::kMillisecond ? 1.0 : 1e-3);
+  for (const auto& r : runs) {
+    const double ms = r.GetAdjustedRealTime() * (r.time_unit == benchmark::kMillisecond ? 1.0 : 1e-3);
+    c[r.benchmark_name() + ":ms"] = ms;
+    c[r.benchmark_name() + ":us"] = ms * 1e3;
+  }
   nlohmann::json out = nlohmann::json::array();
   auto add = [&](const std::string& name, const std::string& key, const std::string& unit, const std::string& base_key = "") {
     if (!c.count(key)) return;
@@ -203,6 +255,12 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("shortest_path_p99_us", "BM_ShortestPath/iterations:20000:p99_us", "us");
   add("navmesh_cache_load_ms", "BM_NavmeshCacheLoad/min_time:1.000:ms", "ms", "BM_NavmeshBuild/min_time:1.000:ms");
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
+  // Label cost against one simulator step (baseline): the budget is 20% of a step.
+  const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
+  const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};
+  for (int k = 0; k < 4; ++k)
+    add(std::string("label_") + oracle_names[k] + "_us", "BM_OracleLabel/oracle:" + std::to_string(k) + "/min_time:1.000:us",
+        "us", sim_us);
   return out;
 }
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job on the embedded default, on this machine. Until the distributed
 # learner/actor service exists this runs the most complete pipeline built so far:
-# generate a procedural house, build its navmesh, draw its map and a first-person
-# RGB-D view, and step a batch of simulators with a random agent, reporting steps/s.
+# a procedural house (map and first-person RGB-D view), a batch of simulators with a
+# random agent (steps/s), then the default procedural VLN-CE dataset, the picture of one
+# episode, and the goal and LAW oracles scored over val_unseen with every metric.
 # Outputs land in runs/local/ (override with OUT=...).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,4 +18,12 @@ $LAW scene map --scene "$OUT/scenes/house.glb" --out "$OUT/house_map.png"
 $LAW scene map --scene "$OUT/scenes/house2.glb" --out "$OUT/house2_map.png"
 $LAW scene render --scene "$OUT/scenes/house.glb" --out "$OUT/house_view.png"
 $LAW sim run --scene "$OUT/scenes/house.glb" --envs "${ENVS:-8}" --steps "${STEPS:-40000}"
-echo "run-local: pictures in $OUT/ (house_map.png, house2_map.png, house_view.png)"
+$LAW dataset gen --out "$OUT/dataset" --seed "$SEED"
+$LAW dataset stats --episodes "$OUT/dataset/train/train.json.gz" --gt "$OUT/dataset/train/train_gt.json.gz" \
+  --scenes "$OUT/dataset/scenes" --plot "$OUT/ndtw_shortest_vs_reference.png"
+FIRST=$(zcat "$OUT/dataset/val_unseen/val_unseen.json.gz" | grep -o '"episode_id":[0-9]*' | head -1 | cut -d: -f2)
+$LAW episode show --dataset "$OUT/dataset" --split val_unseen --episode "$FIRST" --out "$OUT/episode_$FIRST.png"
+for ORACLE in goal law-pano law-step law-4; do
+  $LAW eval-oracle --dataset "$OUT/dataset" --split val_unseen --oracle "$ORACLE" --out "$OUT/results_$ORACLE.json"
+done
+echo "run-local: pictures in $OUT/ (house_map.png, house2_map.png, house_view.png, episode_$FIRST.png, ndtw_shortest_vs_reference.png)"

@@ -56,10 +56,10 @@ core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<con
 
 struct DatasetOptions {
   std::string out_dir;
-  int houses = 4;               // train houses (train and val_seen)
-  int val_unseen_houses = 2;
-  int episodes_per_house = 20;  // train
-  int val_episodes_per_house = 5;
+  int houses = 10;              // train houses (train and val_seen)
+  int val_unseen_houses = 3;
+  int episodes_per_house = 50;  // train
+  int val_episodes_per_house = 10;
   uint64_t seed = 0;
   std::string vocab_path;       // a VLN-CE split file whose instruction_vocab is used
   int two_floor_every = 4;      // every k-th house gets a second floor (0: never)

@@ -32,5 +32,29 @@ check "NaN position is refused" "[ $rc -ne 0 ] && grep -qi 'finite' $DIR/err3.tx
 "$LAW" scene gen --seed 1 --out "$DIR" --floors 3 2> /dev/null; rc=$?
 check "floors out of range is refused" "[ $rc -ne 0 ]"
 
+# Datasets, episodes and oracle evaluation.
+"$LAW" dataset gen --out "$DIR/ds" --houses 2 --val-unseen-houses 1 --episodes-per-house 6 --val-episodes-per-house 3 --seed 3 > "$DIR/dsgen.txt" 2> "$DIR/dsgen.err"
+check "dataset gen reports its splits" "grep -q 'train 12, val_seen 6, val_unseen 3 episodes' $DIR/dsgen.txt"
+check "dataset gen shows progress" "grep -q 'houses/s' $DIR/dsgen.err"
+check "dataset gen writes the VLN-CE layout" "[ -s $DIR/ds/train/train.json.gz ] && [ -s $DIR/ds/val_unseen/val_unseen_gt.json.gz ]"
+"$LAW" dataset stats --episodes "$DIR/ds/train/train.json.gz" --gt "$DIR/ds/train/train_gt.json.gz" --json > "$DIR/stats.json"
+for key in episodes scenes geodesic_mean geodesic_min geodesic_max waypoints_mean gt_locations_mean vocab_size unk_tokens; do
+  check "stats --json has $key" "grep -q '\"$key\"' $DIR/stats.json"
+done
+check "stats counts 12 episodes in 2 scenes" "grep -q '\"episodes\":12' $DIR/stats.json && grep -q '\"scenes\":2' $DIR/stats.json"
+"$LAW" dataset stats --episodes "$DIR/ds/train/train.json.gz" --gt "$DIR/ds/train/train_gt.json.gz" --scenes "$DIR/ds/scenes" --plot "$DIR/hist.png" > "$DIR/stats.txt" 2>/dev/null
+check "stats draws the nDTW histogram" "grep -q 'below 0.8' $DIR/stats.txt && [ -s $DIR/hist.png ]"
+EP=$(zcat "$DIR/ds/train/train.json.gz" | grep -o '"episode_id":[0-9]*' | head -1 | cut -d: -f2)
+"$LAW" episode show --dataset "$DIR/ds" --split train --episode "$EP" --out "$DIR/ep.png" > /dev/null
+check "episode show writes a PNG" "[ -s $DIR/ep.png ]"
+"$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-pano --out "$DIR/res.json" > "$DIR/eval.txt" 2> /dev/null
+check "eval-oracle prints the metrics table" "grep -q 'TL .*NE .*OS .*SR .*SPL .*nDTW .*SDTW .*WA' $DIR/eval.txt"
+check "results.json has summary and episodes with positions" "grep -q '\"summary\"' $DIR/res.json && grep -q '\"positions\"' $DIR/res.json"
+"$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-x 2> "$DIR/err4.txt"; rc=$?
+check "unknown oracle is refused by name" "[ $rc -ne 0 ] && grep -q \"unknown oracle 'law-x'\" $DIR/err4.txt"
+head -c 300 "$DIR/ds/train/train.json.gz" > "$DIR/trunc.json.gz"
+"$LAW" dataset stats --episodes "$DIR/trunc.json.gz" 2> "$DIR/err5.txt"; rc=$?
+check "truncated episodes file is refused" "[ $rc -ne 0 ] && grep -q 'truncated' $DIR/err5.txt"
+
 if [ $fail -ne 0 ]; then exit 1; fi
 echo "law_cli_test: all checks passed"
