@@ -43,6 +43,8 @@ find_package(Torch REQUIRED)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(common)
+add_subdirectory(actor)
+add_subdirectory(learner)
 add_subdirectory(tools)
 
 if(LAW_BUILD_TESTS)

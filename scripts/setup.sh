@@ -12,7 +12,7 @@ PACKAGES=(
   libembree-dev librecast-dev
   libprotobuf-dev protobuf-compiler
   cyclonedds-dev cyclonedds-tools
-  libtorch-dev
+  libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterSceneCommands(app);
   law::tools::RegisterSimCommands(app);
   law::tools::RegisterDatasetCommands(app);
+  law::tools::RegisterTrainCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,121 @@
+#include "common/store/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "law_records.pb.h"
+
+namespace law::store {
+
+uint16_t QuantizeDepth(float d) {
+  return static_cast<uint16_t>(std::lround(std::clamp(d, 0.0f, 1.0f) * 65535.0f));
+}
+
+std::string EncodeTrajectory(const TrajectoryRecord& t) {
+  records::Trajectory p;
+  p.set_episode_id(t.episode_id);
+  p.set_scene_id(t.scene_id);
+  for (int tok : t.instruction_tokens) p.add_instruction_tokens(tok);
+  p.set_depth_size(t.depth_size);
+  p.set_rgb_size(t.rgb_size);
+  for (const auto& s : t.steps) {
+    auto* q = p.add_steps();
+    q->set_depth(std::string(reinterpret_cast<const char*>(s.depth.data()), s.depth.size() * 2));
+    q->set_rgb(std::string(reinterpret_cast<const char*>(s.rgb.data()), s.rgb.size()));
+    q->set_prev_action(s.prev_action);
+    q->set_oracle_action(s.oracle_action);
+    q->set_taken_action(s.taken_action);
+    q->set_oracle_action_2(s.oracle_action_2);
+    auto* pose = q->mutable_pose();
+    pose->set_x(s.pose.position.x());
+    pose->set_y(s.pose.position.y());
+    pose->set_z(s.pose.position.z());
+    pose->set_qx(s.pose.rotation.x());
+    pose->set_qy(s.pose.rotation.y());
+    pose->set_qz(s.pose.rotation.z());
+    pose->set_qw(s.pose.rotation.w());
+    q->set_progress(s.progress);
+  }
+  auto* o = p.mutable_outcome();
+  o->set_stopped(t.stopped);
+  o->set_success(t.success);
+  o->set_distance_to_goal(t.distance_to_goal);
+  o->set_steps(static_cast<int>(t.steps.size()));
+  p.set_policy_version(t.policy_version);
+  p.set_beta(t.beta);
+  p.set_actor_id(t.actor_id);
+  p.set_run_id(t.run_id);
+  p.set_seq(t.seq);
+  p.set_oracle(t.oracle);
+  p.set_dagger_iteration(t.dagger_iteration);
+  return p.SerializeAsString();
+}
+
+core::Result<TrajectoryRecord> DecodeTrajectory(const std::string& bytes, const std::string& origin) {
+  records::Trajectory p;
+  if (!p.ParseFromString(bytes)) return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+  TrajectoryRecord t;
+  t.episode_id = p.episode_id();
+  t.scene_id = p.scene_id();
+  t.instruction_tokens.assign(p.instruction_tokens().begin(), p.instruction_tokens().end());
+  t.depth_size = p.depth_size();
+  t.rgb_size = p.rgb_size();
+  if (t.depth_size <= 0 || t.depth_size > 4096 || t.rgb_size <= 0 || t.rgb_size > 4096)
+    return core::Status::Corruption("{}: episode {}: image sizes depth {} rgb {}", origin, t.episode_id, t.depth_size, t.rgb_size);
+  const size_t dn = static_cast<size_t>(t.depth_size) * t.depth_size, rn = static_cast<size_t>(t.rgb_size) * t.rgb_size * 3;
+  for (int i = 0; i < p.steps_size(); ++i) {
+    const auto& q = p.steps(i);
+    if (q.depth().size() != dn * 2 || q.rgb().size() != rn)
+      return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})", origin,
+                                      t.episode_id, i, q.depth().size(), dn * 2, q.rgb().size(), rn);
+    for (int a : {q.oracle_action(), q.taken_action()})
+      if (a < 0 || a > 3) return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t.episode_id, i, a);
+    if (q.prev_action() < -1 || q.prev_action() > 3 || q.oracle_action_2() < -1 || q.oracle_action_2() > 3)
+      return core::Status::Corruption("{}: episode {} step {}: previous/second action out of range", origin, t.episode_id, i);
+    if (!std::isfinite(q.progress()))
+      return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t.episode_id, i, q.progress());
+    StepRecord s;
+    s.depth.resize(dn);
+    std::memcpy(s.depth.data(), q.depth().data(), dn * 2);
+    s.rgb.assign(q.rgb().begin(), q.rgb().end());
+    s.prev_action = q.prev_action();
+    s.oracle_action = q.oracle_action();
+    s.taken_action = q.taken_action();
+    s.oracle_action_2 = q.oracle_action_2();
+    s.pose.position = geometry::Vec3(q.pose().x(), q.pose().y(), q.pose().z());
+    s.pose.rotation = geometry::Quat(q.pose().qw(), q.pose().qx(), q.pose().qy(), q.pose().qz());
+    s.progress = q.progress();
+    t.steps.push_back(std::move(s));
+  }
+  t.stopped = p.outcome().stopped();
+  t.success = p.outcome().success();
+  t.distance_to_goal = p.outcome().distance_to_goal();
+  t.policy_version = p.policy_version();
+  t.beta = p.beta();
+  t.actor_id = p.actor_id();
+  t.run_id = p.run_id();
+  t.seq = p.seq();
+  t.oracle = p.oracle();
+  t.dagger_iteration = p.dagger_iteration();
+  return t;
+}
+
+policy::EpisodeData ToEpisodeData(const TrajectoryRecord& t) {
+  policy::EpisodeData e;
+  e.tokens = t.instruction_tokens;
+  e.steps = static_cast<int>(t.steps.size());
+  bool second = !t.steps.empty();
+  for (const auto& s : t.steps) second &= s.oracle_action_2 >= 0;
+  for (const auto& s : t.steps) {
+    e.depth.insert(e.depth.end(), s.depth.begin(), s.depth.end());
+    e.rgb.insert(e.rgb.end(), s.rgb.begin(), s.rgb.end());
+    e.prev_action.push_back(s.prev_action);
+    e.oracle_action.push_back(s.oracle_action);
+    if (second) e.oracle_action_2.push_back(s.oracle_action_2);
+    e.progress.push_back(s.progress);
+  }
+  return e;
+}
+
+}  // namespace law::store

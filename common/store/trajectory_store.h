@@ -1,0 +1,44 @@
+// The learner's durable trajectory store: an append-only log of records
+// [u32 magic][u32 length][u32 crc32][payload]. Opening scans and verifies every
+// record; a torn tail (a crash mid-append) is cut off and reported, never read.
+// Dedup by (actor, run, seq) is the caller's (it knows the keys).
+//
+// Thread safety: not thread-safe; the learner owns one.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+
+namespace law::store {
+
+class TrajectoryStore {
+ public:
+  ~TrajectoryStore();
+  TrajectoryStore(TrajectoryStore&& other) noexcept;
+  TrajectoryStore& operator=(TrajectoryStore&&) = delete;
+
+  // Opens (creating if needed) the log at `path`. `dropped_bytes`, if given,
+  // receives how many bytes of a torn tail were cut off.
+  static core::Result<TrajectoryStore> Open(const std::string& path, uint64_t* dropped_bytes = nullptr);
+
+  // Appends one record and makes it durable (fdatasync) before returning.
+  core::Status Append(const std::string& payload);
+  core::Result<std::string> Read(size_t index) const;
+  size_t size() const { return offsets_.size(); }
+  uint64_t bytes() const { return end_; }
+  // Drops every record after the first `count` (resume from a checkpoint).
+  core::Status TruncateTo(size_t count);
+  const std::string& path() const { return path_; }
+
+ private:
+  TrajectoryStore(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
+  std::string path_;
+  int fd_ = -1;
+  std::vector<uint64_t> offsets_;  // start of each record
+  uint64_t end_ = 0;               // end of the last valid record
+};
+
+}  // namespace law::store

@@ -1,0 +1,34 @@
+# DAgger with LAW supervision at the CPU default size (the paper's CMA structure,
+# smaller encoders and GRUs, 64x64 RGB-D). VLN-CE's DAgger defaults otherwise,
+# except update_size, which is sized for one machine.
+seed: 0
+dataset:
+  dir: data/default
+  split: train
+policy:
+  model: cma
+  hidden: 128
+  text_hidden: 64
+  depth_size: 64
+  rgb_size: 64
+  depth_channels: 32
+  rgb_channels: 64
+  spatial_embed: 16
+  depth_out: 32
+  rgb_out: 64
+  glove: ../shared/data/r2r_vlnce_v1-3/embeddings.json.gz
+dagger:
+  iterations: 5
+  update_size: 200
+  epochs: 4
+  batch_size: 5
+  lr: 2.5e-4
+  p: 0.75
+  supervision: law-pano
+  inflection_coef: 3.2
+  progress_alpha: 1.0
+collect:
+  envs: 8
+  max_steps: 500
+checkpoints:
+  keep: 3

@@ -1,0 +1,148 @@
+#include "learner/train_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "common/core/fileio.h"
+
+namespace law::learner {
+namespace {
+
+using core::Status;
+
+// One settable key: how to read it from a YAML node and write it back.
+struct Key {
+  std::function<void(const YAML::Node&)> set;
+  std::function<void(YAML::Emitter&)> emit;
+};
+
+template <typename T>
+Key Field(T* field) {
+  return {[field](const YAML::Node& n) { *field = n.as<T>(); }, [field](YAML::Emitter& e) { e << *field; }};
+}
+
+std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
+  auto& p = c->policy;
+  return {
+      {"", {{"seed", Field(&c->seed)}}},
+      {"dataset", {{"dir", Field(&c->dataset_dir)}, {"split", Field(&c->split)}, {"scenes", Field(&c->scenes_dir)}}},
+      {"policy",
+       {{"model", Field(&p.model)}, {"hidden", Field(&p.hidden)}, {"text_hidden", Field(&p.text_hidden)},
+        {"embed_dim", Field(&p.embed_dim)}, {"vocab_size", Field(&p.vocab_size)}, {"depth_size", Field(&p.depth_size)},
+        {"rgb_size", Field(&p.rgb_size)}, {"depth_channels", Field(&p.depth_channels)},
+        {"rgb_channels", Field(&p.rgb_channels)}, {"spatial_embed", Field(&p.spatial_embed)},
+        {"depth_out", Field(&p.depth_out)}, {"rgb_out", Field(&p.rgb_out)}, {"action_embed", Field(&p.action_embed)},
+        {"freeze_embeddings", Field(&p.freeze_embeddings)}, {"glove", Field(&p.glove_path)},
+        {"depth_encoder", Field(&p.depth_encoder_path)}, {"rgb_encoder", Field(&p.rgb_encoder_path)}}},
+      {"dagger",
+       {{"iterations", Field(&c->iterations)}, {"update_size", Field(&c->update_size)}, {"epochs", Field(&c->epochs)},
+        {"batch_size", Field(&c->batch_size)}, {"lr", Field(&c->lr)}, {"p", Field(&c->p)},
+        {"supervision", Field(&c->supervision)}, {"switch_iteration", Field(&c->switch_iteration)},
+        {"inflection_coef", Field(&c->inflection_coef)}, {"progress_alpha", Field(&c->progress_alpha)}}},
+      {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
+      {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}}},
+  };
+}
+
+Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std::string& section, const std::string& key,
+           const YAML::Node& value, const std::string& where) {
+  auto s = schema.find(section);
+  if (s == schema.end()) return Status::InvalidArgument("{}: unknown section '{}'", where, section);
+  auto k = s->second.find(key);
+  if (k == s->second.end())
+    return Status::InvalidArgument("{}: unknown key '{}{}{}'", where, section, section.empty() ? "" : ".", key);
+  try {
+    k->second.set(value);
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument("{}: key '{}{}{}': bad value '{}' ({})", where, section, section.empty() ? "" : ".", key,
+                                   YAML::Dump(value), e.what());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const std::vector<std::string>& overrides) {
+  TrainConfig c;
+  auto schema = Schema(&c);
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument("training config: not valid YAML: {}", e.what());
+  }
+  if (root && !root.IsNull()) {
+    if (!root.IsMap()) return Status::InvalidArgument("training config: top level must be a mapping");
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      const std::string name = it->first.as<std::string>();
+      if (it->second.IsMap()) {
+        for (auto jt = it->second.begin(); jt != it->second.end(); ++jt)
+          LAW_RETURN_IF_ERROR(Set(schema, name, jt->first.as<std::string>(), jt->second, "training config"));
+      } else {
+        LAW_RETURN_IF_ERROR(Set(schema, "", name, it->second, "training config"));
+      }
+    }
+  }
+  for (const auto& o : overrides) {
+    auto eq = o.find('=');
+    if (eq == std::string::npos) return Status::InvalidArgument("override '{}' is not key=value", o);
+    std::string path = o.substr(0, eq), value = o.substr(eq + 1);
+    auto dot = path.find('.');
+    std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
+    std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
+    LAW_RETURN_IF_ERROR(Set(schema, section, key, YAML::Load(value), "override '" + o + "'"));
+  }
+  LAW_RETURN_IF_ERROR(c.policy.Validate());
+  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0) || !(c.p > 0 && c.p <= 1) ||
+      c.envs < 1 || c.max_steps < 1 || c.keep_checkpoints < 1)
+    return Status::InvalidArgument(
+        "training config: need iterations, update_size, batch_size, envs, max_steps, checkpoints.keep >= 1, epochs >= 0, "
+        "lr > 0, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
+        c.iterations, c.update_size, c.epochs, c.batch_size, c.lr, c.p, c.envs);
+  return c;
+}
+
+core::Result<TrainConfig> TrainConfig::FromFile(const std::string& path, const std::vector<std::string>& overrides) {
+  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path));
+  auto c = FromYaml(text, overrides);
+  if (!c.ok()) return c.status().WithContext(path);
+  return c;
+}
+
+std::string TrainConfig::ToYaml() const {
+  TrainConfig copy = *this;
+  auto schema = Schema(&copy);
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  for (auto& [section, keys] : schema) {
+    if (section.empty()) {
+      for (auto& [k, key] : keys) {
+        e << YAML::Key << k << YAML::Value;
+        key.emit(e);
+      }
+      continue;
+    }
+    e << YAML::Key << section << YAML::Value << YAML::BeginMap;
+    for (auto& [k, key] : keys) {
+      e << YAML::Key << k << YAML::Value;
+      key.emit(e);
+    }
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+std::string TrainConfig::SupervisionAt(int iteration) const {
+  auto arrow = supervision.find("->");
+  if (arrow == std::string::npos) return supervision;
+  return iteration < switch_iteration ? supervision.substr(0, arrow) : supervision.substr(arrow + 2);
+}
+
+double TrainConfig::BetaAt(int iteration) const { return std::pow(p, iteration); }
+
+}  // namespace law::learner

@@ -1,0 +1,47 @@
+// Training configuration (YAML, as habitat/VLN-CE configs): every key can be
+// overridden with "section.key=value". Unknown keys are errors naming the key.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/policy/policy.h"
+
+namespace law::learner {
+
+struct TrainConfig {
+  uint64_t seed = 0;
+  // dataset
+  std::string dataset_dir = "data/default";
+  std::string split = "train";
+  std::string scenes_dir;  // default DATASET/scenes
+  // policy
+  policy::PolicyConfig policy;
+  // dagger (VLN-CE defaults)
+  int iterations = 10;
+  int update_size = 5000;     // new episodes per iteration
+  int epochs = 4;             // passes over the aggregate per iteration
+  int batch_size = 5;         // episodes
+  double lr = 2.5e-4;
+  double p = 0.75;            // beta = p^i
+  std::string supervision = "law-pano";  // or "goal->law-pano", "goal->goal+law-pano", "goal->goal|law-pano"
+  int switch_iteration = 1;   // first iteration of the part after "->"
+  float inflection_coef = 3.2f;
+  float progress_alpha = 1.0f;
+  // collection
+  int envs = 4;
+  int threads = 0;
+  int max_steps = 500;
+  // checkpoints
+  int keep_checkpoints = 3;
+
+  static core::Result<TrainConfig> FromYaml(const std::string& yaml, const std::vector<std::string>& overrides = {});
+  static core::Result<TrainConfig> FromFile(const std::string& path, const std::vector<std::string>& overrides = {});
+  std::string ToYaml() const;
+  // The supervision for iteration i ("a->b" switches at switch_iteration).
+  std::string SupervisionAt(int iteration) const;
+  double BetaAt(int iteration) const;
+};
+
+}  // namespace law::learner

@@ -1,0 +1,178 @@
+// `law train` (DAgger in one process) and `law eval` (a checkpoint over a split).
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "common/eval/evaluator.h"
+#include "common/policy/policy.h"
+#include "common/store/checkpoint.h"
+#include "common/viz/topdown_map.h"
+#include "learner/dagger_trainer.h"
+#include "tools/commands.h"
+
+namespace law::tools {
+namespace {
+
+using core::Status;
+namespace fs = std::filesystem;
+
+struct TrainArgs {
+  std::string config, run_dir;
+  bool resume = false;
+  std::vector<std::string> overrides;
+};
+
+Status RunTrain(const TrainArgs& a) {
+  LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
+  learner::RunOptions opt;
+  opt.run_dir = a.run_dir;
+  opt.resume = a.resume;
+  LAW_ASSIGN_OR_RETURN(auto sum, learner::RunDagger(cfg, opt));
+  std::printf("train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in %s/checkpoints\n",
+              sum.iterations_done, sum.start_iteration, sum.dataset, a.run_dir.c_str());
+  return Status::Ok();
+}
+
+// Policies for concurrent evaluation, one per worker, lent per episode.
+class PolicyPool {
+ public:
+  std::mutex mu;
+  std::vector<std::unique_ptr<policy::Policy>> free;
+};
+
+// A policy-driven agent: renders the simulator's view at the policy's sizes and acts greedily.
+struct PolicyAgent {
+  std::shared_ptr<PolicyPool> pool;
+  std::unique_ptr<policy::Policy> p;
+  std::vector<float> depth;
+  std::vector<uint8_t> rgb;
+  std::vector<int> tokens;
+  int prev = -1;
+  bool started = false;
+  ~PolicyAgent() {
+    if (!p) return;
+    std::lock_guard<std::mutex> lock(pool->mu);
+    pool->free.push_back(std::move(p));
+  }
+  core::Result<sim::Action> Next(const sim::Simulator& s) {
+    const auto& cfg = p->config();
+    if (!started) {
+      p->ResetStates(1);
+      LAW_RETURN_IF_ERROR(p->StartEpisode(0, tokens));
+      depth.resize(static_cast<size_t>(cfg.depth_size) * cfg.depth_size);
+      rgb.resize(static_cast<size_t>(cfg.rgb_size) * cfg.rgb_size * 3);
+      started = true;
+    }
+    render::CameraSpec dcam, rcam;
+    dcam.width = dcam.height = cfg.depth_size;
+    rcam.width = rcam.height = cfg.rgb_size;
+    const auto& r = s.world().renderer();
+    LAW_RETURN_IF_ERROR(r.Render(s.pose(), dcam, depth.data(), cfg.depth_size == cfg.rgb_size ? rgb.data() : nullptr));
+    if (cfg.depth_size != cfg.rgb_size) LAW_RETURN_IF_ERROR(r.Render(s.pose(), rcam, nullptr, rgb.data()));
+    LAW_ASSIGN_OR_RETURN(auto acts, p->Act({0}, {depth.data()}, {rgb.data()}, {prev}, /*sample=*/false, nullptr));
+    prev = acts[0];
+    return static_cast<sim::Action>(acts[0]);
+  }
+};
+
+struct EvalArgs {
+  std::string checkpoint, dataset, split, out, scenes, render_dir = "renders";
+  int threads = 0;
+  int render = 0;
+};
+
+Status RenderEpisodes(const EvalArgs& a, const episodes::Dataset& d, const episodes::GroundTruthMap& gt,
+                      eval::WorldCache& worlds, const std::vector<eval::EpisodeResult>& results) {
+  fs::create_directories(a.render_dir);
+  for (int i = 0; i < std::min<int>(a.render, static_cast<int>(results.size())); ++i) {
+    const auto& ep = d.episodes[i];
+    LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
+    viz::MapOptions mo;
+    mo.draw_navmesh = false;
+    mo.side_panel_px = 360;
+    viz::TopDownMap map(world->scene(), &world->navmesh(), mo);
+    if (auto sp = world->navmesh().ShortestPath(ep.start_position, ep.goal()); sp.ok()) map.DrawPath(*sp, {220, 40, 40}, 4);
+    if (auto g = gt.find(ep.episode_id); g != gt.end()) map.DrawPath(g->second.locations, {40, 80, 230}, 4);
+    map.DrawPath(results[i].positions, {30, 170, 60}, 3);
+    map.DrawMarker(ep.goal(), {250, 160, 20}, 6);
+    const auto& m = results[i].metrics;
+    float y = map.DrawPanelText(10, "episode " + ep.episode_id, 16, {0, 0, 0});
+    y = map.DrawPanelText(y, "blue reference, red shortest, green agent", 13, {60, 60, 60});
+    y = map.DrawPanelText(y + 4, fmt::format("success {} SPL {:.2f} nDTW {:.2f} WA {:.2f} NE {:.2f} m", m.success ? 1 : 0, m.spl, m.ndtw, m.wa, m.ne), 13, {0, 0, 0});
+    map.DrawPanelText(y + 6, ep.instruction_text, 13, {0, 0, 0});
+    LAW_RETURN_IF_ERROR(map.Save((fs::path(a.render_dir) / ("episode_" + ep.episode_id + ".png")).string()));
+  }
+  return Status::Ok();
+}
+
+Status RunEval(const EvalArgs& a) {
+  LAW_ASSIGN_OR_RETURN(auto ckpt, store::LoadCheckpoint(a.checkpoint));
+  LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(ckpt.policy_config_json));
+  pcfg.glove_path.clear();  // the embeddings are part of the weights
+  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
+  episodes::GroundTruthMap gt;
+  if (auto g = episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)); g.ok()) gt = std::move(g).value();
+  const int workers = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  auto pool = std::make_shared<PolicyPool>();
+  for (int i = 0; i < workers; ++i) {
+    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg, 0));
+    LAW_RETURN_IF_ERROR(p->ImportWeights(ckpt.model).WithContext(a.checkpoint));
+    pool->free.push_back(std::move(p));
+  }
+  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
+  auto factory = [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
+    auto agent = std::make_shared<PolicyAgent>();
+    agent->pool = pool;
+    {
+      std::lock_guard<std::mutex> lock(pool->mu);
+      if (pool->free.empty()) return Status::Internal("no free policy in the pool");
+      agent->p = std::move(pool->free.back());
+      pool->free.pop_back();
+    }
+    agent->tokens = ep.instruction_tokens;
+    return eval::AgentFn([agent](const sim::Simulator& s) { return agent->Next(s); });
+  };
+  eval::EvalOptions opt;
+  opt.threads = workers;
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, factory, opt));
+  auto summary = eval::Summary(results);
+  std::printf("%s (iteration %llu) on %s/%s: %zu episodes (%d errors)\n%s", a.checkpoint.c_str(),
+              static_cast<unsigned long long>(ckpt.iteration), a.dataset.c_str(), a.split.c_str(), results.size(),
+              static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
+  if (!a.out.empty()) {
+    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results));
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  if (a.render > 0) {
+    LAW_RETURN_IF_ERROR(RenderEpisodes(a, d, gt, worlds, results));
+    std::printf("wrote %d episode maps to %s/\n", std::min<int>(a.render, static_cast<int>(results.size())), a.render_dir.c_str());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void RegisterTrainCommands(CLI::App& app) {
+  auto ta = std::make_shared<TrainArgs>();
+  auto* t = app.add_subcommand("train", "DAgger training in one process (in-process collectors)");
+  t->add_option("--config", ta->config, "training config (YAML)")->required();
+  t->add_option("--run-dir", ta->run_dir, "run directory: store, checkpoints, logs")->required();
+  t->add_flag("--resume", ta->resume, "continue from the newest valid checkpoint in the run dir");
+  t->add_option("--set", ta->overrides, "override a config key: section.key=value (repeatable)");
+  t->callback([ta] { Finish(RunTrain(*ta)); });
+
+  auto ea = std::make_shared<EvalArgs>();
+  auto* e = app.add_subcommand("eval", "greedy policy of a checkpoint over a split, every metric");
+  e->add_option("--checkpoint", ea->checkpoint, "checkpoint file (RUN/checkpoints/ckpt-NNNNNN.law)")->required();
+  e->add_option("--dataset", ea->dataset, "dataset directory")->required();
+  e->add_option("--split", ea->split, "split")->required();
+  e->add_option("--out", ea->out, "results.json");
+  e->add_option("--scenes", ea->scenes, "scene directory (default DATASET/scenes)");
+  e->add_option("--threads", ea->threads, "threads (0 = all cores)");
+  e->add_option("--render", ea->render, "top-down PNGs of the first N episodes");
+  e->add_option("--render-dir", ea->render_dir, "where --render writes");
+  e->callback([ea] { Finish(RunEval(*ea)); });
+}
+
+}  // namespace law::tools
