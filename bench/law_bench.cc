@@ -16,6 +16,7 @@
 #include "common/scene/house_generator.h"
 #include "common/episodes/generator.h"
 #include "common/oracle/oracle.h"
+#include "common/policy/policy.h"
 #include "common/sim/simulator.h"
 
 namespace law {
@@ -193,6 +194,67 @@ BENCHMARK(BM_OracleLabel)
     ->Arg(static_cast<int>(oracle::OracleKind::kLawStep))->Arg(static_cast<int>(oracle::OracleKind::kLawN))
     ->ArgName("oracle")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
+// Policy: training samples/s (steps through the full loss and an Adam step) and
+// batched inference steps/s, on synthetic observations of 40-step episodes.
+std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c, int n, int steps) {
+  core::Rng rng(1);
+  std::vector<policy::EpisodeData> out(n);
+  for (auto& d : out) {
+    d.tokens.assign(60, 0);
+    for (int i = 0; i < 40; ++i) d.tokens[i] = static_cast<int>(rng.UniformInt(2, c.vocab_size - 1));
+    d.steps = steps;
+    d.depth.resize(static_cast<size_t>(steps) * c.depth_size * c.depth_size);
+    for (auto& v : d.depth) v = static_cast<uint16_t>(rng.UniformInt(0, 65535));
+    d.rgb.resize(static_cast<size_t>(steps) * c.rgb_size * c.rgb_size * 3);
+    for (auto& v : d.rgb) v = static_cast<uint8_t>(rng.UniformInt(0, 255));
+    for (int t = 0; t < steps; ++t) {
+      d.prev_action.push_back(t == 0 ? -1 : 1);
+      d.oracle_action.push_back(t == steps - 1 ? 0 : 1 + t % 3);
+      d.progress.push_back(static_cast<float>(t) / steps);
+    }
+  }
+  return out;
+}
+
+void BM_TrainStep(benchmark::State& state) {
+  const policy::PolicyConfig cfg = state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{};
+  auto p = policy::Policy::Create(cfg, 1);
+  if (!p.ok()) std::abort();
+  auto eps = SyntheticEpisodes(cfg, 5, 40);
+  std::vector<const policy::EpisodeData*> batch;
+  for (auto& e : eps) batch.push_back(&e);
+  int64_t samples = 0;
+  for (auto _ : state) {
+    auto st = (*p)->TrainStep(batch, {});
+    if (!st.ok()) std::abort();
+    samples += st->steps;
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["parameters"] = static_cast<double>((*p)->num_parameters());
+}
+BENCHMARK(BM_TrainStep)->Arg(0)->ArgName("paper")->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)->Iterations(2);
+
+void BM_PolicyAct(benchmark::State& state) {
+  const policy::PolicyConfig cfg;
+  const int k = static_cast<int>(state.range(0));
+  auto p = std::move(policy::Policy::Create(cfg, 1)).value();
+  auto eps = SyntheticEpisodes(cfg, 1, 1);
+  p->ResetStates(k);
+  std::vector<int> envs(k), prev(k, 1);
+  std::vector<float> depth(static_cast<size_t>(cfg.depth_size) * cfg.depth_size, 0.5f);
+  std::vector<const float*> d(k, depth.data());
+  std::vector<const uint8_t*> c(k, eps[0].rgb.data());
+  for (int i = 0; i < k; ++i) {
+    envs[i] = i;
+    if (!p->StartEpisode(i, eps[0].tokens).ok()) std::abort();
+  }
+  core::Rng rng(2);
+  for (auto _ : state) benchmark::DoNotOptimize(p->Act(envs, d, c, prev, true, &rng));
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * k, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PolicyAct)->Arg(1)->Arg(8)->Arg(32)->ArgName("batch")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
 // Collects every run so main can write bench-results.json.
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
@@ -255,6 +317,12 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("shortest_path_p99_us", "BM_ShortestPath/iterations:20000:p99_us", "us");
   add("navmesh_cache_load_ms", "BM_NavmeshCacheLoad/min_time:1.000:ms", "ms", "BM_NavmeshBuild/min_time:1.000:ms");
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
+  add("train_cpu_default_samples_per_s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s", "samples/s");
+  add("train_paper_size_samples_per_s", "BM_TrainStep/paper:1/iterations:2:samples_per_s", "samples/s");
+  // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
+  for (int k : {1, 8, 32})
+    add("policy_act_batch" + std::to_string(k) + "_steps_per_s", "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s",
+        "steps/s", k == 1 ? "" : "BM_PolicyAct/batch:1/min_time:1.000:steps_per_s");
   // Label cost against one simulator step (baseline): the budget is 20% of a step.
   const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
   const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};

@@ -3,7 +3,8 @@
 # learner/actor service exists this runs the most complete pipeline built so far:
 # a procedural house (map and first-person RGB-D view), a batch of simulators with a
 # random agent (steps/s), then the default procedural VLN-CE dataset, the picture of one
-# episode, and the goal and LAW oracles scored over val_unseen with every metric.
+# episode, the goal and LAW oracles scored over val_unseen with every metric, and a short
+# LAW-pano DAgger run (CMA at the CPU size, in-process collectors) evaluated on val_unseen.
 # Outputs land in runs/local/ (override with OUT=...).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,4 +27,10 @@ $LAW episode show --dataset "$OUT/dataset" --split val_unseen --episode "$FIRST"
 for ORACLE in goal law-pano law-step law-4; do
   $LAW eval-oracle --dataset "$OUT/dataset" --split val_unseen --oracle "$ORACLE" --out "$OUT/results_$ORACLE.json"
 done
-echo "run-local: pictures in $OUT/ (house_map.png, house2_map.png, house_view.png, episode_$FIRST.png, ndtw_shortest_vs_reference.png)"
+rm -rf "$OUT/train"
+$LAW train --config configs/cpu_default.yaml --run-dir "$OUT/train" --set dataset.dir="$OUT/dataset" \
+  --set dagger.iterations="${ITERATIONS:-2}" --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs=2
+LAST=$(ls "$OUT/train/checkpoints"/ckpt-*.law | tail -1)
+$LAW eval --checkpoint "$LAST" --dataset "$OUT/dataset" --split val_unseen --out "$OUT/results_cma_law_pano.json" \
+  --render 3 --render-dir "$OUT/eval_maps"
+echo "run-local: pictures in $OUT/ (house_map.png, house2_map.png, house_view.png, episode_$FIRST.png, ndtw_shortest_vs_reference.png, eval_maps/)"

@@ -9,6 +9,7 @@
 #include "common/store/checkpoint.h"
 #include "common/viz/topdown_map.h"
 #include "learner/dagger_trainer.h"
+#include "learner/policy_agent.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -33,48 +34,6 @@ Status RunTrain(const TrainArgs& a) {
               sum.iterations_done, sum.start_iteration, sum.dataset, a.run_dir.c_str());
   return Status::Ok();
 }
-
-// Policies for concurrent evaluation, one per worker, lent per episode.
-class PolicyPool {
- public:
-  std::mutex mu;
-  std::vector<std::unique_ptr<policy::Policy>> free;
-};
-
-// A policy-driven agent: renders the simulator's view at the policy's sizes and acts greedily.
-struct PolicyAgent {
-  std::shared_ptr<PolicyPool> pool;
-  std::unique_ptr<policy::Policy> p;
-  std::vector<float> depth;
-  std::vector<uint8_t> rgb;
-  std::vector<int> tokens;
-  int prev = -1;
-  bool started = false;
-  ~PolicyAgent() {
-    if (!p) return;
-    std::lock_guard<std::mutex> lock(pool->mu);
-    pool->free.push_back(std::move(p));
-  }
-  core::Result<sim::Action> Next(const sim::Simulator& s) {
-    const auto& cfg = p->config();
-    if (!started) {
-      p->ResetStates(1);
-      LAW_RETURN_IF_ERROR(p->StartEpisode(0, tokens));
-      depth.resize(static_cast<size_t>(cfg.depth_size) * cfg.depth_size);
-      rgb.resize(static_cast<size_t>(cfg.rgb_size) * cfg.rgb_size * 3);
-      started = true;
-    }
-    render::CameraSpec dcam, rcam;
-    dcam.width = dcam.height = cfg.depth_size;
-    rcam.width = rcam.height = cfg.rgb_size;
-    const auto& r = s.world().renderer();
-    LAW_RETURN_IF_ERROR(r.Render(s.pose(), dcam, depth.data(), cfg.depth_size == cfg.rgb_size ? rgb.data() : nullptr));
-    if (cfg.depth_size != cfg.rgb_size) LAW_RETURN_IF_ERROR(r.Render(s.pose(), rcam, nullptr, rgb.data()));
-    LAW_ASSIGN_OR_RETURN(auto acts, p->Act({0}, {depth.data()}, {rgb.data()}, {prev}, /*sample=*/false, nullptr));
-    prev = acts[0];
-    return static_cast<sim::Action>(acts[0]);
-  }
-};
 
 struct EvalArgs {
   std::string checkpoint, dataset, split, out, scenes, render_dir = "renders";
@@ -109,29 +68,15 @@ Status RenderEpisodes(const EvalArgs& a, const episodes::Dataset& d, const episo
 Status RunEval(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto ckpt, store::LoadCheckpoint(a.checkpoint));
   LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(ckpt.policy_config_json));
-  pcfg.glove_path.clear();  // the embeddings are part of the weights
   LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
   episodes::GroundTruthMap gt;
   if (auto g = episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)); g.ok()) gt = std::move(g).value();
   const int workers = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  auto pool = std::make_shared<PolicyPool>();
-  for (int i = 0; i < workers; ++i) {
-    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg, 0));
-    LAW_RETURN_IF_ERROR(p->ImportWeights(ckpt.model).WithContext(a.checkpoint));
-    pool->free.push_back(std::move(p));
-  }
+  auto pool = learner::PolicyPool::Create(pcfg, ckpt.model, workers);
+  if (!pool.ok()) return pool.status().WithContext(a.checkpoint);
   eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
-  auto factory = [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
-    auto agent = std::make_shared<PolicyAgent>();
-    agent->pool = pool;
-    {
-      std::lock_guard<std::mutex> lock(pool->mu);
-      if (pool->free.empty()) return Status::Internal("no free policy in the pool");
-      agent->p = std::move(pool->free.back());
-      pool->free.pop_back();
-    }
-    agent->tokens = ep.instruction_tokens;
-    return eval::AgentFn([agent](const sim::Simulator& s) { return agent->Next(s); });
+  auto factory = [pool = *pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
+    return pool->MakeAgent(ep);
   };
   eval::EvalOptions opt;
   opt.threads = workers;

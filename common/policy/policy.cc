@@ -224,6 +224,33 @@ class TorchPolicy : public Policy {
   }
 
   Status StartEpisode(int env, const std::vector<int>& tokens) override {
+    return Guard([&]() -> Status { return StartEpisodeImpl(env, tokens); });
+  }
+  Result<std::vector<int>> Act(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                               const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
+                               core::Rng* rng) override {
+    return Guard([&]() -> Result<std::vector<int>> { return ActImpl(envs, depth, rgb, prev_action, sample, rng); });
+  }
+  Result<TrainStats> TrainStep(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+    return Guard([&]() -> Result<TrainStats> { return TrainStepImpl(batch, p); });
+  }
+  Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+    return Guard([&]() -> Result<TrainStats> { return EvaluateImpl(batch, p); });
+  }
+
+ private:
+  // LibTorch reports shape and other runtime errors (e.g. a TorchScript encoder
+  // whose output does not match the config) as exceptions: turn them into Status.
+  template <typename F>
+  static auto Guard(F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const std::exception& e) {
+      return Status::Internal("policy: {}", std::string(e.what()).substr(0, 300));
+    }
+  }
+
+  Status StartEpisodeImpl(int env, const std::vector<int>& tokens) {
     if (env < 0 || env >= static_cast<int>(instructions_.size()))
       return Status::InvalidArgument("env {} out of range [0, {}) (call ResetStates first)", env, instructions_.size());
     LAW_RETURN_IF_ERROR(CheckTokens(tokens));
@@ -235,9 +262,9 @@ class TorchPolicy : public Policy {
     return Status::Ok();
   }
 
-  Result<std::vector<int>> Act(const std::vector<int>& envs, const std::vector<const float*>& depth,
-                               const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
-                               core::Rng* rng) override {
+  Result<std::vector<int>> ActImpl(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                                   const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
+                                   core::Rng* rng) {
     const int n = static_cast<int>(envs.size());
     if (depth.size() != envs.size() || rgb.size() != envs.size() || prev_action.size() != envs.size())
       return Status::InvalidArgument("Act: {} envs but {} depth, {} rgb, {} actions", n, depth.size(), rgb.size(), prev_action.size());
@@ -282,11 +309,13 @@ class TorchPolicy : public Policy {
     return out;
   }
 
+
+ public:
   void SetLearningRate(double lr) override {
     for (auto& g : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
   }
 
-  Result<TrainStats> TrainStep(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+  Result<TrainStats> TrainStepImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
     net_->train();
     LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
     optimizer_->zero_grad();
@@ -295,7 +324,7 @@ class TorchPolicy : public Policy {
     return fw.stats;
   }
 
-  Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+  Result<TrainStats> EvaluateImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
     torch::NoGradGuard ng;
     net_->eval();
     LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
@@ -346,7 +375,7 @@ class TorchPolicy : public Policy {
       torch::serialize::InputArchive archive;
       archive.load_from(in);
       net_->load(archive);
-    } catch (const c10::Error& e) {
+    } catch (const std::exception& e) {
       return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
     }
     return Status::Ok();
@@ -366,7 +395,7 @@ class TorchPolicy : public Policy {
       torch::serialize::InputArchive archive;
       archive.load_from(in);
       optimizer_->load(archive);
-    } catch (const c10::Error& e) {
+    } catch (const std::exception& e) {
       return Status::Corruption("optimizer state: {}", std::string(e.what()).substr(0, 200));
     }
     return Status::Ok();
@@ -553,9 +582,23 @@ Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t
   try {
     Net net(cfg, glove);
     return std::unique_ptr<Policy>(new TorchPolicy(cfg, std::move(net)));
-  } catch (const c10::Error& e) {
+  } catch (const std::exception& e) {
     return Status::InvalidArgument("cannot build the policy (an encoder path?): {}", std::string(e.what()).substr(0, 300));
   }
+}
+
+core::Status WriteTileEncoder(const std::string& path, int multiplier) {
+  try {
+    torch::jit::Module m("TileEncoder");
+    m.define(fmt::format(
+        "def forward(self, x):\n"
+        "    return torch.adaptive_avg_pool2d(x.repeat(1, {}, 1, 1), [4, 4])\n",
+        multiplier));
+    m.save(path);
+  } catch (const std::exception& e) {
+    return Status::IoError("cannot write TorchScript encoder '{}': {}", path, std::string(e.what()).substr(0, 200));
+  }
+  return Status::Ok();
 }
 
 void SetTorchThreads(int threads) {

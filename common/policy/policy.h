@@ -120,6 +120,12 @@ class Policy {
   virtual core::Status ImportOptimizer(const std::string& bytes) = 0;
 };
 
+// Writes a parameter-free TorchScript encoder to `path`: it tiles its input
+// channels `multiplier` times and average-pools to 4x4 ([N, C, S, S] ->
+// [N, C * multiplier, 4, 4]). A template for plugging in a pretrained encoder, and
+// the fixture the tests load by path.
+core::Status WriteTileEncoder(const std::string& path, int multiplier);
+
 // Configures LibTorch's intra-op threads (call once per process).
 void SetTorchThreads(int threads);
 

@@ -1,0 +1,67 @@
+#include "learner/policy_agent.h"
+
+namespace law::learner {
+
+using core::Status;
+
+struct PolicyAgent {
+  std::shared_ptr<PolicyPool> pool;
+  std::unique_ptr<policy::Policy> p;
+  std::vector<float> depth;
+  std::vector<uint8_t> rgb;
+  std::vector<int> tokens;
+  int prev = -1;
+  bool started = false;
+
+  ~PolicyAgent() {
+    if (!p) return;
+    std::lock_guard<std::mutex> lock(pool->mu_);
+    pool->free_.push_back(std::move(p));
+  }
+
+  core::Result<sim::Action> Next(const sim::Simulator& s) {
+    const auto& cfg = p->config();
+    if (!started) {
+      p->ResetStates(1);
+      LAW_RETURN_IF_ERROR(p->StartEpisode(0, tokens));
+      depth.resize(static_cast<size_t>(cfg.depth_size) * cfg.depth_size);
+      rgb.resize(static_cast<size_t>(cfg.rgb_size) * cfg.rgb_size * 3);
+      started = true;
+    }
+    render::CameraSpec dcam, rcam;
+    dcam.width = dcam.height = cfg.depth_size;
+    rcam.width = rcam.height = cfg.rgb_size;
+    const auto& r = s.world().renderer();
+    LAW_RETURN_IF_ERROR(r.Render(s.pose(), dcam, depth.data(), cfg.depth_size == cfg.rgb_size ? rgb.data() : nullptr));
+    if (cfg.depth_size != cfg.rgb_size) LAW_RETURN_IF_ERROR(r.Render(s.pose(), rcam, nullptr, rgb.data()));
+    LAW_ASSIGN_OR_RETURN(auto acts, p->Act({0}, {depth.data()}, {rgb.data()}, {prev}, /*sample=*/false, nullptr));
+    prev = acts[0];
+    return static_cast<sim::Action>(acts[0]);
+  }
+};
+
+core::Result<std::shared_ptr<PolicyPool>> PolicyPool::Create(policy::PolicyConfig config, const std::string& weights, int workers) {
+  config.glove_path.clear();  // the embeddings are part of the weights
+  auto pool = std::make_shared<PolicyPool>();
+  for (int i = 0; i < std::max(1, workers); ++i) {
+    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(config, 0));
+    LAW_RETURN_IF_ERROR(p->ImportWeights(weights));
+    pool->free_.push_back(std::move(p));
+  }
+  return pool;
+}
+
+core::Result<eval::AgentFn> PolicyPool::MakeAgent(const episodes::Episode& ep) {
+  auto agent = std::make_shared<PolicyAgent>();
+  agent->pool = shared_from_this();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (free_.empty()) return Status::Internal("no free policy in the pool (more concurrent episodes than workers)");
+    agent->p = std::move(free_.back());
+    free_.pop_back();
+  }
+  agent->tokens = ep.instruction_tokens;
+  return eval::AgentFn([agent](const sim::Simulator& s) { return agent->Next(s); });
+}
+
+}  // namespace law::learner

@@ -1,0 +1,231 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/core/rng.h"
+#include "common/policy/policy.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::policy {
+namespace {
+
+PolicyConfig Tiny(const std::string& model = "cma") {
+  PolicyConfig c;
+  c.model = model;
+  c.hidden = 32;
+  c.text_hidden = 16;
+  c.depth_size = c.rgb_size = 16;
+  c.depth_channels = c.rgb_channels = 8;
+  c.spatial_embed = 4;
+  c.depth_out = c.rgb_out = 8;
+  c.action_embed = 8;
+  c.vocab_size = 50;
+  c.embed_dim = 8;
+  return c;
+}
+
+TEST(Loss, MatchesAHandComputedTwoStepBatch) {
+  // Episode 0: two steps, both labelled 1. Step 0 has uniform logits: CE = ln 4.
+  // Step 1: logits (0, ln 3, 0, 0): p(1) = 3 / 6, CE = ln 2. Step 0 is an
+  // inflection (weight 3.2), step 1 is not (1): (3.2 ln4 + ln2) / 4.2.
+  // Episode 1: one step labelled 0 with logits (ln 2, 0, 0, 0): p = 2/5, CE = ln 2.5.
+  // Progress: hats (0.5, 0.5) and (0) against (0, 1) and (0.25): MSE = (0.25 + 0.25 + 0.0625) / 3.
+  std::vector<std::vector<std::vector<float>>> logits = {
+      {{0, 0, 0, 0}, {0, std::log(3.0f), 0, 0}}, {{std::log(2.0f), 0, 0, 0}}};
+  std::vector<std::vector<int>> actions = {{1, 1}, {0}};
+  std::vector<std::vector<float>> hat = {{0.5f, 0.5f}, {0.0f}}, target = {{0.0f, 1.0f}, {0.25f}};
+  const double ep0 = (3.2 * std::log(4.0) + std::log(2.0)) / 4.2, ep1 = std::log(2.5);
+  const double expected = (ep0 + ep1) / 2 + 1.0 * (0.25 + 0.25 + 0.0625) / 3;
+  EXPECT_NEAR(LossFromLogits(logits, actions, hat, target, {}), expected, 1e-5);
+  // Without inflection weighting and progress, the plain mean of per-episode means.
+  LossParams plain{1.0f, 0.0f};
+  EXPECT_NEAR(LossFromLogits(logits, actions, hat, target, plain), ((std::log(4.0) + std::log(2.0)) / 2 + ep1) / 2, 1e-5);
+}
+
+TEST(Loss, InflectionWeights) {
+  EXPECT_EQ(InflectionWeights({1, 1, 2, 2, 0}, 3.2f), (std::vector<float>{3.2f, 1, 3.2f, 1, 3.2f}));
+  EXPECT_TRUE(InflectionWeights({}, 3.2f).empty());
+}
+
+// Random episodes with a learnable rule: the label is a function of the step and the instruction.
+std::vector<EpisodeData> ToyEpisodes(const PolicyConfig& c, int n, int steps, uint64_t seed) {
+  core::Rng rng(seed);
+  std::vector<EpisodeData> out(n);
+  for (int e = 0; e < n; ++e) {
+    auto& d = out[e];
+    d.tokens = {static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)), static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)), 0, 0};
+    d.steps = steps;
+    for (int t = 0; t < steps; ++t) {
+      for (int i = 0; i < c.depth_size * c.depth_size; ++i) d.depth.push_back(static_cast<uint16_t>(rng.UniformInt(0, 65535)));
+      for (int i = 0; i < c.rgb_size * c.rgb_size * 3; ++i) d.rgb.push_back(static_cast<uint8_t>(rng.UniformInt(0, 255)));
+      int a = t == steps - 1 ? 0 : 1 + (t / 3 + e) % 3;
+      d.prev_action.push_back(t == 0 ? -1 : d.oracle_action.back());
+      d.oracle_action.push_back(a);
+      d.progress.push_back(static_cast<float>(t) / steps);
+    }
+  }
+  return out;
+}
+
+TEST(Policy, OverfitsAFewEpisodes) {
+  for (const char* model : {"cma", "seq2seq"}) {
+    PolicyConfig c = Tiny(model);
+    auto p = Policy::Create(c, 3);
+    ASSERT_TRUE(p.ok()) << p.status().ToString();
+    (*p)->SetLearningRate(3e-3);
+    auto eps = ToyEpisodes(c, 4, 12, 7);
+    std::vector<const EpisodeData*> batch;
+    for (auto& e : eps) batch.push_back(&e);
+    auto before = (*p)->Evaluate(batch, {});
+    ASSERT_TRUE(before.ok());
+    for (int i = 0; i < 300; ++i) ASSERT_TRUE((*p)->TrainStep(batch, {}).ok());
+    auto after = (*p)->Evaluate(batch, {});
+    ASSERT_TRUE(after.ok());
+    EXPECT_GT(after->accuracy, 0.95) << model;
+    EXPECT_LT(after->loss, before->loss * 0.3) << model;
+    EXPECT_EQ(after->steps, 48);
+  }
+}
+
+TEST(Policy, BatchedInferenceMatchesOneEnvAtATime) {
+  PolicyConfig c = Tiny();
+  auto batched = std::move(Policy::Create(c, 5)).value();
+  std::vector<std::unique_ptr<Policy>> solo;
+  for (int k = 0; k < 3; ++k) {
+    solo.push_back(std::move(Policy::Create(c, 99)).value());
+    ASSERT_TRUE(solo.back()->ImportWeights(batched->ExportWeights()).ok());
+    solo.back()->ResetStates(1);
+  }
+  batched->ResetStates(3);
+  auto eps = ToyEpisodes(c, 3, 6, 11);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(batched->StartEpisode(k, eps[k].tokens).ok());
+    ASSERT_TRUE(solo[k]->StartEpisode(0, eps[k].tokens).ok());
+  }
+  std::vector<float> depth(3 * 16 * 16);
+  const size_t dn = 16 * 16, rn = 16 * 16 * 3;
+  std::vector<int> prev = {-1, -1, -1};
+  core::Rng r1(1), r2(1);
+  for (int t = 0; t < 6; ++t) {
+    std::vector<const float*> d;
+    std::vector<const uint8_t*> c3;
+    for (int k = 0; k < 3; ++k) {
+      for (size_t i = 0; i < dn; ++i) depth[k * dn + i] = eps[k].depth[t * dn + i] / 65535.0f;
+      d.push_back(&depth[k * dn]);
+      c3.push_back(&eps[k].rgb[t * rn]);
+    }
+    auto all = batched->Act({0, 1, 2}, d, c3, prev, false, nullptr);
+    ASSERT_TRUE(all.ok());
+    for (int k = 0; k < 3; ++k) {
+      auto one = solo[k]->Act({0}, {d[k]}, {c3[k]}, {prev[k]}, false, nullptr);
+      ASSERT_TRUE(one.ok());
+      EXPECT_EQ((*all)[k], (*one)[0]) << "step " << t << " env " << k;
+    }
+    prev = *all;
+  }
+  // Sampling with the same generator is deterministic.
+  std::vector<const float*> d = {&depth[0]};
+  std::vector<const uint8_t*> c1 = {&eps[0].rgb[0]};
+  EXPECT_EQ(*solo[0]->Act({0}, d, c1, {0}, true, &r1), *solo[1]->Act({0}, d, c1, {0}, true, &r2));
+}
+
+TEST(Policy, WeightsRoundTripAndRefuseAnotherArchitecture) {
+  PolicyConfig c = Tiny();
+  auto a = std::move(Policy::Create(c, 1)).value();
+  auto b = std::move(Policy::Create(c, 2)).value();
+  auto eps = ToyEpisodes(c, 2, 5, 3);
+  std::vector<const EpisodeData*> batch = {&eps[0], &eps[1]};
+  double la = a->Evaluate(batch, {})->loss, lb = b->Evaluate(batch, {})->loss;
+  EXPECT_NE(la, lb);
+  ASSERT_TRUE(b->ImportWeights(a->ExportWeights()).ok());
+  EXPECT_DOUBLE_EQ(b->Evaluate(batch, {})->loss, la);
+  ASSERT_TRUE(b->ImportOptimizer(a->ExportOptimizer()).ok());
+
+  PolicyConfig wider = c;
+  wider.hidden = 64;
+  wider.rgb_out = 12;
+  auto w = std::move(Policy::Create(wider, 1)).value();
+  auto st = w->ImportWeights(a->ExportWeights());
+  EXPECT_EQ(st.code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("hidden 64 vs 32"), std::string::npos) << st.ToString();
+  EXPECT_NE(st.message().find("rgb_out 12 vs 8"), std::string::npos) << st.ToString();
+  std::string bytes = a->ExportWeights();
+  EXPECT_EQ(b->ImportWeights(bytes.substr(0, bytes.size() / 2)).code(), core::StatusCode::kCorruption);
+  EXPECT_EQ(b->ImportWeights("garbage").code(), core::StatusCode::kCorruption);
+  EXPECT_EQ(b->ImportOptimizer("garbage").code(), core::StatusCode::kCorruption);
+}
+
+TEST(Policy, GloveEmbeddingsAndBadInput) {
+  PolicyConfig c = Tiny();
+  c.vocab_size = 2504;
+  c.embed_dim = 50;
+  c.glove_path = testing::SharedDataDir() + "/r2r_vlnce_v1-3/embeddings.json.gz";
+  ASSERT_TRUE(Policy::Create(c, 1).ok());
+  c.embed_dim = 32;
+  auto dim = Policy::Create(c, 1);
+  EXPECT_NE(dim.status().message().find("50 dimensions"), std::string::npos) << dim.status().ToString();
+  c = Tiny();
+  c.glove_path = "/nonexistent/embeddings.json.gz";
+  EXPECT_EQ(Policy::Create(c, 1).status().code(), core::StatusCode::kNotFound);
+  c = Tiny();
+  c.model = "transformer";
+  EXPECT_EQ(Policy::Create(c, 1).status().code(), core::StatusCode::kInvalidArgument);
+  c = Tiny();
+  c.rgb_encoder_path = "/nonexistent/encoder.pt";
+  EXPECT_EQ(Policy::Create(c, 1).status().code(), core::StatusCode::kInvalidArgument);
+  // Bad episodes and tokens.
+  auto p = std::move(Policy::Create(Tiny(), 1)).value();
+  p->ResetStates(1);
+  EXPECT_FALSE(p->StartEpisode(0, {5, 999}).ok());
+  EXPECT_FALSE(p->StartEpisode(3, {5}).ok());
+  auto eps = ToyEpisodes(Tiny(), 1, 3, 1);
+  eps[0].oracle_action[1] = 7;
+  EXPECT_FALSE(p->TrainStep({&eps[0]}, {}).ok());
+  eps[0].rgb.pop_back();
+  EXPECT_FALSE(p->TrainStep({&eps[0]}, {}).ok());
+  EXPECT_FALSE(p->TrainStep({}, {}).ok());
+  EXPECT_FALSE(p->Act({0}, {}, {}, {}, false, nullptr).ok());
+  // Config JSON round trip and strictness.
+  auto back = PolicyConfig::FromJson(Tiny().ToJson());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->Architecture(), Tiny().Architecture());
+  EXPECT_NE(PolicyConfig::FromJson(R"({"hidden": 32, "colour": 1})").status().message().find("'colour'"), std::string::npos);
+}
+
+TEST(Policy, TorchScriptEncodersLoadByPath) {
+  const std::string path = ::testing::TempDir() + "/tile_encoder.pt";
+  ASSERT_TRUE(WriteTileEncoder(path, 4).ok());
+  PolicyConfig c = Tiny();
+  c.rgb_encoder_path = path;
+  c.rgb_channels = 12;  // 3 channels tiled 4 times
+  c.depth_encoder_path = path;
+  c.depth_channels = 4;
+  auto p = Policy::Create(c, 1);
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  auto eps = ToyEpisodes(c, 2, 4, 5);
+  auto st = (*p)->TrainStep({&eps[0], &eps[1]}, {});
+  ASSERT_TRUE(st.ok()) << st.status().ToString();
+  EXPECT_EQ(st->steps, 8);
+  // The frozen encoder has no trainable weights: fewer parameters than the CNN policy.
+  EXPECT_LT((*p)->num_parameters(), std::move(Policy::Create(Tiny(), 1)).value()->num_parameters());
+  // Declaring the wrong channel count fails at the first forward pass, not with a crash.
+  c.rgb_channels = 7;
+  auto wrong = std::move(Policy::Create(c, 1)).value();
+  EXPECT_FALSE(wrong->TrainStep({&eps[0]}, {}).ok());
+}
+
+TEST(Policy, SecondLabelsAverageTheLoss) {
+  PolicyConfig c = Tiny();
+  auto p = std::move(Policy::Create(c, 4)).value();
+  auto eps = ToyEpisodes(c, 1, 6, 2);
+  double single = p->Evaluate({&eps[0]}, {})->action_loss;
+  eps[0].oracle_action_2 = eps[0].oracle_action;  // the same labels twice: same loss
+  EXPECT_NEAR(p->Evaluate({&eps[0]}, {})->action_loss, single, 1e-6);
+  for (auto& a : eps[0].oracle_action_2) a = (a + 1) % kNumActions;  // different labels: a different loss
+  EXPECT_GT(std::fabs(p->Evaluate({&eps[0]}, {})->action_loss - single), 1e-4);
+  eps[0].oracle_action_2.pop_back();
+  EXPECT_FALSE(p->Evaluate({&eps[0]}, {}).ok());
+}
+
+}  // namespace
+}  // namespace law::policy

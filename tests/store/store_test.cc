@@ -1,0 +1,174 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/core/fileio.h"
+#include "common/store/checkpoint.h"
+#include "common/store/trajectory.h"
+#include "common/store/trajectory_store.h"
+
+namespace law::store {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path Dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("law_store_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TrajectoryRecord Sample(int steps) {
+  TrajectoryRecord t;
+  t.episode_id = "42";
+  t.scene_id = "procedural/house_1/house_1.glb";
+  t.instruction_tokens = {5, 6, 7, 0};
+  t.depth_size = 4;
+  t.rgb_size = 2;
+  for (int s = 0; s < steps; ++s) {
+    StepRecord r;
+    for (int i = 0; i < 16; ++i) r.depth.push_back(static_cast<uint16_t>(1000 * s + i));
+    for (int i = 0; i < 12; ++i) r.rgb.push_back(static_cast<uint8_t>(s * 12 + i));
+    r.prev_action = s == 0 ? -1 : 1;
+    r.oracle_action = s == steps - 1 ? 0 : 1;
+    r.taken_action = r.oracle_action;
+    r.oracle_action_2 = 2;
+    r.pose.position = {0.25f * s, 0.2f, -1.0f};
+    r.progress = static_cast<float>(s) / steps;
+    t.steps.push_back(r);
+  }
+  t.stopped = t.success = true;
+  t.distance_to_goal = 0.4f;
+  t.policy_version = 3;
+  t.beta = 0.75f;
+  t.actor_id = 2;
+  t.run_id = 9;
+  t.seq = 17;
+  t.oracle = "law-pano";
+  t.dagger_iteration = 1;
+  return t;
+}
+
+TEST(Trajectory, RoundTripKeepsEveryField) {
+  TrajectoryRecord t = Sample(3);
+  auto back = DecodeTrajectory(EncodeTrajectory(t), "test");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->episode_id, "42");
+  EXPECT_EQ(back->instruction_tokens, t.instruction_tokens);
+  ASSERT_EQ(back->steps.size(), 3u);
+  EXPECT_EQ(back->steps[2].depth, t.steps[2].depth);
+  EXPECT_EQ(back->steps[1].rgb, t.steps[1].rgb);
+  EXPECT_EQ(back->steps[0].prev_action, -1);
+  EXPECT_EQ(back->steps[2].oracle_action, 0);
+  EXPECT_EQ(back->steps[1].oracle_action_2, 2);
+  EXPECT_FLOAT_EQ(back->steps[2].pose.position.x(), 0.5f);
+  EXPECT_TRUE(back->success);
+  EXPECT_EQ(back->seq, 17u);
+  EXPECT_FLOAT_EQ(back->beta, 0.75f);
+  EXPECT_EQ(back->oracle, "law-pano");
+  auto e = ToEpisodeData(*back);
+  EXPECT_EQ(e.steps, 3);
+  EXPECT_EQ(e.depth.size(), 48u);
+  EXPECT_EQ(e.oracle_action_2.size(), 3u);
+  EXPECT_EQ(QuantizeDepth(1.0f), 65535);
+  EXPECT_EQ(QuantizeDepth(-0.5f), 0);
+}
+
+TEST(Trajectory, MalformedRecordsAreRefusedByName) {
+  EXPECT_EQ(DecodeTrajectory("\xff\xff\xff", "x").status().code(), core::StatusCode::kCorruption);
+  TrajectoryRecord t = Sample(2);
+  t.steps[1].rgb.pop_back();
+  auto r = DecodeTrajectory(EncodeTrajectory(t), "x");
+  EXPECT_NE(r.status().message().find("step 1"), std::string::npos) << r.status().ToString();
+  t = Sample(2);
+  t.steps[0].taken_action = 9;
+  EXPECT_NE(DecodeTrajectory(EncodeTrajectory(t), "x").status().message().find("action 9"), std::string::npos);
+}
+
+TEST(TrajectoryStore, AppendReopenAndCutATornTail) {
+  std::string path = (Dir("log") / "t.log").string();
+  {
+    auto s = TrajectoryStore::Open(path);
+    ASSERT_TRUE(s.ok());
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(s->Append("record " + std::to_string(i)).ok());
+    EXPECT_EQ(s->size(), 3u);
+  }
+  // A crash mid-append leaves a partial record.
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::app);
+    f << "LAWT partial";
+  }
+  uint64_t dropped = 0;
+  auto s = TrajectoryStore::Open(path, &dropped);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->size(), 3u);
+  EXPECT_EQ(dropped, 12u);
+  EXPECT_EQ(*s->Read(1), "record 1");
+  ASSERT_TRUE(s->Append("record 3").ok());
+  EXPECT_EQ(*s->Read(3), "record 3");
+  ASSERT_TRUE(s->TruncateTo(2).ok());
+  auto again = TrajectoryStore::Open(path, &dropped);
+  EXPECT_EQ(again->size(), 2u);
+  EXPECT_EQ(dropped, 0u);
+  EXPECT_FALSE(again->Read(2).ok());
+  // A flipped byte inside a record cuts the log there.
+  std::string bytes = *core::ReadFile(path);
+  bytes[bytes.size() - 3] ^= 0x40;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  auto damaged = TrajectoryStore::Open(path, &dropped);
+  EXPECT_EQ(damaged->size(), 1u);
+  EXPECT_GT(dropped, 0u);
+}
+
+Checkpoint SampleCheckpoint(uint64_t it) {
+  Checkpoint c;
+  c.iteration = it;
+  c.beta = 0.5;
+  c.dataset_episodes = 10 * it;
+  c.store_bytes = 1234;
+  c.policy_version = it;
+  c.policy_config_json = "{}";
+  c.train_config_yaml = "seed: 1\n";
+  c.seed = 1;
+  c.iteration_loss = {1.5, 1.2};
+  c.model = std::string(1000, 'm') + std::to_string(it);
+  c.optimizer = std::string(500, 'o');
+  return c;
+}
+
+TEST(Checkpoint, RoundTripKeepLastKAndFallBackPastDamage) {
+  std::string dir = Dir("ckpt").string();
+  for (uint64_t it = 1; it <= 4; ++it) ASSERT_TRUE(SaveCheckpoint(dir, SampleCheckpoint(it), 3).ok());
+  EXPECT_FALSE(fs::exists(CheckpointPath(dir, 1)));
+  EXPECT_TRUE(fs::exists(CheckpointPath(dir, 2)));
+  auto latest = LoadLatestCheckpoint(dir);
+  ASSERT_TRUE(latest.ok()) << latest.status().ToString();
+  EXPECT_EQ(latest->iteration, 4u);
+  EXPECT_EQ(latest->model, SampleCheckpoint(4).model);
+  EXPECT_EQ(latest->iteration_loss, (std::vector<double>{1.5, 1.2}));
+  // Damage the newest: one flipped model byte, then a truncation.
+  std::string p4 = CheckpointPath(dir, 4);
+  std::string bytes = *core::ReadFile(p4);
+  std::string flipped = bytes;
+  flipped[flipped.size() - 600] ^= 1;
+  std::ofstream(p4, std::ios::binary | std::ios::trunc) << flipped;
+  auto bad = LoadCheckpoint(p4);
+  EXPECT_NE(bad.status().message().find("model CRC"), std::string::npos) << bad.status().ToString();
+  std::vector<std::string> skipped;
+  auto fallback = LoadLatestCheckpoint(dir, &skipped);
+  ASSERT_TRUE(fallback.ok());
+  EXPECT_EQ(fallback->iteration, 3u);
+  EXPECT_EQ(skipped.size(), 1u);
+  std::ofstream(p4, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() - 10);
+  EXPECT_NE(LoadCheckpoint(p4).status().message().find("truncated"), std::string::npos);
+  std::ofstream(p4, std::ios::binary | std::ios::trunc) << "not a checkpoint";
+  EXPECT_EQ(LoadCheckpoint(p4).status().code(), core::StatusCode::kCorruption);
+  EXPECT_EQ(LoadLatestCheckpoint(Dir("empty").string()).status().code(), core::StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace law::store
