@@ -224,12 +224,7 @@ Status RunEvalOracle(const EvalArgs& a) {
   eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
   eval::EvalOptions opt;
   opt.threads = a.threads;
-  auto factory = [&](const sim::World& w, const episodes::Episode& ep, const episodes::GroundTruth* g) -> core::Result<eval::AgentFn> {
-    LAW_ASSIGN_OR_RETURN(auto o, oracle::MakeOracle(spec, w.navmesh(), ep, g));
-    std::shared_ptr<oracle::Oracle> shared(std::move(o));
-    return eval::AgentFn([shared](const sim::Simulator& s) { return shared->Label(s.pose()); });
-  };
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, factory, opt));
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, eval::OracleAgentFactory(spec), opt));
   auto summary = eval::Summary(results);
   std::printf("%s on %s/%s: %zu episodes (%d errors)\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
               results.size(), static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());

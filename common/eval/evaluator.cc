@@ -95,6 +95,14 @@ Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& d, const ep
   return results;
 }
 
+AgentFactory OracleAgentFactory(const oracle::OracleSpec& spec) {
+  return [spec](const sim::World& w, const episodes::Episode& ep, const episodes::GroundTruth* gt) -> Result<AgentFn> {
+    LAW_ASSIGN_OR_RETURN(auto o, oracle::MakeOracle(spec, w.navmesh(), ep, gt));
+    std::shared_ptr<oracle::Oracle> shared(std::move(o));
+    return AgentFn([shared](const sim::Simulator& s) { return shared->Label(s.pose()); });
+  };
+}
+
 std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results) {
   std::vector<metrics::EpisodeMetrics> ms;
   int errors = 0;

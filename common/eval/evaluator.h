@@ -11,6 +11,7 @@
 
 #include "common/episodes/episode.h"
 #include "common/metrics/metrics.h"
+#include "common/oracle/oracle.h"
 #include "common/sim/simulator.h"
 
 namespace law::eval {
@@ -39,6 +40,9 @@ using AgentFn = std::function<core::Result<sim::Action>(const sim::Simulator&)>;
 // Makes the agent for one episode (e.g. an oracle built for its waypoints).
 using AgentFactory = std::function<core::Result<AgentFn>(const sim::World&, const episodes::Episode&,
                                                          const episodes::GroundTruth*)>;
+
+// Agents that follow an oracle (goal, law-pano, ...), built per episode.
+AgentFactory OracleAgentFactory(const oracle::OracleSpec& spec);
 
 struct EvalOptions {
   int threads = 0;  // 0 = all cores

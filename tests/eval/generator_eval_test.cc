@@ -133,12 +133,7 @@ std::map<std::string, double> EvalOracle(const std::string& dir, const std::stri
   eval::WorldCache worlds(dir + "/scenes");
   eval::EvalOptions opt;
   opt.progress = false;
-  auto factory = [&](const sim::World& w, const Episode& ep, const GroundTruth* g) -> core::Result<eval::AgentFn> {
-    LAW_ASSIGN_OR_RETURN(auto o, oracle::MakeOracle(spec, w.navmesh(), ep, g));
-    std::shared_ptr<oracle::Oracle> shared(std::move(o));
-    return eval::AgentFn([shared](const sim::Simulator& s) { return shared->Label(s.pose()); });
-  };
-  auto results = *eval::RunSplit(d, &gt, worlds, factory, opt);
+  auto results = *eval::RunSplit(d, &gt, worlds, eval::OracleAgentFactory(spec), opt);
   if (detours_only) {
     // Keep the episodes whose reference is far from the shortest path.
     std::vector<eval::EpisodeResult> kept;
