@@ -238,98 +238,10 @@ class TorchPolicy : public Policy {
     return Guard([&]() -> Result<TrainStats> { return EvaluateImpl(batch, p); });
   }
 
- private:
-  // LibTorch reports shape and other runtime errors (e.g. a TorchScript encoder
-  // whose output does not match the config) as exceptions: turn them into Status.
-  template <typename F>
-  static auto Guard(F&& f) -> decltype(f()) {
-    try {
-      return f();
-    } catch (const std::exception& e) {
-      return Status::Internal("policy: {}", std::string(e.what()).substr(0, 300));
-    }
-  }
-
-  Status StartEpisodeImpl(int env, const std::vector<int>& tokens) {
-    if (env < 0 || env >= static_cast<int>(instructions_.size()))
-      return Status::InvalidArgument("env {} out of range [0, {}) (call ResetStates first)", env, instructions_.size());
-    LAW_RETURN_IF_ERROR(CheckTokens(tokens));
-    torch::NoGradGuard ng;
-    net_->eval();
-    instructions_[env] = net_->EncodeInstruction(TokensTensor({&tokens}));
-    h1_[env].zero_();
-    h2_[env].zero_();
-    return Status::Ok();
-  }
-
-  Result<std::vector<int>> ActImpl(const std::vector<int>& envs, const std::vector<const float*>& depth,
-                                   const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
-                                   core::Rng* rng) {
-    const int n = static_cast<int>(envs.size());
-    if (depth.size() != envs.size() || rgb.size() != envs.size() || prev_action.size() != envs.size())
-      return Status::InvalidArgument("Act: {} envs but {} depth, {} rgb, {} actions", n, depth.size(), rgb.size(), prev_action.size());
-    if (sample && !rng) return Status::InvalidArgument("Act: sampling needs an rng");
-    if (n == 0) return std::vector<int>{};
-    for (int e : envs)
-      if (e < 0 || e >= static_cast<int>(instructions_.size()) || !instructions_[e].seq.defined())
-        return Status::InvalidArgument("Act: env {} has no episode started", e);
-    torch::NoGradGuard ng;
-    net_->eval();
-    const int D = cfg_.depth_size, R = cfg_.rgb_size;
-    Tensor d = torch::empty({n, 1, D, D});
-    Tensor r = torch::empty({n, R, R, 3}, torch::kUInt8);
-    for (int i = 0; i < n; ++i) {
-      std::memcpy(d[i].data_ptr<float>(), depth[i], sizeof(float) * D * D);
-      std::memcpy(r[i].data_ptr<uint8_t>(), rgb[i], static_cast<size_t>(R) * R * 3);
-    }
-    Tensor idx = torch::tensor(std::vector<int64_t>(envs.begin(), envs.end()));
-    std::vector<int64_t> pa(n);
-    for (int i = 0; i < n; ++i) pa[i] = prev_action[i] + 1;  // 0 = none
-    Instruction ins = Gather(envs);
-    StepOut o = net_->Step(net_->depth_enc->forward(d), net_->rgb_enc->forward(RgbToFloat(r)), torch::tensor(pa),
-                           h1_.index_select(0, idx), h2_.index_select(0, idx), ins);
-    h1_.index_copy_(0, idx, o.h1);
-    h2_.index_copy_(0, idx, o.h2);
-    Tensor probs = torch::softmax(o.logits, 1).contiguous();
-    std::vector<int> out(n);
-    for (int i = 0; i < n; ++i) {
-      const float* p = probs[i].data_ptr<float>();
-      if (sample) {
-        double u = rng->Uniform(), acc = 0;
-        int a = kNumActions - 1;
-        for (int k = 0; k < kNumActions; ++k) {
-          acc += p[k];
-          if (u < acc) { a = k; break; }
-        }
-        out[i] = a;
-      } else {
-        out[i] = static_cast<int>(std::max_element(p, p + kNumActions) - p);
-      }
-    }
-    return out;
-  }
-
-
- public:
   void SetLearningRate(double lr) override {
     for (auto& g : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
   }
 
-  Result<TrainStats> TrainStepImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
-    net_->train();
-    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
-    optimizer_->zero_grad();
-    fw.loss.total.backward();
-    optimizer_->step();
-    return fw.stats;
-  }
-
-  Result<TrainStats> EvaluateImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
-    torch::NoGradGuard ng;
-    net_->eval();
-    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
-    return fw.stats;
-  }
 
   std::string ExportWeights() const override {
     std::ostringstream archive_bytes;
@@ -402,6 +314,93 @@ class TorchPolicy : public Policy {
   }
 
  private:
+  // LibTorch reports shape and other runtime errors (e.g. a TorchScript encoder
+  // whose output does not match the config) as exceptions: turn them into Status.
+  template <typename F>
+  static auto Guard(F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const std::exception& e) {
+      return Status::Internal("policy: {}", std::string(e.what()).substr(0, 300));
+    }
+  }
+
+  Status StartEpisodeImpl(int env, const std::vector<int>& tokens) {
+    if (env < 0 || env >= static_cast<int>(instructions_.size()))
+      return Status::InvalidArgument("env {} out of range [0, {}) (call ResetStates first)", env, instructions_.size());
+    LAW_RETURN_IF_ERROR(CheckTokens(tokens));
+    torch::NoGradGuard ng;
+    net_->eval();
+    instructions_[env] = net_->EncodeInstruction(TokensTensor({&tokens}));
+    h1_[env].zero_();
+    h2_[env].zero_();
+    return Status::Ok();
+  }
+
+  Result<std::vector<int>> ActImpl(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                                   const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
+                                   core::Rng* rng) {
+    const int n = static_cast<int>(envs.size());
+    if (depth.size() != envs.size() || rgb.size() != envs.size() || prev_action.size() != envs.size())
+      return Status::InvalidArgument("Act: {} envs but {} depth, {} rgb, {} actions", n, depth.size(), rgb.size(), prev_action.size());
+    if (sample && !rng) return Status::InvalidArgument("Act: sampling needs an rng");
+    if (n == 0) return std::vector<int>{};
+    for (int e : envs)
+      if (e < 0 || e >= static_cast<int>(instructions_.size()) || !instructions_[e].seq.defined())
+        return Status::InvalidArgument("Act: env {} has no episode started", e);
+    torch::NoGradGuard ng;
+    net_->eval();
+    const int D = cfg_.depth_size, R = cfg_.rgb_size;
+    Tensor d = torch::empty({n, 1, D, D});
+    Tensor r = torch::empty({n, R, R, 3}, torch::kUInt8);
+    for (int i = 0; i < n; ++i) {
+      std::memcpy(d[i].data_ptr<float>(), depth[i], sizeof(float) * D * D);
+      std::memcpy(r[i].data_ptr<uint8_t>(), rgb[i], static_cast<size_t>(R) * R * 3);
+    }
+    Tensor idx = torch::tensor(std::vector<int64_t>(envs.begin(), envs.end()));
+    std::vector<int64_t> pa(n);
+    for (int i = 0; i < n; ++i) pa[i] = prev_action[i] + 1;  // 0 = none
+    Instruction ins = Gather(envs);
+    StepOut o = net_->Step(net_->depth_enc->forward(d), net_->rgb_enc->forward(RgbToFloat(r)), torch::tensor(pa),
+                           h1_.index_select(0, idx), h2_.index_select(0, idx), ins);
+    h1_.index_copy_(0, idx, o.h1);
+    h2_.index_copy_(0, idx, o.h2);
+    Tensor probs = torch::softmax(o.logits, 1).contiguous();
+    std::vector<int> out(n);
+    for (int i = 0; i < n; ++i) {
+      const float* p = probs[i].data_ptr<float>();
+      if (sample) {
+        double u = rng->Uniform(), acc = 0;
+        int a = kNumActions - 1;
+        for (int k = 0; k < kNumActions; ++k) {
+          acc += p[k];
+          if (u < acc) { a = k; break; }
+        }
+        out[i] = a;
+      } else {
+        out[i] = static_cast<int>(std::max_element(p, p + kNumActions) - p);
+      }
+    }
+    return out;
+  }
+
+
+  Result<TrainStats> TrainStepImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    net_->train();
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    optimizer_->zero_grad();
+    fw.loss.total.backward();
+    optimizer_->step();
+    return fw.stats;
+  }
+
+  Result<TrainStats> EvaluateImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    torch::NoGradGuard ng;
+    net_->eval();
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    return fw.stats;
+  }
+
   struct Forwarded {
     LossTerms loss;
     TrainStats stats;
