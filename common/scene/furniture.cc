@@ -349,8 +349,9 @@ class Furnisher {
       int side = static_cast<int>(rng_.UniformInt(0, 3));
       const int quarters[4] = {2, 0, 3, 1};  // north (z0), south (z1), west (x0), east (x1)
       quarter = quarters[side];
-      bool along_x = side < 2;
-      float along_len = along_x ? shape.width : shape.width;
+      // The object's width runs along the wall whichever wall it is (quarter turns swap axes).
+      const bool along_x = side < 2;
+      const float along_len = shape.width;
       float span_lo = along_x ? room_.x0 : room_.z0, span_hi = along_x ? room_.x1 : room_.z1;
       float t;
       if (item.spot == Spot::kCorner)
