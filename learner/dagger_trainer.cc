@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include "actor/collector.h"
 #include "common/core/log.h"
 #include "common/core/progress.h"
+#include "common/image/plot.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory_store.h"
 
@@ -87,6 +89,7 @@ Result<RunSummary> RunDagger(const TrainConfig& cfg, const RunOptions& opt) {
   actor::Collector collector(split, gt.empty() ? nullptr : &gt, worlds, policy.get(), copt);
   const policy::LossParams loss_params{cfg.inflection_coef, cfg.progress_alpha};
 
+  std::vector<double> accuracy_history(state.iteration_loss.size(), NAN);  // not kept across a resume
   RunSummary summary;
   summary.start_iteration = static_cast<int>(state.iteration);
   for (int it = static_cast<int>(state.iteration); it < cfg.iterations; ++it) {
@@ -168,6 +171,11 @@ Result<RunSummary> RunDagger(const TrainConfig& cfg, const RunOptions& opt) {
     std::fprintf(stderr, "iteration %d: beta %.3f, %s, %zu episodes, loss %.4f, accuracy %.3f (collect %.1f s, train %.1f s)\n",
                  it, rep.beta, rep.supervision.c_str(), rep.dataset, rep.loss, rep.accuracy, rep.collect_seconds,
                  rep.train_seconds);
+    accuracy_history.push_back(rep.accuracy);
+    if (auto st = image::PlotLines((fs::path(opt.run_dir) / "training.png").string(), "DAgger training (" + opt.run_dir + ")",
+                                   "iteration", {{"loss", state.iteration_loss, {220, 60, 40}}, {"accuracy", accuracy_history, {40, 80, 230}}});
+        !st.ok())
+      log->warn("training plot not written: {}", st.ToString());
     if (opt.on_iteration) opt.on_iteration(rep);
   }
   summary.iterations_done = static_cast<int>(state.iteration);

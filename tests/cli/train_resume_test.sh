@@ -22,6 +22,7 @@ YAML
 
 "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/clean" > "$DIR/clean.txt" 2> "$DIR/clean.err"
 check "uninterrupted run completes" "grep -q '4 DAgger iterations done (this run started at 0), 24 episodes' $DIR/clean.txt"
+check "the run logs each iteration and plots its curves" "[ \$(wc -l < $DIR/clean/train_log.jsonl) -eq 4 ] && [ -s $DIR/clean/training.png ]"
 
 # Kill -9 once the first checkpoint exists, in the middle of the next iteration.
 "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/killed" > /dev/null 2>&1 &
