@@ -61,10 +61,6 @@ Status Collector::Collect(int count, double beta, const Supervision& sup, int it
   if (beta < 1.0 && !policy_) return Status::InvalidArgument("beta {} < 1 needs a policy", beta);
   const int K = std::max(1, std::min(opt_.envs, count));
   std::vector<Slot> slots(K);
-  render::CameraSpec dcam, rcam;
-  dcam.width = dcam.height = opt_.depth_size;
-  rcam.width = rcam.height = opt_.rgb_size;
-  dcam.hfov_deg = rcam.hfov_deg = opt_.hfov_deg;
   if (policy_) policy_->ResetStates(K);
   core::ThreadPool pool(opt_.threads);
   core::Progress progress("collect", static_cast<uint64_t>(count), "episodes");
@@ -130,9 +126,8 @@ Status Collector::Collect(int count, double beta, const Supervision& sup, int it
       Slot& s = slots[k];
       if (!s.active) return;
       const auto& pose = s.sim->pose();
-      const auto& r = s.world->renderer();
-      s.status = r.Render(pose, dcam, s.depth.data(), opt_.depth_size == opt_.rgb_size ? s.rgb.data() : nullptr);
-      if (s.status.ok() && opt_.depth_size != opt_.rgb_size) s.status = r.Render(pose, rcam, nullptr, s.rgb.data());
+      s.status = render::RenderRgbd(s.world->renderer(), pose, opt_.depth_size, opt_.rgb_size, opt_.hfov_deg,
+                                    s.depth.data(), s.rgb.data());
       if (!s.status.ok()) return;
       auto a = s.oracle->Label(pose);
       if (!a.ok()) {

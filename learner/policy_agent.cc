@@ -28,12 +28,8 @@ struct PolicyAgent {
       rgb.resize(static_cast<size_t>(cfg.rgb_size) * cfg.rgb_size * 3);
       started = true;
     }
-    render::CameraSpec dcam, rcam;
-    dcam.width = dcam.height = cfg.depth_size;
-    rcam.width = rcam.height = cfg.rgb_size;
-    const auto& r = s.world().renderer();
-    LAW_RETURN_IF_ERROR(r.Render(s.pose(), dcam, depth.data(), cfg.depth_size == cfg.rgb_size ? rgb.data() : nullptr));
-    if (cfg.depth_size != cfg.rgb_size) LAW_RETURN_IF_ERROR(r.Render(s.pose(), rcam, nullptr, rgb.data()));
+    LAW_RETURN_IF_ERROR(render::RenderRgbd(s.world().renderer(), s.pose(), cfg.depth_size, cfg.rgb_size,
+                                           s.config().camera.hfov_deg, depth.data(), rgb.data()));
     LAW_ASSIGN_OR_RETURN(auto acts, p->Act({0}, {depth.data()}, {rgb.data()}, {prev}, /*sample=*/false, nullptr));
     prev = acts[0];
     return static_cast<sim::Action>(acts[0]);

@@ -246,4 +246,15 @@ core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam
   return Status::Ok();
 }
 
+core::Status RenderRgbd(const Renderer& renderer, const geometry::Pose& agent, int depth_size, int rgb_size,
+                        float hfov_deg, float* depth, uint8_t* rgb) {
+  CameraSpec dcam, rcam;
+  dcam.width = dcam.height = depth_size;
+  rcam.width = rcam.height = rgb_size;
+  dcam.hfov_deg = rcam.hfov_deg = hfov_deg;
+  if (depth_size == rgb_size) return renderer.Render(agent, dcam, depth, rgb);
+  LAW_RETURN_IF_ERROR(renderer.Render(agent, dcam, depth, nullptr));
+  return renderer.Render(agent, rcam, nullptr, rgb);
+}
+
 }  // namespace law::render

@@ -60,4 +60,9 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
+// Square depth (depth_size^2) and RGB (rgb_size^2 * 3) views of one pose, as a
+// policy consumes them: one pass when the sizes match, two otherwise.
+core::Status RenderRgbd(const Renderer& renderer, const geometry::Pose& agent, int depth_size, int rgb_size,
+                        float hfov_deg, float* depth, uint8_t* rgb);
+
 }  // namespace law::render
