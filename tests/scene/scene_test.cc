@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/core/fileio.h"
+#include "common/core/rng.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "tests/testing/fixtures.h"
@@ -242,6 +243,31 @@ TEST(GltfIo, BadFilesGiveOneClearError) {
   auto r = LoadScene(write("overrun.gltf", gltf));
   EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption);
   EXPECT_NE(r.status().message().find("needs 36 bytes"), std::string::npos) << r.status().ToString();
+}
+
+TEST(GltfIo, MutatedFilesNeverCrash) {
+  // Random byte changes (mostly in the header and JSON chunk) and truncations:
+  // every load either succeeds or returns an error.
+  Scene s = House(2);
+  const std::string good = *EncodeGlb(s.mesh);
+  const std::string path = (TempDir("mutated") / "m.glb").string();
+  core::Rng rng(1);
+  int errors = 0;
+  for (int i = 0; i < 400; ++i) {
+    std::string b = good;
+    for (int k = 0, n = 1 + static_cast<int>(rng.UniformInt(0, 8)); k < n; ++k) {
+      size_t pos = rng.Bernoulli(0.7) ? static_cast<size_t>(rng.UniformInt(0, 2000)) : static_cast<size_t>(rng.UniformInt(0, b.size() - 1));
+      b[pos] = static_cast<char>(rng.UniformInt(0, 255));
+    }
+    if (rng.Bernoulli(0.2)) b.resize(static_cast<size_t>(rng.UniformInt(0, b.size())));
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << b;
+    auto r = LoadScene(path, {'y', false});
+    if (!r.ok()) {
+      ++errors;
+      EXPECT_NE(r.status().message().find("m.glb"), std::string::npos) << r.status().ToString();
+    }
+  }
+  EXPECT_GT(errors, 300);  // most mutations are caught, and none crashed
 }
 
 TEST(Semantics, SidecarErrorsNameTheField) {
