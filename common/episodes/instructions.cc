@@ -24,9 +24,11 @@ struct Visit {
 // room between two doorway nodes without a waypoint inside it).
 std::vector<Visit> Visits(const scene::SceneSemantics& sem, const std::vector<Vec3>& w, const std::vector<int>& rooms) {
   std::vector<Visit> v;
+  auto stairs = [&](int room) { return sem.rooms[room].type == scene::RoomType::kStairs; };
   auto push = [&](int room, int first, int last) {
     if (room < 0) return;
-    if (!v.empty() && v.back().room == room) {
+    // The same room again, or the stairs continuing on the other floor's strip.
+    if (!v.empty() && (v.back().room == room || (stairs(v.back().room) && stairs(room)))) {
       v.back().last = std::max(v.back().last, last);
     } else {
       v.push_back({room, first, last});
@@ -51,6 +53,13 @@ std::string TurnAt(const std::vector<Vec3>& w, int i) {
 }
 
 std::string RoomName(const scene::SceneSemantics& sem, int room) { return sem.rooms[room].name; }
+
+bool IsStairs(const scene::SceneSemantics& sem, int room) { return sem.rooms[room].type == scene::RoomType::kStairs; }
+
+// "up the stairs" / "down the stairs" / "along the stairs" for a height change.
+std::string StairsWay(float rise) {
+  return rise > 1.0f ? "up the stairs" : rise < -1.0f ? "down the stairs" : "along the stairs";
+}
 
 // An object of `room` within 1.6 m of one of the waypoints [a, b], preferring
 // ones not named yet; "" if none.
@@ -138,6 +147,11 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
       if (!mark.empty()) s += std::string(" ") + Pick(rng, kPast) + " " + mark;
       add(s, 0, std::max(1, last - 1));
       from = std::max(1, last - 1);
+    } else if (IsStairs(sem, v0.room)) {
+      from = end_of(0);
+      const float rise = w[from].y() - w[0].y();
+      add(open + (std::fabs(rise) > 1.0f ? std::string(Pick(rng, kWalk)) + " " + StairsWay(rise) : "walk away from the stairs"),
+          0, from);
     } else {
       std::string s = open + Pick(rng, kExit) + " " + RoomName(sem, v0.room);
       if (!mark.empty()) s = open + Pick(rng, kWalk) + " " + Pick(rng, kPast) + " " + mark + " and " +
@@ -149,9 +163,9 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
       const Visit& v = visits[j];
       const bool final_visit = j + 1 == visits.size();
       std::string s;
-      if (sem.rooms[v.room].type == scene::RoomType::kStairs && !final_visit) {
-        const float rise = w[std::min(last, visits[j + 1].first)].y() - w[from].y();
-        s = std::string(Pick(rng, kWalk)) + (std::fabs(rise) < 1.0f ? " along the stairs" : rise > 0 ? " up the stairs" : " down the stairs");
+      if (IsStairs(sem, v.room)) {
+        const int end = final_visit ? last : std::min(last, visits[j + 1].first);
+        s = std::string(Pick(rng, kWalk)) + " " + StairsWay(w[end].y() - w[from].y());
       } else if (final_visit) {
         s = std::string(Pick(rng, kInto)) + " " + RoomName(sem, v.room);
       } else {
@@ -172,6 +186,10 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
   const int goal_room = rooms.back() >= 0 ? rooms.back() : (visits.empty() ? -1 : visits.back().room);
   std::string obj = goal_room >= 0 ? GoalObject(sem, w.back(), goal_room) : "";
   std::string stop = !obj.empty() ? std::string(Pick(rng, kStop)) + " " + obj : std::string(Pick(rng, kStopThere));
+  if (goal_room >= 0 && IsStairs(sem, goal_room))
+    stop = w.back().y() > w.front().y() + 1.0f ? "stop at the top of the stairs"
+           : w.back().y() < w.front().y() - 1.0f ? "stop at the bottom of the stairs"
+                                                 : "stop next to the stairs";
   add(stop, std::min(from, last), last);
   for (size_t i = 0; i < phrases.size(); ++i) {
     out.text += Capitalise(phrases[i]) + ".";
