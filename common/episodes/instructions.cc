@@ -139,7 +139,11 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
     else if (d0 < -0.8f) open = "turn right and ";
     // Phrase j covers waypoints from where phrase j-1 ended to the node before
     // visit j+1 starts (its exit doorway), so the ranges are contiguous.
-    auto end_of = [&](size_t j) { return j + 1 < visits.size() ? std::max(visits[j].last, visits[j + 1].first - 1) : visits[j].first; };
+    // The last visit's phrase covers its entry (or, on the stairs, the climb).
+    auto end_of = [&](size_t j) {
+      if (j + 1 < visits.size()) return std::max(visits[j].last, visits[j + 1].first - 1);
+      return IsStairs(sem, visits[j].room) ? std::max(visits[j].first, last - 1) : visits[j].first;
+    };
     const Visit& v0 = visits.front();
     std::string mark = Landmark(sem, w, v0.first, v0.last, v0.room, &used, rng);
     if (visits.size() == 1) {

@@ -137,8 +137,17 @@ void TopDownMap::DrawFloor(int f, const nav::NavMesh* nav) {
 }
 
 void TopDownMap::DrawPath(const std::vector<Vec3>& pts, Rgb color, float thickness) {
+  // One polyline per floor panel: a path that changes floors is not drawn across panels.
   std::vector<Point2> px;
-  for (const auto& p : pts) px.push_back(ToPixel(p));
+  int floor = pts.empty() ? 0 : FloorOf(pts.front().y());
+  for (const auto& p : pts) {
+    if (FloorOf(p.y()) != floor) {
+      canvas_.Polyline(px, thickness, color);
+      px.clear();
+      floor = FloorOf(p.y());
+    }
+    px.push_back(ToPixel(p));
+  }
   canvas_.Polyline(px, thickness, color);
 }
 
