@@ -53,9 +53,6 @@ uint32_t Crc32(std::string_view data, uint32_t crc) {
       ::crc32(crc, reinterpret_cast<const Bytef*>(data.data()), static_cast<uInt>(data.size())));
 }
 
-}  // namespace law::core
-
-namespace law::core {
 
 Result<std::string> GzipDecompress(std::string_view data, const std::string& origin) {
   z_stream zs{};
