@@ -15,7 +15,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string R2R(const std::string& rel) { return testing::SharedDataDir() + "/r2r_vlnce_v1-3/" + rel; }
 
 fs::path Temp(const std::string& name) {
   fs::path d = fs::temp_directory_path() / "law_episodes_test";
@@ -24,7 +23,7 @@ fs::path Temp(const std::string& name) {
 }
 
 TEST(DatasetIo, RealValSeenLoadsWithEveryField) {
-  auto d = LoadDataset(R2R("val_seen/val_seen.json.gz"));
+  auto d = LoadDataset(testing::R2RPath("val_seen/val_seen.json.gz"));
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   ASSERT_EQ(d->episodes.size(), 778u);
   EXPECT_EQ(d->vocab.size(), 2504);
@@ -46,24 +45,24 @@ TEST(DatasetIo, RealValSeenLoadsWithEveryField) {
 
 TEST(DatasetIo, SaveIsLosslessForRealFiles) {
   for (const char* split : {"val_seen", "val_unseen"}) {
-    std::string src = R2R(std::string(split) + "/" + split + ".json.gz");
+    std::string src = testing::R2RPath(std::string(split) + "/" + split + ".json.gz");
     auto d = LoadDataset(src);
     ASSERT_TRUE(d.ok());
     std::string out = Temp(std::string(split) + ".json.gz").string();
     ASSERT_TRUE(SaveDataset(*d, out).ok());
     json a = json::parse(testing::ReadGzip(src)), b = json::parse(testing::ReadGzip(out));
     EXPECT_EQ(a, b) << split;  // every field, every digit
-    auto gt = LoadGroundTruth(R2R(std::string(split) + "/" + split + "_gt.json.gz"));
+    auto gt = LoadGroundTruth(testing::R2RPath(std::string(split) + "/" + split + "_gt.json.gz"));
     ASSERT_TRUE(gt.ok()) << gt.status().ToString();
     std::string gout = Temp(std::string(split) + "_gt.json.gz").string();
     ASSERT_TRUE(SaveGroundTruth(*gt, gout).ok());
-    EXPECT_EQ(json::parse(testing::ReadGzip(R2R(std::string(split) + "/" + split + "_gt.json.gz"))),
+    EXPECT_EQ(json::parse(testing::ReadGzip(testing::R2RPath(std::string(split) + "/" + split + "_gt.json.gz"))),
               json::parse(testing::ReadGzip(gout)));
   }
 }
 
 TEST(DatasetIo, UnknownFieldsAndStringIdsSurviveARoundTrip) {
-  json j = json::parse(testing::ReadGzip(R2R("val_seen/val_seen.json.gz")));
+  json j = json::parse(testing::ReadGzip(testing::R2RPath("val_seen/val_seen.json.gz")));
   j["episodes"].erase(j["episodes"].begin() + 3, j["episodes"].end());
   j["episodes"][0]["episode_id"] = "rxr-000017";
   j["episodes"][0]["annotator"] = {{"id", 12}, {"language", "en-US"}};
@@ -90,7 +89,7 @@ TEST(DatasetIo, UnknownFieldsAndStringIdsSurviveARoundTrip) {
 }
 
 TEST(Vocabulary, TokenisationMatchesTheRealTokensAndCountsUnknowns) {
-  auto d = LoadDataset(R2R("val_unseen/val_unseen.json.gz"));
+  auto d = LoadDataset(testing::R2RPath("val_unseen/val_unseen.json.gz"));
   ASSERT_TRUE(d.ok());
   int unknown = 0;
   for (const auto& e : d->episodes)
@@ -110,13 +109,13 @@ TEST(Vocabulary, TokenisationMatchesTheRealTokensAndCountsUnknowns) {
 }
 
 TEST(Embeddings, GloveRowsInVocabularyOrder) {
-  auto e = LoadEmbeddings(R2R("embeddings.json.gz"), 2504);
+  auto e = LoadEmbeddings(testing::R2RPath("embeddings.json.gz"), 2504);
   ASSERT_TRUE(e.ok()) << e.status().ToString();
   EXPECT_EQ(e->rows, 2504);
   EXPECT_EQ(e->dim, 50);
   for (int k = 0; k < 50; ++k) EXPECT_EQ(e->values[k], 0.0f);  // <pad>
   EXPECT_FLOAT_EQ(e->values[50], 0.09094006568193436f);
-  auto wrong = LoadEmbeddings(R2R("embeddings.json.gz"), 100);
+  auto wrong = LoadEmbeddings(testing::R2RPath("embeddings.json.gz"), 100);
   EXPECT_NE(wrong.status().message().find("2504 rows"), std::string::npos);
 }
 
@@ -124,7 +123,7 @@ TEST(DatasetIo, BadFilesGiveOneClearError) {
   auto missing = LoadDataset(Temp("none.json.gz").string());
   EXPECT_EQ(missing.status().code(), core::StatusCode::kNotFound);
   // Truncated gzip.
-  std::string gz = *core::ReadFile(R2R("val_seen/val_seen.json.gz"));
+  std::string gz = *core::ReadFile(testing::R2RPath("val_seen/val_seen.json.gz"));
   std::string trunc = Temp("trunc.json.gz").string();
   std::ofstream(trunc, std::ios::binary) << gz.substr(0, gz.size() / 2);
   auto t = LoadDataset(trunc);
@@ -142,7 +141,7 @@ TEST(DatasetIo, BadFilesGiveOneClearError) {
     return p;
   };
   EXPECT_EQ(LoadDataset(write("notjson.json", "{episodes: [")).status().code(), core::StatusCode::kCorruption);
-  json j = json::parse(testing::ReadGzip(R2R("val_seen/val_seen.json.gz")));
+  json j = json::parse(testing::ReadGzip(testing::R2RPath("val_seen/val_seen.json.gz")));
   j["episodes"].erase(j["episodes"].begin() + 2, j["episodes"].end());
   json no_goal = j;
   no_goal["episodes"][1].erase("goals");

@@ -32,7 +32,7 @@ DatasetOptions Options(const std::string& dir) {
   o.val_episodes_per_house = 4;
   o.seed = 5;
   o.two_floor_every = 2;
-  o.vocab_path = testing::SharedDataDir() + "/r2r_vlnce_v1-3/val_seen/val_seen.json.gz";
+  o.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
   return o;
 }
 

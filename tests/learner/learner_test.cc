@@ -68,7 +68,7 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   d.val_episodes_per_house = 8;
   d.seed = 11;
   d.two_floor_every = 0;
-  d.vocab_path = testing::SharedDataDir() + "/r2r_vlnce_v1-3/val_seen/val_seen.json.gz";
+  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
   ASSERT_TRUE(episodes::GenerateDataset(d).ok());
 
   auto cfg = TrainConfig::FromYaml(
@@ -77,7 +77,7 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
       " spatial_embed: 8, depth_out: 16, rgb_out: 16}\n"
       "dagger: {iterations: 3, update_size: 60, epochs: 6, batch_size: 5, lr: 1.0e-3, p: 0.5, supervision: law-pano}\n"
       "collect: {envs: 6, max_steps: 200}\n",
-      {"dataset.dir=" + d.out_dir, "policy.glove=" + testing::SharedDataDir() + "/r2r_vlnce_v1-3/embeddings.json.gz"});
+      {"dataset.dir=" + d.out_dir, "policy.glove=" + testing::R2RPath("embeddings.json.gz")});
   ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
   RunOptions opt;
   opt.run_dir = dir + "/run";

@@ -159,7 +159,7 @@ TEST(Policy, GloveEmbeddingsAndBadInput) {
   PolicyConfig c = Tiny();
   c.vocab_size = 2504;
   c.embed_dim = 50;
-  c.glove_path = testing::SharedDataDir() + "/r2r_vlnce_v1-3/embeddings.json.gz";
+  c.glove_path = testing::R2RPath("embeddings.json.gz");
   ASSERT_TRUE(Policy::Create(c, 1).ok());
   c.embed_dim = 32;
   auto dim = Policy::Create(c, 1);

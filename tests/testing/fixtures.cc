@@ -29,6 +29,7 @@ scene::Mesh BoxRoom(float x0, float z0, float x1, float z1) {
 }
 
 std::string SharedDataDir() { return LAW_SHARED_DATA_DIR; }
+std::string R2RPath(const std::string& rel) { return SharedDataDir() + "/r2r_vlnce_v1-3/" + rel; }
 
 std::string ReadGzip(const std::string& path) {
   gzFile f = gzopen(path.c_str(), "rb");
@@ -42,7 +43,7 @@ std::string ReadGzip(const std::string& path) {
 }
 
 std::set<std::string> R2RVocabulary() {
-  auto j = nlohmann::json::parse(ReadGzip(SharedDataDir() + "/r2r_vlnce_v1-3/val_seen/val_seen.json.gz"));
+  auto j = nlohmann::json::parse(ReadGzip(R2RPath("val_seen/val_seen.json.gz")));
   std::set<std::string> words;
   for (const auto& w : j.at("instruction_vocab").at("word_list")) words.insert(w.get<std::string>());
   return words;

@@ -15,6 +15,8 @@ void AddFloor(scene::Mesh* m, float x0, float z0, float x1, float z1, float y = 
 scene::Mesh BoxRoom(float x0, float z0, float x1, float z1);
 
 std::string SharedDataDir();
+// A file of the real VLN-CE R2R data, e.g. R2RPath("val_seen/val_seen.json.gz").
+std::string R2RPath(const std::string& rel);
 // instruction_vocab.word_list of val_seen (the R2R vocabulary, 2504 words).
 std::set<std::string> R2RVocabulary();
 // Bytes of a gzip file.
