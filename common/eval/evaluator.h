@@ -69,6 +69,5 @@ std::string MetricsTable(const std::map<std::string, double>& summary);
 // "stopped", "metrics": {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"}}]}
 core::Status WriteResults(const std::string& path, const std::vector<EpisodeResult>& results,
                           const std::map<std::string, double>& extra_summary = {});
-core::Result<std::vector<EpisodeResult>> ReadResults(const std::string& path);
 
 }  // namespace law::eval

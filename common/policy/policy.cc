@@ -600,8 +600,4 @@ core::Status WriteTileEncoder(const std::string& path, int multiplier) {
   return Status::Ok();
 }
 
-void SetTorchThreads(int threads) {
-  if (threads > 0) torch::set_num_threads(threads);
-}
-
 }  // namespace law::policy

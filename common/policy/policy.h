@@ -126,7 +126,4 @@ class Policy {
 // the fixture the tests load by path.
 core::Status WriteTileEncoder(const std::string& path, int multiplier);
 
-// Configures LibTorch's intra-op threads (call once per process).
-void SetTorchThreads(int threads);
-
 }  // namespace law::policy
