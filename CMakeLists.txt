@@ -47,6 +47,11 @@ add_subdirectory(actor)
 add_subdirectory(learner)
 add_subdirectory(tools)
 
+# Layering the service depends on (docs/ARCHITECTURE.md): the learner process
+# must not link the simulator, the renderer, the navmesh or their libraries.
+include(LawDeps)
+law_forbid_links(law_learner_lib law_sim law_render law_nav law_actor_lib embree Recast Detour)
+
 if(LAW_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()

@@ -1,5 +1,7 @@
-# The actor side: collecting DAgger trajectories. law-actor (the DDS service) and
-# `law train` (in-process collectors) both use this library.
-add_library(law_actor_lib collector.cc)
+# The acting side: the collector (a stepper over the VecEnv), the policy
+# evaluation agents, and `law train`'s one-process composition with the
+# learner's parts. law-actor and `law` link it.
+add_library(law_actor_lib collector.cc policy_agent.cc local_dagger.cc)
 target_include_directories(law_actor_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_policy law_store)
+target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_policy law_store law_learner_lib
+                      PRIVATE nlohmann_json::nlohmann_json)

@@ -1,10 +1,8 @@
 #include "actor/collector.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-
-#include "common/core/progress.h"
-#include "common/core/thread_pool.h"
 
 namespace law::actor {
 
@@ -31,21 +29,36 @@ Result<Supervision> ParseSupervision(const std::string& text) {
   return s;
 }
 
-Collector::Collector(const episodes::Dataset& split, const episodes::GroundTruthMap* gt, eval::WorldCache& worlds,
-                     policy::Policy* policy, const CollectorOptions& options)
-    : split_(split), gt_(gt), worlds_(worlds), policy_(policy), opt_(options) {}
-
 namespace {
 
-// One environment slot and the episode running in it.
-struct Slot {
-  std::shared_ptr<const sim::World> world;
-  std::unique_ptr<sim::Simulator> sim;
+class Timer {
+ public:
+  explicit Timer(double* sink) : sink_(sink), t0_(std::chrono::steady_clock::now()) {}
+  ~Timer() { *sink_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+ private:
+  double* sink_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+sim::SimConfig SensorConfig(int depth_size, int rgb_size, int max_steps) {
+  sim::SimConfig c;
+  c.camera.width = c.camera.height = rgb_size;
+  c.depth_size = depth_size;
+  c.max_steps = max_steps;
+  return c;
+}
+
+}  // namespace
+
+// One environment slot: the episode running in it, its oracles and its record so far.
+struct Collector::Slot {
   const episodes::Episode* ep = nullptr;
+  std::shared_ptr<const sim::World> world;
   std::unique_ptr<oracle::Oracle> oracle, oracle2;
   store::TrajectoryRecord record;
-  std::vector<float> depth;
-  std::vector<uint8_t> rgb;
+  core::Rng mix_rng{0};  // beta coin flips of this episode
+  double beta = 1;
   int prev_action = -1;
   int label = 0, label2 = -1;
   float start_geodesic = 1;
@@ -53,158 +66,184 @@ struct Slot {
   bool active = false;
 };
 
-}  // namespace
+Collector::Collector(const eval::SplitWorlds& split, policy::ActingPolicy* policy, int depth_size, int rgb_size,
+                     const CollectorOptions& options)
+    : split_(split),
+      policy_(policy),
+      opt_(options),
+      env_(std::max(1, options.envs), SensorConfig(depth_size, rgb_size, options.max_steps), options.threads) {
+  for (int k = 0; k < env_.num_envs(); ++k) slots_.push_back(std::make_unique<Slot>());
+  if (policy_) policy_->ResetStates(env_.num_envs());
+}
 
-Status Collector::Collect(int count, double beta, const Supervision& sup, int iteration, uint64_t policy_version,
-                          uint64_t first_seq, core::Rng& rng, const std::function<Status(store::TrajectoryRecord&&)>& sink) {
-  if (split_.episodes.empty()) return Status::InvalidArgument("no episodes to collect from");
-  if (beta < 1.0 && !policy_) return Status::InvalidArgument("beta {} < 1 needs a policy", beta);
-  const int K = std::max(1, std::min(opt_.envs, count));
-  std::vector<Slot> slots(K);
-  if (policy_) policy_->ResetStates(K);
-  core::ThreadPool pool(opt_.threads);
-  core::Progress progress("collect", static_cast<uint64_t>(count), "episodes");
-  int started = 0, finished = 0;
+Collector::~Collector() = default;
 
-  auto next_episode = [&]() -> const episodes::Episode* {
-    if (next_ >= order_.size()) {
-      order_.resize(split_.episodes.size());
-      for (size_t i = 0; i < order_.size(); ++i) order_[i] = i;
-      for (size_t i = order_.size(); i > 1; --i) std::swap(order_[i - 1], order_[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
-      next_ = 0;
-    }
-    return &split_.episodes[order_[next_++]];
-  };
-  auto start = [&](int k) -> Status {
-    Slot& s = slots[k];
-    s.ep = next_episode();
-    LAW_ASSIGN_OR_RETURN(s.world, worlds_.Get(s.ep->scene_id));
-    const episodes::GroundTruth* gt = nullptr;
-    if (gt_) {
-      auto it = gt_->find(s.ep->episode_id);
-      if (it != gt_->end()) gt = &it->second;
-    }
-    oracle::OracleSpec spec = sup.first;
-    if (sup.mix == Supervision::Mix::kEither && rng.Bernoulli(0.5)) spec = *sup.second;
-    LAW_ASSIGN_OR_RETURN(s.oracle, oracle::MakeOracle(spec, s.world->navmesh(), *s.ep, gt));
-    s.oracle2.reset();
-    if (sup.mix == Supervision::Mix::kBoth) {
-      LAW_ASSIGN_OR_RETURN(s.oracle2, oracle::MakeOracle(*sup.second, s.world->navmesh(), *s.ep, gt));
-    }
-    sim::SimConfig cfg;
-    cfg.render_rgb = cfg.render_depth = false;
-    cfg.max_steps = opt_.max_steps;
-    s.sim = std::make_unique<sim::Simulator>(s.world, cfg);
-    LAW_RETURN_IF_ERROR(s.sim->Reset({s.ep->start_position, s.ep->StartQuat()}));
-    s.start_geodesic = std::max(1e-3f, s.world->navmesh().GeodesicDistance(s.sim->pose().position, s.ep->goal()));
-    s.record = store::TrajectoryRecord{};
-    s.record.episode_id = s.ep->episode_id;
-    s.record.scene_id = s.ep->scene_id;
-    s.record.instruction_tokens = s.ep->instruction_tokens;
-    s.record.depth_size = opt_.depth_size;
-    s.record.rgb_size = opt_.rgb_size;
-    s.record.policy_version = policy_version;
-    s.record.beta = static_cast<float>(beta);
-    s.record.actor_id = opt_.actor_id;
-    s.record.run_id = opt_.run_id;
-    s.record.seq = first_seq + static_cast<uint64_t>(started);
-    s.record.oracle = spec.Name() + (s.oracle2 ? "+" + sup.second->Name() : "");
-    s.record.dagger_iteration = iteration;
-    s.depth.resize(static_cast<size_t>(opt_.depth_size) * opt_.depth_size);
-    s.rgb.resize(static_cast<size_t>(opt_.rgb_size) * opt_.rgb_size * 3);
-    s.prev_action = -1;
-    s.active = true;
-    if (policy_) LAW_RETURN_IF_ERROR(policy_->StartEpisode(k, s.ep->instruction_tokens));
-    ++started;
-    return Status::Ok();
-  };
-  for (int k = 0; k < K; ++k) LAW_RETURN_IF_ERROR(start(k));
+Status Collector::Begin(IterationPlan plan) {
+  if (split_.split.data.episodes.empty()) return Status::InvalidArgument("no episodes to collect from");
+  if (plan.beta < 1.0 && !policy_) return Status::InvalidArgument("beta {} < 1 needs a policy", plan.beta);
+  plan_ = std::move(plan);
+  begun_ = true;
+  draining_ = false;
+  next_draw_ = 0;
+  order_pass_ = UINT64_MAX;
+  policy_version_ = plan_.policy_version;
+  sample_rng_ = core::Rng(core::DeriveSeed(opt_.seed, "policy-sample", {opt_.actor_id, uint64_t(plan_.iteration)}));
+  for (int k = 0; k < env_.num_envs(); ++k)
+    if (!slots_[k]->active) LAW_RETURN_IF_ERROR(StartNext(k));
+  return Status::Ok();
+}
 
-  while (finished < count) {
-    // Observe and label every active slot in parallel.
-    pool.ParallelFor(K, [&](int k) {
-      Slot& s = slots[k];
+const episodes::Episode& Collector::DrawEpisode(uint64_t draw) {
+  const auto& eps = split_.split.data.episodes;
+  const uint64_t pass = draw / eps.size();
+  if (pass != order_pass_) {
+    core::Rng rng(core::DeriveSeed(opt_.seed, "episode-order", {opt_.actor_id, uint64_t(plan_.iteration), pass}));
+    order_.resize(eps.size());
+    for (size_t i = 0; i < order_.size(); ++i) order_[i] = i;
+    for (size_t i = order_.size(); i > 1; --i)
+      std::swap(order_[i - 1], order_[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
+    order_pass_ = pass;
+  }
+  return eps[order_[draw % eps.size()]];
+}
+
+Status Collector::StartNext(int k) {
+  Slot& s = *slots_[k];
+  s.active = false;
+  while (plan_.skip.count(next_draw_)) ++next_draw_;
+  if (draining_ || (plan_.episodes >= 0 && next_draw_ >= static_cast<uint64_t>(plan_.episodes))) return Status::Ok();
+  const uint64_t draw = next_draw_++;
+  s.ep = &DrawEpisode(draw);
+  const auto& sup = plan_.supervision;
+  s.mix_rng = core::Rng(core::DeriveSeed(opt_.seed, "beta-mix", {opt_.actor_id, uint64_t(plan_.iteration), draw}));
+  s.beta = plan_.beta;
+  LAW_ASSIGN_OR_RETURN(s.world, split_.worlds->Get(s.ep->scene_id));
+  const episodes::GroundTruth* gt = split_.split.Gt(s.ep->episode_id);
+  oracle::OracleSpec spec = sup.first;
+  if (sup.mix == Supervision::Mix::kEither && s.mix_rng.Bernoulli(0.5)) spec = *sup.second;
+  LAW_ASSIGN_OR_RETURN(s.oracle, oracle::MakeOracle(spec, s.world->navmesh(), *s.ep, gt));
+  s.oracle2.reset();
+  if (sup.mix == Supervision::Mix::kBoth) {
+    LAW_ASSIGN_OR_RETURN(s.oracle2, oracle::MakeOracle(*sup.second, s.world->navmesh(), *s.ep, gt));
+  }
+  {
+    Timer t(&times_.render_step);
+    LAW_RETURN_IF_ERROR(env_.Reset(k, s.world, {s.ep->start_position, s.ep->StartQuat()})
+                            .WithContext("episode " + s.ep->episode_id));
+  }
+  s.start_geodesic = std::max(1e-3f, s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal()));
+  s.record = store::TrajectoryRecord{};
+  s.record.episode_id = s.ep->episode_id;
+  s.record.scene_id = s.ep->scene_id;
+  s.record.instruction_tokens = s.ep->instruction_tokens;
+  s.record.depth_size = env_.config().depth_size;
+  s.record.rgb_size = env_.config().camera.width;
+  s.record.policy_version = policy_version_;
+  s.record.beta = static_cast<float>(plan_.beta);
+  s.record.actor_id = opt_.actor_id;
+  s.record.run_id = opt_.run_id;
+  s.record.seq = DrawSeq(plan_.iteration, draw);
+  s.record.oracle = spec.Name() + (s.oracle2 ? "+" + sup.second->Name() : "");
+  s.record.dagger_iteration = plan_.iteration;
+  s.prev_action = -1;
+  s.active = true;
+  if (policy_) LAW_RETURN_IF_ERROR(policy_->StartEpisode(k, s.ep->instruction_tokens));
+  return Status::Ok();
+}
+
+bool Collector::idle() const { return running() == 0; }
+
+int Collector::running() const {
+  int n = 0;
+  for (const auto& s : slots_) n += s->active;
+  return n;
+}
+
+Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
+  if (!begun_) return Status::InvalidArgument("collector: Step before Begin");
+  const int K = env_.num_envs();
+  std::vector<int> envs;
+  for (int k = 0; k < K; ++k)
+    if (slots_[k]->active) envs.push_back(k);
+  if (envs.empty()) return Status::Ok();
+  {
+    // Label every running slot's state in parallel (its view is already rendered).
+    Timer t(&times_.label);
+    env_.ForEach([&](int k) {
+      Slot& s = *slots_[k];
       if (!s.active) return;
-      const auto& pose = s.sim->pose();
-      s.status = render::RenderRgbd(s.world->renderer(), pose, opt_.depth_size, opt_.rgb_size, opt_.hfov_deg,
-                                    s.depth.data(), s.rgb.data());
-      if (!s.status.ok()) return;
+      const auto& pose = env_.sim(k).pose();
       auto a = s.oracle->Label(pose);
-      if (!a.ok()) {
-        s.status = a.status();
-        return;
-      }
+      s.status = a.ok() ? Status::Ok() : a.status();
+      if (!a.ok()) return;
       s.label = static_cast<int>(*a);
       s.label2 = -1;
       if (s.oracle2) {
         auto b = s.oracle2->Label(pose);
-        if (!b.ok()) {
-          s.status = b.status();
-          return;
-        }
-        s.label2 = static_cast<int>(*b);
+        s.status = b.ok() ? Status::Ok() : b.status();
+        if (b.ok()) s.label2 = static_cast<int>(*b);
       }
     });
-    std::vector<int> envs;
-    for (int k = 0; k < K; ++k)
-      if (slots[k].active) {
-        if (!slots[k].status.ok()) return slots[k].status.WithContext("episode " + slots[k].ep->episode_id);
-        envs.push_back(k);
-      }
-    // One batched forward pass for the policy's actions.
-    std::vector<int> policy_action(K, -1);
-    if (policy_ && beta < 1.0) {
-      std::vector<const float*> d;
-      std::vector<const uint8_t*> c;
-      std::vector<int> prev;
-      for (int k : envs) {
-        d.push_back(slots[k].depth.data());
-        c.push_back(slots[k].rgb.data());
-        prev.push_back(slots[k].prev_action);
-      }
-      LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(envs, d, c, prev, /*sample=*/true, &rng));
-      for (size_t i = 0; i < envs.size(); ++i) policy_action[envs[i]] = acts[i];
-    }
-    // Mix, record, step.
-    std::vector<int> taken(K, 0);
+  }
+  for (int k : envs)
+    if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
+  // One batched forward pass for the policy's actions.
+  std::vector<int> policy_action(K, -1);
+  const bool any_policy =
+      policy_ && std::any_of(envs.begin(), envs.end(), [&](int k) { return slots_[k]->beta < 1.0; });
+  if (any_policy) {
+    Timer t(&times_.inference);
+    std::vector<const float*> d;
+    std::vector<const uint8_t*> c;
+    std::vector<int> prev;
     for (int k : envs) {
-      Slot& s = slots[k];
-      taken[k] = (policy_action[k] < 0 || rng.Uniform() < beta) ? s.label : policy_action[k];
+      d.push_back(env_.depth(k));
+      c.push_back(env_.rgb(k));
+      prev.push_back(slots_[k]->prev_action);
+    }
+    LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(envs, d, c, prev, /*sample=*/true, &sample_rng_));
+    for (size_t i = 0; i < envs.size(); ++i) policy_action[envs[i]] = acts[i];
+  }
+  // Mix and record.
+  std::vector<sim::Action> taken(K, sim::Action::kStop);
+  std::vector<bool> active(K, false);
+  {
+    Timer t(&times_.record);
+    for (int k : envs) {
+      Slot& s = *slots_[k];
+      const bool expert = policy_action[k] < 0 || s.mix_rng.Uniform() < s.beta;
+      const int a = expert ? s.label : policy_action[k];
+      taken[k] = static_cast<sim::Action>(a);
+      active[k] = true;
       store::StepRecord step;
-      step.depth.resize(s.depth.size());
-      for (size_t i = 0; i < s.depth.size(); ++i) step.depth[i] = store::QuantizeDepth(s.depth[i]);
-      step.rgb = s.rgb;
+      step.depth.resize(env_.depth_pixels());
+      const float* depth = env_.depth(k);
+      for (size_t i = 0; i < step.depth.size(); ++i) step.depth[i] = store::QuantizeDepth(depth[i]);
+      step.rgb.assign(env_.rgb(k), env_.rgb(k) + env_.rgb_pixels() * 3);
       step.prev_action = s.prev_action;
       step.oracle_action = s.label;
       step.oracle_action_2 = s.label2;
-      step.taken_action = taken[k];
-      step.pose = s.sim->pose();
+      step.taken_action = a;
+      step.pose = env_.sim(k).pose();
       float g = s.world->navmesh().GeodesicDistance(step.pose.position, s.ep->goal());
       step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
       s.record.steps.push_back(std::move(step));
-    }
-    pool.ParallelFor(K, [&](int k) {
-      Slot& s = slots[k];
-      if (!s.active) return;
-      auto o = s.sim->Step(static_cast<sim::Action>(taken[k]));
-      s.status = o.ok() ? Status::Ok() : o.status();
-    });
-    for (int k : envs) {
-      Slot& s = slots[k];
-      if (!s.status.ok()) return s.status.WithContext("episode " + s.ep->episode_id);
-      s.prev_action = taken[k];
-      if (!s.sim->last().done) continue;
-      s.record.stopped = s.sim->last().stopped;
-      s.record.distance_to_goal = s.world->navmesh().GeodesicDistance(s.sim->pose().position, s.ep->goal());
-      s.record.success = s.record.stopped && s.record.distance_to_goal < 3.0f;
-      s.active = false;
-      LAW_RETURN_IF_ERROR(sink(std::move(s.record)));
-      ++finished;
-      progress.Add();
-      if (started < count) LAW_RETURN_IF_ERROR(start(k));
+      s.prev_action = a;
     }
   }
-  progress.Finish();
+  {
+    Timer t(&times_.render_step);
+    LAW_RETURN_IF_ERROR(env_.Step(taken, active));
+  }
+  for (int k : envs) {
+    Slot& s = *slots_[k];
+    if (!env_.outcome(k).done) continue;
+    s.record.stopped = env_.outcome(k).stopped;
+    s.record.distance_to_goal = s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal());
+    s.record.success = s.record.stopped && s.record.distance_to_goal < opt_.success_distance;
+    finished->push_back(std::move(s.record));
+    LAW_RETURN_IF_ERROR(StartNext(k));
+  }
   return Status::Ok();
 }
 

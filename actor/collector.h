@@ -1,13 +1,19 @@
-// Collects DAgger trajectories: K simulators stepped together, every state
-// labelled by the oracle, the action taken from the expert with probability beta
-// (per step) and otherwise sampled from the policy, one batched policy forward
-// pass for all K environments per step. Finished episodes go to a sink as
-// records (idl/law_records.proto).
+// Collects DAgger trajectories as a stepper that the actor's loop drives: each
+// Step() advances all K environments of one VecEnv once (render, label every
+// state with the oracle, one batched policy forward, beta-mix per step) and
+// hands back the episodes that finished. Between two steps the owner may load
+// new weights into the policy and call SetPolicyVersion: episodes running then
+// go on with the new weights.
+//
+// Episodes of an iteration are draws j = 0, 1, 2, ... from an order derived
+// from (seed, actor id, iteration), reshuffled every pass over the split; draw j
+// becomes the record with seq = (iteration << 32) | j, so a resumed iteration
+// can skip exactly the draws already stored and end with the same episodes.
 #pragma once
 
-#include <functional>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -15,6 +21,7 @@
 #include "common/eval/evaluator.h"
 #include "common/oracle/oracle.h"
 #include "common/policy/policy.h"
+#include "common/sim/vec_env.h"
 #include "common/store/trajectory.h"
 
 namespace law::actor {
@@ -34,36 +41,76 @@ core::Result<Supervision> ParseSupervision(const std::string& text);
 
 struct CollectorOptions {
   int envs = 4;
-  int threads = 0;     // simulator/oracle worker threads (0 = all cores)
-  int max_steps = 500;
-  int depth_size = 64;
-  int rgb_size = 64;
-  float hfov_deg = 90;
+  int threads = 0;  // simulator/oracle worker threads (0 = all cores)
+  int max_steps = agent::kMaxSteps;
+  uint64_t seed = 0;
   uint32_t actor_id = 0;
   uint64_t run_id = 0;
+  float success_distance = metrics::MetricParams{}.success_distance;
 };
+
+// What one iteration of collection does.
+struct IterationPlan {
+  int iteration = 0;
+  double beta = 1;
+  Supervision supervision;
+  uint64_t policy_version = 0;
+  int64_t episodes = -1;        // draws 0 .. episodes-1; -1 = no end (an async actor)
+  std::set<uint64_t> skip;      // draw indices already stored (a resumed iteration)
+};
+
+// Seconds spent per phase since the collector was made (for status reports).
+struct CollectorTimes {
+  double render_step = 0;  // simulators stepping and rendering
+  double label = 0;        // oracle labels
+  double inference = 0;    // the policy's batched forward
+  double record = 0;       // copying observations into records
+};
+
+// seq of draw j of an iteration, and back.
+inline uint64_t DrawSeq(int iteration, uint64_t draw) { return static_cast<uint64_t>(iteration) << 32 | draw; }
+inline uint64_t DrawOfSeq(uint64_t seq) { return seq & 0xffffffffULL; }
 
 class Collector {
  public:
-  // `worlds` must already hold every scene of `split` (see WorldCache); `policy`
-  // is used from the calling thread only and may be null when beta is always 1.
-  Collector(const episodes::Dataset& split, const episodes::GroundTruthMap* gt, eval::WorldCache& worlds,
-            policy::Policy* policy, const CollectorOptions& options);
+  // `split` must outlive the collector. `policy` (at the sensor sizes of its
+  // config) acts when beta < 1 and may be null when beta is always 1; the
+  // collector calls it from the driving thread only.
+  Collector(const eval::SplitWorlds& split, policy::ActingPolicy* policy, int depth_size, int rgb_size,
+            const CollectorOptions& options);
+  ~Collector();
 
-  // Collects `count` episodes drawn (without replacement, reshuffled when used up)
-  // with `rng`; records get seq numbers from `first_seq`.
-  core::Status Collect(int count, double beta, const Supervision& supervision, int iteration, uint64_t policy_version,
-                       uint64_t first_seq, core::Rng& rng,
-                       const std::function<core::Status(store::TrajectoryRecord&&)>& sink);
+  // Starts an iteration: slots that are still running an episode of the previous
+  // plan finish it under that plan (sync callers step until idle() first).
+  core::Status Begin(IterationPlan plan);
+  // Advances every running environment one step; finished episodes are appended to `finished`.
+  core::Status Step(std::vector<store::TrajectoryRecord>* finished);
+  // No episode running and none left to start in this plan.
+  bool idle() const;
+  // Stop starting new episodes (running ones finish).
+  void Drain() { draining_ = true; }
+  void SetPolicyVersion(uint64_t version) { policy_version_ = version; }
+  const CollectorTimes& times() const { return times_; }
+  int running() const;
 
  private:
-  const episodes::Dataset& split_;
-  const episodes::GroundTruthMap* gt_;
-  eval::WorldCache& worlds_;
-  policy::Policy* policy_;
+  struct Slot;
+  core::Status StartNext(int k);
+  const episodes::Episode& DrawEpisode(uint64_t draw);
+
+  const eval::SplitWorlds& split_;
+  policy::ActingPolicy* policy_;
   CollectorOptions opt_;
-  std::vector<size_t> order_;
-  size_t next_ = 0;
+  sim::VecEnv env_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+  IterationPlan plan_;
+  bool begun_ = false, draining_ = false;
+  uint64_t next_draw_ = 0;
+  uint64_t policy_version_ = 0;
+  std::vector<size_t> order_;       // the episode order of the current pass
+  uint64_t order_pass_ = UINT64_MAX;
+  core::Rng sample_rng_{0};         // policy sampling
+  CollectorTimes times_;
 };
 
 }  // namespace law::actor

@@ -14,7 +14,7 @@
 #include "common/core/fileio.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
-#include "common/episodes/generator.h"
+#include "common/datagen/generator.h"
 #include "common/oracle/oracle.h"
 #include "common/policy/policy.h"
 #include "common/sim/simulator.h"
@@ -161,9 +161,9 @@ const LabelFixture& Labels(oracle::OracleKind kind) {
   auto& f = cache[static_cast<int>(kind)];
   if (!f.oracles.empty()) return f;
   auto world = BenchWorldPtr();
-  episodes::NavGraph graph = episodes::NavGraph::Build(*world->scene().semantics, world->navmesh());
+  datagen::NavGraph graph = datagen::NavGraph::Build(*world->scene().semantics, world->navmesh());
   auto vocab = episodes::Vocabulary::FromWords({"<pad>", "<unk>"});
-  auto eps = episodes::GenerateEpisodes(world, "bench", graph, *vocab, {}, 16, 99, 1);
+  auto eps = datagen::GenerateEpisodes(world, "bench", graph, *vocab, {}, 16, 99, 1);
   if (!eps.ok()) std::abort();
   core::Rng rng(5);
   for (const auto& ge : *eps) {

@@ -1,5 +1,6 @@
 # One folder = one namespace = one target. Heavy third-party headers stay PRIVATE.
 add_subdirectory(core)
+add_subdirectory(agent)
 add_subdirectory(geometry)
 add_subdirectory(image)
 add_subdirectory(scene)
@@ -11,5 +12,6 @@ add_subdirectory(metrics)
 add_subdirectory(episodes)
 add_subdirectory(oracle)
 add_subdirectory(eval)
+add_subdirectory(datagen)
 add_subdirectory(policy)
 add_subdirectory(store)

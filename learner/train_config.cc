@@ -25,19 +25,17 @@ Key Field(T* field) {
   return {[field](const YAML::Node& n) { *field = n.as<T>(); }, [field](YAML::Emitter& e) { e << *field; }};
 }
 
+std::map<std::string, Key> PolicyKeys(policy::PolicyConfig* p) {
+  std::map<std::string, Key> keys;
+  policy::PolicyConfig::VisitFields(*p, [&](const char* key, auto& value) { keys[key] = Field(&value); });
+  return keys;
+}
+
 std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
-  auto& p = c->policy;
   return {
       {"", {{"seed", Field(&c->seed)}}},
       {"dataset", {{"dir", Field(&c->dataset_dir)}, {"split", Field(&c->split)}, {"scenes", Field(&c->scenes_dir)}}},
-      {"policy",
-       {{"model", Field(&p.model)}, {"hidden", Field(&p.hidden)}, {"text_hidden", Field(&p.text_hidden)},
-        {"embed_dim", Field(&p.embed_dim)}, {"vocab_size", Field(&p.vocab_size)}, {"depth_size", Field(&p.depth_size)},
-        {"rgb_size", Field(&p.rgb_size)}, {"depth_channels", Field(&p.depth_channels)},
-        {"rgb_channels", Field(&p.rgb_channels)}, {"spatial_embed", Field(&p.spatial_embed)},
-        {"depth_out", Field(&p.depth_out)}, {"rgb_out", Field(&p.rgb_out)}, {"action_embed", Field(&p.action_embed)},
-        {"freeze_embeddings", Field(&p.freeze_embeddings)}, {"glove", Field(&p.glove_path)},
-        {"depth_encoder", Field(&p.depth_encoder_path)}, {"rgb_encoder", Field(&p.rgb_encoder_path)}}},
+      {"policy", PolicyKeys(&c->policy)},
       {"dagger",
        {{"iterations", Field(&c->iterations)}, {"update_size", Field(&c->update_size)}, {"epochs", Field(&c->epochs)},
         {"batch_size", Field(&c->batch_size)}, {"lr", Field(&c->lr)}, {"p", Field(&c->p)},
@@ -69,23 +67,24 @@ Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std:
 core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const std::vector<std::string>& overrides) {
   TrainConfig c;
   auto schema = Schema(&c);
-  YAML::Node root;
+  // yaml-cpp reports bad syntax and non-scalar keys by throwing: every call into
+  // it stays inside a try, so a bad file or --set is one error, not a crash.
   try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    return Status::InvalidArgument("training config: not valid YAML: {}", e.what());
-  }
-  if (root && !root.IsNull()) {
-    if (!root.IsMap()) return Status::InvalidArgument("training config: top level must be a mapping");
-    for (auto it = root.begin(); it != root.end(); ++it) {
-      const std::string name = it->first.as<std::string>();
-      if (it->second.IsMap()) {
-        for (auto jt = it->second.begin(); jt != it->second.end(); ++jt)
-          LAW_RETURN_IF_ERROR(Set(schema, name, jt->first.as<std::string>(), jt->second, "training config"));
-      } else {
-        LAW_RETURN_IF_ERROR(Set(schema, "", name, it->second, "training config"));
+    YAML::Node root = YAML::Load(yaml);
+    if (root && !root.IsNull()) {
+      if (!root.IsMap()) return Status::InvalidArgument("training config: top level must be a mapping");
+      for (auto it = root.begin(); it != root.end(); ++it) {
+        const std::string name = it->first.as<std::string>();
+        if (it->second.IsMap()) {
+          for (auto jt = it->second.begin(); jt != it->second.end(); ++jt)
+            LAW_RETURN_IF_ERROR(Set(schema, name, jt->first.as<std::string>(), jt->second, "training config"));
+        } else {
+          LAW_RETURN_IF_ERROR(Set(schema, "", name, it->second, "training config"));
+        }
       }
     }
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument("training config: not valid YAML: {}", e.what());
   }
   for (const auto& o : overrides) {
     auto eq = o.find('=');
@@ -94,7 +93,13 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     auto dot = path.find('.');
     std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
     std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
-    LAW_RETURN_IF_ERROR(Set(schema, section, key, YAML::Load(value), "override '" + o + "'"));
+    YAML::Node node;
+    try {
+      node = YAML::Load(value);
+    } catch (const YAML::Exception& e) {
+      return Status::InvalidArgument("override '{}': value '{}' is not valid YAML: {}", o, value, e.what());
+    }
+    LAW_RETURN_IF_ERROR(Set(schema, section, key, node, "override '" + o + "'"));
   }
   LAW_RETURN_IF_ERROR(c.policy.Validate());
   if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0) || !(c.p > 0 && c.p <= 1) ||
@@ -136,13 +141,5 @@ std::string TrainConfig::ToYaml() const {
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }
-
-std::string TrainConfig::SupervisionAt(int iteration) const {
-  auto arrow = supervision.find("->");
-  if (arrow == std::string::npos) return supervision;
-  return iteration < switch_iteration ? supervision.substr(0, arrow) : supervision.substr(arrow + 2);
-}
-
-double TrainConfig::BetaAt(int iteration) const { return std::pow(p, iteration); }
 
 }  // namespace law::learner

@@ -39,9 +39,6 @@ struct TrainConfig {
   static core::Result<TrainConfig> FromYaml(const std::string& yaml, const std::vector<std::string>& overrides = {});
   static core::Result<TrainConfig> FromFile(const std::string& path, const std::vector<std::string>& overrides = {});
   std::string ToYaml() const;
-  // The supervision for iteration i ("a->b" switches at switch_iteration).
-  std::string SupervisionAt(int iteration) const;
-  double BetaAt(int iteration) const;
 };
 
 }  // namespace law::learner

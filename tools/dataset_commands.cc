@@ -9,7 +9,7 @@
 
 #include "common/core/progress.h"
 #include "common/eval/evaluator.h"
-#include "common/episodes/generator.h"
+#include "common/datagen/generator.h"
 #include "common/image/canvas.h"
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
@@ -32,14 +32,14 @@ std::string DefaultVocabPath() {
 // ---- dataset gen -----------------------------------------------------------
 
 struct GenArgs {
-  episodes::DatasetOptions o;
+  datagen::DatasetOptions o;
 };
 
 Status RunDatasetGen(GenArgs a) {
   if (a.o.vocab_path.empty()) a.o.vocab_path = DefaultVocabPath();
   const int total = a.o.houses + a.o.val_unseen_houses;
   core::Progress progress("dataset gen", static_cast<uint64_t>(total), "houses");
-  LAW_ASSIGN_OR_RETURN(auto sum, episodes::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
+  LAW_ASSIGN_OR_RETURN(auto sum, datagen::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
   progress.Finish();
   const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2];
   std::printf("wrote %s: train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < 0.8; %d unknown tokens\n",
@@ -112,7 +112,7 @@ Status RunStats(const StatsArgs& a) {
   std::vector<int> bins(10, 0);
   if (!a.scenes.empty()) {
     if (gt.empty()) return Status::InvalidArgument("the nDTW histogram needs --gt as well as --scenes");
-    eval::WorldCache worlds(a.scenes);
+    sim::WorldCache worlds(a.scenes);
     core::Progress progress("ndtw(shortest, step)", d.episodes.size(), "episodes");
     int failed = 0;
     for (const auto& ep : d.episodes) {
@@ -120,7 +120,7 @@ Status RunStats(const StatsArgs& a) {
       progress.Add();
       if (it == gt.end()) continue;
       LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
-      auto shortest = episodes::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
+      auto shortest = datagen::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
       if (!shortest.ok()) {
         ++failed;
         continue;
@@ -165,12 +165,13 @@ struct ShowArgs {
 };
 
 Status RunShow(const ShowArgs& a) {
-  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
-  LAW_ASSIGN_OR_RETURN(auto gt, episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)));
+  LAW_ASSIGN_OR_RETURN(auto split, episodes::LoadSplit(a.dataset, a.split, /*require_gt=*/true));
+  const auto& d = split.data;
+  const auto& gt = split.gt;
   auto it = std::find_if(d.episodes.begin(), d.episodes.end(), [&](const auto& e) { return e.episode_id == a.episode; });
   if (it == d.episodes.end()) return Status::NotFound("episode '{}' is not in split {} ({} episodes)", a.episode, a.split, d.episodes.size());
   const auto& ep = *it;
-  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
+  sim::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
   LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
   viz::MapOptions mo;
   mo.side_panel_px = 420;
@@ -190,7 +191,7 @@ Status RunShow(const ShowArgs& a) {
   y = map.DrawPanelText(y, "episode " + ep.episode_id + " (" + a.split + ")", 16, {0, 0, 0});
   y = map.DrawPanelText(y, fmt::format("geodesic {:.1f} m, {} waypoints", ep.geodesic_distance, ep.reference_path.size()), 13, {60, 60, 60});
   if (g != gt.end() && shortest.ok()) {
-    auto follow = episodes::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
+    auto follow = datagen::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
     if (follow.ok())
       y = map.DrawPanelText(y, fmt::format("nDTW(shortest, reference) = {:.2f}", metrics::Ndtw(follow->locations, g->second.locations)), 13, {60, 60, 60});
   }
@@ -217,19 +218,16 @@ struct EvalArgs {
 
 Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto spec, oracle::ParseOracle(a.oracle));
-  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
-  episodes::GroundTruthMap gt;
-  if (auto g = episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)); g.ok()) gt = std::move(g).value();
-  else if (spec.kind == oracle::OracleKind::kLawStep || spec.kind == oracle::OracleKind::kLawN) return g.status();
-  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
+  const bool need_gt = spec.kind == oracle::OracleKind::kLawStep || spec.kind == oracle::OracleKind::kLawN;
+  LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes, need_gt));
   eval::EvalOptions opt;
   opt.threads = a.threads;
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, eval::OracleAgentFactory(spec), opt));
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split, eval::OracleAgentFactory(spec), opt));
   auto summary = eval::Summary(results);
   std::printf("%s on %s/%s: %zu episodes (%d errors)\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
               results.size(), static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
   for (const auto& r : results)
-    if (!r.error.empty()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.error.c_str());
+    if (!r.status.ok()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.status.ToString().c_str());
   if (!a.out.empty()) {
     LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results));
     std::printf("wrote %s\n", a.out.c_str());

@@ -8,8 +8,8 @@
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
 #include "common/viz/topdown_map.h"
-#include "learner/dagger_trainer.h"
-#include "learner/policy_agent.h"
+#include "actor/local_dagger.h"
+#include "actor/policy_agent.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -26,10 +26,10 @@ struct TrainArgs {
 
 Status RunTrain(const TrainArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
-  learner::RunOptions opt;
+  actor::LocalRunOptions opt;
   opt.run_dir = a.run_dir;
   opt.resume = a.resume;
-  LAW_ASSIGN_OR_RETURN(auto sum, learner::RunDagger(cfg, opt));
+  LAW_ASSIGN_OR_RETURN(auto sum, actor::RunLocalDagger(cfg, opt));
   std::printf("train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in %s/checkpoints\n",
               sum.iterations_done, sum.start_iteration, sum.dataset, a.run_dir.c_str());
   return Status::Ok();
@@ -41,18 +41,20 @@ struct EvalArgs {
   int render = 0;
 };
 
-Status RenderEpisodes(const EvalArgs& a, const episodes::Dataset& d, const episodes::GroundTruthMap& gt,
-                      eval::WorldCache& worlds, const std::vector<eval::EpisodeResult>& results) {
-  fs::create_directories(a.render_dir);
+Status RenderEpisodes(const EvalArgs& a, const eval::SplitWorlds& split, const std::vector<eval::EpisodeResult>& results) {
+  const auto& d = split.split.data;
+  std::error_code ec;
+  fs::create_directories(a.render_dir, ec);
+  if (ec) return Status::IoError("cannot create render directory '{}': {}", a.render_dir, ec.message());
   for (int i = 0; i < std::min<int>(a.render, static_cast<int>(results.size())); ++i) {
     const auto& ep = d.episodes[i];
-    LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
+    LAW_ASSIGN_OR_RETURN(auto world, split.worlds->Get(ep.scene_id));
     viz::MapOptions mo;
     mo.draw_navmesh = false;
     mo.side_panel_px = 360;
     viz::TopDownMap map(world->scene(), &world->navmesh(), mo);
     if (auto sp = world->navmesh().ShortestPath(ep.start_position, ep.goal()); sp.ok()) map.DrawPath(*sp, {220, 40, 40}, 4);
-    if (auto g = gt.find(ep.episode_id); g != gt.end()) map.DrawPath(g->second.locations, {40, 80, 230}, 4);
+    if (const auto* g = split.split.Gt(ep.episode_id)) map.DrawPath(g->locations, {40, 80, 230}, 4);
     map.DrawPath(results[i].positions, {30, 170, 60}, 3);
     map.DrawMarker(ep.goal(), {250, 160, 20}, 6);
     const auto& m = results[i].metrics;
@@ -68,19 +70,16 @@ Status RenderEpisodes(const EvalArgs& a, const episodes::Dataset& d, const episo
 Status RunEval(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto ckpt, store::LoadCheckpoint(a.checkpoint));
   LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(ckpt.policy_config_json));
-  LAW_ASSIGN_OR_RETURN(auto d, episodes::LoadDataset(episodes::SplitPath(a.dataset, a.split)));
-  episodes::GroundTruthMap gt;
-  if (auto g = episodes::LoadGroundTruth(episodes::GroundTruthPath(a.dataset, a.split)); g.ok()) gt = std::move(g).value();
+  LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes));
   const int workers = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  auto pool = learner::PolicyPool::Create(pcfg, ckpt.model, workers);
+  auto pool = actor::PolicyPool::Create(pcfg, ckpt.model, workers);
   if (!pool.ok()) return pool.status().WithContext(a.checkpoint);
-  eval::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
   auto factory = [pool = *pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
     return pool->MakeAgent(ep);
   };
   eval::EvalOptions opt;
   opt.threads = workers;
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(d, gt.empty() ? nullptr : &gt, worlds, factory, opt));
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split, factory, opt));
   auto summary = eval::Summary(results);
   std::printf("%s (iteration %llu) on %s/%s: %zu episodes (%d errors)\n%s", a.checkpoint.c_str(),
               static_cast<unsigned long long>(ckpt.iteration), a.dataset.c_str(), a.split.c_str(), results.size(),
@@ -90,7 +89,7 @@ Status RunEval(const EvalArgs& a) {
     std::printf("wrote %s\n", a.out.c_str());
   }
   if (a.render > 0) {
-    LAW_RETURN_IF_ERROR(RenderEpisodes(a, d, gt, worlds, results));
+    LAW_RETURN_IF_ERROR(RenderEpisodes(a, split, results));
     std::printf("wrote %d episode maps to %s/\n", std::min<int>(a.render, static_cast<int>(results.size())), a.render_dir.c_str());
   }
   return Status::Ok();

@@ -4,8 +4,20 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
+#include <string_view>
 
 namespace law::core {
+
+// The one way to make a random stream: every stream of a run is seeded by
+// (run seed, purpose, indices), e.g. DeriveSeed(seed, "episode-order", {iteration,
+// actor}), so a stream never depends on what happened before it (a resumed run
+// draws what the uninterrupted run drew) and two purposes never share a stream.
+uint64_t DeriveSeed(uint64_t seed, std::string_view purpose, std::initializer_list<uint64_t> indices = {});
+
+// 64 bits from the operating system's entropy source (std::random_device), never 0:
+// a run's identity, distinct between two runs started with the same seed.
+uint64_t RandomId();
 
 class Rng {
  public:
@@ -46,6 +58,7 @@ class Rng {
     return z ^ (z >> 31);
   }
   uint64_t s_[4];
+  friend uint64_t DeriveSeed(uint64_t, std::string_view, std::initializer_list<uint64_t>);
 };
 
 }  // namespace law::core

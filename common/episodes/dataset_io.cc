@@ -1,6 +1,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 
 #include "common/core/fileio.h"
 #include "common/episodes/episode.h"
@@ -331,6 +332,21 @@ std::string SplitPath(const std::string& dir, const std::string& split) {
 }
 std::string GroundTruthPath(const std::string& dir, const std::string& split) {
   return dir + "/" + split + "/" + split + "_gt.json.gz";
+}
+
+const GroundTruth* Split::Gt(const std::string& episode_id) const {
+  auto it = gt.find(episode_id);
+  return it == gt.end() ? nullptr : &it->second;
+}
+
+Result<Split> LoadSplit(const std::string& dir, const std::string& split, bool require_gt) {
+  Split s;
+  LAW_ASSIGN_OR_RETURN(s.data, LoadDataset(SplitPath(dir, split)));
+  const std::string gt_path = GroundTruthPath(dir, split);
+  if (require_gt || std::filesystem::exists(gt_path)) {
+    LAW_ASSIGN_OR_RETURN(s.gt, LoadGroundTruth(gt_path));
+  }
+  return s;
 }
 
 }  // namespace law::episodes

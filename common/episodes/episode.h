@@ -107,6 +107,17 @@ struct Embeddings {
 };
 core::Result<Embeddings> LoadEmbeddings(const std::string& path, int expect_rows = -1);
 
+// A split with its ground truth (empty when the split has no _gt file).
+struct Split {
+  Dataset data;
+  GroundTruthMap gt;
+  // The gt entry of an episode, or null.
+  const GroundTruth* Gt(const std::string& episode_id) const;
+};
+// DIR/{split}/{split}.json.gz and, when it exists, {split}_gt.json.gz (a
+// damaged gt file is an error; a missing one only when `require_gt`).
+core::Result<Split> LoadSplit(const std::string& dir, const std::string& split, bool require_gt = false);
+
 // "data/R2R_VLNCE_v1-3/{split}/{split}.json.gz" and "..._gt.json.gz" under `dir`.
 std::string SplitPath(const std::string& dir, const std::string& split);
 std::string GroundTruthPath(const std::string& dir, const std::string& split);

@@ -12,13 +12,16 @@ namespace law::eval {
 using core::Result;
 using core::Status;
 
-Result<std::shared_ptr<const sim::World>> WorldCache::Get(const std::string& scene_id) {
-  auto it = worlds_.find(scene_id);
-  if (it != worlds_.end()) return it->second;
-  std::string path = (std::filesystem::path(dir_) / scene_id).string();
-  LAW_ASSIGN_OR_RETURN(auto w, sim::World::Load(path));
-  worlds_.emplace(scene_id, w);
-  return w;
+Result<SplitWorlds> OpenSplit(const std::string& dataset_dir, const std::string& split, const std::string& scenes_dir,
+                              bool require_gt) {
+  SplitWorlds out;
+  LAW_ASSIGN_OR_RETURN(out.split, episodes::LoadSplit(dataset_dir, split, require_gt));
+  out.worlds = std::make_unique<sim::WorldCache>(scenes_dir.empty() ? dataset_dir + "/scenes" : scenes_dir);
+  for (const auto& e : out.split.data.episodes) {
+    auto w = out.worlds->Get(e.scene_id);
+    if (!w.ok()) return w.status().WithContext("episode " + e.episode_id);
+  }
+  return out;
 }
 
 EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
@@ -30,7 +33,7 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
   cfg.max_steps = opt.max_steps;
   sim::Simulator sim(world, cfg);
   auto fail = [&](const Status& s) {
-    r.error = s.ToString();
+    r.status = s;
     r.metrics.ne = INFINITY;
     return r;
   };
@@ -58,12 +61,12 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
   return r;
 }
 
-Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& d, const episodes::GroundTruthMap* gt,
-                                            WorldCache& worlds, const AgentFactory& factory, const EvalOptions& opt) {
+Result<std::vector<EpisodeResult>> RunSplit(const SplitWorlds& s, const AgentFactory& factory, const EvalOptions& opt) {
+  const auto& d = s.split.data;
   const int n = static_cast<int>(d.episodes.size());
   std::vector<std::shared_ptr<const sim::World>> ep_world(n);
   for (int i = 0; i < n; ++i) {
-    auto w = worlds.Get(d.episodes[i].scene_id);
+    auto w = s.worlds->Get(d.episodes[i].scene_id);
     if (!w.ok()) return w.status().WithContext("episode " + d.episodes[i].episode_id);
     ep_world[i] = *w;
   }
@@ -73,15 +76,11 @@ Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& d, const ep
   std::mutex mu;
   pool.ParallelFor(n, [&](int i) {
     const auto& ep = d.episodes[i];
-    const episodes::GroundTruth* g = nullptr;
-    if (gt) {
-      auto it = gt->find(ep.episode_id);
-      if (it != gt->end()) g = &it->second;
-    }
+    const episodes::GroundTruth* g = s.split.Gt(ep.episode_id);
     auto agent = factory(*ep_world[i], ep, g);
     if (!agent.ok()) {
       results[i].episode_id = ep.episode_id;
-      results[i].error = agent.status().ToString();
+      results[i].status = agent.status();
       results[i].metrics.ne = INFINITY;
     } else {
       results[i] = RunEpisode(ep_world[i], ep, g, *agent, opt);
@@ -107,7 +106,7 @@ std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results)
   std::vector<metrics::EpisodeMetrics> ms;
   int errors = 0;
   for (const auto& r : results) {
-    if (!r.error.empty()) ++errors;
+    if (!r.status.ok()) ++errors;
     else ms.push_back(r.metrics);
   }
   auto s = metrics::Aggregate(ms);

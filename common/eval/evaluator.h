@@ -13,6 +13,7 @@
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
 #include "common/sim/simulator.h"
+#include "common/sim/world_cache.h"
 
 namespace law::eval {
 
@@ -21,19 +22,18 @@ struct EpisodeResult {
   std::vector<geometry::Vec3> positions;  // start, then one per step
   bool stopped = false;
   metrics::EpisodeMetrics metrics;
-  std::string error;  // non-empty if the episode could not be run (e.g. unreachable goal)
+  core::Status status;  // not OK if the episode could not be run (e.g. unreachable goal)
 };
 
-// Resolves scene_id -> World, loading each scene once. Not thread-safe; load first.
-class WorldCache {
- public:
-  explicit WorldCache(std::string scenes_dir) : dir_(std::move(scenes_dir)) {}
-  core::Result<std::shared_ptr<const sim::World>> Get(const std::string& scene_id);
-
- private:
-  std::string dir_;
-  std::map<std::string, std::shared_ptr<const sim::World>> worlds_;
+// A split ready to run: episodes, ground truth, and the World of every scene it
+// uses, loaded (a scene that fails to load is an error naming the episode).
+struct SplitWorlds {
+  episodes::Split split;
+  std::unique_ptr<sim::WorldCache> worlds;
 };
+// `scenes_dir` empty = DATASET_DIR/scenes.
+core::Result<SplitWorlds> OpenSplit(const std::string& dataset_dir, const std::string& split,
+                                    const std::string& scenes_dir = "", bool require_gt = false);
 
 // Chooses the next action for the simulator's state (called once per step).
 using AgentFn = std::function<core::Result<sim::Action>(const sim::Simulator&)>;
@@ -56,10 +56,9 @@ struct EvalOptions {
 EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
                          const episodes::GroundTruth* gt, const AgentFn& agent, const EvalOptions& options);
 
-// Every episode of `dataset` (worlds resolved through `worlds`), in parallel.
-core::Result<std::vector<EpisodeResult>> RunSplit(const episodes::Dataset& dataset,
-                                                  const episodes::GroundTruthMap* gt, WorldCache& worlds,
-                                                  const AgentFactory& factory, const EvalOptions& options);
+// Every episode of the split, in parallel.
+core::Result<std::vector<EpisodeResult>> RunSplit(const SplitWorlds& split, const AgentFactory& factory,
+                                                  const EvalOptions& options);
 
 std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results);
 // "TL NE OS SR SPL nDTW SDTW WA" header and one row of values.

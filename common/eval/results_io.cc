@@ -31,7 +31,7 @@ core::Status WriteResults(const std::string& path, const std::vector<EpisodeResu
               {"metrics",
                {{"tl", m.tl}, {"ne", Finite(m.ne)}, {"os", m.os}, {"success", m.success}, {"spl", m.spl},
                 {"ndtw", m.ndtw}, {"sdtw", m.sdtw}, {"wa", m.wa}}}};
-    if (!r.error.empty()) e["error"] = r.error;
+    if (!r.status.ok()) e["error"] = r.status.ToString();
     eps.push_back(e);
   }
   j["episodes"] = eps;

@@ -9,30 +9,6 @@ namespace law::oracle {
 using core::Result;
 using core::Status;
 
-ShortestPathFollower::ShortestPathFollower(const nav::NavMesh& nav, float radius, float turn_angle_deg)
-    : nav_(nav), radius_(radius), turn_angle_(geometry::DegToRad(turn_angle_deg)) {}
-
-Result<sim::Action> ShortestPathFollower::NextAction(const Pose& pose, const Vec3& target) const {
-  LAW_ASSIGN_OR_RETURN(std::vector<Vec3> path, nav_.ShortestPath(pose.position, target));
-  float length = 0;
-  for (size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
-  if (length <= radius_) return sim::Action::kStop;
-  // The first corner that is not (horizontally) where the agent stands.
-  Vec3 next = path.back();
-  for (size_t i = 1; i < path.size(); ++i) {
-    Vec3 d = path[i] - pose.position;
-    if (d.x() * d.x() + d.z() * d.z() > 1e-6f) {
-      next = path[i];
-      break;
-    }
-  }
-  const float want = geometry::HeadingOfDirection(next - pose.position);
-  const float have = geometry::HeadingFromQuat(pose.rotation);
-  const float delta = geometry::WrapAngle(want - have);
-  if (std::fabs(delta) <= turn_angle_ + 1e-4f) return sim::Action::kMoveForward;
-  return delta > 0 ? sim::Action::kTurnLeft : sim::Action::kTurnRight;
-}
-
 std::string OracleSpec::Name() const {
   switch (kind) {
     case OracleKind::kGoal: return "goal";
@@ -65,7 +41,7 @@ Result<OracleSpec> ParseOracle(const std::string& name) {
 
 GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal) : follower_(nav), nav_(nav), goal_(goal) {}
 
-Result<sim::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
+Result<agent::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
 
 LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal)
     : follower_(nav), nav_(nav), waypoints_(std::move(waypoints)), goal_(goal) {
@@ -77,7 +53,7 @@ Result<int> LawOracle::TargetIndex(const Pose& pose) const {
   if (waypoints_.empty()) return Status::InvalidArgument("LAW oracle has no waypoints");
   const Vec3& p = pose.position;
   const int last = static_cast<int>(waypoints_.size()) - 1;
-  if (nav_.GeodesicDistance(p, waypoints_[last]) <= kGoalRadius) return -1;
+  if (nav_.GeodesicDistance(p, waypoints_[last]) <= agent::kGoalRadius) return -1;
   const float agent_to_goal = nav_.GeodesicDistance(p, goal_);
   if (!std::isfinite(agent_to_goal))
     return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})", goal_.x(),
@@ -94,7 +70,7 @@ Result<int> LawOracle::TargetIndex(const Pose& pose) const {
   for (const auto& [euclid, i] : order) {
     if (euclid > best + 1e-5f) break;
     float g = nav_.GeodesicDistance(p, waypoints_[i]);
-    if (g <= kGoalRadius || !std::isfinite(g)) continue;
+    if (g <= agent::kGoalRadius || !std::isfinite(g)) continue;
     if (g < best - 1e-5f || (std::fabs(g - best) <= 1e-5f && i > best_i)) {
       best = g;
       best_i = i;
@@ -108,9 +84,9 @@ Result<Vec3> LawOracle::Target(const Pose& pose) const {
   return waypoints_[i < 0 ? waypoints_.size() - 1 : i];
 }
 
-Result<sim::Action> LawOracle::Label(const Pose& pose) const {
+Result<agent::Action> LawOracle::Label(const Pose& pose) const {
   LAW_ASSIGN_OR_RETURN(int i, TargetIndex(pose));
-  if (i < 0) return sim::Action::kStop;
+  if (i < 0) return agent::Action::kStop;
   return follower_.NextAction(pose, waypoints_[i]);
 }
 

@@ -1,6 +1,7 @@
-// Expert policies that label states: the shortest-path follower, the goal
-// oracle, and the LAW (language-aligned waypoint) oracle with waypoint sets
-// pano, step and #N, exactly as ../shared/DESIGN.md section 4 states.
+// Expert policies that label states: the goal oracle and the LAW
+// (language-aligned waypoint) oracle with waypoint sets pano, step and #N,
+// exactly as ../shared/DESIGN.md section 4 states; both steer with the
+// shortest-path follower of common/nav.
 //
 // Oracles hold no memory between steps: the label of a state depends only on
 // the agent's pose and the episode. Per-episode constants (geodesic distance of
@@ -13,30 +14,12 @@
 
 #include "common/core/status.h"
 #include "common/episodes/episode.h"
-#include "common/nav/navmesh.h"
-#include "common/sim/simulator.h"
+#include "common/nav/follower.h"
 
 namespace law::oracle {
 
 using geometry::Pose;
 using geometry::Vec3;
-
-inline constexpr float kGoalRadius = 0.5f;
-
-// Moves along the navmesh shortest path: if the geodesic distance to the target
-// is <= radius, STOP (arrived); else if the heading to the path's next corner is
-// within one turn angle, MOVE_FORWARD; else turn towards it.
-class ShortestPathFollower {
- public:
-  explicit ShortestPathFollower(const nav::NavMesh& nav, float radius = kGoalRadius, float turn_angle_deg = 15.0f);
-  // Unavailable if the target cannot be reached from the pose.
-  core::Result<sim::Action> NextAction(const Pose& pose, const Vec3& target) const;
-
- private:
-  const nav::NavMesh& nav_;
-  float radius_;
-  float turn_angle_;
-};
 
 // Which expert labels the states (the paper's supervision signals).
 enum class OracleKind { kGoal, kLawPano, kLawStep, kLawN };
@@ -53,7 +36,7 @@ class Oracle {
  public:
   virtual ~Oracle() = default;
   // The expert action at `pose`; STOP once the oracle's final target is within 0.5 m.
-  virtual core::Result<sim::Action> Label(const Pose& pose) const = 0;
+  virtual core::Result<agent::Action> Label(const Pose& pose) const = 0;
   // The point the oracle steers to from `pose` (for drawing and tests).
   virtual core::Result<Vec3> Target(const Pose& pose) const = 0;
 };
@@ -62,11 +45,11 @@ class Oracle {
 class GoalOracle : public Oracle {
  public:
   GoalOracle(const nav::NavMesh& nav, const Vec3& goal);
-  core::Result<sim::Action> Label(const Pose& pose) const override;
+  core::Result<agent::Action> Label(const Pose& pose) const override;
   core::Result<Vec3> Target(const Pose&) const override { return goal_; }
 
  private:
-  ShortestPathFollower follower_;
+  nav::ShortestPathFollower follower_;
   const nav::NavMesh& nav_;
   Vec3 goal_;
 };
@@ -78,7 +61,7 @@ class GoalOracle : public Oracle {
 class LawOracle : public Oracle {
  public:
   LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal);
-  core::Result<sim::Action> Label(const Pose& pose) const override;
+  core::Result<agent::Action> Label(const Pose& pose) const override;
   core::Result<Vec3> Target(const Pose& pose) const override;
   const std::vector<Vec3>& waypoints() const { return waypoints_; }
   // Index of the target waypoint from `pose`, or -1 when the agent is within 0.5 m
@@ -86,7 +69,7 @@ class LawOracle : public Oracle {
   core::Result<int> TargetIndex(const Pose& pose) const;
 
  private:
-  ShortestPathFollower follower_;
+  nav::ShortestPathFollower follower_;
   const nav::NavMesh& nav_;
   std::vector<Vec3> waypoints_;
   Vec3 goal_;

@@ -22,16 +22,9 @@ PolicyConfig PolicyConfig::Paper() {
   return c;
 }
 
-#define LAW_POLICY_FIELDS(X)                                                                                      \
-  X(model) X(hidden) X(text_hidden) X(embed_dim) X(vocab_size) X(depth_size) X(rgb_size) X(depth_channels)        \
-  X(rgb_channels) X(spatial_embed) X(depth_out) X(rgb_out) X(action_embed) X(freeze_embeddings) X(glove_path)     \
-  X(depth_encoder_path) X(rgb_encoder_path)
-
 std::string PolicyConfig::ToJson() const {
   json j;
-#define X(f) j[#f] = f;
-  LAW_POLICY_FIELDS(X)
-#undef X
+  VisitFields(*this, [&](const char* key, const auto& value) { j[key] = value; });
   return j.dump();
 }
 
@@ -41,17 +34,13 @@ core::Result<PolicyConfig> PolicyConfig::FromJson(const std::string& text) {
   PolicyConfig c;
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
-#define X(f) \
-  if (it.key() == #f) known = true;
-    LAW_POLICY_FIELDS(X)
-#undef X
+    VisitFields(c, [&](const char* key, const auto&) { known |= it.key() == key; });
     if (!known) return core::Status::InvalidArgument("policy config: unknown field '{}'", it.key());
   }
   try {
-#define X(f) \
-  if (j.contains(#f)) j.at(#f).get_to(c.f);
-    LAW_POLICY_FIELDS(X)
-#undef X
+    VisitFields(c, [&](const char* key, auto& value) {
+      if (j.contains(key)) j.at(key).get_to(value);
+    });
   } catch (const json::exception& e) {
     return core::Status::InvalidArgument("policy config: {}", e.what());
   }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/agent/agent.h"
 #include "common/core/rng.h"
 #include "common/core/status.h"
 
@@ -36,6 +37,29 @@ struct PolicyConfig {
   std::string depth_encoder_path;  // optional TorchScript encoders: [N,1,D,D] -> [N,C,4,4]
   std::string rgb_encoder_path;    //                                 [N,3,R,R] -> [N,C,4,4]
 
+  // Every field once, with its config key: ToJson/FromJson and the training
+  // config's policy.* YAML keys are generated from this list.
+  template <typename Self, typename F>
+  static void VisitFields(Self& c, F&& f) {
+    f("model", c.model);
+    f("hidden", c.hidden);
+    f("text_hidden", c.text_hidden);
+    f("embed_dim", c.embed_dim);
+    f("vocab_size", c.vocab_size);
+    f("depth_size", c.depth_size);
+    f("rgb_size", c.rgb_size);
+    f("depth_channels", c.depth_channels);
+    f("rgb_channels", c.rgb_channels);
+    f("spatial_embed", c.spatial_embed);
+    f("depth_out", c.depth_out);
+    f("rgb_out", c.rgb_out);
+    f("action_embed", c.action_embed);
+    f("freeze_embeddings", c.freeze_embeddings);
+    f("glove", c.glove_path);
+    f("depth_encoder", c.depth_encoder_path);
+    f("rgb_encoder", c.rgb_encoder_path);
+  }
+
   static PolicyConfig Paper();
   std::string ToJson() const;
   static core::Result<PolicyConfig> FromJson(const std::string& json);
@@ -45,7 +69,7 @@ struct PolicyConfig {
   core::Status Validate() const;
 };
 
-inline constexpr int kNumActions = 4;
+using agent::kNumActions;
 
 // One recorded episode, ready for training: per step the observation, the
 // previous taken action (-1 at step 0), the oracle action and the progress target.
@@ -85,11 +109,10 @@ double LossFromLogits(const std::vector<std::vector<std::vector<float>>>& logits
                       const std::vector<std::vector<float>>& progress_hat,
                       const std::vector<std::vector<float>>& progress, const LossParams& params);
 
-class Policy {
+// What an actor needs: act step by step with per-env recurrent state, and load weights.
+class ActingPolicy {
  public:
-  virtual ~Policy() = default;
-  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed);
-
+  virtual ~ActingPolicy() = default;
   virtual const PolicyConfig& config() const = 0;
   virtual int64_t num_parameters() const = 0;
 
@@ -103,6 +126,15 @@ class Policy {
   virtual core::Result<std::vector<int>> Act(const std::vector<int>& envs, const std::vector<const float*>& depth,
                                              const std::vector<const uint8_t*>& rgb,
                                              const std::vector<int>& prev_action, bool sample, core::Rng* rng) = 0;
+  // Bytes = magic, architecture text, parameters. Import refuses a mismatched
+  // architecture with an error naming every differing field.
+  virtual core::Status ImportWeights(const std::string& bytes) = 0;
+};
+
+// The learner's view: acting plus training, weights and optimizer export.
+class Policy : public ActingPolicy {
+ public:
+  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed);
 
   // --- training ---
   virtual void SetLearningRate(double lr) = 0;
@@ -112,10 +144,7 @@ class Policy {
   virtual core::Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) = 0;
 
   // --- weights (for the wire and checkpoints) ---
-  // Bytes = magic, architecture text, parameters. Import refuses a mismatched
-  // architecture with an error naming every differing field.
   virtual std::string ExportWeights() const = 0;
-  virtual core::Status ImportWeights(const std::string& bytes) = 0;
   virtual std::string ExportOptimizer() const = 0;
   virtual core::Status ImportOptimizer(const std::string& bytes) = 0;
 };

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "common/agent/agent.h"
 #include "common/core/status.h"
 #include "common/geometry/geometry.h"
 #include "common/scene/mesh.h"
@@ -21,8 +22,8 @@ namespace law::render {
 struct CameraSpec {
   int width = 128;
   int height = 128;
-  float hfov_deg = 90.0f;
-  float sensor_height = 1.25f;  // above the agent's base
+  float hfov_deg = agent::kHfovDeg;
+  float sensor_height = agent::kSensorHeight;  // above the agent's base
   float min_depth = 0.0f;
   float max_depth = 10.0f;
 };
@@ -30,7 +31,7 @@ struct CameraSpec {
 enum class TraceMode {
   kAuto = -1,  // the widest packet Embree runs natively on this CPU (16 with AVX-512, else 8)
   kPacket4,   // rtcIntersect4 over 2x2 tiles
-  kPacket8,   // rtcIntersect8 over 4x2 tiles (default)
+  kPacket8,   // rtcIntersect8 over 4x2 tiles
   kPacket16,  // rtcIntersect16 over 4x4 tiles
   kSingle,    // one rtcIntersect1 per ray: the baseline every mode must beat
 };

@@ -6,26 +6,27 @@ namespace law::sim {
 
 using core::Status;
 
-const char* ActionName(Action a) {
-  switch (a) {
-    case Action::kStop: return "STOP";
-    case Action::kMoveForward: return "MOVE_FORWARD";
-    case Action::kTurnLeft: return "TURN_LEFT";
-    case Action::kTurnRight: return "TURN_RIGHT";
-  }
-  return "UNKNOWN";
-}
-
 Simulator::Simulator(std::shared_ptr<const World> world, const SimConfig& config)
     : world_(std::move(world)), config_(config),
       turn_left_(geometry::QuatFromHeading(geometry::DegToRad(config.turn_angle_deg))),
       turn_right_(geometry::QuatFromHeading(-geometry::DegToRad(config.turn_angle_deg))) {}
 
+render::CameraSpec DepthCamera(const SimConfig& config) {
+  render::CameraSpec c = config.camera;
+  if (config.depth_size > 0) c.width = c.height = config.depth_size;
+  return c;
+}
+
 Status Simulator::Observe(ObservationView obs) const {
   float* depth = config_.render_depth ? obs.depth : nullptr;
   uint8_t* rgb = config_.render_rgb ? obs.rgb : nullptr;
   if (!depth && !rgb) return Status::Ok();
-  return world_->renderer().Render(pose_, config_.camera, depth, rgb, nullptr, config_.trace_mode);
+  const render::CameraSpec dcam = DepthCamera(config_);
+  if (depth && rgb && (dcam.width != config_.camera.width || dcam.height != config_.camera.height)) {
+    LAW_RETURN_IF_ERROR(world_->renderer().Render(pose_, dcam, depth, nullptr, nullptr, config_.trace_mode));
+    depth = nullptr;
+  }
+  return world_->renderer().Render(pose_, depth ? dcam : config_.camera, depth, rgb, nullptr, config_.trace_mode);
 }
 
 Status Simulator::Reset(const geometry::Pose& start, ObservationView obs) {

@@ -6,32 +6,34 @@
 #include <cstdint>
 #include <memory>
 
+#include "common/agent/agent.h"
 #include "common/render/renderer.h"
 #include "common/sim/world.h"
 
 namespace law::sim {
 
-// Habitat / VLN-CE action ids.
-enum class Action : int { kStop = 0, kMoveForward = 1, kTurnLeft = 2, kTurnRight = 3 };
-inline constexpr int kNumActions = 4;
-const char* ActionName(Action a);
+using agent::Action;
 
 struct SimConfig {
-  render::CameraSpec camera;
-  float forward_step = 0.25f;  // metres
-  float turn_angle_deg = 15.0f;
-  int max_steps = 500;
+  render::CameraSpec camera;  // the RGB sensor, and the depth sensor unless depth_size is set
+  int depth_size = 0;         // > 0: a square depth sensor of this size (the policy's depth input)
+  float forward_step = agent::kForwardStep;  // metres
+  float turn_angle_deg = agent::kTurnAngleDeg;
+  int max_steps = agent::kMaxSteps;
   bool render_rgb = true;
   bool render_depth = true;
   render::TraceMode trace_mode = render::TraceMode::kAuto;
 };
 
-// Where a step's observation goes: depth width*height floats, rgb width*height*3
-// bytes; null pointers skip that sensor.
+// Where a step's observation goes: depth DepthWidth*DepthHeight floats, rgb
+// width*height*3 bytes; null pointers skip that sensor.
 struct ObservationView {
   float* depth = nullptr;
   uint8_t* rgb = nullptr;
 };
+
+// The depth sensor's camera (the RGB camera unless depth_size is set).
+render::CameraSpec DepthCamera(const SimConfig& config);
 
 struct StepOutcome {
   bool collided = false;  // MOVE_FORWARD was shortened by an obstacle

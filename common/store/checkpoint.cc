@@ -5,14 +5,16 @@
 #include <cstring>
 #include <filesystem>
 
+#include "common/core/crash_point.h"
 #include "common/core/fileio.h"
+#include "common/core/framing.h"
 #include "law_records.pb.h"
 
 namespace law::store {
 namespace {
 
-constexpr char kMagic[8] = {'L', 'A', 'W', 'C', 'K', 'P', 'T', '1'};
-constexpr uint32_t kFormat = 1;
+constexpr uint32_t kMagic = core::FourCC("LAWC");
+constexpr uint32_t kFormat = 2;  // 1: hand-framed, before core framing
 namespace fs = std::filesystem;
 
 }  // namespace
@@ -28,50 +30,37 @@ std::string EncodeCheckpoint(const Checkpoint& c) {
   m.set_policy_config_json(c.policy_config_json);
   m.set_train_config_yaml(c.train_config_yaml);
   m.set_seed(c.seed);
+  m.set_run_id(c.run_id);
   m.set_collected_steps(c.collected_steps);
   m.set_train_updates(c.train_updates);
   m.set_model_bytes(c.model.size());
-  m.set_model_crc(core::Crc32(c.model));
   m.set_optimizer_bytes(c.optimizer.size());
-  m.set_optimizer_crc(core::Crc32(c.optimizer));
   m.set_created_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
   for (double l : c.iteration_loss) m.add_iteration_loss(l);
-  std::string manifest = m.SerializeAsString();
-  // [magic][u64 manifest length][u32 manifest crc][manifest][model][optimizer]
-  std::string out(kMagic, 8);
-  uint64_t n = manifest.size();
-  uint32_t crc = core::Crc32(manifest);
-  out.append(reinterpret_cast<const char*>(&n), 8);
-  out.append(reinterpret_cast<const char*>(&crc), 4);
-  out += manifest;
-  out += c.model;
-  out += c.optimizer;
-  return out;
+  core::ByteWriter w;
+  w.Bytes(m.SerializeAsString());
+  w.Bytes(c.model);
+  w.Bytes(c.optimizer);
+  return core::EncodeFrame(kMagic, kFormat, w.data());
 }
 
 core::Result<Checkpoint> DecodeCheckpoint(const std::string& b, const std::string& origin) {
   using core::Status;
-  if (b.size() < 20 || std::memcmp(b.data(), kMagic, 8) != 0) return Status::Corruption("{}: not a LAW checkpoint", origin);
-  uint64_t n;
-  uint32_t crc;
-  std::memcpy(&n, b.data() + 8, 8);
-  std::memcpy(&crc, b.data() + 16, 4);
-  if (n > b.size() - 20) return Status::Corruption("{}: truncated manifest ({} bytes declared, {} present)", origin, n, b.size() - 20);
-  std::string manifest = b.substr(20, n);
-  if (core::Crc32(manifest) != crc) return Status::Corruption("{}: manifest CRC mismatch", origin);
+  LAW_ASSIGN_OR_RETURN(core::FrameView frame, core::DecodeFrame(b, kMagic, kFormat, origin));
+  core::ByteReader r(frame.payload, origin);
+  LAW_ASSIGN_OR_RETURN(std::string_view manifest, r.Bytes("manifest"));
+  LAW_ASSIGN_OR_RETURN(std::string_view model, r.Bytes("model"));
+  LAW_ASSIGN_OR_RETURN(std::string_view optimizer, r.Bytes("optimizer"));
+  LAW_RETURN_IF_ERROR(r.ExpectEnd());
   records::CheckpointManifest m;
-  if (!m.ParseFromString(manifest)) return Status::Corruption("{}: manifest does not parse", origin);
-  if (m.format_version() != kFormat)
-    return Status::Corruption("{}: checkpoint format {} (this build reads {})", origin, m.format_version(), kFormat);
-  const uint64_t body = b.size() - 20 - n;
-  if (body != m.model_bytes() + m.optimizer_bytes())
-    return Status::Corruption("{}: truncated: {} bytes of model and optimizer, manifest says {} + {}", origin, body,
-                              m.model_bytes(), m.optimizer_bytes());
+  if (!m.ParseFromArray(manifest.data(), static_cast<int>(manifest.size())))
+    return Status::Corruption("{}: manifest does not parse", origin);
+  if (m.model_bytes() != model.size() || m.optimizer_bytes() != optimizer.size())
+    return Status::Corruption("{}: manifest says {} model + {} optimizer bytes, the file holds {} + {}", origin,
+                              m.model_bytes(), m.optimizer_bytes(), model.size(), optimizer.size());
   Checkpoint c;
-  c.model = b.substr(20 + n, m.model_bytes());
-  c.optimizer = b.substr(20 + n + m.model_bytes(), m.optimizer_bytes());
-  if (core::Crc32(c.model) != m.model_crc()) return Status::Corruption("{}: model CRC mismatch", origin);
-  if (core::Crc32(c.optimizer) != m.optimizer_crc()) return Status::Corruption("{}: optimizer CRC mismatch", origin);
+  c.model = std::string(model);
+  c.optimizer = std::string(optimizer);
   c.iteration = m.iteration();
   c.beta = m.beta();
   c.dataset_episodes = m.dataset_episodes();
@@ -80,6 +69,7 @@ core::Result<Checkpoint> DecodeCheckpoint(const std::string& b, const std::strin
   c.policy_config_json = m.policy_config_json();
   c.train_config_yaml = m.train_config_yaml();
   c.seed = m.seed();
+  c.run_id = m.run_id();
   c.collected_steps = m.collected_steps();
   c.train_updates = m.train_updates();
   c.iteration_loss.assign(m.iteration_loss().begin(), m.iteration_loss().end());
@@ -110,8 +100,11 @@ core::Status SaveCheckpoint(const std::string& dir, const Checkpoint& c, int kee
   fs::create_directories(dir, ec);
   if (ec) return core::Status::IoError("cannot create '{}': {}", dir, ec.message());
   LAW_RETURN_IF_ERROR(core::WriteFileAtomic(CheckpointPath(dir, c.iteration), EncodeCheckpoint(c)));
+  core::CrashPoint("checkpoint.saved");
   auto all = ListCheckpoints(dir);
-  for (size_t i = 0; keep > 0 && i + keep < all.size(); ++i) fs::remove(all[i], ec);
+  for (size_t i = 0; keep > 0 && i + keep < all.size(); ++i)
+    if (!fs::remove(all[i], ec) && ec)
+      return core::Status::IoError("cannot remove old checkpoint '{}': {}", all[i], ec.message());
   return core::Status::Ok();
 }
 

@@ -21,6 +21,7 @@ struct Checkpoint {
   std::string policy_config_json;
   std::string train_config_yaml;
   uint64_t seed = 0;
+  uint64_t run_id = 0;
   uint64_t collected_steps = 0;
   uint64_t train_updates = 0;
   std::vector<double> iteration_loss;

@@ -3,7 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/wire_format_lite.h>
+
+#include "common/agent/agent.h"
 #include "law_records.pb.h"
 
 namespace law::store {
@@ -49,12 +54,17 @@ std::string EncodeTrajectory(const TrajectoryRecord& t) {
   p.set_seq(t.seq);
   p.set_oracle(t.oracle);
   p.set_dagger_iteration(t.dagger_iteration);
+  p.set_schema_version(kTrajectorySchemaVersion);
   return p.SerializeAsString();
 }
 
-core::Result<TrajectoryRecord> DecodeTrajectory(const std::string& bytes, const std::string& origin) {
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin) {
   records::Trajectory p;
-  if (!p.ParseFromString(bytes)) return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+  if (!p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())))
+    return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+  if (p.schema_version() != kTrajectorySchemaVersion)
+    return core::Status::Corruption("{}: trajectory schema version {}, this build reads {}", origin, p.schema_version(),
+                                    kTrajectorySchemaVersion);
   TrajectoryRecord t;
   t.episode_id = p.episode_id();
   t.scene_id = p.scene_id();
@@ -70,9 +80,16 @@ core::Result<TrajectoryRecord> DecodeTrajectory(const std::string& bytes, const 
       return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})", origin,
                                       t.episode_id, i, q.depth().size(), dn * 2, q.rgb().size(), rn);
     for (int a : {q.oracle_action(), q.taken_action()})
-      if (a < 0 || a > 3) return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t.episode_id, i, a);
-    if (q.prev_action() < -1 || q.prev_action() > 3 || q.oracle_action_2() < -1 || q.oracle_action_2() > 3)
-      return core::Status::Corruption("{}: episode {} step {}: previous/second action out of range", origin, t.episode_id, i);
+      if (!agent::IsValidAction(a))
+        return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t.episode_id, i, a);
+    for (int a : {q.prev_action(), q.oracle_action_2()})  // -1 = none
+      if (a != -1 && !agent::IsValidAction(a))
+        return core::Status::Corruption("{}: episode {} step {}: previous/second action {} out of range", origin,
+                                        t.episode_id, i, a);
+    const auto& qp = q.pose();
+    for (float v : {qp.x(), qp.y(), qp.z(), qp.qx(), qp.qy(), qp.qz(), qp.qw()})
+      if (!std::isfinite(v))
+        return core::Status::Corruption("{}: episode {} step {}: pose value {} is not finite", origin, t.episode_id, i, v);
     if (!std::isfinite(q.progress()))
       return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t.episode_id, i, q.progress());
     StepRecord s;
@@ -101,21 +118,45 @@ core::Result<TrajectoryRecord> DecodeTrajectory(const std::string& bytes, const 
   return t;
 }
 
-policy::EpisodeData ToEpisodeData(const TrajectoryRecord& t) {
-  policy::EpisodeData e;
-  e.tokens = t.instruction_tokens;
-  e.steps = static_cast<int>(t.steps.size());
-  bool second = !t.steps.empty();
-  for (const auto& s : t.steps) second &= s.oracle_action_2 >= 0;
-  for (const auto& s : t.steps) {
-    e.depth.insert(e.depth.end(), s.depth.begin(), s.depth.end());
-    e.rgb.insert(e.rgb.end(), s.rgb.begin(), s.rgb.end());
-    e.prev_action.push_back(s.prev_action);
-    e.oracle_action.push_back(s.oracle_action);
-    if (second) e.oracle_action_2.push_back(s.oracle_action_2);
-    e.progress.push_back(s.progress);
+bool TrajectoryKey::operator<(const TrajectoryKey& o) const {
+  return std::tie(actor_id, run_id, seq) < std::tie(o.actor_id, o.run_id, o.seq);
+}
+
+core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const std::string& origin) {
+  using google::protobuf::internal::WireFormatLite;
+  using T = records::Trajectory;
+  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(bytes.data()),
+                                            static_cast<int>(bytes.size()));
+  uint64_t actor = 0, iteration = 0, schema = 0;
+  TrajectoryKey k;
+  // The varint fields of the key, by field number.
+  const std::pair<int, uint64_t*> varints[] = {{T::kActorIdFieldNumber, &actor},
+                                               {T::kRunIdFieldNumber, &k.run_id},
+                                               {T::kSeqFieldNumber, &k.seq},
+                                               {T::kDaggerIterationFieldNumber, &iteration},
+                                               {T::kPolicyVersionFieldNumber, &k.policy_version},
+                                               {T::kSchemaVersionFieldNumber, &schema}};
+  while (uint32_t tag = in.ReadTag()) {
+    const int field = WireFormatLite::GetTagFieldNumber(tag);
+    const auto type = WireFormatLite::GetTagWireType(tag);
+    uint64_t* slot = nullptr;
+    for (const auto& [number, p] : varints)
+      if (number == field && type == WireFormatLite::WIRETYPE_VARINT) slot = p;
+    bool ok;
+    if (slot) ok = in.ReadVarint64(slot);
+    else if (field == T::kEpisodeIdFieldNumber && type == WireFormatLite::WIRETYPE_LENGTH_DELIMITED)
+      ok = WireFormatLite::ReadString(&in, &k.episode_id);
+    else ok = WireFormatLite::SkipField(&in, tag);
+    if (!ok) return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
   }
-  return e;
+  if (in.CurrentPosition() != static_cast<int>(bytes.size()))
+    return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+  if (schema != kTrajectorySchemaVersion)
+    return core::Status::Corruption("{}: trajectory schema version {}, this build reads {}", origin, schema,
+                                    kTrajectorySchemaVersion);
+  k.actor_id = static_cast<uint32_t>(actor);
+  k.dagger_iteration = static_cast<int>(static_cast<int32_t>(iteration));
+  return k;
 }
 
 }  // namespace law::store

@@ -8,9 +8,11 @@
 
 #include "common/core/status.h"
 #include "common/geometry/geometry.h"
-#include "common/policy/policy.h"
 
 namespace law::store {
+
+// The record schema this build writes and reads (Trajectory.schema_version).
+inline constexpr uint32_t kTrajectorySchemaVersion = 1;
 
 struct StepRecord {
   std::vector<uint16_t> depth;  // depth_size^2, depth in [0,1] * 65535
@@ -42,11 +44,24 @@ struct TrajectoryRecord {
   int dagger_iteration = 0;
 };
 
+// What identifies a record and places it in the run, read without decoding
+// the steps: (actor_id, run_id, seq) is the dedup key.
+struct TrajectoryKey {
+  std::string episode_id;
+  uint32_t actor_id = 0;
+  uint64_t run_id = 0;
+  uint64_t seq = 0;
+  int dagger_iteration = 0;
+  uint64_t policy_version = 0;
+  bool operator<(const TrajectoryKey& o) const;  // by (actor_id, run_id, seq)
+};
+
 std::string EncodeTrajectory(const TrajectoryRecord& t);
-// Validates sizes and ranges; errors name the field and value.
-core::Result<TrajectoryRecord> DecodeTrajectory(const std::string& bytes, const std::string& origin);
-// Training view of a record.
-policy::EpisodeData ToEpisodeData(const TrajectoryRecord& t);
+// Validates the schema version, sizes, ranges and finite numbers; errors name
+// the field and value.
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin);
+// The key fields only (skips the steps without copying them).
+core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const std::string& origin);
 
 uint16_t QuantizeDepth(float d);  // [0,1] -> [0, 65535]
 

@@ -4,17 +4,21 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
+#include "common/core/crash_point.h"
 #include "common/core/fileio.h"
+#include "common/core/framing.h"
 #include "common/core/log.h"
 
 namespace law::store {
 namespace {
 
-constexpr uint32_t kMagic = 0x4C415754;  // "LAWT"
-constexpr uint32_t kMaxRecord = 1u << 30;
+constexpr uint32_t kMagic = core::FourCC("LAWT");
+constexpr uint32_t kVersion = 1;
+constexpr uint64_t kMaxRecord = 1ull << 30;
 
 bool PRead(int fd, void* buf, size_t n, uint64_t off) {
   auto* p = static_cast<char*>(buf);
@@ -42,7 +46,7 @@ TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
   o.fd_ = -1;
 }
 
-core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped) {
+core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped, const Visitor& visit) {
   int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) return core::Status::IoError("cannot open trajectory store '{}': {}", path, std::strerror(errno));
   TrajectoryStore s(path, fd);
@@ -51,13 +55,18 @@ core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uin
   const uint64_t size = static_cast<uint64_t>(st.st_size);
   uint64_t off = 0;
   std::string payload;
-  while (off + 12 <= size) {
-    uint32_t h[3];
-    if (!PRead(fd, h, 12, off) || h[0] != kMagic || h[1] > kMaxRecord || off + 12 + h[1] > size) break;
-    payload.resize(h[1]);
-    if (!PRead(fd, payload.data(), h[1], off + 12) || core::Crc32(payload) != h[2]) break;
+  char header[core::kFrameHeaderSize];
+  while (off + core::kFrameHeaderSize <= size) {
+    if (!PRead(fd, header, sizeof(header), off)) break;
+    auto h = core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, path);
+    if (!h.ok() || h->length > kMaxRecord || off + core::kFrameHeaderSize + h->length > size) break;
+    payload.resize(h->length);
+    if (!PRead(fd, payload.data(), h->length, off + core::kFrameHeaderSize) ||
+        !core::CheckFramePayload(*h, payload, path).ok())
+      break;
+    if (visit) visit(s.offsets_.size(), payload);
     s.offsets_.push_back(off);
-    off += 12 + h[1];
+    off += core::kFrameHeaderSize + h->length;
   }
   s.end_ = off;
   if (off < size) {
@@ -72,12 +81,13 @@ core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uin
 
 core::Status TrajectoryStore::Append(const std::string& payload) {
   if (payload.size() > kMaxRecord) return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
-  uint32_t h[3] = {kMagic, static_cast<uint32_t>(payload.size()), core::Crc32(payload)};
-  std::string buf(reinterpret_cast<const char*>(h), 12);
-  buf += payload;
+  const std::string buf = core::EncodeFrame(kMagic, kVersion, payload);
   size_t done = 0;
   while (done < buf.size()) {
-    ssize_t w = ::pwrite(fd_, buf.data() + done, buf.size() - done, static_cast<off_t>(end_ + done));
+    // Crash tests tear a record here: half of it on disk, then SIGKILL.
+    const size_t chunk = done == 0 ? std::max<size_t>(1, buf.size() / 2) : buf.size() - done;
+    if (done > 0) core::CrashPoint("store.append.torn");
+    ssize_t w = ::pwrite(fd_, buf.data() + done, chunk, static_cast<off_t>(end_ + done));
     if (w < 0) {
       if (errno == EINTR) continue;
       return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
@@ -92,11 +102,15 @@ core::Status TrajectoryStore::Append(const std::string& payload) {
 
 core::Result<std::string> TrajectoryStore::Read(size_t index) const {
   if (index >= offsets_.size()) return core::Status::InvalidArgument("record {} of {}", index, offsets_.size());
-  uint32_t h[3];
-  if (!PRead(fd_, h, 12, offsets_[index])) return core::Status::IoError("read of record {} in '{}' failed", index, path_);
-  std::string payload(h[1], '\0');
-  if (!PRead(fd_, payload.data(), h[1], offsets_[index] + 12) || core::Crc32(payload) != h[2])
-    return core::Status::Corruption("{}: record {} changed on disk (CRC mismatch)", path_, index);
+  const std::string origin = fmt::format("{}: record {}", path_, index);
+  char header[core::kFrameHeaderSize];
+  if (!PRead(fd_, header, sizeof(header), offsets_[index]))
+    return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
+  LAW_ASSIGN_OR_RETURN(auto h, core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, origin));
+  std::string payload(h.length, '\0');
+  if (!PRead(fd_, payload.data(), h.length, offsets_[index] + core::kFrameHeaderSize))
+    return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
+  LAW_RETURN_IF_ERROR(core::CheckFramePayload(h, payload, origin + " changed on disk"));
   return payload;
 }
 

@@ -1,5 +1,5 @@
-// The learner's durable trajectory store: an append-only log of records
-// [u32 magic][u32 length][u32 crc32][payload]. Opening scans and verifies every
+// The learner's durable trajectory store: an append-only log of records, each a
+// core framing frame (magic "LAWT", version 1, length, CRCs, payload). Opening scans and verifies every
 // record; a torn tail (a crash mid-append) is cut off and reported, never read.
 // Dedup by (actor, run, seq) is the caller's (it knows the keys).
 //
@@ -7,6 +7,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -21,8 +23,12 @@ class TrajectoryStore {
   TrajectoryStore& operator=(TrajectoryStore&&) = delete;
 
   // Opens (creating if needed) the log at `path`. `dropped_bytes`, if given,
-  // receives how many bytes of a torn tail were cut off.
-  static core::Result<TrajectoryStore> Open(const std::string& path, uint64_t* dropped_bytes = nullptr);
+  // receives how many bytes of a torn tail were cut off; `visit`, if given, sees
+  // every valid record's payload as the scan reads it (to index keys without a
+  // second pass over the file).
+  using Visitor = std::function<void(size_t index, std::string_view payload)>;
+  static core::Result<TrajectoryStore> Open(const std::string& path, uint64_t* dropped_bytes = nullptr,
+                                            const Visitor& visit = {});
 
   // Appends one record and makes it durable (fdatasync) before returning.
   core::Status Append(const std::string& payload);

@@ -4,7 +4,15 @@
 #include <filesystem>
 #include <set>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdlib>
+
+#include "common/core/crash_point.h"
 #include "common/core/fileio.h"
+#include "common/core/framing.h"
 #include "common/core/rng.h"
 #include "common/core/status.h"
 #include "common/core/thread_pool.h"
@@ -95,6 +103,118 @@ TEST(FileIo, AtomicWriteRoundTripAndMissingFile) {
 }
 
 TEST(Crc32, MatchesTheStandardCheckValue) { EXPECT_EQ(Crc32("123456789"), 0xCBF43926u); }
+
+TEST(Framing, HeaderIsLittleEndianAndRoundTrips) {
+  constexpr uint32_t kTag = FourCC("TEST");
+  EXPECT_EQ(kTag, 0x54534554u);  // 'T' 'E' 'S' 'T' as little-endian bytes
+  const std::string f = EncodeFrame(kTag, 3, "payload");
+  ASSERT_EQ(f.size(), kFrameHeaderSize + 7);
+  EXPECT_EQ(f.substr(0, 4), "TEST");
+  EXPECT_EQ(static_cast<uint8_t>(f[4]), 3);   // version, low byte first
+  EXPECT_EQ(static_cast<uint8_t>(f[8]), 7);   // payload length, low byte first
+  EXPECT_EQ(f.substr(kFrameHeaderSize), "payload");
+  auto v = DecodeFrame(f, kTag, 3, "f");
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_EQ(v->version, 3u);
+  EXPECT_EQ(v->payload, "payload");
+}
+
+TEST(Framing, EveryDamageIsOneNamedError) {
+  constexpr uint32_t kTag = FourCC("TEST");
+  const std::string f = EncodeFrame(kTag, 2, "some payload bytes");
+  auto message = [&](const std::string& bytes, uint32_t magic = FourCC("TEST"), uint32_t max_version = 2) {
+    auto r = DecodeFrame(bytes, magic, max_version, "blob.bin");
+    EXPECT_EQ(r.status().code(), StatusCode::kCorruption);
+    EXPECT_NE(r.status().message().find("blob.bin"), std::string::npos);
+    return r.status().message();
+  };
+  EXPECT_NE(message(f, FourCC("LAWT")).find("magic 'TEST', expected 'LAWT'"), std::string::npos);
+  EXPECT_NE(message(f, kTag, 1).find("format version 2, this build reads versions 1 to 1"), std::string::npos);
+  EXPECT_NE(message(f.substr(0, 10)).find("shorter than a 24-byte header"), std::string::npos);
+  EXPECT_NE(message(f.substr(0, f.size() - 1)).find("declares 18 payload bytes but 17"), std::string::npos);
+  std::string flipped = f;
+  flipped[kFrameHeaderSize + 3] ^= 1;
+  EXPECT_NE(message(flipped).find("payload CRC mismatch"), std::string::npos);
+  std::string header = f;
+  header[9] ^= 1;  // the length: caught by the header CRC before it is trusted
+  EXPECT_NE(message(header).find("header CRC mismatch"), std::string::npos);
+}
+
+TEST(Framing, ByteReaderReadsWhatTheWriterWroteAndRefusesShortInput) {
+  ByteWriter w;
+  w.U32(0xdeadbeef);
+  w.U64(1ull << 40);
+  w.Bytes("abc");
+  const std::string data = w.Take();
+  EXPECT_EQ(data.size(), 4u + 8u + 8u + 3u);
+  ByteReader r(data, "parts");
+  EXPECT_EQ(*r.U32("magic"), 0xdeadbeefu);
+  EXPECT_EQ(*r.U64("count"), 1ull << 40);
+  EXPECT_EQ(*r.Bytes("name"), "abc");
+  EXPECT_TRUE(r.ExpectEnd().ok());
+  const std::string shorter = data.substr(0, data.size() - 1), longer = data + "x";  // the readers view them
+  ByteReader short_read(shorter, "parts");
+  (void)short_read.U32("magic");
+  (void)short_read.U64("count");
+  auto s = short_read.Bytes("name");
+  EXPECT_NE(s.status().message().find("name declares 3 bytes at offset 20 but only 2 remain"), std::string::npos)
+      << s.status().ToString();
+  ByteReader extra(longer, "parts");
+  (void)extra.U32("a");
+  (void)extra.U64("b");
+  (void)extra.Bytes("c");
+  EXPECT_NE(extra.ExpectEnd().message().find("1 unexpected bytes"), std::string::npos);
+}
+
+TEST(DeriveSeed, OneStreamPerPurposeAndIndex) {
+  EXPECT_EQ(DeriveSeed(7, "episode-order", {1, 2}), DeriveSeed(7, "episode-order", {1, 2}));
+  std::set<uint64_t> seen;
+  for (uint64_t seed : {0, 1})
+    for (const char* purpose : {"episode-order", "shuffle", "beta-mix"})
+      for (uint64_t i : {0, 1, 2}) {
+        seen.insert(DeriveSeed(seed, purpose, {i}));
+        seen.insert(DeriveSeed(seed, purpose, {i, 0}));
+      }
+  EXPECT_EQ(seen.size(), 2u * 3u * 3u * 2u);  // no two (seed, purpose, indices) share a stream
+  // Index order matters: (1, 2) and (2, 1) are different iterations/actors.
+  EXPECT_NE(DeriveSeed(3, "x", {1, 2}), DeriveSeed(3, "x", {2, 1}));
+}
+
+TEST(RandomId, TwoIdsDiffer) {
+  const uint64_t a = RandomId(), b = RandomId();
+  EXPECT_NE(a, 0u);
+  EXPECT_NE(a, b);  // 2^-64 chance of a false failure
+}
+
+// Runs `body` in a child with LAW_CRASH_AT=`plan`; returns its wait status.
+int RunChild(const char* plan, void (*body)()) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    setenv("LAW_CRASH_AT", plan, 1);
+    body();
+    _exit(3);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+TEST(CrashPoint, KillsAtTheChosenHitOnly) {
+  auto body = [] {
+    CrashPoint("store.append");
+    CrashPoint("other");
+    CrashPoint("store.append");
+    _exit(4);  // not reached when the plan is store.append:2
+  };
+  int st = RunChild("store.append:2", body);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  EXPECT_EQ(WTERMSIG(st), SIGKILL);
+  st = RunChild("store.append:3", body);  // never reached a third time
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 4);
+  st = RunChild("other", body);
+  ASSERT_TRUE(WIFSIGNALED(st));
+}
 
 }  // namespace
 }  // namespace law::core

@@ -26,24 +26,24 @@ class OpenRoom : public ::testing::Test {
 };
 
 TEST_F(OpenRoom, FollowerGoesForwardTurnsTowardsAndStops) {
-  ShortestPathFollower f(*nav_);
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(0, -3)), sim::Action::kMoveForward);  // straight ahead (-z)
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(3, 0)), sim::Action::kTurnRight);     // +x is to the right
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(-3, 0)), sim::Action::kTurnLeft);
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(0.3f, 0.2f)), sim::Action::kStop);     // within 0.5 m
+  nav::ShortestPathFollower f(*nav_);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(0, -3)), agent::Action::kMoveForward);  // straight ahead (-z)
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(3, 0)), agent::Action::kTurnRight);     // +x is to the right
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-3, 0)), agent::Action::kTurnLeft);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(0.3f, 0.2f)), agent::Action::kStop);     // within 0.5 m
   // Within one turn angle (15 deg) counts as ahead; beyond it, turn.
   const float d = 3;
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(14)), -d * std::cos(DegToRad(14)))), sim::Action::kMoveForward);
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(17)), -d * std::cos(DegToRad(17)))), sim::Action::kTurnLeft);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(14)), -d * std::cos(DegToRad(14)))), agent::Action::kMoveForward);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(17)), -d * std::cos(DegToRad(17)))), agent::Action::kTurnLeft);
   // Directly behind: either turn reduces the angle; both are acceptable, but it must turn.
   auto behind = *f.NextAction(At(0, 0), P(0, 3));
-  EXPECT_TRUE(behind == sim::Action::kTurnLeft || behind == sim::Action::kTurnRight);
+  EXPECT_TRUE(behind == agent::Action::kTurnLeft || behind == agent::Action::kTurnRight);
 }
 
 TEST_F(OpenRoom, GoalOracleStopsWithinHalfAMetre) {
   GoalOracle g(*nav_, P(4, 0));
-  EXPECT_EQ(*g.Label(At(3.6f, 0, 90)), sim::Action::kStop);
-  EXPECT_EQ(*g.Label(At(3.4f, 0, -90)), sim::Action::kMoveForward);  // heading -90 looks along +x
+  EXPECT_EQ(*g.Label(At(3.6f, 0, 90)), agent::Action::kStop);
+  EXPECT_EQ(*g.Label(At(3.4f, 0, -90)), agent::Action::kMoveForward);  // heading -90 looks along +x
 }
 
 TEST_F(OpenRoom, LawTargetsTheNearestCandidateNearerTheGoal) {
@@ -58,9 +58,9 @@ TEST_F(OpenRoom, LawTargetsTheNearestCandidateNearerTheGoal) {
   EXPECT_EQ(*law.TargetIndex(At(-1.2f, 2.5f)), 2);
   // Within 0.5 m of the last waypoint: STOP.
   EXPECT_EQ(*law.TargetIndex(At(3.6f, 0)), -1);
-  EXPECT_EQ(*law.Label(At(3.6f, 0)), sim::Action::kStop);
+  EXPECT_EQ(*law.Label(At(3.6f, 0)), agent::Action::kStop);
   // Heading -90 looks along +x, towards w2 from (-2.2, 0).
-  EXPECT_EQ(*law.Label(At(-2.2f, 0, -90)), sim::Action::kMoveForward);
+  EXPECT_EQ(*law.Label(At(-2.2f, 0, -90)), agent::Action::kMoveForward);
 }
 
 TEST_F(OpenRoom, LawTiesGoToTheHigherIndex) {
@@ -79,8 +79,8 @@ TEST_F(OpenRoom, LawFallsBackToTheLastWaypoint) {
   LawOracle law(*nav_, w, P(4, 0));
   EXPECT_EQ(*law.TargetIndex(At(4.2f, 0)), 2);
   // Facing 10 degrees left of +x, the target (-x) is 170 degrees to the left.
-  EXPECT_EQ(*law.Label(At(4.2f, 0, -80)), sim::Action::kTurnLeft);
-  EXPECT_EQ(*law.Label(At(3.3f, 0)), sim::Action::kStop);            // within 0.5 m of the last waypoint
+  EXPECT_EQ(*law.Label(At(4.2f, 0, -80)), agent::Action::kTurnLeft);
+  EXPECT_EQ(*law.Label(At(3.3f, 0)), agent::Action::kStop);            // within 0.5 m of the last waypoint
 }
 
 TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {
@@ -124,7 +124,7 @@ TEST(Oracle, UnreachableGoalIsAnError) {
   auto o = MakeOracle({OracleKind::kLawPano, 0}, *nav, ep, nullptr);
   EXPECT_EQ(o.status().code(), core::StatusCode::kUnavailable);
   EXPECT_NE(o.status().message().find("episode 7"), std::string::npos);
-  ShortestPathFollower f(*nav);
+  nav::ShortestPathFollower f(*nav);
   EXPECT_FALSE(f.NextAction({ep.start_position, geometry::Quat::Identity()}, ep.goal()).ok());
 }
 

@@ -70,12 +70,26 @@ TEST(Trajectory, RoundTripKeepsEveryField) {
   EXPECT_EQ(back->seq, 17u);
   EXPECT_FLOAT_EQ(back->beta, 0.75f);
   EXPECT_EQ(back->oracle, "law-pano");
-  auto e = ToEpisodeData(*back);
-  EXPECT_EQ(e.steps, 3);
-  EXPECT_EQ(e.depth.size(), 48u);
-  EXPECT_EQ(e.oracle_action_2.size(), 3u);
   EXPECT_EQ(QuantizeDepth(1.0f), 65535);
   EXPECT_EQ(QuantizeDepth(-0.5f), 0);
+}
+
+TEST(Trajectory, KeyIsReadWithoutTheSteps) {
+  TrajectoryRecord t = Sample(4);
+  t.dagger_iteration = 3;
+  t.seq = (3ull << 32) | 5;
+  t.run_id = 0xfedcba9876543210ull;
+  auto k = DecodeTrajectoryKey(EncodeTrajectory(t), "x");
+  ASSERT_TRUE(k.ok()) << k.status().ToString();
+  EXPECT_EQ(k->episode_id, "42");
+  EXPECT_EQ(k->actor_id, 2u);
+  EXPECT_EQ(k->run_id, 0xfedcba9876543210ull);
+  EXPECT_EQ(k->seq, (3ull << 32) | 5);
+  EXPECT_EQ(k->dagger_iteration, 3);
+  EXPECT_EQ(k->policy_version, 3u);
+  // Truncated bytes are refused, not misread.
+  std::string bytes = EncodeTrajectory(t);
+  EXPECT_EQ(DecodeTrajectoryKey(bytes.substr(0, bytes.size() - 7), "x").status().code(), core::StatusCode::kCorruption);
 }
 
 TEST(Trajectory, MalformedRecordsAreRefusedByName) {
@@ -87,6 +101,12 @@ TEST(Trajectory, MalformedRecordsAreRefusedByName) {
   t = Sample(2);
   t.steps[0].taken_action = 9;
   EXPECT_NE(DecodeTrajectory(EncodeTrajectory(t), "x").status().message().find("action 9"), std::string::npos);
+  t = Sample(2);
+  t.steps[1].pose.position.y() = NAN;
+  EXPECT_NE(DecodeTrajectory(EncodeTrajectory(t), "x").status().message().find("not finite"), std::string::npos);
+  // A record without the schema version (or from a newer writer) is refused by name.
+  auto other = DecodeTrajectory(std::string("\x0a\x02\x34\x32", 4), "x");  // episode_id "42" only
+  EXPECT_NE(other.status().message().find("schema version 0"), std::string::npos) << other.status().ToString();
 }
 
 TEST(TrajectoryStore, AppendReopenAndCutATornTail) {
@@ -134,6 +154,7 @@ Checkpoint SampleCheckpoint(uint64_t it) {
   c.policy_config_json = "{}";
   c.train_config_yaml = "seed: 1\n";
   c.seed = 1;
+  c.run_id = 0x1234567890abcdefull;
   c.iteration_loss = {1.5, 1.2};
   c.model = std::string(1000, 'm') + std::to_string(it);
   c.optimizer = std::string(500, 'o');
@@ -150,6 +171,7 @@ TEST(Checkpoint, RoundTripKeepLastKAndFallBackPastDamage) {
   EXPECT_EQ(latest->iteration, 4u);
   EXPECT_EQ(latest->model, SampleCheckpoint(4).model);
   EXPECT_EQ(latest->iteration_loss, (std::vector<double>{1.5, 1.2}));
+  EXPECT_EQ(latest->run_id, 0x1234567890abcdefull);
   // Damage the newest: one flipped model byte, then a truncation.
   std::string p4 = CheckpointPath(dir, 4);
   std::string bytes = *core::ReadFile(p4);
@@ -157,7 +179,7 @@ TEST(Checkpoint, RoundTripKeepLastKAndFallBackPastDamage) {
   flipped[flipped.size() - 600] ^= 1;
   std::ofstream(p4, std::ios::binary | std::ios::trunc) << flipped;
   auto bad = LoadCheckpoint(p4);
-  EXPECT_NE(bad.status().message().find("model CRC"), std::string::npos) << bad.status().ToString();
+  EXPECT_NE(bad.status().message().find("payload CRC mismatch"), std::string::npos) << bad.status().ToString();
   std::vector<std::string> skipped;
   auto fallback = LoadLatestCheckpoint(dir, &skipped);
   ASSERT_TRUE(fallback.ok());

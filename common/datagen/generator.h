@@ -7,10 +7,10 @@
 #include <vector>
 
 #include "common/episodes/episode.h"
-#include "common/episodes/nav_graph.h"
+#include "common/datagen/nav_graph.h"
 #include "common/sim/world.h"
 
-namespace law::episodes {
+namespace law::datagen {
 
 struct GeneratorOptions {
   float min_geodesic = 5.0f;   // start-goal geodesic distance range (m)
@@ -34,8 +34,8 @@ struct GeneratorOptions {
 };
 
 struct GeneratedEpisode {
-  Episode episode;
-  GroundTruth gt;
+  episodes::Episode episode;
+  episodes::GroundTruth gt;
   float ndtw_shortest = 1.0f;  // nDTW(shortest path, step path)
   bool detour = false;
 };
@@ -44,13 +44,13 @@ struct GeneratedEpisode {
 // (switching when within 0.5 m of one), recording the positions after each
 // forward step (start first) and every action, STOP last. Unavailable if a
 // target is unreachable or the step limit is hit.
-core::Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const geometry::Pose& start,
+core::Result<episodes::GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const geometry::Pose& start,
                                       const std::vector<geometry::Vec3>& targets, int max_steps = 500);
 
 // `count` episodes in one house. Ids start at `first_id`; unknown-word count added to *unknown.
 core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim::World> world,
                                                              const std::string& scene_id, const NavGraph& graph,
-                                                             const Vocabulary& vocab, const GeneratorOptions& options,
+                                                             const episodes::Vocabulary& vocab, const GeneratorOptions& options,
                                                              int count, uint64_t seed, int64_t first_id,
                                                              int* unknown = nullptr);
 
@@ -78,4 +78,4 @@ struct DatasetSummary {
 core::Result<DatasetSummary> GenerateDataset(const DatasetOptions& options,
                                              const std::function<void(int done, int total)>& progress = {});
 
-}  // namespace law::episodes
+}  // namespace law::datagen

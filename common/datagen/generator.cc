@@ -1,4 +1,4 @@
-#include "common/episodes/generator.h"
+#include "common/datagen/generator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,13 +6,15 @@
 
 #include "common/core/log.h"
 #include "common/eval/evaluator.h"
-#include "common/episodes/instructions.h"
+#include "common/datagen/instructions.h"
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 
-namespace law::episodes {
+namespace law::datagen {
+
+using namespace episodes;  // NOLINT: this module writes episodes
 
 using core::Result;
 using core::Status;
@@ -26,7 +28,7 @@ Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const P
   cfg.max_steps = max_steps;
   sim::Simulator sim(world, cfg);
   LAW_RETURN_IF_ERROR(sim.Reset(start));
-  oracle::ShortestPathFollower follower(world->navmesh());
+  nav::ShortestPathFollower follower(world->navmesh());
   GroundTruth gt;
   gt.locations.push_back(sim.pose().position);
   size_t t = 0;
@@ -79,7 +81,7 @@ bool LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, cons
     auto law = std::make_shared<oracle::LawOracle>(nav, std::move(waypoints), ep.goal());
     eval::AgentFn agent = [law](const sim::Simulator& s) { return law->Label(s.pose()); };
     eval::EpisodeResult r = eval::RunEpisode(world, ep, &gt, agent, {});
-    if (!r.error.empty() || !r.stopped || r.metrics.ne > oracle::kGoalRadius + 0.25f || r.metrics.ndtw < min_ndtw)
+    if (!r.status.ok() || !r.stopped || r.metrics.ne > agent::kGoalRadius + 0.25f || r.metrics.ndtw < min_ndtw)
       return false;
   }
   return true;
@@ -248,4 +250,4 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
   return sum;
 }
 
-}  // namespace law::episodes
+}  // namespace law::datagen

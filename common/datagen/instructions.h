@@ -12,11 +12,11 @@
 #include "common/episodes/episode.h"
 #include "common/scene/semantics.h"
 
-namespace law::episodes {
+namespace law::datagen {
 
 struct RouteDescription {
   std::string text;
-  std::vector<SubInstruction> subs;
+  std::vector<episodes::SubInstruction> subs;
 };
 
 // `rooms[i]` is the room of waypoint i (-1 for a doorway). `start_heading` is the
@@ -24,4 +24,4 @@ struct RouteDescription {
 RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vector<geometry::Vec3>& waypoints,
                                const std::vector<int>& rooms, float start_heading, core::Rng& rng);
 
-}  // namespace law::episodes
+}  // namespace law::datagen

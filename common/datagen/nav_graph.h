@@ -8,7 +8,7 @@
 #include "common/nav/navmesh.h"
 #include "common/scene/semantics.h"
 
-namespace law::episodes {
+namespace law::datagen {
 
 struct NavNode {
   geometry::Vec3 position;  // on the navmesh
@@ -37,4 +37,4 @@ class NavGraph {
   std::vector<int> next_;    // next hop on the shortest route
 };
 
-}  // namespace law::episodes
+}  // namespace law::datagen

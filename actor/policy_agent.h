@@ -11,7 +11,7 @@
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 
-namespace law::learner {
+namespace law::actor {
 
 class PolicyPool : public std::enable_shared_from_this<PolicyPool> {
  public:
@@ -22,8 +22,8 @@ class PolicyPool : public std::enable_shared_from_this<PolicyPool> {
 
  private:
   std::mutex mu_;
-  std::vector<std::unique_ptr<policy::Policy>> free_;  // protected by mu_
+  std::vector<std::unique_ptr<policy::ActingPolicy>> free_;  // protected by mu_
   friend struct PolicyAgent;
 };
 
-}  // namespace law::learner
+}  // namespace law::actor

@@ -1,10 +1,10 @@
-#include "common/episodes/nav_graph.h"
+#include "common/datagen/nav_graph.h"
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 
-namespace law::episodes {
+namespace law::datagen {
 
 using geometry::Vec3;
 
@@ -140,4 +140,4 @@ std::vector<int> NavGraph::Route(int a, int b) const {
   return r;
 }
 
-}  // namespace law::episodes
+}  // namespace law::datagen

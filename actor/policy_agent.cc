@@ -1,12 +1,12 @@
-#include "learner/policy_agent.h"
+#include "actor/policy_agent.h"
 
-namespace law::learner {
+namespace law::actor {
 
 using core::Status;
 
 struct PolicyAgent {
   std::shared_ptr<PolicyPool> pool;
-  std::unique_ptr<policy::Policy> p;
+  std::unique_ptr<policy::ActingPolicy> p;
   std::vector<float> depth;
   std::vector<uint8_t> rgb;
   std::vector<int> tokens;
@@ -60,4 +60,4 @@ core::Result<eval::AgentFn> PolicyPool::MakeAgent(const episodes::Episode& ep) {
   return eval::AgentFn([agent](const sim::Simulator& s) { return agent->Next(s); });
 }
 
-}  // namespace law::learner
+}  // namespace law::actor

@@ -11,14 +11,16 @@
 #include <set>
 
 #include "common/core/fileio.h"
-#include "common/episodes/generator.h"
+#include "common/datagen/generator.h"
 #include "common/eval/evaluator.h"
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
 #include "common/scene/house_generator.h"
 #include "tests/testing/fixtures.h"
 
-namespace law::episodes {
+namespace law::datagen {
+
+using namespace episodes;  // NOLINT: the generator writes episodes
 namespace {
 
 namespace fs = std::filesystem;
@@ -127,18 +129,18 @@ TEST_F(GeneratedDataset, SameSeedSameBytes) {
 
 std::map<std::string, double> EvalOracle(const std::string& dir, const std::string& name, bool detours_only,
                                          const DatasetSummary&) {
-  auto d = *LoadDataset(SplitPath(dir, "train"));
-  auto gt = *LoadGroundTruth(GroundTruthPath(dir, "train"));
+  auto split = std::move(eval::OpenSplit(dir, "train", "", /*require_gt=*/true)).value();
+  const auto& d = split.split.data;
+  const auto& gt = split.split.gt;
   auto spec = *oracle::ParseOracle(name);
-  eval::WorldCache worlds(dir + "/scenes");
   eval::EvalOptions opt;
   opt.progress = false;
-  auto results = *eval::RunSplit(d, &gt, worlds, eval::OracleAgentFactory(spec), opt);
+  auto results = *eval::RunSplit(split, eval::OracleAgentFactory(spec), opt);
   if (detours_only) {
     // Keep the episodes whose reference is far from the shortest path.
     std::vector<eval::EpisodeResult> kept;
     for (size_t i = 0; i < results.size(); ++i) {
-      auto world = *worlds.Get(d.episodes[i].scene_id);
+      auto world = *split.worlds->Get(d.episodes[i].scene_id);
       auto shortest = FollowRoute(world, {d.episodes[i].start_position, d.episodes[i].StartQuat()}, {d.episodes[i].goal()});
       if (shortest.ok() && metrics::Ndtw(shortest->locations, gt.at(d.episodes[i].episode_id).locations) < 0.8)
         kept.push_back(results[i]);
@@ -185,4 +187,4 @@ TEST(NavGraph, NodesAreSpacedAndEdgesWalkable) {
 }
 
 }  // namespace
-}  // namespace law::episodes
+}  // namespace law::datagen

@@ -1,9 +1,11 @@
-#include "common/episodes/instructions.h"
+#include "common/datagen/instructions.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace law::episodes {
+namespace law::datagen {
+
+using namespace episodes;  // NOLINT: this module writes episodes
 namespace {
 
 using geometry::Vec3;
@@ -202,4 +204,4 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
   return out;
 }
 
-}  // namespace law::episodes
+}  // namespace law::datagen

@@ -1,0 +1,169 @@
+#include "actor/local_dagger.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "actor/collector.h"
+#include "common/core/crash_point.h"
+#include "common/core/log.h"
+#include "common/core/progress.h"
+#include "common/store/trajectory_store.h"
+#include "learner/checkpointer.h"
+#include "learner/run_dir.h"
+#include "learner/schedule.h"
+#include "learner/trainer.h"
+
+namespace law::actor {
+
+using core::Result;
+using core::Status;
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRunOptions& opt) {
+  auto log = core::Logger("learner");
+  LAW_ASSIGN_OR_RETURN(learner::RunDir rd, learner::RunDir::Open(opt.run_dir, opt.resume));
+  LAW_ASSIGN_OR_RETURN(eval::SplitWorlds split, eval::OpenSplit(cfg.dataset_dir, cfg.split, cfg.scenes_dir));
+
+  // Durable state: the store (indexing which draws of which iteration it holds)
+  // and the newest valid checkpoint.
+  std::map<int, std::set<uint64_t>> stored_draws;
+  Status key_error;
+  uint64_t dropped = 0;
+  auto index = [&](size_t i, std::string_view payload) {
+    auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", rd.store_path(), i));
+    if (!k.ok()) key_error = k.status();
+    else if (k->run_id == rd.run_id()) stored_draws[k->dagger_iteration].insert(DrawOfSeq(k->seq));
+  };
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), &dropped, index));
+  LAW_RETURN_IF_ERROR(key_error);
+  LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
+  learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
+  store::Checkpoint state;
+  state.seed = cfg.seed;
+  state.run_id = rd.run_id();
+  if (opt.resume) {
+    auto latest = checkpointer.LoadLatest();
+    if (latest.ok()) {
+      if (latest->run_id != rd.run_id())
+        return Status::Corruption("{}: checkpoint {} belongs to run {:016x}, the run dir to run {:016x}",
+                                  checkpointer.dir(), latest->iteration, latest->run_id, rd.run_id());
+      state = std::move(latest).value();
+      LAW_RETURN_IF_ERROR(policy->ImportWeights(state.model).WithContext("resume"));
+      LAW_RETURN_IF_ERROR(policy->ImportOptimizer(state.optimizer).WithContext("resume"));
+      if (traj.size() < state.dataset_episodes)
+        return Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", rd.store_path(),
+                                  traj.size(), state.iteration, state.dataset_episodes);
+      log->info("resuming run {:016x} after iteration {}: {} trajectories ({} since the checkpoint)", rd.run_id(),
+                state.iteration, traj.size(), traj.size() - state.dataset_episodes);
+    } else if (latest.status().code() == core::StatusCode::kNotFound) {
+      log->info("no checkpoint in {}: starting at iteration 0 with the {} stored trajectories", checkpointer.dir(),
+                traj.size());
+    } else {
+      return latest.status();
+    }
+  }
+  LAW_RETURN_IF_ERROR(rd.WriteConfig(cfg.ToYaml()));
+
+  CollectorOptions copt;
+  copt.envs = cfg.envs;
+  copt.threads = cfg.threads;
+  copt.max_steps = cfg.max_steps;
+  copt.seed = cfg.seed;
+  copt.run_id = rd.run_id();
+  Collector collector(split, policy.get(), cfg.policy.depth_size, cfg.policy.rgb_size, copt);
+  learner::DaggerSchedule schedule(cfg);
+  learner::Trainer trainer(*policy, cfg);
+
+  std::vector<double> accuracy_history(state.iteration_loss.size(), NAN);  // not kept across a resume
+  RunSummary summary;
+  summary.start_iteration = static_cast<int>(state.iteration);
+  summary.run_id = rd.run_id();
+  for (int it = static_cast<int>(state.iteration); !schedule.Finished(it); ++it) {
+    IterationReport rep;
+    rep.iteration = it;
+    rep.beta = schedule.Beta(it);
+    rep.supervision = schedule.Supervision(it);
+    LAW_ASSIGN_OR_RETURN(auto sup, ParseSupervision(rep.supervision));
+    // Collect the draws this iteration has not stored yet.
+    auto t0 = std::chrono::steady_clock::now();
+    const auto& done = stored_draws[it];
+    const int need = schedule.update_size() - static_cast<int>(done.size());
+    if (need > 0) {
+      LAW_RETURN_IF_ERROR(collector.Begin({it, rep.beta, sup, state.policy_version, schedule.update_size(), done}));
+      core::Progress progress(fmt::format("collect it {}", it), static_cast<uint64_t>(need), "episodes");
+      int successes = 0;
+      std::vector<store::TrajectoryRecord> finished;
+      while (!collector.idle()) {
+        LAW_RETURN_IF_ERROR(collector.Step(&finished));
+        for (auto& r : finished) {
+          LAW_RETURN_IF_ERROR(traj.Append(store::EncodeTrajectory(r)));
+          core::CrashPoint("collect.appended");
+          successes += r.success;
+          state.collected_steps += r.steps.size();
+          progress.Add();
+        }
+        finished.clear();
+      }
+      progress.Finish();
+      rep.collected = need;
+      rep.collected_success = static_cast<double>(successes) / need;
+    }
+    rep.dataset = traj.size();
+    rep.collect_seconds = Seconds(t0);
+    // Train over the aggregate.
+    auto t1 = std::chrono::steady_clock::now();
+    LAW_ASSIGN_OR_RETURN(learner::TrainReport tr, trainer.TrainIteration(traj, it));
+    rep.loss = tr.loss;
+    rep.accuracy = tr.accuracy;
+    rep.train_seconds = Seconds(t1);
+    // Checkpoint.
+    state.iteration = static_cast<uint64_t>(it + 1);
+    state.beta = rep.beta;
+    state.dataset_episodes = traj.size();
+    state.store_bytes = traj.bytes();
+    state.policy_version += 1;
+    state.train_updates += tr.batches;
+    state.policy_config_json = cfg.policy.ToJson();
+    state.train_config_yaml = cfg.ToYaml();
+    state.iteration_loss.push_back(rep.loss);
+    state.model = policy->ExportWeights();
+    state.optimizer = policy->ExportOptimizer();
+    LAW_RETURN_IF_ERROR(checkpointer.Save(state));
+    LAW_RETURN_IF_ERROR(rd.AppendLog(nlohmann::json{{"iteration", it},
+                                                    {"beta", rep.beta},
+                                                    {"supervision", rep.supervision},
+                                                    {"collected", rep.collected},
+                                                    {"dataset", rep.dataset},
+                                                    {"collected_success", rep.collected_success},
+                                                    {"loss", rep.loss},
+                                                    {"accuracy", rep.accuracy},
+                                                    {"collect_seconds", rep.collect_seconds},
+                                                    {"train_seconds", rep.train_seconds}}
+                                         .dump()));
+    std::fprintf(stderr,
+                 "iteration %d: beta %.3f, %s, %zu episodes, loss %.4f, accuracy %.3f (collect %.1f s, train %.1f s)\n",
+                 it, rep.beta, rep.supervision.c_str(), rep.dataset, rep.loss, rep.accuracy, rep.collect_seconds,
+                 rep.train_seconds);
+    accuracy_history.push_back(rep.accuracy);
+    if (auto st = rd.PlotTraining(state.iteration_loss, accuracy_history); !st.ok())
+      log->warn("training plot not written: {}", st.ToString());
+    if (opt.on_iteration) opt.on_iteration(rep);
+  }
+  summary.iterations_done = static_cast<int>(state.iteration);
+  summary.dataset = traj.size();
+  return summary;
+}
+
+}  // namespace law::actor

@@ -1,0 +1,13 @@
+// Fault injection for crash tests (as leveldb's tests crash at chosen points):
+// code calls CrashPoint("name") where a crash matters, and a test sets
+// LAW_CRASH_AT=name (or name:N for the N-th time it is reached, 1-based) to have
+// the process SIGKILL itself there. Without the variable it is one relaxed load.
+#pragma once
+
+#include <string_view>
+
+namespace law::core {
+
+void CrashPoint(std::string_view name);
+
+}  // namespace law::core

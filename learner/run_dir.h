@@ -1,0 +1,40 @@
+// A run directory and everything in it:
+//   RUN/run.json            {"run_id": "<16 hex digits>"}: the run's random identity, written once
+//   RUN/config.yaml         the configuration of the latest start (snapshot)
+//   RUN/trajectories.log    the durable trajectory store
+//   RUN/checkpoints/        ckpt-NNNNNN.law
+//   RUN/train_log.jsonl     one JSON object per completed iteration
+//   RUN/training.png        loss and accuracy per iteration
+// Every write is checked; a failure is a Status naming the file.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+
+namespace law::learner {
+
+class RunDir {
+ public:
+  // Creates the layout. A fresh run (resume false) refuses a directory that
+  // already holds one; a resume keeps its run id (or makes one for a run
+  // directory that has none yet).
+  static core::Result<RunDir> Open(const std::string& path, bool resume);
+
+  const std::string& path() const { return path_; }
+  uint64_t run_id() const { return run_id_; }
+  std::string store_path() const;
+  std::string checkpoints_dir() const;
+
+  core::Status WriteConfig(const std::string& yaml) const;
+  // Appends one line (a JSON object) to train_log.jsonl and flushes it to disk.
+  core::Status AppendLog(const std::string& json_line) const;
+  core::Status PlotTraining(const std::vector<double>& loss, const std::vector<double>& accuracy) const;
+
+ private:
+  std::string path_;
+  uint64_t run_id_ = 0;
+};
+
+}  // namespace law::learner
