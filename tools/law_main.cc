@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterSimCommands(app);
   law::tools::RegisterDatasetCommands(app);
   law::tools::RegisterTrainCommands(app);
+  law::tools::RegisterStoreCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -42,14 +42,25 @@ TrajectoryStore::~TrajectoryStore() {
 }
 
 TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
-    : path_(std::move(o.path_)), fd_(o.fd_), offsets_(std::move(o.offsets_)), end_(o.end_) {
+    : path_(std::move(o.path_)), fd_(o.fd_), read_only_(o.read_only_), offsets_(std::move(o.offsets_)), end_(o.end_) {
   o.fd_ = -1;
 }
 
 core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped, const Visitor& visit) {
-  int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
+  return OpenImpl(path, false, dropped, visit);
+}
+
+core::Result<TrajectoryStore> TrajectoryStore::OpenReadOnly(const std::string& path, uint64_t* dropped,
+                                                            const Visitor& visit) {
+  return OpenImpl(path, true, dropped, visit);
+}
+
+core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
+                                                        const Visitor& visit) {
+  int fd = read_only ? ::open(path.c_str(), O_RDONLY) : ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) return core::Status::IoError("cannot open trajectory store '{}': {}", path, std::strerror(errno));
   TrajectoryStore s(path, fd);
+  s.read_only_ = read_only;
   struct stat st;
   if (::fstat(fd, &st) != 0) return core::Status::IoError("cannot stat '{}': {}", path, std::strerror(errno));
   const uint64_t size = static_cast<uint64_t>(st.st_size);
@@ -69,7 +80,7 @@ core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uin
     off += core::kFrameHeaderSize + h->length;
   }
   s.end_ = off;
-  if (off < size) {
+  if (off < size && !read_only) {
     core::Logger("store")->warn("{}: cutting a damaged or torn tail of {} bytes after {} valid records", path, size - off,
                                 s.offsets_.size());
     if (::ftruncate(fd, static_cast<off_t>(off)) != 0)
@@ -80,6 +91,7 @@ core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uin
 }
 
 core::Status TrajectoryStore::Append(const std::string& payload) {
+  if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
   if (payload.size() > kMaxRecord) return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
   const std::string buf = core::EncodeFrame(kMagic, kVersion, payload);
   size_t done = 0;
@@ -115,6 +127,7 @@ core::Result<std::string> TrajectoryStore::Read(size_t index) const {
 }
 
 core::Status TrajectoryStore::TruncateTo(size_t count) {
+  if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
   if (count > offsets_.size()) return core::Status::InvalidArgument("cannot keep {} of {} records", count, offsets_.size());
   if (count == offsets_.size()) return core::Status::Ok();
   end_ = offsets_[count];

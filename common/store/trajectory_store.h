@@ -29,6 +29,10 @@ class TrajectoryStore {
   using Visitor = std::function<void(size_t index, std::string_view payload)>;
   static core::Result<TrajectoryStore> Open(const std::string& path, uint64_t* dropped_bytes = nullptr,
                                             const Visitor& visit = {});
+  // For inspection: never creates, cuts or appends (`dropped_bytes` = the torn
+  // tail that Open would cut).
+  static core::Result<TrajectoryStore> OpenReadOnly(const std::string& path, uint64_t* dropped_bytes = nullptr,
+                                                    const Visitor& visit = {});
 
   // Appends one record and makes it durable (fdatasync) before returning.
   core::Status Append(const std::string& payload);
@@ -41,8 +45,11 @@ class TrajectoryStore {
 
  private:
   TrajectoryStore(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
+  static core::Result<TrajectoryStore> OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
+                                                const Visitor& visit);
   std::string path_;
   int fd_ = -1;
+  bool read_only_ = false;
   std::vector<uint64_t> offsets_;  // start of each record
   uint64_t end_ = 0;               // end of the last valid record
 };

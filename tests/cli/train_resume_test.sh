@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# `law train` killed with SIGKILL and resumed ends with the same iteration count
-# and dataset size as a run that was never killed; a damaged newest checkpoint is
-# skipped on resume; `law eval` reads the checkpoint. Usage: train_resume_test.sh PATH/TO/law
+# `law train` killed with SIGKILL at chosen points (the LAW_CRASH_AT fault seam:
+# mid-collection, in a torn store append, mid-training, right after a checkpoint)
+# and resumed stores exactly the episodes per iteration that a run never killed
+# stores, with no duplicates; two runs with the same seed get different run ids;
+# a damaged newest checkpoint is skipped on resume; `law eval` reads the
+# checkpoint and refuses a truncated one. Usage: train_resume_test.sh PATH/TO/law
 set -u
 LAW="$1"
 DIR=$(mktemp -d)
-trap 'kill -9 $PID 2>/dev/null; rm -rf "$DIR"' EXIT
-PID=0
+trap 'rm -rf "$DIR"' EXIT
 fail=0
 check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
 
@@ -20,25 +22,31 @@ dagger: {iterations: 4, update_size: 6, epochs: 2, batch_size: 3, p: 0.5}
 collect: {envs: 3, max_steps: 120}
 YAML
 
+# The episodes a run stored, as sorted "iteration episode_id" lines.
+episodes() { "$LAW" store list --run-dir "$1" | awk '!/^#/ {print $2, $7}' | sort; }
+
 "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/clean" > "$DIR/clean.txt" 2> "$DIR/clean.err"
 check "uninterrupted run completes" "grep -q '4 DAgger iterations done (this run started at 0), 24 episodes' $DIR/clean.txt"
 check "the run logs each iteration and plots its curves" "[ \$(wc -l < $DIR/clean/train_log.jsonl) -eq 4 ] && [ -s $DIR/clean/training.png ]"
+episodes "$DIR/clean" > "$DIR/clean.ids"
+check "the clean run stored 6 episodes in each of 4 iterations" "[ \$(awk '{print \$1}' $DIR/clean.ids | uniq -c | awk '\$1 == 6' | wc -l) -eq 4 ]"
 
-# Kill -9 once the first checkpoint exists, in the middle of the next iteration.
-"$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/killed" > /dev/null 2>&1 &
-PID=$!
-for i in $(seq 1 600); do
-  [ -e "$DIR/killed/checkpoints/ckpt-000001.law" ] && break
-  sleep 0.1
+# Each crash point: killed there, then resumed.
+for point in collect.appended:9 store.append.torn:14 trainer.step:6 checkpoint.saved:2; do
+  name=${point//[:.]/_}
+  LAW_CRASH_AT=$point "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/$name" > /dev/null 2>&1; rc=$?
+  check "$point: the run was killed there (SIGKILL)" "[ $rc -eq 137 ] && [ ! -e $DIR/$name/checkpoints/ckpt-000004.law ]"
+  "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/$name" --resume > "$DIR/$name.txt" 2> "$DIR/$name.err"
+  check "$point: resumed run ends like the uninterrupted one" "grep -q '4 DAgger iterations done (this run started at [0-3]), 24 episodes' $DIR/$name.txt"
+  episodes "$DIR/$name" > "$DIR/$name.ids"
+  check "$point: same episodes per iteration as the uninterrupted run" "diff $DIR/clean.ids $DIR/$name.ids > /dev/null"
+  check "$point: nothing stored twice" "\"$LAW\" store stats --run-dir $DIR/$name --json | grep -q '\"duplicates\":0'"
 done
-sleep 0.3
-kill -9 $PID 2>/dev/null
-wait $PID 2>/dev/null
-check "the run was killed before it finished" "[ ! -e $DIR/killed/checkpoints/ckpt-000004.law ]"
-"$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/killed" 2> "$DIR/again.err"; rc=$?
+check "a torn append is cut on resume and reported" "grep -q 'cutting a damaged or torn tail' $DIR/store_append_torn_14.err"
+check "two runs with the same seed have different run ids" "! cmp -s $DIR/clean/run.json $DIR/collect_appended_9/run.json"
+
+"$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/clean" 2> "$DIR/again.err"; rc=$?
 check "restarting without --resume is refused" "[ $rc -ne 0 ] && grep -q 'pass --resume' $DIR/again.err"
-"$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/killed" --resume > "$DIR/resumed.txt" 2> "$DIR/resumed.err"
-check "resumed run ends like the uninterrupted one" "grep -q '4 DAgger iterations done (this run started at [1-3]), 24 episodes' $DIR/resumed.txt"
 
 # A damaged newest checkpoint is passed over.
 LATEST=$(ls "$DIR/clean/checkpoints"/ckpt-*.law | tail -1)
