@@ -85,7 +85,6 @@ Status Collector::Begin(IterationPlan plan) {
   begun_ = true;
   draining_ = false;
   next_draw_ = 0;
-  order_pass_ = UINT64_MAX;
   policy_version_ = plan_.policy_version;
   sample_rng_ = core::Rng(core::DeriveSeed(opt_.seed, "policy-sample", {opt_.actor_id, uint64_t(plan_.iteration)}));
   for (int k = 0; k < env_.num_envs(); ++k)
@@ -95,9 +94,9 @@ Status Collector::Begin(IterationPlan plan) {
 
 const episodes::Episode& Collector::DrawEpisode(uint64_t draw) {
   const auto& eps = split_.split.data.episodes;
-  const uint64_t pass = draw / eps.size();
+  const uint64_t pass = draw / eps.size();  // draw: the global index
   if (pass != order_pass_) {
-    core::Rng rng(core::DeriveSeed(opt_.seed, "episode-order", {opt_.actor_id, uint64_t(plan_.iteration), pass}));
+    core::Rng rng(core::DeriveSeed(opt_.seed, "episode-order", {opt_.actor_id, pass}));
     order_.resize(eps.size());
     for (size_t i = 0; i < order_.size(); ++i) order_[i] = i;
     for (size_t i = order_.size(); i > 1; --i)
@@ -113,7 +112,7 @@ Status Collector::StartNext(int k) {
   while (plan_.skip.count(next_draw_)) ++next_draw_;
   if (draining_ || (plan_.episodes >= 0 && next_draw_ >= static_cast<uint64_t>(plan_.episodes))) return Status::Ok();
   const uint64_t draw = next_draw_++;
-  s.ep = &DrawEpisode(draw);
+  s.ep = &DrawEpisode(plan_.first_draw + draw);
   const auto& sup = plan_.supervision;
   s.mix_rng = core::Rng(core::DeriveSeed(opt_.seed, "beta-mix", {opt_.actor_id, uint64_t(plan_.iteration), draw}));
   s.beta = plan_.beta;

@@ -5,10 +5,13 @@
 // new weights into the policy and call SetPolicyVersion: episodes running then
 // go on with the new weights.
 //
-// Episodes of an iteration are draws j = 0, 1, 2, ... from an order derived
-// from (seed, actor id, iteration), reshuffled every pass over the split; draw j
-// becomes the record with seq = (iteration << 32) | j, so a resumed iteration
-// can skip exactly the draws already stored and end with the same episodes.
+// Episodes are draws from one endless sequence per actor: passes over the split,
+// each in an order derived from (seed, actor id, pass), so consecutive
+// iterations continue where the last one stopped (as VLN-CE's episode iterator
+// does) and every episode is used before any repeats. Draw j of an iteration is
+// global draw first_draw + j and becomes the record with seq =
+// (iteration << 32) | j, so a resumed iteration can skip exactly the draws
+// already stored and end with the same episodes.
 #pragma once
 
 #include <memory>
@@ -55,6 +58,7 @@ struct IterationPlan {
   double beta = 1;
   Supervision supervision;
   uint64_t policy_version = 0;
+  uint64_t first_draw = 0;      // global index of this iteration's draw 0
   int64_t episodes = -1;        // draws 0 .. episodes-1; -1 = no end (an async actor)
   std::set<uint64_t> skip;      // draw indices already stored (a resumed iteration)
 };

@@ -101,7 +101,9 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     const auto& done = stored_draws[it];
     const int need = schedule.update_size() - static_cast<int>(done.size());
     if (need > 0) {
-      LAW_RETURN_IF_ERROR(collector.Begin({it, rep.beta, sup, state.policy_version, schedule.update_size(), done}));
+      const uint64_t first_draw = static_cast<uint64_t>(it) * schedule.update_size();
+      LAW_RETURN_IF_ERROR(
+          collector.Begin({it, rep.beta, sup, state.policy_version, first_draw, schedule.update_size(), done}));
       core::Progress progress(fmt::format("collect it {}", it), static_cast<uint64_t>(need), "episodes");
       int successes = 0;
       std::vector<store::TrajectoryRecord> finished;

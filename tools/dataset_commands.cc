@@ -55,7 +55,7 @@ struct StatsArgs {
   bool json = false;
 };
 
-void DrawHistogram(const std::vector<int>& bins, const std::string& title, const std::string& path) {
+Status DrawHistogram(const std::vector<int>& bins, const std::string& title, const std::string& path) {
   const int w = 640, h = 400, left = 60, bottom = 50, top = 40;
   image::Canvas c(w, h, {255, 255, 255});
   int maxv = std::max(1, *std::max_element(bins.begin(), bins.end()));
@@ -70,7 +70,7 @@ void DrawHistogram(const std::vector<int>& bins, const std::string& title, const
   c.Line({static_cast<float>(left), static_cast<float>(h - bottom)}, {static_cast<float>(w - 10), static_cast<float>(h - bottom)}, 1.5f, {0, 0, 0});
   c.Text({static_cast<float>(left), 10}, title, 16, {0, 0, 0});
   c.Text({static_cast<float>(w / 2 - 110), static_cast<float>(h - 22)}, "nDTW(shortest path, step reference)", 14, {0, 0, 0});
-  (void)image::WritePng(path, c.image());
+  return image::WritePng(path, c.image());
 }
 
 Status RunStats(const StatsArgs& a) {
@@ -152,7 +152,7 @@ Status RunStats(const StatsArgs& a) {
     }
   }
   if (!a.scenes.empty() && !a.plot.empty()) {
-    DrawHistogram(bins, "episodes by nDTW of the shortest path to the reference", a.plot);
+    LAW_RETURN_IF_ERROR(DrawHistogram(bins, "episodes by nDTW of the shortest path to the reference", a.plot));
     std::fprintf(stderr, "wrote %s\n", a.plot.c_str());
   }
   return Status::Ok();

@@ -243,7 +243,10 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
   }
   for (int s = 0; s < 3; ++s) {
     if (splits[s].episodes.empty()) continue;
-    fs::create_directories(fs::path(o.out_dir) / kSplits[s]);
+    std::error_code ec;
+    const fs::path split_dir = fs::path(o.out_dir) / kSplits[s];
+    fs::create_directories(split_dir, ec);
+    if (ec) return Status::IoError("cannot create '{}': {}", split_dir.string(), ec.message());
     LAW_RETURN_IF_ERROR(SaveDataset(splits[s], SplitPath(o.out_dir, kSplits[s])));
     LAW_RETURN_IF_ERROR(SaveGroundTruth(gts[s], GroundTruthPath(o.out_dir, kSplits[s])));
   }

@@ -4,6 +4,11 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "learner/batch.h"
 #include "learner/run_dir.h"
 #include "learner/schedule.h"
 #include "learner/train_config.h"
@@ -36,6 +41,111 @@ TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   EXPECT_FALSE(TrainConfig::FromYaml("dagger:\n  p: 1.5\n").ok());
   EXPECT_FALSE(TrainConfig::FromYaml("seed: 1", {"nokey"}).ok());
   EXPECT_FALSE(TrainConfig::FromYaml("[1, 2").ok());
+  // yaml-cpp throws on these; they come back as one InvalidArgument each.
+  auto bad_set = TrainConfig::FromYaml("", {"dagger.iterations=[1"});
+  EXPECT_EQ(bad_set.status().code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad_set.status().message().find("override 'dagger.iterations=[1'"), std::string::npos)
+      << bad_set.status().ToString();
+  EXPECT_EQ(TrainConfig::FromYaml("[a, b]: 1\n").status().code(), core::StatusCode::kInvalidArgument);
+}
+
+TEST(TrainConfig, PolicyKeysComeFromThePolicyConfigFieldList) {
+  // Every PolicyConfig field is a policy.* key, with the same name as in its JSON.
+  TrainConfig c;
+  std::string yaml = c.ToYaml();
+  auto json = nlohmann::json::parse(c.policy.ToJson());
+  EXPECT_EQ(json.size(), 17u);
+  for (auto it = json.begin(); it != json.end(); ++it) {
+    auto set = TrainConfig::FromYaml("", {"policy." + it.key() + "=" + (it.value().is_string() ? "'" + it.value().get<std::string>() + "'" : it.value().dump())});
+    EXPECT_TRUE(set.ok()) << it.key() << ": " << set.status().ToString();
+  }
+  auto changed = TrainConfig::FromYaml("policy: {hidden: 40, glove: /g.json.gz}\n");
+  ASSERT_TRUE(changed.ok());
+  auto back = policy::PolicyConfig::FromJson(changed->policy.ToJson());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->hidden, 40);
+  EXPECT_EQ(back->glove_path, "/g.json.gz");
+}
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("law_learner_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(RunDir, FreshRunGetsARandomIdThatResumeKeeps) {
+  const std::string dir = TempDir("fresh").string();
+  auto a = RunDir::Open(dir, false);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_NE(a->run_id(), 0u);
+  EXPECT_TRUE(fs::is_directory(a->checkpoints_dir()));
+  // The directory now holds a run: a fresh start is refused, a resume keeps the id.
+  auto again = RunDir::Open(dir, false);
+  EXPECT_NE(again.status().message().find("pass --resume"), std::string::npos) << again.status().ToString();
+  auto resumed = RunDir::Open(dir, true);
+  ASSERT_TRUE(resumed.ok());
+  EXPECT_EQ(resumed->run_id(), a->run_id());
+  auto other = RunDir::Open(TempDir("other").string(), false);
+  ASSERT_TRUE(other.ok());
+  EXPECT_NE(other->run_id(), a->run_id());
+  // A damaged run.json is an error naming it, never a silent new identity.
+  std::ofstream(dir + "/run.json") << "{\"run_id\": \"zz\"}";
+  auto damaged = RunDir::Open(dir, true);
+  EXPECT_EQ(damaged.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(damaged.status().message().find("run.json"), std::string::npos);
+}
+
+TEST(RunDir, WritesAreCheckedAndNameTheFile) {
+  const std::string dir = TempDir("writes").string();
+  auto d = RunDir::Open(dir, false);
+  ASSERT_TRUE(d.ok());
+  ASSERT_TRUE(d->WriteConfig("seed: 1\n").ok());
+  ASSERT_TRUE(d->AppendLog("{\"iteration\": 0}").ok());
+  ASSERT_TRUE(d->AppendLog("{\"iteration\": 1}").ok());
+  std::ifstream log(dir + "/train_log.jsonl");
+  std::string l1, l2;
+  std::getline(log, l1);
+  std::getline(log, l2);
+  EXPECT_EQ(l2, "{\"iteration\": 1}");
+  // Paths that cannot be written: each write reports its file.
+  fs::remove(dir + "/config.yaml");
+  fs::create_directories(dir + "/config.yaml");
+  fs::remove(dir + "/train_log.jsonl");
+  fs::create_directories(dir + "/train_log.jsonl");
+  auto c = d->WriteConfig("seed: 2\n");
+  EXPECT_EQ(c.code(), core::StatusCode::kIoError);
+  EXPECT_NE(c.message().find("config.yaml"), std::string::npos) << c.ToString();
+  auto l = d->AppendLog("{}");
+  EXPECT_NE(l.message().find("train_log.jsonl"), std::string::npos) << l.ToString();
+  EXPECT_EQ(RunDir::Open("/dev/null/run", false).status().code(), core::StatusCode::kIoError);
+}
+
+TEST(Batch, RecordBecomesTrainingEpisode) {
+  store::TrajectoryRecord t;
+  t.instruction_tokens = {4, 5, 0};
+  t.depth_size = 2;
+  t.rgb_size = 1;
+  for (int s = 0; s < 3; ++s) {
+    store::StepRecord r;
+    r.depth = {uint16_t(s), 1, 2, 3};
+    r.rgb = {uint8_t(s), 9, 9};
+    r.prev_action = s - 1;
+    r.oracle_action = s;
+    r.oracle_action_2 = s == 1 ? -1 : 2;  // one step without a second label: none kept
+    r.progress = 0.5f * s;
+    t.steps.push_back(r);
+  }
+  auto e = ToEpisodeData(t);
+  EXPECT_EQ(e.steps, 3);
+  EXPECT_EQ(e.tokens, t.instruction_tokens);
+  EXPECT_EQ(e.depth, (std::vector<uint16_t>{0, 1, 2, 3, 1, 1, 2, 3, 2, 1, 2, 3}));
+  EXPECT_EQ(e.rgb, (std::vector<uint8_t>{0, 9, 9, 1, 9, 9, 2, 9, 9}));
+  EXPECT_EQ(e.prev_action, (std::vector<int>{-1, 0, 1}));
+  EXPECT_EQ(e.oracle_action, (std::vector<int>{0, 1, 2}));
+  EXPECT_TRUE(e.oracle_action_2.empty());
+  EXPECT_EQ(e.progress, (std::vector<float>{0, 0.5f, 1.0f}));
+  t.steps[1].oracle_action_2 = 3;
+  EXPECT_EQ(ToEpisodeData(t).oracle_action_2, (std::vector<int>{2, 3, 2}));
 }
 
 TEST(DaggerSchedule, SupervisionSwitchesAndCompletion) {
