@@ -33,5 +33,6 @@ add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh
 set_tests_properties(law_cli_test PROPERTIES TIMEOUT 300)
 add_test(NAME train_resume_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/train_resume_test.sh $<TARGET_FILE:law>)
 set_tests_properties(train_resume_test PROPERTIES TIMEOUT 600)
+add_test(NAME architecture_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/architecture_test.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 300)
