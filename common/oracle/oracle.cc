@@ -39,7 +39,7 @@ Result<OracleSpec> ParseOracle(const std::string& name) {
   return s;
 }
 
-GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal) : follower_(nav), nav_(nav), goal_(goal) {}
+GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal) : follower_(nav), goal_(goal) {}
 
 Result<agent::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
 

@@ -50,7 +50,6 @@ class GoalOracle : public Oracle {
 
  private:
   nav::ShortestPathFollower follower_;
-  const nav::NavMesh& nav_;
   Vec3 goal_;
 };
 
