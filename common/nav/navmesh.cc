@@ -86,33 +86,48 @@ struct NavMesh::Impl {
   std::vector<int> largest_polys;
   dtPolyRef base_ref = 0;
   dtQueryFilter filter;                // walkable polygons
-  // Query objects borrowed per call; protected by pool_mu.
+  // A Detour query object with the path buffers of one query, borrowed per call
+  // so a path query allocates nothing; entries are protected by pool_mu.
+  struct Query {
+    DtQueryPtr q;
+    std::vector<dtPolyRef> polys;  // kMaxPath polygon refs of findPath
+    std::vector<float> corners;    // kMaxPath * 3 coordinates of findStraightPath
+  };
   std::mutex pool_mu;
-  std::vector<DtQueryPtr> pool;
+  std::vector<std::unique_ptr<Query>> pool;
 
   class Borrowed {
    public:
     explicit Borrowed(Impl* impl) : impl_(impl) {
-      std::lock_guard<std::mutex> lock(impl_->pool_mu);
-      if (!impl_->pool.empty()) {
-        q_ = std::move(impl_->pool.back());
-        impl_->pool.pop_back();
+      {
+        std::lock_guard<std::mutex> lock(impl_->pool_mu);
+        if (!impl_->pool.empty()) {
+          q_ = std::move(impl_->pool.back());
+          impl_->pool.pop_back();
+        }
       }
-      if (!q_) {
-        q_.reset(dtAllocNavMeshQuery());
-        q_->init(impl_->nav.get(), kMaxNodes);
+      if (!q_) {  // first use on this many threads at once: allocate outside the lock
+        q_ = std::make_unique<Query>();
+        q_->q.reset(dtAllocNavMeshQuery());
+        q_->q->init(impl_->nav.get(), kMaxNodes);
+        q_->polys.resize(kMaxPath);
+        q_->corners.resize(kMaxPath * 3);
       }
     }
     ~Borrowed() {
       std::lock_guard<std::mutex> lock(impl_->pool_mu);
       impl_->pool.push_back(std::move(q_));
     }
-    dtNavMeshQuery* operator->() { return q_.get(); }
-    dtNavMeshQuery* get() { return q_.get(); }
+    Borrowed(const Borrowed&) = delete;
+    Borrowed& operator=(const Borrowed&) = delete;
+    dtNavMeshQuery* operator->() { return q_->q.get(); }
+    dtNavMeshQuery* get() { return q_->q.get(); }
+    dtPolyRef* polys() { return q_->polys.data(); }
+    float* corners() { return q_->corners.data(); }
 
    private:
     Impl* impl_;
-    DtQueryPtr q_;
+    std::unique_ptr<Query> q_;
   };
 
   const dtMeshTile* Tile() const { return static_cast<const dtNavMesh*>(nav.get())->getTile(0); }
@@ -122,19 +137,45 @@ struct NavMesh::Impl {
     return static_cast<int>(ip);
   }
 
-  dtPolyRef Nearest(const Vec3& p, const float ext[3], float out[3]) {
-    Borrowed q(this);
+  dtPolyRef Nearest(Borrowed& q, const Vec3& p, const float ext[3], float out[3]) {
     dtPolyRef ref = 0;
     if (dtStatusFailed(q->findNearestPoly(p.data(), ext, &filter, &ref, out))) return 0;
     return ref;
   }
+  dtPolyRef Nearest(const Vec3& p, const float ext[3], float out[3]) {
+    Borrowed q(this);
+    return Nearest(q, p, ext, out);
+  }
 
+  // Why a path query failed; kOk when q.corners() holds the path's corners.
+  enum class PathResult { kOk, kStartOff, kGoalOff, kUnreachable, kIncomplete, kStraightFailed };
+  // Shortest path from a to b (both snapped) into the borrowed buffers: *ncorners
+  // corners in q.corners(), a first and b last. Allocates nothing.
+  PathResult Path(Borrowed& q, const Vec3& a, const Vec3& b, int* ncorners, dtStatus* status) {
+    const float ext[3] = {0.5f, 2.0f, 0.5f};
+    Vec3 sa, sb;
+    const dtPolyRef ra = Nearest(q, a, ext, sa.data());
+    if (!ra) return PathResult::kStartOff;
+    const dtPolyRef rb = Nearest(q, b, ext, sb.data());
+    if (!rb) return PathResult::kGoalOff;
+    if (poly_island[PolyIndex(ra)] != poly_island[PolyIndex(rb)]) return PathResult::kUnreachable;
+    int npolys = 0;
+    *status = q->findPath(ra, rb, sa.data(), sb.data(), &filter, q.polys(), &npolys, kMaxPath);
+    if (dtStatusFailed(*status) || npolys == 0 || q.polys()[npolys - 1] != rb) return PathResult::kIncomplete;
+    *status = q->findStraightPath(sa.data(), sb.data(), q.polys(), npolys, q.corners(), nullptr, nullptr, ncorners,
+                                  kMaxPath);
+    if (dtStatusFailed(*status) || *ncorners == 0) return PathResult::kStraightFailed;
+    return PathResult::kOk;
+  }
+
+  // Horizontal (x-z) area in m^2. dtTriArea2D is the 2D cross product, twice the
+  // triangle's area (hence the 0.5; fan triangles of a convex polygon share a sign).
   float PolyArea(const dtMeshTile* tile, const dtPoly& poly) const {
-    float area = 0;
+    float twice = 0;
     const float* v0 = &tile->verts[poly.verts[0] * 3];
     for (int k = 2; k < poly.vertCount; ++k)
-      area += dtTriArea2D(v0, &tile->verts[poly.verts[k - 1] * 3], &tile->verts[poly.verts[k] * 3]);
-    return std::fabs(area);
+      twice += dtTriArea2D(v0, &tile->verts[poly.verts[k - 1] * 3], &tile->verts[poly.verts[k] * 3]);
+    return 0.5f * std::fabs(twice);
   }
 
   // Connected components over polygon links; islands renumbered by area.
@@ -244,7 +285,10 @@ Result<std::unique_ptr<NavMesh>> NavMesh::Build(const scene::Mesh& mesh, const N
   rcCalcBounds(verts, nverts, cfg.bmin, cfg.bmax);
   rcCalcGridSize(cfg.bmin, cfg.bmax, cfg.cs, &cfg.width, &cfg.height);
   if (cfg.width <= 0 || cfg.height <= 0 || static_cast<int64_t>(cfg.width) * cfg.height > 200'000'000)
-    return Status::InvalidArgument("scene bounds give a {}x{} cell grid at {} m cells", cfg.width, cfg.height, cfg.cs);
+    return Status::InvalidArgument(
+        "scene bounds (x {:.3f} m, z {:.3f} m across; y is up) give a {}x{} cell grid at {} m cells: a navmesh needs "
+        "at least one cell along x and z and at most 200 million",
+        cfg.bmax[0] - cfg.bmin[0], cfg.bmax[2] - cfg.bmin[2], cfg.width, cfg.height, cfg.cs);
 
   HeightfieldPtr hf(rcAllocHeightfield());
   if (!rcCreateHeightfield(&ctx, *hf, cfg.width, cfg.height, cfg.bmin, cfg.bmax, cfg.cs, cfg.ch))
@@ -397,36 +441,44 @@ bool NavMesh::IsNavigable(const Vec3& p, float max_y_delta) const {
 
 Result<std::vector<Vec3>> NavMesh::ShortestPath(const Vec3& a, const Vec3& b) const {
   if (!Finite(a) || !Finite(b)) return Status::InvalidArgument("shortest path between non-finite points");
-  const float ext[3] = {0.5f, 2.0f, 0.5f};
-  Vec3 sa, sb;
-  dtPolyRef ra = impl_->Nearest(a, ext, sa.data());
-  dtPolyRef rb = impl_->Nearest(b, ext, sb.data());
-  if (!ra) return Status::NotFound("start ({:.3f}, {:.3f}, {:.3f}) is off the navmesh", a.x(), a.y(), a.z());
-  if (!rb) return Status::NotFound("goal ({:.3f}, {:.3f}, {:.3f}) is off the navmesh", b.x(), b.y(), b.z());
-  if (impl_->poly_island[impl_->PolyIndex(ra)] != impl_->poly_island[impl_->PolyIndex(rb)])
-    return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})",
-                               b.x(), b.y(), b.z(), a.x(), a.y(), a.z());
   Impl::Borrowed q(impl_.get());
-  std::vector<dtPolyRef> polys(kMaxPath);
-  int npolys = 0;
-  dtStatus st = q->findPath(ra, rb, sa.data(), sb.data(), &impl_->filter, polys.data(), &npolys, kMaxPath);
-  if (dtStatusFailed(st) || npolys == 0 || polys[npolys - 1] != rb)
-    return Status::Unavailable("no complete path from ({:.2f}, {:.2f}, {:.2f}) to ({:.2f}, {:.2f}, {:.2f})", a.x(),
-                               a.y(), a.z(), b.x(), b.y(), b.z());
-  std::vector<float> pts(kMaxPath * 3);
-  int npts = 0;
-  st = q->findStraightPath(sa.data(), sb.data(), polys.data(), npolys, pts.data(), nullptr, nullptr, &npts, kMaxPath);
-  if (dtStatusFailed(st) || npts == 0) return Status::Internal("findStraightPath failed (status 0x{:x})", st);
-  std::vector<Vec3> out(npts);
-  for (int i = 0; i < npts; ++i) out[i] = Vec3(pts[i * 3], pts[i * 3 + 1], pts[i * 3 + 2]);
+  int n = 0;
+  dtStatus st = 0;
+  switch (impl_->Path(q, a, b, &n, &st)) {
+    case Impl::PathResult::kOk:
+      break;
+    case Impl::PathResult::kStartOff:
+      return Status::NotFound("start ({:.3f}, {:.3f}, {:.3f}) is off the navmesh", a.x(), a.y(), a.z());
+    case Impl::PathResult::kGoalOff:
+      return Status::NotFound("goal ({:.3f}, {:.3f}, {:.3f}) is off the navmesh", b.x(), b.y(), b.z());
+    case Impl::PathResult::kUnreachable:
+      return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})", b.x(),
+                                 b.y(), b.z(), a.x(), a.y(), a.z());
+    case Impl::PathResult::kIncomplete:
+      return Status::Unavailable("no complete path from ({:.2f}, {:.2f}, {:.2f}) to ({:.2f}, {:.2f}, {:.2f})", a.x(),
+                                 a.y(), a.z(), b.x(), b.y(), b.z());
+    case Impl::PathResult::kStraightFailed:
+      return Status::Internal("findStraightPath failed (status 0x{:x})", st);
+  }
+  const float* c = q.corners();
+  std::vector<Vec3> out(n);
+  for (int i = 0; i < n; ++i) out[i] = Vec3(c[i * 3], c[i * 3 + 1], c[i * 3 + 2]);
   return out;
 }
 
 float NavMesh::GeodesicDistance(const Vec3& a, const Vec3& b) const {
-  auto path = ShortestPath(a, b);
-  if (!path.ok()) return INFINITY;
+  if (!Finite(a) || !Finite(b)) return INFINITY;
+  Impl::Borrowed q(impl_.get());
+  int n = 0;
+  dtStatus st = 0;
+  if (impl_->Path(q, a, b, &n, &st) != Impl::PathResult::kOk) return INFINITY;
+  // Summed as ShortestPath's caller would: the same corners, the same float lengths.
+  const float* c = q.corners();
   float d = 0;
-  for (size_t i = 1; i < path->size(); ++i) d += ((*path)[i] - (*path)[i - 1]).norm();
+  for (int i = 1; i < n; ++i) {
+    const Vec3 p(c[i * 3], c[i * 3 + 1], c[i * 3 + 2]), prev(c[i * 3 - 3], c[i * 3 - 2], c[i * 3 - 1]);
+    d += (p - prev).norm();
+  }
   return d;
 }
 
@@ -434,9 +486,9 @@ Result<StepResult> NavMesh::TryStep(const Vec3& from, const Vec3& to) const {
   if (!Finite(from) || !Finite(to)) return Status::InvalidArgument("step between non-finite points");
   const float ext[3] = {0.1f, 1.0f, 0.1f};
   Vec3 start;
-  dtPolyRef ref = impl_->Nearest(from, ext, start.data());
-  if (!ref) return Status::NotFound("step from ({:.3f}, {:.3f}, {:.3f}): off the navmesh", from.x(), from.y(), from.z());
   Impl::Borrowed q(impl_.get());
+  dtPolyRef ref = impl_->Nearest(q, from, ext, start.data());
+  if (!ref) return Status::NotFound("step from ({:.3f}, {:.3f}, {:.3f}): off the navmesh", from.x(), from.y(), from.z());
   constexpr int kMaxVisited = 64;
   dtPolyRef visited[kMaxVisited];
   int nvisited = 0;

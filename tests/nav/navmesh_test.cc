@@ -1,13 +1,35 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <new>
+#include <utility>
 
 #include "common/core/fileio.h"
 #include "common/nav/navmesh.h"
+#include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "tests/testing/fixtures.h"
+
+// Counts operator new calls made on the current thread while armed, for the test
+// that a path query allocates nothing (plain counters: no dynamic initialisation).
+namespace {
+thread_local bool g_count_allocations = false;
+thread_local long g_allocations = 0;
+}  // namespace
+
+// Out of line, so the compiler does not pair an inlined new with free (-Wmismatched-new-delete).
+[[gnu::noinline]] void* operator new(std::size_t n) {
+  if (g_count_allocations) ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace law::nav {
 namespace {
@@ -40,6 +62,54 @@ std::vector<std::vector<Vec3>> PointsPerRoom(const NavMesh& nav, const scene::Sc
   return per_room;
 }
 
+// What Recast can walk on before erosion, worked out from the triangles alone:
+// triangles whose normal points up within the max slope (Recast's test: n.y / |n|
+// > cos(slope)). `area` is their horizontal (x-z) projection, the measure a navmesh
+// polygon's area has; `perimeter` the horizontal length of the edges of the
+// walkable set that no second walkable triangle shares (edges matched by vertex
+// positions, as glTF splits vertices).
+struct Walkable {
+  double area = 0;
+  double perimeter = 0;
+  int triangles = 0;
+};
+
+Walkable WalkableOf(const scene::Mesh& m, float max_slope_deg) {
+  Walkable w;
+  const double cos_max = std::cos(max_slope_deg * M_PI / 180.0);
+  using Key = std::array<float, 3>;
+  std::map<std::pair<Key, Key>, int> edges;
+  for (const auto& t : m.triangles) {
+    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const Eigen::Vector3d n = (b - a).cast<double>().cross((c - a).cast<double>());
+    if (n.norm() == 0 || n.y() / n.norm() <= cos_max) continue;
+    ++w.triangles;
+    w.area += 0.5 * n.y();  // |n| is twice the area; n.y twice the projected area
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 &p = m.positions[t[k]], &q = m.positions[t[(k + 1) % 3]];
+      Key kp{p.x(), p.y(), p.z()}, kq{q.x(), q.y(), q.z()};
+      ++edges[kp < kq ? std::make_pair(kp, kq) : std::make_pair(kq, kp)];
+    }
+  }
+  for (const auto& [e, count] : edges)
+    if (count == 1) w.perimeter += std::hypot(e.first[0] - e.second[0], e.first[2] - e.second[2]);
+  return w;
+}
+
+float NavigableArea(const NavMesh& nav) {
+  float total = 0;
+  for (int i = 0; i < nav.num_islands(); ++i) total += nav.IslandArea(i);
+  return total;
+}
+
+scene::Scene LoadOrDie(const std::string& file, char up_axis = 'y') {
+  scene::LoadOptions o;
+  o.up_axis = up_axis;
+  auto s = scene::LoadScene(testing::ThirdPartyScenePath(file), o);
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return std::move(s).value();
+}
+
 class HouseNav : public ::testing::TestWithParam<std::pair<uint64_t, int>> {};
 
 TEST_P(HouseNav, EveryRoomReachableFromEveryOtherAndEveryDoorNavigable) {
@@ -69,6 +139,79 @@ INSTANTIATE_TEST_SUITE_P(Seeds, HouseNav,
                          ::testing::Values(std::make_pair(0ull, 1), std::make_pair(1ull, 1), std::make_pair(2ull, 1),
                                            std::make_pair(3ull, 1), std::make_pair(4ull, 1), std::make_pair(5ull, 1),
                                            std::make_pair(6ull, 2), std::make_pair(7ull, 2), std::make_pair(8ull, 2)));
+
+// Navigable area by hand on floors that end in a drop (no walls), with habitat's
+// settings (cell cs = 0.05 m, agent radius r = 0.1 m). Recast rasterises every
+// cell a floor triangle touches; the ledge filter then removes the rim cells
+// (their outer neighbour is a drop), and erosion removes ceil(r / cs) = 2 more
+// cells: an n-cell side keeps n - 2 * 3 cells, i.e. the floor shrinks by r + cs
+// per side. A 10 m x 10 m floor aligned with the grid: n = 200, so
+// (194 * 0.05)^2 = 9.7^2 = 94.09 m^2 (the 2x bug reported 188.18).
+TEST(NavMesh, IslandAreaOfAnOpenFloorIsItsAreaLessTheErodedBorder) {
+  scene::Mesh m;
+  testing::AddFloor(&m, -5, -5, 5, 5);
+  auto nav = BuildOrDie(m);
+  ASSERT_EQ(nav->num_islands(), 1);
+  EXPECT_NEAR(nav->IslandArea(0), 9.7f * 9.7f, 0.05f);
+  // Two floors, 4 m x 2 m and 1 m x 2 m: (74 * 34 + 14 * 34) cells of 0.0025 m^2.
+  scene::Mesh two;
+  testing::AddFloor(&two, -5, -1, -1, 1);
+  testing::AddFloor(&two, 1, -1, 2, 1);
+  auto nav2 = BuildOrDie(two);
+  ASSERT_EQ(nav2->num_islands(), 2);
+  EXPECT_NEAR(nav2->IslandArea(0), 74 * 34 * 0.0025f, 0.02f);
+  EXPECT_NEAR(nav2->IslandArea(1), 14 * 34 * 0.0025f, 0.02f);
+}
+
+// The navmesh's area on scenes this project did not write (habitat-sim's test
+// assets, ../shared/data/thirdparty-scenes), against what the triangles give.
+//
+// General bound, for any walkable set of (horizontal) area A and boundary length P
+// (WalkableOf): the navigable region lies at least r inside the walkable boundary
+// (2 eroded cells plus the ledge cell, measured from a rasterised boundary at most
+// one cell outside the true one) and at most r + 2 cs inside it (r + cs as built,
+// plus one cell for where the boundary falls in its cell and contour
+// simplification). Shrinking a rectangle's outline inwards by d leaves
+// A - P d + 4 d^2, so  A - P (r + 2 cs) < navigable < A - P r + 4 r^2.
+void ExpectAreaWithinTheErodedBounds(const Walkable& w, float navigable) {
+  const double r = 0.1, cs = 0.05;
+  EXPECT_LT(navigable, w.area - w.perimeter * r + 4 * r * r);
+  EXPECT_GT(navigable, w.area - w.perimeter * (r + 2 * cs));
+}
+
+TEST(ThirdPartyScenes, StageFloorNavigableAreaIsTheWalkableAreaLessTheAgentBorder) {
+  // stage_floor1.glb: a 20 m floor with bumps, bounds +-9.9988 m in x and z. All
+  // 2048 triangles are walkable (up-facing, under 45 degrees) and cover the square
+  // of side W = 19.9976 m: A = W^2 = 399.91 m^2 horizontally (403.5 m^2 along the
+  // bumps), P = 4 W = 79.99 m.
+  scene::Scene s = LoadOrDie("stage_floor1.glb");
+  const Walkable w = WalkableOf(s.mesh, NavMeshSettings{}.agent_max_slope);
+  EXPECT_EQ(w.triangles, 2048);
+  EXPECT_NEAR(w.area, 19.9976 * 19.9976, 0.01);
+  EXPECT_NEAR(w.perimeter, 4 * 19.9976, 0.01);
+  auto nav = BuildOrDie(s.mesh);
+  ASSERT_EQ(nav->num_islands(), 1);
+  // Exactly, as for the 10 m floor above: the grid starts at the min corner and a
+  // side touches ceil(W / cs) = 400 cells; 400 - 6 = 394 cells = 19.70 m, so
+  // 388.09 m^2 (the 2x bug reported 776.18).
+  EXPECT_NEAR(nav->IslandArea(0), 19.7f * 19.7f, 0.1f);
+  ExpectAreaWithinTheErodedBounds(w, NavigableArea(*nav));
+}
+
+TEST(ThirdPartyScenes, PlaneNavigableAreaIsTheWalkableAreaLessTheAgentBorder) {
+  // plane.glb: a 200 m x 200 m plane in x-y, z-up, 2048 triangles. A = 40,000 m^2,
+  // P = 800 m. Grid: 4000 cells per side,
+  // 3994 kept: 199.7^2 = 39,880.09 m^2 (the 2x bug reported 79,760.19).
+  scene::Scene s = LoadOrDie("plane.glb", 'z');
+  const Walkable w = WalkableOf(s.mesh, NavMeshSettings{}.agent_max_slope);
+  EXPECT_EQ(w.triangles, 2048);
+  EXPECT_NEAR(w.area, 40000.0, 0.01);
+  EXPECT_NEAR(w.perimeter, 800.0, 0.001);
+  auto nav = BuildOrDie(s.mesh);
+  ASSERT_EQ(nav->num_islands(), 1);
+  EXPECT_NEAR(nav->IslandArea(0), 199.7f * 199.7f, 1.0f);  // one row of cells is 10 m^2
+  ExpectAreaWithinTheErodedBounds(w, NavigableArea(*nav));
+}
 
 TEST(NavMesh, GeodesicAtLeastEuclideanOnSampledPairs) {
   scene::Scene s = House(21);
@@ -110,6 +253,37 @@ TEST(NavMesh, GeodesicGoesAroundAWall) {
   // the straight line would be 2.0.
   EXPECT_GT(d, 2.95f);
   EXPECT_LT(d, 3.35f);
+}
+
+// The oracle's hot path: a geodesic query reuses the path buffers of the pooled
+// Detour query object (before: a 4096-entry polygon buffer, a 4096-corner buffer
+// and the corner vector, three allocations per call); ShortestPath allocates only
+// the vector it returns.
+TEST(NavMesh, PathQueriesAllocateNothingButTheirResult) {
+  scene::Scene s = House(21);
+  auto nav = BuildOrDie(s.mesh);
+  core::Rng rng(6);
+  std::vector<std::pair<Vec3, Vec3>> pairs;
+  for (int i = 0; i < 50; ++i) pairs.emplace_back(nav->RandomNavigablePoint(rng), nav->RandomNavigablePoint(rng));
+  ASSERT_TRUE(std::isfinite(nav->GeodesicDistance(pairs[0].first, pairs[0].second)));  // the pool's first object
+  float total = 0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (const auto& [a, b] : pairs) total += nav->GeodesicDistance(a, b);
+  total += nav->GeodesicDistance(pairs[0].first, Vec3(30, 0, 30));  // off the navmesh: no message built either
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations, 0);
+  EXPECT_TRUE(std::isinf(total));
+  g_allocations = 0;
+  g_count_allocations = true;
+  size_t corners = 0;
+  for (const auto& [a, b] : pairs) {
+    auto path = nav->ShortestPath(a, b);
+    corners += path.ok() ? path->size() : 0;
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations, static_cast<long>(pairs.size()));
+  EXPECT_GE(corners, 2 * pairs.size());
 }
 
 TEST(NavMesh, UnreachableGoalIsInfinity) {

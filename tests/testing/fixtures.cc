@@ -30,6 +30,7 @@ scene::Mesh BoxRoom(float x0, float z0, float x1, float z1) {
 
 std::string SharedDataDir() { return LAW_SHARED_DATA_DIR; }
 std::string R2RPath(const std::string& rel) { return SharedDataDir() + "/r2r_vlnce_v1-3/" + rel; }
+std::string ThirdPartyScenePath(const std::string& file) { return SharedDataDir() + "/thirdparty-scenes/" + file; }
 
 std::string ReadGzip(const std::string& path) {
   gzFile f = gzopen(path.c_str(), "rb");
