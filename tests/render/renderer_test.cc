@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <set>
 
 #include "common/render/renderer.h"
+#include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "common/scene/semantics.h"
 #include "tests/testing/fixtures.h"
@@ -97,6 +100,40 @@ TEST(Renderer, EveryPacketModeMatchesTheSingleRayLoop) {
       EXPECT_EQ(rgb_off, 0);
     }
   }
+}
+
+TEST(Renderer, PlaneFromHabitatTestAssetsHasTheFloorDepthOfEveryRow) {
+  // plane.glb (habitat-sim's test assets, z-up): 200 m x 200 m, at y = 0 once
+  // read with --up-axis z. The camera is 1.25 m above the origin with a 90-degree
+  // field of view on 128x128 (focal length 64 px): the pixel row whose centre is
+  // v px below the image centre sees the floor at z-depth 1.25 * 64 / v, and
+  // every row above the centre sees nothing (depth 1, RGB black).
+  scene::LoadOptions o;
+  o.up_axis = 'z';
+  auto plane = scene::LoadScene(testing::ThirdPartyScenePath("plane.glb"), o);
+  ASSERT_TRUE(plane.ok()) << plane.status().ToString();
+  auto r = Make(plane->mesh);
+  CameraSpec cam;
+  cam.width = cam.height = 128;
+  std::vector<float> depth(128 * 128);
+  std::vector<uint8_t> rgb(128 * 128 * 3);
+  ASSERT_TRUE(r->Render(At(0, 0, 0, 30), cam, depth.data(), rgb.data()).ok());
+  std::set<std::array<uint8_t, 3>> colours;
+  for (int y = 0; y < 128; ++y) {
+    const float v = y + 0.5f - 64.0f;
+    for (int x = 0; x < 128; ++x) {
+      const int i = y * 128 + x;
+      if (v < 0) {
+        ASSERT_EQ(depth[i], 1.0f) << x << "," << y;
+        ASSERT_EQ(rgb[i * 3] + rgb[i * 3 + 1] + rgb[i * 3 + 2], 0) << x << "," << y;
+      } else if (1.25f * 64.0f / v < cam.max_depth - 0.1f) {
+        ASSERT_NEAR(depth[i] * cam.max_depth, 1.25f * 64.0f / v, 0.005f) << x << "," << y;
+        colours.insert({rgb[i * 3], rgb[i * 3 + 1], rgb[i * 3 + 2]});
+      }
+    }
+  }
+  // One material, but shaded by angle and distance: not one flat colour.
+  EXPECT_GE(colours.size(), 32u);
 }
 
 TEST(Renderer, BadPosesAndCamerasAreRejected) {
