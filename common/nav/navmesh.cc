@@ -106,7 +106,7 @@ struct NavMesh::Impl {
           impl_->pool.pop_back();
         }
       }
-      if (!q_) {  // first use on this many threads at once: allocate outside the lock
+      if (!q_) {  // more queries at once than ever before: a new entry, allocated outside the lock
         q_ = std::make_unique<Query>();
         q_->q.reset(dtAllocNavMeshQuery());
         q_->q->init(impl_->nav.get(), kMaxNodes);
@@ -472,7 +472,7 @@ float NavMesh::GeodesicDistance(const Vec3& a, const Vec3& b) const {
   int n = 0;
   dtStatus st = 0;
   if (impl_->Path(q, a, b, &n, &st) != Impl::PathResult::kOk) return INFINITY;
-  // Summed as ShortestPath's caller would: the same corners, the same float lengths.
+  // The same corners and the same float sum as adding up ShortestPath's segments.
   const float* c = q.corners();
   float d = 0;
   for (int i = 1; i < n; ++i) {

@@ -3,7 +3,8 @@
 //
 // Thread safety: a NavMesh is immutable after construction; every query method
 // may be called from any number of threads at once (each call borrows a Detour
-// query object from an internal pool).
+// query object, with its path buffers, from an internal pool: GeodesicDistance
+// allocates nothing).
 #pragma once
 
 #include <cstdint>
@@ -89,7 +90,7 @@ class NavMesh {
   // Uniform (by area) random point on the largest island.
   Vec3 RandomNavigablePoint(core::Rng& rng) const;
   // Island (connected component) of the point, -1 off the navmesh. Islands are
-  // numbered by decreasing area: 0 is the largest.
+  // numbered by decreasing area: 0 is the largest. Areas are horizontal (x-z), m^2.
   int IslandId(const Vec3& p) const;
   int num_islands() const;
   float IslandArea(int island) const;
