@@ -162,8 +162,8 @@ struct NavMesh::Impl {
     int npolys = 0;
     *status = q->findPath(ra, rb, sa.data(), sb.data(), &filter, q.polys(), &npolys, kMaxPath);
     if (dtStatusFailed(*status) || npolys == 0 || q.polys()[npolys - 1] != rb) return PathResult::kIncomplete;
-    *status = q->findStraightPath(sa.data(), sb.data(), q.polys(), npolys, q.corners(), nullptr, nullptr, ncorners,
-                                  kMaxPath);
+    *status =
+        q->findStraightPath(sa.data(), sb.data(), q.polys(), npolys, q.corners(), nullptr, nullptr, ncorners, kMaxPath);
     if (dtStatusFailed(*status) || *ncorners == 0) return PathResult::kStraightFailed;
     return PathResult::kOk;
   }
@@ -488,7 +488,8 @@ Result<StepResult> NavMesh::TryStep(const Vec3& from, const Vec3& to) const {
   Vec3 start;
   Impl::Borrowed q(impl_.get());
   dtPolyRef ref = impl_->Nearest(q, from, ext, start.data());
-  if (!ref) return Status::NotFound("step from ({:.3f}, {:.3f}, {:.3f}): off the navmesh", from.x(), from.y(), from.z());
+  if (!ref)
+    return Status::NotFound("step from ({:.3f}, {:.3f}, {:.3f}): off the navmesh", from.x(), from.y(), from.z());
   constexpr int kMaxVisited = 64;
   dtPolyRef visited[kMaxVisited];
   int nvisited = 0;
