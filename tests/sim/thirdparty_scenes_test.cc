@@ -98,10 +98,10 @@ TEST(ThirdPartyScenes, StageFloorRendersShadesOfItsMaterialColour) {
 }
 
 TEST(ThirdPartyScenes, SimpleRoomReadZUpRendersWallsAndFloor) {
-  // simple_room.glb is z-up: read with y up its walkable part is 3 m^2 of box tops;
-  // with --up-axis z it is a 10.5 m x 10.8 m floor (no walls) with two boxes on
-  // it, and its largest island is 100 m^2. Views from 3.5 m out on each diagonal,
-  // looking at the centre.
+  // simple_room.glb is z-up: read with y up its navmesh is one 3 m^2 island; with
+  // --up-axis z it is a 10.5 m x 10.8 m floor (no walls) with two boxes on it, and
+  // its largest island is 100 m^2. Views from 3.5 m out on each diagonal, looking
+  // at the centre.
   auto world = LoadOrDie("simple_room.glb", 'z');
   EXPECT_GT(world->navmesh().IslandArea(0), 90.0f);
   for (auto [x, z] : {std::pair{-3.5f, -3.5f}, std::pair{3.5f, -3.5f}, std::pair{3.5f, 3.5f}, std::pair{-3.5f, 3.5f}}) {
