@@ -67,9 +67,10 @@ std::vector<std::vector<Vec3>> PointsPerRoom(const NavMesh& nav, const scene::Sc
 // > cos(slope)). `area` is their horizontal (x-z) projection, the measure a navmesh
 // polygon's area has; `perimeter` the horizontal length of the edges of the
 // walkable set that no second walkable triangle shares (edges matched by vertex
-// positions, as glTF splits vertices).
+// positions, as glTF splits vertices); `surface` their area along the slopes.
 struct Walkable {
   double area = 0;
+  double surface = 0;
   double perimeter = 0;
   int triangles = 0;
 };
@@ -85,6 +86,7 @@ Walkable WalkableOf(const scene::Mesh& m, float max_slope_deg) {
     if (n.norm() == 0 || n.y() / n.norm() <= cos_max) continue;
     ++w.triangles;
     w.area += 0.5 * n.y();  // |n| is twice the area; n.y twice the projected area
+    w.surface += 0.5 * n.norm();
     for (int k = 0; k < 3; ++k) {
       const Vec3 &p = m.positions[t[k]], &q = m.positions[t[(k + 1) % 3]];
       Key kp{p.x(), p.y(), p.z()}, kq{q.x(), q.y(), q.z()};
@@ -188,6 +190,7 @@ TEST(ThirdPartyScenes, StageFloorNavigableAreaIsTheWalkableAreaLessTheAgentBorde
   const Walkable w = WalkableOf(s.mesh, NavMeshSettings{}.agent_max_slope);
   EXPECT_EQ(w.triangles, 2048);
   EXPECT_NEAR(w.area, 19.9976 * 19.9976, 0.01);
+  EXPECT_NEAR(w.surface, 403.5, 0.05);  // the figure in the scenes' README
   EXPECT_NEAR(w.perimeter, 4 * 19.9976, 0.01);
   auto nav = BuildOrDie(s.mesh);
   ASSERT_EQ(nav->num_islands(), 1);
@@ -200,8 +203,8 @@ TEST(ThirdPartyScenes, StageFloorNavigableAreaIsTheWalkableAreaLessTheAgentBorde
 
 TEST(ThirdPartyScenes, PlaneNavigableAreaIsTheWalkableAreaLessTheAgentBorder) {
   // plane.glb: a 200 m x 200 m plane in x-y, z-up, 2048 triangles. A = 40,000 m^2,
-  // P = 800 m. Grid: 4000 cells per side,
-  // 3994 kept: 199.7^2 = 39,880.09 m^2 (the 2x bug reported 79,760.19).
+  // P = 800 m. Grid: 4000 cells per side, 3994 kept: 199.7^2 = 39,880.09 m^2 (the
+  // 2x bug reported 79,760.19).
   scene::Scene s = LoadOrDie("plane.glb", 'z');
   const Walkable w = WalkableOf(s.mesh, NavMeshSettings{}.agent_max_slope);
   EXPECT_EQ(w.triangles, 2048);
