@@ -14,6 +14,7 @@
 #include <numeric>
 
 #include "common/core/fileio.h"
+#include "common/core/framing.h"
 #include "common/core/log.h"
 
 namespace law::nav {
@@ -26,18 +27,8 @@ constexpr uint16_t kWalkableFlag = 0x01;
 constexpr uint16_t kLargestIslandFlag = 0x02;
 constexpr int kMaxNodes = 16384;
 constexpr int kMaxPath = 4096;
-constexpr char kMagic[8] = {'L', 'A', 'W', 'N', 'A', 'V', '\0', '\1'};
-constexpr uint32_t kCacheVersion = 1;
-
-struct CacheHeader {
-  char magic[8];
-  uint32_t version;
-  uint32_t settings_hash;
-  uint32_t scene_crc;
-  uint32_t data_size;
-  uint32_t data_crc;
-  uint32_t reserved;
-};
+constexpr uint32_t kCacheMagic = core::FourCC("LAWN");
+constexpr uint32_t kCacheVersion = 2;  // 1: hand-framed header, before core framing
 
 template <typename T, void (*F)(T*)>
 struct Deleter {
@@ -365,40 +356,33 @@ std::string NavMesh::CachePathFor(const std::string& scene_path) {
 }
 
 std::string NavMesh::Serialize(uint32_t scene_crc) const {
-  CacheHeader h{};
-  std::memcpy(h.magic, kMagic, sizeof(kMagic));
-  h.version = kCacheVersion;
-  h.scene_crc = scene_crc;
-  h.data_size = static_cast<uint32_t>(impl_->tile_data.size());
-  std::string_view data(reinterpret_cast<const char*>(impl_->tile_data.data()), impl_->tile_data.size());
-  h.data_crc = core::Crc32(data);
-  h.settings_hash = settings_hash_;
-  std::string out(reinterpret_cast<const char*>(&h), sizeof(h));
-  out.append(data);
-  return out;
+  core::ByteWriter w;
+  w.U32(settings_hash_);
+  w.U32(scene_crc);
+  w.Bytes(std::string_view(reinterpret_cast<const char*>(impl_->tile_data.data()), impl_->tile_data.size()));
+  return core::EncodeFrame(kCacheMagic, kCacheVersion, w.data());
 }
 
 Result<std::unique_ptr<NavMesh>> NavMesh::Deserialize(const std::string& bytes, uint32_t expect_scene_crc,
                                                       const NavMeshSettings& settings, const std::string& origin) {
-  if (bytes.size() < sizeof(CacheHeader))
-    return Status::Corruption("{}: {} bytes is shorter than the {}-byte header", origin, bytes.size(), sizeof(CacheHeader));
-  CacheHeader h;
-  std::memcpy(&h, bytes.data(), sizeof(h));
-  if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) return Status::Corruption("{}: not a LAW navmesh file (bad magic)", origin);
-  if (h.version != kCacheVersion)
-    return Status::Corruption("{}: navmesh cache version {} (this build writes {})", origin, h.version, kCacheVersion);
-  if (h.settings_hash != settings.Hash())
-    return Status::Corruption("{}: built with other navmesh settings (hash {:08x}, now {:08x})", origin, h.settings_hash, settings.Hash());
-  if (h.scene_crc != expect_scene_crc)
-    return Status::Corruption("{}: built from another scene (crc {:08x}, scene now {:08x})", origin, h.scene_crc, expect_scene_crc);
-  if (bytes.size() - sizeof(h) != h.data_size)
-    return Status::Corruption("{}: header says {} data bytes, file has {}", origin, h.data_size, bytes.size() - sizeof(h));
-  std::string_view data(bytes.data() + sizeof(h), h.data_size);
-  if (core::Crc32(data) != h.data_crc) return Status::Corruption("{}: data CRC mismatch", origin);
+  LAW_ASSIGN_OR_RETURN(core::FrameView frame, core::DecodeFrame(bytes, kCacheMagic, kCacheVersion, origin));
+  if (frame.version != kCacheVersion)
+    return Status::Corruption("{}: navmesh cache version {} (this build writes {})", origin, frame.version, kCacheVersion);
+  core::ByteReader r(frame.payload, origin);
+  LAW_ASSIGN_OR_RETURN(uint32_t settings_hash, r.U32("settings hash"));
+  LAW_ASSIGN_OR_RETURN(uint32_t scene_crc, r.U32("scene CRC"));
+  LAW_ASSIGN_OR_RETURN(std::string_view data, r.Bytes("tile data"));
+  LAW_RETURN_IF_ERROR(r.ExpectEnd());
+  if (settings_hash != settings.Hash())
+    return Status::Corruption("{}: built with other navmesh settings (hash {:08x}, now {:08x})", origin, settings_hash,
+                              settings.Hash());
+  if (scene_crc != expect_scene_crc)
+    return Status::Corruption("{}: built from another scene (crc {:08x}, scene now {:08x})", origin, scene_crc,
+                              expect_scene_crc);
   LAW_ASSIGN_OR_RETURN(auto impl, ImplFromTileData(std::vector<uint8_t>(data.begin(), data.end()), origin));
   impl->ComputeIslands();
   auto nav = std::unique_ptr<NavMesh>(new NavMesh(std::move(impl)));
-  nav->settings_hash_ = h.settings_hash;
+  nav->settings_hash_ = settings_hash;
   return nav;
 }
 
