@@ -40,13 +40,12 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   // and the newest valid checkpoint.
   std::map<int, std::set<uint64_t>> stored_draws;
   Status key_error;
-  uint64_t dropped = 0;
   auto index = [&](size_t i, std::string_view payload) {
     auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", rd.store_path(), i));
     if (!k.ok()) key_error = k.status();
     else if (k->run_id == rd.run_id()) stored_draws[k->dagger_iteration].insert(DrawOfSeq(k->seq));
   };
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), &dropped, index));
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, index));
   LAW_RETURN_IF_ERROR(key_error);
   LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
   learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);

@@ -130,6 +130,30 @@ TEST_F(CollectorTest, StepsUntilThePlanIsDoneAndKeysEveryDraw) {
   for (const auto& id : ids) EXPECT_LE(ids.count(id), 2u);
 }
 
+TEST_F(CollectorTest, RecordedViewsAreTheViewsAtTheRecordedPoses) {
+  // What the policy trains on must be what an evaluation agent sees at the same pose.
+  auto split = Split();
+  CollectorOptions o;
+  o.envs = 2;
+  o.max_steps = 20;
+  Collector c(split, nullptr, 12, 16, o);  // different depth and RGB sizes
+  ASSERT_TRUE(c.Begin(Plan(0, 2)).ok());
+  auto recs = RunToIdle(c);
+  ASSERT_EQ(recs.size(), 2u);
+  for (const auto& r : recs) {
+    auto world = *split.worlds->Get(r.scene_id);
+    for (size_t t = 0; t < r.steps.size(); t += 5) {
+      const auto& s = r.steps[t];
+      std::vector<float> depth(12 * 12);
+      std::vector<uint8_t> rgb(16 * 16 * 3);
+      ASSERT_TRUE(render::RenderRgbd(world->renderer(), s.pose, 12, 16, 90, depth.data(), rgb.data()).ok());
+      ASSERT_EQ(s.depth.size(), depth.size());
+      for (size_t i = 0; i < depth.size(); ++i) ASSERT_EQ(s.depth[i], store::QuantizeDepth(depth[i])) << t << " " << i;
+      ASSERT_EQ(s.rgb, rgb) << "step " << t;
+    }
+  }
+}
+
 TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   auto split = Split();
   CollectorOptions o;
@@ -217,7 +241,7 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   d.houses = 3;
   d.val_unseen_houses = 0;
   d.episodes_per_house = 30;
-  d.val_episodes_per_house = 8;
+  d.val_episodes_per_house = 20;  // 60 val_seen episodes: one success is 0.017 SR
   d.seed = 11;
   d.two_floor_every = 0;
   d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");

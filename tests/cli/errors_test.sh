@@ -3,12 +3,7 @@
 # write or a dropped Status now ends the command with exit 1 and exactly one
 # `error:` line naming the thing, and nothing claims success.
 # Usage: errors_test.sh PATH/TO/law
-set -u
-LAW="$1"
-DIR=$(mktemp -d)
-trap 'rm -rf "$DIR"' EXIT
-fail=0
-check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib.sh"
 # one_error NAME PATTERN CMD...: exit 1, one error line matching PATTERN, no crash.
 one_error() {
   local name="$1" pattern="$2"
@@ -45,5 +40,4 @@ printf 'garbage' > "$DIR/ds/val_seen/val_seen_gt.json.gz"
 one_error "a damaged ground-truth file is an error, not an empty gt" "val_seen_gt.json.gz" \
   "$LAW" eval --checkpoint "$DIR/ok/checkpoints/ckpt-000001.law" --dataset "$DIR/ds" --split val_seen
 
-if [ $fail -ne 0 ]; then exit 1; fi
-echo "errors_test: all checks passed"
+finish errors_test

@@ -1,12 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end check of the `law scene` commands: generate, map, render, and the
 # errors a user gets for bad input. Usage: law_cli_test.sh PATH/TO/law
-set -u
-LAW="$1"
-DIR=$(mktemp -d)
-trap 'rm -rf "$DIR"' EXIT
-fail=0
-check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib.sh"
 
 "$LAW" scene gen --seed 12 --out "$DIR" --floors 2 > "$DIR/gen.txt"
 check "gen writes glb and sidecar" "[ -s $DIR/house_12.glb ] && [ -s $DIR/house_12.semantics.json ]"
@@ -56,5 +51,4 @@ head -c 300 "$DIR/ds/train/train.json.gz" > "$DIR/trunc.json.gz"
 "$LAW" dataset stats --episodes "$DIR/trunc.json.gz" 2> "$DIR/err5.txt"; rc=$?
 check "truncated episodes file is refused" "[ $rc -ne 0 ] && grep -q 'truncated' $DIR/err5.txt"
 
-if [ $fail -ne 0 ]; then exit 1; fi
-echo "law_cli_test: all checks passed"
+finish law_cli_test

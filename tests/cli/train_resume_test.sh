@@ -5,12 +5,7 @@
 # stores, with no duplicates; two runs with the same seed get different run ids;
 # a damaged newest checkpoint is skipped on resume; `law eval` reads the
 # checkpoint and refuses a truncated one. Usage: train_resume_test.sh PATH/TO/law
-set -u
-LAW="$1"
-DIR=$(mktemp -d)
-trap 'rm -rf "$DIR"' EXIT
-fail=0
-check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
+source "$(dirname "$0")/lib.sh"
 
 "$LAW" dataset gen --out "$DIR/ds" --houses 2 --val-unseen-houses 0 --episodes-per-house 8 --val-episodes-per-house 2 --seed 4 --two-floor-every 0 > /dev/null 2>&1
 GLOVE="$(dirname "$0")/../../../shared/data/r2r_vlnce_v1-3/embeddings.json.gz"
@@ -61,5 +56,4 @@ head -c 200 "$DIR/clean/checkpoints/ckpt-000004.law" > "$DIR/trunc.law"
 "$LAW" eval --checkpoint "$DIR/trunc.law" --dataset "$DIR/ds" --split val_seen 2> "$DIR/err.txt"; rc=$?
 check "a truncated checkpoint is refused" "[ $rc -ne 0 ] && grep -q 'trunc.law' $DIR/err.txt"
 
-if [ $fail -ne 0 ]; then exit 1; fi
-echo "train_resume_test: all checks passed"
+finish train_resume_test
