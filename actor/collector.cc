@@ -32,7 +32,7 @@ Result<Supervision> ParseSupervision(const std::string& text) {
 }
 
 Collector::Collector(const episodes::Dataset& split, const episodes::GroundTruthMap* gt, eval::WorldCache& worlds,
-                     policy::Policy* policy, const CollectorOptions& options)
+                     policy::ActingPolicy* policy, const CollectorOptions& options)
     : split_(split), gt_(gt), worlds_(worlds), policy_(policy), opt_(options) {}
 
 namespace {

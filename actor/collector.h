@@ -48,7 +48,7 @@ class Collector {
   // `worlds` must already hold every scene of `split` (see WorldCache); `policy`
   // is used from the calling thread only and may be null when beta is always 1.
   Collector(const episodes::Dataset& split, const episodes::GroundTruthMap* gt, eval::WorldCache& worlds,
-            policy::Policy* policy, const CollectorOptions& options);
+            policy::ActingPolicy* policy, const CollectorOptions& options);
 
   // Collects `count` episodes drawn (without replacement, reshuffled when used up)
   // with `rng`; records get seq numbers from `first_seq`.
@@ -60,7 +60,7 @@ class Collector {
   const episodes::Dataset& split_;
   const episodes::GroundTruthMap* gt_;
   eval::WorldCache& worlds_;
-  policy::Policy* policy_;
+  policy::ActingPolicy* policy_;
   CollectorOptions opt_;
   std::vector<size_t> order_;
   size_t next_ = 0;

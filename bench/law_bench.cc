@@ -12,10 +12,12 @@
 #include <map>
 
 #include "common/core/fileio.h"
+#include "common/core/process.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "common/episodes/generator.h"
 #include "common/oracle/oracle.h"
+#include "common/policy/perf.h"
 #include "common/policy/policy.h"
 #include "common/sim/simulator.h"
 
@@ -216,6 +218,8 @@ std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c
   return out;
 }
 
+// Rates from wall time: the trainer runs on several threads, and Google Benchmark's
+// kIsRate divides by the main thread's CPU time.
 void BM_TrainStep(benchmark::State& state) {
   const policy::PolicyConfig cfg = state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{};
   auto p = policy::Policy::Create(cfg, 1);
@@ -224,16 +228,30 @@ void BM_TrainStep(benchmark::State& state) {
   std::vector<const policy::EpisodeData*> batch;
   for (auto& e : eps) batch.push_back(&e);
   int64_t samples = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     auto st = (*p)->TrainStep(batch, {});
     if (!st.ok()) std::abort();
     samples += st->steps;
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["samples_per_s"] = samples / seconds;
+  state.counters["gflops"] = samples / seconds * policy::FlopsPerSample(cfg, 40, 40).training / 1e9;
   state.counters["parameters"] = static_cast<double>((*p)->num_parameters());
 }
 BENCHMARK(BM_TrainStep)->Arg(0)->ArgName("paper")->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The machine's sgemm rate through the BLAS LibTorch calls: the peak the trainer's
+// GFLOP/s is measured against.
+void BM_Sgemm(benchmark::State& state) {
+  policy::SgemmProbe probe(static_cast<int>(state.range(0)));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) probe.Run();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["gflops"] = static_cast<double>(state.iterations()) * probe.flops() / seconds / 1e9;
+}
+BENCHMARK(BM_Sgemm)->Arg(1024)->Arg(2048)->ArgName("n")->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_PolicyAct(benchmark::State& state) {
   const policy::PolicyConfig cfg;
@@ -319,6 +337,12 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
   add("train_cpu_default_samples_per_s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s", "samples/s");
   add("train_paper_size_samples_per_s", "BM_TrainStep/paper:1/iterations:2:samples_per_s", "samples/s");
+  // The trainer's arithmetic rate against the sgemm peak (baseline): ratio = the fraction of peak.
+  const std::string sgemm = "BM_Sgemm/n:2048/min_time:2.000:gflops";
+  add("sgemm_1024_gflops", "BM_Sgemm/n:1024/min_time:2.000:gflops", "GFLOP/s");
+  add("sgemm_2048_gflops", sgemm, "GFLOP/s");
+  add("train_cpu_default_gflops", "BM_TrainStep/paper:0/min_time:3.000:gflops", "GFLOP/s", sgemm);
+  add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm);
   // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
   for (int k : {1, 8, 32})
     add("policy_act_batch" + std::to_string(k) + "_steps_per_s", "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s",
@@ -336,6 +360,7 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
+  law::core::TuneAllocatorForTraining();  // as in `law`, which trains (see process.h)
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {

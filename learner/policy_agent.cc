@@ -6,7 +6,7 @@ using core::Status;
 
 struct PolicyAgent {
   std::shared_ptr<PolicyPool> pool;
-  std::unique_ptr<policy::Policy> p;
+  std::unique_ptr<policy::ActingPolicy> p;
   std::vector<float> depth;
   std::vector<uint8_t> rgb;
   std::vector<int> tokens;

@@ -22,7 +22,7 @@ class PolicyPool : public std::enable_shared_from_this<PolicyPool> {
 
  private:
   std::mutex mu_;
-  std::vector<std::unique_ptr<policy::Policy>> free_;  // protected by mu_
+  std::vector<std::unique_ptr<policy::ActingPolicy>> free_;  // protected by mu_
   friend struct PolicyAgent;
 };
 

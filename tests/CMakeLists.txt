@@ -6,6 +6,12 @@ target_include_directories(law_testing PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_testing PUBLIC law_scene GTest::gtest PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
 target_compile_definitions(law_testing PUBLIC LAW_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
+# Policy fixtures and access to common/policy's internal torch headers (networks.h),
+# for tests only: the one target outside common/policy that compiles against torch.
+add_library(law_policy_testing testing/policy_fixtures.cc)
+target_include_directories(law_policy_testing PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(law_policy_testing PUBLIC law_policy law_core ${TORCH_LIBRARIES})
+
 # One gtest binary per module: law_add_test(NAME SOURCES... LIBS ...)
 function(law_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
@@ -25,7 +31,7 @@ law_add_test(metrics_test SOURCES metrics/metrics_test.cc LIBS law_metrics)
 law_add_test(episodes_test SOURCES episodes/episodes_test.cc LIBS law_episodes nlohmann_json::nlohmann_json)
 law_add_test(oracle_test SOURCES oracle/oracle_test.cc LIBS law_oracle)
 law_add_test(eval_test SOURCES eval/generator_eval_test.cc LIBS law_episodes_gen law_eval nlohmann_json::nlohmann_json)
-law_add_test(policy_test SOURCES policy/policy_test.cc LIBS law_policy)
+law_add_test(policy_test SOURCES policy/policy_test.cc policy/networks_test.cc LIBS law_policy law_policy_testing)
 law_add_test(store_test SOURCES store/store_test.cc LIBS law_store)
 law_add_test(learner_test SOURCES learner/learner_test.cc LIBS law_learner_lib law_episodes_gen)
 add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh $<TARGET_FILE:law>)

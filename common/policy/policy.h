@@ -1,6 +1,7 @@
 // The navigation policy: CMA (Cross-Modal Attention, VLN-CE) and a Seq2Seq
 // baseline in LibTorch. This header is torch-free: everything crosses the
-// boundary as project types, and LibTorch stays inside this module's .cc files.
+// boundary as project types, and LibTorch stays inside this module's .cc files and
+// its internal headers (networks.h, loss.h).
 //
 // Thread safety: a Policy is not thread-safe; give each actor thread its own.
 #pragma once
@@ -19,18 +20,18 @@ struct PolicyConfig {
   std::string model = "cma";  // "cma" or "seq2seq"
   // Sizes. The defaults are the CPU configuration: the paper's structure at a
   // smaller size; Paper() gives the paper's sizes.
-  int hidden = 128;           // GRU sizes (paper 512)
-  int text_hidden = 64;       // BiLSTM per direction (paper 128)
-  int embed_dim = 50;         // word embedding (GloVe 50-d)
+  int hidden = 128;      // GRU sizes (paper 512)
+  int text_hidden = 64;  // BiLSTM per direction (paper 128)
+  int embed_dim = 50;    // word embedding (GloVe 50-d)
   int vocab_size = 2504;
-  int depth_size = 64;        // depth input, square (paper 256)
-  int rgb_size = 64;          // RGB input, square (paper 224)
-  int depth_channels = 32;    // depth encoder spatial features (paper 128)
-  int rgb_channels = 64;      // RGB encoder spatial features (paper 2048)
-  int spatial_embed = 16;     // learned embedding of the 4x4 cells (paper 64)
-  int depth_out = 32;         // depth feature after its linear (paper 128)
-  int rgb_out = 64;           // RGB feature after its linear (paper 256)
-  int action_embed = 32;      // previous action (5 entries: none + 4)
+  int depth_size = 64;      // depth input, square (paper 256)
+  int rgb_size = 64;        // RGB input, square (paper 224)
+  int depth_channels = 32;  // depth encoder spatial features (paper 128)
+  int rgb_channels = 64;    // RGB encoder spatial features (paper 2048)
+  int spatial_embed = 16;   // learned embedding of the 4x4 cells (paper 64)
+  int depth_out = 32;       // depth feature after its linear (paper 128)
+  int rgb_out = 64;         // RGB feature after its linear (paper 256)
+  int action_embed = 32;    // previous action (5 entries: none + 4)
   bool freeze_embeddings = true;
   std::string glove_path;          // embeddings.json.gz; empty = learned embeddings
   std::string depth_encoder_path;  // optional TorchScript encoders: [N,1,D,D] -> [N,C,4,4]
@@ -50,15 +51,15 @@ inline constexpr int kNumActions = 4;
 // One recorded episode, ready for training: per step the observation, the
 // previous taken action (-1 at step 0), the oracle action and the progress target.
 struct EpisodeData {
-  std::vector<int> tokens;          // instruction tokens (padding allowed)
+  std::vector<int> tokens;  // instruction tokens (padding allowed)
   int steps = 0;
-  std::vector<uint16_t> depth;      // steps x depth_size^2, depth in [0,1] scaled to 65535
-  std::vector<uint8_t> rgb;         // steps x rgb_size^2 x 3
-  std::vector<int> prev_action;     // steps
-  std::vector<int> oracle_action;   // steps
-  std::vector<int> oracle_action_2; // empty, or steps: a second label (mixed G+L supervision);
-                                    // the episode's action loss is then the mean of both
-  std::vector<float> progress;      // steps, in [0, 1]
+  std::vector<uint16_t> depth;       // steps x depth_size^2, depth in [0,1] scaled to 65535
+  std::vector<uint8_t> rgb;          // steps x rgb_size^2 x 3
+  std::vector<int> prev_action;      // steps
+  std::vector<int> oracle_action;    // steps
+  std::vector<int> oracle_action_2;  // empty, or steps: a second label (mixed G+L supervision);
+                                     // the episode's action loss is then the mean of both
+  std::vector<float> progress;       // steps, in [0, 1]
 };
 
 struct LossParams {
@@ -81,19 +82,18 @@ std::vector<float> InflectionWeights(const std::vector<int>& actions, float coef
 // sum_t w_t CE_t / sum_t w_t, averaged over episodes, plus alpha * the masked MSE of
 // progress. logits[b][t] has kNumActions values.
 double LossFromLogits(const std::vector<std::vector<std::vector<float>>>& logits,
-                      const std::vector<std::vector<int>>& actions,
-                      const std::vector<std::vector<float>>& progress_hat,
+                      const std::vector<std::vector<int>>& actions, const std::vector<std::vector<float>>& progress_hat,
                       const std::vector<std::vector<float>>& progress, const LossParams& params);
 
-class Policy {
+// What an actor needs: batched acting with recurrent state per environment, and
+// loading the weights it acts with.
+class ActingPolicy {
  public:
-  virtual ~Policy() = default;
-  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed);
+  virtual ~ActingPolicy() = default;
 
   virtual const PolicyConfig& config() const = 0;
   virtual int64_t num_parameters() const = 0;
 
-  // --- batched inference with recurrent state per environment ---
   virtual void ResetStates(int num_envs) = 0;
   // Starts an episode in env slot `env` with its instruction.
   virtual core::Status StartEpisode(int env, const std::vector<int>& tokens) = 0;
@@ -104,6 +104,16 @@ class Policy {
                                              const std::vector<const uint8_t*>& rgb,
                                              const std::vector<int>& prev_action, bool sample, core::Rng* rng) = 0;
 
+  // Bytes from Policy::ExportWeights. Refuses a mismatched architecture with an
+  // error naming every differing field.
+  virtual core::Status ImportWeights(const std::string& bytes) = 0;
+};
+
+// The learner's policy: acting plus training and the bytes it checkpoints.
+class Policy : public ActingPolicy {
+ public:
+  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed);
+
   // --- training ---
   virtual void SetLearningRate(double lr) = 0;
   // One Adam step on a batch of whole episodes (padded and masked, no truncation).
@@ -112,18 +122,10 @@ class Policy {
   virtual core::Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) = 0;
 
   // --- weights (for the wire and checkpoints) ---
-  // Bytes = magic, architecture text, parameters. Import refuses a mismatched
-  // architecture with an error naming every differing field.
+  // Bytes = magic, architecture text, parameters.
   virtual std::string ExportWeights() const = 0;
-  virtual core::Status ImportWeights(const std::string& bytes) = 0;
   virtual std::string ExportOptimizer() const = 0;
   virtual core::Status ImportOptimizer(const std::string& bytes) = 0;
 };
-
-// Writes a parameter-free TorchScript encoder to `path`: it tiles its input
-// channels `multiplier` times and average-pools to 4x4 ([N, C, S, S] ->
-// [N, C * multiplier, 4, 4]). A template for plugging in a pretrained encoder, and
-// the fixture the tests load by path.
-core::Status WriteTileEncoder(const std::string& path, int multiplier);
 
 }  // namespace law::policy

@@ -5,6 +5,7 @@
 #include "common/core/rng.h"
 #include "common/policy/policy.h"
 #include "tests/testing/fixtures.h"
+#include "tests/testing/policy_fixtures.h"
 
 namespace law::policy {
 namespace {
@@ -194,7 +195,7 @@ TEST(Policy, GloveEmbeddingsAndBadInput) {
 
 TEST(Policy, TorchScriptEncodersLoadByPath) {
   const std::string path = ::testing::TempDir() + "/tile_encoder.pt";
-  ASSERT_TRUE(WriteTileEncoder(path, 4).ok());
+  ASSERT_TRUE(testing::WriteTileEncoder(path, 4).ok());
   PolicyConfig c = Tiny();
   c.rgb_encoder_path = path;
   c.rgb_channels = 12;  // 3 channels tiled 4 times

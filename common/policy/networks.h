@@ -1,0 +1,87 @@
+// The policies' torch modules: CMA (VLN-CE's CMAPolicy) and the Seq2Seq baseline.
+// Internal to common/policy: this header includes torch, so nothing outside this
+// module (and its test-only fixture target) includes it.
+//
+// One forward pass serves training and acting: Net::Forward runs T steps for B
+// episodes. Training calls it once with whole padded episodes (T = the longest), so
+// every layer except the two GRU recurrences runs batched over T x B; acting calls
+// it with T = 1 and each environment's recurrent state.
+#pragma once
+
+#include <torch/script.h>
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+
+#include "common/policy/policy.h"
+
+namespace law::policy {
+
+// Small CNN trained end to end: [N, in, S, S] -> [N, out, 4, 4].
+struct CnnEncoderImpl : torch::nn::Module {
+  torch::nn::Sequential net;
+  CnnEncoderImpl(int in, int out);
+  torch::Tensor forward(const torch::Tensor& x) { return net->forward(x); }
+};
+TORCH_MODULE(CnnEncoder);
+
+// A visual encoder: the CNN, or a frozen TorchScript module loaded by path.
+struct VisualEncoderImpl : torch::nn::Module {
+  CnnEncoder cnn{nullptr};
+  std::shared_ptr<torch::jit::script::Module> script;
+  torch::nn::Embedding spatial{nullptr};  // one learned vector per 4x4 cell
+  VisualEncoderImpl(int in, int out, int spatial_dim, const std::string& script_path);
+  // [N, in, S, S] -> [N, out + spatial, 16]
+  torch::Tensor forward(const torch::Tensor& x);
+};
+TORCH_MODULE(VisualEncoder);
+
+struct Instruction {
+  torch::Tensor seq;    // [B, 2h, L]
+  torch::Tensor mask;   // [B, L] true at padding
+  torch::Tensor final;  // [B, 2h] final states (seq2seq)
+  torch::Tensor key;    // [B, 2h, L] text keys (cma)
+};
+
+struct NetOut {
+  torch::Tensor logits;    // [T, B, kNumActions]
+  torch::Tensor progress;  // [T, B]
+  torch::Tensor h1, h2;    // [B, hidden]: the recurrent states after step T-1
+};
+
+// CMA and Seq2Seq share encoders and heads; Forward differs.
+struct NetImpl : torch::nn::Module {
+  PolicyConfig cfg;
+  bool cma;
+  torch::nn::Embedding embed{nullptr};
+  torch::nn::LSTM lstm{nullptr};
+  VisualEncoder depth_enc{nullptr}, rgb_enc{nullptr};
+  torch::nn::Linear depth_linear{nullptr}, rgb_linear{nullptr};
+  torch::nn::Embedding action_embed{nullptr};
+  // GRUCell modules hold the recurrent weights (their names are part of the weights
+  // bytes); Forward runs them over a whole sequence with the fused torch::gru.
+  torch::nn::GRUCell gru1{nullptr}, gru2{nullptr};
+  torch::nn::Linear state_q{nullptr}, text_q{nullptr}, compress{nullptr};
+  torch::nn::Conv1d text_k{nullptr}, rgb_kv{nullptr}, depth_kv{nullptr};
+  torch::nn::Linear action_head{nullptr}, progress_head{nullptr};
+
+  // `glove` [vocab, embed_dim] or undefined (learned embeddings).
+  NetImpl(const PolicyConfig& c, const torch::Tensor& glove);
+
+  Instruction EncodeInstruction(const torch::Tensor& tokens);  // [B, L] long, 0 = padding
+  // Spatial features of N frames: depth [N, 1, D, D] float in [0, 1] -> [N, Cd + S, 16];
+  // RGB [N, R, R, 3] uint8 (as stored) -> [N, Cr + S, 16].
+  torch::Tensor EncodeDepth(const torch::Tensor& depth);
+  torch::Tensor EncodeRgb(const torch::Tensor& rgb_nhwc);
+
+  // T steps of B episodes: depth_sp / rgb_sp [T, B, C, 16], prev_idx [T, B] long
+  // (previous action + 1, 0 = none), h1 / h2 [B, hidden] the states before step 0.
+  // Steps of an episode depend only on its earlier steps, so padding at the end of
+  // shorter episodes does not change their valid outputs.
+  NetOut Forward(const torch::Tensor& depth_sp, const torch::Tensor& rgb_sp, const torch::Tensor& prev_idx,
+                 const torch::Tensor& h1, const torch::Tensor& h2, const Instruction& ins);
+};
+TORCH_MODULE(Net);
+
+}  // namespace law::policy

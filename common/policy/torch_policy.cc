@@ -1,0 +1,387 @@
+// The torch-backed Policy: batched acting with recurrent state per environment,
+// training on whole padded episodes, weights and optimizer bytes.
+#include <algorithm>
+#include <cstring>
+#include <sstream>
+
+#include "common/episodes/episode.h"
+#include "common/policy/loss.h"
+#include "common/policy/networks.h"
+#include "common/policy/policy.h"
+
+namespace law::policy {
+namespace {
+
+using core::Result;
+using core::Status;
+using torch::Tensor;
+
+constexpr char kWeightsMagic[] = "LAWPOLICY1\n";
+
+class TorchPolicy : public Policy {
+ public:
+  TorchPolicy(const PolicyConfig& cfg, Net net) : cfg_(cfg), net_(std::move(net)) {
+    std::vector<Tensor> params;
+    for (auto& p : net_->parameters())
+      if (p.requires_grad()) params.push_back(p);
+    optimizer_ = std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(2.5e-4));
+  }
+
+  const PolicyConfig& config() const override { return cfg_; }
+  int64_t num_parameters() const override {
+    int64_t n = 0;
+    for (const auto& p : net_->parameters()) n += p.numel();
+    return n;
+  }
+
+  void ResetStates(int num_envs) override {
+    h1_ = torch::zeros({num_envs, cfg_.hidden});
+    h2_ = torch::zeros({num_envs, cfg_.hidden});
+    instructions_.assign(num_envs, {});
+  }
+
+  Status StartEpisode(int env, const std::vector<int>& tokens) override {
+    return Guard([&]() -> Status { return StartEpisodeImpl(env, tokens); });
+  }
+  Result<std::vector<int>> Act(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                               const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action, bool sample,
+                               core::Rng* rng) override {
+    return Guard([&]() -> Result<std::vector<int>> { return ActImpl(envs, depth, rgb, prev_action, sample, rng); });
+  }
+  Result<TrainStats> TrainStep(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+    return Guard([&]() -> Result<TrainStats> { return TrainStepImpl(batch, p); });
+  }
+  Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) override {
+    return Guard([&]() -> Result<TrainStats> { return EvaluateImpl(batch, p); });
+  }
+
+  void SetLearningRate(double lr) override {
+    for (auto& g : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+  }
+
+  std::string ExportWeights() const override {
+    std::ostringstream archive_bytes;
+    torch::serialize::OutputArchive archive;
+    net_->save(archive);
+    archive.save_to(archive_bytes);
+    std::string arch = cfg_.Architecture(), json = cfg_.ToJson(), params = archive_bytes.str();
+    std::string out(kWeightsMagic);
+    auto put = [&out](const std::string& s) {
+      uint64_t n = s.size();
+      out.append(reinterpret_cast<const char*>(&n), 8);
+      out.append(s);
+    };
+    put(arch);
+    put(json);
+    put(params);
+    return out;
+  }
+
+  Status ImportWeights(const std::string& bytes) override {
+    const size_t m = std::strlen(kWeightsMagic);
+    if (bytes.size() < m || bytes.compare(0, m, kWeightsMagic) != 0)
+      return Status::Corruption("policy weights: bad magic ({} bytes)", bytes.size());
+    size_t off = m;
+    std::string parts[3];
+    for (auto& part : parts) {
+      uint64_t n;
+      if (bytes.size() - off < 8) return Status::Corruption("policy weights: truncated at byte {}", off);
+      std::memcpy(&n, bytes.data() + off, 8);
+      off += 8;
+      if (bytes.size() - off < n)
+        return Status::Corruption("policy weights: truncated ({} of {} bytes)", bytes.size(), off + n);
+      part = bytes.substr(off, n);
+      off += n;
+    }
+    if (parts[0] != cfg_.Architecture()) {
+      auto other = PolicyConfig::FromJson(parts[1]);
+      std::string diff = other.ok() ? cfg_.Diff(*other) : "the weights' config is unreadable";
+      if (diff.empty()) diff = "architecture descriptions differ";
+      return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
+                                     diff);
+    }
+    try {
+      std::istringstream in(parts[2]);
+      torch::serialize::InputArchive archive;
+      archive.load_from(in);
+      net_->load(archive);
+    } catch (const std::exception& e) {
+      return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
+    }
+    return Status::Ok();
+  }
+
+  std::string ExportOptimizer() const override {
+    std::ostringstream s;
+    torch::serialize::OutputArchive archive;
+    optimizer_->save(archive);
+    archive.save_to(s);
+    return s.str();
+  }
+
+  Status ImportOptimizer(const std::string& bytes) override {
+    try {
+      std::istringstream in(bytes);
+      torch::serialize::InputArchive archive;
+      archive.load_from(in);
+      optimizer_->load(archive);
+    } catch (const std::exception& e) {
+      return Status::Corruption("optimizer state: {}", std::string(e.what()).substr(0, 200));
+    }
+    return Status::Ok();
+  }
+
+ private:
+  // LibTorch reports shape and other runtime errors (e.g. a TorchScript encoder
+  // whose output does not match the config) as exceptions: turn them into Status.
+  template <typename F>
+  static auto Guard(F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const std::exception& e) {
+      return Status::Internal("policy: {}", std::string(e.what()).substr(0, 300));
+    }
+  }
+
+  Status StartEpisodeImpl(int env, const std::vector<int>& tokens) {
+    if (env < 0 || env >= static_cast<int>(instructions_.size()))
+      return Status::InvalidArgument("env {} out of range [0, {}) (call ResetStates first)", env, instructions_.size());
+    LAW_RETURN_IF_ERROR(CheckTokens(tokens));
+    torch::NoGradGuard ng;
+    net_->eval();
+    instructions_[env] = net_->EncodeInstruction(TokensTensor({&tokens}));
+    h1_[env].zero_();
+    h2_[env].zero_();
+    return Status::Ok();
+  }
+
+  Result<std::vector<int>> ActImpl(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                                   const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev_action,
+                                   bool sample, core::Rng* rng) {
+    const int n = static_cast<int>(envs.size());
+    if (depth.size() != envs.size() || rgb.size() != envs.size() || prev_action.size() != envs.size())
+      return Status::InvalidArgument("Act: {} envs but {} depth, {} rgb, {} actions", n, depth.size(), rgb.size(),
+                                     prev_action.size());
+    if (sample && !rng) return Status::InvalidArgument("Act: sampling needs an rng");
+    if (n == 0) return std::vector<int>{};
+    for (int e : envs)
+      if (e < 0 || e >= static_cast<int>(instructions_.size()) || !instructions_[e].seq.defined())
+        return Status::InvalidArgument("Act: env {} has no episode started", e);
+    torch::NoGradGuard ng;
+    net_->eval();
+    const int D = cfg_.depth_size, R = cfg_.rgb_size;
+    Tensor d = torch::empty({n, 1, D, D});
+    Tensor r = torch::empty({n, R, R, 3}, torch::kUInt8);
+    for (int i = 0; i < n; ++i) {
+      std::memcpy(d[i].data_ptr<float>(), depth[i], sizeof(float) * D * D);
+      std::memcpy(r[i].data_ptr<uint8_t>(), rgb[i], static_cast<size_t>(R) * R * 3);
+    }
+    Tensor idx = torch::tensor(std::vector<int64_t>(envs.begin(), envs.end()));
+    std::vector<int64_t> pa(n);
+    for (int i = 0; i < n; ++i) pa[i] = prev_action[i] + 1;  // 0 = none
+    // One step (T = 1) for the n envs, from and back to their recurrent states.
+    NetOut o =
+        net_->Forward(net_->EncodeDepth(d).unsqueeze(0), net_->EncodeRgb(r).unsqueeze(0),
+                      torch::tensor(pa).unsqueeze(0), h1_.index_select(0, idx), h2_.index_select(0, idx), Gather(envs));
+    h1_.index_copy_(0, idx, o.h1);
+    h2_.index_copy_(0, idx, o.h2);
+    Tensor probs = torch::softmax(o.logits[0], 1).contiguous();
+    std::vector<int> out(n);
+    for (int i = 0; i < n; ++i) {
+      const float* p = probs[i].data_ptr<float>();
+      if (sample) {
+        double u = rng->Uniform(), acc = 0;
+        int a = kNumActions - 1;
+        for (int k = 0; k < kNumActions; ++k) {
+          acc += p[k];
+          if (u < acc) {
+            a = k;
+            break;
+          }
+        }
+        out[i] = a;
+      } else {
+        out[i] = static_cast<int>(std::max_element(p, p + kNumActions) - p);
+      }
+    }
+    return out;
+  }
+
+  Result<TrainStats> TrainStepImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    net_->train();
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    optimizer_->zero_grad();
+    fw.loss.total.backward();
+    optimizer_->step();
+    return fw.stats;
+  }
+
+  Result<TrainStats> EvaluateImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    torch::NoGradGuard ng;
+    net_->eval();
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    return fw.stats;
+  }
+
+  struct Forwarded {
+    LossTerms loss;
+    TrainStats stats;
+  };
+
+  Status CheckTokens(const std::vector<int>& tokens) const {
+    for (int t : tokens)
+      if (t < 0 || t >= cfg_.vocab_size)
+        return Status::InvalidArgument("token {} outside the vocabulary of {}", t, cfg_.vocab_size);
+    return Status::Ok();
+  }
+
+  static Tensor TokensTensor(const std::vector<const std::vector<int>*>& toks) {
+    size_t L = 1;
+    for (auto* t : toks) L = std::max(L, t->size());
+    Tensor out = torch::zeros({static_cast<int64_t>(toks.size()), static_cast<int64_t>(L)}, torch::kLong);
+    auto acc = out.accessor<int64_t, 2>();
+    for (size_t b = 0; b < toks.size(); ++b)
+      for (size_t i = 0; i < toks[b]->size(); ++i) acc[b][i] = (*toks[b])[i];
+    return out;
+  }
+
+  // Per-env instruction encodings padded to a common length.
+  Instruction Gather(const std::vector<int>& envs) const {
+    int64_t L = 0;
+    for (int e : envs) L = std::max<int64_t>(L, instructions_[e].seq.size(2));
+    std::vector<Tensor> seq, key, mask, fin;
+    for (int e : envs) {
+      const auto& in = instructions_[e];
+      const int64_t pad = L - in.seq.size(2);
+      seq.push_back(torch::constant_pad_nd(in.seq, {0, pad}));
+      if (in.key.defined()) key.push_back(torch::constant_pad_nd(in.key, {0, pad}));
+      mask.push_back(torch::constant_pad_nd(in.mask.to(torch::kInt), {0, pad}, 1).to(torch::kBool));
+      fin.push_back(in.final);
+    }
+    Instruction out;
+    out.seq = torch::cat(seq, 0);
+    if (!key.empty()) out.key = torch::cat(key, 0);
+    out.mask = torch::cat(mask, 0);
+    out.final = torch::cat(fin, 0);
+    return out;
+  }
+
+  Result<Forwarded> Forward(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    if (batch.empty()) return Status::InvalidArgument("empty training batch");
+    const int B = static_cast<int>(batch.size());
+    const int D = cfg_.depth_size, R = cfg_.rgb_size;
+    int T = 0;
+    for (const auto* e : batch) {
+      if (e->steps <= 0) return Status::InvalidArgument("episode with {} steps in the batch", e->steps);
+      if (e->depth.size() != static_cast<size_t>(e->steps) * D * D ||
+          e->rgb.size() != static_cast<size_t>(e->steps) * R * R * 3 ||
+          e->prev_action.size() != static_cast<size_t>(e->steps) ||
+          e->oracle_action.size() != static_cast<size_t>(e->steps) ||
+          e->progress.size() != static_cast<size_t>(e->steps))
+        return Status::InvalidArgument(
+            "episode data does not match the policy's {}x{} depth / {}x{} RGB or its step count {}", D, D, R, R,
+            e->steps);
+      LAW_RETURN_IF_ERROR(CheckTokens(e->tokens));
+      T = std::max(T, e->steps);
+    }
+    Tensor depth = torch::zeros({T, B, 1, D, D});
+    Tensor rgb = torch::zeros({T, B, R, R, 3}, torch::kUInt8);
+    Tensor prev = torch::zeros({T, B}, torch::kLong), act = torch::zeros({T, B}, torch::kLong);
+    Tensor mask = torch::zeros({T, B}), weights = torch::zeros({T, B}), progress = torch::zeros({T, B});
+    Tensor act2 = torch::zeros({T, B}, torch::kLong), weights2 = torch::zeros({T, B}), has2 = torch::zeros({B});
+    auto a2 = act2.accessor<int64_t, 2>();
+    auto w2a = weights2.accessor<float, 2>();
+    bool any2 = false;
+    auto pa = prev.accessor<int64_t, 2>(), aa = act.accessor<int64_t, 2>();
+    auto ma = mask.accessor<float, 2>(), wa = weights.accessor<float, 2>(), pra = progress.accessor<float, 2>();
+    std::vector<const std::vector<int>*> toks;
+    for (int b = 0; b < B; ++b) {
+      const EpisodeData& e = *batch[b];
+      toks.push_back(&e.tokens);
+      auto w = InflectionWeights(e.oracle_action, p.inflection_coef);
+      const bool second = e.oracle_action_2.size() == static_cast<size_t>(e.steps);
+      if (!e.oracle_action_2.empty() && !second)
+        return Status::InvalidArgument("episode has {} second labels for {} steps", e.oracle_action_2.size(), e.steps);
+      if (second) {
+        any2 = true;
+        has2[b] = 1.0f;
+        auto w2 = InflectionWeights(e.oracle_action_2, p.inflection_coef);
+        for (int t = 0; t < e.steps; ++t) {
+          if (e.oracle_action_2[t] < 0 || e.oracle_action_2[t] >= kNumActions)
+            return Status::InvalidArgument("episode step {}: second label {} out of range", t, e.oracle_action_2[t]);
+          a2[t][b] = e.oracle_action_2[t];
+          w2a[t][b] = w2[t];
+        }
+      }
+      for (int t = 0; t < e.steps; ++t) {
+        if (e.oracle_action[t] < 0 || e.oracle_action[t] >= kNumActions || e.prev_action[t] < -1 ||
+            e.prev_action[t] >= kNumActions)
+          return Status::InvalidArgument("episode step {}: action out of range", t);
+        float* dp = depth[t][b].data_ptr<float>();
+        const uint16_t* src = e.depth.data() + static_cast<size_t>(t) * D * D;
+        for (int i = 0; i < D * D; ++i) dp[i] = src[i] / 65535.0f;
+        std::memcpy(rgb[t][b].data_ptr<uint8_t>(), e.rgb.data() + static_cast<size_t>(t) * R * R * 3,
+                    static_cast<size_t>(R) * R * 3);
+        pa[t][b] = e.prev_action[t] + 1;
+        aa[t][b] = e.oracle_action[t];
+        ma[t][b] = 1;
+        wa[t][b] = w[t];
+        pra[t][b] = e.progress[t];
+      }
+    }
+    Instruction ins = net_->EncodeInstruction(TokensTensor(toks));
+    Tensor depth_sp = net_->EncodeDepth(depth.view({T * B, 1, D, D})).view({T, B, -1, 16});
+    Tensor rgb_sp = net_->EncodeRgb(rgb.view({T * B, R, R, 3})).view({T, B, -1, 16});
+    Tensor h1 = torch::zeros({B, cfg_.hidden}), h2 = torch::zeros({B, cfg_.hidden});
+    std::vector<Tensor> logits, prog;
+    for (int t = 0; t < T; ++t) {
+      NetOut o = net_->Forward(depth_sp.narrow(0, t, 1), rgb_sp.narrow(0, t, 1), prev.narrow(0, t, 1), h1, h2, ins);
+      h1 = o.h1;
+      h2 = o.h2;
+      logits.push_back(o.logits[0]);
+      prog.push_back(o.progress[0]);
+    }
+    Tensor L = torch::stack(logits), P = torch::stack(prog);
+    Forwarded f;
+    f.loss = any2 ? ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha, act2, weights2, has2)
+                  : ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha);
+    f.stats.loss = f.loss.total.item<double>();
+    f.stats.action_loss = f.loss.action.item<double>();
+    f.stats.progress_loss = f.loss.progress.item<double>();
+    f.stats.steps = static_cast<int>(mask.sum().item<float>());
+    f.stats.accuracy =
+        ((L.argmax(2) == act).to(torch::kFloat) * mask).sum().item<double>() / std::max(1, f.stats.steps);
+    return f;
+  }
+
+  PolicyConfig cfg_;
+  Net net_;
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  // Inference state per env slot.
+  Tensor h1_, h2_;
+  std::vector<Instruction> instructions_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t seed) {
+  LAW_RETURN_IF_ERROR(cfg.Validate());
+  torch::manual_seed(seed);
+  Tensor glove;
+  if (!cfg.glove_path.empty()) {
+    LAW_ASSIGN_OR_RETURN(auto e, episodes::LoadEmbeddings(cfg.glove_path, cfg.vocab_size));
+    if (e.dim != cfg.embed_dim)
+      return Status::InvalidArgument("{}: embeddings have {} dimensions, the policy config says {}", cfg.glove_path,
+                                     e.dim, cfg.embed_dim);
+    glove = torch::from_blob(e.values.data(), {e.rows, e.dim}).clone();
+  }
+  try {
+    Net net(cfg, glove);
+    return std::unique_ptr<Policy>(new TorchPolicy(cfg, std::move(net)));
+  } catch (const std::exception& e) {
+    return Status::InvalidArgument("cannot build the policy (an encoder path?): {}",
+                                   std::string(e.what()).substr(0, 300));
+  }
+}
+
+}  // namespace law::policy
