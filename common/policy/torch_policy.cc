@@ -329,19 +329,15 @@ class TorchPolicy : public Policy {
         pra[t][b] = e.progress[t];
       }
     }
+    // The whole batch at once: the encoders over all T x B frames, then every step of
+    // every episode in one Net::Forward from zero states. Padding is at the end of each
+    // episode, so it does not change the valid steps' outputs; the loss masks it.
     Instruction ins = net_->EncodeInstruction(TokensTensor(toks));
     Tensor depth_sp = net_->EncodeDepth(depth.view({T * B, 1, D, D})).view({T, B, -1, 16});
     Tensor rgb_sp = net_->EncodeRgb(rgb.view({T * B, R, R, 3})).view({T, B, -1, 16});
-    Tensor h1 = torch::zeros({B, cfg_.hidden}), h2 = torch::zeros({B, cfg_.hidden});
-    std::vector<Tensor> logits, prog;
-    for (int t = 0; t < T; ++t) {
-      NetOut o = net_->Forward(depth_sp.narrow(0, t, 1), rgb_sp.narrow(0, t, 1), prev.narrow(0, t, 1), h1, h2, ins);
-      h1 = o.h1;
-      h2 = o.h2;
-      logits.push_back(o.logits[0]);
-      prog.push_back(o.progress[0]);
-    }
-    Tensor L = torch::stack(logits), P = torch::stack(prog);
+    Tensor h0 = torch::zeros({B, cfg_.hidden});
+    NetOut o = net_->Forward(depth_sp, rgb_sp, prev, h0, h0, ins);
+    Tensor L = o.logits, P = o.progress;
     Forwarded f;
     f.loss = any2 ? ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha, act2, weights2, has2)
                   : ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha);
