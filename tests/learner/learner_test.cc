@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "actor/collector.h"
+#include "common/core/process.h"
 #include "common/episodes/generator.h"
 #include "common/store/checkpoint.h"
 #include "learner/dagger_trainer.h"
@@ -15,6 +16,14 @@ namespace law::learner {
 namespace {
 
 namespace fs = std::filesystem;
+
+// These tests train, as `law train` does: the same allocator tuning as its main()
+// (common/core/process.h), without which page faults take a large share of the time.
+class AllocatorTuning : public ::testing::Environment {
+ public:
+  void SetUp() override { core::TuneAllocatorForTraining(); }
+};
+const auto* const kAllocatorTuning = ::testing::AddGlobalTestEnvironment(new AllocatorTuning);
 
 TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   auto c = TrainConfig::FromYaml("seed: 4\ndagger:\n  iterations: 3\n  p: 0.5\npolicy:\n  hidden: 64\n", {"dagger.epochs=2", "collect.envs=2"});

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/core/process.h"
 #include "common/core/rng.h"
 #include "common/policy/policy.h"
 #include "tests/testing/fixtures.h"
@@ -9,6 +10,14 @@
 
 namespace law::policy {
 namespace {
+
+// These tests train, as `law train` does: the same allocator tuning as its main()
+// (common/core/process.h), without which page faults take a large share of the time.
+class AllocatorTuning : public ::testing::Environment {
+ public:
+  void SetUp() override { core::TuneAllocatorForTraining(); }
+};
+const auto* const kAllocatorTuning = ::testing::AddGlobalTestEnvironment(new AllocatorTuning);
 
 PolicyConfig Tiny(const std::string& model = "cma") {
   PolicyConfig c;
