@@ -220,11 +220,11 @@ std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c
 
 // Rates from wall time: the trainer runs on several threads, and Google Benchmark's
 // kIsRate divides by the main thread's CPU time.
-void BM_TrainStep(benchmark::State& state) {
-  const policy::PolicyConfig cfg = state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{};
+void TrainBench(benchmark::State& state, const policy::PolicyConfig& cfg, const std::vector<int>& steps) {
   auto p = policy::Policy::Create(cfg, 1);
   if (!p.ok()) std::abort();
-  auto eps = SyntheticEpisodes(cfg, 5, 40);
+  std::vector<policy::EpisodeData> eps;
+  for (int n : steps) eps.push_back(std::move(SyntheticEpisodes(cfg, 1, n)[0]));
   std::vector<const policy::EpisodeData*> batch;
   for (auto& e : eps) batch.push_back(&e);
   int64_t samples = 0;
@@ -235,12 +235,24 @@ void BM_TrainStep(benchmark::State& state) {
     samples += st->steps;
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double flops = 0;  // per batch
+  for (int n : steps) flops += n * policy::FlopsPerSample(cfg, n, 40).training;
   state.counters["samples_per_s"] = samples / seconds;
-  state.counters["gflops"] = samples / seconds * policy::FlopsPerSample(cfg, 40, 40).training / 1e9;
+  state.counters["gflops"] = static_cast<double>(state.iterations()) * flops / seconds / 1e9;
   state.counters["parameters"] = static_cast<double>((*p)->num_parameters());
+}
+
+// Five 40-step episodes (200 samples).
+void BM_TrainStep(benchmark::State& state) {
+  TrainBench(state, state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{}, {40, 40, 40, 40, 40});
 }
 BENCHMARK(BM_TrainStep)->Arg(0)->ArgName("paper")->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The same 200 samples as episodes of 20 to 60 steps, as DAgger batches are: padded to
+// 60, a third of the batch's step slots are padding.
+void BM_TrainStepMixedLengths(benchmark::State& state) { TrainBench(state, {}, {20, 30, 40, 50, 60}); }
+BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 // The machine's sgemm rate through the BLAS LibTorch calls: the peak the trainer's
 // GFLOP/s is measured against.
@@ -337,6 +349,9 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
   add("train_cpu_default_samples_per_s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s", "samples/s");
   add("train_paper_size_samples_per_s", "BM_TrainStep/paper:1/iterations:2:samples_per_s", "samples/s");
+  // Mixed episode lengths against equal ones (baseline): what padding costs.
+  add("train_cpu_default_mixed_lengths_samples_per_s", "BM_TrainStepMixedLengths/min_time:3.000:samples_per_s",
+      "samples/s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");
   // The trainer's arithmetic rate against the sgemm peak (baseline): ratio = the fraction of peak.
   const std::string sgemm = "BM_Sgemm/n:2048/min_time:2.000:gflops";
   add("sgemm_1024_gflops", "BM_Sgemm/n:1024/min_time:2.000:gflops", "GFLOP/s");

@@ -284,8 +284,16 @@ class TorchPolicy : public Policy {
       LAW_RETURN_IF_ERROR(CheckTokens(e->tokens));
       T = std::max(T, e->steps);
     }
-    Tensor depth = torch::zeros({T, B, 1, D, D});
-    Tensor rgb = torch::zeros({T, B, R, R, 3}, torch::kUInt8);
+    // Observations of the valid steps only, packed by episode: the encoders, most of a
+    // step's cost, do not run on padding.
+    int64_t frames = 0;
+    for (const auto* e : batch) frames += e->steps;
+    Tensor depth = torch::empty({frames, 1, D, D});
+    Tensor rgb = torch::empty({frames, R, R, 3}, torch::kUInt8);
+    Tensor where = torch::empty({frames}, torch::kLong);  // frame -> t * B + b
+    float* depth_out = depth.data_ptr<float>();
+    uint8_t* rgb_out = rgb.data_ptr<uint8_t>();
+    int64_t* where_out = where.data_ptr<int64_t>();
     Tensor prev = torch::zeros({T, B}, torch::kLong), act = torch::zeros({T, B}, torch::kLong);
     Tensor mask = torch::zeros({T, B}), weights = torch::zeros({T, B}), progress = torch::zeros({T, B});
     Tensor act2 = torch::zeros({T, B}, torch::kLong), weights2 = torch::zeros({T, B}), has2 = torch::zeros({B});
@@ -317,11 +325,12 @@ class TorchPolicy : public Policy {
         if (e.oracle_action[t] < 0 || e.oracle_action[t] >= kNumActions || e.prev_action[t] < -1 ||
             e.prev_action[t] >= kNumActions)
           return Status::InvalidArgument("episode step {}: action out of range", t);
-        float* dp = depth[t][b].data_ptr<float>();
         const uint16_t* src = e.depth.data() + static_cast<size_t>(t) * D * D;
-        for (int i = 0; i < D * D; ++i) dp[i] = src[i] / 65535.0f;
-        std::memcpy(rgb[t][b].data_ptr<uint8_t>(), e.rgb.data() + static_cast<size_t>(t) * R * R * 3,
-                    static_cast<size_t>(R) * R * 3);
+        for (int i = 0; i < D * D; ++i) depth_out[i] = src[i] / 65535.0f;
+        depth_out += D * D;
+        std::memcpy(rgb_out, e.rgb.data() + static_cast<size_t>(t) * R * R * 3, static_cast<size_t>(R) * R * 3);
+        rgb_out += static_cast<size_t>(R) * R * 3;
+        *where_out++ = static_cast<int64_t>(t) * B + b;
         pa[t][b] = e.prev_action[t] + 1;
         aa[t][b] = e.oracle_action[t];
         ma[t][b] = 1;
@@ -329,12 +338,16 @@ class TorchPolicy : public Policy {
         pra[t][b] = e.progress[t];
       }
     }
-    // The whole batch at once: the encoders over all T x B frames, then every step of
-    // every episode in one Net::Forward from zero states. Padding is at the end of each
-    // episode, so it does not change the valid steps' outputs; the loss masks it.
+    // The whole batch at once: the encoders over all valid frames, their features
+    // placed at [t, b] (zeros at padding), then every step of every episode in one
+    // Net::Forward from zero states. Padding is at the end of each episode, so it does
+    // not change the valid steps' outputs; the loss masks it.
     Instruction ins = net_->EncodeInstruction(TokensTensor(toks));
-    Tensor depth_sp = net_->EncodeDepth(depth.view({T * B, 1, D, D})).view({T, B, -1, 16});
-    Tensor rgb_sp = net_->EncodeRgb(rgb.view({T * B, R, R, 3})).view({T, B, -1, 16});
+    auto place = [&](const Tensor& f) {
+      return torch::zeros({T * B, f.size(1), f.size(2)}).index_copy(0, where, f).view({T, B, f.size(1), f.size(2)});
+    };
+    Tensor depth_sp = place(net_->EncodeDepth(depth));
+    Tensor rgb_sp = place(net_->EncodeRgb(rgb));
     Tensor h0 = torch::zeros({B, cfg_.hidden});
     NetOut o = net_->Forward(depth_sp, rgb_sp, prev, h0, h0, ins);
     Tensor L = o.logits, P = o.progress;

@@ -40,8 +40,8 @@ TEST(Loss, MatchesAHandComputedTwoStepBatch) {
   // inflection (weight 3.2), step 1 is not (1): (3.2 ln4 + ln2) / 4.2.
   // Episode 1: one step labelled 0 with logits (ln 2, 0, 0, 0): p = 2/5, CE = ln 2.5.
   // Progress: hats (0.5, 0.5) and (0) against (0, 1) and (0.25): MSE = (0.25 + 0.25 + 0.0625) / 3.
-  std::vector<std::vector<std::vector<float>>> logits = {
-      {{0, 0, 0, 0}, {0, std::log(3.0f), 0, 0}}, {{std::log(2.0f), 0, 0, 0}}};
+  std::vector<std::vector<std::vector<float>>> logits = {{{0, 0, 0, 0}, {0, std::log(3.0f), 0, 0}},
+                                                         {{std::log(2.0f), 0, 0, 0}}};
   std::vector<std::vector<int>> actions = {{1, 1}, {0}};
   std::vector<std::vector<float>> hat = {{0.5f, 0.5f}, {0.0f}}, target = {{0.0f, 1.0f}, {0.25f}};
   const double ep0 = (3.2 * std::log(4.0) + std::log(2.0)) / 4.2, ep1 = std::log(2.5);
@@ -49,7 +49,8 @@ TEST(Loss, MatchesAHandComputedTwoStepBatch) {
   EXPECT_NEAR(LossFromLogits(logits, actions, hat, target, {}), expected, 1e-5);
   // Without inflection weighting and progress, the plain mean of per-episode means.
   LossParams plain{1.0f, 0.0f};
-  EXPECT_NEAR(LossFromLogits(logits, actions, hat, target, plain), ((std::log(4.0) + std::log(2.0)) / 2 + ep1) / 2, 1e-5);
+  EXPECT_NEAR(LossFromLogits(logits, actions, hat, target, plain), ((std::log(4.0) + std::log(2.0)) / 2 + ep1) / 2,
+              1e-5);
 }
 
 TEST(Loss, InflectionWeights) {
@@ -63,11 +64,14 @@ std::vector<EpisodeData> ToyEpisodes(const PolicyConfig& c, int n, int steps, ui
   std::vector<EpisodeData> out(n);
   for (int e = 0; e < n; ++e) {
     auto& d = out[e];
-    d.tokens = {static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)), static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)), 0, 0};
+    d.tokens = {static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)),
+                static_cast<int>(rng.UniformInt(2, c.vocab_size - 1)), 0, 0};
     d.steps = steps;
     for (int t = 0; t < steps; ++t) {
-      for (int i = 0; i < c.depth_size * c.depth_size; ++i) d.depth.push_back(static_cast<uint16_t>(rng.UniformInt(0, 65535)));
-      for (int i = 0; i < c.rgb_size * c.rgb_size * 3; ++i) d.rgb.push_back(static_cast<uint8_t>(rng.UniformInt(0, 255)));
+      for (int i = 0; i < c.depth_size * c.depth_size; ++i)
+        d.depth.push_back(static_cast<uint16_t>(rng.UniformInt(0, 65535)));
+      for (int i = 0; i < c.rgb_size * c.rgb_size * 3; ++i)
+        d.rgb.push_back(static_cast<uint8_t>(rng.UniformInt(0, 255)));
       int a = t == steps - 1 ? 0 : 1 + (t / 3 + e) % 3;
       d.prev_action.push_back(t == 0 ? -1 : d.oracle_action.back());
       d.oracle_action.push_back(a);
@@ -94,6 +98,21 @@ TEST(Policy, OverfitsAFewEpisodes) {
     EXPECT_GT(after->accuracy, 0.95) << model;
     EXPECT_LT(after->loss, before->loss * 0.3) << model;
     EXPECT_EQ(after->steps, 48);
+  }
+}
+
+TEST(Policy, PaddingDoesNotChangeAnEpisodesLoss) {
+  // The action loss is the mean of per-episode losses: a batch of episodes of different
+  // lengths (padded to the longest) gives the mean of each episode's loss alone.
+  for (const char* model : {"cma", "seq2seq"}) {
+    PolicyConfig c = Tiny(model);
+    auto p = std::move(Policy::Create(c, 8)).value();
+    auto longer = ToyEpisodes(c, 1, 9, 4), shorter = ToyEpisodes(c, 1, 4, 5);
+    auto both = p->Evaluate({&longer[0], &shorter[0]}, {});
+    ASSERT_TRUE(both.ok()) << both.status().ToString();
+    const double alone = (p->Evaluate({&longer[0]}, {})->action_loss + p->Evaluate({&shorter[0]}, {})->action_loss) / 2;
+    EXPECT_NEAR(both->action_loss, alone, 1e-5) << model;
+    EXPECT_EQ(both->steps, 13);
   }
 }
 
@@ -199,7 +218,8 @@ TEST(Policy, GloveEmbeddingsAndBadInput) {
   auto back = PolicyConfig::FromJson(Tiny().ToJson());
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->Architecture(), Tiny().Architecture());
-  EXPECT_NE(PolicyConfig::FromJson(R"({"hidden": 32, "colour": 1})").status().message().find("'colour'"), std::string::npos);
+  EXPECT_NE(PolicyConfig::FromJson(R"({"hidden": 32, "colour": 1})").status().message().find("'colour'"),
+            std::string::npos);
 }
 
 TEST(Policy, TorchScriptEncodersLoadByPath) {
