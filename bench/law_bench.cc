@@ -254,16 +254,26 @@ BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)
 void BM_TrainStepMixedLengths(benchmark::State& state) { TrainBench(state, {}, {20, 30, 40, 50, 60}); }
 BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
-// The machine's sgemm rate through the BLAS LibTorch calls: the peak the trainer's
-// GFLOP/s is measured against.
+// The machine's sgemm rate through the BLAS LibTorch calls, on 1 and 2 threads: the
+// peak the trainer's GFLOP/s is measured against. The trainer itself runs the BLAS
+// on one thread (core::TuneProcessForTraining), so the BLAS threads are restored after.
 void BM_Sgemm(benchmark::State& state) {
   policy::SgemmProbe probe(static_cast<int>(state.range(0)));
+  if (!core::SetBlasThreads(static_cast<int>(state.range(1)))) state.SkipWithError("the BLAS is not OpenBLAS");
   const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) probe.Run();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   state.counters["gflops"] = static_cast<double>(state.iterations()) * probe.flops() / seconds / 1e9;
+  core::SetBlasThreads(1);
 }
-BENCHMARK(BM_Sgemm)->Arg(1024)->Arg(2048)->ArgName("n")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Sgemm)
+    ->Args({1024, 1})
+    ->Args({2048, 1})
+    ->Args({1024, 2})
+    ->Args({2048, 2})
+    ->ArgNames({"n", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 void BM_PolicyAct(benchmark::State& state) {
   const policy::PolicyConfig cfg;
@@ -352,12 +362,16 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   // Mixed episode lengths against equal ones (baseline): what padding costs.
   add("train_cpu_default_mixed_lengths_samples_per_s", "BM_TrainStepMixedLengths/min_time:3.000:samples_per_s",
       "samples/s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");
-  // The trainer's arithmetic rate against the sgemm peak (baseline): ratio = the fraction of peak.
-  const std::string sgemm = "BM_Sgemm/n:2048/min_time:2.000:gflops";
-  add("sgemm_1024_gflops", "BM_Sgemm/n:1024/min_time:2.000:gflops", "GFLOP/s");
-  add("sgemm_2048_gflops", sgemm, "GFLOP/s");
-  add("train_cpu_default_gflops", "BM_TrainStep/paper:0/min_time:3.000:gflops", "GFLOP/s", sgemm);
-  add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm);
+  // The trainer's arithmetic rate against the sgemm peak on both cores (baseline):
+  // ratio = the fraction of peak.
+  auto sgemm = [](int n, int threads) {
+    return "BM_Sgemm/n:" + std::to_string(n) + "/threads:" + std::to_string(threads) + "/min_time:2.000:gflops";
+  };
+  for (int threads : {1, 2})
+    for (int n : {1024, 2048})
+      add("sgemm_" + std::to_string(n) + "_" + std::to_string(threads) + "thread_gflops", sgemm(n, threads), "GFLOP/s");
+  add("train_cpu_default_gflops", "BM_TrainStep/paper:0/min_time:3.000:gflops", "GFLOP/s", sgemm(2048, 2));
+  add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm(2048, 2));
   // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
   for (int k : {1, 8, 32})
     add("policy_act_batch" + std::to_string(k) + "_steps_per_s", "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s",
@@ -375,7 +389,7 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
-  law::core::TuneAllocatorForTraining();  // as in `law`, which trains (see process.h)
+  law::core::TuneProcessForTraining();  // as in `law`, which trains (see process.h)
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {

@@ -7,7 +7,7 @@
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
-  law::core::TuneAllocatorForTraining();  // `law train` trains (see process.h)
+  law::core::TuneProcessForTraining();  // `law train` trains (see process.h)
   CLI::App app{"law: language-aligned waypoint supervision for VLN-CE"};
   app.require_subcommand(1);
   law::tools::RegisterSceneCommands(app);

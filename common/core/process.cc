@@ -1,12 +1,31 @@
 #include "common/core/process.h"
 
+#include <dlfcn.h>
 #include <malloc.h>
+#include <sched.h>
+#include <stdlib.h>
+
+#include <string>
 
 namespace law::core {
 
-void TuneAllocatorForTraining() {
+void TuneProcessForTraining() {
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  cpu_set_t cpus;
+  if (sched_getaffinity(0, sizeof(cpus), &cpus) == 0)
+    setenv("OMP_NUM_THREADS", std::to_string(CPU_COUNT(&cpus)).c_str(), /*overwrite=*/0);
+  SetBlasThreads(1);
+}
+
+bool SetBlasThreads(int threads) {
+  // Looked up at run time: OpenBLAS is whichever BLAS the system's alternatives
+  // chose, loaded as a dependency of LibTorch, not something this library links.
+  using SetThreads = void (*)(int);
+  auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (!set) return false;
+  set(threads);
+  return true;
 }
 
 }  // namespace law::core

@@ -17,13 +17,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// These tests train, as `law train` does: the same allocator tuning as its main()
-// (common/core/process.h), without which page faults take a large share of the time.
-class AllocatorTuning : public ::testing::Environment {
+// These tests train, as `law train` does: the same process tuning as its main()
+// (common/core/process.h: allocator and BLAS threads).
+class TrainingProcess : public ::testing::Environment {
  public:
-  void SetUp() override { core::TuneAllocatorForTraining(); }
+  void SetUp() override { core::TuneProcessForTraining(); }
 };
-const auto* const kAllocatorTuning = ::testing::AddGlobalTestEnvironment(new AllocatorTuning);
+const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
 TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   auto c = TrainConfig::FromYaml("seed: 4\ndagger:\n  iterations: 3\n  p: 0.5\npolicy:\n  hidden: 64\n", {"dagger.epochs=2", "collect.envs=2"});

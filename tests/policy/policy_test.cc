@@ -11,13 +11,13 @@
 namespace law::policy {
 namespace {
 
-// These tests train, as `law train` does: the same allocator tuning as its main()
-// (common/core/process.h), without which page faults take a large share of the time.
-class AllocatorTuning : public ::testing::Environment {
+// These tests train, as `law train` does: the same process tuning as its main()
+// (common/core/process.h: allocator and BLAS threads).
+class TrainingProcess : public ::testing::Environment {
  public:
-  void SetUp() override { core::TuneAllocatorForTraining(); }
+  void SetUp() override { core::TuneProcessForTraining(); }
 };
-const auto* const kAllocatorTuning = ::testing::AddGlobalTestEnvironment(new AllocatorTuning);
+const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
 PolicyConfig Tiny(const std::string& model = "cma") {
   PolicyConfig c;
