@@ -3,11 +3,9 @@
 
 #include <cstdio>
 
-#include "common/core/process.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
-  law::core::TuneProcessForTraining();  // `law train` trains (see process.h)
   CLI::App app{"law: language-aligned waypoint supervision for VLN-CE"};
   app.require_subcommand(1);
   law::tools::RegisterSceneCommands(app);

@@ -4,6 +4,7 @@
 #include <mutex>
 #include <thread>
 
+#include "common/core/process.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
@@ -25,6 +26,10 @@ struct TrainArgs {
 };
 
 Status RunTrain(const TrainArgs& a) {
+  // This process trains: allocator and threads for training, before any LibTorch work
+  // (process.h). Not for `law eval`, whose worker threads each act on their own, where
+  // two OpenMP threads per worker measured 25% slower than one.
+  core::TuneProcessForTraining();
   LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
   learner::RunOptions opt;
   opt.run_dir = a.run_dir;

@@ -1,13 +1,16 @@
-// Process-wide tuning that a binary chooses in its main(), in one place, rather
-// than as a side effect of constructing some object.
+// Process-wide tuning that a program chooses where it starts its work (its main()
+// or the command it runs), in one place, rather than as a side effect of
+// constructing some object.
 #pragma once
 
 namespace law::core {
 
-// Tunes the process for training the policy (LibTorch on the CPU). Call it first
-// thing in main() in binaries that train (law, law_bench), before any LibTorch
-// work; calling it again has no further effect. Three settings, all measured on the
-// project's 2-core VM (docs/BENCHMARKS.md):
+// Tunes the process for training the policy (LibTorch on the CPU). Call it where a
+// process starts to train, before any LibTorch work: `law train` (RunTrain),
+// law_bench's main(), the training tests' setup. Not for processes that only act
+// from several threads (`law eval`: each worker acts on its own, and two OpenMP
+// threads per worker measured 25% slower than one). Calling it again has no further
+// effect. Three settings, all measured on the project's 2-core VM (docs/BENCHMARKS.md):
 //
 // - The allocator keeps large blocks on the heap for reuse: glibc malloc's mmap
 //   threshold is raised to 512 MiB and its trim threshold to 1 GiB. A training step
