@@ -12,10 +12,12 @@
 #include <map>
 
 #include "common/core/fileio.h"
+#include "common/core/process.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "common/datagen/generator.h"
 #include "common/oracle/oracle.h"
+#include "common/policy/perf.h"
 #include "common/policy/policy.h"
 #include "common/sim/simulator.h"
 
@@ -216,24 +218,62 @@ std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c
   return out;
 }
 
-void BM_TrainStep(benchmark::State& state) {
-  const policy::PolicyConfig cfg = state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{};
+// Rates from wall time: the trainer runs on several threads, and Google Benchmark's
+// kIsRate divides by the main thread's CPU time.
+void TrainBench(benchmark::State& state, const policy::PolicyConfig& cfg, const std::vector<int>& steps) {
   auto p = policy::Policy::Create(cfg, 1);
   if (!p.ok()) std::abort();
-  auto eps = SyntheticEpisodes(cfg, 5, 40);
+  std::vector<policy::EpisodeData> eps;
+  for (int n : steps) eps.push_back(std::move(SyntheticEpisodes(cfg, 1, n)[0]));
   std::vector<const policy::EpisodeData*> batch;
   for (auto& e : eps) batch.push_back(&e);
   int64_t samples = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     auto st = (*p)->TrainStep(batch, {});
     if (!st.ok()) std::abort();
     samples += st->steps;
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double flops = 0;  // per batch
+  for (int n : steps) flops += n * policy::FlopsPerSample(cfg, n, 40).training;
+  state.counters["samples_per_s"] = samples / seconds;
+  state.counters["gflops"] = static_cast<double>(state.iterations()) * flops / seconds / 1e9;
   state.counters["parameters"] = static_cast<double>((*p)->num_parameters());
+}
+
+// Five 40-step episodes (200 samples).
+void BM_TrainStep(benchmark::State& state) {
+  TrainBench(state, state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{}, {40, 40, 40, 40, 40});
 }
 BENCHMARK(BM_TrainStep)->Arg(0)->ArgName("paper")->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The same 200 samples as episodes of 20 to 60 steps, as DAgger batches are: padded to
+// 60, a third of the batch's step slots are padding.
+void BM_TrainStepMixedLengths(benchmark::State& state) { TrainBench(state, {}, {20, 30, 40, 50, 60}); }
+BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The machine's sgemm rate through the BLAS LibTorch calls, on 1 and 2 threads: the
+// peak the trainer's GFLOP/s is measured against. The trainer itself runs the BLAS
+// on one thread (core::TuneProcessForTraining), so the BLAS threads are restored after.
+void BM_Sgemm(benchmark::State& state) {
+  policy::SgemmProbe probe(static_cast<int>(state.range(0)));
+  if (!core::SetBlasThreads(static_cast<int>(state.range(1)))) state.SkipWithError("the BLAS is not OpenBLAS");
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) probe.Run();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["gflops"] = static_cast<double>(state.iterations()) * probe.flops() / seconds / 1e9;
+  core::SetBlasThreads(1);
+}
+BENCHMARK(BM_Sgemm)
+    ->Args({1024, 1})
+    ->Args({2048, 1})
+    ->Args({1024, 2})
+    ->Args({2048, 2})
+    ->ArgNames({"n", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 void BM_PolicyAct(benchmark::State& state) {
   const policy::PolicyConfig cfg;
@@ -319,6 +359,19 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
   add("train_cpu_default_samples_per_s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s", "samples/s");
   add("train_paper_size_samples_per_s", "BM_TrainStep/paper:1/iterations:2:samples_per_s", "samples/s");
+  // Mixed episode lengths against equal ones (baseline): what padding costs.
+  add("train_cpu_default_mixed_lengths_samples_per_s", "BM_TrainStepMixedLengths/min_time:3.000:samples_per_s",
+      "samples/s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");
+  // The trainer's arithmetic rate against the sgemm peak on both cores (baseline):
+  // ratio = the fraction of peak.
+  auto sgemm = [](int n, int threads) {
+    return "BM_Sgemm/n:" + std::to_string(n) + "/threads:" + std::to_string(threads) + "/min_time:2.000:gflops";
+  };
+  for (int threads : {1, 2})
+    for (int n : {1024, 2048})
+      add("sgemm_" + std::to_string(n) + "_" + std::to_string(threads) + "thread_gflops", sgemm(n, threads), "GFLOP/s");
+  add("train_cpu_default_gflops", "BM_TrainStep/paper:0/min_time:3.000:gflops", "GFLOP/s", sgemm(2048, 2));
+  add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm(2048, 2));
   // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
   for (int k : {1, 8, 32})
     add("policy_act_batch" + std::to_string(k) + "_steps_per_s", "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s",
@@ -336,6 +389,7 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
+  law::core::TuneProcessForTraining();  // as in `law`, which trains (see process.h)
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {

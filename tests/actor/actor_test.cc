@@ -9,6 +9,7 @@
 #include "actor/collector.h"
 #include "actor/local_dagger.h"
 #include "actor/policy_agent.h"
+#include "common/core/process.h"
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
 #include "tests/testing/fixtures.h"
@@ -18,6 +19,14 @@ namespace {
 
 namespace fs = std::filesystem;
 using learner::TrainConfig;
+
+// These tests train, as `law train` does: the same process tuning
+// (common/core/process.h: allocator, LibTorch and BLAS threads).
+class TrainingProcess : public ::testing::Environment {
+ public:
+  void SetUp() override { core::TuneProcessForTraining(); }
+};
+const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
 TEST(Supervision, ParsesSingleAndMixtures) {
   auto both = ParseSupervision("goal+law-pano");
