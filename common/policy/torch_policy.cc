@@ -4,6 +4,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "common/core/framing.h"
 #include "common/episodes/episode.h"
 #include "common/policy/loss.h"
 #include "common/policy/networks.h"
@@ -16,7 +17,9 @@ using core::Result;
 using core::Status;
 using torch::Tensor;
 
-constexpr char kWeightsMagic[] = "LAWPOLICY1\n";
+// Weights are one core frame: architecture text, config JSON, LibTorch archive.
+constexpr uint32_t kWeightsMagic = core::FourCC("LAWW");
+constexpr uint32_t kWeightsVersion = 1;
 
 class TorchPolicy : public Policy {
  public:
@@ -64,44 +67,30 @@ class TorchPolicy : public Policy {
     torch::serialize::OutputArchive archive;
     net_->save(archive);
     archive.save_to(archive_bytes);
-    std::string arch = cfg_.Architecture(), json = cfg_.ToJson(), params = archive_bytes.str();
-    std::string out(kWeightsMagic);
-    auto put = [&out](const std::string& s) {
-      uint64_t n = s.size();
-      out.append(reinterpret_cast<const char*>(&n), 8);
-      out.append(s);
-    };
-    put(arch);
-    put(json);
-    put(params);
-    return out;
+    core::ByteWriter w;
+    w.Bytes(cfg_.Architecture());
+    w.Bytes(cfg_.ToJson());
+    w.Bytes(archive_bytes.str());
+    return core::EncodeFrame(kWeightsMagic, kWeightsVersion, w.data());
   }
 
   Status ImportWeights(const std::string& bytes) override {
-    const size_t m = std::strlen(kWeightsMagic);
-    if (bytes.size() < m || bytes.compare(0, m, kWeightsMagic) != 0)
-      return Status::Corruption("policy weights: bad magic ({} bytes)", bytes.size());
-    size_t off = m;
-    std::string parts[3];
-    for (auto& part : parts) {
-      uint64_t n;
-      if (bytes.size() - off < 8) return Status::Corruption("policy weights: truncated at byte {}", off);
-      std::memcpy(&n, bytes.data() + off, 8);
-      off += 8;
-      if (bytes.size() - off < n)
-        return Status::Corruption("policy weights: truncated ({} of {} bytes)", bytes.size(), off + n);
-      part = bytes.substr(off, n);
-      off += n;
-    }
-    if (parts[0] != cfg_.Architecture()) {
-      auto other = PolicyConfig::FromJson(parts[1]);
+    LAW_ASSIGN_OR_RETURN(core::FrameView frame,
+                         core::DecodeFrame(bytes, kWeightsMagic, kWeightsVersion, "policy weights"));
+    core::ByteReader r(frame.payload, "policy weights");
+    LAW_ASSIGN_OR_RETURN(std::string_view arch, r.Bytes("architecture"));
+    LAW_ASSIGN_OR_RETURN(std::string_view json, r.Bytes("config"));
+    LAW_ASSIGN_OR_RETURN(std::string_view params, r.Bytes("parameters"));
+    LAW_RETURN_IF_ERROR(r.ExpectEnd());
+    if (arch != cfg_.Architecture()) {
+      auto other = PolicyConfig::FromJson(std::string(json));
       std::string diff = other.ok() ? cfg_.Diff(*other) : "the weights' config is unreadable";
       if (diff.empty()) diff = "architecture descriptions differ";
       return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
                                      diff);
     }
     try {
-      std::istringstream in(parts[2]);
+      std::istringstream in{std::string(params)};
       torch::serialize::InputArchive archive;
       archive.load_from(in);
       net_->load(archive);

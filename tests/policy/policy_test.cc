@@ -181,6 +181,12 @@ TEST(Policy, WeightsRoundTripAndRefuseAnotherArchitecture) {
   std::string bytes = a->ExportWeights();
   EXPECT_EQ(b->ImportWeights(bytes.substr(0, bytes.size() / 2)).code(), core::StatusCode::kCorruption);
   EXPECT_EQ(b->ImportWeights("garbage").code(), core::StatusCode::kCorruption);
+  // The weights are one core frame: magic LAWW, and a flipped byte is caught by its CRC.
+  EXPECT_EQ(bytes.substr(0, 4), "LAWW");
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 1;
+  auto damaged = b->ImportWeights(flipped);
+  EXPECT_NE(damaged.message().find("policy weights: payload CRC mismatch"), std::string::npos) << damaged.ToString();
   EXPECT_EQ(b->ImportOptimizer("garbage").code(), core::StatusCode::kCorruption);
 }
 
