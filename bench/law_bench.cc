@@ -256,7 +256,7 @@ BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0)
 
 // The machine's sgemm rate through the BLAS LibTorch calls, on 1 and 2 threads: the
 // peak the trainer's GFLOP/s is measured against. The trainer itself runs the BLAS
-// on one thread (core::TuneProcessForTraining), so the BLAS threads are restored after.
+// on one thread (core::TuneProcessForPolicy), so the BLAS threads are restored after.
 void BM_Sgemm(benchmark::State& state) {
   policy::SgemmProbe probe(static_cast<int>(state.range(0)));
   if (!core::SetBlasThreads(static_cast<int>(state.range(1)))) state.SkipWithError("the BLAS is not OpenBLAS");
@@ -389,7 +389,9 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
-  law::core::TuneProcessForTraining();  // as in `law`, which trains (see process.h)
+  // As `law` and `law train` (see process.h).
+  law::core::TuneProcessForPolicy();
+  law::core::GiveLibTorchEveryCpu();
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {

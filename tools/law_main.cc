@@ -3,9 +3,11 @@
 
 #include <cstdio>
 
+#include "common/core/process.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
+  law::core::TuneProcessForPolicy();  // every command may run the policy (see process.h)
   CLI::App app{"law: language-aligned waypoint supervision for VLN-CE"};
   app.require_subcommand(1);
   law::tools::RegisterSceneCommands(app);

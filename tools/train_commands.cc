@@ -26,10 +26,8 @@ struct TrainArgs {
 };
 
 Status RunTrain(const TrainArgs& a) {
-  // This process trains: allocator and threads for training, before any LibTorch work
-  // (process.h). Not for `law eval`, whose worker threads each act on their own, where
-  // two OpenMP threads per worker measured 25% slower than one.
-  core::TuneProcessForTraining();
+  // Training's LibTorch work comes from this thread: let it use every CPU (process.h).
+  core::GiveLibTorchEveryCpu();
   LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
   learner::RunOptions opt;
   opt.run_dir = a.run_dir;

@@ -9,13 +9,16 @@
 
 namespace law::core {
 
-void TuneProcessForTraining() {
+void TuneProcessForPolicy() {
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  SetBlasThreads(1);
+}
+
+void GiveLibTorchEveryCpu() {
   cpu_set_t cpus;
   if (sched_getaffinity(0, sizeof(cpus), &cpus) == 0)
     setenv("OMP_NUM_THREADS", std::to_string(CPU_COUNT(&cpus)).c_str(), /*overwrite=*/0);
-  SetBlasThreads(1);
 }
 
 bool SetBlasThreads(int threads) {

@@ -11,11 +11,14 @@
 namespace law::policy {
 namespace {
 
-// These tests train, as `law train` does: the same process tuning as its main()
-// (common/core/process.h: allocator and BLAS threads).
+// These tests train, as `law train` does, with the same process tuning
+// (common/core/process.h).
 class TrainingProcess : public ::testing::Environment {
  public:
-  void SetUp() override { core::TuneProcessForTraining(); }
+  void SetUp() override {
+    core::TuneProcessForPolicy();
+    core::GiveLibTorchEveryCpu();
+  }
 };
 const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
