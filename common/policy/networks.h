@@ -1,6 +1,6 @@
 // The policies' torch modules: CMA (VLN-CE's CMAPolicy) and the Seq2Seq baseline.
 // Internal to common/policy: this header includes torch, so nothing outside this
-// module (and its test-only fixture target) includes it.
+// module includes it but its tests (through the test-only target law_policy_testing).
 //
 // One forward pass serves training and acting: Net::Forward runs T steps for B
 // episodes. Training calls it once with whole padded episodes (T = the longest), so
