@@ -389,9 +389,7 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
-  // As `law` and `law train` (see process.h).
-  law::core::TuneProcessForPolicy();
-  law::core::GiveLibTorchEveryCpu();
+  law::core::TuneProcessForPolicy();  // as in `law` (see process.h)
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {

@@ -4,7 +4,6 @@
 #include <mutex>
 #include <thread>
 
-#include "common/core/process.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
@@ -26,8 +25,6 @@ struct TrainArgs {
 };
 
 Status RunTrain(const TrainArgs& a) {
-  // Training's LibTorch work comes from this thread: let it use every CPU (process.h).
-  core::GiveLibTorchEveryCpu();
   LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
   learner::RunOptions opt;
   opt.run_dir = a.run_dir;

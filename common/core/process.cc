@@ -2,10 +2,6 @@
 
 #include <dlfcn.h>
 #include <malloc.h>
-#include <sched.h>
-#include <stdlib.h>
-
-#include <string>
 
 namespace law::core {
 
@@ -13,12 +9,6 @@ void TuneProcessForPolicy() {
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   SetBlasThreads(1);
-}
-
-void GiveLibTorchEveryCpu() {
-  cpu_set_t cpus;
-  if (sched_getaffinity(0, sizeof(cpus), &cpus) == 0)
-    setenv("OMP_NUM_THREADS", std::to_string(CPU_COUNT(&cpus)).c_str(), /*overwrite=*/0);
 }
 
 bool SetBlasThreads(int threads) {

@@ -1,7 +1,6 @@
 // Process-wide tuning that a program chooses where it starts its work (its main()
 // or the command it runs), in one place, rather than as a side effect of
-// constructing some object. Both settings were measured on the project's 2-core VM
-// (docs/BENCHMARKS.md).
+// constructing some object. Measured on the project's 2-core VM (docs/BENCHMARKS.md).
 #pragma once
 
 namespace law::core {
@@ -20,17 +19,13 @@ namespace law::core {
 //   thread pool whose threads spin and yield between the many small matrix products
 //   of a step, competing for the cores with LibTorch's OpenMP threads and with the
 //   program's own worker threads.
+//
+// LibTorch's own threads are left as LibTorch chooses (OMP_NUM_THREADS when set): on
+// this VM it counts one physical core and runs one OpenMP thread. OMP_NUM_THREADS=2
+// trained 1.3-1.5x faster on an idle machine but 10-18x slower while another process
+// held a core (libgomp's threads spin at every barrier waiting for a descheduled
+// partner), so it is the user's choice, not a default.
 void TuneProcessForPolicy();
-
-// LibTorch's intra-op threads (OpenMP; the convolutions run in oneDNN on them): one
-// per CPU this process may run on, through OMP_NUM_THREADS, which LibTorch reads
-// when it first needs threads, so call it before any LibTorch work. Left alone,
-// LibTorch counts physical cores and on this VM found one of the two: training ran
-// on one core. For processes whose LibTorch work comes from one thread, as training
-// does (`law train`, law_bench); not where several threads act at once (`law eval`,
-// one policy per worker: two OpenMP threads per worker measured 25% slower than
-// one). A user's own OMP_NUM_THREADS is kept.
-void GiveLibTorchEveryCpu();
 
 // Sets the number of threads of the BLAS when it is OpenBLAS (the library behind
 // libblas.so.3 that Debian's LibTorch calls) and returns true; returns false and

@@ -21,10 +21,7 @@ namespace fs = std::filesystem;
 // (common/core/process.h).
 class TrainingProcess : public ::testing::Environment {
  public:
-  void SetUp() override {
-    core::TuneProcessForPolicy();
-    core::GiveLibTorchEveryCpu();
-  }
+  void SetUp() override { core::TuneProcessForPolicy(); }
 };
 const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
