@@ -304,16 +304,16 @@ class TorchPolicy : public Policy {
         has2[b] = 1.0f;
         auto w2 = InflectionWeights(e.oracle_action_2, p.inflection_coef);
         for (int t = 0; t < e.steps; ++t) {
-          if (e.oracle_action_2[t] < 0 || e.oracle_action_2[t] >= kNumActions)
+          if (!agent::IsValidAction(e.oracle_action_2[t]))
             return Status::InvalidArgument("episode step {}: second label {} out of range", t, e.oracle_action_2[t]);
           a2[t][b] = e.oracle_action_2[t];
           w2a[t][b] = w2[t];
         }
       }
       for (int t = 0; t < e.steps; ++t) {
-        if (e.oracle_action[t] < 0 || e.oracle_action[t] >= kNumActions || e.prev_action[t] < -1 ||
-            e.prev_action[t] >= kNumActions)
-          return Status::InvalidArgument("episode step {}: action out of range", t);
+        if (!agent::IsValidAction(e.oracle_action[t]) || (e.prev_action[t] != -1 && !agent::IsValidAction(e.prev_action[t])))
+          return Status::InvalidArgument("episode step {}: action {} or previous action {} out of range", t,
+                                         e.oracle_action[t], e.prev_action[t]);
         const uint16_t* src = e.depth.data() + static_cast<size_t>(t) * D * D;
         for (int i = 0; i < D * D; ++i) depth_out[i] = src[i] / 65535.0f;
         depth_out += D * D;

@@ -20,11 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using learner::TrainConfig;
 
-// These tests train, as `law train` does: the same process tuning
-// (common/core/process.h: allocator, LibTorch and BLAS threads).
+// These tests run the policy as `law` does: the same process tuning
+// (common/core/process.h: allocator, BLAS threads).
 class TrainingProcess : public ::testing::Environment {
  public:
-  void SetUp() override { core::TuneProcessForTraining(); }
+  void SetUp() override { core::TuneProcessForPolicy(); }
 };
 const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
