@@ -127,8 +127,8 @@ Status Collector::StartNext(int k) {
   }
   {
     Timer t(&times_.render_step);
-    LAW_RETURN_IF_ERROR(env_.Reset(k, s.world, {s.ep->start_position, s.ep->StartQuat()})
-                            .WithContext("episode " + s.ep->episode_id));
+    LAW_RETURN_IF_ERROR(
+        env_.Reset(k, s.world, {s.ep->start_position, s.ep->StartQuat()}).WithContext("episode " + s.ep->episode_id));
   }
   s.start_geodesic = std::max(1e-3f, s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal()));
   s.record = store::TrajectoryRecord{};

@@ -58,9 +58,9 @@ struct IterationPlan {
   double beta = 1;
   Supervision supervision;
   uint64_t policy_version = 0;
-  uint64_t first_draw = 0;      // global index of this iteration's draw 0
-  int64_t episodes = -1;        // draws 0 .. episodes-1; -1 = no end (an async actor)
-  std::set<uint64_t> skip;      // draw indices already stored (a resumed iteration)
+  uint64_t first_draw = 0;  // global index of this iteration's draw 0
+  int64_t episodes = -1;    // draws 0 .. episodes-1; -1 = no end (an async actor)
+  std::set<uint64_t> skip;  // draw indices already stored (a resumed iteration)
 };
 
 // Seconds spent per phase since the collector was made (for status reports).
@@ -111,9 +111,9 @@ class Collector {
   bool begun_ = false, draining_ = false;
   uint64_t next_draw_ = 0;
   uint64_t policy_version_ = 0;
-  std::vector<size_t> order_;       // the episode order of the current pass
+  std::vector<size_t> order_;  // the episode order of the current pass
   uint64_t order_pass_ = UINT64_MAX;
-  core::Rng sample_rng_{0};         // policy sampling
+  core::Rng sample_rng_{0};  // policy sampling
   CollectorTimes times_;
 };
 

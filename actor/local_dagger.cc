@@ -1,11 +1,10 @@
 #include "actor/local_dagger.h"
 
-#include <nlohmann/json.hpp>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "actor/collector.h"
@@ -42,8 +41,10 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   Status key_error;
   auto index = [&](size_t i, std::string_view payload) {
     auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", rd.store_path(), i));
-    if (!k.ok()) key_error = k.status();
-    else if (k->run_id == rd.run_id()) stored_draws[k->dagger_iteration].insert(DrawOfSeq(k->seq));
+    if (!k.ok())
+      key_error = k.status();
+    else if (k->run_id == rd.run_id())
+      stored_draws[k->dagger_iteration].insert(DrawOfSeq(k->seq));
   };
   LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, index));
   LAW_RETURN_IF_ERROR(key_error);
@@ -142,17 +143,18 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     state.model = policy->ExportWeights();
     state.optimizer = policy->ExportOptimizer();
     LAW_RETURN_IF_ERROR(checkpointer.Save(state));
-    LAW_RETURN_IF_ERROR(rd.AppendLog(nlohmann::json{{"iteration", it},
-                                                    {"beta", rep.beta},
-                                                    {"supervision", rep.supervision},
-                                                    {"collected", rep.collected},
-                                                    {"dataset", rep.dataset},
-                                                    {"collected_success", rep.collected_success},
-                                                    {"loss", rep.loss},
-                                                    {"accuracy", rep.accuracy},
-                                                    {"collect_seconds", rep.collect_seconds},
-                                                    {"train_seconds", rep.train_seconds}}
-                                         .dump()));
+    LAW_RETURN_IF_ERROR(rd.AppendLog(nlohmann::json{
+        {"iteration", it},
+        {"beta", rep.beta},
+        {"supervision", rep.supervision},
+        {"collected", rep.collected},
+        {"dataset", rep.dataset},
+        {"collected_success", rep.collected_success},
+        {"loss", rep.loss},
+        {"accuracy", rep.accuracy},
+        {"collect_seconds", rep.collect_seconds},
+        {"train_seconds",
+         rep.train_seconds}}.dump()));
     std::fprintf(stderr,
                  "iteration %d: beta %.3f, %s, %zu episodes, loss %.4f, accuracy %.3f (collect %.1f s, train %.1f s)\n",
                  it, rep.beta, rep.supervision.c_str(), rep.dataset, rep.loss, rep.accuracy, rep.collect_seconds,

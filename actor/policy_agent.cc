@@ -36,7 +36,8 @@ struct PolicyAgent {
   }
 };
 
-core::Result<std::shared_ptr<PolicyPool>> PolicyPool::Create(policy::PolicyConfig config, const std::string& weights, int workers) {
+core::Result<std::shared_ptr<PolicyPool>> PolicyPool::Create(policy::PolicyConfig config, const std::string& weights,
+                                                             int workers) {
   config.glove_path.clear();  // the embeddings are part of the weights
   auto pool = std::make_shared<PolicyPool>();
   for (int i = 0; i < std::max(1, workers); ++i) {

@@ -16,7 +16,8 @@ namespace law::actor {
 class PolicyPool : public std::enable_shared_from_this<PolicyPool> {
  public:
   // `workers` policies of `config`, each loaded with `weights`.
-  static core::Result<std::shared_ptr<PolicyPool>> Create(policy::PolicyConfig config, const std::string& weights, int workers);
+  static core::Result<std::shared_ptr<PolicyPool>> Create(policy::PolicyConfig config, const std::string& weights,
+                                                          int workers);
   // The agent for one episode; its policy returns to the pool when the agent is destroyed.
   core::Result<eval::AgentFn> MakeAgent(const episodes::Episode& ep);
 

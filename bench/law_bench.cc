@@ -3,22 +3,21 @@
 // by side in the same run. Writes build/bench-results.json (--results=PATH).
 #include <benchmark/benchmark.h>
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
 #include "common/core/process.h"
-#include "common/scene/gltf_io.h"
-#include "common/scene/house_generator.h"
 #include "common/datagen/generator.h"
 #include "common/oracle/oracle.h"
 #include "common/policy/perf.h"
 #include "common/policy/policy.h"
+#include "common/scene/gltf_io.h"
+#include "common/scene/house_generator.h"
 #include "common/sim/simulator.h"
 
 namespace law {
@@ -65,9 +64,10 @@ void BM_Render(benchmark::State& state) {
     benchmark::DoNotOptimize(st);
     benchmark::DoNotOptimize(depth.data());
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["mrays_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * cam.width * cam.height / 1e6,
-                                                     benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["mrays_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * cam.width * cam.height / 1e6, benchmark::Counter::kIsRate);
 }
 
 void RenderArgs(benchmark::internal::Benchmark* b) {
@@ -98,10 +98,15 @@ void BM_SimStep(benchmark::State& state) {
     auto r = sim.Step(a, {depth.data(), rgb.data()});
     benchmark::DoNotOptimize(r);
   }
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SimStep)->Arg(static_cast<int>(render::TraceMode::kSingle))->Arg(static_cast<int>(render::TraceMode::kPacket8))
-    ->ArgName("mode")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+BENCHMARK(BM_SimStep)
+    ->Arg(static_cast<int>(render::TraceMode::kSingle))
+    ->Arg(static_cast<int>(render::TraceMode::kPacket8))
+    ->ArgName("mode")
+    ->Unit(benchmark::kMicrosecond)
+    ->MinTime(1.0);
 
 // Per-query latency distribution: each query is timed on its own.
 template <typename Query>
@@ -109,7 +114,8 @@ void LatencyBench(benchmark::State& state, Query query) {
   core::Rng rng(11);
   std::vector<std::pair<geometry::Vec3, geometry::Vec3>> pairs;
   for (int i = 0; i < 2000; ++i)
-    pairs.emplace_back(BenchWorld().navmesh().RandomNavigablePoint(rng), BenchWorld().navmesh().RandomNavigablePoint(rng));
+    pairs.emplace_back(BenchWorld().navmesh().RandomNavigablePoint(rng),
+                       BenchWorld().navmesh().RandomNavigablePoint(rng));
   std::vector<double> us;
   size_t i = 0;
   for (auto _ : state) {
@@ -125,12 +131,15 @@ void LatencyBench(benchmark::State& state, Query query) {
 }
 
 void BM_GeodesicDistance(benchmark::State& state) {
-  LatencyBench(state, [](const auto& a, const auto& b) { benchmark::DoNotOptimize(BenchWorld().navmesh().GeodesicDistance(a, b)); });
+  LatencyBench(state, [](const auto& a, const auto& b) {
+    benchmark::DoNotOptimize(BenchWorld().navmesh().GeodesicDistance(a, b));
+  });
 }
 BENCHMARK(BM_GeodesicDistance)->Unit(benchmark::kMicrosecond)->Iterations(20000);
 
 void BM_ShortestPath(benchmark::State& state) {
-  LatencyBench(state, [](const auto& a, const auto& b) { benchmark::DoNotOptimize(BenchWorld().navmesh().ShortestPath(a, b)); });
+  LatencyBench(
+      state, [](const auto& a, const auto& b) { benchmark::DoNotOptimize(BenchWorld().navmesh().ShortestPath(a, b)); });
 }
 BENCHMARK(BM_ShortestPath)->Unit(benchmark::kMicrosecond)->Iterations(20000);
 
@@ -192,9 +201,13 @@ void BM_OracleLabel(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_OracleLabel)
-    ->Arg(static_cast<int>(oracle::OracleKind::kGoal))->Arg(static_cast<int>(oracle::OracleKind::kLawPano))
-    ->Arg(static_cast<int>(oracle::OracleKind::kLawStep))->Arg(static_cast<int>(oracle::OracleKind::kLawN))
-    ->ArgName("oracle")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+    ->Arg(static_cast<int>(oracle::OracleKind::kGoal))
+    ->Arg(static_cast<int>(oracle::OracleKind::kLawPano))
+    ->Arg(static_cast<int>(oracle::OracleKind::kLawStep))
+    ->Arg(static_cast<int>(oracle::OracleKind::kLawN))
+    ->ArgName("oracle")
+    ->Unit(benchmark::kMicrosecond)
+    ->MinTime(1.0);
 
 // Policy: training samples/s (steps through the full loss and an Adam step) and
 // batched inference steps/s, on synthetic observations of 40-step episodes.
@@ -291,7 +304,8 @@ void BM_PolicyAct(benchmark::State& state) {
   }
   core::Rng rng(2);
   for (auto _ : state) benchmark::DoNotOptimize(p->Act(envs, d, c, prev, true, &rng));
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * k, benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * k, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PolicyAct)->Arg(1)->Arg(8)->Arg(32)->ArgName("batch")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
@@ -310,10 +324,14 @@ class CollectingReporter : public benchmark::ConsoleReporter {
 
 const char* ModeName(int m) {
   switch (static_cast<render::TraceMode>(m)) {
-    case render::TraceMode::kSingle: return "single";
-    case render::TraceMode::kPacket4: return "packet4";
-    case render::TraceMode::kPacket8: return "packet8";
-    case render::TraceMode::kPacket16: return "packet16";
+    case render::TraceMode::kSingle:
+      return "single";
+    case render::TraceMode::kPacket4:
+      return "packet4";
+    case render::TraceMode::kPacket8:
+      return "packet8";
+    case render::TraceMode::kPacket16:
+      return "packet16";
   }
   return "?";
 }
@@ -328,7 +346,8 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
     c[r.benchmark_name() + ":us"] = ms * 1e3;
   }
   nlohmann::json out = nlohmann::json::array();
-  auto add = [&](const std::string& name, const std::string& key, const std::string& unit, const std::string& base_key = "") {
+  auto add = [&](const std::string& name, const std::string& key, const std::string& unit,
+                 const std::string& base_key = "") {
     if (!c.count(key)) return;
     nlohmann::json e = {{"name", name}, {"value", c[key]}, {"unit", unit}};
     if (!base_key.empty() && c.count(base_key) && c[base_key] > 0) {
@@ -374,14 +393,15 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm(2048, 2));
   // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
   for (int k : {1, 8, 32})
-    add("policy_act_batch" + std::to_string(k) + "_steps_per_s", "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s",
-        "steps/s", k == 1 ? "" : "BM_PolicyAct/batch:1/min_time:1.000:steps_per_s");
+    add("policy_act_batch" + std::to_string(k) + "_steps_per_s",
+        "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s", "steps/s",
+        k == 1 ? "" : "BM_PolicyAct/batch:1/min_time:1.000:steps_per_s");
   // Label cost against one simulator step (baseline): the budget is 20% of a step.
   const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
   const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};
   for (int k = 0; k < 4; ++k)
-    add(std::string("label_") + oracle_names[k] + "_us", "BM_OracleLabel/oracle:" + std::to_string(k) + "/min_time:1.000:us",
-        "us", sim_us);
+    add(std::string("label_") + oracle_names[k] + "_us",
+        "BM_OracleLabel/oracle:" + std::to_string(k) + "/min_time:1.000:us", "us", sim_us);
   return out;
 }
 
@@ -393,8 +413,10 @@ int main(int argc, char** argv) {
   std::string results = "build/bench-results.json";
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--results=", 10) == 0) results = argv[i] + 10;
-    else args.push_back(argv[i]);
+    if (std::strncmp(argv[i], "--results=", 10) == 0)
+      results = argv[i] + 10;
+    else
+      args.push_back(argv[i]);
   }
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());

@@ -3,11 +3,10 @@
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
 #include "common/core/rng.h"
@@ -50,14 +49,18 @@ core::Result<RunDir> RunDir::Open(const std::string& path, bool resume) {
     const bool has_store = fs::exists(d.store_path(), ec) && fs::file_size(d.store_path(), ec) > 0;
     const bool has_ckpt = !fs::is_empty(d.checkpoints_dir(), ec);
     if (has_id || has_store || has_ckpt)
-      return Status::InvalidArgument("run dir '{}' already holds a run ({}): pass --resume, or use a new --run-dir", path,
-                                     has_ckpt ? "checkpoints" : has_store ? "trajectories" : "run.json");
+      return Status::InvalidArgument("run dir '{}' already holds a run ({}): pass --resume, or use a new --run-dir",
+                                     path,
+                                     has_ckpt    ? "checkpoints"
+                                     : has_store ? "trajectories"
+                                                 : "run.json");
   }
   if (has_id) {
     LAW_ASSIGN_OR_RETURN(d.run_id_, ReadRunId(id_file));
   } else {
     d.run_id_ = core::RandomId();
-    LAW_RETURN_IF_ERROR(core::WriteFileAtomic(id_file, nlohmann::json{{"run_id", fmt::format("{:016x}", d.run_id_)}}.dump() + "\n"));
+    LAW_RETURN_IF_ERROR(
+        core::WriteFileAtomic(id_file, nlohmann::json{{"run_id", fmt::format("{:016x}", d.run_id_)}}.dump() + "\n"));
   }
   return d;
 }
@@ -65,7 +68,9 @@ core::Result<RunDir> RunDir::Open(const std::string& path, bool resume) {
 std::string RunDir::store_path() const { return In(path_, "trajectories.log"); }
 std::string RunDir::checkpoints_dir() const { return In(path_, "checkpoints"); }
 
-Status RunDir::WriteConfig(const std::string& yaml) const { return core::WriteFileAtomic(In(path_, "config.yaml"), yaml); }
+Status RunDir::WriteConfig(const std::string& yaml) const {
+  return core::WriteFileAtomic(In(path_, "config.yaml"), yaml);
+}
 
 Status RunDir::AppendLog(const std::string& json_line) const {
   const std::string file = In(path_, "train_log.jsonl");

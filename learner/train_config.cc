@@ -37,17 +37,23 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
       {"dataset", {{"dir", Field(&c->dataset_dir)}, {"split", Field(&c->split)}, {"scenes", Field(&c->scenes_dir)}}},
       {"policy", PolicyKeys(&c->policy)},
       {"dagger",
-       {{"iterations", Field(&c->iterations)}, {"update_size", Field(&c->update_size)}, {"epochs", Field(&c->epochs)},
-        {"batch_size", Field(&c->batch_size)}, {"lr", Field(&c->lr)}, {"p", Field(&c->p)},
-        {"supervision", Field(&c->supervision)}, {"switch_iteration", Field(&c->switch_iteration)},
-        {"inflection_coef", Field(&c->inflection_coef)}, {"progress_alpha", Field(&c->progress_alpha)}}},
+       {{"iterations", Field(&c->iterations)},
+        {"update_size", Field(&c->update_size)},
+        {"epochs", Field(&c->epochs)},
+        {"batch_size", Field(&c->batch_size)},
+        {"lr", Field(&c->lr)},
+        {"p", Field(&c->p)},
+        {"supervision", Field(&c->supervision)},
+        {"switch_iteration", Field(&c->switch_iteration)},
+        {"inflection_coef", Field(&c->inflection_coef)},
+        {"progress_alpha", Field(&c->progress_alpha)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
       {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}}},
   };
 }
 
-Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std::string& section, const std::string& key,
-           const YAML::Node& value, const std::string& where) {
+Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std::string& section,
+           const std::string& key, const YAML::Node& value, const std::string& where) {
   auto s = schema.find(section);
   if (s == schema.end()) return Status::InvalidArgument("{}: unknown section '{}'", where, section);
   auto k = s->second.find(key);
@@ -56,8 +62,8 @@ Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std:
   try {
     k->second.set(value);
   } catch (const YAML::Exception& e) {
-    return Status::InvalidArgument("{}: key '{}{}{}': bad value '{}' ({})", where, section, section.empty() ? "" : ".", key,
-                                   YAML::Dump(value), e.what());
+    return Status::InvalidArgument("{}: key '{}{}{}': bad value '{}' ({})", where, section, section.empty() ? "" : ".",
+                                   key, YAML::Dump(value), e.what());
   }
   return Status::Ok();
 }
@@ -102,10 +108,11 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     LAW_RETURN_IF_ERROR(Set(schema, section, key, node, "override '" + o + "'"));
   }
   LAW_RETURN_IF_ERROR(c.policy.Validate());
-  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0) || !(c.p > 0 && c.p <= 1) ||
-      c.envs < 1 || c.max_steps < 1 || c.keep_checkpoints < 1)
+  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0) ||
+      !(c.p > 0 && c.p <= 1) || c.envs < 1 || c.max_steps < 1 || c.keep_checkpoints < 1)
     return Status::InvalidArgument(
-        "training config: need iterations, update_size, batch_size, envs, max_steps, checkpoints.keep >= 1, epochs >= 0, "
+        "training config: need iterations, update_size, batch_size, envs, max_steps, checkpoints.keep >= 1, epochs >= "
+        "0, "
         "lr > 0, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
         c.iterations, c.update_size, c.epochs, c.batch_size, c.lr, c.p, c.envs);
   return c;

@@ -20,13 +20,13 @@ struct TrainConfig {
   policy::PolicyConfig policy;
   // dagger (VLN-CE defaults)
   int iterations = 10;
-  int update_size = 5000;     // new episodes per iteration
-  int epochs = 4;             // passes over the aggregate per iteration
-  int batch_size = 5;         // episodes
+  int update_size = 5000;  // new episodes per iteration
+  int epochs = 4;          // passes over the aggregate per iteration
+  int batch_size = 5;      // episodes
   double lr = 2.5e-4;
-  double p = 0.75;            // beta = p^i
+  double p = 0.75;                       // beta = p^i
   std::string supervision = "law-pano";  // or "goal->law-pano", "goal->goal+law-pano", "goal->goal|law-pano"
-  int switch_iteration = 1;   // first iteration of the part after "->"
+  int switch_iteration = 1;              // first iteration of the part after "->"
   float inflection_coef = 3.2f;
   float progress_alpha = 1.0f;
   // collection

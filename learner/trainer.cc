@@ -21,7 +21,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   TrainReport rep;
   double loss_sum = 0, acc_sum = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
-    core::Rng rng(core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
+    core::Rng rng(
+        core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order(n);
     for (size_t i = 0; i < n; ++i) order[i] = i;
     for (size_t i = n; i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
@@ -29,7 +30,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       std::vector<policy::EpisodeData> data;
       for (size_t k = b; k < std::min(n, b + bs); ++k) {
         LAW_ASSIGN_OR_RETURN(std::string bytes, store.Read(order[k]));
-        LAW_ASSIGN_OR_RETURN(auto rec, store::DecodeTrajectory(bytes, fmt::format("{}: record {}", store.path(), order[k])));
+        LAW_ASSIGN_OR_RETURN(auto rec,
+                             store::DecodeTrajectory(bytes, fmt::format("{}: record {}", store.path(), order[k])));
         data.push_back(ToEpisodeData(rec));
       }
       std::vector<const policy::EpisodeData*> ptrs;

@@ -11,10 +11,10 @@
 namespace law::learner {
 
 struct TrainReport {
-  double loss = 0;      // mean over the batches
+  double loss = 0;  // mean over the batches
   double accuracy = 0;
   int batches = 0;
-  uint64_t steps = 0;   // training samples (episode steps) seen
+  uint64_t steps = 0;  // training samples (episode steps) seen
 };
 
 class Trainer {

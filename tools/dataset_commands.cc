@@ -1,15 +1,14 @@
 // `law dataset gen|stats`, `law episode show`, `law eval-oracle`.
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common/core/progress.h"
-#include "common/eval/evaluator.h"
 #include "common/datagen/generator.h"
+#include "common/eval/evaluator.h"
 #include "common/image/canvas.h"
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
@@ -25,7 +24,8 @@ using core::Status;
 std::string DefaultVocabPath() {
   // The R2R vocabulary shipped beside the project (../shared/data), from the binary's location.
   fs::path exe = fs::canonical("/proc/self/exe");
-  return (exe.parent_path().parent_path().parent_path().parent_path() / "shared/data/r2r_vlnce_v1-3/val_seen/val_seen.json.gz")
+  return (exe.parent_path().parent_path().parent_path().parent_path() /
+          "shared/data/r2r_vlnce_v1-3/val_seen/val_seen.json.gz")
       .string();
 }
 
@@ -42,9 +42,11 @@ Status RunDatasetGen(GenArgs a) {
   LAW_ASSIGN_OR_RETURN(auto sum, datagen::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
   progress.Finish();
   const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2];
-  std::printf("wrote %s: train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < 0.8; %d unknown tokens\n",
-              a.o.out_dir.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
-              n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
+  std::printf(
+      "wrote %s: train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < 0.8; %d "
+      "unknown tokens\n",
+      a.o.out_dir.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
+      n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
   return Status::Ok();
 }
 
@@ -67,9 +69,11 @@ Status DrawHistogram(const std::vector<int>& bins, const std::string& title, con
     c.Text({x0, y0 - 16}, std::to_string(bins[i]), 13, {0, 0, 0});
     c.Text({x0, static_cast<float>(h - bottom + 6)}, fmt::format("{:.1f}", i / 10.0), 13, {0, 0, 0});
   }
-  c.Line({static_cast<float>(left), static_cast<float>(h - bottom)}, {static_cast<float>(w - 10), static_cast<float>(h - bottom)}, 1.5f, {0, 0, 0});
+  c.Line({static_cast<float>(left), static_cast<float>(h - bottom)},
+         {static_cast<float>(w - 10), static_cast<float>(h - bottom)}, 1.5f, {0, 0, 0});
   c.Text({static_cast<float>(left), 10}, title, 16, {0, 0, 0});
-  c.Text({static_cast<float>(w / 2 - 110), static_cast<float>(h - 22)}, "nDTW(shortest path, step reference)", 14, {0, 0, 0});
+  c.Text({static_cast<float>(w / 2 - 110), static_cast<float>(h - 22)}, "nDTW(shortest path, step reference)", 14,
+         {0, 0, 0});
   return image::WritePng(path, c.image());
 }
 
@@ -87,15 +91,10 @@ Status RunStats(const StatsArgs& a) {
     unk += std::count(ep.instruction_tokens.begin(), ep.instruction_tokens.end(), episodes::Vocabulary::kUnk);
   }
   const double n = static_cast<double>(d.episodes.size());
-  nlohmann::json j = {{"episodes", d.episodes.size()},
-                      {"scenes", scenes.size()},
-                      {"geodesic_mean", n ? gsum / n : 0.0},
-                      {"geodesic_min", n ? gmin : 0.0},
-                      {"geodesic_max", n ? gmax : 0.0},
-                      {"waypoints_mean", n ? wsum / n : 0.0},
-                      {"gt_locations_mean", nullptr},
-                      {"vocab_size", d.vocab.size()},
-                      {"unk_tokens", unk}};
+  nlohmann::json j = {
+      {"episodes", d.episodes.size()},  {"scenes", scenes.size()},        {"geodesic_mean", n ? gsum / n : 0.0},
+      {"geodesic_min", n ? gmin : 0.0}, {"geodesic_max", n ? gmax : 0.0}, {"waypoints_mean", n ? wsum / n : 0.0},
+      {"gt_locations_mean", nullptr},   {"vocab_size", d.vocab.size()},   {"unk_tokens", unk}};
   episodes::GroundTruthMap gt;
   if (!a.gt.empty()) {
     LAW_ASSIGN_OR_RETURN(gt, episodes::LoadGroundTruth(a.gt));
@@ -136,11 +135,13 @@ Status RunStats(const StatsArgs& a) {
   if (a.json) {
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("episodes           %zu\nscenes             %zu\ngeodesic (m)       mean %.2f  min %.2f  max %.2f\n"
-                "reference waypoints mean %.2f\n",
-                d.episodes.size(), scenes.size(), j["geodesic_mean"].get<double>(), j["geodesic_min"].get<double>(),
-                j["geodesic_max"].get<double>(), j["waypoints_mean"].get<double>());
-    if (!j["gt_locations_mean"].is_null()) std::printf("gt locations       mean %.2f\n", j["gt_locations_mean"].get<double>());
+    std::printf(
+        "episodes           %zu\nscenes             %zu\ngeodesic (m)       mean %.2f  min %.2f  max %.2f\n"
+        "reference waypoints mean %.2f\n",
+        d.episodes.size(), scenes.size(), j["geodesic_mean"].get<double>(), j["geodesic_min"].get<double>(),
+        j["geodesic_max"].get<double>(), j["waypoints_mean"].get<double>());
+    if (!j["gt_locations_mean"].is_null())
+      std::printf("gt locations       mean %.2f\n", j["gt_locations_mean"].get<double>());
     std::printf("vocabulary         %d words\nunknown tokens     %lld\n", d.vocab.size(), static_cast<long long>(unk));
     if (!a.scenes.empty()) {
       std::printf("nDTW(shortest path, step reference):\n");
@@ -168,8 +169,10 @@ Status RunShow(const ShowArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto split, episodes::LoadSplit(a.dataset, a.split, /*require_gt=*/true));
   const auto& d = split.data;
   const auto& gt = split.gt;
-  auto it = std::find_if(d.episodes.begin(), d.episodes.end(), [&](const auto& e) { return e.episode_id == a.episode; });
-  if (it == d.episodes.end()) return Status::NotFound("episode '{}' is not in split {} ({} episodes)", a.episode, a.split, d.episodes.size());
+  auto it =
+      std::find_if(d.episodes.begin(), d.episodes.end(), [&](const auto& e) { return e.episode_id == a.episode; });
+  if (it == d.episodes.end())
+    return Status::NotFound("episode '{}' is not in split {} ({} episodes)", a.episode, a.split, d.episodes.size());
   const auto& ep = *it;
   sim::WorldCache worlds(a.scenes.empty() ? a.dataset + "/scenes" : a.scenes);
   LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
@@ -189,11 +192,15 @@ Status RunShow(const ShowArgs& a) {
   map.DrawMarker(ep.start_position, {250, 160, 20}, 5);
   float y = 10;
   y = map.DrawPanelText(y, "episode " + ep.episode_id + " (" + a.split + ")", 16, {0, 0, 0});
-  y = map.DrawPanelText(y, fmt::format("geodesic {:.1f} m, {} waypoints", ep.geodesic_distance, ep.reference_path.size()), 13, {60, 60, 60});
+  y = map.DrawPanelText(y,
+                        fmt::format("geodesic {:.1f} m, {} waypoints", ep.geodesic_distance, ep.reference_path.size()),
+                        13, {60, 60, 60});
   if (g != gt.end() && shortest.ok()) {
     auto follow = datagen::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
     if (follow.ok())
-      y = map.DrawPanelText(y, fmt::format("nDTW(shortest, reference) = {:.2f}", metrics::Ndtw(follow->locations, g->second.locations)), 13, {60, 60, 60});
+      y = map.DrawPanelText(
+          y, fmt::format("nDTW(shortest, reference) = {:.2f}", metrics::Ndtw(follow->locations, g->second.locations)),
+          13, {60, 60, 60});
   }
   y = map.DrawPanelText(y + 6, "blue: reference path   red: shortest path", 13, {60, 60, 60});
   y += 8;
@@ -244,13 +251,19 @@ void RegisterDatasetCommands(CLI::App& app) {
   auto* g = ds->add_subcommand("gen", "procedural R2R-like dataset in the VLN-CE layout");
   g->add_option("--out", gen->o.out_dir, "output directory")->required();
   g->add_option("--houses", gen->o.houses, "train houses (train and val_seen)")->check(CLI::Range(1, 10000));
-  g->add_option("--val-unseen-houses", gen->o.val_unseen_houses, "houses only in val_unseen")->check(CLI::Range(0, 10000));
-  g->add_option("--episodes-per-house", gen->o.episodes_per_house, "train episodes per house")->check(CLI::Range(1, 100000));
-  g->add_option("--val-episodes-per-house", gen->o.val_episodes_per_house, "val_seen / val_unseen episodes per house")->check(CLI::Range(0, 100000));
+  g->add_option("--val-unseen-houses", gen->o.val_unseen_houses, "houses only in val_unseen")
+      ->check(CLI::Range(0, 10000));
+  g->add_option("--episodes-per-house", gen->o.episodes_per_house, "train episodes per house")
+      ->check(CLI::Range(1, 100000));
+  g->add_option("--val-episodes-per-house", gen->o.val_episodes_per_house, "val_seen / val_unseen episodes per house")
+      ->check(CLI::Range(0, 100000));
   g->add_option("--seed", gen->o.seed, "dataset seed");
-  g->add_option("--detour-share", gen->o.generator.detour_share, "share of episodes that take a described longer way")->check(CLI::Range(0.0f, 1.0f));
-  g->add_option("--two-floor-every", gen->o.two_floor_every, "every k-th house has two floors (0: none)")->check(CLI::Range(0, 1000));
-  g->add_option("--vocab", gen->o.vocab_path, "VLN-CE split whose instruction_vocab to use (default: the shared R2R val_seen)");
+  g->add_option("--detour-share", gen->o.generator.detour_share, "share of episodes that take a described longer way")
+      ->check(CLI::Range(0.0f, 1.0f));
+  g->add_option("--two-floor-every", gen->o.two_floor_every, "every k-th house has two floors (0: none)")
+      ->check(CLI::Range(0, 1000));
+  g->add_option("--vocab", gen->o.vocab_path,
+                "VLN-CE split whose instruction_vocab to use (default: the shared R2R val_seen)");
   g->callback([gen] { Finish(RunDatasetGen(*gen)); });
 
   auto st = std::make_shared<StatsArgs>();

@@ -1,6 +1,5 @@
 // `law`: the project's tool. Subcommands register themselves from *_commands.cc.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 
 #include "common/core/process.h"

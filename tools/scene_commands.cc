@@ -47,8 +47,8 @@ core::Status RunGen(const GenArgs& a) {
   std::string path = (std::filesystem::path(a.out) / (name + ".glb")).string();
   LAW_RETURN_IF_ERROR(scene::WriteScene(s, path));
   std::printf("wrote %s (%zu triangles, %zu rooms, %zu doors, %zu objects) and %s\n", path.c_str(),
-              s.mesh.num_triangles(), s.semantics->rooms.size(), s.semantics->doors.size(),
-              s.semantics->objects.size(), scene::SemanticsPathFor(path).c_str());
+              s.mesh.num_triangles(), s.semantics->rooms.size(), s.semantics->doors.size(), s.semantics->objects.size(),
+              scene::SemanticsPathFor(path).c_str());
   return core::Status::Ok();
 }
 
@@ -93,7 +93,8 @@ core::Status RunRender(const RenderArgs& a) {
   both.Blit(image::DepthToImage(depth.data(), cam.width, cam.height), cam.width, 0);
   LAW_RETURN_IF_ERROR(image::WritePng(a.out, both));
   std::printf("wrote %s: RGB | depth from (%.2f, %.2f, %.2f) heading %.1f deg, %dx%d, hfov %.0f\n", a.out.c_str(),
-              pose.position.x(), pose.position.y(), pose.position.z(), a.heading_deg, cam.width, cam.height, cam.hfov_deg);
+              pose.position.x(), pose.position.y(), pose.position.z(), a.heading_deg, cam.width, cam.height,
+              cam.hfov_deg);
   return core::Status::Ok();
 }
 
@@ -141,7 +142,8 @@ void RegisterSceneCommands(CLI::App& app) {
   auto* r = scene_cmd->add_subcommand("render", "render RGB and depth side by side from a pose");
   AddSceneFileOptions(r, ren.get());
   r->add_option("--position", ren->position, "x,y,z of the agent's base (default: a random navigable point)")
-      ->delimiter(',')->expected(3);
+      ->delimiter(',')
+      ->expected(3);
   r->add_option("--heading", ren->heading_deg, "degrees about +y; 0 looks along -z");
   r->add_option("--width", ren->width, "pixels")->check(CLI::Range(1, 8192));
   r->add_option("--height", ren->height, "pixels")->check(CLI::Range(1, 8192));

@@ -38,8 +38,10 @@ core::Status RunSim(const RunArgs& a) {
   for (int done = 0; done < a.steps; done += a.envs) {
     for (auto& act : actions) {
       double u = rng.Uniform();
-      act = u < 0.02 ? sim::Action::kStop : u < 0.62 ? sim::Action::kMoveForward
-                                          : u < 0.81 ? sim::Action::kTurnLeft : sim::Action::kTurnRight;
+      act = u < 0.02   ? sim::Action::kStop
+            : u < 0.62 ? sim::Action::kMoveForward
+            : u < 0.81 ? sim::Action::kTurnLeft
+                       : sim::Action::kTurnRight;
     }
     LAW_RETURN_IF_ERROR(env.Step(actions));
     for (int k = 0; k < a.envs; ++k) {
@@ -53,8 +55,8 @@ core::Status RunSim(const RunArgs& a) {
   }
   progress.Finish();
   std::printf("sim: %llu steps over %d envs on %d threads at %dx%d RGB-D: %.0f steps/s, %d episodes, %d collisions\n",
-              static_cast<unsigned long long>(progress.done()), a.envs, env.num_threads(),
-              a.width, a.height, progress.Rate(), episodes, collisions);
+              static_cast<unsigned long long>(progress.done()), a.envs, env.num_threads(), a.width, a.height,
+              progress.Rate(), episodes, collisions);
   return core::Status::Ok();
 }
 

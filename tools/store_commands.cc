@@ -1,10 +1,9 @@
 // `law store stats` and `law store list`: what a run's trajectory store holds,
 // read-only (a torn tail is reported, not cut).
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common/store/trajectory.h"
@@ -22,16 +21,18 @@ struct StoreArgs {
 };
 
 // Every record's key, in store order.
-core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_dir, uint64_t* bytes,
-                                                         uint64_t* torn) {
+core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_dir, uint64_t* bytes, uint64_t* torn) {
   const std::string path = (std::filesystem::path(run_dir) / "trajectories.log").string();
-  if (!std::filesystem::exists(path)) return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
+  if (!std::filesystem::exists(path))
+    return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
   std::vector<store::TrajectoryKey> keys;
   Status error;
   auto visit = [&](size_t i, std::string_view payload) {
     auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", path, i));
-    if (k.ok()) keys.push_back(std::move(k).value());
-    else if (error.ok()) error = k.status();
+    if (k.ok())
+      keys.push_back(std::move(k).value());
+    else if (error.ok())
+      error = k.status();
   };
   LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, torn, visit));
   LAW_RETURN_IF_ERROR(error);
@@ -70,7 +71,8 @@ Status RunStats(const StoreArgs& a) {
   }
   std::printf("trajectories   %zu (%zu distinct (actor, run, seq) keys, %zu duplicates)\nbytes          %llu\n",
               keys.size(), distinct.size(), keys.size() - distinct.size(), static_cast<unsigned long long>(bytes));
-  std::printf("torn tail      %s\n", torn ? fmt::format("{} bytes (cut when the learner opens the store)", torn).c_str() : "none");
+  std::printf("torn tail      %s\n",
+              torn ? fmt::format("{} bytes (cut when the learner opens the store)", torn).c_str() : "none");
   auto print = [](const char* name, const nlohmann::json& o) {
     std::printf("%-14s", name);
     for (auto it = o.begin(); it != o.end(); ++it) std::printf(" %s:%d", it.key().c_str(), it.value().get<int>());

@@ -4,12 +4,12 @@
 #include <mutex>
 #include <thread>
 
+#include "actor/local_dagger.h"
+#include "actor/policy_agent.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
 #include "common/viz/topdown_map.h"
-#include "actor/local_dagger.h"
-#include "actor/policy_agent.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -30,8 +30,10 @@ Status RunTrain(const TrainArgs& a) {
   opt.run_dir = a.run_dir;
   opt.resume = a.resume;
   LAW_ASSIGN_OR_RETURN(auto sum, actor::RunLocalDagger(cfg, opt));
-  std::printf("train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in %s/checkpoints\n",
-              sum.iterations_done, sum.start_iteration, sum.dataset, a.run_dir.c_str());
+  std::printf(
+      "train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in "
+      "%s/checkpoints\n",
+      sum.iterations_done, sum.start_iteration, sum.dataset, a.run_dir.c_str());
   return Status::Ok();
 }
 
@@ -41,7 +43,8 @@ struct EvalArgs {
   int render = 0;
 };
 
-Status RenderEpisodes(const EvalArgs& a, const eval::SplitWorlds& split, const std::vector<eval::EpisodeResult>& results) {
+Status RenderEpisodes(const EvalArgs& a, const eval::SplitWorlds& split,
+                      const std::vector<eval::EpisodeResult>& results) {
   const auto& d = split.split.data;
   std::error_code ec;
   fs::create_directories(a.render_dir, ec);
@@ -53,14 +56,18 @@ Status RenderEpisodes(const EvalArgs& a, const eval::SplitWorlds& split, const s
     mo.draw_navmesh = false;
     mo.side_panel_px = 360;
     viz::TopDownMap map(world->scene(), &world->navmesh(), mo);
-    if (auto sp = world->navmesh().ShortestPath(ep.start_position, ep.goal()); sp.ok()) map.DrawPath(*sp, {220, 40, 40}, 4);
+    if (auto sp = world->navmesh().ShortestPath(ep.start_position, ep.goal()); sp.ok())
+      map.DrawPath(*sp, {220, 40, 40}, 4);
     if (const auto* g = split.split.Gt(ep.episode_id)) map.DrawPath(g->locations, {40, 80, 230}, 4);
     map.DrawPath(results[i].positions, {30, 170, 60}, 3);
     map.DrawMarker(ep.goal(), {250, 160, 20}, 6);
     const auto& m = results[i].metrics;
     float y = map.DrawPanelText(10, "episode " + ep.episode_id, 16, {0, 0, 0});
     y = map.DrawPanelText(y, "blue reference, red shortest, green agent", 13, {60, 60, 60});
-    y = map.DrawPanelText(y + 4, fmt::format("success {} SPL {:.2f} nDTW {:.2f} WA {:.2f} NE {:.2f} m", m.success ? 1 : 0, m.spl, m.ndtw, m.wa, m.ne), 13, {0, 0, 0});
+    y = map.DrawPanelText(y + 4,
+                          fmt::format("success {} SPL {:.2f} nDTW {:.2f} WA {:.2f} NE {:.2f} m", m.success ? 1 : 0,
+                                      m.spl, m.ndtw, m.wa, m.ne),
+                          13, {0, 0, 0});
     map.DrawPanelText(y + 6, ep.instruction_text, 13, {0, 0, 0});
     LAW_RETURN_IF_ERROR(map.Save((fs::path(a.render_dir) / ("episode_" + ep.episode_id + ".png")).string()));
   }
@@ -90,7 +97,8 @@ Status RunEval(const EvalArgs& a) {
   }
   if (a.render > 0) {
     LAW_RETURN_IF_ERROR(RenderEpisodes(a, split, results));
-    std::printf("wrote %d episode maps to %s/\n", std::min<int>(a.render, static_cast<int>(results.size())), a.render_dir.c_str());
+    std::printf("wrote %d episode maps to %s/\n", std::min<int>(a.render, static_cast<int>(results.size())),
+                a.render_dir.c_str());
   }
   return Status::Ok();
 }

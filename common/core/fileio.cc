@@ -53,7 +53,6 @@ uint32_t Crc32(std::string_view data, uint32_t crc) {
       ::crc32(crc, reinterpret_cast<const Bytef*>(data.data()), static_cast<uInt>(data.size())));
 }
 
-
 Result<std::string> GzipDecompress(std::string_view data, const std::string& origin) {
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) return Status::Internal("inflateInit2 failed");

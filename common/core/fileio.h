@@ -15,7 +15,6 @@ Result<std::string> ReadFile(const std::string& path);
 Status WriteFileAtomic(const std::string& path, std::string_view data);
 uint32_t Crc32(std::string_view data, uint32_t crc = 0);
 
-
 // gzip (RFC 1952) through zlib. Decompression accepts gzip or zlib streams and
 // fails with Corruption on truncated or damaged input, naming `origin`.
 Result<std::string> GzipDecompress(std::string_view data, const std::string& origin);

@@ -23,7 +23,8 @@ namespace law::core {
 // A four-character tag as a u32 whose little-endian bytes spell it ("LAWT").
 constexpr uint32_t FourCC(const char (&s)[5]) {
   return static_cast<uint32_t>(static_cast<uint8_t>(s[0])) | static_cast<uint32_t>(static_cast<uint8_t>(s[1])) << 8 |
-         static_cast<uint32_t>(static_cast<uint8_t>(s[2])) << 16 | static_cast<uint32_t>(static_cast<uint8_t>(s[3])) << 24;
+         static_cast<uint32_t>(static_cast<uint8_t>(s[2])) << 16 |
+         static_cast<uint32_t>(static_cast<uint8_t>(s[3])) << 24;
 }
 std::string FourCCName(uint32_t tag);  // printable form for messages
 

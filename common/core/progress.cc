@@ -7,8 +7,11 @@
 namespace law::core {
 
 Progress::Progress(std::string label, uint64_t total, std::string unit)
-    : label_(std::move(label)), unit_(std::move(unit)), total_(total),
-      start_(std::chrono::steady_clock::now()), last_print_(start_) {}
+    : label_(std::move(label)),
+      unit_(std::move(unit)),
+      total_(total),
+      start_(std::chrono::steady_clock::now()),
+      last_print_(start_) {}
 
 void Progress::Add(uint64_t n) {
   done_ += n;
@@ -37,12 +40,11 @@ void Progress::Print(bool final_line) {
   if (total_ > 0) {
     double pct = 100.0 * static_cast<double>(done_) / static_cast<double>(total_);
     double eta = rate > 0 ? (total_ - std::min(done_, total_)) / rate : 0.0;
-    line = fmt::format("{}: {}/{} {} ({:.1f}%) {:.1f} {}/s, elapsed {:.1f} s", label_, done_,
-                       total_, unit_, pct, rate, unit_, secs);
+    line = fmt::format("{}: {}/{} {} ({:.1f}%) {:.1f} {}/s, elapsed {:.1f} s", label_, done_, total_, unit_, pct, rate,
+                       unit_, secs);
     if (!final_line) line += fmt::format(", ETA {:.1f} s", eta);
   } else {
-    line = fmt::format("{}: {} {} {:.1f} {}/s, elapsed {:.1f} s", label_, done_, unit_, rate,
-                       unit_, secs);
+    line = fmt::format("{}: {} {} {:.1f} {}/s, elapsed {:.1f} s", label_, done_, unit_, rate, unit_, secs);
   }
   std::fprintf(stderr, "%s\n", line.c_str());
 }

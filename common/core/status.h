@@ -75,7 +75,7 @@ class [[nodiscard]] Status {
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
   Result(Status status) : status_(std::move(status)) {  // NOLINT
     if (status_.ok()) status_ = Status::Internal("Result constructed from an OK status");
   }
@@ -98,17 +98,16 @@ class [[nodiscard]] Result {
 }  // namespace law::core
 
 // Propagates an error Status from an expression returning Status.
-#define LAW_RETURN_IF_ERROR(expr)                  \
-  do {                                             \
-    ::law::core::Status _law_st = (expr);          \
-    if (!_law_st.ok()) return _law_st;             \
+#define LAW_RETURN_IF_ERROR(expr)         \
+  do {                                    \
+    ::law::core::Status _law_st = (expr); \
+    if (!_law_st.ok()) return _law_st;    \
   } while (0)
 
 #define LAW_CONCAT_INNER(a, b) a##b
 #define LAW_CONCAT(a, b) LAW_CONCAT_INNER(a, b)
 // Declares `lhs` from a Result<T> expression, or returns its error Status.
-#define LAW_ASSIGN_OR_RETURN(lhs, expr) \
-  LAW_ASSIGN_OR_RETURN_IMPL(LAW_CONCAT(_law_res_, __LINE__), lhs, expr)
+#define LAW_ASSIGN_OR_RETURN(lhs, expr) LAW_ASSIGN_OR_RETURN_IMPL(LAW_CONCAT(_law_res_, __LINE__), lhs, expr)
 #define LAW_ASSIGN_OR_RETURN_IMPL(tmp, lhs, expr) \
   auto tmp = (expr);                              \
   if (!tmp.ok()) return tmp.status();             \

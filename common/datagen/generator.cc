@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "common/core/log.h"
-#include "common/eval/evaluator.h"
 #include "common/datagen/instructions.h"
+#include "common/eval/evaluator.h"
 #include "common/metrics/metrics.h"
 #include "common/oracle/oracle.h"
 #include "common/scene/gltf_io.h"
@@ -41,7 +41,8 @@ Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const P
       }
     }
     if (sim.last().steps >= max_steps)
-      return Status::Unavailable("route not finished after {} steps (target {} of {})", max_steps, t + 1, targets.size());
+      return Status::Unavailable("route not finished after {} steps (target {} of {})", max_steps, t + 1,
+                                 targets.size());
     LAW_ASSIGN_OR_RETURN(sim::StepOutcome o, sim.Step(a));
     gt.actions.push_back(static_cast<int>(a));
     if (a == sim::Action::kMoveForward) {
@@ -93,11 +94,13 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
                                                        const std::string& scene_id, const NavGraph& graph,
                                                        const Vocabulary& vocab, const GeneratorOptions& opt, int count,
                                                        uint64_t seed, int64_t first_id, int* unknown) {
-  if (!world->scene().semantics) return Status::InvalidArgument("{}: procedural episodes need scene semantics", scene_id);
+  if (!world->scene().semantics)
+    return Status::InvalidArgument("{}: procedural episodes need scene semantics", scene_id);
   const auto& sem = *world->scene().semantics;
   const auto& nav = world->navmesh();
   if (graph.size() < opt.min_waypoints)
-    return Status::Unavailable("{}: nav-graph has {} nodes, need at least {}", scene_id, graph.size(), opt.min_waypoints);
+    return Status::Unavailable("{}: nav-graph has {} nodes, need at least {}", scene_id, graph.size(),
+                               opt.min_waypoints);
   core::Rng rng(seed);
   std::vector<GeneratedEpisode> out;
   const int n = graph.size();

@@ -6,16 +6,16 @@
 #include <string>
 #include <vector>
 
-#include "common/episodes/episode.h"
 #include "common/datagen/nav_graph.h"
+#include "common/episodes/episode.h"
 #include "common/sim/world.h"
 
 namespace law::datagen {
 
 struct GeneratorOptions {
-  float min_geodesic = 5.0f;   // start-goal geodesic distance range (m)
+  float min_geodesic = 5.0f;  // start-goal geodesic distance range (m)
   float max_geodesic = 20.0f;
-  int min_waypoints = 4;       // reference_path nodes
+  int min_waypoints = 4;  // reference_path nodes
   int max_waypoints = 8;
   // Share of episodes whose route deliberately takes a longer way (through a
   // room or past an object off the shortest route); each such route has
@@ -29,8 +29,8 @@ struct GeneratorOptions {
   // the supervision it is meant to test.
   bool validate_law = true;
   float validate_min_ndtw = 0.85f;
-  float goal_radius = 3.0f;    // goals[].radius as VLN-CE R2R writes it
-  int token_length = 200;      // instruction_tokens padding
+  float goal_radius = 3.0f;  // goals[].radius as VLN-CE R2R writes it
+  int token_length = 200;    // instruction_tokens padding
 };
 
 struct GeneratedEpisode {
@@ -45,31 +45,31 @@ struct GeneratedEpisode {
 // forward step (start first) and every action, STOP last. Unavailable if a
 // target is unreachable or the step limit is hit.
 core::Result<episodes::GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const geometry::Pose& start,
-                                      const std::vector<geometry::Vec3>& targets, int max_steps = 500);
+                                                const std::vector<geometry::Vec3>& targets, int max_steps = 500);
 
 // `count` episodes in one house. Ids start at `first_id`; unknown-word count added to *unknown.
 core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim::World> world,
                                                              const std::string& scene_id, const NavGraph& graph,
-                                                             const episodes::Vocabulary& vocab, const GeneratorOptions& options,
-                                                             int count, uint64_t seed, int64_t first_id,
-                                                             int* unknown = nullptr);
+                                                             const episodes::Vocabulary& vocab,
+                                                             const GeneratorOptions& options, int count, uint64_t seed,
+                                                             int64_t first_id, int* unknown = nullptr);
 
 struct DatasetOptions {
   std::string out_dir;
-  int houses = 10;              // train houses (train and val_seen)
+  int houses = 10;  // train houses (train and val_seen)
   int val_unseen_houses = 3;
   int episodes_per_house = 50;  // train
   int val_episodes_per_house = 10;
   uint64_t seed = 0;
-  std::string vocab_path;       // a VLN-CE split file whose instruction_vocab is used
-  int two_floor_every = 4;      // every k-th house gets a second floor (0: never)
+  std::string vocab_path;   // a VLN-CE split file whose instruction_vocab is used
+  int two_floor_every = 4;  // every k-th house gets a second floor (0: never)
   GeneratorOptions generator;
 };
 
 struct DatasetSummary {
   int episodes[3] = {0, 0, 0};  // train, val_seen, val_unseen
   int detours = 0;
-  int below_08 = 0;             // episodes with nDTW(shortest, step) < 0.8
+  int below_08 = 0;  // episodes with nDTW(shortest, step) < 0.8
   int unknown_tokens = 0;
 };
 

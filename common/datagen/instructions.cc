@@ -113,7 +113,8 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
                                const std::vector<int>& rooms, float start_heading, core::Rng& rng) {
   static const char* const kWalk[] = {"walk", "go", "head", "move"};
   static const char* const kExit[] = {"exit the", "walk out of the", "leave the", "go out of the"};
-  static const char* const kThrough[] = {"walk through the", "go through the", "continue through the", "pass through the"};
+  static const char* const kThrough[] = {"walk through the", "go through the", "continue through the",
+                                         "pass through the"};
   static const char* const kInto[] = {"enter the", "walk into the", "go into the", "head into the"};
   static const char* const kPast[] = {"past the", "by the", "along the"};
   static const char* const kStop[] = {"stop next to the", "wait near the", "stop in front of the", "stop by the",
@@ -136,9 +137,12 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
     // Opening: face the first leg, then leave (or cross) the start room.
     std::string open;
     float d0 = geometry::WrapAngle(Heading(w[0], w[1]) - start_heading);
-    if (std::fabs(d0) > 2.4f) open = "turn around and ";
-    else if (d0 > 0.8f) open = "turn left and ";
-    else if (d0 < -0.8f) open = "turn right and ";
+    if (std::fabs(d0) > 2.4f)
+      open = "turn around and ";
+    else if (d0 > 0.8f)
+      open = "turn left and ";
+    else if (d0 < -0.8f)
+      open = "turn right and ";
     // Phrase j covers waypoints from where phrase j-1 ended to the node before
     // visit j+1 starts (its exit doorway), so the ranges are contiguous.
     // The last visit's phrase covers its entry (or, on the stairs, the climb).
@@ -156,12 +160,14 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
     } else if (IsStairs(sem, v0.room)) {
       from = end_of(0);
       const float rise = w[from].y() - w[0].y();
-      add(open + (std::fabs(rise) > 1.0f ? std::string(Pick(rng, kWalk)) + " " + StairsWay(rise) : "walk away from the stairs"),
+      add(open + (std::fabs(rise) > 1.0f ? std::string(Pick(rng, kWalk)) + " " + StairsWay(rise)
+                                         : "walk away from the stairs"),
           0, from);
     } else {
       std::string s = open + Pick(rng, kExit) + " " + RoomName(sem, v0.room);
-      if (!mark.empty()) s = open + Pick(rng, kWalk) + " " + Pick(rng, kPast) + " " + mark + " and " +
-                             Pick(rng, kExit) + " " + RoomName(sem, v0.room);
+      if (!mark.empty())
+        s = open + Pick(rng, kWalk) + " " + Pick(rng, kPast) + " " + mark + " and " + Pick(rng, kExit) + " " +
+            RoomName(sem, v0.room);
       from = end_of(0);
       add(s, 0, from);
     }
@@ -193,7 +199,7 @@ RouteDescription DescribeRoute(const scene::SceneSemantics& sem, const std::vect
   std::string obj = goal_room >= 0 ? GoalObject(sem, w.back(), goal_room) : "";
   std::string stop = !obj.empty() ? std::string(Pick(rng, kStop)) + " " + obj : std::string(Pick(rng, kStopThere));
   if (goal_room >= 0 && IsStairs(sem, goal_room))
-    stop = w.back().y() > w.front().y() + 1.0f ? "stop at the top of the stairs"
+    stop = w.back().y() > w.front().y() + 1.0f   ? "stop at the top of the stairs"
            : w.back().y() < w.front().y() - 1.0f ? "stop at the bottom of the stairs"
                                                  : "stop next to the stairs";
   add(stop, std::min(from, last), last);

@@ -13,7 +13,8 @@ namespace {
 // A navmesh point of the main island at (x, z) on the floor at height y, if any
 // (moving up to 0.6 m off a spot covered by furniture).
 bool FindSpot(const nav::NavMesh& nav, float x, float y, float z, Vec3* out) {
-  const float offsets[][2] = {{0, 0}, {0.4f, 0}, {-0.4f, 0}, {0, 0.4f}, {0, -0.4f}, {0.6f, 0.6f}, {-0.6f, -0.6f}, {0.6f, -0.6f}, {-0.6f, 0.6f}};
+  const float offsets[][2] = {{0, 0},       {0.4f, 0},      {-0.4f, 0},    {0, 0.4f},    {0, -0.4f},
+                              {0.6f, 0.6f}, {-0.6f, -0.6f}, {0.6f, -0.6f}, {-0.6f, 0.6f}};
   for (const auto& o : offsets) {
     auto s = nav.Snap(Vec3(x + o[0], y + 0.2f, z + o[1]), 0.15f);
     if (!s.ok() || nav.IslandId(*s) != 0) continue;
@@ -41,10 +42,15 @@ NavGraph NavGraph::Build(const scene::SceneSemantics& sem, const nav::NavMesh& n
   for (const auto& r : sem.rooms) {
     float x0 = INFINITY, x1 = -INFINITY, z0 = INFINITY, z1 = -INFINITY;
     for (const auto& q : r.polygon) {
-      x0 = std::min(x0, q.x()); x1 = std::max(x1, q.x());
-      z0 = std::min(z0, q.y()); z1 = std::max(z1, q.y());
+      x0 = std::min(x0, q.x());
+      x1 = std::max(x1, q.x());
+      z0 = std::min(z0, q.y());
+      z1 = std::max(z1, q.y());
     }
-    x0 += 0.6f; x1 -= 0.6f; z0 += 0.6f; z1 -= 0.6f;
+    x0 += 0.6f;
+    x1 -= 0.6f;
+    z0 += 0.6f;
+    z1 -= 0.6f;
     if (x1 < x0 || z1 < z0) continue;
     int nx = std::max(1, static_cast<int>(std::lround((x1 - x0) / spacing)) + 1);
     int nz = std::max(1, static_cast<int>(std::lround((z1 - z0) / spacing)) + 1);
@@ -81,15 +87,24 @@ NavGraph NavGraph::Build(const scene::SceneSemantics& sem, const nav::NavMesh& n
       q.pop_front();
       ++size;
       for (auto [v, w] : g.adj_[u])
-        if (comp[v] < 0) { comp[v] = c; q.push_back(v); }
+        if (comp[v] < 0) {
+          comp[v] = c;
+          q.push_back(v);
+        }
     }
-    if (size > best_size) { best_size = size; best = c; }
+    if (size > best_size) {
+      best_size = size;
+      best = c;
+    }
     ++c;
   }
   std::vector<int> remap(n, -1);
   NavGraph kept;
   for (int i = 0; i < n; ++i)
-    if (comp[i] == best) { remap[i] = kept.size(); kept.nodes_.push_back(g.nodes_[i]); }
+    if (comp[i] == best) {
+      remap[i] = kept.size();
+      kept.nodes_.push_back(g.nodes_[i]);
+    }
   kept.adj_.assign(kept.size(), {});
   for (int i = 0; i < n; ++i)
     if (remap[i] >= 0)

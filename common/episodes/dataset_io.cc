@@ -1,7 +1,6 @@
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
 #include "common/episodes/episode.h"
@@ -30,7 +29,8 @@ Result<float> Number(const json& j, const std::string& where) {
 }
 
 Result<Vec3> Point(const json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3) return Status::Corruption("{}: expected [x, y, z], got {}", where, j.dump().substr(0, 60));
+  if (!j.is_array() || j.size() != 3)
+    return Status::Corruption("{}: expected [x, y, z], got {}", where, j.dump().substr(0, 60));
   Vec3 v;
   for (int i = 0; i < 3; ++i) {
     LAW_ASSIGN_OR_RETURN(v[i], Number(j[i], where + "[" + std::to_string(i) + "]"));
@@ -74,7 +74,8 @@ Result<Episode> ParseEpisode(const json& e, const std::string& where_in) {
     return Status::Corruption("{}: episode_id must be an integer or a string, got {}", where, id.dump());
   }
   where += " (episode_id " + ep.episode_id + ")";
-  if (e.contains("trajectory_id") && e["trajectory_id"].is_number_integer()) ep.trajectory_id = e["trajectory_id"].get<int64_t>();
+  if (e.contains("trajectory_id") && e["trajectory_id"].is_number_integer())
+    ep.trajectory_id = e["trajectory_id"].get<int64_t>();
   const json& scene = Field(e, "scene_id", where, &st);
   LAW_RETURN_IF_ERROR(st);
   if (!scene.is_string()) return Status::Corruption("{}: scene_id must be a string", where);
@@ -92,7 +93,8 @@ Result<Episode> ParseEpisode(const json& e, const std::string& where_in) {
                        ep.start_rotation[2] * ep.start_rotation[2] + ep.start_rotation[3] * ep.start_rotation[3]);
   if (std::fabs(qn - 1.0f) > 1e-3f) return Status::Corruption("{}: start_rotation has norm {}, expected 1", where, qn);
   if (e.contains("info") && e["info"].contains("geodesic_distance")) {
-    LAW_ASSIGN_OR_RETURN(ep.geodesic_distance, Number(e["info"]["geodesic_distance"], where + ": info.geodesic_distance"));
+    LAW_ASSIGN_OR_RETURN(ep.geodesic_distance,
+                         Number(e["info"]["geodesic_distance"], where + ": info.geodesic_distance"));
   }
   const json& goals = Field(e, "goals", where, &st);
   LAW_RETURN_IF_ERROR(st);
@@ -234,7 +236,8 @@ Result<Dataset> LoadDataset(const std::string& path) {
       return Status::Corruption("{}: instruction_vocab has no word_list", path);
     std::vector<std::string> words;
     for (const auto& w : v["word_list"]) {
-      if (!w.is_string()) return Status::Corruption("{}: instruction_vocab.word_list holds a non-string {}", path, w.dump());
+      if (!w.is_string())
+        return Status::Corruption("{}: instruction_vocab.word_list holds a non-string {}", path, w.dump());
       words.push_back(w.get<std::string>());
     }
     auto vocab = Vocabulary::FromWords(std::move(words));
@@ -287,7 +290,8 @@ Result<GroundTruthMap> LoadGroundTruth(const std::string& path) {
         return Status::Corruption("{}: action {} is not one of 0..3", where, a.dump());
       gt.actions.push_back(a.get<int>());
     }
-    if (v.contains("forward_steps") && v["forward_steps"].is_number_integer()) gt.forward_steps = v["forward_steps"].get<int>();
+    if (v.contains("forward_steps") && v["forward_steps"].is_number_integer())
+      gt.forward_steps = v["forward_steps"].get<int>();
     gt.raw_json = v.dump();
     out.emplace(it.key(), std::move(gt));
   }
@@ -318,7 +322,8 @@ Result<Embeddings> LoadEmbeddings(const std::string& path, int expect_rows) {
   e.values.reserve(static_cast<size_t>(e.rows) * e.dim);
   for (int r = 0; r < e.rows; ++r) {
     if (!j[r].is_array() || static_cast<int>(j[r].size()) != e.dim)
-      return Status::Corruption("{}: row {} has {} values, row 0 has {}", path, r, j[r].is_array() ? j[r].size() : 0, e.dim);
+      return Status::Corruption("{}: row {} has {} values, row 0 has {}", path, r, j[r].is_array() ? j[r].size() : 0,
+                                e.dim);
     for (const auto& x : j[r]) {
       LAW_ASSIGN_OR_RETURN(float f, Number(x, path + ": row " + std::to_string(r)));
       e.values.push_back(f);

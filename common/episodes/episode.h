@@ -31,19 +31,19 @@ struct SubInstruction {
 };
 
 struct Episode {
-  std::string episode_id;      // as text; `id_is_int` says how the file wrote it
+  std::string episode_id;  // as text; `id_is_int` says how the file wrote it
   bool id_is_int = true;
   int64_t trajectory_id = 0;
-  std::string scene_id;        // e.g. "mp3d/s8pcmisQ38h/s8pcmisQ38h.glb"
+  std::string scene_id;  // e.g. "mp3d/s8pcmisQ38h/s8pcmisQ38h.glb"
   Vec3 start_position = Vec3::Zero();
   std::array<float, 4> start_rotation = {0, 0, 0, 1};  // x, y, z, w
-  float geodesic_distance = 0;  // info.geodesic_distance
+  float geodesic_distance = 0;                         // info.geodesic_distance
   std::vector<Goal> goals;
   std::vector<Vec3> reference_path;  // panorama nodes, start first, goal last
   std::string instruction_text;
-  std::vector<int> instruction_tokens;  // padded with 0 to the dataset's length
+  std::vector<int> instruction_tokens;           // padded with 0 to the dataset's length
   std::vector<SubInstruction> sub_instructions;  // our extra field; empty for R2R
-  std::string raw_json;  // the object as read (for unknown fields); empty when built in code
+  std::string raw_json;                          // the object as read (for unknown fields); empty when built in code
 
   geometry::Quat StartQuat() const { return geometry::QuatFromXyzw(start_rotation); }
   const Vec3& goal() const { return goals.front().position; }

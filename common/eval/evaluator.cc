@@ -53,11 +53,13 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
   in.positions = r.positions;
   in.stopped = r.stopped;
   in.goal = ep.goal();
-  in.start_goal_geodesic = ep.geodesic_distance > 0 ? ep.geodesic_distance : nav.GeodesicDistance(ep.start_position, in.goal);
+  in.start_goal_geodesic =
+      ep.geodesic_distance > 0 ? ep.geodesic_distance : nav.GeodesicDistance(ep.start_position, in.goal);
   if (gt) in.reference_dense = gt->locations;
   in.waypoints = ep.reference_path;
-  r.metrics = metrics::Evaluate(in, [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); },
-                                opt.metric_params);
+  r.metrics = metrics::Evaluate(
+      in, [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); },
+      opt.metric_params);
   return r;
 }
 
@@ -106,8 +108,10 @@ std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results)
   std::vector<metrics::EpisodeMetrics> ms;
   int errors = 0;
   for (const auto& r : results) {
-    if (!r.status.ok()) ++errors;
-    else ms.push_back(r.metrics);
+    if (!r.status.ok())
+      ++errors;
+    else
+      ms.push_back(r.metrics);
   }
   auto s = metrics::Aggregate(ms);
   s["errors"] = errors;
@@ -115,10 +119,15 @@ std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results)
 }
 
 std::string MetricsTable(const std::map<std::string, double>& s) {
-  auto get = [&](const char* k) { auto it = s.find(k); return it == s.end() ? NAN : it->second; };
-  return fmt::format("{:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n{:7.2f} {:7.2f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f}\n",
-                     "TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "WA", get("tl"), get("ne"), get("os"), get("success"),
-                     get("spl"), get("ndtw"), get("sdtw"), get("wa"));
+  auto get = [&](const char* k) {
+    auto it = s.find(k);
+    return it == s.end() ? NAN : it->second;
+  };
+  return fmt::format(
+      "{:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n{:7.2f} {:7.2f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} "
+      "{:6.3f}\n",
+      "TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "WA", get("tl"), get("ne"), get("os"), get("success"), get("spl"),
+      get("ndtw"), get("sdtw"), get("wa"));
 }
 
 }  // namespace law::eval

@@ -38,8 +38,8 @@ core::Result<SplitWorlds> OpenSplit(const std::string& dataset_dir, const std::s
 // Chooses the next action for the simulator's state (called once per step).
 using AgentFn = std::function<core::Result<sim::Action>(const sim::Simulator&)>;
 // Makes the agent for one episode (e.g. an oracle built for its waypoints).
-using AgentFactory = std::function<core::Result<AgentFn>(const sim::World&, const episodes::Episode&,
-                                                         const episodes::GroundTruth*)>;
+using AgentFactory =
+    std::function<core::Result<AgentFn>(const sim::World&, const episodes::Episode&, const episodes::GroundTruth*)>;
 
 // Agents that follow an oracle (goal, law-pano, ...), built per episode.
 AgentFactory OracleAgentFactory(const oracle::OracleSpec& spec);

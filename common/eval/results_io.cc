@@ -1,6 +1,5 @@
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
 #include "common/eval/evaluator.h"
@@ -29,8 +28,14 @@ core::Status WriteResults(const std::string& path, const std::vector<EpisodeResu
               {"positions", pos},
               {"stopped", r.stopped},
               {"metrics",
-               {{"tl", m.tl}, {"ne", Finite(m.ne)}, {"os", m.os}, {"success", m.success}, {"spl", m.spl},
-                {"ndtw", m.ndtw}, {"sdtw", m.sdtw}, {"wa", m.wa}}}};
+               {{"tl", m.tl},
+                {"ne", Finite(m.ne)},
+                {"os", m.os},
+                {"success", m.success},
+                {"spl", m.spl},
+                {"ndtw", m.ndtw},
+                {"sdtw", m.sdtw},
+                {"wa", m.wa}}}};
     if (!r.status.ok()) e["error"] = r.status.ToString();
     eps.push_back(e);
   }

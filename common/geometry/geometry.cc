@@ -8,9 +8,7 @@ float WrapAngle(float rad) {
   return a - kPi;
 }
 
-Quat QuatFromHeading(float heading) {
-  return Quat(Eigen::AngleAxisf(heading, Vec3::UnitY()));
-}
+Quat QuatFromHeading(float heading) { return Quat(Eigen::AngleAxisf(heading, Vec3::UnitY())); }
 
 Vec3 ForwardVector(const Quat& q) { return q.normalized() * Vec3(0.0f, 0.0f, -1.0f); }
 

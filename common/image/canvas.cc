@@ -21,8 +21,8 @@ const Font& LoadFont() {
   static Font font;
   static std::once_flag once;
   std::call_once(once, [] {
-    for (const char* path : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                             "/usr/share/fonts/TTF/DejaVuSans.ttf"}) {
+    for (const char* path :
+         {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"}) {
       std::ifstream in(path, std::ios::binary);
       if (!in) continue;
       font.data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -42,8 +42,7 @@ Canvas::Canvas(int width, int height, Rgb background) : img_(width, height, back
 void Canvas::Blend(int x, int y, Rgb c, float alpha) {
   if (x < 0 || y < 0 || x >= img_.width || y >= img_.height) return;
   uint8_t* p = img_.At(x, y);
-  for (int k = 0; k < 3; ++k)
-    p[k] = static_cast<uint8_t>(std::lround(p[k] * (1.0f - alpha) + c[k] * alpha));
+  for (int k = 0; k < 3; ++k) p[k] = static_cast<uint8_t>(std::lround(p[k] * (1.0f - alpha) + c[k] * alpha));
 }
 
 void Canvas::FillPolygon(const std::vector<Point2>& pts, Rgb color, float alpha) {
@@ -83,9 +82,7 @@ void Canvas::Line(Point2 a, Point2 b, float thickness, Rgb color) {
     return;
   }
   float nx = -dy / len * h, ny = dx / len * h;
-  FillPolygon({{a.x + nx, a.y + ny}, {b.x + nx, b.y + ny}, {b.x - nx, b.y - ny},
-               {a.x - nx, a.y - ny}},
-              color);
+  FillPolygon({{a.x + nx, a.y + ny}, {b.x + nx, b.y + ny}, {b.x - nx, b.y - ny}, {a.x - nx, a.y - ny}}, color);
 }
 
 void Canvas::Polyline(const std::vector<Point2>& pts, float thickness, Rgb color) {
@@ -132,9 +129,8 @@ bool Canvas::Text(Point2 p, const std::string& text, float size, Rgb color) {
     int adv, lsb;
     stbtt_GetCodepointHMetrics(&font.info, ch, &adv, &lsb);
     int w, h, xoff, yoff;
-    unsigned char* bmp = stbtt_GetCodepointBitmapSubpixel(&font.info, scale, scale,
-                                                          x - std::floor(x), 0, ch, &w, &h,
-                                                          &xoff, &yoff);
+    unsigned char* bmp =
+        stbtt_GetCodepointBitmapSubpixel(&font.info, scale, scale, x - std::floor(x), 0, ch, &w, &h, &xoff, &yoff);
     if (bmp) {
       int bx = static_cast<int>(std::floor(x)) + xoff;
       int by = static_cast<int>(std::lround(baseline)) + yoff;

@@ -29,8 +29,7 @@ void Image::Blit(const Image& src, int x0, int y0) {
 
 core::Status WritePng(const std::string& path, const Image& img) {
   if (img.width <= 0 || img.height <= 0)
-    return core::Status::InvalidArgument("cannot write empty image {}x{} to '{}'", img.width,
-                                         img.height, path);
+    return core::Status::InvalidArgument("cannot write empty image {}x{} to '{}'", img.width, img.height, path);
   if (!stbi_write_png(path.c_str(), img.width, img.height, 3, img.pixels.data(), img.width * 3))
     return core::Status::IoError("cannot write PNG '{}'", path);
   return core::Status::Ok();

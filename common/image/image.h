@@ -20,9 +20,7 @@ struct Image {
   Image() = default;
   Image(int w, int h, Rgb fill = {0, 0, 0});
   uint8_t* At(int x, int y) { return &pixels[(static_cast<size_t>(y) * width + x) * 3]; }
-  const uint8_t* At(int x, int y) const {
-    return &pixels[(static_cast<size_t>(y) * width + x) * 3];
-  }
+  const uint8_t* At(int x, int y) const { return &pixels[(static_cast<size_t>(y) * width + x) * 3]; }
   // Copies `src` with its top-left corner at (x0, y0), clipped.
   void Blit(const Image& src, int x0, int y0);
 };

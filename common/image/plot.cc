@@ -1,9 +1,9 @@
 #include "common/image/plot.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "common/image/canvas.h"
 
@@ -29,7 +29,8 @@ core::Status PlotLines(const std::string& path, const std::string& title, const 
   const float w = width - left - right, h = height - top - bottom;
   Canvas c(width, height, {255, 255, 255});
   auto px = [&](double i, double v) {
-    return Point2{left + static_cast<float>(n > 1 ? i / (n - 1) : 0.5) * w, top + static_cast<float>((hi - v) / (hi - lo)) * h};
+    return Point2{left + static_cast<float>(n > 1 ? i / (n - 1) : 0.5) * w,
+                  top + static_cast<float>((hi - v) / (hi - lo)) * h};
   };
   c.Line({left, top + h}, {left + w, top + h}, 1.5f, {0, 0, 0});
   c.Line({left, top}, {left, top + h}, 1.5f, {0, 0, 0});
@@ -39,7 +40,8 @@ core::Status PlotLines(const std::string& path, const std::string& title, const 
     c.Line({left - 4, p.y}, {left, p.y}, 1, {0, 0, 0});
     c.Text({4, p.y - 7}, fmt::format("{:.3g}", v), 12, {0, 0, 0});
   }
-  for (size_t i = 0; i < n; ++i) c.Text({px(static_cast<double>(i), lo).x - 4, top + h + 6}, std::to_string(i), 12, {0, 0, 0});
+  for (size_t i = 0; i < n; ++i)
+    c.Text({px(static_cast<double>(i), lo).x - 4, top + h + 6}, std::to_string(i), 12, {0, 0, 0});
   float legend_x = left + 10;
   for (const auto& s : series) {
     std::vector<Point2> pts;

@@ -62,8 +62,8 @@ EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, cons
 }
 
 std::map<std::string, double> Aggregate(const std::vector<EpisodeMetrics>& ms) {
-  std::map<std::string, double> s = {{"tl", 0}, {"ne", 0}, {"os", 0}, {"success", 0}, {"spl", 0},
-                                     {"ndtw", 0}, {"sdtw", 0}, {"wa", 0}};
+  std::map<std::string, double> s = {{"tl", 0},  {"ne", 0},   {"os", 0},   {"success", 0},
+                                     {"spl", 0}, {"ndtw", 0}, {"sdtw", 0}, {"wa", 0}};
   s["episodes"] = static_cast<double>(ms.size());
   if (ms.empty()) return s;
   int finite_ne = 0;

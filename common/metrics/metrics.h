@@ -17,28 +17,28 @@ using geometry::Vec3;
 using GeodesicFn = std::function<float(const Vec3&, const Vec3&)>;
 
 struct MetricParams {
-  float success_distance = 3.0f;   // SR, OS, and the nDTW normaliser
-  float waypoint_threshold = 0.5f; // WA
+  float success_distance = 3.0f;    // SR, OS, and the nDTW normaliser
+  float waypoint_threshold = 0.5f;  // WA
 };
 
 struct EpisodeMetrics {
-  float tl = 0;       // trajectory length (sum of Euclidean steps)
-  float ne = 0;       // geodesic distance from the final position to the goal
-  bool os = false;    // NE < success distance at some step
+  float tl = 0;     // trajectory length (sum of Euclidean steps)
+  float ne = 0;     // geodesic distance from the final position to the goal
+  bool os = false;  // NE < success distance at some step
   bool success = false;
   float spl = 0;
   float ndtw = 0;
   float sdtw = 0;
-  float wa = 0;       // fraction of reference_path waypoints visited
+  float wa = 0;  // fraction of reference_path waypoints visited
 };
 
 struct EpisodeInput {
-  std::vector<Vec3> positions;       // agent positions, start first, one per step
-  bool stopped = false;              // the agent called STOP
+  std::vector<Vec3> positions;  // agent positions, start first, one per step
+  bool stopped = false;         // the agent called STOP
   Vec3 goal = Vec3::Zero();
-  float start_goal_geodesic = 0;     // d in SPL
-  std::vector<Vec3> reference_dense; // gt locations (nDTW reference)
-  std::vector<Vec3> waypoints;       // reference_path (WA)
+  float start_goal_geodesic = 0;      // d in SPL
+  std::vector<Vec3> reference_dense;  // gt locations (nDTW reference)
+  std::vector<Vec3> waypoints;        // reference_path (WA)
 };
 
 // Exact DTW with Euclidean point distance (O(|a| |b|) time, O(|b|) memory).

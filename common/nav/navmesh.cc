@@ -32,7 +32,9 @@ constexpr uint32_t kCacheVersion = 2;  // 1: hand-framed header, before core fra
 
 template <typename T, void (*F)(T*)>
 struct Deleter {
-  void operator()(T* p) const { if (p) F(p); }
+  void operator()(T* p) const {
+    if (p) F(p);
+  }
 };
 using HeightfieldPtr = std::unique_ptr<rcHeightfield, Deleter<rcHeightfield, rcFreeHeightField>>;
 using CompactPtr = std::unique_ptr<rcCompactHeightfield, Deleter<rcCompactHeightfield, rcFreeCompactHeightfield>>;
@@ -58,11 +60,21 @@ class LogContext : public rcContext {
 }  // namespace
 
 uint32_t NavMeshSettings::Hash() const {
-  const float f[] = {cell_size,        cell_height,       agent_height,   agent_radius,
-                     agent_max_climb,  agent_max_slope,   region_min_size, region_merge_size,
-                     edge_max_len,     edge_max_error,    verts_per_poly, detail_sample_dist,
+  const float f[] = {cell_size,
+                     cell_height,
+                     agent_height,
+                     agent_radius,
+                     agent_max_climb,
+                     agent_max_slope,
+                     region_min_size,
+                     region_merge_size,
+                     edge_max_len,
+                     edge_max_error,
+                     verts_per_poly,
+                     detail_sample_dist,
                      detail_sample_max_error,
-                     filter_low_hanging_obstacles ? 1.0f : 0.0f, filter_ledge_spans ? 1.0f : 0.0f,
+                     filter_low_hanging_obstacles ? 1.0f : 0.0f,
+                     filter_ledge_spans ? 1.0f : 0.0f,
                      filter_walkable_low_height_spans ? 1.0f : 0.0f};
   return core::Crc32(std::string_view(reinterpret_cast<const char*>(f), sizeof(f)));
 }
@@ -70,13 +82,13 @@ uint32_t NavMeshSettings::Hash() const {
 struct NavMesh::Impl {
   // Constant after construction.
   DtNavMeshPtr nav;
-  std::vector<uint8_t> tile_data;      // a copy kept for Serialize
-  std::vector<int> poly_island;        // per polygon index in the tile
-  std::vector<float> island_area;      // by island id (sorted by decreasing area)
-  std::vector<float> largest_cum_area; // cumulative areas of the largest island's polygons
+  std::vector<uint8_t> tile_data;       // a copy kept for Serialize
+  std::vector<int> poly_island;         // per polygon index in the tile
+  std::vector<float> island_area;       // by island id (sorted by decreasing area)
+  std::vector<float> largest_cum_area;  // cumulative areas of the largest island's polygons
   std::vector<int> largest_polys;
   dtPolyRef base_ref = 0;
-  dtQueryFilter filter;                // walkable polygons
+  dtQueryFilter filter;  // walkable polygons
   // A Detour query object with the path buffers of one query, borrowed per call
   // so a path query allocates nothing; entries are protected by pool_mu.
   struct Query {
@@ -367,7 +379,8 @@ Result<std::unique_ptr<NavMesh>> NavMesh::Deserialize(const std::string& bytes, 
                                                       const NavMeshSettings& settings, const std::string& origin) {
   LAW_ASSIGN_OR_RETURN(core::FrameView frame, core::DecodeFrame(bytes, kCacheMagic, kCacheVersion, origin));
   if (frame.version != kCacheVersion)
-    return Status::Corruption("{}: navmesh cache version {} (this build writes {})", origin, frame.version, kCacheVersion);
+    return Status::Corruption("{}: navmesh cache version {} (this build writes {})", origin, frame.version,
+                              kCacheVersion);
   core::ByteReader r(frame.payload, origin);
   LAW_ASSIGN_OR_RETURN(uint32_t settings_hash, r.U32("settings hash"));
   LAW_ASSIGN_OR_RETURN(uint32_t scene_crc, r.U32("scene CRC"));
@@ -478,7 +491,8 @@ Result<StepResult> NavMesh::TryStep(const Vec3& from, const Vec3& to) const {
   dtPolyRef visited[kMaxVisited];
   int nvisited = 0;
   Vec3 end;
-  dtStatus st = q->moveAlongSurface(ref, start.data(), to.data(), &impl_->filter, end.data(), visited, &nvisited, kMaxVisited);
+  dtStatus st =
+      q->moveAlongSurface(ref, start.data(), to.data(), &impl_->filter, end.data(), visited, &nvisited, kMaxVisited);
   if (dtStatusFailed(st) || nvisited == 0) return Status::Internal("moveAlongSurface failed (status 0x{:x})", st);
   auto horiz = [](const Vec3& v) { return std::sqrt(v.x() * v.x() + v.z() * v.z()); };
   const float wanted = horiz(to - start);
@@ -489,8 +503,8 @@ Result<StepResult> NavMesh::TryStep(const Vec3& from, const Vec3& to) const {
     float moved = horiz(end - start);
     if (moved <= wanted + 1e-4f) break;
     Vec3 cap = start + (end - start) * (wanted / moved);
-    dtStatus st2 = q->moveAlongSurface(ref, start.data(), cap.data(), &impl_->filter, end.data(), visited, &nvisited,
-                                       kMaxVisited);
+    dtStatus st2 =
+        q->moveAlongSurface(ref, start.data(), cap.data(), &impl_->filter, end.data(), visited, &nvisited, kMaxVisited);
     if (dtStatusFailed(st2) || nvisited == 0) return Status::Internal("moveAlongSurface failed (status 0x{:x})", st2);
   }
   float h = end.y();
@@ -511,14 +525,18 @@ Vec3 NavMesh::RandomNavigablePoint(core::Rng& rng) const {
   const float* v0 = &tile->verts[poly.verts[0] * 3];
   float total = 0;
   for (int k = 2; k < poly.vertCount; ++k)
-    total += tri_area[k - 2] = std::fabs(dtTriArea2D(v0, &tile->verts[poly.verts[k - 1] * 3], &tile->verts[poly.verts[k] * 3]));
+    total += tri_area[k - 2] =
+        std::fabs(dtTriArea2D(v0, &tile->verts[poly.verts[k - 1] * 3], &tile->verts[poly.verts[k] * 3]));
   float pick = static_cast<float>(rng.Uniform()) * total;
   int k = 0;
   while (k + 1 < static_cast<int>(tri_area.size()) && pick > tri_area[k]) pick -= tri_area[k++];
   const float* v1 = &tile->verts[poly.verts[k + 1] * 3];
   const float* v2 = &tile->verts[poly.verts[k + 2] * 3];
   float s = static_cast<float>(rng.Uniform()), t = static_cast<float>(rng.Uniform());
-  if (s + t > 1) { s = 1 - s; t = 1 - t; }
+  if (s + t > 1) {
+    s = 1 - s;
+    t = 1 - t;
+  }
   Vec3 p;
   for (int c = 0; c < 3; ++c) p[c] = v0[c] + s * (v1[c] - v0[c]) + t * (v2[c] - v0[c]);
   Impl::Borrowed q(impl_.get());

@@ -56,12 +56,10 @@ class NavMesh {
   NavMesh& operator=(const NavMesh&) = delete;
 
   // Builds from triangles. Unavailable if nothing in the scene is walkable.
-  static core::Result<std::unique_ptr<NavMesh>> Build(const scene::Mesh& mesh,
-                                                      const NavMeshSettings& settings = {});
+  static core::Result<std::unique_ptr<NavMesh>> Build(const scene::Mesh& mesh, const NavMeshSettings& settings = {});
   // Loads `cache_path` if it was built from the same scene bytes (`scene_crc`)
   // and settings; otherwise builds and rewrites it. `rebuilt`, if given, says which.
-  static core::Result<std::unique_ptr<NavMesh>> LoadOrBuild(const scene::Mesh& mesh,
-                                                            uint32_t scene_crc,
+  static core::Result<std::unique_ptr<NavMesh>> LoadOrBuild(const scene::Mesh& mesh, uint32_t scene_crc,
                                                             const std::string& cache_path,
                                                             const NavMeshSettings& settings = {},
                                                             bool* rebuilt = nullptr);
@@ -70,10 +68,8 @@ class NavMesh {
 
   // Serialized form (header with CRCs + Detour tile data).
   std::string Serialize(uint32_t scene_crc) const;
-  static core::Result<std::unique_ptr<NavMesh>> Deserialize(const std::string& bytes,
-                                                            uint32_t expect_scene_crc,
-                                                            const NavMeshSettings& settings,
-                                                            const std::string& origin);
+  static core::Result<std::unique_ptr<NavMesh>> Deserialize(const std::string& bytes, uint32_t expect_scene_crc,
+                                                            const NavMeshSettings& settings, const std::string& origin);
 
   // Nearest point on the navmesh within `max_distance` (horizontal) and 2 m
   // vertically; NotFound if there is none. InvalidArgument on NaN.
@@ -102,8 +98,7 @@ class NavMesh {
  private:
   struct Impl;
   explicit NavMesh(std::unique_ptr<Impl> impl);
-  static core::Result<std::unique_ptr<Impl>> ImplFromTileData(std::vector<uint8_t> data,
-                                                              const std::string& origin);
+  static core::Result<std::unique_ptr<Impl>> ImplFromTileData(std::vector<uint8_t> data, const std::string& origin);
   std::unique_ptr<Impl> impl_;
   uint32_t settings_hash_ = 0;  // of the settings this navmesh was built with
 };

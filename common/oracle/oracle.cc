@@ -11,19 +11,26 @@ using core::Status;
 
 std::string OracleSpec::Name() const {
   switch (kind) {
-    case OracleKind::kGoal: return "goal";
-    case OracleKind::kLawPano: return "law-pano";
-    case OracleKind::kLawStep: return "law-step";
-    case OracleKind::kLawN: return "law-" + std::to_string(n);
+    case OracleKind::kGoal:
+      return "goal";
+    case OracleKind::kLawPano:
+      return "law-pano";
+    case OracleKind::kLawStep:
+      return "law-step";
+    case OracleKind::kLawN:
+      return "law-" + std::to_string(n);
   }
   return "?";
 }
 
 Result<OracleSpec> ParseOracle(const std::string& name) {
   OracleSpec s;
-  if (name == "goal") s.kind = OracleKind::kGoal;
-  else if (name == "law-pano") s.kind = OracleKind::kLawPano;
-  else if (name == "law-step") s.kind = OracleKind::kLawStep;
+  if (name == "goal")
+    s.kind = OracleKind::kGoal;
+  else if (name == "law-pano")
+    s.kind = OracleKind::kLawPano;
+  else if (name == "law-step")
+    s.kind = OracleKind::kLawStep;
   else if (name.rfind("law-", 0) == 0) {
     s.kind = OracleKind::kLawN;
     try {
@@ -114,8 +121,8 @@ std::vector<Vec3> NWaypoints(const episodes::Episode& ep, const episodes::Ground
   return out;
 }
 
-Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav,
-                                           const episodes::Episode& ep, const episodes::GroundTruth* gt) {
+Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav, const episodes::Episode& ep,
+                                           const episodes::GroundTruth* gt) {
   if (ep.goals.empty()) return Status::InvalidArgument("episode {} has no goal", ep.episode_id);
   const Vec3 goal = ep.goal();
   if (!std::isfinite(nav.GeodesicDistance(ep.start_position, goal)))
@@ -127,9 +134,11 @@ Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::Na
     return Status::Ok();
   };
   switch (spec.kind) {
-    case OracleKind::kGoal: return std::unique_ptr<Oracle>(new GoalOracle(nav, goal));
+    case OracleKind::kGoal:
+      return std::unique_ptr<Oracle>(new GoalOracle(nav, goal));
     case OracleKind::kLawPano:
-      if (ep.reference_path.empty()) return Status::NotFound("episode {}: no reference_path for law-pano", ep.episode_id);
+      if (ep.reference_path.empty())
+        return Status::NotFound("episode {}: no reference_path for law-pano", ep.episode_id);
       return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal));
     case OracleKind::kLawStep:
       LAW_RETURN_IF_ERROR(need_gt());

@@ -26,7 +26,7 @@ enum class OracleKind { kGoal, kLawPano, kLawStep, kLawN };
 
 struct OracleSpec {
   OracleKind kind = OracleKind::kGoal;
-  int n = 4;  // for kLawN: N interior waypoints
+  int n = 4;                 // for kLawN: N interior waypoints
   std::string Name() const;  // "goal", "law-pano", "law-step", "law-4"
 };
 // Parses "goal", "law-pano", "law-step", "law-N" (N >= 1).

@@ -1,5 +1,4 @@
 #include <nlohmann/json.hpp>
-
 #include <sstream>
 
 #include "common/policy/policy.h"
@@ -71,18 +70,26 @@ std::string PolicyConfig::Diff(const PolicyConfig& other) const {
 }
 
 core::Status PolicyConfig::Validate() const {
-  if (model != "cma" && model != "seq2seq") return core::Status::InvalidArgument("policy model '{}' (cma or seq2seq)", model);
+  if (model != "cma" && model != "seq2seq")
+    return core::Status::InvalidArgument("policy model '{}' (cma or seq2seq)", model);
   auto positive = [](const char* name, int v) -> core::Status {
     if (v <= 0) return core::Status::InvalidArgument("policy config: {} must be positive, got {}", name, v);
     return core::Status::Ok();
   };
-  for (auto [n, v] : {std::pair{"hidden", hidden}, {"text_hidden", text_hidden}, {"embed_dim", embed_dim},
-                      {"vocab_size", vocab_size}, {"depth_channels", depth_channels}, {"rgb_channels", rgb_channels},
-                      {"spatial_embed", spatial_embed}, {"depth_out", depth_out}, {"rgb_out", rgb_out},
+  for (auto [n, v] : {std::pair{"hidden", hidden},
+                      {"text_hidden", text_hidden},
+                      {"embed_dim", embed_dim},
+                      {"vocab_size", vocab_size},
+                      {"depth_channels", depth_channels},
+                      {"rgb_channels", rgb_channels},
+                      {"spatial_embed", spatial_embed},
+                      {"depth_out", depth_out},
+                      {"rgb_out", rgb_out},
                       {"action_embed", action_embed}})
     LAW_RETURN_IF_ERROR(positive(n, v));
   if (depth_size < 16 || rgb_size < 16)
-    return core::Status::InvalidArgument("policy config: image sizes must be >= 16 (depth {}, rgb {})", depth_size, rgb_size);
+    return core::Status::InvalidArgument("policy config: image sizes must be >= 16 (depth {}, rgb {})", depth_size,
+                                         rgb_size);
   if (hidden % 2) return core::Status::InvalidArgument("policy config: hidden must be even, got {}", hidden);
   return core::Status::Ok();
 }

@@ -311,7 +311,8 @@ class TorchPolicy : public Policy {
         }
       }
       for (int t = 0; t < e.steps; ++t) {
-        if (!agent::IsValidAction(e.oracle_action[t]) || (e.prev_action[t] != -1 && !agent::IsValidAction(e.prev_action[t])))
+        if (!agent::IsValidAction(e.oracle_action[t]) ||
+            (e.prev_action[t] != -1 && !agent::IsValidAction(e.prev_action[t])))
           return Status::InvalidArgument("episode step {}: action {} or previous action {} out of range", t,
                                          e.oracle_action[t], e.prev_action[t]);
         const uint16_t* src = e.depth.data() + static_cast<size_t>(t) * D * D;

@@ -40,9 +40,9 @@ struct Renderer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   TraceMode native = TraceMode::kPacket8;
-  std::vector<uint32_t> color;     // per triangle, 0x00BBGGRR
-  std::vector<int32_t> category;   // per triangle
-  std::vector<float> normal;       // per triangle, unit, 3 floats
+  std::vector<uint32_t> color;    // per triangle, 0x00BBGGRR
+  std::vector<int32_t> category;  // per triangle
+  std::vector<float> normal;      // per triangle, unit, 3 floats
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
@@ -146,7 +146,8 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
   if (mesh.triangles.empty()) return Status::InvalidArgument("cannot render a scene with no triangles");
   auto impl = std::make_unique<Impl>();
   impl->device = rtcNewDevice("verbose=0");
-  if (!impl->device) return Status::Internal("rtcNewDevice failed (error {})", static_cast<int>(rtcGetDeviceError(nullptr)));
+  if (!impl->device)
+    return Status::Internal("rtcNewDevice failed (error {})", static_cast<int>(rtcGetDeviceError(nullptr)));
   impl->scene = rtcNewScene(impl->device);
   rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -172,7 +173,8 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
     for (int k = 0; k < 3; ++k) {
       if (mesh.triangles[t][k] >= mesh.positions.size()) {
         rtcReleaseGeometry(geom);
-        return Status::InvalidArgument("triangle {} names vertex {} of {}", t, mesh.triangles[t][k], mesh.positions.size());
+        return Status::InvalidArgument("triangle {} names vertex {} of {}", t, mesh.triangles[t][k],
+                                       mesh.positions.size());
       }
       idx[3 * t + k] = mesh.triangles[t][k];
     }
@@ -186,9 +188,12 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
   rtcAttachGeometry(impl->scene, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(impl->scene);
-  if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED)) impl->native = TraceMode::kPacket16;
-  else if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) impl->native = TraceMode::kPacket8;
-  else impl->native = TraceMode::kPacket4;
+  if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED))
+    impl->native = TraceMode::kPacket16;
+  else if (rtcGetDeviceProperty(impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED))
+    impl->native = TraceMode::kPacket8;
+  else
+    impl->native = TraceMode::kPacket4;
   if (auto err = rtcGetDeviceError(impl->device); err != RTC_ERROR_NONE)
     return Status::Internal("Embree scene build failed (error {})", static_cast<int>(err));
   return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
@@ -231,16 +236,22 @@ core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam
   f.category = category;
   if (mode == TraceMode::kAuto) mode = impl_->native;
   switch (mode) {
-    case TraceMode::kAuto: break;
-    case TraceMode::kSingle: impl_->TraceSingle(f); break;
+    case TraceMode::kAuto:
+      break;
+    case TraceMode::kSingle:
+      impl_->TraceSingle(f);
+      break;
     case TraceMode::kPacket4:
-      impl_->TracePackets<4, 2, RTCRayHit4>(f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* r) { rtcIntersect4(v, s, c, r); });
+      impl_->TracePackets<4, 2, RTCRayHit4>(
+          f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit4* r) { rtcIntersect4(v, s, c, r); });
       break;
     case TraceMode::kPacket8:
-      impl_->TracePackets<8, 4, RTCRayHit8>(f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* r) { rtcIntersect8(v, s, c, r); });
+      impl_->TracePackets<8, 4, RTCRayHit8>(
+          f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit8* r) { rtcIntersect8(v, s, c, r); });
       break;
     case TraceMode::kPacket16:
-      impl_->TracePackets<16, 4, RTCRayHit16>(f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* r) { rtcIntersect16(v, s, c, r); });
+      impl_->TracePackets<16, 4, RTCRayHit16>(
+          f, [](const int* v, RTCScene s, RTCIntersectContext* c, RTCRayHit16* r) { rtcIntersect16(v, s, c, r); });
       break;
   }
   return Status::Ok();

@@ -30,10 +30,10 @@ struct CameraSpec {
 
 enum class TraceMode {
   kAuto = -1,  // the widest packet Embree runs natively on this CPU (16 with AVX-512, else 8)
-  kPacket4,   // rtcIntersect4 over 2x2 tiles
-  kPacket8,   // rtcIntersect8 over 4x2 tiles
-  kPacket16,  // rtcIntersect16 over 4x4 tiles
-  kSingle,    // one rtcIntersect1 per ray: the baseline every mode must beat
+  kPacket4,    // rtcIntersect4 over 2x2 tiles
+  kPacket8,    // rtcIntersect8 over 4x2 tiles
+  kPacket16,   // rtcIntersect16 over 4x4 tiles
+  kSingle,     // one rtcIntersect1 per ray: the baseline every mode must beat
 };
 
 class Renderer {

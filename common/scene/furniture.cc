@@ -86,8 +86,12 @@ Shape MakeShape(Category c, core::Rng& rng) {
       s.boxes.push_back({0.8f - t, 0, -0.375f, 0.8f, h, 0.375f});
       break;
     }
-    case Category::kFridge: full(0.8f, 0.7f, 1.8f); break;
-    case Category::kCounter: full(static_cast<float>(rng.Uniform(1.6, 2.6)), 0.6f, 0.9f); break;
+    case Category::kFridge:
+      full(0.8f, 0.7f, 1.8f);
+      break;
+    case Category::kCounter:
+      full(static_cast<float>(rng.Uniform(1.6, 2.6)), 0.6f, 0.9f);
+      break;
     case Category::kPlant:
       s.width = 0.6f;
       s.depth = 0.6f;
@@ -111,8 +115,7 @@ Shape MakeShape(Category c, core::Rng& rng) {
         s.boxes.push_back({-0.46f, y, -0.175f, 0.46f, y + 0.04f, 0.135f});
       break;
     case Category::kRug:
-      full(static_cast<float>(rng.Uniform(1.8, 2.6)), static_cast<float>(rng.Uniform(1.2, 1.8)),
-           0.02f);
+      full(static_cast<float>(rng.Uniform(1.8, 2.6)), static_cast<float>(rng.Uniform(1.2, 1.8)), 0.02f);
       break;
     case Category::kPiano:
       s.width = 1.5f;
@@ -127,11 +130,21 @@ Shape MakeShape(Category c, core::Rng& rng) {
       s.boxes.push_back({-0.65f, 0, -0.325f, -0.6f, 0.72f, 0.325f});
       s.boxes.push_back({0.6f, 0, -0.325f, 0.65f, 0.72f, 0.325f});
       break;
-    case Category::kDresser: full(1.2f, 0.5f, 0.9f); break;
-    case Category::kStove: full(0.75f, 0.65f, 0.9f); break;
-    case Category::kWasher: full(0.65f, 0.65f, 0.9f); break;
-    case Category::kDryer: full(0.65f, 0.65f, 0.9f); break;
-    case Category::kCabinet: full(0.9f, 0.45f, 1.1f); break;
+    case Category::kDresser:
+      full(1.2f, 0.5f, 0.9f);
+      break;
+    case Category::kStove:
+      full(0.75f, 0.65f, 0.9f);
+      break;
+    case Category::kWasher:
+      full(0.65f, 0.65f, 0.9f);
+      break;
+    case Category::kDryer:
+      full(0.65f, 0.65f, 0.9f);
+      break;
+    case Category::kCabinet:
+      full(0.9f, 0.45f, 1.1f);
+      break;
     case Category::kLamp:
       s.width = 0.4f;
       s.depth = 0.4f;
@@ -147,8 +160,12 @@ Shape MakeShape(Category c, core::Rng& rng) {
       s.boxes.push_back({-0.8f, 0.8f, -0.225f, 0.8f, 1.2f, 0.225f});
       s.boxes.push_back({-0.5f, 0, 0.1f, 0.5f, 0.8f, 0.225f});
       break;
-    case Category::kBench: full(1.2f, 0.4f, 0.45f); break;
-    default: full(0.5f, 0.5f, 0.5f); break;
+    case Category::kBench:
+      full(1.2f, 0.4f, 0.45f);
+      break;
+    default:
+      full(0.5f, 0.5f, 0.5f);
+      break;
   }
   return s;
 }
@@ -167,37 +184,46 @@ std::vector<Item> ItemsFor(RoomType t) {
   using S = Spot;
   switch (t) {
     case RoomType::kBedroom:
-      return {{C::kRug, 0.5, S::kCenter}, {C::kBed, 1.0, S::kWall},     {C::kDresser, 0.8, S::kWall},
-              {C::kLamp, 0.6, S::kCorner}, {C::kShelf, 0.4, S::kWall},  {C::kPlant, 0.4, S::kCorner},
+      return {{C::kRug, 0.5, S::kCenter},  {C::kBed, 1.0, S::kWall},   {C::kDresser, 0.8, S::kWall},
+              {C::kLamp, 0.6, S::kCorner}, {C::kShelf, 0.4, S::kWall}, {C::kPlant, 0.4, S::kCorner},
               {C::kTv, 0.3, S::kWall},     {C::kDesk, 0.2, S::kWall}};
     case RoomType::kBathroom:
-      return {{C::kToilet, 1.0, S::kWall}, {C::kSink, 1.0, S::kWall}, {C::kBathtub, 0.8, S::kWall},
-              {C::kCabinet, 0.3, S::kWall}, {C::kPlant, 0.2, S::kCorner}};
+      return {{C::kToilet, 1.0, S::kWall},
+              {C::kSink, 1.0, S::kWall},
+              {C::kBathtub, 0.8, S::kWall},
+              {C::kCabinet, 0.3, S::kWall},
+              {C::kPlant, 0.2, S::kCorner}};
     case RoomType::kKitchen:
-      return {{C::kCounter, 1.0, S::kWall}, {C::kFridge, 1.0, S::kWall}, {C::kStove, 1.0, S::kWall},
+      return {{C::kCounter, 1.0, S::kWall}, {C::kFridge, 1.0, S::kWall},  {C::kStove, 1.0, S::kWall},
               {C::kSink, 0.7, S::kWall},    {C::kTable, 0.5, S::kCenter}, {C::kCabinet, 0.4, S::kWall},
               {C::kPlant, 0.3, S::kCorner}};
     case RoomType::kLivingRoom:
-      return {{C::kRug, 0.8, S::kCenter},   {C::kSofa, 1.0, S::kWall},    {C::kTv, 0.9, S::kWall},
-              {C::kPlant, 0.7, S::kCorner}, {C::kPiano, 0.3, S::kWall},   {C::kShelf, 0.5, S::kWall},
+      return {{C::kRug, 0.8, S::kCenter},     {C::kSofa, 1.0, S::kWall},   {C::kTv, 0.9, S::kWall},
+              {C::kPlant, 0.7, S::kCorner},   {C::kPiano, 0.3, S::kWall},  {C::kShelf, 0.5, S::kWall},
               {C::kFireplace, 0.4, S::kWall}, {C::kLamp, 0.6, S::kCorner}, {C::kChair, 0.4, S::kWall}};
     case RoomType::kDiningRoom:
-      return {{C::kRug, 0.5, S::kCenter},  {C::kTable, 1.0, S::kCenter}, {C::kCabinet, 0.6, S::kWall},
-              {C::kPlant, 0.5, S::kCorner}, {C::kLamp, 0.3, S::kCorner}};
+      return {{C::kRug, 0.5, S::kCenter},
+              {C::kTable, 1.0, S::kCenter},
+              {C::kCabinet, 0.6, S::kWall},
+              {C::kPlant, 0.5, S::kCorner},
+              {C::kLamp, 0.3, S::kCorner}};
     case RoomType::kHallway:
       return {{C::kPlant, 0.6, S::kCorner}, {C::kBench, 0.5, S::kWall}, {C::kShelf, 0.3, S::kWall}};
     case RoomType::kOffice:
-      return {{C::kDesk, 1.0, S::kWall},   {C::kShelf, 0.8, S::kWall}, {C::kLamp, 0.5, S::kCorner},
+      return {{C::kDesk, 1.0, S::kWall},    {C::kShelf, 0.8, S::kWall},   {C::kLamp, 0.5, S::kCorner},
               {C::kPlant, 0.5, S::kCorner}, {C::kCabinet, 0.4, S::kWall}, {C::kSofa, 0.2, S::kWall}};
     case RoomType::kLaundryRoom:
-      return {{C::kWasher, 1.0, S::kWall}, {C::kDryer, 1.0, S::kWall}, {C::kSink, 0.5, S::kWall},
-              {C::kShelf, 0.6, S::kWall},  {C::kCabinet, 0.4, S::kWall}};
+      return {{C::kWasher, 1.0, S::kWall},
+              {C::kDryer, 1.0, S::kWall},
+              {C::kSink, 0.5, S::kWall},
+              {C::kShelf, 0.6, S::kWall},
+              {C::kCabinet, 0.4, S::kWall}};
     case RoomType::kCloset:
       return {{C::kShelf, 1.0, S::kWall}, {C::kDresser, 0.5, S::kWall}, {C::kCabinet, 0.5, S::kWall}};
     case RoomType::kFamilyRoom:
-      return {{C::kRug, 0.6, S::kCenter},  {C::kSofa, 1.0, S::kWall},   {C::kTv, 0.8, S::kWall},
+      return {{C::kRug, 0.6, S::kCenter},   {C::kSofa, 1.0, S::kWall},    {C::kTv, 0.8, S::kWall},
               {C::kTable, 0.5, S::kCenter}, {C::kPlant, 0.5, S::kCorner}, {C::kShelf, 0.4, S::kWall},
-              {C::kPiano, 0.2, S::kWall},  {C::kLamp, 0.4, S::kCorner}};
+              {C::kPiano, 0.2, S::kWall},   {C::kLamp, 0.4, S::kCorner}};
     default:
       return {};
   }
@@ -217,7 +243,8 @@ class RoomGrid {
   static constexpr float kInflate = 0.15f;  // agent radius 0.1 plus margin
 
   explicit RoomGrid(const RoomInterior& r)
-      : r_(r), nx_(std::max(1, static_cast<int>((r.x1 - r.x0) / kCell))),
+      : r_(r),
+        nx_(std::max(1, static_cast<int>((r.x1 - r.x0) / kCell))),
         nz_(std::max(1, static_cast<int>((r.z1 - r.z0) / kCell))),
         blocked_(static_cast<size_t>(nx_) * nz_, 0) {
     // Cells within the agent radius of a wall are not walkable.
@@ -296,10 +323,14 @@ class Furnisher {
     for (const auto& d : room.doors) {
       const float half = 0.75f, depth = 1.1f;
       Footprint f{d.x() - half, d.z() - half, d.x() + half, d.z() + half};
-      if (std::fabs(d.z() - room.z0) < 0.2f) f = {d.x() - half, room.z0, d.x() + half, room.z0 + depth};
-      else if (std::fabs(d.z() - room.z1) < 0.2f) f = {d.x() - half, room.z1 - depth, d.x() + half, room.z1};
-      else if (std::fabs(d.x() - room.x0) < 0.2f) f = {room.x0, d.z() - half, room.x0 + depth, d.z() + half};
-      else if (std::fabs(d.x() - room.x1) < 0.2f) f = {room.x1 - depth, d.z() - half, room.x1, d.z() + half};
+      if (std::fabs(d.z() - room.z0) < 0.2f)
+        f = {d.x() - half, room.z0, d.x() + half, room.z0 + depth};
+      else if (std::fabs(d.z() - room.z1) < 0.2f)
+        f = {d.x() - half, room.z1 - depth, d.x() + half, room.z1};
+      else if (std::fabs(d.x() - room.x0) < 0.2f)
+        f = {room.x0, d.z() - half, room.x0 + depth, d.z() + half};
+      else if (std::fabs(d.x() - room.x1) < 0.2f)
+        f = {room.x1 - depth, d.z() - half, room.x1, d.z() + half};
       keep_clear_.push_back(f);
     }
   }
@@ -359,10 +390,22 @@ class Furnisher {
       else
         t = static_cast<float>(rng_.Uniform(span_lo + along_len / 2, span_hi - along_len / 2));
       float off = shape.depth / 2 + 0.01f;
-      if (side == 0) { cx = t; cz = room_.z0 + off; }
-      if (side == 1) { cx = t; cz = room_.z1 - off; }
-      if (side == 2) { cz = t; cx = room_.x0 + off; }
-      if (side == 3) { cz = t; cx = room_.x1 - off; }
+      if (side == 0) {
+        cx = t;
+        cz = room_.z0 + off;
+      }
+      if (side == 1) {
+        cx = t;
+        cz = room_.z1 - off;
+      }
+      if (side == 2) {
+        cz = t;
+        cx = room_.x0 + off;
+      }
+      if (side == 3) {
+        cz = t;
+        cx = room_.x1 - off;
+      }
     }
     Footprint f = FootprintAt(shape, cx, cz, quarter);
     bool walkable = item.category == Category::kRug;
@@ -383,9 +426,11 @@ class Furnisher {
     const Footprint t = last_table_;
     const float cx = (t.x0 + t.x1) / 2, cz = (t.z0 + t.z1) / 2;
     // Chairs face the table: front (-z local) towards it.
-    struct Seat { float x, z; int quarter; };
-    std::vector<Seat> seats = {{cx, t.z0 - 0.3f, 2}, {cx, t.z1 + 0.3f, 0},
-                               {t.x0 - 0.3f, cz, 3}, {t.x1 + 0.3f, cz, 1}};
+    struct Seat {
+      float x, z;
+      int quarter;
+    };
+    std::vector<Seat> seats = {{cx, t.z0 - 0.3f, 2}, {cx, t.z1 + 0.3f, 0}, {t.x0 - 0.3f, cz, 3}, {t.x1 + 0.3f, cz, 1}};
     if (t.x1 - t.x0 > 1.3f) {
       float dx = (t.x1 - t.x0) / 4;
       seats = {{cx - dx, t.z0 - 0.3f, 2}, {cx + dx, t.z0 - 0.3f, 2}, {cx - dx, t.z1 + 0.3f, 0},

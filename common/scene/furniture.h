@@ -16,7 +16,7 @@ struct RoomInterior {
   RoomType type = RoomType::kHallway;
   float x0 = 0, z0 = 0, x1 = 0, z1 = 0;  // interior rectangle
   float floor_y = 0;
-  std::vector<geometry::Vec3> doors;      // doorway centres (on the wall line)
+  std::vector<geometry::Vec3> doors;  // doorway centres (on the wall line)
 };
 
 // Places objects for the room's type; appends their triangles to `mesh` and

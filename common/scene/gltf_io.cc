@@ -108,8 +108,8 @@ Result<std::string> EncodeGlb(const Mesh& mesh) {
     }
     tinygltf::Material mat;
     mat.name = fmt::format("rgb_{}_{}_{}", color[0], color[1], color[2]);
-    mat.pbrMetallicRoughness.baseColorFactor = {SrgbToLinear(color[0]), SrgbToLinear(color[1]),
-                                                SrgbToLinear(color[2]), 1.0};
+    mat.pbrMetallicRoughness.baseColorFactor = {SrgbToLinear(color[0]), SrgbToLinear(color[1]), SrgbToLinear(color[2]),
+                                                1.0};
     mat.pbrMetallicRoughness.metallicFactor = 0.0;
     mat.pbrMetallicRoughness.roughnessFactor = 0.9;
     m.materials.push_back(mat);
@@ -125,12 +125,10 @@ Result<std::string> EncodeGlb(const Mesh& mesh) {
     m.accessors[pa].minValues = {lo[0], lo[1], lo[2]};
     m.accessors[pa].maxValues = {hi[0], hi[1], hi[2]};
     prim.attributes["POSITION"] = pa;
-    prim.attributes["NORMAL"] =
-        AddAccessor(m, AddView(m, nrm.data(), nrm.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
-    prim.attributes[kRoomAttr] =
-        AddAccessor(m, AddView(m, room.data(), room.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER),
-                    TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, nv);
+    prim.attributes["NORMAL"] = AddAccessor(m, AddView(m, nrm.data(), nrm.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                            TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
+    prim.attributes[kRoomAttr] = AddAccessor(m, AddView(m, room.data(), room.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, nv);
     prim.attributes[kCategoryAttr] =
         AddAccessor(m, AddView(m, cat.data(), cat.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER),
                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, nv);
@@ -180,21 +178,39 @@ struct AccessorView {
   double Get(size_t i, int k) const {
     const unsigned char* p = data + i * stride;
     switch (component) {
-      case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p + 4 * k, 4); return f; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t v; std::memcpy(&v, p + 4 * k, 4); return v; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t v; std::memcpy(&v, p + 2 * k, 2); return v; }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t v; std::memcpy(&v, p + 2 * k, 2); return v; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[k];
-      case TINYGLTF_COMPONENT_TYPE_BYTE: return static_cast<int8_t>(p[k]);
-      default: return 0;
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+        float f;
+        std::memcpy(&f, p + 4 * k, 4);
+        return f;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        uint32_t v;
+        std::memcpy(&v, p + 4 * k, 4);
+        return v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        uint16_t v;
+        std::memcpy(&v, p + 2 * k, 2);
+        return v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        int16_t v;
+        std::memcpy(&v, p + 2 * k, 2);
+        return v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+        return p[k];
+      case TINYGLTF_COMPONENT_TYPE_BYTE:
+        return static_cast<int8_t>(p[k]);
+      default:
+        return 0;
     }
   }
 };
 
 Result<AccessorView> ViewOf(const tinygltf::Model& m, int index, const std::string& what) {
   if (index < 0 || index >= static_cast<int>(m.accessors.size()))
-    return Status::Corruption("{}: accessor index {} out of range ({} accessors)", what, index,
-                              m.accessors.size());
+    return Status::Corruption("{}: accessor index {} out of range ({} accessors)", what, index, m.accessors.size());
   const auto& a = m.accessors[index];
   if (a.sparse.isSparse) return Status::Corruption("{}: sparse accessors are not supported", what);
   if (a.bufferView < 0 || a.bufferView >= static_cast<int>(m.bufferViews.size()))
@@ -208,8 +224,7 @@ Result<AccessorView> ViewOf(const tinygltf::Model& m, int index, const std::stri
   int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
   int ncomp = tinygltf::GetNumComponentsInType(a.type);
   if (csize <= 0 || ncomp <= 0)
-    return Status::Corruption("{}: accessor {} has component type {} / type {}", what, index,
-                              a.componentType, a.type);
+    return Status::Corruption("{}: accessor {} has component type {} / type {}", what, index, a.componentType, a.type);
   AccessorView out;
   out.count = a.count;
   out.component = a.componentType;
@@ -217,12 +232,12 @@ Result<AccessorView> ViewOf(const tinygltf::Model& m, int index, const std::stri
   size_t elem = static_cast<size_t>(csize) * ncomp;
   out.stride = v.byteStride ? v.byteStride : elem;
   if (v.byteOffset + v.byteLength > buf.size())
-    return Status::Corruption("{}: buffer view {} spans [{}, {}) but buffer {} has {} bytes", what,
-                              a.bufferView, v.byteOffset, v.byteOffset + v.byteLength, v.buffer, buf.size());
+    return Status::Corruption("{}: buffer view {} spans [{}, {}) but buffer {} has {} bytes", what, a.bufferView,
+                              v.byteOffset, v.byteOffset + v.byteLength, v.buffer, buf.size());
   size_t need = a.count == 0 ? 0 : a.byteOffset + (a.count - 1) * out.stride + elem;
   if (need > v.byteLength)
-    return Status::Corruption("{}: accessor {} needs {} bytes but its buffer view has {}", what, index,
-                              need, v.byteLength);
+    return Status::Corruption("{}: accessor {} needs {} bytes but its buffer view has {}", what, index, need,
+                              v.byteLength);
   out.data = buf.data() + v.byteOffset + a.byteOffset;
   return out;
 }
@@ -269,8 +284,8 @@ Rgb MaterialColor(const tinygltf::Model& m, int material) {
 }
 
 // Decodes images when it can; a texture it cannot decode only loses its colour.
-bool LenientImageLoader(tinygltf::Image* image, const int index, std::string* err, std::string* warn,
-                        int w, int h, const unsigned char* bytes, int size, void* user) {
+bool LenientImageLoader(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int w, int h,
+                        const unsigned char* bytes, int size, void* user) {
   std::string e;
   if (!tinygltf::LoadImageData(image, index, &e, warn, w, h, bytes, size, user) && warn)
     *warn += "image " + std::to_string(index) + " not decoded: " + e + "\n";
@@ -283,16 +298,18 @@ Status AddPrimitive(const tinygltf::Model& m, const tinygltf::Primitive& prim, c
   if (pit == prim.attributes.end()) return Status::Corruption("{}: primitive has no POSITION", what);
   LAW_ASSIGN_OR_RETURN(AccessorView pos, ViewOf(m, pit->second, what + " POSITION"));
   if (pos.components != 3 || pos.component != TINYGLTF_COMPONENT_TYPE_FLOAT)
-    return Status::Corruption("{}: POSITION must be float VEC3 (component type {}, {} components)", what,
-                              pos.component, pos.components);
+    return Status::Corruption("{}: POSITION must be float VEC3 (component type {}, {} components)", what, pos.component,
+                              pos.components);
   std::optional<AccessorView> room, cat;
   if (auto it = prim.attributes.find(kRoomAttr); it != prim.attributes.end()) {
     LAW_ASSIGN_OR_RETURN(room, ViewOf(m, it->second, what + " " + kRoomAttr));
-    if (room->count != pos.count) return Status::Corruption("{}: {} count {} != POSITION count {}", what, kRoomAttr, room->count, pos.count);
+    if (room->count != pos.count)
+      return Status::Corruption("{}: {} count {} != POSITION count {}", what, kRoomAttr, room->count, pos.count);
   }
   if (auto it = prim.attributes.find(kCategoryAttr); it != prim.attributes.end()) {
     LAW_ASSIGN_OR_RETURN(cat, ViewOf(m, it->second, what + " " + kCategoryAttr));
-    if (cat->count != pos.count) return Status::Corruption("{}: {} count {} != POSITION count {}", what, kCategoryAttr, cat->count, pos.count);
+    if (cat->count != pos.count)
+      return Status::Corruption("{}: {} count {} != POSITION count {}", what, kCategoryAttr, cat->count, pos.count);
   }
   std::vector<uint32_t> idx;
   if (prim.indices >= 0) {
@@ -344,8 +361,8 @@ Result<Scene> LoadScene(const std::string& path, const LoadOptions& options) {
     uint32_t declared;
     std::memcpy(&declared, bytes.data() + 8, 4);
     if (declared != bytes.size())
-      return Status::Corruption("{}: glb header declares {} bytes but the file has {} (truncated?)", path,
-                                declared, bytes.size());
+      return Status::Corruption("{}: glb header declares {} bytes but the file has {} (truncated?)", path, declared,
+                                bytes.size());
     ok = loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                      static_cast<unsigned int>(bytes.size()), base);
   } else {
@@ -355,13 +372,16 @@ Result<Scene> LoadScene(const std::string& path, const LoadOptions& options) {
   if (!ok) return Status::Corruption("{}: not a readable glTF: {}", path, err.empty() ? "unknown error" : err);
 
   Eigen::Matrix3d up = Eigen::Matrix3d::Identity();
-  if (options.up_axis == 'z') up << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // (x, y, z) -> (x, z, -y)
-  else if (options.up_axis != 'y') return Status::InvalidArgument("up axis must be 'y' or 'z', got '{}'", options.up_axis);
+  if (options.up_axis == 'z')
+    up << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // (x, y, z) -> (x, z, -y)
+  else if (options.up_axis != 'y')
+    return Status::InvalidArgument("up axis must be 'y' or 'z', got '{}'", options.up_axis);
 
   Scene scene;
   std::vector<int> roots;
   if (!model.scenes.empty()) {
-    int s = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
+    int s =
+        model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
     roots = model.scenes[s].nodes;
   } else {
     for (int i = 0; i < static_cast<int>(model.nodes.size()); ++i) roots.push_back(i);
@@ -384,8 +404,8 @@ Result<Scene> LoadScene(const std::string& path, const LoadOptions& options) {
       for (size_t p = 0; p < gm.primitives.size() && status.ok(); ++p) {
         const auto& prim = gm.primitives[p];
         if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;  // points, lines, strips
-        status = AddPrimitive(model, prim, xf, up, fmt::format("{}: mesh {} primitive {}", path, node.mesh, p),
-                              &scene.mesh);
+        status =
+            AddPrimitive(model, prim, xf, up, fmt::format("{}: mesh {} primitive {}", path, node.mesh, p), &scene.mesh);
       }
     }
     for (int c : node.children) visit(c, xf, depth + 1);

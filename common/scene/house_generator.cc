@@ -36,9 +36,9 @@ struct PlanRoom {
 // A wall line shared by two rooms where a door may go.
 struct Adjacency {
   int a, b;
-  int axis;     // 0: wall along x (constant z), 1: wall along z (constant x)
-  float coord;  // z (axis 0) or x (axis 1) of the wall line
-  float lo, hi; // usable interval along the wall
+  int axis;      // 0: wall along x (constant z), 1: wall along z (constant x)
+  float coord;   // z (axis 0) or x (axis 1) of the wall line
+  float lo, hi;  // usable interval along the wall
 };
 
 struct Opening {
@@ -63,9 +63,15 @@ std::vector<PlanRoom> Partition(const Rect& region, int n, int floor, core::Rng&
       float c = Snap(lo + static_cast<float>(rng.Uniform(kMinRoomSide, len - kMinRoomSide - cw)));
       Rect a = region, corr = region, b = region;
       if (along_x) {
-        a.z1 = c; corr.z0 = c; corr.z1 = c + cw; b.z0 = c + cw;
+        a.z1 = c;
+        corr.z0 = c;
+        corr.z1 = c + cw;
+        b.z0 = c + cw;
       } else {
-        a.x1 = c; corr.x0 = c; corr.x1 = c + cw; b.x0 = c + cw;
+        a.x1 = c;
+        corr.x0 = c;
+        corr.x1 = c + cw;
+        b.x0 = c + cw;
       }
       rooms = {{a, floor}, {corr, floor, true}, {b, floor}};
     }
@@ -138,8 +144,7 @@ int FindRoot(std::vector<int>& parent, int x) {
 
 // Spanning tree over adjacencies (random order, corridors first), plus extra
 // doors that close loops. Returns the chosen adjacencies.
-std::vector<Adjacency> ChooseDoors(const std::vector<PlanRoom>& rooms,
-                                   std::vector<Adjacency> adj, core::Rng& rng) {
+std::vector<Adjacency> ChooseDoors(const std::vector<PlanRoom>& rooms, std::vector<Adjacency> adj, core::Rng& rng) {
   std::vector<double> key(adj.size());
   for (size_t i = 0; i < adj.size(); ++i) {
     bool hub = rooms[adj[i].a].corridor || rooms[adj[i].b].corridor;
@@ -160,28 +165,30 @@ std::vector<Adjacency> ChooseDoors(const std::vector<PlanRoom>& rooms,
       rest.push_back(adj[i]);
     }
   }
-  int extra = std::min<int>(static_cast<int>(rest.size()),
-                            1 + static_cast<int>(rng.UniformInt(0, rooms.size() >= 7 ? 2 : 1)));
+  int extra =
+      std::min<int>(static_cast<int>(rest.size()), 1 + static_cast<int>(rng.UniformInt(0, rooms.size() >= 7 ? 2 : 1)));
   for (int i = 0; i < extra; ++i) chosen.push_back(rest[i]);
   return chosen;
 }
 
-void AssignTypes(std::vector<PlanRoom>* rooms, const std::vector<int>& ids, bool ground, bool single,
-                 core::Rng& rng) {
+void AssignTypes(std::vector<PlanRoom>* rooms, const std::vector<int>& ids, bool ground, bool single, core::Rng& rng) {
   std::vector<int> plain;
   for (int i : ids) {
     PlanRoom& r = (*rooms)[i];
-    if (r.stairs) r.type = RoomType::kStairs;
-    else if (r.corridor) r.type = RoomType::kHallway;
-    else plain.push_back(i);
+    if (r.stairs)
+      r.type = RoomType::kStairs;
+    else if (r.corridor)
+      r.type = RoomType::kHallway;
+    else
+      plain.push_back(i);
   }
   std::sort(plain.begin(), plain.end(),
             [&](int a, int b) { return (*rooms)[a].rect.area() > (*rooms)[b].rect.area(); });
   using T = RoomType;
   std::vector<T> large, small;
   if (single) {
-    large = {T::kLivingRoom, T::kKitchen, T::kBedroom, T::kDiningRoom, T::kBedroom,
-             T::kOffice, T::kFamilyRoom, T::kBedroom, T::kBedroom};
+    large = {T::kLivingRoom, T::kKitchen,    T::kBedroom, T::kDiningRoom, T::kBedroom,
+             T::kOffice,     T::kFamilyRoom, T::kBedroom, T::kBedroom};
     small = {T::kBathroom, T::kLaundryRoom, T::kCloset, T::kBathroom};
   } else if (ground) {
     large = {T::kLivingRoom, T::kKitchen, T::kDiningRoom, T::kOffice, T::kFamilyRoom, T::kBedroom};
@@ -209,8 +216,8 @@ class HouseBuilder {
     if (opt_.floors < 1 || opt_.floors > 2)
       return core::Status::InvalidArgument("floors must be 1 or 2, got {}", opt_.floors);
     if (opt_.min_rooms < 2 || opt_.max_rooms < opt_.min_rooms || opt_.max_rooms > 16)
-      return core::Status::InvalidArgument("rooms range [{}, {}] must be within [2, 16]",
-                                           opt_.min_rooms, opt_.max_rooms);
+      return core::Status::InvalidArgument("rooms range [{}, {}] must be within [2, 16]", opt_.min_rooms,
+                                           opt_.max_rooms);
     int n_total = static_cast<int>(rng_.UniformInt(opt_.min_rooms, opt_.max_rooms));
     if (opt_.floors == 2) n_total = std::max(n_total, 4);
     PlanHouse(n_total);
@@ -356,8 +363,10 @@ class HouseBuilder {
       std::sort(doors.begin(), doors.end());
       auto box = [&](float a, float b, float ya, float yb) {
         if (b - a < 1e-4f) return;
-        if (axis == 0) AddWallBox(Vec3(a, ya, coord - t), Vec3(b, yb, coord + t), floor);
-        else AddWallBox(Vec3(coord - t, ya, a), Vec3(coord + t, yb, b), floor);
+        if (axis == 0)
+          AddWallBox(Vec3(a, ya, coord - t), Vec3(b, yb, coord + t), floor);
+        else
+          AddWallBox(Vec3(coord - t, ya, a), Vec3(coord + t, yb, b), floor);
       };
       for (const auto& [lo, hi] : merged) {
         float cursor = lo - t;
@@ -383,16 +392,18 @@ class HouseBuilder {
       if (p.stairs) {
         // Ground floor: only the bottom landing has a floor at y; the upper
         // floor's landing is the top of the block under it (BuildStairs).
-        if (p.floor == 0) fx1 = stair_x0_;
-        else fx0 = fx1;  // none
+        if (p.floor == 0)
+          fx1 = stair_x0_;
+        else
+          fx0 = fx1;  // none
       }
       if (fx1 > fx0)
-        mesh_.AddQuad(Vec3(fx0, y, r.z0) + offset_, Vec3(fx0, y, r.z1) + offset_,
-                      Vec3(fx1, y, r.z1) + offset_, Vec3(fx1, y, r.z0) + offset_, floor_label);
+        mesh_.AddQuad(Vec3(fx0, y, r.z0) + offset_, Vec3(fx0, y, r.z1) + offset_, Vec3(fx1, y, r.z1) + offset_,
+                      Vec3(fx1, y, r.z0) + offset_, floor_label);
       bool has_ceiling = !(p.stairs && p.floor == 0);
       if (has_ceiling)
-        mesh_.AddQuad(Vec3(r.x0, yc, r.z0) + offset_, Vec3(r.x1, yc, r.z0) + offset_,
-                      Vec3(r.x1, yc, r.z1) + offset_, Vec3(r.x0, yc, r.z1) + offset_, ceil_label);
+        mesh_.AddQuad(Vec3(r.x0, yc, r.z0) + offset_, Vec3(r.x1, yc, r.z0) + offset_, Vec3(r.x1, yc, r.z1) + offset_,
+                      Vec3(r.x0, yc, r.z1) + offset_, ceil_label);
     }
   }
 
@@ -405,11 +416,9 @@ class HouseBuilder {
     const float rise = kStoreyHeight / kStairSteps;
     for (int s = 0; s < kStairSteps; ++s) {
       float x0 = stair_x0_ + s * kStairTread;
-      mesh_.AddBox(Vec3(x0, 0, r.z0) + offset_, Vec3(x0 + kStairTread, (s + 1) * rise, r.z1) + offset_,
-                   label);
+      mesh_.AddBox(Vec3(x0, 0, r.z0) + offset_, Vec3(x0 + kStairTread, (s + 1) * rise, r.z1) + offset_, label);
     }
-    TriangleLabel landing{upper, static_cast<int32_t>(Category::kFloor),
-                          RoomFloorColor(RoomType::kStairs)};
+    TriangleLabel landing{upper, static_cast<int32_t>(Category::kFloor), RoomFloorColor(RoomType::kStairs)};
     mesh_.AddBox(Vec3(stair_x1_, 0, r.z0) + offset_, Vec3(r.x1, kStoreyHeight, r.z1) + offset_, landing);
   }
 

@@ -15,8 +15,7 @@ Vec3 Mesh::TriangleNormal(size_t t) const {
   return len > 0 ? Vec3(n / len) : Vec3::Zero();
 }
 
-void Mesh::AddQuad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d,
-                   const TriangleLabel& label) {
+void Mesh::AddQuad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const TriangleLabel& label) {
   auto base = static_cast<uint32_t>(positions.size());
   positions.insert(positions.end(), {a, b, c, d});
   triangles.push_back({base, base + 1, base + 2});

@@ -35,8 +35,7 @@ struct Mesh {
   // An axis-aligned box [lo, hi] with outward faces; each face has its own vertices.
   void AddBox(const Vec3& lo, const Vec3& hi, const TriangleLabel& label);
   // A quad a-b-c-d (counter-clockwise seen from the side it faces).
-  void AddQuad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d,
-               const TriangleLabel& label);
+  void AddQuad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const TriangleLabel& label);
   void Append(const Mesh& other);
 };
 

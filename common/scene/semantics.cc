@@ -1,36 +1,34 @@
 #include "common/scene/semantics.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 namespace law::scene {
 namespace {
 
 using json = nlohmann::json;
 
-constexpr const char* kRoomNames[kNumRoomTypes] = {
-    "bedroom", "bathroom", "kitchen", "living room", "dining room", "hallway",
-    "office",  "laundry room", "closet", "family room", "stairs"};
+constexpr const char* kRoomNames[kNumRoomTypes] = {"bedroom",     "bathroom",    "kitchen", "living room",
+                                                   "dining room", "hallway",     "office",  "laundry room",
+                                                   "closet",      "family room", "stairs"};
 
 constexpr const char* kCategoryNames[kNumCategories] = {
-    "wall",   "floor", "ceiling", "stairs",  "bed",    "sofa",    "table",  "chair",   "toilet",
-    "sink",   "bathtub", "fridge", "counter", "plant", "tv",      "shelf",  "rug",     "piano",
-    "desk",   "dresser", "stove",  "washer",  "dryer", "cabinet", "lamp",   "fireplace", "bench"};
+    "wall", "floor",   "ceiling", "stairs",  "bed",   "sofa",    "table", "chair",     "toilet",
+    "sink", "bathtub", "fridge",  "counter", "plant", "tv",      "shelf", "rug",       "piano",
+    "desk", "dresser", "stove",   "washer",  "dryer", "cabinet", "lamp",  "fireplace", "bench"};
 
 constexpr Rgb kCategoryColors[kNumCategories] = {
-    {200, 200, 200}, {150, 150, 150}, {235, 235, 230}, {140, 100, 70},  // structure
-    {70, 90, 200},   {200, 60, 60},   {150, 95, 45},   {220, 150, 40},  // bed sofa table chair
-    {245, 245, 250}, {120, 200, 220}, {180, 230, 240}, {210, 210, 215}, // toilet sink tub fridge
-    {110, 110, 120}, {40, 170, 60},   {20, 20, 25},    {160, 120, 200}, // counter plant tv shelf
-    {200, 80, 150},  {15, 15, 15},    {120, 70, 30},   {230, 120, 90},  // rug piano desk dresser
-    {60, 60, 60},    {240, 240, 240}, {190, 190, 200}, {170, 130, 90},  // stove washer dryer cab
-    {250, 220, 90},  {150, 40, 30},   {100, 140, 110}};                 // lamp fireplace bench
+    {200, 200, 200}, {150, 150, 150}, {235, 235, 230}, {140, 100, 70},   // structure
+    {70, 90, 200},   {200, 60, 60},   {150, 95, 45},   {220, 150, 40},   // bed sofa table chair
+    {245, 245, 250}, {120, 200, 220}, {180, 230, 240}, {210, 210, 215},  // toilet sink tub fridge
+    {110, 110, 120}, {40, 170, 60},   {20, 20, 25},    {160, 120, 200},  // counter plant tv shelf
+    {200, 80, 150},  {15, 15, 15},    {120, 70, 30},   {230, 120, 90},   // rug piano desk dresser
+    {60, 60, 60},    {240, 240, 240}, {190, 190, 200}, {170, 130, 90},   // stove washer dryer cab
+    {250, 220, 90},  {150, 40, 30},   {100, 140, 110}};                  // lamp fireplace bench
 
-constexpr Rgb kWallColors[kNumRoomTypes] = {
-    {205, 190, 225}, {190, 225, 230}, {240, 225, 180}, {230, 210, 190}, {225, 200, 170},
-    {215, 215, 205}, {195, 215, 195}, {200, 210, 235}, {210, 200, 190}, {235, 205, 205},
-    {200, 195, 185}};
+constexpr Rgb kWallColors[kNumRoomTypes] = {{205, 190, 225}, {190, 225, 230}, {240, 225, 180}, {230, 210, 190},
+                                            {225, 200, 170}, {215, 215, 205}, {195, 215, 195}, {200, 210, 235},
+                                            {210, 200, 190}, {235, 205, 205}, {200, 195, 185}};
 
 }  // namespace
 
@@ -53,8 +51,7 @@ Rgb CategoryColor(Category c) { return kCategoryColors[static_cast<int>(c)]; }
 Rgb RoomWallColor(RoomType t) { return kWallColors[static_cast<int>(t)]; }
 Rgb RoomFloorColor(RoomType t) {
   Rgb w = kWallColors[static_cast<int>(t)];
-  return {static_cast<uint8_t>(w[0] * 0.55), static_cast<uint8_t>(w[1] * 0.5),
-          static_cast<uint8_t>(w[2] * 0.45)};
+  return {static_cast<uint8_t>(w[0] * 0.55), static_cast<uint8_t>(w[1] * 0.5), static_cast<uint8_t>(w[2] * 0.45)};
 }
 
 namespace {
@@ -63,8 +60,7 @@ bool InPolygon(const std::vector<geometry::Vec2>& poly, float x, float z) {
   for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
     const auto& a = poly[i];
     const auto& b = poly[j];
-    if ((a.y() > z) != (b.y() > z) && x < (b.x() - a.x()) * (z - a.y()) / (b.y() - a.y()) + a.x())
-      inside = !inside;
+    if ((a.y() > z) != (b.y() > z) && x < (b.x() - a.x()) * (z - a.y()) / (b.y() - a.y()) + a.x()) inside = !inside;
   }
   return inside;
 }
@@ -92,11 +88,9 @@ core::Result<geometry::Vec3> Vec3From(const json& j, const std::string& field) {
     return core::Status::Corruption("{}: expected [x, y, z], got {}", field, j.dump());
   geometry::Vec3 v;
   for (int i = 0; i < 3; ++i) {
-    if (!j[i].is_number())
-      return core::Status::Corruption("{}[{}]: expected a number, got {}", field, i, j[i].dump());
+    if (!j[i].is_number()) return core::Status::Corruption("{}[{}]: expected a number, got {}", field, i, j[i].dump());
     v[i] = j[i].get<float>();
-    if (!std::isfinite(v[i]))
-      return core::Status::Corruption("{}[{}]: value {} is not finite", field, i, v[i]);
+    if (!std::isfinite(v[i])) return core::Status::Corruption("{}[{}]: value {} is not finite", field, i, v[i]);
   }
   return v;
 }
@@ -116,15 +110,19 @@ std::string SemanticsToJson(const SceneSemantics& s) {
   for (const auto& r : s.rooms) {
     json poly = json::array();
     for (const auto& p : r.polygon) poly.push_back({p.x(), p.y()});
-    rooms.push_back({{"id", r.id},       {"type", RoomTypeName(r.type)}, {"name", r.name},
-                     {"floor", r.floor}, {"floor_y", r.floor_y},         {"polygon", poly},
+    rooms.push_back({{"id", r.id},
+                     {"type", RoomTypeName(r.type)},
+                     {"name", r.name},
+                     {"floor", r.floor},
+                     {"floor_y", r.floor_y},
+                     {"polygon", poly},
                      {"doors", r.doors}});
   }
   j["rooms"] = rooms;
   json doors = json::array();
   for (const auto& d : s.doors)
-    doors.push_back({{"id", d.id}, {"rooms", d.rooms}, {"position", Vec3Json(d.position)},
-                     {"width", d.width}, {"axis", d.axis}});
+    doors.push_back(
+        {{"id", d.id}, {"rooms", d.rooms}, {"position", Vec3Json(d.position)}, {"width", d.width}, {"axis", d.axis}});
   j["doors"] = doors;
   json objects = json::array();
   for (const auto& o : s.objects)
@@ -160,16 +158,14 @@ core::Result<SceneSemantics> SemanticsFromJson(const std::string& text, const st
       room.id = r.at("id").get<int>();
       auto type = RoomTypeFromName(r.at("type").get<std::string>());
       if (!type)
-        return Status::Corruption("{}: room {}: unknown type '{}'", origin, room.id,
-                                  r.at("type").get<std::string>());
+        return Status::Corruption("{}: room {}: unknown type '{}'", origin, room.id, r.at("type").get<std::string>());
       room.type = *type;
       room.name = r.at("name").get<std::string>();
       room.floor = r.at("floor").get<int>();
       room.floor_y = r.at("floor_y").get<float>();
       for (const auto& p : r.at("polygon")) room.polygon.emplace_back(p.at(0).get<float>(), p.at(1).get<float>());
       if (room.polygon.size() < 3)
-        return Status::Corruption("{}: room {}: polygon has {} points, need 3", origin, room.id,
-                                  room.polygon.size());
+        return Status::Corruption("{}: room {}: polygon has {} points, need 3", origin, room.id, room.polygon.size());
       room.doors = r.at("doors").get<std::vector<int>>();
       s.rooms.push_back(std::move(room));
     }
@@ -209,8 +205,7 @@ core::Result<SceneSemantics> SemanticsFromJson(const std::string& text, const st
   for (const auto& d : s.doors)
     for (int r : d.rooms)
       if (r < 0 || r >= static_cast<int>(s.rooms.size()))
-        return Status::Corruption("{}: door {} names room {}, house has {} rooms", origin, d.id, r,
-                                  s.rooms.size());
+        return Status::Corruption("{}: door {} names room {}, house has {} rooms", origin, d.id, r, s.rooms.size());
   return s;
 }
 

@@ -77,9 +77,9 @@ Rgb RoomFloorColor(RoomType t);
 struct Room {
   int id = 0;
   RoomType type = RoomType::kHallway;
-  std::string name;   // e.g. "bedroom"; unique per house only with its id
-  int floor = 0;      // 0 = ground floor
-  float floor_y = 0;  // height of the walkable floor
+  std::string name;                     // e.g. "bedroom"; unique per house only with its id
+  int floor = 0;                        // 0 = ground floor
+  float floor_y = 0;                    // height of the walkable floor
   std::vector<geometry::Vec2> polygon;  // (x, z), counter-clockwise seen from above
   std::vector<int> doors;               // door ids
 };

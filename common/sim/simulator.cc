@@ -7,7 +7,8 @@ namespace law::sim {
 using core::Status;
 
 Simulator::Simulator(std::shared_ptr<const World> world, const SimConfig& config)
-    : world_(std::move(world)), config_(config),
+    : world_(std::move(world)),
+      config_(config),
       turn_left_(geometry::QuatFromHeading(geometry::DegToRad(config.turn_angle_deg))),
       turn_right_(geometry::QuatFromHeading(-geometry::DegToRad(config.turn_angle_deg))) {}
 
@@ -44,7 +45,8 @@ Status Simulator::Reset(const geometry::Pose& start, ObservationView obs) {
 
 core::Result<StepOutcome> Simulator::Step(Action action, ObservationView obs) {
   if (!started_) return Status::InvalidArgument("step before reset");
-  if (last_.done) return Status::InvalidArgument("step after the episode ended ({} steps, stopped={})", last_.steps, last_.stopped);
+  if (last_.done)
+    return Status::InvalidArgument("step after the episode ended ({} steps, stopped={})", last_.steps, last_.stopped);
   StepOutcome out;
   out.steps = last_.steps + 1;
   switch (action) {

@@ -15,8 +15,8 @@ namespace law::sim {
 using agent::Action;
 
 struct SimConfig {
-  render::CameraSpec camera;  // the RGB sensor, and the depth sensor unless depth_size is set
-  int depth_size = 0;         // > 0: a square depth sensor of this size (the policy's depth input)
+  render::CameraSpec camera;                 // the RGB sensor, and the depth sensor unless depth_size is set
+  int depth_size = 0;                        // > 0: a square depth sensor of this size (the policy's depth input)
   float forward_step = agent::kForwardStep;  // metres
   float turn_angle_deg = agent::kTurnAngleDeg;
   int max_steps = agent::kMaxSteps;

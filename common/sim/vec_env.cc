@@ -25,13 +25,15 @@ ObservationView VecEnv::View(int env) {
 }
 
 core::Status VecEnv::Reset(int env, const geometry::Pose& start) {
-  if (env < 0 || env >= num_envs()) return core::Status::InvalidArgument("env {} out of range [0, {})", env, num_envs());
+  if (env < 0 || env >= num_envs())
+    return core::Status::InvalidArgument("env {} out of range [0, {})", env, num_envs());
   if (!sims_[env]) return core::Status::InvalidArgument("env {} has no world yet", env);
   return sims_[env]->Reset(start, View(env)).WithContext("env " + std::to_string(env));
 }
 
 core::Status VecEnv::Reset(int env, std::shared_ptr<const World> world, const geometry::Pose& start) {
-  if (env < 0 || env >= num_envs()) return core::Status::InvalidArgument("env {} out of range [0, {})", env, num_envs());
+  if (env < 0 || env >= num_envs())
+    return core::Status::InvalidArgument("env {} out of range [0, {})", env, num_envs());
   if (!world) return core::Status::InvalidArgument("env {}: no world", env);
   if (!sims_[env] || &sims_[env]->world() != world.get()) sims_[env].emplace(std::move(world), config_);
   return Reset(env, start);

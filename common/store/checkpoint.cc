@@ -88,7 +88,8 @@ std::vector<std::string> ListCheckpoints(const std::string& dir) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("ckpt-", 0) == 0 && name.size() > 9 && name.substr(name.size() - 4) == ".law") out.push_back(e.path().string());
+    if (name.rfind("ckpt-", 0) == 0 && name.size() > 9 && name.substr(name.size() - 4) == ".law")
+      out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
   return out;

@@ -13,7 +13,7 @@
 namespace law::store {
 
 struct Checkpoint {
-  uint64_t iteration = 0;       // DAgger iterations completed
+  uint64_t iteration = 0;  // DAgger iterations completed
   double beta = 1;
   uint64_t dataset_episodes = 0;
   uint64_t store_bytes = 0;
@@ -25,8 +25,8 @@ struct Checkpoint {
   uint64_t collected_steps = 0;
   uint64_t train_updates = 0;
   std::vector<double> iteration_loss;
-  std::string model;            // Policy::ExportWeights
-  std::string optimizer;        // Policy::ExportOptimizer
+  std::string model;      // Policy::ExportWeights
+  std::string optimizer;  // Policy::ExportOptimizer
 };
 
 std::string EncodeCheckpoint(const Checkpoint& c);

@@ -1,21 +1,19 @@
 #include "common/store/trajectory.h"
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/wire_format_lite.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <tuple>
-
-#include <google/protobuf/io/coded_stream.h>
-#include <google/protobuf/wire_format_lite.h>
 
 #include "common/agent/agent.h"
 #include "law_records.pb.h"
 
 namespace law::store {
 
-uint16_t QuantizeDepth(float d) {
-  return static_cast<uint16_t>(std::lround(std::clamp(d, 0.0f, 1.0f) * 65535.0f));
-}
+uint16_t QuantizeDepth(float d) { return static_cast<uint16_t>(std::lround(std::clamp(d, 0.0f, 1.0f) * 65535.0f)); }
 
 std::string EncodeTrajectory(const TrajectoryRecord& t) {
   records::Trajectory p;
@@ -72,13 +70,15 @@ core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const st
   t.depth_size = p.depth_size();
   t.rgb_size = p.rgb_size();
   if (t.depth_size <= 0 || t.depth_size > 4096 || t.rgb_size <= 0 || t.rgb_size > 4096)
-    return core::Status::Corruption("{}: episode {}: image sizes depth {} rgb {}", origin, t.episode_id, t.depth_size, t.rgb_size);
-  const size_t dn = static_cast<size_t>(t.depth_size) * t.depth_size, rn = static_cast<size_t>(t.rgb_size) * t.rgb_size * 3;
+    return core::Status::Corruption("{}: episode {}: image sizes depth {} rgb {}", origin, t.episode_id, t.depth_size,
+                                    t.rgb_size);
+  const size_t dn = static_cast<size_t>(t.depth_size) * t.depth_size,
+               rn = static_cast<size_t>(t.rgb_size) * t.rgb_size * 3;
   for (int i = 0; i < p.steps_size(); ++i) {
     const auto& q = p.steps(i);
     if (q.depth().size() != dn * 2 || q.rgb().size() != rn)
-      return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})", origin,
-                                      t.episode_id, i, q.depth().size(), dn * 2, q.rgb().size(), rn);
+      return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})",
+                                      origin, t.episode_id, i, q.depth().size(), dn * 2, q.rgb().size(), rn);
     for (int a : {q.oracle_action(), q.taken_action()})
       if (!agent::IsValidAction(a))
         return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t.episode_id, i, a);
@@ -89,9 +89,11 @@ core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const st
     const auto& qp = q.pose();
     for (float v : {qp.x(), qp.y(), qp.z(), qp.qx(), qp.qy(), qp.qz(), qp.qw()})
       if (!std::isfinite(v))
-        return core::Status::Corruption("{}: episode {} step {}: pose value {} is not finite", origin, t.episode_id, i, v);
+        return core::Status::Corruption("{}: episode {} step {}: pose value {} is not finite", origin, t.episode_id, i,
+                                        v);
     if (!std::isfinite(q.progress()))
-      return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t.episode_id, i, q.progress());
+      return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t.episode_id, i,
+                                      q.progress());
     StepRecord s;
     s.depth.resize(dn);
     std::memcpy(s.depth.data(), q.depth().data(), dn * 2);
@@ -143,10 +145,12 @@ core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const st
     for (const auto& [number, p] : varints)
       if (number == field && type == WireFormatLite::WIRETYPE_VARINT) slot = p;
     bool ok;
-    if (slot) ok = in.ReadVarint64(slot);
+    if (slot)
+      ok = in.ReadVarint64(slot);
     else if (field == T::kEpisodeIdFieldNumber && type == WireFormatLite::WIRETYPE_LENGTH_DELIMITED)
       ok = WireFormatLite::ReadString(&in, &k.episode_id);
-    else ok = WireFormatLite::SkipField(&in, tag);
+    else
+      ok = WireFormatLite::SkipField(&in, tag);
     if (!ok) return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
   }
   if (in.CurrentPosition() != static_cast<int>(bytes.size()))

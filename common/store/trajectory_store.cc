@@ -81,8 +81,8 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
   }
   s.end_ = off;
   if (off < size && !read_only) {
-    core::Logger("store")->warn("{}: cutting a damaged or torn tail of {} bytes after {} valid records", path, size - off,
-                                s.offsets_.size());
+    core::Logger("store")->warn("{}: cutting a damaged or torn tail of {} bytes after {} valid records", path,
+                                size - off, s.offsets_.size());
     if (::ftruncate(fd, static_cast<off_t>(off)) != 0)
       return core::Status::IoError("cannot truncate '{}': {}", path, std::strerror(errno));
   }
@@ -92,7 +92,8 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
 
 core::Status TrajectoryStore::Append(const std::string& payload) {
   if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
-  if (payload.size() > kMaxRecord) return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
+  if (payload.size() > kMaxRecord)
+    return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
   const std::string buf = core::EncodeFrame(kMagic, kVersion, payload);
   size_t done = 0;
   while (done < buf.size()) {
@@ -118,7 +119,8 @@ core::Result<std::string> TrajectoryStore::Read(size_t index) const {
   char header[core::kFrameHeaderSize];
   if (!PRead(fd_, header, sizeof(header), offsets_[index]))
     return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
-  LAW_ASSIGN_OR_RETURN(auto h, core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, origin));
+  LAW_ASSIGN_OR_RETURN(auto h,
+                       core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, origin));
   std::string payload(h.length, '\0');
   if (!PRead(fd_, payload.data(), h.length, offsets_[index] + core::kFrameHeaderSize))
     return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
@@ -128,7 +130,8 @@ core::Result<std::string> TrajectoryStore::Read(size_t index) const {
 
 core::Status TrajectoryStore::TruncateTo(size_t count) {
   if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
-  if (count > offsets_.size()) return core::Status::InvalidArgument("cannot keep {} of {} records", count, offsets_.size());
+  if (count > offsets_.size())
+    return core::Status::InvalidArgument("cannot keep {} of {} records", count, offsets_.size());
   if (count == offsets_.size()) return core::Status::Ok();
   end_ = offsets_[count];
   offsets_.resize(count);

@@ -29,9 +29,14 @@ int PanelSize(float extent, const MapOptions& o) {
 }  // namespace
 
 TopDownMap::TopDownMap(const scene::Scene& scene, const nav::NavMesh* nav, const MapOptions& options)
-    : scene_(scene), opt_(options), bounds_(scene.mesh.Bounds()), floor_y_(FloorHeights(scene, bounds_)),
-      panel_w_(PanelSize(bounds_.Size().x(), options)), panel_h_(PanelSize(bounds_.Size().z(), options)),
-      canvas_(panel_w_ * static_cast<int>(floor_y_.size()) + options.side_panel_px, std::max(panel_h_, options.side_panel_px > 0 ? 480 : 0), {250, 250, 250}) {
+    : scene_(scene),
+      opt_(options),
+      bounds_(scene.mesh.Bounds()),
+      floor_y_(FloorHeights(scene, bounds_)),
+      panel_w_(PanelSize(bounds_.Size().x(), options)),
+      panel_h_(PanelSize(bounds_.Size().z(), options)),
+      canvas_(panel_w_ * static_cast<int>(floor_y_.size()) + options.side_panel_px,
+              std::max(panel_h_, options.side_panel_px > 0 ? 480 : 0), {250, 250, 250}) {
   for (int f = 0; f < num_floors(); ++f) DrawFloor(f, nav);
 }
 
@@ -74,9 +79,9 @@ void TopDownMap::DrawFloor(int f, const nav::NavMesh* nav) {
     for (size_t i = 0; i + 2 < tris.size(); i += 3) {
       float cy = (tris[i].y() + tris[i + 1].y() + tris[i + 2].y()) / 3;
       if (FloorOf(cy) != f) continue;
-      canvas_.FillPolygon({px(tris[i].x(), tris[i].z()), px(tris[i + 1].x(), tris[i + 1].z()),
-                           px(tris[i + 2].x(), tris[i + 2].z())},
-                          {60, 170, 230}, 0.28f);
+      canvas_.FillPolygon(
+          {px(tris[i].x(), tris[i].z()), px(tris[i + 1].x(), tris[i + 1].z()), px(tris[i + 2].x(), tris[i + 2].z())},
+          {60, 170, 230}, 0.28f);
     }
   }
   // Objects, stairs and walls by their top faces, lowest first so taller ones
@@ -84,7 +89,8 @@ void TopDownMap::DrawFloor(int f, const nav::NavMesh* nav) {
   std::vector<std::pair<float, size_t>> order;
   for (size_t t = 0; t < mesh.num_triangles(); ++t) {
     const int cat = mesh.labels[t].category;
-    if (cat == static_cast<int>(scene::Category::kFloor) || cat == static_cast<int>(scene::Category::kCeiling)) continue;
+    if (cat == static_cast<int>(scene::Category::kFloor) || cat == static_cast<int>(scene::Category::kCeiling))
+      continue;
     if (cat > static_cast<int>(scene::Category::kStairs) && !opt_.draw_objects) continue;
     const auto& tri = mesh.triangles[t];
     Vec3 c = (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) / 3.0f;
@@ -101,7 +107,8 @@ void TopDownMap::DrawFloor(int f, const nav::NavMesh* nav) {
     for (uint32_t v : tri) poly.push_back(px(mesh.positions[v].x(), mesh.positions[v].z()));
     if (cat >= 0) {
       if (n.y() < 0.5f) continue;
-      canvas_.FillPolygon(poly, cat == static_cast<int>(scene::Category::kWall) ? Rgb{40, 40, 45} : mesh.labels[t].color);
+      canvas_.FillPolygon(poly,
+                          cat == static_cast<int>(scene::Category::kWall) ? Rgb{40, 40, 45} : mesh.labels[t].color);
     } else if (std::fabs(n.y()) < 0.3f && cy > y0 + 1.0f) {
       canvas_.Polyline({poly[0], poly[1], poly[2], poly[0]}, 1.5f, {40, 40, 45});
     }
@@ -128,8 +135,10 @@ void TopDownMap::DrawFloor(int f, const nav::NavMesh* nav) {
     const float size = std::max(12.0f, opt_.pixels_per_meter * 0.38f);
     Point2 c = px(cx, cz);
     float w = canvas_.TextWidth(label, size);
-    canvas_.FillPolygon({{c.x - w / 2 - 3, c.y - size / 2 - 2}, {c.x + w / 2 + 3, c.y - size / 2 - 2},
-                         {c.x + w / 2 + 3, c.y + size / 2 + 3}, {c.x - w / 2 - 3, c.y + size / 2 + 3}},
+    canvas_.FillPolygon({{c.x - w / 2 - 3, c.y - size / 2 - 2},
+                         {c.x + w / 2 + 3, c.y - size / 2 - 2},
+                         {c.x + w / 2 + 3, c.y + size / 2 + 3},
+                         {c.x - w / 2 - 3, c.y + size / 2 + 3}},
                         {255, 255, 255}, 0.75f);
     canvas_.Text({c.x - w / 2, c.y - size / 2}, label, size, {20, 20, 20});
   }

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -278,21 +277,31 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   eo.progress = false;
   eo.threads = 2;
   auto pool = *PolicyPool::Create(cfg->policy, ckpt->model, 2);
-  auto trained = eval::Summary(*eval::RunSplit(val,
-      [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) { return pool->MakeAgent(ep); }, eo));
-  auto forward = eval::Summary(*eval::RunSplit(val,
+  auto trained = eval::Summary(*eval::RunSplit(
+      val,
+      [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
+        return pool->MakeAgent(ep);
+      },
+      eo));
+  auto forward = eval::Summary(*eval::RunSplit(
+      val,
       [](const sim::World&, const episodes::Episode&, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
-        return eval::AgentFn([](const sim::Simulator&) -> core::Result<sim::Action> { return sim::Action::kMoveForward; });
-      }, eo));
-  auto random = eval::Summary(*eval::RunSplit(val,
+        return eval::AgentFn(
+            [](const sim::Simulator&) -> core::Result<sim::Action> { return sim::Action::kMoveForward; });
+      },
+      eo));
+  auto random = eval::Summary(*eval::RunSplit(
+      val,
       [](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
         auto rng = std::make_shared<core::Rng>(std::hash<std::string>()(ep.episode_id));
         return eval::AgentFn([rng](const sim::Simulator&) -> core::Result<sim::Action> {
           return static_cast<sim::Action>(rng->UniformInt(0, agent::kNumActions - 1));
         });
-      }, eo));
+      },
+      eo));
   std::printf("val_seen SR: trained %.3f, forward-only %.3f, random %.3f; nDTW trained %.3f forward %.3f random %.3f\n",
-              trained["success"], forward["success"], random["success"], trained["ndtw"], forward["ndtw"], random["ndtw"]);
+              trained["success"], forward["success"], random["success"], trained["ndtw"], forward["ndtw"],
+              random["ndtw"]);
   EXPECT_GE(trained["success"], forward["success"] + 0.1);
   EXPECT_GE(trained["success"], random["success"] + 0.1);
   EXPECT_GT(trained["ndtw"], forward["ndtw"]);

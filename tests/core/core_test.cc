@@ -1,14 +1,12 @@
 #include <gtest/gtest.h>
-
-#include <atomic>
-#include <filesystem>
-#include <set>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
+#include <set>
 
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
@@ -110,8 +108,8 @@ TEST(Framing, HeaderIsLittleEndianAndRoundTrips) {
   const std::string f = EncodeFrame(kTag, 3, "payload");
   ASSERT_EQ(f.size(), kFrameHeaderSize + 7);
   EXPECT_EQ(f.substr(0, 4), "TEST");
-  EXPECT_EQ(static_cast<uint8_t>(f[4]), 3);   // version, low byte first
-  EXPECT_EQ(static_cast<uint8_t>(f[8]), 7);   // payload length, low byte first
+  EXPECT_EQ(static_cast<uint8_t>(f[4]), 3);  // version, low byte first
+  EXPECT_EQ(static_cast<uint8_t>(f[8]), 7);  // payload length, low byte first
   EXPECT_EQ(f.substr(kFrameHeaderSize), "payload");
   auto v = DecodeFrame(f, kTag, 3, "f");
   ASSERT_TRUE(v.ok()) << v.status().ToString();

@@ -2,12 +2,10 @@
 // the oracles scored with the metrics (LAW follows the reference; the goal
 // oracle cuts detours short).
 #include <gtest/gtest.h>
-
-#include <nlohmann/json.hpp>
-
 #include <unistd.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common/core/fileio.h"
@@ -141,7 +139,8 @@ std::map<std::string, double> EvalOracle(const std::string& dir, const std::stri
     std::vector<eval::EpisodeResult> kept;
     for (size_t i = 0; i < results.size(); ++i) {
       auto world = *split.worlds->Get(d.episodes[i].scene_id);
-      auto shortest = FollowRoute(world, {d.episodes[i].start_position, d.episodes[i].StartQuat()}, {d.episodes[i].goal()});
+      auto shortest =
+          FollowRoute(world, {d.episodes[i].start_position, d.episodes[i].StartQuat()}, {d.episodes[i].goal()});
       if (shortest.ok() && metrics::Ndtw(shortest->locations, gt.at(d.episodes[i].episode_id).locations) < 0.8)
         kept.push_back(results[i]);
     }
@@ -160,8 +159,8 @@ TEST_F(GeneratedDataset, LawOraclesFollowTheReferenceAndTheGoalOracleDoesNot) {
   auto law = EvalOracle(*dir_, "law-pano", true, *summary_);
   auto goal = EvalOracle(*dir_, "goal", true, *summary_);
   ASSERT_GT(law["episodes"], 5);
-  EXPECT_GE(goal["success"], 0.97);                 // it still reaches the goal ...
-  EXPECT_LT(goal["ndtw"], law["ndtw"] - 0.15);      // ... but not along the described way
+  EXPECT_GE(goal["success"], 0.97);             // it still reaches the goal ...
+  EXPECT_LT(goal["ndtw"], law["ndtw"] - 0.15);  // ... but not along the described way
   EXPECT_LT(goal["wa"], law["wa"] - 0.15);
 }
 

@@ -1,9 +1,8 @@
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
 #include "common/episodes/episode.h"
@@ -14,7 +13,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
 
 fs::path Temp(const std::string& name) {
   fs::path d = fs::temp_directory_path() / "law_episodes_test";

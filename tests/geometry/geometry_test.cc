@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "common/geometry/geometry.h"
+
+#include <gtest/gtest.h>
 
 namespace law::geometry {
 namespace {

@@ -1,12 +1,9 @@
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
-
-#include <nlohmann/json.hpp>
-
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "learner/batch.h"
 #include "learner/run_dir.h"
@@ -19,7 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(TrainConfig, YamlOverridesAndStrictKeys) {
-  auto c = TrainConfig::FromYaml("seed: 4\ndagger:\n  iterations: 3\n  p: 0.5\npolicy:\n  hidden: 64\n", {"dagger.epochs=2", "collect.envs=2"});
+  auto c = TrainConfig::FromYaml("seed: 4\ndagger:\n  iterations: 3\n  p: 0.5\npolicy:\n  hidden: 64\n",
+                                 {"dagger.epochs=2", "collect.envs=2"});
   ASSERT_TRUE(c.ok()) << c.status().ToString();
   EXPECT_EQ(c->seed, 4u);
   EXPECT_EQ(c->iterations, 3);
@@ -56,7 +54,9 @@ TEST(TrainConfig, PolicyKeysComeFromThePolicyConfigFieldList) {
   auto json = nlohmann::json::parse(c.policy.ToJson());
   EXPECT_EQ(json.size(), 17u);
   for (auto it = json.begin(); it != json.end(); ++it) {
-    auto set = TrainConfig::FromYaml("", {"policy." + it.key() + "=" + (it.value().is_string() ? "'" + it.value().get<std::string>() + "'" : it.value().dump())});
+    auto set = TrainConfig::FromYaml(
+        "", {"policy." + it.key() + "=" +
+             (it.value().is_string() ? "'" + it.value().get<std::string>() + "'" : it.value().dump())});
     EXPECT_TRUE(set.ok()) << it.key() << ": " << set.status().ToString();
   }
   auto changed = TrainConfig::FromYaml("policy: {hidden: 40, glove: /g.json.gz}\n");
@@ -149,7 +149,8 @@ TEST(Batch, RecordBecomesTrainingEpisode) {
 }
 
 TEST(DaggerSchedule, SupervisionSwitchesAndCompletion) {
-  auto c = *TrainConfig::FromYaml("dagger:\n  supervision: goal->goal+law-pano\n  switch_iteration: 2\n  update_size: 7\n  iterations: 3\n");
+  auto c = *TrainConfig::FromYaml(
+      "dagger:\n  supervision: goal->goal+law-pano\n  switch_iteration: 2\n  update_size: 7\n  iterations: 3\n");
   DaggerSchedule s(c);
   EXPECT_EQ(s.Supervision(0), "goal");
   EXPECT_EQ(s.Supervision(1), "goal");

@@ -1,8 +1,8 @@
+#include "common/metrics/metrics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "common/metrics/metrics.h"
 
 namespace law::metrics {
 namespace {

@@ -1,3 +1,5 @@
+#include "common/nav/navmesh.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -10,7 +12,6 @@
 #include <utility>
 
 #include "common/core/fileio.h"
-#include "common/nav/navmesh.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "tests/testing/fixtures.h"
@@ -333,7 +334,8 @@ TEST(NavMesh, SlidingStepNeverLeavesTheNavmesh) {
     Vec3 moved = r->position - p;
     EXPECT_LE(std::hypot(moved.x(), moved.z()), 0.25f + 1e-3f);  // horizontal: floors are not flat to the mm
     p = r->position;
-    ASSERT_TRUE(nav->IsNavigable(p)) << "step " << i << " left the navmesh at (" << p.x() << ", " << p.y() << ", " << p.z() << ")";
+    ASSERT_TRUE(nav->IsNavigable(p)) << "step " << i << " left the navmesh at (" << p.x() << ", " << p.y() << ", "
+                                     << p.z() << ")";
   }
   EXPECT_GT(collisions, 0);  // a long random walk in a house hits walls
 }
@@ -352,7 +354,7 @@ TEST(NavMesh, StepIntoAWallSlidesAndReportsCollision) {
   auto slide = nav->TryStep(*start, *start + Vec3(0.15f, 0, -0.2f));
   ASSERT_TRUE(slide.ok());
   EXPECT_TRUE(slide->collided);
-  EXPECT_GE(slide->position.z(), -1.9f - 0.03f);  // held at the eroded edge
+  EXPECT_GE(slide->position.z(), -1.9f - 0.03f);      // held at the eroded edge
   EXPECT_GT(slide->position.x(), start->x() + 0.1f);  // kept its sideways motion
 }
 

@@ -1,15 +1,16 @@
+#include "common/oracle/oracle.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "common/oracle/oracle.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::oracle {
 namespace {
 
-using geometry::QuatFromHeading;
 using geometry::DegToRad;
+using geometry::QuatFromHeading;
 
 class OpenRoom : public ::testing::Test {
  protected:
@@ -30,11 +31,13 @@ TEST_F(OpenRoom, FollowerGoesForwardTurnsTowardsAndStops) {
   EXPECT_EQ(*f.NextAction(At(0, 0), P(0, -3)), agent::Action::kMoveForward);  // straight ahead (-z)
   EXPECT_EQ(*f.NextAction(At(0, 0), P(3, 0)), agent::Action::kTurnRight);     // +x is to the right
   EXPECT_EQ(*f.NextAction(At(0, 0), P(-3, 0)), agent::Action::kTurnLeft);
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(0.3f, 0.2f)), agent::Action::kStop);     // within 0.5 m
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(0.3f, 0.2f)), agent::Action::kStop);  // within 0.5 m
   // Within one turn angle (15 deg) counts as ahead; beyond it, turn.
   const float d = 3;
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(14)), -d * std::cos(DegToRad(14)))), agent::Action::kMoveForward);
-  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(17)), -d * std::cos(DegToRad(17)))), agent::Action::kTurnLeft);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(14)), -d * std::cos(DegToRad(14)))),
+            agent::Action::kMoveForward);
+  EXPECT_EQ(*f.NextAction(At(0, 0), P(-d * std::sin(DegToRad(17)), -d * std::cos(DegToRad(17)))),
+            agent::Action::kTurnLeft);
   // Directly behind: either turn reduces the angle; both are acceptable, but it must turn.
   auto behind = *f.NextAction(At(0, 0), P(0, 3));
   EXPECT_TRUE(behind == agent::Action::kTurnLeft || behind == agent::Action::kTurnRight);
@@ -80,7 +83,7 @@ TEST_F(OpenRoom, LawFallsBackToTheLastWaypoint) {
   EXPECT_EQ(*law.TargetIndex(At(4.2f, 0)), 2);
   // Facing 10 degrees left of +x, the target (-x) is 170 degrees to the left.
   EXPECT_EQ(*law.Label(At(4.2f, 0, -80)), agent::Action::kTurnLeft);
-  EXPECT_EQ(*law.Label(At(3.3f, 0)), agent::Action::kStop);            // within 0.5 m of the last waypoint
+  EXPECT_EQ(*law.Label(At(3.3f, 0)), agent::Action::kStop);  // within 0.5 m of the last waypoint
 }
 
 TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {

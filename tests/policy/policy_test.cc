@@ -1,10 +1,11 @@
+#include "common/policy/policy.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "common/core/process.h"
 #include "common/core/rng.h"
-#include "common/policy/policy.h"
 #include "tests/testing/fixtures.h"
 #include "tests/testing/policy_fixtures.h"
 

@@ -1,10 +1,11 @@
+#include "common/render/renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <set>
 
-#include "common/render/renderer.h"
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "common/scene/semantics.h"

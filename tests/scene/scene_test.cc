@@ -132,7 +132,8 @@ TEST(HouseGenerator, EveryNameIsAnR2RWord) {
     std::istringstream words(RoomTypeName(static_cast<RoomType>(i)));
     for (std::string w; words >> w;) EXPECT_TRUE(vocab.count(w)) << w;
   }
-  for (int i = 0; i < kNumCategories; ++i) EXPECT_TRUE(vocab.count(CategoryName(static_cast<Category>(i)))) << CategoryName(static_cast<Category>(i));
+  for (int i = 0; i < kNumCategories; ++i)
+    EXPECT_TRUE(vocab.count(CategoryName(static_cast<Category>(i)))) << CategoryName(static_cast<Category>(i));
 }
 
 TEST(HouseGenerator, RejectsBadOptions) {
@@ -195,7 +196,7 @@ TEST(GltfIo, SceneWithoutSidecarOrLabelsLoadsWithDefaults) {
 TEST(GltfIo, ZUpScenesAreRotatedIntoYUp) {
   Scene s;
   s.mesh.AddQuad({0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {});  // a quad in the z = 0 plane
-  s.mesh.positions[2] = {1, 1, 2};                                  // one corner lifted along z
+  s.mesh.positions[2] = {1, 1, 2};                                 // one corner lifted along z
   fs::path dir = TempDir("zup");
   ASSERT_TRUE(WriteScene(s, (dir / "z.glb").string()).ok());
   LoadOptions o;
@@ -237,7 +238,8 @@ TEST(GltfIo, BadFilesGiveOneClearError) {
   // Not glTF at all.
   EXPECT_EQ(LoadScene(write("text.glb", "hello world")).status().code(), core::StatusCode::kCorruption);
   // A glTF whose accessor points past its buffer.
-  std::string gltf = R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
+  std::string gltf =
+      R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
     "bufferViews":[{"buffer":0,"byteLength":12}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}],
     "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]})";
   auto r = LoadScene(write("overrun.gltf", gltf));
@@ -256,7 +258,8 @@ TEST(GltfIo, MutatedFilesNeverCrash) {
   for (int i = 0; i < 400; ++i) {
     std::string b = good;
     for (int k = 0, n = 1 + static_cast<int>(rng.UniformInt(0, 8)); k < n; ++k) {
-      size_t pos = rng.Bernoulli(0.7) ? static_cast<size_t>(rng.UniformInt(0, 2000)) : static_cast<size_t>(rng.UniformInt(0, b.size() - 1));
+      size_t pos = rng.Bernoulli(0.7) ? static_cast<size_t>(rng.UniformInt(0, 2000))
+                                      : static_cast<size_t>(rng.UniformInt(0, b.size() - 1));
       b[pos] = static_cast<char>(rng.UniformInt(0, 255));
     }
     if (rng.Bernoulli(0.2)) b.resize(static_cast<size_t>(rng.UniformInt(0, b.size())));

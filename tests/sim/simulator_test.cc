@@ -1,9 +1,10 @@
+#include "common/sim/simulator.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "common/scene/house_generator.h"
-#include "common/sim/simulator.h"
 #include "common/sim/vec_env.h"
 #include "tests/testing/fixtures.h"
 
@@ -48,7 +49,8 @@ TEST(Simulator, TwentyFourLeftTurnsReturnTheStartHeading) {
   EXPECT_NEAR(geometry::WrapAngle(geometry::HeadingFromQuat(sim.pose().rotation) - start), 0, 1e-4);
   // And right turns undo left turns.
   ASSERT_TRUE(sim.Step(Action::kTurnRight).ok());
-  EXPECT_NEAR(geometry::WrapAngle(geometry::HeadingFromQuat(sim.pose().rotation) - (start - geometry::DegToRad(15))), 0, 1e-4);
+  EXPECT_NEAR(geometry::WrapAngle(geometry::HeadingFromQuat(sim.pose().rotation) - (start - geometry::DegToRad(15))), 0,
+              1e-4);
 }
 
 TEST(Simulator, ForwardMovesAQuarterMetreAlongTheHeading) {

@@ -1,7 +1,8 @@
+#include "common/viz/topdown_map.h"
+
 #include <gtest/gtest.h>
 
 #include "common/scene/house_generator.h"
-#include "common/viz/topdown_map.h"
 
 namespace law::viz {
 namespace {
