@@ -30,6 +30,7 @@ done
 rm -rf "$OUT/train"
 $LAW train --config configs/cpu_default.yaml --run-dir "$OUT/train" --set dataset.dir="$OUT/dataset" \
   --set dagger.iterations="${ITERATIONS:-2}" --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs=2
+$LAW store stats --run-dir "$OUT/train"
 LAST=$(ls "$OUT/train/checkpoints"/ckpt-*.law | tail -1)
 $LAW eval --checkpoint "$LAST" --dataset "$OUT/dataset" --split val_unseen --out "$OUT/results_cma_law_pano.json" \
   --render 3 --render-dir "$OUT/eval_maps"
