@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/agent/agent.h"
 #include "common/core/rng.h"
 #include "common/core/status.h"
 #include "common/geometry/geometry.h"
@@ -25,8 +26,8 @@ using geometry::Vec3;
 struct NavMeshSettings {
   float cell_size = 0.05f;
   float cell_height = 0.2f;
-  float agent_height = 1.5f;
-  float agent_radius = 0.1f;
+  float agent_height = agent::kHeight;
+  float agent_radius = agent::kRadius;
   float agent_max_climb = 0.2f;
   float agent_max_slope = 45.0f;  // degrees
   float region_min_size = 20.0f;
