@@ -136,6 +136,17 @@ TEST_F(CollectorTest, StepsUntilThePlanIsDoneAndKeysEveryDraw) {
   // 5 episodes: draws 7..13 of the endless sequence cover passes 1 and 2; no episode
   // appears 3 times in 7 draws over two passes of 5.
   for (const auto& id : ids) EXPECT_LE(ids.count(id), 2u);
+  // Every phase took time (no policy here: no inference).
+  EXPECT_GT(c.times().render_step, 0);
+  EXPECT_GT(c.times().label, 0);
+  EXPECT_EQ(c.times().inference, 0);
+  // Drain: the running episodes finish, no new one starts.
+  ASSERT_TRUE(c.Begin(Plan(2, 7)).ok());
+  std::vector<store::TrajectoryRecord> out;
+  ASSERT_TRUE(c.Step(&out).ok());
+  c.Drain();
+  auto rest = RunToIdle(c);
+  EXPECT_EQ(out.size() + rest.size(), 3u);  // the three slots' episodes only
 }
 
 TEST_F(CollectorTest, RecordedViewsAreTheViewsAtTheRecordedPoses) {
