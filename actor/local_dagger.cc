@@ -37,17 +37,11 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
 
   // Durable state: the store (indexing which draws of which iteration it holds)
   // and the newest valid checkpoint.
-  std::map<int, std::set<uint64_t>> stored_draws;
-  Status key_error;
-  auto index = [&](size_t i, std::string_view payload) {
-    auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", rd.store_path(), i));
-    if (!k.ok())
-      key_error = k.status();
-    else if (k->run_id == rd.run_id())
-      stored_draws[k->dagger_iteration].insert(DrawOfSeq(k->seq));
-  };
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, index));
-  LAW_RETURN_IF_ERROR(key_error);
+  std::vector<store::TrajectoryKey> keys;
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, &keys));
+  std::map<int, std::set<uint64_t>> stored_draws;  // this run's draws, per iteration
+  for (const auto& k : keys)
+    if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(DrawOfSeq(k.seq));
   LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
   learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
   store::Checkpoint state;
@@ -89,7 +83,6 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   std::vector<double> accuracy_history(state.iteration_loss.size(), NAN);  // not kept across a resume
   RunSummary summary;
   summary.start_iteration = static_cast<int>(state.iteration);
-  summary.run_id = rd.run_id();
   for (int it = static_cast<int>(state.iteration); !schedule.Finished(it); ++it) {
     IterationReport rep;
     rep.iteration = it;
@@ -99,8 +92,8 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     // Collect the draws this iteration has not stored yet.
     auto t0 = std::chrono::steady_clock::now();
     const auto& done = stored_draws[it];
-    const int need = schedule.update_size() - static_cast<int>(done.size());
-    if (need > 0) {
+    if (!schedule.CollectionComplete(static_cast<int>(done.size()))) {
+      const int need = schedule.update_size() - static_cast<int>(done.size());
       const uint64_t first_draw = static_cast<uint64_t>(it) * schedule.update_size();
       LAW_RETURN_IF_ERROR(
           collector.Begin({it, rep.beta, sup, state.policy_version, first_draw, schedule.update_size(), done}));

@@ -38,7 +38,6 @@ struct RunSummary {
   int iterations_done = 0;
   size_t dataset = 0;
   int start_iteration = 0;  // where this invocation began (after a resume)
-  uint64_t run_id = 0;
 };
 
 core::Result<RunSummary> RunLocalDagger(const learner::TrainConfig& config, const LocalRunOptions& options);

@@ -35,10 +35,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
         data.push_back(ToEpisodeData(rec));
       }
       std::vector<const policy::EpisodeData*> ptrs;
-      for (const auto& d : data) {
-        ptrs.push_back(&d);
-        rep.steps += d.steps;
-      }
+      for (const auto& d : data) ptrs.push_back(&d);
       LAW_ASSIGN_OR_RETURN(auto st, policy_.TrainStep(ptrs, loss_params));
       core::CrashPoint("trainer.step");
       loss_sum += st.loss;

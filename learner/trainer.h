@@ -14,7 +14,6 @@ struct TrainReport {
   double loss = 0;  // mean over the batches
   double accuracy = 0;
   int batches = 0;
-  uint64_t steps = 0;  // training samples (episode steps) seen
 };
 
 class Trainer {

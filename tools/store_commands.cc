@@ -26,16 +26,7 @@ core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_
   if (!std::filesystem::exists(path))
     return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
   std::vector<store::TrajectoryKey> keys;
-  Status error;
-  auto visit = [&](size_t i, std::string_view payload) {
-    auto k = store::DecodeTrajectoryKey(payload, fmt::format("{}: record {}", path, i));
-    if (k.ok())
-      keys.push_back(std::move(k).value());
-    else if (error.ok())
-      error = k.status();
-  };
-  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, torn, visit));
-  LAW_RETURN_IF_ERROR(error);
+  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, torn, &keys));
   *bytes = s.bytes();
   return keys;
 }

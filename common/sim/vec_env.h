@@ -36,7 +36,6 @@ class VecEnv {
   // Runs fn(k) for k in [0, num_envs) on the pool (e.g. labelling every slot).
   void ForEach(const std::function<void(int)>& fn) { pool_.ParallelFor(num_envs(), fn); }
 
-  bool has_world(int env) const { return sims_[env].has_value(); }
   const StepOutcome& outcome(int env) const { return sims_[env]->last(); }
   const Simulator& sim(int env) const { return *sims_[env]; }
   const float* depth(int env) const { return depth_.data() + static_cast<size_t>(env) * depth_px_; }

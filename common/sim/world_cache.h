@@ -20,7 +20,6 @@ class WorldCache {
       : dir_(std::move(scenes_dir)), options_(std::move(options)) {}
   // The World of SCENES_DIR/scene_id; a failed load is reported (and retried next time).
   core::Result<std::shared_ptr<const World>> Get(const std::string& scene_id);
-  const std::string& dir() const { return dir_; }
 
  private:
   std::string dir_;

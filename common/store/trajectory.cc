@@ -12,6 +12,21 @@
 #include "law_records.pb.h"
 
 namespace law::store {
+namespace {
+
+// Both decoders refuse a record of another schema with the same words.
+core::Status CheckSchema(uint64_t version, const std::string& origin) {
+  if (version != kTrajectorySchemaVersion)
+    return core::Status::Corruption("{}: trajectory schema version {}, this build reads {}", origin, version,
+                                    kTrajectorySchemaVersion);
+  return core::Status::Ok();
+}
+
+core::Status NotARecord(std::string_view bytes, const std::string& origin) {
+  return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+}
+
+}  // namespace
 
 uint16_t QuantizeDepth(float d) { return static_cast<uint16_t>(std::lround(std::clamp(d, 0.0f, 1.0f) * 65535.0f)); }
 
@@ -58,11 +73,8 @@ std::string EncodeTrajectory(const TrajectoryRecord& t) {
 
 core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin) {
   records::Trajectory p;
-  if (!p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())))
-    return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
-  if (p.schema_version() != kTrajectorySchemaVersion)
-    return core::Status::Corruption("{}: trajectory schema version {}, this build reads {}", origin, p.schema_version(),
-                                    kTrajectorySchemaVersion);
+  if (!p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) return NotARecord(bytes, origin);
+  LAW_RETURN_IF_ERROR(CheckSchema(p.schema_version(), origin));
   TrajectoryRecord t;
   t.episode_id = p.episode_id();
   t.scene_id = p.scene_id();
@@ -151,13 +163,10 @@ core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const st
       ok = WireFormatLite::ReadString(&in, &k.episode_id);
     else
       ok = WireFormatLite::SkipField(&in, tag);
-    if (!ok) return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
+    if (!ok) return NotARecord(bytes, origin);
   }
-  if (in.CurrentPosition() != static_cast<int>(bytes.size()))
-    return core::Status::Corruption("{}: not a trajectory record ({} bytes)", origin, bytes.size());
-  if (schema != kTrajectorySchemaVersion)
-    return core::Status::Corruption("{}: trajectory schema version {}, this build reads {}", origin, schema,
-                                    kTrajectorySchemaVersion);
+  if (in.CurrentPosition() != static_cast<int>(bytes.size())) return NotARecord(bytes, origin);
+  LAW_RETURN_IF_ERROR(CheckSchema(schema, origin));
   k.actor_id = static_cast<uint32_t>(actor);
   k.dagger_iteration = static_cast<int>(static_cast<int32_t>(iteration));
   return k;

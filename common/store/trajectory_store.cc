@@ -46,17 +46,18 @@ TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
   o.fd_ = -1;
 }
 
-core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped, const Visitor& visit) {
-  return OpenImpl(path, false, dropped, visit);
+core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped,
+                                                    std::vector<TrajectoryKey>* keys) {
+  return OpenImpl(path, false, dropped, keys);
 }
 
 core::Result<TrajectoryStore> TrajectoryStore::OpenReadOnly(const std::string& path, uint64_t* dropped,
-                                                            const Visitor& visit) {
-  return OpenImpl(path, true, dropped, visit);
+                                                            std::vector<TrajectoryKey>* keys) {
+  return OpenImpl(path, true, dropped, keys);
 }
 
 core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
-                                                        const Visitor& visit) {
+                                                        std::vector<TrajectoryKey>* keys) {
   int fd = read_only ? ::open(path.c_str(), O_RDONLY) : ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) return core::Status::IoError("cannot open trajectory store '{}': {}", path, std::strerror(errno));
   TrajectoryStore s(path, fd);
@@ -75,7 +76,10 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
     if (!PRead(fd, payload.data(), h->length, off + core::kFrameHeaderSize) ||
         !core::CheckFramePayload(*h, payload, path).ok())
       break;
-    if (visit) visit(s.offsets_.size(), payload);
+    if (keys) {
+      LAW_ASSIGN_OR_RETURN(auto k, DecodeTrajectoryKey(payload, fmt::format("{}: record {}", path, s.offsets_.size())));
+      keys->push_back(std::move(k));
+    }
     s.offsets_.push_back(off);
     off += core::kFrameHeaderSize + h->length;
   }

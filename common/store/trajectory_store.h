@@ -1,18 +1,18 @@
 // The learner's durable trajectory store: an append-only log of records, each a
-// core framing frame (magic "LAWT", version 1, length, CRCs, payload). Opening scans and verifies every
-// record; a torn tail (a crash mid-append) is cut off and reported, never read.
+// core framing frame (magic "LAWT", version 1, length, CRCs, payload). Opening
+// scans and verifies every record (and can hand back every record's key on the
+// way); a torn tail (a crash mid-append) is cut off and reported, never read.
 // Dedup by (actor, run, seq) is the caller's (it knows the keys).
 //
 // Thread safety: not thread-safe; the learner owns one.
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "common/core/status.h"
+#include "common/store/trajectory.h"
 
 namespace law::store {
 
@@ -23,16 +23,16 @@ class TrajectoryStore {
   TrajectoryStore& operator=(TrajectoryStore&&) = delete;
 
   // Opens (creating if needed) the log at `path`. `dropped_bytes`, if given,
-  // receives how many bytes of a torn tail were cut off; `visit`, if given, sees
-  // every valid record's payload as the scan reads it (to index keys without a
-  // second pass over the file).
-  using Visitor = std::function<void(size_t index, std::string_view payload)>;
+  // receives how many bytes of a torn tail were cut off; `keys`, if given,
+  // receives every valid record's key in store order, read as the scan passes
+  // (no second pass over the file; a record whose key does not decode is an
+  // error naming it).
   static core::Result<TrajectoryStore> Open(const std::string& path, uint64_t* dropped_bytes = nullptr,
-                                            const Visitor& visit = {});
+                                            std::vector<TrajectoryKey>* keys = nullptr);
   // For inspection: never creates, cuts or appends (`dropped_bytes` = the torn
   // tail that Open would cut).
   static core::Result<TrajectoryStore> OpenReadOnly(const std::string& path, uint64_t* dropped_bytes = nullptr,
-                                                    const Visitor& visit = {});
+                                                    std::vector<TrajectoryKey>* keys = nullptr);
 
   // Appends one record and makes it durable (fdatasync) before returning.
   core::Status Append(const std::string& payload);
@@ -46,7 +46,7 @@ class TrajectoryStore {
  private:
   TrajectoryStore(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
   static core::Result<TrajectoryStore> OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
-                                                const Visitor& visit);
+                                                std::vector<TrajectoryKey>* keys);
   std::string path_;
   int fd_ = -1;
   bool read_only_ = false;

@@ -143,6 +143,32 @@ TEST(TrajectoryStore, AppendReopenAndCutATornTail) {
   EXPECT_GT(dropped, 0u);
 }
 
+TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
+  std::string path = (Dir("keys") / "t.log").string();
+  {
+    auto s = TrajectoryStore::Open(path);
+    ASSERT_TRUE(s.ok());
+    for (uint64_t seq : {4, 9}) {
+      TrajectoryRecord t = Sample(2);
+      t.seq = seq;
+      ASSERT_TRUE(s->Append(EncodeTrajectory(t)).ok());
+    }
+  }
+  std::vector<TrajectoryKey> keys;
+  ASSERT_TRUE(TrajectoryStore::OpenReadOnly(path, nullptr, &keys).ok());
+  ASSERT_EQ(keys.size(), 2u);
+  EXPECT_EQ(keys[0].seq, 4u);
+  EXPECT_EQ(keys[1].seq, 9u);
+  EXPECT_EQ(keys[1].actor_id, 2u);
+  // A valid frame whose payload is not a trajectory: the scan with keys stops on it by name.
+  ASSERT_TRUE(TrajectoryStore::Open(path)->Append("not a record").ok());
+  keys.clear();
+  auto bad = TrajectoryStore::OpenReadOnly(path, nullptr, &keys);
+  EXPECT_EQ(bad.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(bad.status().message().find("t.log: record 2"), std::string::npos) << bad.status().ToString();
+  EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->size(), 3u);  // without keys the frames are all valid
+}
+
 Checkpoint SampleCheckpoint(uint64_t it) {
   Checkpoint c;
   c.iteration = it;
