@@ -37,6 +37,7 @@ find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)
 find_package(TinyGLTF REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Torch REQUIRED)
+find_package(CycloneDDS REQUIRED)  # ddsc and idlc_generate (Debian: cyclonedds-dev, cyclonedds-tools)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

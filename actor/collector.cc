@@ -109,12 +109,12 @@ const episodes::Episode& Collector::DrawEpisode(uint64_t draw) {
 Status Collector::StartNext(int k) {
   Slot& s = *slots_[k];
   s.active = false;
-  while (plan_.skip.count(next_draw_)) ++next_draw_;
+  while (plan_.skip.count(plan_.first_draw + next_draw_)) ++next_draw_;
   if (draining_ || (plan_.episodes >= 0 && next_draw_ >= static_cast<uint64_t>(plan_.episodes))) return Status::Ok();
-  const uint64_t draw = next_draw_++;
-  s.ep = &DrawEpisode(plan_.first_draw + draw);
+  const uint64_t draw = plan_.first_draw + next_draw_++;
+  s.ep = &DrawEpisode(draw);
   const auto& sup = plan_.supervision;
-  s.mix_rng = core::Rng(core::DeriveSeed(opt_.seed, "beta-mix", {opt_.actor_id, uint64_t(plan_.iteration), draw}));
+  s.mix_rng = core::Rng(core::DeriveSeed(opt_.seed, "beta-mix", {opt_.actor_id, draw}));
   s.beta = plan_.beta;
   LAW_ASSIGN_OR_RETURN(s.world, split_.worlds->Get(s.ep->scene_id));
   const episodes::GroundTruth* gt = split_.split.Gt(s.ep->episode_id);
@@ -141,7 +141,7 @@ Status Collector::StartNext(int k) {
   s.record.beta = static_cast<float>(plan_.beta);
   s.record.actor_id = opt_.actor_id;
   s.record.run_id = opt_.run_id;
-  s.record.seq = DrawSeq(plan_.iteration, draw);
+  s.record.seq = draw;
   s.record.oracle = spec.Name() + (s.oracle2 ? "+" + sup.second->Name() : "");
   s.record.dagger_iteration = plan_.iteration;
   s.prev_action = -1;

@@ -8,10 +8,10 @@
 // Episodes are draws from one endless sequence per actor: passes over the split,
 // each in an order derived from (seed, actor id, pass), so consecutive
 // iterations continue where the last one stopped (as VLN-CE's episode iterator
-// does) and every episode is used before any repeats. Draw j of an iteration is
-// global draw first_draw + j and becomes the record with seq =
-// (iteration << 32) | j, so a resumed iteration can skip exactly the draws
-// already stored and end with the same episodes.
+// does) and every episode is used before any repeats. Draw j of a plan is the
+// actor's global draw first_draw + j, and that global index is the record's seq:
+// (actor, run, seq) names one draw for good, so a resumed iteration (or a
+// restarted actor) skips exactly the draws already stored.
 #pragma once
 
 #include <memory>
@@ -58,9 +58,9 @@ struct IterationPlan {
   double beta = 1;
   Supervision supervision;
   uint64_t policy_version = 0;
-  uint64_t first_draw = 0;  // global index of this iteration's draw 0
-  int64_t episodes = -1;    // draws 0 .. episodes-1; -1 = no end (an async actor)
-  std::set<uint64_t> skip;  // draw indices already stored (a resumed iteration)
+  uint64_t first_draw = 0;  // global index (= seq) of this plan's draw 0
+  int64_t episodes = -1;    // draws 0 .. episodes-1; -1 = no end (the service's actors)
+  std::set<uint64_t> skip;  // global draw indices already stored (not collected again)
 };
 
 // Seconds spent per phase since the collector was made (for status reports).
@@ -70,10 +70,6 @@ struct CollectorTimes {
   double inference = 0;    // the policy's batched forward
   double record = 0;       // copying observations into records
 };
-
-// seq of draw j of an iteration, and back.
-inline uint64_t DrawSeq(int iteration, uint64_t draw) { return static_cast<uint64_t>(iteration) << 32 | draw; }
-inline uint64_t DrawOfSeq(uint64_t seq) { return seq & 0xffffffffULL; }
 
 class Collector {
  public:
@@ -96,6 +92,8 @@ class Collector {
   void SetPolicyVersion(uint64_t version) { policy_version_ = version; }
   const CollectorTimes& times() const { return times_; }
   int running() const;
+  // The global draw index the next episode will get (where a following plan continues).
+  uint64_t next_draw() const { return plan_.first_draw + next_draw_; }
 
  private:
   struct Slot;

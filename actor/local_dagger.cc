@@ -39,9 +39,9 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   // and the newest valid checkpoint.
   std::vector<store::TrajectoryKey> keys;
   LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, &keys));
-  std::map<int, std::set<uint64_t>> stored_draws;  // this run's draws, per iteration
+  std::map<int, std::set<uint64_t>> stored_draws;  // this run's draws (seqs), per iteration
   for (const auto& k : keys)
-    if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(DrawOfSeq(k.seq));
+    if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(k.seq);
   LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
   learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
   store::Checkpoint state;

@@ -132,7 +132,8 @@ TEST_F(CollectorTest, StepsUntilThePlanIsDoneAndKeysEveryDraw) {
       if (t > 0) EXPECT_EQ(r.steps[t].prev_action, r.steps[t - 1].taken_action);
     }
   }
-  for (uint64_t j = 0; j < 7; ++j) EXPECT_TRUE(seqs.count(DrawSeq(1, j))) << j;
+  for (uint64_t j = 7; j < 14; ++j) EXPECT_TRUE(seqs.count(j)) << j;  // plan 1 of 7: draws 7..13
+  EXPECT_EQ(c.next_draw(), 14u);  // where a following plan continues
   // 5 episodes: draws 7..13 of the endless sequence cover passes 1 and 2; no episode
   // appears 3 times in 7 draws over two passes of 5.
   for (const auto& id : ids) EXPECT_LE(ids.count(id), 2u);
@@ -180,14 +181,14 @@ TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   o.threads = 1;
   o.max_steps = 40;
   o.seed = 9;
-  auto collect = [&](std::set<uint64_t> skip, uint32_t actor) {
+  auto collect = [&](std::set<uint64_t> skip, uint32_t actor) {  // draws 0..4
     o.actor_id = actor;
     Collector c(split, nullptr, 16, 16, o);
     auto plan = Plan(0, 5);
     plan.skip = std::move(skip);
     EXPECT_TRUE(c.Begin(plan).ok());
     std::map<uint64_t, std::string> by_draw;
-    for (const auto& r : RunToIdle(c)) by_draw[DrawOfSeq(r.seq)] = r.episode_id;
+    for (const auto& r : RunToIdle(c)) by_draw[r.seq] = r.episode_id;
     return by_draw;
   };
   auto all = collect({}, 0);
@@ -226,7 +227,7 @@ TEST_F(CollectorTest, NewWeightsBetweenStepsReachTheEpisodesStartedAfter) {
   std::map<uint64_t, uint64_t> version;
   int policy_actions = 0, steps = 0;
   for (const auto& r : out) {
-    version[DrawOfSeq(r.seq)] = r.policy_version;
+    version[r.seq] = r.policy_version;
     for (const auto& s : r.steps) {
       policy_actions += s.taken_action != s.oracle_action;
       ++steps;

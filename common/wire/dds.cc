@@ -1,0 +1,94 @@
+#include "common/wire/dds.h"
+
+#include <cctype>
+
+namespace law::wire {
+
+using core::Result;
+using core::Status;
+
+Status DdsError(dds_return_t rc, const std::string& what) {
+  return Status::Internal("DDS {}: {} ({})", what, dds_strretcode(rc), rc);
+}
+
+const char* TopicSuffix(Topic t) {
+  switch (t) {
+    case Topic::kTrajectories: return "trajectories";
+    case Topic::kAcks: return "acks";
+    case Topic::kWeights: return "weights";
+    case Topic::kControl: return "control";
+    case Topic::kActorStatus: return "actor_status";
+    case Topic::kLearnerStatus: return "learner_status";
+    case Topic::kEvalResults: return "eval_results";
+  }
+  return "?";
+}
+
+const dds_topic_descriptor_t& Descriptor(Topic t) {
+  switch (t) {
+    case Topic::kTrajectories: return TopicTraits<law_wire_Trajectory>::desc();
+    case Topic::kAcks: return TopicTraits<law_wire_Ack>::desc();
+    case Topic::kWeights: return TopicTraits<law_wire_Weights>::desc();
+    case Topic::kControl: return TopicTraits<law_wire_Control>::desc();
+    case Topic::kActorStatus: return TopicTraits<law_wire_ActorStatus>::desc();
+    case Topic::kLearnerStatus: return TopicTraits<law_wire_LearnerStatus>::desc();
+    case Topic::kEvalResults: return TopicTraits<law_wire_EvalResult>::desc();
+  }
+  return TopicTraits<law_wire_Control>::desc();
+}
+
+std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }
+
+Status CheckRunName(const std::string& run) {
+  if (run.empty() || run.size() > 64)
+    return Status::InvalidArgument("run name '{}': must be 1 to 64 characters (has {})", run, run.size());
+  for (char c : run)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
+      return Status::InvalidArgument("run name '{}': character '{}' is not a letter, digit, '-', '_' or '.'", run, c);
+  return Status::Ok();
+}
+
+Result<std::unique_ptr<Participant>> Participant::Create(int domain, std::string run) {
+  LAW_RETURN_IF_ERROR(CheckRunName(run));
+  dds_entity_t pp = dds_create_participant(domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(domain),
+                                           nullptr, nullptr);
+  if (pp < 0) {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    return DdsError(pp, fmt::format("create participant (domain {}, CYCLONEDDS_URI={})", domain,
+                                    uri ? uri : "unset"));
+  }
+  return std::unique_ptr<Participant>(new Participant(pp, std::move(run)));
+}
+
+Participant::~Participant() { dds_delete(pp_); }
+
+Result<dds_entity_t> Participant::TopicEntity(Topic t) {
+  std::lock_guard lock(mu_);
+  if (auto it = topics_.find(t); it != topics_.end()) return it->second;
+  const std::string name = TopicName(run_, t);
+  dds_entity_t topic = dds_create_topic(pp_, &Descriptor(t), name.c_str(), nullptr, nullptr);
+  if (topic < 0) return DdsError(topic, "create topic " + name);
+  topics_[t] = topic;
+  return topic;
+}
+
+Result<WaitSet> WaitSet::Create(Participant& pp) {
+  dds_entity_t ws = dds_create_waitset(pp.handle());
+  if (ws < 0) return DdsError(ws, "create waitset");
+  dds_entity_t guard = dds_create_guardcondition(pp.handle());
+  if (guard < 0) return DdsError(guard, "create guard condition");
+  if (dds_return_t rc = dds_waitset_attach(ws, guard, 0); rc < 0) return DdsError(rc, "attach guard condition");
+  return WaitSet(ws, guard);
+}
+
+Status WaitSet::AttachEntity(dds_entity_t e) {
+  if (dds_return_t rc = dds_waitset_attach(ws_, e, e); rc < 0) return DdsError(rc, "attach to waitset");
+  return Status::Ok();
+}
+
+bool WaitSet::Wait(double seconds) const {
+  dds_attach_t xs[16];
+  return dds_waitset_wait(ws_, xs, 16, static_cast<dds_duration_t>(seconds * 1e9)) > 0;
+}
+
+}  // namespace law::wire

@@ -1,0 +1,40 @@
+// QoS of every topic, one profile per topic, all here (the table in
+// docs/ARCHITECTURE.md "Topics and QoS" gives the reasons). Readers and writers
+// of a topic use the same profile.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <memory>
+
+#include "common/wire/topics.h"
+
+namespace law::wire {
+
+struct QosDeleter {
+  void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
+};
+using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+// Reliable, keep-all, volatile: an actor's outbox (not DDS history) keeps a
+// trajectory until the learner acks it, so a late learner gets it by resend.
+QosPtr TrajectoryQos();
+// Reliable, transient-local, keep-last 1 per actor: the latest durable state.
+QosPtr AckQos();
+// Reliable, transient-local, keep-last 1 (durability service too): a late
+// actor gets the current weights at once.
+QosPtr WeightsQos();
+// Reliable, transient-local, keep-last 1: the current phase.
+QosPtr ControlQos();
+// Best-effort, volatile, keep-last 1 per key: 1 Hz status, the newest wins.
+QosPtr StatusQos();
+// Reliable, transient-local, keep-last 16 per eval actor: a
+// restarted learner still gets the recent results.
+QosPtr EvalQos();
+
+QosPtr MakeQos(Topic t);
+
+// How long a reliable write may block when readers are behind.
+inline constexpr double kMaxBlockingSeconds = 1.0;
+
+}  // namespace law::wire

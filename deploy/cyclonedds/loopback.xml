@@ -1,0 +1,35 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Cyclone DDS 0.10 configuration for a learner and its actors on one host
+     (loopback only). See docs/ARCHITECTURE.md "DDS configuration" for why each
+     limit has the value it has. -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface name="lo"/>
+      </Interfaces>
+      <!-- lo has no multicast: discovery by unicast to the peers below. -->
+      <AllowMulticast>false</AllowMulticast>
+      <!-- lo's MTU is 64 KiB: few large datagrams instead of 1344-byte fragments. -->
+      <MaxMessageSize>65000B</MaxMessageSize>
+      <FragmentSize>62000B</FragmentSize>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+    </Discovery>
+    <Internal>
+      <!-- A weights sample (28 MB at paper size) arrives as a burst; ask for the
+           largest buffer the kernel allows (net.core.rmem_max). -->
+      <SocketReceiveBufferSize min="default" max="64MiB"/>
+      <!-- Must hold the largest sample that may need retransmitting. -->
+      <MaxQueuedRexmitBytes>64MiB</MaxQueuedRexmitBytes>
+      <Watermarks>
+        <WhcHigh>64MiB</WhcHigh>
+      </Watermarks>
+    </Internal>
+  </Domain>
+</CycloneDDS>
