@@ -46,3 +46,11 @@ set_tests_properties(train_resume_test PROPERTIES TIMEOUT 600)
 add_test(NAME architecture_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/architecture_test.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 300)
+# The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
+# paper-size late-joiner test through the shipped Cyclone configuration.
+law_add_test(wire_test SOURCES wire/wire_test.cc LIBS law_wire)
+target_compile_definitions(wire_test PRIVATE LAW_DDS_CONFIG="file://${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+add_executable(law-wire-check wire/wire_check.cc)
+target_link_libraries(law-wire-check PRIVATE law_wire law_store law_core CLI11::CLI11)
+add_test(NAME late_joiner_test COMMAND ${CMAKE_SOURCE_DIR}/tests/wire/late_joiner_test.sh $<TARGET_FILE:law-wire-check> ${CMAKE_SOURCE_DIR})
+set_tests_properties(late_joiner_test PROPERTIES TIMEOUT 300)

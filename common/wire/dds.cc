@@ -13,49 +13,70 @@ Status DdsError(dds_return_t rc, const std::string& what) {
 
 const char* TopicSuffix(Topic t) {
   switch (t) {
-    case Topic::kTrajectories: return "trajectories";
-    case Topic::kAcks: return "acks";
-    case Topic::kWeights: return "weights";
-    case Topic::kControl: return "control";
-    case Topic::kActorStatus: return "actor_status";
-    case Topic::kLearnerStatus: return "learner_status";
-    case Topic::kEvalResults: return "eval_results";
+    case Topic::kTrajectories:
+      return "trajectories";
+    case Topic::kAcks:
+      return "acks";
+    case Topic::kWeights:
+      return "weights";
+    case Topic::kControl:
+      return "control";
+    case Topic::kActorStatus:
+      return "actor_status";
+    case Topic::kLearnerStatus:
+      return "learner_status";
+    case Topic::kEvalResults:
+      return "eval_results";
   }
   return "?";
 }
 
 const dds_topic_descriptor_t& Descriptor(Topic t) {
   switch (t) {
-    case Topic::kTrajectories: return TopicTraits<law_wire_Trajectory>::desc();
-    case Topic::kAcks: return TopicTraits<law_wire_Ack>::desc();
-    case Topic::kWeights: return TopicTraits<law_wire_Weights>::desc();
-    case Topic::kControl: return TopicTraits<law_wire_Control>::desc();
-    case Topic::kActorStatus: return TopicTraits<law_wire_ActorStatus>::desc();
-    case Topic::kLearnerStatus: return TopicTraits<law_wire_LearnerStatus>::desc();
-    case Topic::kEvalResults: return TopicTraits<law_wire_EvalResult>::desc();
+    case Topic::kTrajectories:
+      return TopicTraits<law_wire_Trajectory>::desc();
+    case Topic::kAcks:
+      return TopicTraits<law_wire_Ack>::desc();
+    case Topic::kWeights:
+      return TopicTraits<law_wire_Weights>::desc();
+    case Topic::kControl:
+      return TopicTraits<law_wire_Control>::desc();
+    case Topic::kActorStatus:
+      return TopicTraits<law_wire_ActorStatus>::desc();
+    case Topic::kLearnerStatus:
+      return TopicTraits<law_wire_LearnerStatus>::desc();
+    case Topic::kEvalResults:
+      return TopicTraits<law_wire_EvalResult>::desc();
   }
   return TopicTraits<law_wire_Control>::desc();
 }
 
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }
 
+std::string RunNameFrom(const std::string& text) {
+  std::string out;
+  for (char c : text) out += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  if (out.size() > 64) out.resize(64);
+  return out.empty() ? "run" : out;
+}
+
 Status CheckRunName(const std::string& run) {
   if (run.empty() || run.size() > 64)
     return Status::InvalidArgument("run name '{}': must be 1 to 64 characters (has {})", run, run.size());
   for (char c : run)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
-      return Status::InvalidArgument("run name '{}': character '{}' is not a letter, digit, '-', '_' or '.'", run, c);
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_')
+      return Status::InvalidArgument(
+          "run name '{}': character '{}' is not a letter, digit or '_' (DDS topic names allow no other)", run, c);
   return Status::Ok();
 }
 
 Result<std::unique_ptr<Participant>> Participant::Create(int domain, std::string run) {
   LAW_RETURN_IF_ERROR(CheckRunName(run));
-  dds_entity_t pp = dds_create_participant(domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(domain),
-                                           nullptr, nullptr);
+  dds_entity_t pp =
+      dds_create_participant(domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(domain), nullptr, nullptr);
   if (pp < 0) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
-    return DdsError(pp, fmt::format("create participant (domain {}, CYCLONEDDS_URI={})", domain,
-                                    uri ? uri : "unset"));
+    return DdsError(pp, fmt::format("create participant (domain {}, CYCLONEDDS_URI={})", domain, uri ? uri : "unset"));
   }
   return std::unique_ptr<Participant>(new Participant(pp, std::move(run)));
 }

@@ -48,13 +48,19 @@ QosPtr StatusQos() {
 
 QosPtr MakeQos(Topic t) {
   switch (t) {
-    case Topic::kTrajectories: return TrajectoryQos();
-    case Topic::kAcks: return AckQos();
-    case Topic::kWeights: return WeightsQos();
-    case Topic::kControl: return ControlQos();
+    case Topic::kTrajectories:
+      return TrajectoryQos();
+    case Topic::kAcks:
+      return AckQos();
+    case Topic::kWeights:
+      return WeightsQos();
+    case Topic::kControl:
+      return ControlQos();
     case Topic::kActorStatus:
-    case Topic::kLearnerStatus: return StatusQos();
-    case Topic::kEvalResults: return EvalQos();
+    case Topic::kLearnerStatus:
+      return StatusQos();
+    case Topic::kEvalResults:
+      return EvalQos();
   }
   return QosPtr(dds_create_qos());
 }

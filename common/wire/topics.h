@@ -18,15 +18,19 @@ enum class Topic { kTrajectories, kAcks, kWeights, kControl, kActorStatus, kLear
 
 const char* TopicSuffix(Topic t);
 std::string TopicName(const std::string& run, Topic t);
-// Letters, digits, '-', '_' and '.', 1 to 64 of them.
+// Letters, digits and '_', 1 to 64 of them (Cyclone's topic names allow
+// letters, digits, '_' and '/').
 core::Status CheckRunName(const std::string& run);
+// A valid run name made from any text (a run directory's name): every other
+// character becomes '_'.
+std::string RunNameFrom(const std::string& text);
 
 template <class T>
 struct TopicTraits;
-#define LAW_WIRE_TOPIC(type, topic)                                \
-  template <>                                                      \
-  struct TopicTraits<type> {                                       \
-    static constexpr Topic kTopic = topic;                         \
+#define LAW_WIRE_TOPIC(type, topic)                                     \
+  template <>                                                           \
+  struct TopicTraits<type> {                                            \
+    static constexpr Topic kTopic = topic;                              \
     static const dds_topic_descriptor_t& desc() { return type##_desc; } \
   }
 LAW_WIRE_TOPIC(law_wire_Trajectory, Topic::kTrajectories);

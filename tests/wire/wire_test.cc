@@ -1,0 +1,123 @@
+#include <gtest/gtest.h>
+
+#include "common/wire/dds.h"
+
+namespace law::wire {
+namespace {
+
+// Loopback only, as the shipped configuration (set before the first participant).
+const bool kConfigured = setenv("CYCLONEDDS_URI", LAW_DDS_CONFIG, 0) == 0;
+
+TEST(Wire, TopicNamesCarryTheRunName) {
+  EXPECT_EQ(TopicName("exp_1", Topic::kTrajectories), "law/exp_1/trajectories");
+  EXPECT_EQ(TopicName("ab_c", Topic::kWeights), "law/ab_c/weights");
+  EXPECT_TRUE(CheckRunName("run_01_b2").ok());
+  EXPECT_FALSE(CheckRunName("run-1").ok());
+  EXPECT_EQ(RunNameFrom("my-run.2"), "my_run_2");
+  EXPECT_TRUE(CheckRunName(RunNameFrom(std::string(80, '-'))).ok());
+  auto bad = CheckRunName("my run");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("'my run'"), std::string::npos) << bad.ToString();
+  EXPECT_NE(bad.message().find("' '"), std::string::npos) << bad.ToString();
+  EXPECT_FALSE(CheckRunName("").ok());
+  EXPECT_FALSE(CheckRunName(std::string(65, 'a')).ok());
+  EXPECT_FALSE(CheckRunName("a/b").ok());
+}
+
+TEST(Wire, QosProfilesAreWhatTheTableSays) {
+  struct Want {
+    Topic t;
+    dds_reliability_kind_t rel;
+    dds_durability_kind_t dur;
+    dds_history_kind_t hist;
+    int32_t depth;
+  };
+  for (const Want& w :
+       {Want{Topic::kTrajectories, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, -1},
+        Want{Topic::kAcks, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1},
+        Want{Topic::kWeights, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1},
+        Want{Topic::kControl, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1},
+        Want{Topic::kActorStatus, DDS_RELIABILITY_BEST_EFFORT, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1},
+        Want{Topic::kLearnerStatus, DDS_RELIABILITY_BEST_EFFORT, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1},
+        Want{Topic::kEvalResults, DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST,
+             16}}) {
+    SCOPED_TRACE(TopicSuffix(w.t));
+    QosPtr q = MakeQos(w.t);
+    dds_reliability_kind_t rel;
+    dds_duration_t block;
+    ASSERT_TRUE(dds_qget_reliability(q.get(), &rel, &block));
+    EXPECT_EQ(rel, w.rel);
+    dds_durability_kind_t dur;
+    ASSERT_TRUE(dds_qget_durability(q.get(), &dur));
+    EXPECT_EQ(dur, w.dur);
+    dds_history_kind_t hist;
+    int32_t depth;
+    ASSERT_TRUE(dds_qget_history(q.get(), &hist, &depth));
+    EXPECT_EQ(hist, w.hist);
+    if (w.depth > 0) EXPECT_EQ(depth, w.depth);
+    if (w.dur == DDS_DURABILITY_TRANSIENT_LOCAL) {
+      // A late joiner is served from the durability service's history: it must match.
+      dds_duration_t cleanup;
+      dds_history_kind_t shist;
+      int32_t sdepth, ms, mi, mspi;
+      ASSERT_TRUE(dds_qget_durability_service(q.get(), &cleanup, &shist, &sdepth, &ms, &mi, &mspi));
+      EXPECT_EQ(shist, DDS_HISTORY_KEEP_LAST);
+      EXPECT_EQ(sdepth, w.depth);
+    }
+  }
+}
+
+// In one process: a keyed topic delivers per key, and a second run name is a
+// different topic.
+TEST(Wire, SamplesRoundTripAndRunsDoNotMix) {
+  auto a = Participant::Create(42, "wire_unit_a");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  auto b = Participant::Create(42, "wire_unit_b");
+  ASSERT_TRUE(b.ok());
+  auto wa = Writer<law_wire_Ack>::Create(**a);
+  auto ra = Reader<law_wire_Ack>::Create(**a);
+  auto rb = Reader<law_wire_Ack>::Create(**b);
+  ASSERT_TRUE(wa.ok() && ra.ok() && rb.ok());
+  std::vector<uint64_t> above = {12, 15};
+  law_wire_Ack s{};
+  s.actor_id = 3;
+  s.run_id = 0xabc;
+  s.watermark = 10;
+  s.above = {2, 2, above.data(), false};
+  ASSERT_TRUE(wa->Write(s).ok());
+  s.actor_id = 4;
+  s.watermark = 1;
+  s.above = {0, 0, nullptr, false};
+  ASSERT_TRUE(wa->Write(s).ok());
+  auto ws = WaitSet::Create(**a);
+  ASSERT_TRUE(ws.ok());
+  ASSERT_TRUE(ws->Attach(*ra).ok());
+  std::map<uint32_t, std::vector<uint64_t>> got;
+  for (int i = 0; i < 50 && got.size() < 2; ++i) {
+    ws->Wait(0.1);
+    ASSERT_TRUE(ra->Take([&](const law_wire_Ack& x) {
+                    std::vector<uint64_t> v = {x.watermark};
+                    v.insert(v.end(), x.above._buffer, x.above._buffer + x.above._length);
+                    got[x.actor_id] = v;
+                  }).ok());
+  }
+  EXPECT_EQ(got[3], (std::vector<uint64_t>{10, 12, 15}));
+  EXPECT_EQ(got[4], (std::vector<uint64_t>{1}));
+  int other = 0;
+  ASSERT_TRUE(rb->Take([&](const law_wire_Ack&) { ++other; }).ok());
+  EXPECT_EQ(other, 0);
+  // Wake() ends a wait at once.
+  ws->Wake();
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(ws->Wait(10));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+}
+
+TEST(Wire, ABadRunNameIsRefusedBeforeDds) {
+  auto p = Participant::Create(42, "bad name");
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.status().message().find("run name"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace law::wire
