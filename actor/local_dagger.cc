@@ -133,6 +133,8 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     state.policy_config_json = cfg.policy.ToJson();
     state.train_config_yaml = cfg.ToYaml();
     state.iteration_loss.push_back(rep.loss);
+    state.trained_records = state.dataset_episodes;
+    state.version_records.push_back(state.dataset_episodes);
     state.model = policy->ExportWeights();
     state.optimizer = policy->ExportOptimizer();
     LAW_RETURN_IF_ERROR(checkpointer.Save(state));

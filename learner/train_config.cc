@@ -49,6 +49,14 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"progress_alpha", Field(&c->progress_alpha)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
       {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}}},
+      {"service",
+       {{"mode", Field(&c->mode)},
+        {"max_policy_lag", Field(&c->max_policy_lag)},
+        {"max_record_bytes", Field(&c->max_record_bytes)},
+        {"outbox_bytes", Field(&c->outbox_bytes)},
+        {"resend_seconds", Field(&c->resend_seconds)},
+        {"drain_seconds", Field(&c->drain_seconds)},
+        {"device", Field(&c->device)}}},
   };
 }
 
@@ -115,6 +123,13 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
         "0, "
         "lr > 0, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
         c.iterations, c.update_size, c.epochs, c.batch_size, c.lr, c.p, c.envs);
+  if (c.mode != "sync" && c.mode != "async")
+    return Status::InvalidArgument("training config: service.mode '{}' is not sync or async", c.mode);
+  if (!(c.resend_seconds > 0) || !(c.drain_seconds >= 0) || c.outbox_bytes < 1 || c.max_record_bytes < 1)
+    return Status::InvalidArgument(
+        "training config: need service.resend_seconds > 0, drain_seconds >= 0, outbox_bytes and max_record_bytes "
+        ">= 1 (got {}, {}, {}, {})",
+        c.resend_seconds, c.drain_seconds, c.outbox_bytes, c.max_record_bytes);
   return c;
 }
 

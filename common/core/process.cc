@@ -2,6 +2,13 @@
 
 #include <dlfcn.h>
 #include <malloc.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 
 namespace law::core {
 
@@ -20,5 +27,36 @@ bool SetBlasThreads(int threads) {
   set(threads);
   return true;
 }
+
+double ResidentMb() {
+  FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  double kb = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, "VmRSS:", 6) == 0) {
+      kb = std::atof(line + 6);
+      break;
+    }
+  std::fclose(f);
+  return kb / 1024.0;
+}
+
+namespace {
+std::atomic<int> g_signals{0};
+void OnStopSignal(int) {
+  if (g_signals.fetch_add(1) >= 1) _exit(130);
+}
+}  // namespace
+
+void InstallStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool StopRequested() { return g_signals.load() > 0; }
 
 }  // namespace law::core

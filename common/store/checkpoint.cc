@@ -37,6 +37,8 @@ std::string EncodeCheckpoint(const Checkpoint& c) {
   m.set_optimizer_bytes(c.optimizer.size());
   m.set_created_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
   for (double l : c.iteration_loss) m.add_iteration_loss(l);
+  m.set_trained_records(c.trained_records);
+  for (uint64_t r : c.version_records) m.add_version_records(r);
   core::ByteWriter w;
   w.Bytes(m.SerializeAsString());
   w.Bytes(c.model);
@@ -73,6 +75,8 @@ core::Result<Checkpoint> DecodeCheckpoint(const std::string& b, const std::strin
   c.collected_steps = m.collected_steps();
   c.train_updates = m.train_updates();
   c.iteration_loss.assign(m.iteration_loss().begin(), m.iteration_loss().end());
+  c.trained_records = m.trained_records();
+  c.version_records.assign(m.version_records().begin(), m.version_records().end());
   return c;
 }
 

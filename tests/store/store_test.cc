@@ -181,6 +181,8 @@ Checkpoint SampleCheckpoint(uint64_t it) {
   c.seed = 1;
   c.run_id = 0x1234567890abcdefull;
   c.iteration_loss = {1.5, 1.2};
+  c.trained_records = 17;
+  c.version_records = {9, 17};
   c.model = std::string(1000, 'm') + std::to_string(it);
   c.optimizer = std::string(500, 'o');
   return c;
@@ -196,6 +198,8 @@ TEST(Checkpoint, RoundTripKeepLastKAndFallBackPastDamage) {
   EXPECT_EQ(latest->iteration, 4u);
   EXPECT_EQ(latest->model, SampleCheckpoint(4).model);
   EXPECT_EQ(latest->iteration_loss, (std::vector<double>{1.5, 1.2}));
+  EXPECT_EQ(latest->trained_records, 17u);
+  EXPECT_EQ(latest->version_records, (std::vector<uint64_t>{9, 17}));
   EXPECT_EQ(latest->run_id, 0x1234567890abcdefull);
   // Damage the newest: one flipped model byte, then a truncation.
   std::string p4 = CheckpointPath(dir, 4);

@@ -1,0 +1,639 @@
+#include "learner/service.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+#include <unordered_map>
+
+#include "common/core/crash_point.h"
+#include "common/core/fileio.h"
+#include "common/core/log.h"
+#include "common/core/process.h"
+#include "common/core/rng.h"
+#include "common/episodes/dataset.h"
+#include "common/store/trajectory_store.h"
+#include "common/wire/dds.h"
+#include "learner/checkpointer.h"
+#include "learner/run_dir.h"
+#include "learner/schedule.h"
+#include "learner/trainer.h"
+
+namespace law::learner {
+
+using core::Result;
+using core::Status;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double UnixNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+enum Phase : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };
+enum LearnerPhase : uint8_t { kPhaseCollect = 0, kPhaseDrain = 1, kPhaseTrain = 2, kPhaseDone = 3 };
+constexpr uint8_t kActorPaused = 3, kActorStopped = 5;
+
+// Which of one actor's seqs are durable: all below the watermark, and `above`.
+struct Ledger {
+  uint64_t watermark = 0;
+  std::set<uint64_t> above;
+  bool Has(uint64_t seq) const { return seq < watermark || above.count(seq); }
+  void Add(uint64_t seq) {
+    above.insert(seq);
+    while (!above.empty() && *above.begin() == watermark) {
+      above.erase(above.begin());
+      ++watermark;
+    }
+  }
+};
+
+struct ActorSeen {
+  law_wire_ActorStatus status{};
+  Clock::time_point last;
+  // Ingest counters since the last metrics line.
+  uint64_t trajectories = 0, steps = 0;
+  double lag_sum = 0;
+};
+
+// Interval statistics of a quantity (policy lag), reset by every metrics line.
+struct MinMeanMax {
+  double min = INFINITY, max = -INFINITY, sum = 0;
+  uint64_t n = 0;
+  void Add(double v) {
+    min = std::min(min, v);
+    max = std::max(max, v);
+    sum += v;
+    ++n;
+  }
+  nlohmann::json Json(const char* prefix, nlohmann::json& j) const {
+    const std::string p = prefix;
+    j[p + "_min"] = n ? min : 0.0;
+    j[p + "_mean"] = n ? sum / n : 0.0;
+    j[p + "_max"] = n ? max : 0.0;
+    return j;
+  }
+};
+
+class Learner {
+ public:
+  Learner(const TrainConfig& cfg, const LearnerOptions& opt) : cfg_(cfg), opt_(opt), schedule_(cfg) {}
+  ~Learner() { StopThreads(); }
+  Status Run();
+
+ private:
+  Status Open();
+  Status OpenWire();
+  void IngestLoop();
+  void Ingest(const law_wire_Trajectory& s);
+  Status Refuse(uint32_t actor, const std::string& reason, const std::string& detail);
+  void PublishAck(uint32_t actor);
+  Status PublishWeights();
+  Status PublishControl(uint8_t phase);
+  void StatusLoop();
+  nlohmann::json Metrics();
+  bool WaitFor(const std::function<bool()>& done, double timeout_s, const std::string& waiting_for);
+  std::vector<uint32_t> LiveActors();
+  Status TrainAndCheckpoint(int it);
+  void StopThreads();
+
+  TrainConfig cfg_;
+  LearnerOptions opt_;
+  DaggerSchedule schedule_;
+  std::shared_ptr<spdlog::logger> log_ = core::Logger("learner");
+  std::unique_ptr<RunDir> rd_;
+  std::unique_ptr<store::TrajectoryStore> store_;
+  std::unique_ptr<Checkpointer> ckpt_;
+  store::Checkpoint state_;
+  std::unique_ptr<policy::Policy> policy_;
+  std::unordered_map<std::string, std::string> episode_scene_;  // the split's episodes
+  uint64_t incarnation_ = core::RandomId();
+  std::string weights_;  // the published weights' bytes
+  uint32_t weights_crc_ = 0;
+
+  // DDS
+  std::unique_ptr<wire::Participant> pp_;
+  std::optional<wire::Reader<law_wire_Trajectory>> traj_in_;
+  std::optional<wire::Reader<law_wire_ActorStatus>> status_in_;
+  std::optional<wire::Reader<law_wire_EvalResult>> eval_in_;
+  std::optional<wire::Writer<law_wire_Ack>> ack_out_;
+  std::optional<wire::Writer<law_wire_Weights>> weights_out_;
+  std::optional<wire::Writer<law_wire_Control>> control_out_;
+  std::optional<wire::Writer<law_wire_LearnerStatus>> status_out_;
+  std::optional<wire::WaitSet> ws_;
+
+  // Shared between the ingest, status and schedule threads (mu_).
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<uint32_t, Ledger> ledger_;
+  std::vector<int32_t> lag_;  // per stored record: learner version at arrival - record version
+  std::map<uint32_t, ActorSeen> actors_;
+  std::set<std::pair<uint32_t, std::string>> refused_logged_;
+  std::set<std::pair<uint32_t, uint64_t>> evals_logged_;
+  uint64_t refused_ = 0, duplicates_ = 0;
+  uint64_t iv_trajectories_ = 0, iv_steps_ = 0, iv_bytes_ = 0;  // this metrics interval
+  MinMeanMax iv_lag_;
+  Clock::time_point iv_start_ = Clock::now();
+  int iteration_ = 0;
+  uint8_t phase_ = kPhaseCollect;
+  double last_loss_ = 0, last_train_rate_ = 0;
+  Status ingest_error_;
+
+  std::atomic<bool> stop_threads_{false};
+  std::thread ingest_thread_, status_thread_;
+  std::ofstream metrics_;
+};
+
+Status Learner::Open() {
+  LAW_ASSIGN_OR_RETURN(RunDir rd, RunDir::Open(opt_.run_dir, opt_.resume));
+  rd_ = std::make_unique<RunDir>(std::move(rd));
+  if (opt_.run_name.empty()) opt_.run_name = wire::RunNameFrom(std::filesystem::path(opt_.run_dir).filename());
+  LAW_RETURN_IF_ERROR(wire::CheckRunName(opt_.run_name));
+  if (cfg_.device != "cpu")
+    return Status::InvalidArgument("service.device '{}': this build trains on the cpu only", cfg_.device);
+  {
+    LAW_ASSIGN_OR_RETURN(episodes::Split split, episodes::LoadSplit(cfg_.dataset_dir, cfg_.split));
+    for (const auto& e : split.data.episodes) episode_scene_[e.episode_id] = e.scene_id;
+  }
+  std::vector<store::TrajectoryKey> keys;
+  uint64_t torn = 0;
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st, store::TrajectoryStore::Open(rd_->store_path(), &torn, &keys));
+  store_ = std::make_unique<store::TrajectoryStore>(std::move(st));
+  if (torn) log_->warn("{}: cut a torn tail of {} bytes (a crash mid-append)", rd_->store_path(), torn);
+  LAW_ASSIGN_OR_RETURN(policy_, policy::Policy::Create(cfg_.policy, core::DeriveSeed(cfg_.seed, "policy-init")));
+  ckpt_ = std::make_unique<Checkpointer>(rd_->checkpoints_dir(), cfg_.keep_checkpoints);
+  state_.seed = cfg_.seed;
+  state_.run_id = rd_->run_id();
+  if (opt_.resume) {
+    auto latest = ckpt_->LoadLatest();
+    if (latest.ok()) {
+      if (latest->run_id != rd_->run_id())
+        return Status::Corruption("{}: checkpoint {} belongs to run {:016x}, the run dir to run {:016x}", ckpt_->dir(),
+                                  latest->iteration, latest->run_id, rd_->run_id());
+      state_ = std::move(latest).value();
+      LAW_RETURN_IF_ERROR(policy_->ImportWeights(state_.model).WithContext("resume"));
+      LAW_RETURN_IF_ERROR(policy_->ImportOptimizer(state_.optimizer).WithContext("resume"));
+      if (store_->size() < state_.dataset_episodes)
+        return Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", rd_->store_path(),
+                                  store_->size(), state_.iteration, state_.dataset_episodes);
+    } else if (latest.status().code() != core::StatusCode::kNotFound) {
+      return latest.status();
+    }
+  }
+  // What is durable, per actor of this run, and each record's lag at arrival
+  // (the learner's version then: how many versions were published before it).
+  lag_.reserve(keys.size());
+  for (size_t r = 0; r < keys.size(); ++r) {
+    const auto& k = keys[r];
+    if (k.run_id == rd_->run_id()) ledger_[k.actor_id].Add(k.seq);
+    const auto version = static_cast<int64_t>(
+        std::upper_bound(state_.version_records.begin(), state_.version_records.end(), r) -
+        state_.version_records.begin());
+    lag_.push_back(static_cast<int32_t>(version - static_cast<int64_t>(k.policy_version)));
+  }
+  iteration_ = static_cast<int>(state_.iteration);
+  log_->info("run {:016x} ('{}'): {} trajectories stored, iteration {}, weights version {}", rd_->run_id(),
+             opt_.run_name, store_->size(), state_.iteration, state_.policy_version);
+  LAW_RETURN_IF_ERROR(rd_->WriteConfig(cfg_.ToYaml()));
+  std::filesystem::create_directories(rd_->path() + "/metrics");
+  metrics_.open(rd_->path() + "/metrics/learner.jsonl", std::ios::app);
+  if (!metrics_) return Status::IoError("{}/metrics/learner.jsonl: cannot open for appending", rd_->path());
+  return Status::Ok();
+}
+
+Status Learner::OpenWire() {
+  LAW_ASSIGN_OR_RETURN(pp_, wire::Participant::Create(opt_.domain, opt_.run_name));
+  LAW_ASSIGN_OR_RETURN(traj_in_, wire::Reader<law_wire_Trajectory>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(status_in_, wire::Reader<law_wire_ActorStatus>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(eval_in_, wire::Reader<law_wire_EvalResult>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(ack_out_, wire::Writer<law_wire_Ack>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(weights_out_, wire::Writer<law_wire_Weights>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(control_out_, wire::Writer<law_wire_Control>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(status_out_, wire::Writer<law_wire_LearnerStatus>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(ws_, wire::WaitSet::Create(*pp_));
+  LAW_RETURN_IF_ERROR(ws_->Attach(*traj_in_));
+  LAW_RETURN_IF_ERROR(ws_->Attach(*status_in_));
+  LAW_RETURN_IF_ERROR(ws_->Attach(*eval_in_));
+  // A restarted actor continues from what is durable: every known actor's
+  // state is published before anything else (transient-local).
+  std::lock_guard lock(mu_);
+  for (const auto& [actor, l] : ledger_) PublishAck(actor);
+  return Status::Ok();
+}
+
+// Caller holds mu_.
+void Learner::PublishAck(uint32_t actor) {
+  const Ledger& l = ledger_[actor];
+  std::vector<uint64_t> above(l.above.begin(), l.above.end());
+  law_wire_Ack a{};
+  a.actor_id = actor;
+  a.run_id = rd_->run_id();
+  a.learner_incarnation = incarnation_;
+  a.watermark = l.watermark;
+  a.above = {static_cast<uint32_t>(above.size()), static_cast<uint32_t>(above.size()), above.data(), false};
+  if (auto st = ack_out_->Write(a); !st.ok()) log_->warn("ack to actor {}: {}", actor, st.ToString());
+}
+
+Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::string& detail) {
+  ++refused_;
+  if (refused_logged_.insert({actor, reason}).second)
+    log_->warn("refused a trajectory from actor {} ({}): {} (logged once per sender and reason)", actor, reason,
+               detail);
+  return Status::Ok();
+}
+
+// Caller holds mu_.
+void Learner::Ingest(const law_wire_Trajectory& s) {
+  const std::string_view bytes = wire::View(s.record);
+  if (s.run_id != rd_->run_id()) {
+    (void)Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
+    return;
+  }
+  if (bytes.size() > cfg_.max_record_bytes) {
+    (void)Refuse(s.actor_id, "oversized",
+                 fmt::format("{} bytes, service.max_record_bytes is {}", bytes.size(), cfg_.max_record_bytes));
+    return;
+  }
+  if (ledger_[s.actor_id].Has(s.seq)) {
+    ++duplicates_;
+    PublishAck(s.actor_id);  // the actor missed the ack: tell it again
+    return;
+  }
+  auto rec = store::DecodeTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
+  if (!rec.ok()) {
+    (void)Refuse(s.actor_id, "malformed", rec.status().ToString());
+    return;
+  }
+  if (rec->actor_id != s.actor_id || rec->run_id != s.run_id || rec->seq != s.seq ||
+      rec->policy_version != s.policy_version) {
+    (void)Refuse(s.actor_id, "header",
+                 fmt::format("sample says actor {} seq {} version {}, its record actor {} seq {} version {}",
+                             s.actor_id, s.seq, s.policy_version, rec->actor_id, rec->seq, rec->policy_version));
+    return;
+  }
+  auto ep = episode_scene_.find(rec->episode_id);
+  if (ep == episode_scene_.end() || ep->second != rec->scene_id) {
+    (void)Refuse(s.actor_id, "episode",
+                 fmt::format("episode '{}' in scene '{}' is not in {} split '{}'", rec->episode_id, rec->scene_id,
+                             cfg_.dataset_dir, cfg_.split));
+    return;
+  }
+  if (rec->depth_size != cfg_.policy.depth_size || rec->rgb_size != cfg_.policy.rgb_size) {
+    (void)Refuse(s.actor_id, "sensors",
+                 fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", rec->depth_size, rec->rgb_size,
+                             cfg_.policy.depth_size, cfg_.policy.rgb_size));
+    return;
+  }
+  if (rec->policy_version > state_.policy_version) {
+    (void)Refuse(s.actor_id, "version",
+                 fmt::format("policy version {}, newer than the learner's {}", rec->policy_version,
+                             state_.policy_version));
+    return;
+  }
+  if (auto st = store_->Append(std::string(bytes)); !st.ok()) {
+    ingest_error_ = st;
+    return;
+  }
+  core::CrashPoint("ingest.appended");
+  ledger_[s.actor_id].Add(s.seq);
+  const double lag = static_cast<double>(state_.policy_version - rec->policy_version);
+  lag_.push_back(static_cast<int32_t>(lag));
+  iv_lag_.Add(lag);
+  ++iv_trajectories_;
+  iv_steps_ += rec->steps.size();
+  iv_bytes_ += bytes.size();
+  auto& a = actors_[s.actor_id];
+  ++a.trajectories;
+  a.steps += rec->steps.size();
+  a.lag_sum += lag;
+  PublishAck(s.actor_id);
+}
+
+void Learner::IngestLoop() {
+  while (!stop_threads_) {
+    ws_->Wait(0.2);
+    std::unique_lock lock(mu_);
+    auto n = traj_in_->Take([&](const law_wire_Trajectory& s) { Ingest(s); });
+    auto m = status_in_->Take([&](const law_wire_ActorStatus& s) {
+      if (s.run_id != rd_->run_id() && s.run_id != 0) return;
+      const bool fresh = !actors_.count(s.actor_id) || actors_[s.actor_id].status.incarnation != s.incarnation;
+      auto& a = actors_[s.actor_id];
+      a.status = s;
+      a.last = Clock::now();
+      if (fresh && !s.eval_actor) {
+        log_->info("actor {} joined (incarnation {:016x})", s.actor_id, s.incarnation);
+        PublishAck(s.actor_id);  // where it continues (watermark 0 for a new one)
+      }
+    });
+    auto e = eval_in_->Take([&](const law_wire_EvalResult& r) {
+      if (r.run_id != rd_->run_id() || !evals_logged_.insert({r.actor_id, r.policy_version}).second) return;
+      nlohmann::json j = {{"t", UnixNow()},    {"policy_version", r.policy_version},
+                          {"iteration", r.iteration}, {"split", r.split},
+                          {"episodes", r.episodes},   {"tl", r.tl},
+                          {"ne", r.ne},               {"os", r.os},
+                          {"sr", r.sr},               {"spl", r.spl},
+                          {"ndtw", r.ndtw},           {"sdtw", r.sdtw},
+                          {"wa", r.wa}};
+      std::ofstream(rd_->path() + "/eval.jsonl", std::ios::app) << j.dump() << "\n";
+      log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version,
+                 r.split, r.episodes, r.sr, r.spl, r.ndtw);
+    });
+    for (auto* r : {&n, &m, &e})
+      if (!r->ok() && ingest_error_.ok()) ingest_error_ = r->status();
+    lock.unlock();
+    cv_.notify_all();
+  }
+}
+
+Status Learner::PublishWeights() {
+  weights_ = policy_->ExportWeights();
+  weights_crc_ = core::Crc32(weights_);
+  const std::string cfg_json = cfg_.policy.ToJson();
+  law_wire_Weights w{};
+  w.run_id = rd_->run_id();
+  w.version = state_.policy_version;
+  w.iteration = static_cast<uint32_t>(state_.iteration);
+  w.policy_config_json = wire::BorrowString(cfg_json);
+  w.state_crc = weights_crc_;
+  w.state = wire::BorrowBytes(weights_);
+  // Readers that are behind hold the write back: retry (bounded) rather than lose the version.
+  Status st;
+  for (int i = 0; i < 30; ++i) {
+    st = weights_out_->Write(w);
+    if (st.code() != core::StatusCode::kUnavailable) break;
+  }
+  LAW_RETURN_IF_ERROR(st);
+  log_->info("published weights version {} ({} bytes, crc {:08x})", state_.policy_version, weights_.size(),
+             weights_crc_);
+  return Status::Ok();
+}
+
+Status Learner::PublishControl(uint8_t phase) {
+  const std::string sup = schedule_.Supervision(iteration_);
+  law_wire_Control c{};
+  c.wire_version = wire::kWireVersion;
+  c.run_id = rd_->run_id();
+  c.learner_incarnation = incarnation_;
+  c.iteration = static_cast<uint32_t>(iteration_);
+  c.beta = schedule_.Beta(iteration_);
+  c.supervision = wire::BorrowString(sup);
+  c.policy_version = state_.policy_version;
+  c.phase = phase;
+  c.async_mode = cfg_.mode == "async";
+  c.iterations = static_cast<uint32_t>(cfg_.iterations);
+  return control_out_->Write(c);
+}
+
+std::vector<uint32_t> Learner::LiveActors() {
+  std::vector<uint32_t> out;
+  for (const auto& [id, a] : actors_)
+    if (!a.status.eval_actor && Since(a.last) < 3.0 && a.status.state != kActorStopped) out.push_back(id);
+  return out;
+}
+
+nlohmann::json Learner::Metrics() {
+  std::lock_guard lock(mu_);
+  const double dt = std::max(1e-3, Since(iv_start_));
+  nlohmann::json j = {{"process", "learner"},
+                      {"iteration", iteration_},
+                      {"beta", schedule_.Beta(std::min(iteration_, cfg_.iterations - 1))},
+                      {"phase", phase_ == kPhaseTrain   ? "train"
+                                : phase_ == kPhaseDone  ? "done"
+                                : phase_ == kPhaseDrain ? "drain"
+                                                        : "collect"},
+                      {"policy_version", state_.policy_version},
+                      {"ingest_trajectories_per_s", iv_trajectories_ / dt},
+                      {"ingest_steps_per_s", iv_steps_ / dt},
+                      {"ingest_mb_per_s", iv_bytes_ / dt / 1e6},
+                      {"stored", store_->size()},
+                      {"store_bytes", store_->bytes()},
+                      {"collected", store_->size() - state_.trained_records},
+                      {"refused", refused_},
+                      {"duplicates", duplicates_},
+                      {"train_samples_per_s", last_train_rate_},
+                      {"loss", last_loss_}};
+  iv_lag_.Json("lag", j);
+  nlohmann::json actors = nlohmann::json::object();
+  for (auto& [id, a] : actors_) {
+    if (Since(a.last) > 10) continue;
+    actors[std::to_string(id)] = {{"steps_per_s", a.status.steps_per_s},
+                                  {"trajectories_per_s", a.trajectories / dt},
+                                  {"lag_mean", a.trajectories ? a.lag_sum / a.trajectories : 0.0},
+                                  {"outbox", a.status.outbox},
+                                  {"policy_version", a.status.policy_version},
+                                  {"eval", a.status.eval_actor}};
+    a.trajectories = a.steps = 0;
+    a.lag_sum = 0;
+  }
+  j["actors"] = actors;
+  j["t"] = UnixNow();
+  j["rss_mb"] = core::ResidentMb();
+  // The same numbers on the status topic.
+  law_wire_LearnerStatus s{};
+  s.wire_version = wire::kWireVersion;
+  s.incarnation = incarnation_;
+  s.run_id = rd_->run_id();
+  s.iteration = static_cast<uint32_t>(iteration_);
+  s.iterations = static_cast<uint32_t>(cfg_.iterations);
+  s.beta = j["beta"];
+  s.phase = phase_;
+  s.policy_version = state_.policy_version;
+  s.stored = store_->size();
+  s.store_bytes = store_->bytes();
+  s.collected = j["collected"];
+  s.update_size = static_cast<uint32_t>(cfg_.update_size);
+  s.ingest_trajectories_per_s = j["ingest_trajectories_per_s"];
+  s.ingest_steps_per_s = j["ingest_steps_per_s"];
+  s.ingest_mb_per_s = j["ingest_mb_per_s"];
+  s.train_samples_per_s = last_train_rate_;
+  s.loss = last_loss_;
+  s.refused = refused_;
+  s.duplicates = duplicates_;
+  s.lag_min = j["lag_min"];
+  s.lag_mean = j["lag_mean"];
+  s.lag_max = j["lag_max"];
+  s.rss_mb = j["rss_mb"];
+  (void)status_out_->Write(s);
+  iv_trajectories_ = iv_steps_ = iv_bytes_ = 0;
+  iv_lag_ = {};
+  iv_start_ = Clock::now();
+  return j;
+}
+
+void Learner::StatusLoop() {
+  while (!stop_threads_) {
+    const auto next = Clock::now() + std::chrono::seconds(1);
+    metrics_ << Metrics().dump() << "\n" << std::flush;
+    while (!stop_threads_ && Clock::now() < next) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+// Waits (on the ingest thread's notifications) until done() holds, the
+// timeout passes (false), or a stop signal arrives (false); logs every 10 s.
+bool Learner::WaitFor(const std::function<bool()>& done, double timeout_s, const std::string& waiting_for) {
+  const auto t0 = Clock::now();
+  auto last_log = t0;
+  std::unique_lock lock(mu_);
+  while (!done()) {
+    if (core::StopRequested() || !ingest_error_.ok() || (timeout_s >= 0 && Since(t0) > timeout_s)) return false;
+    cv_.wait_for(lock, std::chrono::milliseconds(250));
+    if (Since(last_log) > 10) {
+      log_->info("waiting for {} ({:.0f} s; {} live actors)", waiting_for, Since(t0), LiveActors().size());
+      last_log = Clock::now();
+    }
+  }
+  return true;
+}
+
+Status Learner::TrainAndCheckpoint(int it) {
+  size_t n;
+  std::vector<uint8_t> exclude;
+  {
+    std::lock_guard lock(mu_);
+    phase_ = kPhaseTrain;
+    n = store_->size();
+    exclude.assign(n, 0);
+    if (cfg_.mode == "async" && cfg_.max_policy_lag >= 0)
+      for (size_t r = 0; r < n; ++r) exclude[r] = lag_[r] > cfg_.max_policy_lag;
+  }
+  const size_t excluded = std::count(exclude.begin(), exclude.end(), 1);
+  const auto t0 = Clock::now();
+  Trainer trainer(*policy_, cfg_);
+  LAW_ASSIGN_OR_RETURN(TrainReport tr, trainer.TrainIteration(*store_, it, &exclude));
+  const double seconds = Since(t0);
+  {
+    std::lock_guard lock(mu_);
+    last_loss_ = tr.loss;
+    last_train_rate_ = tr.samples / std::max(1e-6, seconds);
+    state_.iteration = static_cast<uint64_t>(it + 1);
+    state_.beta = schedule_.Beta(it);
+    state_.dataset_episodes = store_->size();
+    state_.store_bytes = store_->bytes();
+    state_.trained_records = n;
+    state_.train_updates += tr.batches;
+    state_.policy_config_json = cfg_.policy.ToJson();
+    state_.train_config_yaml = cfg_.ToYaml();
+    state_.iteration_loss.push_back(tr.loss);
+    state_.policy_version += 1;
+    state_.version_records.push_back(store_->size());
+    state_.model = policy_->ExportWeights();
+    state_.optimizer = policy_->ExportOptimizer();
+  }
+  LAW_RETURN_IF_ERROR(ckpt_->Save(state_));
+  core::CrashPoint("checkpoint.saved");
+  LAW_RETURN_IF_ERROR(rd_->AppendLog(nlohmann::json{{"iteration", it},
+                                                    {"beta", state_.beta},
+                                                    {"supervision", schedule_.Supervision(it)},
+                                                    {"trained_records", n},
+                                                    {"excluded_stale", excluded},
+                                                    {"dataset", state_.dataset_episodes},
+                                                    {"loss", tr.loss},
+                                                    {"accuracy", tr.accuracy},
+                                                    {"train_seconds", seconds},
+                                                    {"policy_version", state_.policy_version}}
+                                         .dump()));
+  log_->info("iteration {}: trained on {} trajectories ({} excluded as older than max_policy_lag {}), loss {:.4f}, "
+             "accuracy {:.3f}, {:.1f} s; checkpoint {}",
+             it, n - excluded, excluded, cfg_.max_policy_lag, tr.loss, tr.accuracy, seconds, state_.iteration);
+  if (auto st = rd_->PlotTraining(state_.iteration_loss, {}); !st.ok())
+    log_->warn("training plot not written: {}", st.ToString());
+  return Status::Ok();
+}
+
+void Learner::StopThreads() {
+  stop_threads_ = true;
+  if (ws_) ws_->Wake();
+  if (ingest_thread_.joinable()) ingest_thread_.join();
+  if (status_thread_.joinable()) status_thread_.join();
+}
+
+Status Learner::Run() {
+  LAW_RETURN_IF_ERROR(Open());
+  LAW_RETURN_IF_ERROR(OpenWire());
+  ingest_thread_ = std::thread([this] { IngestLoop(); });
+  status_thread_ = std::thread([this] { StatusLoop(); });
+  LAW_RETURN_IF_ERROR(PublishWeights());
+  const bool sync = cfg_.mode == "sync";
+  auto interrupted = [&]() -> Status {
+    std::lock_guard lock(mu_);
+    if (!ingest_error_.ok()) return ingest_error_;
+    log_->info("stopped by a signal at iteration {}; continue with --resume", iteration_);
+    return Status::Ok();
+  };
+  while (!schedule_.Finished(iteration_)) {
+    {
+      std::lock_guard lock(mu_);
+      phase_ = kPhaseCollect;
+    }
+    LAW_RETURN_IF_ERROR(PublishControl(kCollect));
+    log_->info("iteration {}: collecting {} episodes (beta {:.3f}, {}, {} mode)", iteration_, cfg_.update_size,
+               schedule_.Beta(iteration_), schedule_.Supervision(iteration_), cfg_.mode);
+    const bool collected = WaitFor(
+        [&] { return schedule_.CollectionComplete(static_cast<int>(store_->size() - state_.trained_records)); }, -1,
+        fmt::format("iteration {}'s episodes ({} of {})", iteration_, store_->size() - state_.trained_records,
+                    cfg_.update_size));
+    if (!collected) return interrupted();
+    if (sync) {
+      {
+        std::lock_guard lock(mu_);
+        phase_ = kPhaseDrain;
+      }
+      LAW_RETURN_IF_ERROR(PublishControl(kPause));
+      // The actors finish their running episodes and send them; training waits
+      // until each live actor reports paused with an empty outbox.
+      const bool drained = WaitFor(
+          [&] {
+            for (uint32_t id : LiveActors()) {
+              const auto& s = actors_[id].status;
+              if (s.state != kActorPaused || s.outbox != 0 || s.iteration != static_cast<uint32_t>(iteration_))
+                return false;
+            }
+            return true;
+          },
+          cfg_.drain_seconds, "the actors to pause");
+      if (core::StopRequested()) return interrupted();
+      if (!drained) log_->warn("training without the actors' last episodes: they did not pause in {} s", cfg_.drain_seconds);
+    }
+    LAW_RETURN_IF_ERROR(TrainAndCheckpoint(iteration_));
+    {
+      std::lock_guard lock(mu_);
+      ++iteration_;
+    }
+    LAW_RETURN_IF_ERROR(PublishWeights());
+  }
+  {
+    std::lock_guard lock(mu_);
+    phase_ = kPhaseDone;
+  }
+  LAW_RETURN_IF_ERROR(PublishControl(kStop));
+  log_->info("schedule done ({} iterations, {} trajectories): stop published, waiting for the actors to flush",
+             cfg_.iterations, store_->size());
+  WaitFor(
+      [&] {
+        for (uint32_t id : LiveActors())
+          if (actors_[id].status.outbox != 0) return false;
+        return true;
+      },
+      30, "the actors to flush");
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // the last acks reach the actors
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status RunLearner(const TrainConfig& config, const LearnerOptions& options) {
+  Learner learner(config, options);
+  return learner.Run();
+}
+
+}  // namespace law::learner
