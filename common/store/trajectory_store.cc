@@ -46,6 +46,16 @@ TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
   o.fd_ = -1;
 }
 
+size_t TrajectoryStore::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return offsets_.size();
+}
+
+uint64_t TrajectoryStore::bytes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return end_;
+}
+
 core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped,
                                                     std::vector<TrajectoryKey>* keys) {
   return OpenImpl(path, false, dropped, keys);
@@ -99,12 +109,13 @@ core::Status TrajectoryStore::Append(const std::string& payload) {
   if (payload.size() > kMaxRecord)
     return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
   const std::string buf = core::EncodeFrame(kMagic, kVersion, payload);
+  const uint64_t end = bytes();  // only this thread moves it
   size_t done = 0;
   while (done < buf.size()) {
     // Crash tests tear a record here: half of it on disk, then SIGKILL.
     const size_t chunk = done == 0 ? std::max<size_t>(1, buf.size() / 2) : buf.size() - done;
     if (done > 0) core::CrashPoint("store.append.torn");
-    ssize_t w = ::pwrite(fd_, buf.data() + done, chunk, static_cast<off_t>(end_ + done));
+    ssize_t w = ::pwrite(fd_, buf.data() + done, chunk, static_cast<off_t>(end + done));
     if (w < 0) {
       if (errno == EINTR) continue;
       return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
@@ -112,21 +123,27 @@ core::Status TrajectoryStore::Append(const std::string& payload) {
     done += static_cast<size_t>(w);
   }
   if (::fdatasync(fd_) != 0) return core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(errno));
-  offsets_.push_back(end_);
-  end_ += buf.size();
+  std::lock_guard<std::mutex> lock(mu_);
+  offsets_.push_back(end);
+  end_ = end + buf.size();
   return core::Status::Ok();
 }
 
 core::Result<std::string> TrajectoryStore::Read(size_t index) const {
-  if (index >= offsets_.size()) return core::Status::InvalidArgument("record {} of {}", index, offsets_.size());
+  uint64_t offset = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (index >= offsets_.size()) return core::Status::InvalidArgument("record {} of {}", index, offsets_.size());
+    offset = offsets_[index];
+  }
   const std::string origin = fmt::format("{}: record {}", path_, index);
   char header[core::kFrameHeaderSize];
-  if (!PRead(fd_, header, sizeof(header), offsets_[index]))
+  if (!PRead(fd_, header, sizeof(header), offset))
     return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
   LAW_ASSIGN_OR_RETURN(auto h,
                        core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, origin));
   std::string payload(h.length, '\0');
-  if (!PRead(fd_, payload.data(), h.length, offsets_[index] + core::kFrameHeaderSize))
+  if (!PRead(fd_, payload.data(), h.length, offset + core::kFrameHeaderSize))
     return core::Status::IoError("{}: read failed: {}", origin, std::strerror(errno));
   LAW_RETURN_IF_ERROR(core::CheckFramePayload(h, payload, origin + " changed on disk"));
   return payload;
@@ -134,6 +151,7 @@ core::Result<std::string> TrajectoryStore::Read(size_t index) const {
 
 core::Status TrajectoryStore::TruncateTo(size_t count) {
   if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
+  std::lock_guard<std::mutex> lock(mu_);
   if (count > offsets_.size())
     return core::Status::InvalidArgument("cannot keep {} of {} records", count, offsets_.size());
   if (count == offsets_.size()) return core::Status::Ok();

@@ -4,10 +4,15 @@
 // way); a torn tail (a crash mid-append) is cut off and reported, never read.
 // Dedup by (actor, run, seq) is the caller's (it knows the keys).
 //
-// Thread safety: not thread-safe; the learner owns one.
+// Thread safety: one thread may Append while any number of others call Read,
+// size() and bytes(). A record becomes visible to them (counted by size(),
+// readable) only once Append has written and fdatasync'ed all of it, so a reader
+// never sees a torn record. TruncateTo, the move and destruction must not run
+// concurrently with any other call.
 #pragma once
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -34,11 +39,13 @@ class TrajectoryStore {
   static core::Result<TrajectoryStore> OpenReadOnly(const std::string& path, uint64_t* dropped_bytes = nullptr,
                                                     std::vector<TrajectoryKey>* keys = nullptr);
 
-  // Appends one record and makes it durable (fdatasync) before returning.
+  // Appends one record and makes it durable (fdatasync) before returning. One
+  // appending thread at a time.
   core::Status Append(const std::string& payload);
+  // Any thread, concurrently with Append.
   core::Result<std::string> Read(size_t index) const;
-  size_t size() const { return offsets_.size(); }
-  uint64_t bytes() const { return end_; }
+  size_t size() const;
+  uint64_t bytes() const;
   // Drops every record after the first `count` (resume from a checkpoint).
   core::Status TruncateTo(size_t count);
   const std::string& path() const { return path_; }
@@ -47,9 +54,13 @@ class TrajectoryStore {
   TrajectoryStore(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
   static core::Result<TrajectoryStore> OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
                                                 std::vector<TrajectoryKey>* keys);
+  // Constant after construction.
   std::string path_;
   int fd_ = -1;
   bool read_only_ = false;
+  // State below is protected by mu_; only the appending thread (or TruncateTo)
+  // changes it, after the bytes it publishes are on disk.
+  mutable std::mutex mu_;
   std::vector<uint64_t> offsets_;  // start of each record
   uint64_t end_ = 0;               // end of the last valid record
 };

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "common/core/fileio.h"
 #include "common/store/checkpoint.h"
@@ -167,6 +169,49 @@ TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
   EXPECT_EQ(bad.status().code(), core::StatusCode::kCorruption);
   EXPECT_NE(bad.status().message().find("t.log: record 2"), std::string::npos) << bad.status().ToString();
   EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->size(), 3u);  // without keys the frames are all valid
+}
+
+// Record i's payload: its index, then a length and fill that vary with i, so a
+// reader that got another record's bytes, or a partial one, sees a mismatch.
+std::string Payload(int i) { return std::to_string(i) + ":" + std::string(100 + (i * 37) % 3000, 'a' + i % 26); }
+
+TEST(TrajectoryStore, ReadersSeeEveryRecordWhileOneThreadAppends) {
+  std::string path = (Dir("concurrent") / "t.log").string();
+  auto s = TrajectoryStore::Open(path);
+  ASSERT_TRUE(s.ok());
+  constexpr int kRecords = 300;
+  std::atomic<bool> writer_done{false};
+  core::Status write_status = core::Status::Ok();
+  std::thread writer([&] {
+    for (int i = 0; i < kRecords && write_status.ok(); ++i) write_status = s->Append(Payload(i));
+    writer_done = true;
+  });
+  // The reader checks the newest visible record in a tight loop (where a record
+  // published before it is fully written would show) and every visible record
+  // on every 32nd pass and once the writer is done.
+  size_t bad = 0, passes = 0;
+  std::string first_error;
+  auto check = [&](size_t i) {
+    auto r = s->Read(i);
+    if (r.ok() && *r == Payload(static_cast<int>(i))) return;
+    if (first_error.empty()) first_error = r.ok() ? "record " + std::to_string(i) + " differs" : r.status().ToString();
+    ++bad;
+  };
+  for (bool last = false; !last; ++passes) {
+    last = writer_done.load();
+    const size_t n = s->size();
+    const uint64_t published = s->bytes();  // before the file's size: it is on disk by then
+    EXPECT_LE(published, std::filesystem::file_size(path));
+    if (n > 0) check(n - 1);
+    if (last || passes % 32 == 0)
+      for (size_t i = 0; i < n; ++i) check(i);
+  }
+  writer.join();
+  ASSERT_TRUE(write_status.ok()) << write_status.ToString();
+  EXPECT_EQ(bad, 0u) << first_error;
+  EXPECT_EQ(s->size(), static_cast<size_t>(kRecords));
+  // ~2,500-4,000 passes on the project's VM; far fewer means the two threads hardly overlapped.
+  EXPECT_GT(passes, static_cast<size_t>(kRecords / 10));
 }
 
 Checkpoint SampleCheckpoint(uint64_t it) {
