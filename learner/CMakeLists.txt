@@ -1,7 +1,7 @@
 # The learning side: training config, DAgger schedule, trainer over the durable
 # store, checkpointer, run directory. Links no simulator, renderer or navmesh:
 # the check below fails the configure step if a dependency ever pulls one in.
-add_library(law_learner_lib train_config.cc schedule.cc batch.cc trainer.cc checkpointer.cc run_dir.cc)
+add_library(law_learner_lib train_config.cc schedule.cc batch.cc prefetch.cc trainer.cc checkpointer.cc run_dir.cc)
 target_include_directories(law_learner_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_learner_lib PUBLIC law_store law_policy law_episodes
                       PRIVATE law_image yaml-cpp nlohmann_json::nlohmann_json)

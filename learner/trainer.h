@@ -1,8 +1,11 @@
-// The trainer: `epochs` passes over every trajectory in the store, in batches
-// of whole episodes, each pass in an order derived from (seed, iteration,
-// epoch). Records are read from disk batch by batch, so memory does not grow
-// with the store.
+// The trainer: `epochs` passes over the store's trajectories, in batches of
+// whole episodes, each pass in an order derived from (seed, iteration, epoch).
+// A BatchPrefetcher (prefetch.h) reads and decodes the next batches on its own
+// thread while a batch trains, so memory does not grow with the store.
 #pragma once
+
+#include <cstdint>
+#include <vector>
 
 #include "common/policy/policy.h"
 #include "common/store/trajectory_store.h"
@@ -14,13 +17,20 @@ struct TrainReport {
   double loss = 0;  // mean over the batches
   double accuracy = 0;
   int batches = 0;
+  size_t records = 0;   // trained on (each `epochs` times)
+  size_t excluded = 0;  // skipped by the caller's filter
 };
 
 class Trainer {
  public:
   Trainer(policy::Policy& policy, const TrainConfig& config);
-  // Trains on records [0, store.size()) for `config.epochs` passes.
-  core::Result<TrainReport> TrainIteration(const store::TrajectoryStore& store, int iteration);
+  // Trains on records [0, n), n = store.size() when called, for `config.epochs`
+  // passes; records appended meanwhile wait for the next call. With `exclude`,
+  // record i is skipped when i < exclude->size() and (*exclude)[i] != 0 (e.g.
+  // trajectories too stale to train on); the shuffle is over the included
+  // records. A record that fails to read or decode is an error naming it.
+  core::Result<TrainReport> TrainIteration(const store::TrajectoryStore& store, int iteration,
+                                           const std::vector<uint8_t>* exclude = nullptr);
 
  private:
   policy::Policy& policy_;

@@ -36,7 +36,7 @@ law_add_test(oracle_test SOURCES oracle/oracle_test.cc LIBS law_oracle)
 law_add_test(datagen_test SOURCES datagen/datagen_test.cc LIBS law_datagen law_eval nlohmann_json::nlohmann_json)
 law_add_test(policy_test SOURCES policy/policy_test.cc policy/networks_test.cc LIBS law_policy law_policy_testing)
 law_add_test(store_test SOURCES store/store_test.cc LIBS law_store)
-law_add_test(learner_test SOURCES learner/learner_test.cc LIBS law_learner_lib nlohmann_json::nlohmann_json)
+law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib nlohmann_json::nlohmann_json)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen TIMEOUT 900)
 add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh $<TARGET_FILE:law>)
