@@ -50,6 +50,7 @@ add_subdirectory(tools)
 # must not link the simulator, the renderer, the navmesh or their libraries.
 include(LawDeps)
 law_forbid_links(law_learner_lib law_sim law_render law_nav law_actor_lib embree Recast Detour)
+law_forbid_links(law-learner law_sim law_render law_nav law_actor_lib embree Recast Detour)
 
 if(LAW_BUILD_TESTS)
   find_package(GTest REQUIRED)

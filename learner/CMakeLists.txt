@@ -5,3 +5,9 @@ add_library(law_learner_lib train_config.cc schedule.cc batch.cc prefetch.cc tra
 target_include_directories(law_learner_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_learner_lib PUBLIC law_store law_policy law_episodes
                       PRIVATE law_image yaml-cpp nlohmann_json::nlohmann_json)
+
+# law-learner: the service's central process (DDS ingest, schedule, weights).
+add_library(law_learner_service service.cc)
+target_link_libraries(law_learner_service PUBLIC law_learner_lib law_wire PRIVATE nlohmann_json::nlohmann_json)
+add_executable(law-learner learner_main.cc)
+target_link_libraries(law-learner PRIVATE law_learner_service CLI11::CLI11)

@@ -19,7 +19,7 @@
 #include "common/core/log.h"
 #include "common/core/process.h"
 #include "common/core/rng.h"
-#include "common/episodes/dataset.h"
+#include "common/episodes/episode.h"
 #include "common/store/trajectory_store.h"
 #include "common/wire/dds.h"
 #include "learner/checkpointer.h"
@@ -36,9 +36,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-double UnixNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 enum Phase : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };
 enum LearnerPhase : uint8_t { kPhaseCollect = 0, kPhaseDrain = 1, kPhaseTrain = 2, kPhaseDone = 3 };
@@ -196,9 +194,9 @@ Status Learner::Open() {
   for (size_t r = 0; r < keys.size(); ++r) {
     const auto& k = keys[r];
     if (k.run_id == rd_->run_id()) ledger_[k.actor_id].Add(k.seq);
-    const auto version = static_cast<int64_t>(
-        std::upper_bound(state_.version_records.begin(), state_.version_records.end(), r) -
-        state_.version_records.begin());
+    const auto version =
+        static_cast<int64_t>(std::upper_bound(state_.version_records.begin(), state_.version_records.end(), r) -
+                             state_.version_records.begin());
     lag_.push_back(static_cast<int32_t>(version - static_cast<int64_t>(k.policy_version)));
   }
   iteration_ = static_cast<int>(state_.iteration);
@@ -295,9 +293,9 @@ void Learner::Ingest(const law_wire_Trajectory& s) {
     return;
   }
   if (rec->policy_version > state_.policy_version) {
-    (void)Refuse(s.actor_id, "version",
-                 fmt::format("policy version {}, newer than the learner's {}", rec->policy_version,
-                             state_.policy_version));
+    (void)Refuse(
+        s.actor_id, "version",
+        fmt::format("policy version {}, newer than the learner's {}", rec->policy_version, state_.policy_version));
     return;
   }
   if (auto st = store_->Append(std::string(bytes)); !st.ok()) {
@@ -337,16 +335,22 @@ void Learner::IngestLoop() {
     });
     auto e = eval_in_->Take([&](const law_wire_EvalResult& r) {
       if (r.run_id != rd_->run_id() || !evals_logged_.insert({r.actor_id, r.policy_version}).second) return;
-      nlohmann::json j = {{"t", UnixNow()},    {"policy_version", r.policy_version},
-                          {"iteration", r.iteration}, {"split", r.split},
-                          {"episodes", r.episodes},   {"tl", r.tl},
-                          {"ne", r.ne},               {"os", r.os},
-                          {"sr", r.sr},               {"spl", r.spl},
-                          {"ndtw", r.ndtw},           {"sdtw", r.sdtw},
+      nlohmann::json j = {{"t", UnixNow()},
+                          {"policy_version", r.policy_version},
+                          {"iteration", r.iteration},
+                          {"split", r.split},
+                          {"episodes", r.episodes},
+                          {"tl", r.tl},
+                          {"ne", r.ne},
+                          {"os", r.os},
+                          {"sr", r.sr},
+                          {"spl", r.spl},
+                          {"ndtw", r.ndtw},
+                          {"sdtw", r.sdtw},
                           {"wa", r.wa}};
       std::ofstream(rd_->path() + "/eval.jsonl", std::ios::app) << j.dump() << "\n";
-      log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version,
-                 r.split, r.episodes, r.sr, r.spl, r.ndtw);
+      log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version, r.split,
+                 r.episodes, r.sr, r.spl, r.ndtw);
     });
     for (auto* r : {&n, &m, &e})
       if (!r->ok() && ingest_error_.ok()) ingest_error_ = r->status();
@@ -509,12 +513,19 @@ Status Learner::TrainAndCheckpoint(int it) {
   const size_t excluded = std::count(exclude.begin(), exclude.end(), 1);
   const auto t0 = Clock::now();
   Trainer trainer(*policy_, cfg_);
+  uint64_t steps = 0;
+  trainer.OnStep([&](const policy::TrainStats& st) {
+    steps += static_cast<uint64_t>(st.steps);
+    std::lock_guard lock(mu_);
+    last_loss_ = st.loss;
+    last_train_rate_ = steps / std::max(1e-6, Since(t0));
+  });
   LAW_ASSIGN_OR_RETURN(TrainReport tr, trainer.TrainIteration(*store_, it, &exclude));
   const double seconds = Since(t0);
   {
     std::lock_guard lock(mu_);
     last_loss_ = tr.loss;
-    last_train_rate_ = tr.samples / std::max(1e-6, seconds);
+    last_train_rate_ = static_cast<double>(tr.samples) / std::max(1e-6, seconds);
     state_.iteration = static_cast<uint64_t>(it + 1);
     state_.beta = schedule_.Beta(it);
     state_.dataset_episodes = store_->size();
@@ -531,20 +542,22 @@ Status Learner::TrainAndCheckpoint(int it) {
   }
   LAW_RETURN_IF_ERROR(ckpt_->Save(state_));
   core::CrashPoint("checkpoint.saved");
-  LAW_RETURN_IF_ERROR(rd_->AppendLog(nlohmann::json{{"iteration", it},
-                                                    {"beta", state_.beta},
-                                                    {"supervision", schedule_.Supervision(it)},
-                                                    {"trained_records", n},
-                                                    {"excluded_stale", excluded},
-                                                    {"dataset", state_.dataset_episodes},
-                                                    {"loss", tr.loss},
-                                                    {"accuracy", tr.accuracy},
-                                                    {"train_seconds", seconds},
-                                                    {"policy_version", state_.policy_version}}
-                                         .dump()));
-  log_->info("iteration {}: trained on {} trajectories ({} excluded as older than max_policy_lag {}), loss {:.4f}, "
-             "accuracy {:.3f}, {:.1f} s; checkpoint {}",
-             it, n - excluded, excluded, cfg_.max_policy_lag, tr.loss, tr.accuracy, seconds, state_.iteration);
+  LAW_RETURN_IF_ERROR(rd_->AppendLog(nlohmann::json{
+      {"iteration", it},
+      {"beta", state_.beta},
+      {"supervision", schedule_.Supervision(it)},
+      {"trained_records", n},
+      {"excluded_stale", excluded},
+      {"dataset", state_.dataset_episodes},
+      {"loss", tr.loss},
+      {"accuracy", tr.accuracy},
+      {"train_seconds", seconds},
+      {"policy_version",
+       state_.policy_version}}.dump()));
+  log_->info(
+      "iteration {}: trained on {} trajectories ({} excluded as older than max_policy_lag {}), loss {:.4f}, "
+      "accuracy {:.3f}, {:.1f} s; checkpoint {}",
+      it, n - excluded, excluded, cfg_.max_policy_lag, tr.loss, tr.accuracy, seconds, state_.iteration);
   if (auto st = rd_->PlotTraining(state_.iteration_loss, {}); !st.ok())
     log_->warn("training plot not written: {}", st.ToString());
   return Status::Ok();
@@ -602,7 +615,8 @@ Status Learner::Run() {
           },
           cfg_.drain_seconds, "the actors to pause");
       if (core::StopRequested()) return interrupted();
-      if (!drained) log_->warn("training without the actors' last episodes: they did not pause in {} s", cfg_.drain_seconds);
+      if (!drained)
+        log_->warn("training without the actors' last episodes: they did not pause in {} s", cfg_.drain_seconds);
     }
     LAW_RETURN_IF_ERROR(TrainAndCheckpoint(iteration_));
     {

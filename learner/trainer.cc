@@ -45,7 +45,9 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       core::CrashPoint("trainer.step");
       loss_sum += st.loss;
       acc_sum += st.accuracy;
+      rep.samples += static_cast<uint64_t>(st.steps);
       ++rep.batches;
+      if (on_step_) on_step_(st);
       progress.Add();
     }
   }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "common/policy/policy.h"
@@ -17,8 +18,9 @@ struct TrainReport {
   double loss = 0;  // mean over the batches
   double accuracy = 0;
   int batches = 0;
-  size_t records = 0;   // trained on (each `epochs` times)
-  size_t excluded = 0;  // skipped by the caller's filter
+  size_t records = 0;    // trained on (each `epochs` times)
+  size_t excluded = 0;   // skipped by the caller's filter
+  uint64_t samples = 0;  // steps trained on, over all epochs
 };
 
 class Trainer {
@@ -31,10 +33,13 @@ class Trainer {
   // records. A record that fails to read or decode is an error naming it.
   core::Result<TrainReport> TrainIteration(const store::TrajectoryStore& store, int iteration,
                                            const std::vector<uint8_t>* exclude = nullptr);
+  // Called after every step (a live view of training: the service's metrics).
+  void OnStep(std::function<void(const policy::TrainStats&)> f) { on_step_ = std::move(f); }
 
  private:
   policy::Policy& policy_;
   TrainConfig cfg_;
+  std::function<void(const policy::TrainStats&)> on_step_;
 };
 
 }  // namespace law::learner

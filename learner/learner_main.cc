@@ -1,0 +1,33 @@
+// law-learner: the service's central process (learner/service.h).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "common/core/log.h"
+#include "common/core/process.h"
+#include "learner/service.h"
+
+int main(int argc, char** argv) {
+  law::core::TuneProcessForPolicy();
+  CLI::App app{"law-learner: ingests the actors' trajectories over DDS, trains, checkpoints, publishes weights"};
+  std::string config;
+  std::vector<std::string> overrides;
+  law::learner::LearnerOptions opt;
+  app.add_option("--config", config, "training config (YAML)")->required()->check(CLI::ExistingFile);
+  app.add_option("--run-dir", opt.run_dir, "run directory (store, checkpoints, logs, metrics)")->required();
+  app.add_flag("--resume", opt.resume, "continue the run in --run-dir from its newest checkpoint");
+  app.add_option("--set", overrides, "override a config key: section.key=value");
+  app.add_option("--run", opt.run_name, "run name, the DDS topic prefix (default: the run directory's name)");
+  app.add_option("--domain", opt.domain, "DDS domain id (default: the CYCLONEDDS_URI configuration's)");
+  CLI11_PARSE(app, argc, argv);
+  law::core::InstallStopSignals();
+  auto cfg = law::learner::TrainConfig::FromFile(config, overrides);
+  if (!cfg.ok()) {
+    std::fprintf(stderr, "law-learner: %s\n", cfg.status().ToString().c_str());
+    return 1;
+  }
+  if (auto st = law::learner::RunLearner(*cfg, opt); !st.ok()) {
+    std::fprintf(stderr, "law-learner: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  return 0;
+}
