@@ -86,6 +86,7 @@ class Actor {
   void Tick();
   Status Collect();
   Status Flush();
+  Status Send(std::vector<store::TrajectoryRecord>& finished);
   Status Evaluate();
   void Wait(double seconds);
 
@@ -391,6 +392,11 @@ Status Actor::Collect() {
   std::vector<store::TrajectoryRecord> finished;
   LAW_RETURN_IF_ERROR(collector_->Step(&finished));
   ++steps_;
+  return Send(finished);
+}
+
+// Finished episodes go into the outbox and onto the wire.
+Status Actor::Send(std::vector<store::TrajectoryRecord>& finished) {
   for (auto& r : finished) {
     ++episodes_;
     OutboxEntry e;
@@ -414,15 +420,7 @@ Status Actor::Flush() {
       std::vector<store::TrajectoryRecord> finished;
       LAW_RETURN_IF_ERROR(collector_->Step(&finished));
       ++steps_;
-      for (auto& r : finished) {
-        OutboxEntry e;
-        e.bytes = store::EncodeTrajectory(r);
-        e.iteration = static_cast<uint32_t>(r.dagger_iteration);
-        e.policy_version = r.policy_version;
-        outbox_bytes_ += e.bytes.size();
-        auto& slot = outbox_[r.seq] = std::move(e);
-        LAW_RETURN_IF_ERROR(Publish(r.seq, slot));
-      }
+      LAW_RETURN_IF_ERROR(Send(finished));
       LAW_RETURN_IF_ERROR(Poll());
       Tick();
     }

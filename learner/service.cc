@@ -144,6 +144,8 @@ class Learner {
   Clock::time_point iv_start_ = Clock::now();
   int iteration_ = 0;
   uint8_t phase_ = kPhaseCollect;
+  size_t snapshot_ = 0;        // records the running training pass covers
+  bool async_paused_ = false;  // async: the next iteration's episodes are in while training runs
   double last_loss_ = 0, last_train_rate_ = 0;
   Status ingest_error_;
 
@@ -315,6 +317,13 @@ void Learner::Ingest(const law_wire_Trajectory& s) {
   a.steps += rec->steps.size();
   a.lag_sum += lag;
   PublishAck(s.actor_id);
+  // Async: actors collect the next iteration's episodes while this one trains,
+  // up to update_size of them; then they pause until the new weights.
+  if (cfg_.mode == "async" && phase_ == kPhaseTrain && !async_paused_ &&
+      schedule_.CollectionComplete(static_cast<int>(store_->size() - snapshot_))) {
+    async_paused_ = true;
+    if (auto st = PublishControl(kPause); !st.ok()) log_->warn("pause: {}", st.ToString());
+  }
 }
 
 void Learner::IngestLoop() {
@@ -505,7 +514,8 @@ Status Learner::TrainAndCheckpoint(int it) {
   {
     std::lock_guard lock(mu_);
     phase_ = kPhaseTrain;
-    n = store_->size();
+    n = snapshot_ = store_->size();
+    async_paused_ = false;
     exclude.assign(n, 0);
     if (cfg_.mode == "async" && cfg_.max_policy_lag >= 0)
       for (size_t r = 0; r < n; ++r) exclude[r] = lag_[r] > cfg_.max_policy_lag;

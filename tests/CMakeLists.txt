@@ -54,3 +54,7 @@ add_executable(law-wire-check wire/wire_check.cc)
 target_link_libraries(law-wire-check PRIVATE law_wire law_store law_core CLI11::CLI11)
 add_test(NAME late_joiner_test COMMAND ${CMAKE_SOURCE_DIR}/tests/wire/late_joiner_test.sh $<TARGET_FILE:law-wire-check> ${CMAKE_SOURCE_DIR})
 set_tests_properties(late_joiner_test PROPERTIES TIMEOUT 300)
+# The service: learner + actors as processes on loopback (each test its own DDS domain and run names).
+set(LAW_SERVICE_ARGS ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR})
+add_test(NAME service_e2e_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_e2e_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_e2e_test PROPERTIES TIMEOUT 600)
