@@ -37,6 +37,7 @@ find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)
 find_package(TinyGLTF REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Torch REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)  # common/monitor only
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

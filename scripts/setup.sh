@@ -12,6 +12,7 @@ PACKAGES=(
   libembree-dev librecast-dev
   libprotobuf-dev protobuf-compiler
   cyclonedds-dev cyclonedds-tools
+  prometheus-cpp-dev prometheus curl
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
 )

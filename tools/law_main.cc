@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterDatasetCommands(app);
   law::tools::RegisterTrainCommands(app);
   law::tools::RegisterStoreCommands(app);
+  law::tools::RegisterPlotCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
