@@ -24,9 +24,8 @@ const std::pair<const char*, const char*> kEvalMetrics[] = {{"sr", "SR"}, {"spl"
 image::Rgb Colour(size_t i) { return kPalette[i % std::size(kPalette)]; }
 
 // The lines of `path`, or none (and a message) when it does not exist.
-core::Result<Lines> ReadIfPresent(const fs::path& path, bool* present) {
-  *present = fs::exists(path);
-  if (!*present) {
+core::Result<Lines> ReadIfPresent(const fs::path& path) {
+  if (!fs::exists(path)) {
     std::fprintf(stderr, "plot-run: no %s\n", path.c_str());
     return Lines{};
   }
@@ -94,9 +93,10 @@ std::map<int, fs::path> ActorFiles(const fs::path& metrics) {
   std::map<int, fs::path> files;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(metrics, ec)) {
+    const std::string name = entry.path().filename().string();
     int id = 0;
-    char rest = 0;
-    if (std::sscanf(entry.path().filename().c_str(), "actor-%d.jsonl%c", &id, &rest) == 1) files[id] = entry.path();
+    if (std::sscanf(name.c_str(), "actor-%d", &id) == 1 && name == fmt::format("actor-{}.jsonl", id))
+      files[id] = entry.path();
   }
   return files;
 }
@@ -105,14 +105,13 @@ Status RunPlotRun(const std::string& dir) {
   if (!fs::is_directory(dir)) return Status::NotFound("'{}' is not a directory", dir);
   const fs::path metrics = fs::path(dir) / "metrics", plots = fs::path(dir) / "plots";
 
-  bool has_learner = false, has_eval = false, unused = false;
-  LAW_ASSIGN_OR_RETURN(Lines learner, ReadIfPresent(metrics / "learner.jsonl", &has_learner));
+  LAW_ASSIGN_OR_RETURN(Lines learner, ReadIfPresent(metrics / "learner.jsonl"));
   std::map<int, Lines> actors;
   for (const auto& [id, path] : ActorFiles(metrics)) {
-    LAW_ASSIGN_OR_RETURN(actors[id], ReadIfPresent(path, &unused));
+    LAW_ASSIGN_OR_RETURN(actors[id], ReadIfPresent(path));
   }
   if (actors.empty()) std::fprintf(stderr, "plot-run: no %s/actor-<id>.jsonl\n", metrics.c_str());
-  LAW_ASSIGN_OR_RETURN(Lines eval, ReadIfPresent(fs::path(dir) / "eval.jsonl", &has_eval));
+  LAW_ASSIGN_OR_RETURN(Lines eval, ReadIfPresent(fs::path(dir) / "eval.jsonl"));
 
   std::error_code ec;
   fs::create_directories(plots, ec);
@@ -144,7 +143,10 @@ Status RunPlotRun(const std::string& dir) {
                            "learner iteration or beta"));
 
   std::map<std::string, Lines> by_split;
-  for (const auto& j : eval) by_split[j.value("split", std::string("?"))].push_back(j);
+  for (const auto& j : eval) {
+    auto split = j.find("split");
+    by_split[split != j.end() && split->is_string() ? split->get<std::string>() : "?"].push_back(j);
+  }
   std::vector<image::Series> validation;
   for (const auto& [split, lines] : by_split)
     for (const auto& [field, label] : kEvalMetrics) {

@@ -41,8 +41,9 @@ class MetricsLog {
 
   // Writes a final line, joins the thread and closes the file. Returns the first
   // error the log met (a failed write, a sampler that threw or returned a
-  // non-object), each of which was also logged once and did not stop the log.
-  // Idempotent: later calls return the same Status.
+  // non-object; the line is skipped, the log goes on). The first error is also
+  // logged when it happens, later ones are not. Idempotent: later calls return
+  // the same Status. Call from the owner's thread.
   core::Status Stop();
 
   // Lines written so far. Thread-safe.

@@ -19,6 +19,7 @@ for i in 0 1 2 3 4 5; do
   done
 done
 printf '{"t":1700000001,"rss_mb":500,"process":"actor-1","steps_' >> "$R/metrics/actor-1.jsonl"  # being written
+echo 'not JSON' > "$R/metrics/actor-2.jsonl.bak"  # not an actor file: ignored
 for v in 1 2 3; do
   echo "{\"t\":1700000$v,\"policy_version\":$v,\"iteration\":$v,\"split\":\"val_seen\",\"episodes\":10,\"sr\":0.$v,\"spl\":0.$v,\"ndtw\":0.$((v + 3))}" >> "$R/eval.jsonl"
 done
