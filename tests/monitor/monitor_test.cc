@@ -34,6 +34,13 @@ std::string TempDir() {
 
 void WriteText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
+// Waits (up to 10 s, for a loaded machine) until `n` reaches `at_least`.
+bool WaitFor(const std::atomic<int>& n, int at_least) {
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (n.load() < at_least && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(2ms);
+  return n.load() >= at_least;
+}
+
 double Now() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 // ---- MetricsLog ----
@@ -49,16 +56,16 @@ TEST(MetricsLog, WritesOneObjectPerPeriodWithTimeAndMemoryAndAFinalLine) {
       },
       20ms);
   ASSERT_TRUE(log.ok()) << log.status().ToString();
-  std::this_thread::sleep_for(150ms);
+  ASSERT_TRUE(WaitFor(calls, 5));
   ASSERT_TRUE((*log)->Stop().ok());
   const double after = Now();
   const int written = (*log)->lines_written();
+  EXPECT_GE(written, 6);  // 5 periods and the final line
+  EXPECT_LE(written, (after - before) / 0.020 + 2) << "more lines than periods";
 
   auto lines = ReadJsonLines(path);
   ASSERT_TRUE(lines.ok()) << lines.status().ToString();
   ASSERT_EQ(static_cast<int>(lines->size()), written);
-  EXPECT_GE(written, 4);  // ~7 periods and the final line
-  EXPECT_LE(written, 10);
   double last_t = before;
   for (size_t i = 0; i < lines->size(); ++i) {
     const auto& j = (*lines)[i];
@@ -131,12 +138,11 @@ TEST(MetricsLog, AFailedWriteIsReturnedByStopAndTheLogKeepsRunning) {
       },
       10ms);
   ASSERT_TRUE(log.ok()) << log.status().ToString();
-  std::this_thread::sleep_for(60ms);
+  ASSERT_TRUE(WaitFor(calls, 3));  // it goes on sampling after the first failure
   const Status st = (*log)->Stop();
   EXPECT_EQ(st.code(), core::StatusCode::kIoError);
   EXPECT_NE(st.message().find("/dev/full"), std::string::npos) << st.ToString();
   EXPECT_EQ((*log)->lines_written(), 0);
-  EXPECT_GE(calls.load(), 3);  // it went on sampling after the first failure
 }
 
 TEST(MetricsLog, ASamplerThatThrowsOrReturnsANonObjectIsReportedAndSkipped) {
@@ -152,7 +158,7 @@ TEST(MetricsLog, ASamplerThatThrowsOrReturnsANonObjectIsReportedAndSkipped) {
       },
       10ms);
   ASSERT_TRUE(log.ok());
-  std::this_thread::sleep_for(60ms);
+  ASSERT_TRUE(WaitFor(calls, 4));
   const Status st = (*log)->Stop();
   EXPECT_NE(st.message().find("counter not ready"), std::string::npos) << st.ToString();
   auto lines = ReadJsonLines(path);
