@@ -38,6 +38,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Torch REQUIRED)
 find_package(CycloneDDS REQUIRED)  # ddsc and idlc_generate (Debian: cyclonedds-dev, cyclonedds-tools)
+find_package(prometheus-cpp CONFIG REQUIRED)  # common/monitor only
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
