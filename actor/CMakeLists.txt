@@ -8,6 +8,6 @@ target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_polic
 
 # law-actor: the service's collecting / evaluating process.
 add_library(law_actor_service service.cc)
-target_link_libraries(law_actor_service PUBLIC law_actor_lib law_wire PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(law_actor_service PUBLIC law_actor_lib law_wire PRIVATE law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-actor actor_main.cc)
 target_link_libraries(law-actor PRIVATE law_actor_service CLI11::CLI11)

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <future>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -18,6 +18,7 @@
 #include "common/core/log.h"
 #include "common/core/process.h"
 #include "common/core/rng.h"
+#include "common/monitor/metrics_log.h"
 #include "common/wire/dds.h"
 
 namespace law::actor {
@@ -29,7 +30,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 enum Phase : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };
 enum State : uint8_t {
@@ -128,8 +128,10 @@ class Actor {
   uint64_t tick_steps_ = 0;
   CollectorTimes tick_times_;
   double tick_waiting_ = 0;
-  std::ofstream metrics_;
-  std::string last_status_json_;
+  // The newest status as JSON, for the metrics log's thread.
+  std::mutex status_mu_;
+  nlohmann::json status_json_ = nlohmann::json::object();
+  std::unique_ptr<monitor::MetricsLog> metrics_;
 };
 
 Status Actor::Open() {
@@ -147,12 +149,12 @@ Status Actor::Open() {
       static_cast<size_t>(opt_.eval_episodes) < split_->split.data.episodes.size())
     split_->split.data.episodes.resize(opt_.eval_episodes);  // the split's first N: the same ones every version
   if (!opt_.run_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(opt_.run_dir + "/metrics", ec);
     const std::string path =
         fmt::format("{}/metrics/{}-{}.jsonl", opt_.run_dir, opt_.eval_split.empty() ? "actor" : "eval", opt_.actor_id);
-    metrics_.open(path, std::ios::app);
-    if (!metrics_) return Status::IoError("{}: cannot open for appending", path);
+    LAW_ASSIGN_OR_RETURN(metrics_, monitor::MetricsLog::Start(path, [this] {
+                           std::lock_guard lock(status_mu_);
+                           return status_json_;
+                         }));
   }
   LAW_ASSIGN_OR_RETURN(pp_, wire::Participant::Create(opt_.domain, opt_.run_name));
   LAW_ASSIGN_OR_RETURN(control_in_, wire::Reader<law_wire_Control>::Create(*pp_));
@@ -304,12 +306,10 @@ void Actor::Tick() {
   s.share_label = share(now.label, tick_times_.label);
   s.share_inference = share(now.inference, tick_times_.inference);
   s.share_waiting = share(waiting_, tick_waiting_);
-  s.rss_mb = core::ResidentMb();
+  s.rss_mb = monitor::ResidentMemoryMb();
   (void)status_out_->Write(s);
-  if (metrics_.is_open()) {
-    nlohmann::json j = {{"t", UnixNow()},
-                        {"rss_mb", s.rss_mb},
-                        {"process", fmt::format("{}-{}", s.eval_actor ? "eval" : "actor", opt_.actor_id)},
+  {
+    nlohmann::json j = {{"process", fmt::format("{}-{}", s.eval_actor ? "eval" : "actor", opt_.actor_id)},
                         {"actor_id", opt_.actor_id},
                         {"state", StateName(state_)},
                         {"iteration", s.iteration},
@@ -323,7 +323,8 @@ void Actor::Tick() {
                         {"share_label", s.share_label},
                         {"share_inference", s.share_inference},
                         {"share_waiting", s.share_waiting}};
-    metrics_ << j.dump() << "\n" << std::flush;
+    std::lock_guard lock(status_mu_);
+    status_json_ = std::move(j);
   }
   tick_ = Clock::now();
   tick_steps_ = steps_;

@@ -8,6 +8,6 @@ target_link_libraries(law_learner_lib PUBLIC law_store law_policy law_episodes
 
 # law-learner: the service's central process (DDS ingest, schedule, weights).
 add_library(law_learner_service service.cc)
-target_link_libraries(law_learner_service PUBLIC law_learner_lib law_wire PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(law_learner_service PUBLIC law_learner_lib law_wire PRIVATE law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-learner learner_main.cc)
 target_link_libraries(law-learner PRIVATE law_learner_service CLI11::CLI11)

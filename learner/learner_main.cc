@@ -18,7 +18,11 @@ int main(int argc, char** argv) {
   app.add_option("--set", overrides, "override a config key: section.key=value");
   app.add_option("--run", opt.run_name, "run name, the DDS topic prefix (default: the run directory's name)");
   app.add_option("--domain", opt.domain, "DDS domain id (default: the CYCLONEDDS_URI configuration's)");
+  int metrics_port = -1;
+  app.add_option("--metrics-port", metrics_port, "serve Prometheus metrics on this port (all interfaces)");
+  app.add_option("--metrics-bind", opt.metrics_bind, "serve Prometheus metrics on HOST:PORT");
   CLI11_PARSE(app, argc, argv);
+  if (metrics_port >= 0 && opt.metrics_bind.empty()) opt.metrics_bind = "0.0.0.0:" + std::to_string(metrics_port);
   law::core::InstallStopSignals();
   auto cfg = law::learner::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {

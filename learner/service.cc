@@ -20,6 +20,8 @@
 #include "common/core/process.h"
 #include "common/core/rng.h"
 #include "common/episodes/episode.h"
+#include "common/monitor/metrics_log.h"
+#include "common/monitor/prometheus_exporter.h"
 #include "common/store/trajectory_store.h"
 #include "common/wire/dds.h"
 #include "learner/checkpointer.h"
@@ -98,7 +100,6 @@ class Learner {
   void PublishAck(uint32_t actor);
   Status PublishWeights();
   Status PublishControl(uint8_t phase);
-  void StatusLoop();
   nlohmann::json Metrics();
   bool WaitFor(const std::function<bool()>& done, double timeout_s, const std::string& waiting_for);
   std::vector<uint32_t> LiveActors();
@@ -150,8 +151,9 @@ class Learner {
   Status ingest_error_;
 
   std::atomic<bool> stop_threads_{false};
-  std::thread ingest_thread_, status_thread_;
-  std::ofstream metrics_;
+  std::thread ingest_thread_;
+  std::unique_ptr<monitor::MetricsLog> metrics_;
+  std::unique_ptr<monitor::PrometheusExporter> exporter_;
 };
 
 Status Learner::Open() {
@@ -205,9 +207,10 @@ Status Learner::Open() {
   log_->info("run {:016x} ('{}'): {} trajectories stored, iteration {}, weights version {}", rd_->run_id(),
              opt_.run_name, store_->size(), state_.iteration, state_.policy_version);
   LAW_RETURN_IF_ERROR(rd_->WriteConfig(cfg_.ToYaml()));
-  std::filesystem::create_directories(rd_->path() + "/metrics");
-  metrics_.open(rd_->path() + "/metrics/learner.jsonl", std::ios::app);
-  if (!metrics_) return Status::IoError("{}/metrics/learner.jsonl: cannot open for appending", rd_->path());
+  if (!opt_.metrics_bind.empty()) {
+    LAW_ASSIGN_OR_RETURN(exporter_, monitor::PrometheusExporter::Start(opt_.metrics_bind));
+    log_->info("Prometheus metrics on http://{}/metrics", opt_.metrics_bind);
+  }
   return Status::Ok();
 }
 
@@ -449,8 +452,7 @@ nlohmann::json Learner::Metrics() {
     a.lag_sum = 0;
   }
   j["actors"] = actors;
-  j["t"] = UnixNow();
-  j["rss_mb"] = core::ResidentMb();
+  j["rss_mb"] = monitor::ResidentMemoryMb();
   // The same numbers on the status topic.
   law_wire_LearnerStatus s{};
   s.wire_version = wire::kWireVersion;
@@ -477,18 +479,11 @@ nlohmann::json Learner::Metrics() {
   s.lag_max = j["lag_max"];
   s.rss_mb = j["rss_mb"];
   (void)status_out_->Write(s);
+  if (exporter_) (void)monitor::ExportMetrics(*exporter_, j);
   iv_trajectories_ = iv_steps_ = iv_bytes_ = 0;
   iv_lag_ = {};
   iv_start_ = Clock::now();
   return j;
-}
-
-void Learner::StatusLoop() {
-  while (!stop_threads_) {
-    const auto next = Clock::now() + std::chrono::seconds(1);
-    metrics_ << Metrics().dump() << "\n" << std::flush;
-    while (!stop_threads_ && Clock::now() < next) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
 }
 
 // Waits (on the ingest thread's notifications) until done() holds, the
@@ -577,14 +572,15 @@ void Learner::StopThreads() {
   stop_threads_ = true;
   if (ws_) ws_->Wake();
   if (ingest_thread_.joinable()) ingest_thread_.join();
-  if (status_thread_.joinable()) status_thread_.join();
+  if (metrics_) (void)metrics_->Stop();
 }
 
 Status Learner::Run() {
   LAW_RETURN_IF_ERROR(Open());
   LAW_RETURN_IF_ERROR(OpenWire());
   ingest_thread_ = std::thread([this] { IngestLoop(); });
-  status_thread_ = std::thread([this] { StatusLoop(); });
+  LAW_ASSIGN_OR_RETURN(metrics_,
+                       monitor::MetricsLog::Start(rd_->path() + "/metrics/learner.jsonl", [this] { return Metrics(); }));
   LAW_RETURN_IF_ERROR(PublishWeights());
   const bool sync = cfg_.mode == "sync";
   auto interrupted = [&]() -> Status {

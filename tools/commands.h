@@ -13,6 +13,7 @@ void RegisterDatasetCommands(CLI::App& app);
 void RegisterTrainCommands(CLI::App& app);
 void RegisterStoreCommands(CLI::App& app);
 void RegisterPlotCommands(CLI::App& app);
+void RegisterTopCommand(CLI::App& app);
 
 // Records the outcome of the command that ran (printed to stderr if an error).
 void Finish(const core::Status& status);

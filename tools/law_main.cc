@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterTrainCommands(app);
   law::tools::RegisterStoreCommands(app);
   law::tools::RegisterPlotCommands(app);
+  law::tools::RegisterTopCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,9 +6,6 @@
 
 #include <atomic>
 #include <csignal>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 
 namespace law::core {
 
@@ -26,20 +23,6 @@ bool SetBlasThreads(int threads) {
   if (!set) return false;
   set(threads);
   return true;
-}
-
-double ResidentMb() {
-  FILE* f = std::fopen("/proc/self/status", "r");
-  if (!f) return 0;
-  char line[256];
-  double kb = 0;
-  while (std::fgets(line, sizeof line, f))
-    if (std::strncmp(line, "VmRSS:", 6) == 0) {
-      kb = std::atof(line + 6);
-      break;
-    }
-  std::fclose(f);
-  return kb / 1024.0;
 }
 
 namespace {

@@ -32,9 +32,6 @@ void TuneProcessForPolicy();
 // changes nothing for another BLAS.
 bool SetBlasThreads(int threads);
 
-// Resident memory of this process in MiB (VmRSS of /proc/self/status; 0 if unreadable).
-double ResidentMb();
-
 // SIGINT and SIGTERM set a flag that StopRequested() reads (a service's loops
 // poll it and shut down cleanly); a second signal exits at once (code 130).
 void InstallStopSignals();

@@ -11,12 +11,18 @@ D=61  # this test's DDS domain
 for mode in sync async; do
   make_config "$DIR/$mode.yaml" "service: {mode: $mode, max_policy_lag: 0}"
   RUN="$DIR/$mode"
-  start learner-$mode "$BIN/law-learner" --config "$DIR/$mode.yaml" --run-dir "$RUN" --domain $D --run "e2e_$mode"
+  PORT=$((19530 + ${#mode}))  # this test's Prometheus port (sync 19534, async 19535; below the ephemeral range)
+  start learner-$mode "$BIN/law-learner" --config "$DIR/$mode.yaml" --run-dir "$RUN" --domain $D --run "e2e_$mode" \
+    --metrics-bind 127.0.0.1:$PORT
   for a in 0 1; do
     start actor$a-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id $a --domain $D --run "e2e_$mode"
   done
   start eval-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id 9 --domain $D --run "e2e_$mode" \
     --eval val_seen --eval-episodes 2
+  scrape() { curl -sf "http://127.0.0.1:$PORT/metrics" > "$DIR/scrape-$mode.txt" && grep -q '^law_actor_steps_per_s{actor="1"}' "$DIR/scrape-$mode.txt"; }
+  ok=1; for _ in $(seq 1 100); do scrape && { ok=0; break; }; sleep 0.2; done
+  check "$mode: the learner's Prometheus endpoint serves its metrics, per actor" \
+    "[ $ok -eq 0 ] && grep -q '^law_stored ' $DIR/scrape-$mode.txt && grep -q '^law_policy_version ' $DIR/scrape-$mode.txt"
   wait_exit learner-$mode 240; rc=$?
   check "$mode: learner completes the schedule and exits 0" "[ $rc -eq 0 ]"
   for a in 0 1; do
