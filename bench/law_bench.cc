@@ -2,10 +2,13 @@
 // simulator steps, navmesh queries. Every figure with a baseline is measured side
 // by side in the same run. Writes build/bench-results.json (--results=PATH).
 #include <benchmark/benchmark.h>
+#include <malloc.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -19,6 +22,10 @@
 #include "common/scene/gltf_io.h"
 #include "common/scene/house_generator.h"
 #include "common/sim/simulator.h"
+#include "common/store/trajectory.h"
+#include "common/store/trajectory_store.h"
+#include "learner/prefetch.h"
+#include "learner/trainer.h"
 
 namespace law {
 namespace {
@@ -211,8 +218,8 @@ BENCHMARK(BM_OracleLabel)
 
 // Policy: training samples/s (steps through the full loss and an Adam step) and
 // batched inference steps/s, on synthetic observations of 40-step episodes.
-std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c, int n, int steps) {
-  core::Rng rng(1);
+std::vector<policy::EpisodeData> SyntheticEpisodes(const policy::PolicyConfig& c, int n, int steps, uint64_t seed = 1) {
+  core::Rng rng(seed);
   std::vector<policy::EpisodeData> out(n);
   for (auto& d : out) {
     d.tokens.assign(60, 0);
@@ -266,6 +273,147 @@ BENCHMARK(BM_TrainStep)->Arg(1)->ArgName("paper")->Unit(benchmark::kMillisecond)
 // 60, a third of the batch's step slots are padding.
 void BM_TrainStepMixedLengths(benchmark::State& state) { TrainBench(state, {}, {20, 30, 40, 50, 60}); }
 BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The trainer reading from a store on disk: records of BM_TrainStep's shape (40
+// steps, 60 tokens, CPU-default observations; ToEpisodeData gives back the
+// synthetic episode), written with store::EncodeTrajectory one at a time.
+store::TrajectoryRecord SyntheticRecord(const policy::PolicyConfig& c, uint64_t seed) {
+  const policy::EpisodeData d = std::move(SyntheticEpisodes(c, 1, 40, seed)[0]);
+  const size_t depth = static_cast<size_t>(c.depth_size) * c.depth_size, rgb = depth * 3;
+  store::TrajectoryRecord t;
+  t.instruction_tokens = d.tokens;
+  t.depth_size = c.depth_size;
+  t.rgb_size = c.rgb_size;
+  for (int s = 0; s < d.steps; ++s) {
+    store::StepRecord r;
+    r.depth.assign(d.depth.begin() + s * depth, d.depth.begin() + (s + 1) * depth);
+    r.rgb.assign(d.rgb.begin() + s * rgb, d.rgb.begin() + (s + 1) * rgb);
+    r.prev_action = d.prev_action[s];
+    r.oracle_action = r.taken_action = d.oracle_action[s];
+    r.progress = d.progress[s];
+    t.steps.push_back(std::move(r));
+  }
+  t.seq = seed;
+  return t;
+}
+
+// A store file in the temp directory, removed with it.
+struct BenchStore {
+  explicit BenchStore(const std::string& name)
+      : path((std::filesystem::temp_directory_path() / ("law_bench_" + std::to_string(::getpid()) + "_" + name))
+                 .string()),
+        store(std::move(store::TrajectoryStore::Open(path)).value()) {}
+  ~BenchStore() { std::filesystem::remove(path); }
+  void GrowTo(const policy::PolicyConfig& c, size_t n) {
+    while (store.size() < n)
+      if (!store.Append(store::EncodeTrajectory(SyntheticRecord(c, 100 + store.size()))).ok()) std::abort();
+  }
+  std::string path;
+  store::TrajectoryStore store;
+};
+
+learner::TrainConfig BenchTraining() {
+  learner::TrainConfig t;
+  t.epochs = 1;
+  t.batch_size = 5;  // as BM_TrainStep: 200 samples per batch
+  return t;
+}
+
+// One pass (epoch) per iteration over 40 records, through the prefetcher: 8 batches.
+void BM_TrainFromStore(benchmark::State& state) {
+  const learner::TrainConfig cfg = BenchTraining();
+  BenchStore s("train_from_store.log");
+  s.GrowTo(cfg.policy, 40);
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  learner::Trainer trainer(*p, cfg);
+  int64_t samples = 0, batches = 0;
+  int iteration = 0;
+  double wait = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    auto rep = trainer.TrainIteration(s.store, iteration++);
+    if (!rep.ok()) std::abort();
+    samples += static_cast<int64_t>(rep->records) * 40;
+    batches += rep->batches;
+    wait += rep->input_wait_seconds;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["samples_per_s"] = samples / seconds;
+  // The consumer's time blocked on the prefetcher: the pipeline's whole cost in
+  // wall time, apart from its thread's CPU (BM_LoadEpisode x 5 per batch).
+  state.counters["input_wait_ms_per_batch"] = 1e3 * wait / static_cast<double>(batches);
+}
+BENCHMARK(BM_TrainFromStore)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The same 40 episodes held in memory and trained on in batches of 5, without
+// the store or the prefetcher: BM_TrainFromStore's work minus its input path
+// (BM_TrainStep repeats one episode five times).
+void BM_TrainInMemory40(benchmark::State& state) {
+  const learner::TrainConfig cfg = BenchTraining();
+  std::vector<policy::EpisodeData> eps;
+  for (uint64_t i = 0; i < 40; ++i) eps.push_back(std::move(SyntheticEpisodes(cfg.policy, 1, 40, 100 + i)[0]));
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  p->SetLearningRate(cfg.lr);
+  int64_t samples = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    for (size_t b = 0; b < eps.size(); b += 5) {
+      std::vector<const policy::EpisodeData*> batch;
+      for (size_t k = b; k < b + 5; ++k) batch.push_back(&eps[k]);
+      auto st = p->TrainStep(batch, {cfg.inflection_coef, cfg.progress_alpha});
+      if (!st.ok()) std::abort();
+      samples += st->steps;
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["samples_per_s"] = samples / seconds;
+}
+BENCHMARK(BM_TrainInMemory40)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// What the prefetcher hides: reading, decoding and converting one such record.
+void BM_LoadEpisode(benchmark::State& state) {
+  const learner::TrainConfig cfg = BenchTraining();
+  BenchStore s("load_episode.log");
+  s.GrowTo(cfg.policy, 40);
+  size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(learner::LoadEpisode(s.store, i++ % s.store.size()));
+}
+BENCHMARK(BM_LoadEpisode)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+// "VmRSS" or "VmHWM" from /proc/self/status, in MiB.
+double ProcStatusMiB(const std::string& field) {
+  std::ifstream f("/proc/self/status");
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind(field + ":", 0) == 0) return std::stod(line.substr(field.size() + 1)) / 1024.0;  // kB
+  return 0;
+}
+
+// The learner's resident memory while its store grows 10x: one training pass over
+// N = 20 records, then over 10N = 200 (the same policy and trainer). Before each
+// pass the heap's free pages go back to the OS (malloc_trim: the trim threshold
+// of core::TuneProcessForPolicy keeps them otherwise, also from earlier
+// benchmarks) and the peak is reset (clear_refs 5); each pass reports VmRSS after
+// it and VmHWM (the peak) during it.
+void BM_TrainerRss(benchmark::State& state) {
+  const learner::TrainConfig cfg = BenchTraining();
+  BenchStore s("trainer_rss.log");
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  learner::Trainer trainer(*p, cfg);
+  auto pass = [&](size_t records, const std::string& tag) {
+    s.GrowTo(cfg.policy, records);
+    malloc_trim(0);
+    std::ofstream("/proc/self/clear_refs") << "5";
+    if (!trainer.TrainIteration(s.store, static_cast<int>(records)).ok()) std::abort();
+    state.counters["rss_mib_" + tag] = ProcStatusMiB("VmRSS");
+    state.counters["peak_mib_" + tag] = ProcStatusMiB("VmHWM");
+  };
+  for (auto _ : state) {
+    pass(20, "n");
+    pass(200, "10n");
+  }
+  state.counters["store_mib_10n"] = static_cast<double>(s.store.bytes()) / (1 << 20);
+}
+BENCHMARK(BM_TrainerRss)->Unit(benchmark::kSecond)->Iterations(1);
 
 // The machine's sgemm rate through the BLAS LibTorch calls, on 1 and 2 threads: the
 // peak the trainer's GFLOP/s is measured against. The trainer itself runs the BLAS
@@ -378,6 +526,20 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
   add("navmesh_build_ms", "BM_NavmeshBuild/min_time:1.000:ms", "ms");
   add("train_cpu_default_samples_per_s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s", "samples/s");
   add("train_paper_size_samples_per_s", "BM_TrainStep/paper:1/iterations:2:samples_per_s", "samples/s");
+  // Training from the store through the prefetcher against the in-memory batch (baseline).
+  add("train_from_store_samples_per_s", "BM_TrainFromStore/min_time:3.000:samples_per_s", "samples/s",
+      "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");
+  // The same 40 episodes in memory, and the store path against them (the pipeline alone).
+  add("train_in_memory_40_samples_per_s", "BM_TrainInMemory40/min_time:3.000:samples_per_s", "samples/s",
+      "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");
+  add("train_from_store_vs_in_memory_40_samples_per_s", "BM_TrainFromStore/min_time:3.000:samples_per_s", "samples/s",
+      "BM_TrainInMemory40/min_time:3.000:samples_per_s");
+  add("train_from_store_input_wait_ms_per_batch", "BM_TrainFromStore/min_time:3.000:input_wait_ms_per_batch", "ms");
+  add("load_episode_ms", "BM_LoadEpisode/min_time:1.000:ms", "ms");
+  // The trainer's resident memory after a pass over 10N records against N (baseline).
+  add("trainer_rss_10n_mib", "BM_TrainerRss/iterations:1:rss_mib_10n", "MiB", "BM_TrainerRss/iterations:1:rss_mib_n");
+  add("trainer_peak_rss_10n_mib", "BM_TrainerRss/iterations:1:peak_mib_10n", "MiB",
+      "BM_TrainerRss/iterations:1:peak_mib_n");
   // Mixed episode lengths against equal ones (baseline): what padding costs.
   add("train_cpu_default_mixed_lengths_samples_per_s", "BM_TrainStepMixedLengths/min_time:3.000:samples_per_s",
       "samples/s", "BM_TrainStep/paper:0/min_time:3.000:samples_per_s");

@@ -1,6 +1,7 @@
 #include "learner/prefetch.h"
 
 #include <algorithm>
+#include <chrono>
 
 #include "learner/batch.h"
 
@@ -32,7 +33,11 @@ BatchPrefetcher::~BatchPrefetcher() {
 core::Result<Batch> BatchPrefetcher::Next() {
   std::unique_lock<std::mutex> lock(mu_);
   if (!error_.ok()) return error_;
-  ready_.wait(lock, [&] { return !queue_.empty() || finished_; });
+  if (queue_.empty() && !finished_) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ready_.wait(lock, [&] { return !queue_.empty() || finished_; });
+    wait_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   if (queue_.empty()) return Batch{};
   core::Result<Batch> next = std::move(queue_.front());
   queue_.pop_front();

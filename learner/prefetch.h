@@ -53,6 +53,9 @@ class BatchPrefetcher {
   // The next batch in order, blocking until it is ready; an empty batch once the
   // order is exhausted; the error that stopped the stream from then on.
   core::Result<Batch> Next();
+  // Time the consumer spent blocked in Next() waiting for a batch so far: near
+  // zero when decoding keeps up with training (the consumer's thread only).
+  double wait_seconds() const { return wait_seconds_; }
 
  private:
   void Run();
@@ -71,6 +74,8 @@ class BatchPrefetcher {
   bool finished_ = false;                    // the thread queued its last entry
   bool stop_ = false;                        // the destructor asked the thread to stop
   core::Status error_ = core::Status::Ok();  // the error Next() returned, repeated after
+
+  double wait_seconds_ = 0;  // the consumer's thread only
 
   std::thread thread_;  // last: starts after every member above is built
 };

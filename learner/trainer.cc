@@ -48,6 +48,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       ++rep.batches;
       progress.Add();
     }
+    rep.input_wait_seconds += loader.wait_seconds();
   }
   progress.Finish();
   rep.loss = rep.batches ? loss_sum / rep.batches : 0;

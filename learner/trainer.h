@@ -17,8 +17,9 @@ struct TrainReport {
   double loss = 0;  // mean over the batches
   double accuracy = 0;
   int batches = 0;
-  size_t records = 0;   // trained on (each `epochs` times)
-  size_t excluded = 0;  // skipped by the caller's filter
+  size_t records = 0;             // trained on (each `epochs` times)
+  size_t excluded = 0;            // skipped by the caller's filter
+  double input_wait_seconds = 0;  // blocked waiting for the prefetcher (input-bound time)
 };
 
 class Trainer {
