@@ -50,6 +50,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       if (on_step_) on_step_(st);
       progress.Add();
     }
+    rep.input_wait_seconds += loader.wait_seconds();
   }
   progress.Finish();
   rep.loss = rep.batches ? loss_sum / rep.batches : 0;

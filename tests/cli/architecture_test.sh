@@ -18,7 +18,7 @@ cmake_deps() {
          on && /\)/ { print "L " buf; on = 0 }' "$f"
   done | while read -r kind rest; do
     if [ "$kind" = T ]; then echo "$rest"; continue; fi
-    target=$(echo "$rest" | sed -E 's/.*target_link_libraries\( *([a-z_]+).*/\1/')
+    target=$(echo "$rest" | sed -E 's/.*target_link_libraries\( *([a-z_-]+).*/\1/')
     deps=$(echo "$rest" | grep -oE '\blaw_[a-z_]+' | grep -vx "$target" | short | sort -u | tr '\n' ' ')
     echo "$target $deps"
   done | awk '{ t = $1; $1 = ""; d[t] = d[t] $0 } END { for (t in d) print t, d[t] }'
@@ -26,7 +26,7 @@ cmake_deps() {
 
 doc_deps() {
   grep -E '^\| `(common/[a-z]+|actor|learner|tools|bench)` \|' "$SRC/docs/ARCHITECTURE.md" | while IFS='|' read -r _ folder target _ _ links _; do
-    t=$(echo "$target" | grep -oE 'law[a-z_]*' | head -1)
+    t=$(echo "$target" | grep -oE 'law[a-z_-]*' | head -1)
     deps=$(echo "$links" | sed -E 's/\([^)]*\)//g' | tr ',' '\n' | sed -E 's/[ —-]//g' | grep -v '^$' | sort -u | tr '\n' ' ')
     echo "$t $deps"
   done
