@@ -113,6 +113,8 @@ class Actor {
   std::set<uint64_t> above_;
 
   std::map<uint64_t, OutboxEntry> outbox_;
+  bool blocked_ = false;  // the last trajectory write timed out
+  Clock::time_point blocked_at_;
   uint64_t outbox_bytes_ = 0;
 
   std::optional<eval::SplitWorlds> split_;
@@ -266,8 +268,16 @@ Status Actor::Publish(uint64_t seq, OutboxEntry& e) {
   s.policy_version = e.policy_version;
   s.iteration = e.iteration;
   s.record = wire::BorrowBytes(e.bytes);
+  // After a write timed out (a reader that does not ack: the learner is behind,
+  // or dead and not yet expired) nothing more is written for a second; the
+  // outbox keeps the trajectories and Resend() tries again.
+  if (blocked_ && Since(blocked_at_) < 1.0) return Status::Ok();
   Status st = traj_out_->Write(s);
-  if (st.code() == core::StatusCode::kUnavailable) return Status::Ok();  // the learner is behind: resent later
+  blocked_ = st.code() == core::StatusCode::kUnavailable;
+  if (blocked_) {
+    blocked_at_ = Clock::now();
+    return Status::Ok();
+  }
   LAW_RETURN_IF_ERROR(st);
   e.sent = Clock::now();
   e.sent_to = control_->incarnation;
@@ -278,8 +288,10 @@ Status Actor::Publish(uint64_t seq, OutboxEntry& e) {
 // to a learner that has restarted since.
 Status Actor::Resend() {
   if (!control_ || traj_out_->Matched() == 0) return Status::Ok();
-  for (auto& [seq, e] : outbox_)
+  for (auto& [seq, e] : outbox_) {
+    if (blocked_) break;
     if (e.sent_to != control_->incarnation || Since(e.sent) > cfg_.resend_seconds) LAW_RETURN_IF_ERROR(Publish(seq, e));
+  }
   return Status::Ok();
 }
 

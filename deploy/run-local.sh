@@ -1,37 +1,113 @@
 #!/usr/bin/env bash
-# The main job on the embedded default, on this machine. Until the distributed
-# learner/actor service exists this runs the most complete pipeline built so far:
-# a procedural house (map and first-person RGB-D view), a batch of simulators with a
-# random agent (steps/s), then the default procedural VLN-CE dataset, the picture of one
-# episode, the goal and LAW oracles scored over val_unseen with every metric, and a short
-# LAW-pano DAgger run (CMA at the CPU size, in-process collectors) evaluated on val_unseen.
-# Outputs land in runs/local/ (override with OUT=...).
+# The main job: the distributed DAgger service on this machine. One law-learner
+# and N law-actors talk over Cyclone DDS on loopback (deploy/cyclonedds/
+# loopback.xml unless CYCLONEDDS_URI is set). It generates the default
+# procedural dataset if missing, trains CMA with LAW-pano supervision at the CPU
+# default size for two DAgger iterations, restarts an actor that dies, stops
+# everything cleanly on Ctrl-C (resume with --resume), then evaluates the last
+# checkpoint on val_unseen and plots the run.
+#
+#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--resume] [--eval-actor] [--set key=value ...]
+#
+# Watch it with `build/bin/law top --run NAME` (NAME is printed at the start).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
-OUT="${OUT:-runs/local}"
-SEED="${SEED:-0}"
-mkdir -p "$OUT"
-LAW=build/bin/law
-$LAW scene gen --seed "$SEED" --min-rooms 8 --max-rooms 10 --out "$OUT/scenes" --name house
-$LAW scene gen --seed "$SEED" --floors 2 --out "$OUT/scenes" --name house2
-$LAW scene map --scene "$OUT/scenes/house.glb" --out "$OUT/house_map.png"
-$LAW scene map --scene "$OUT/scenes/house2.glb" --out "$OUT/house2_map.png"
-$LAW scene render --scene "$OUT/scenes/house.glb" --out "$OUT/house_view.png"
-$LAW sim run --scene "$OUT/scenes/house.glb" --envs "${ENVS:-8}" --steps "${STEPS:-40000}"
-$LAW dataset gen --out "$OUT/dataset" --seed "$SEED"
-$LAW dataset stats --episodes "$OUT/dataset/train/train.json.gz" --gt "$OUT/dataset/train/train_gt.json.gz" \
-  --scenes "$OUT/dataset/scenes" --plot "$OUT/ndtw_shortest_vs_reference.png"
-FIRST=$(zcat "$OUT/dataset/val_unseen/val_unseen.json.gz" | grep -o '"episode_id":[0-9]*' | head -1 | cut -d: -f2)
-$LAW episode show --dataset "$OUT/dataset" --split val_unseen --episode "$FIRST" --out "$OUT/episode_$FIRST.png"
-for ORACLE in goal law-pano law-step law-4; do
-  $LAW eval-oracle --dataset "$OUT/dataset" --split val_unseen --oracle "$ORACLE" --out "$OUT/results_$ORACLE.json"
+
+ACTORS=2
+RUN_DIR=runs/local/service
+RESUME=()
+EVAL_ACTOR=0
+SETS=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --actors) ACTORS="$2"; shift 2 ;;
+    --run-dir) RUN_DIR="$2"; shift 2 ;;
+    --resume) RESUME=(--resume); shift ;;
+    --eval-actor) EVAL_ACTOR=1; shift ;;
+    --set) SETS+=(--set "$2"); shift 2 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    *) echo "run-local: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
 done
-rm -rf "$OUT/train"
-$LAW train --config configs/cpu_default.yaml --run-dir "$OUT/train" --set dataset.dir="$OUT/dataset" \
-  --set dagger.iterations="${ITERATIONS:-2}" --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs=2
-$LAW store stats --run-dir "$OUT/train"
-LAST=$(ls "$OUT/train/checkpoints"/ckpt-*.law | tail -1)
-$LAW eval --checkpoint "$LAST" --dataset "$OUT/dataset" --split val_unseen --out "$OUT/results_cma_law_pano.json" \
-  --render 3 --render-dir "$OUT/eval_maps"
-echo "run-local: pictures in $OUT/ (house_map.png, house2_map.png, house_view.png, episode_$FIRST.png, ndtw_shortest_vs_reference.png, eval_maps/)"
+[[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "run-local: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
+
+scripts/setup.sh
+BIN=build/bin
+export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$PWD/deploy/cyclonedds/loopback.xml}"
+DATASET="${DATASET:-runs/local/dataset}"
+if [ ! -e "$DATASET/train/train.json.gz" ]; then
+  $BIN/law dataset gen --out "$DATASET" --seed "${SEED:-0}"
+fi
+if [ ${#RESUME[@]} -eq 0 ] && [ -e "$RUN_DIR/run.json" ]; then
+  echo "run-local: $RUN_DIR already holds a run: continue it with --resume, or remove it" >&2
+  exit 1
+fi
+RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
+LOGS="$RUN_DIR/logs"
+mkdir -p "$LOGS"
+# The CPU default with a schedule sized for a few minutes on two cores: each
+# actor runs 4 simulators on one thread; 60 new episodes per iteration.
+CONFIG=configs/cpu_default.yaml
+COMMON=(--set dataset.dir="$DATASET" --set dagger.iterations="${ITERATIONS:-2}"
+        --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs="${EPOCHS:-2}"
+        --set collect.envs="${ENVS:-4}" --set collect.threads=1 "${SETS[@]}")
+
+declare -A PID=()
+stop_all() {
+  trap - INT TERM
+  echo "run-local: stopping (the run can be continued with --resume)"
+  for p in "${PID[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${PID[@]}"; do wait "$p" 2>/dev/null || true; done
+  exit 130
+}
+trap stop_all INT TERM
+
+start_actor() {
+  $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id "$1" "${COMMON[@]}" \
+    >> "$LOGS/actor-$1.log" 2>&1 &
+  PID[actor$1]=$!
+}
+
+echo "run-local: run '$RUN_NAME' in $RUN_DIR: 1 learner, $ACTORS actors (logs in $LOGS/; watch: $BIN/law top --run $RUN_NAME)"
+$BIN/law-learner --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" "${RESUME[@]}" "${COMMON[@]}" \
+  > >(tee -a "$LOGS/learner.log") 2>&1 &
+PID[learner]=$!
+for ((i = 0; i < ACTORS; i++)); do start_actor $i; done
+if [ $EVAL_ACTOR -eq 1 ]; then
+  $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id 100 --eval val_seen \
+    --eval-episodes 20 "${COMMON[@]}" >> "$LOGS/eval-100.log" 2>&1 &
+  PID[eval]=$!
+fi
+
+# Supervise: an actor that dies (not one the learner stopped) is restarted.
+while kill -0 "${PID[learner]}" 2>/dev/null; do
+  for ((i = 0; i < ACTORS; i++)); do
+    p="${PID[actor$i]:-}"
+    [ -n "$p" ] || continue
+    if ! kill -0 "$p" 2>/dev/null; then
+      rc=0; wait "$p" || rc=$?
+      if [ $rc -ne 0 ]; then
+        echo "run-local: actor $i exited with code $rc: restarting it (see $LOGS/actor-$i.log)"
+        start_actor $i
+      else
+        unset "PID[actor$i]"
+      fi
+    fi
+  done
+  sleep 1
+done
+rc=0; wait "${PID[learner]}" || rc=$?
+unset "PID[learner]"
+for p in "${PID[@]}"; do wait "$p" 2>/dev/null || true; done
+trap - INT TERM
+if [ $rc -ne 0 ]; then
+  echo "run-local: the learner exited with code $rc (see $LOGS/learner.log); continue with --resume" >&2
+  exit $rc
+fi
+
+$BIN/law store stats --run-dir "$RUN_DIR"
+LAST=$(ls "$RUN_DIR/checkpoints"/ckpt-*.law | tail -1)
+$BIN/law eval --checkpoint "$LAST" --dataset "$DATASET" --split val_unseen --out "$RUN_DIR/results_val_unseen.json" \
+  --render 3 --render-dir "$RUN_DIR/eval_maps"
+scripts/plot-run "$RUN_DIR"
+echo "run-local: done; metrics in $RUN_DIR/metrics/, plots in $RUN_DIR/plots/, evaluation in $RUN_DIR/results_val_unseen.json"

@@ -11,3 +11,6 @@ add_library(law_learner_service service.cc)
 target_link_libraries(law_learner_service PUBLIC law_learner_lib law_wire PRIVATE law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-learner learner_main.cc)
 target_link_libraries(law-learner PRIVATE law_learner_service CLI11::CLI11)
+# law-metrics-exporter: the learner's Prometheus endpoint, as its child process.
+add_executable(law-metrics-exporter metrics_exporter_main.cc)
+target_link_libraries(law-metrics-exporter PRIVATE law_monitor law_core CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (metrics_port >= 0 && opt.metrics_bind.empty()) opt.metrics_bind = "0.0.0.0:" + std::to_string(metrics_port);
   law::core::InstallStopSignals();
+  opt.self_exe = argv[0];
   auto cfg = law::learner::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {
     std::fprintf(stderr, "law-learner: %s\n", cfg.status().ToString().c_str());

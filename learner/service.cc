@@ -1,10 +1,16 @@
 #include "learner/service.h"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -21,13 +27,14 @@
 #include "common/core/rng.h"
 #include "common/episodes/episode.h"
 #include "common/monitor/metrics_log.h"
-#include "common/monitor/prometheus_exporter.h"
 #include "common/store/trajectory_store.h"
 #include "common/wire/dds.h"
 #include "learner/checkpointer.h"
 #include "learner/run_dir.h"
 #include "learner/schedule.h"
 #include "learner/trainer.h"
+
+extern char** environ;
 
 namespace law::learner {
 
@@ -153,7 +160,7 @@ class Learner {
   std::atomic<bool> stop_threads_{false};
   std::thread ingest_thread_;
   std::unique_ptr<monitor::MetricsLog> metrics_;
-  std::unique_ptr<monitor::PrometheusExporter> exporter_;
+  pid_t exporter_pid_ = 0;  // law-metrics-exporter (--metrics-port)
 };
 
 Status Learner::Open() {
@@ -207,10 +214,6 @@ Status Learner::Open() {
   log_->info("run {:016x} ('{}'): {} trajectories stored, iteration {}, weights version {}", rd_->run_id(),
              opt_.run_name, store_->size(), state_.iteration, state_.policy_version);
   LAW_RETURN_IF_ERROR(rd_->WriteConfig(cfg_.ToYaml()));
-  if (!opt_.metrics_bind.empty()) {
-    LAW_ASSIGN_OR_RETURN(exporter_, monitor::PrometheusExporter::Start(opt_.metrics_bind));
-    log_->info("Prometheus metrics on http://{}/metrics", opt_.metrics_bind);
-  }
   return Status::Ok();
 }
 
@@ -249,9 +252,12 @@ void Learner::PublishAck(uint32_t actor) {
 
 Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::string& detail) {
   ++refused_;
-  if (refused_logged_.insert({actor, reason}).second)
-    log_->warn("refused a trajectory from actor {} ({}): {} (logged once per sender and reason)", actor, reason,
-               detail);
+  // Once per sender and kind of error (the message without its numbers).
+  std::string kind = reason + ":";
+  for (char c : detail)
+    if (!std::isdigit(static_cast<unsigned char>(c))) kind += c;
+  if (refused_logged_.insert({actor, kind}).second)
+    log_->warn("refused a trajectory from actor {} ({}): {} (logged once per sender and kind)", actor, reason, detail);
   return Status::Ok();
 }
 
@@ -479,7 +485,6 @@ nlohmann::json Learner::Metrics() {
   s.lag_max = j["lag_max"];
   s.rss_mb = j["rss_mb"];
   (void)status_out_->Write(s);
-  if (exporter_) (void)monitor::ExportMetrics(*exporter_, j);
   iv_trajectories_ = iv_steps_ = iv_bytes_ = 0;
   iv_lag_ = {};
   iv_start_ = Clock::now();
@@ -573,14 +578,32 @@ void Learner::StopThreads() {
   if (ws_) ws_->Wake();
   if (ingest_thread_.joinable()) ingest_thread_.join();
   if (metrics_) (void)metrics_->Stop();
+  if (exporter_pid_ > 0) {
+    kill(exporter_pid_, SIGTERM);
+    waitpid(exporter_pid_, nullptr, 0);
+    exporter_pid_ = 0;
+  }
 }
 
 Status Learner::Run() {
   LAW_RETURN_IF_ERROR(Open());
   LAW_RETURN_IF_ERROR(OpenWire());
   ingest_thread_ = std::thread([this] { IngestLoop(); });
-  LAW_ASSIGN_OR_RETURN(metrics_,
-                       monitor::MetricsLog::Start(rd_->path() + "/metrics/learner.jsonl", [this] { return Metrics(); }));
+  LAW_ASSIGN_OR_RETURN(
+      metrics_, monitor::MetricsLog::Start(rd_->path() + "/metrics/learner.jsonl", [this] { return Metrics(); }));
+  if (!opt_.metrics_bind.empty()) {
+    // The Prometheus endpoint is a child process (see metrics_exporter_main.cc for why).
+    const std::string exe = (std::filesystem::path(opt_.self_exe).parent_path() / "law-metrics-exporter").string();
+    const std::string file = rd_->path() + "/metrics/learner.jsonl";
+    std::vector<std::string> args = {exe, "--file", file, "--bind", opt_.metrics_bind};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (posix_spawn(&exporter_pid_, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+      return Status::Unavailable("cannot start {} for --metrics-port: {}", exe, std::strerror(errno));
+    log_->info("Prometheus metrics on http://{}/metrics (law-metrics-exporter, pid {})", opt_.metrics_bind,
+               exporter_pid_);
+  }
   LAW_RETURN_IF_ERROR(PublishWeights());
   const bool sync = cfg_.mode == "sync";
   auto interrupted = [&]() -> Status {

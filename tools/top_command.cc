@@ -44,23 +44,22 @@ std::string View(const std::string& run, const law_wire_LearnerStatus* l,
         "learner: iteration {}/{} beta {:.3f} {} | weights v{} | collected {}/{} | store {} ({:.1f} MB)\n"
         "         ingest {:.1f} traj/s {:.0f} steps/s {:.2f} MB/s | train {:.0f} samples/s loss {:.4f} | lag "
         "{:.1f}/{:.2f}/{:.1f} | refused {} dup {} | {:.0f} MB\n",
-        l->iteration, l->iterations, l->beta, LearnerPhase(l->phase), l->policy_version, l->collected,
-        l->update_size, l->stored, l->store_bytes / 1e6, l->ingest_trajectories_per_s, l->ingest_steps_per_s,
-        l->ingest_mb_per_s, l->train_samples_per_s, l->loss, l->lag_min, l->lag_mean, l->lag_max, l->refused,
-        l->duplicates, l->rss_mb);
+        l->iteration, l->iterations, l->beta, LearnerPhase(l->phase), l->policy_version, l->collected, l->update_size,
+        l->stored, l->store_bytes / 1e6, l->ingest_trajectories_per_s, l->ingest_steps_per_s, l->ingest_mb_per_s,
+        l->train_samples_per_s, l->loss, l->lag_min, l->lag_mean, l->lag_max, l->refused, l->duplicates, l->rss_mb);
   }
-  out += fmt::format("{:>6} {:<10} {:>5} {:>8} {:>4} {:>9} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7}\n", "actor",
-                     "state", "iter", "steps/s", "ver", "lag", "episodes", "outbox", "render", "label", "infer",
-                     "wait", "RSS MB");
+  out +=
+      fmt::format("{:>6} {:<10} {:>5} {:>8} {:>4} {:>9} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7}\n", "actor", "state",
+                  "iter", "steps/s", "ver", "lag", "episodes", "outbox", "render", "label", "infer", "wait", "RSS MB");
   for (const auto& [id, a] : actors) {
     const auto& s = a.first;
     const double age = std::chrono::duration<double>(Clock::now() - a.second).count();
     const long lag = l ? static_cast<long>(l->policy_version) - static_cast<long>(s.policy_version) : 0;
-    out += fmt::format("{:>6} {:<10} {:>5} {:>8.1f} {:>4} {:>9} {:>7} {:>7} {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>7.0f}{}\n",
-                       fmt::format("{}{}", s.eval_actor ? "e" : "", id), ActorState(s.state), s.iteration,
-                       s.steps_per_s, s.policy_version, lag, s.episodes, s.outbox, 100 * s.share_render,
-                       100 * s.share_label, 100 * s.share_inference, 100 * s.share_waiting, s.rss_mb,
-                       age > 3 ? fmt::format("  (silent {:.0f} s)", age) : "");
+    out += fmt::format(
+        "{:>6} {:<10} {:>5} {:>8.1f} {:>4} {:>9} {:>7} {:>7} {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>7.0f}{}\n",
+        fmt::format("{}{}", s.eval_actor ? "e" : "", id), ActorState(s.state), s.iteration, s.steps_per_s,
+        s.policy_version, lag, s.episodes, s.outbox, 100 * s.share_render, 100 * s.share_label, 100 * s.share_inference,
+        100 * s.share_waiting, s.rss_mb, age > 3 ? fmt::format("  (silent {:.0f} s)", age) : "");
   }
   return out;
 }
@@ -80,8 +79,9 @@ Status RunTop(const TopArgs& a) {
     while (Clock::now() < next && !core::StopRequested()) {
       // Strings in the samples are not kept: the view copies numbers only.
       LAW_RETURN_IF_ERROR(lr.Take([&](const law_wire_LearnerStatus& s) { learner = s; }).status());
-      LAW_RETURN_IF_ERROR(ar.Take([&](const law_wire_ActorStatus& s) { actors[s.actor_id] = {s, Clock::now()}; })
-                              .status());
+      LAW_RETURN_IF_ERROR(ar.Take([&](const law_wire_ActorStatus& s) {
+                              actors[s.actor_id] = {s, Clock::now()};
+                            }).status());
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     const std::string v = View(a.run, learner ? &*learner : nullptr, actors);

@@ -15,6 +15,9 @@
       <FragmentSize>62000B</FragmentSize>
     </General>
     <Discovery>
+      <!-- A peer killed with SIGKILL is dropped after this long (default 10 s): its
+           reliable readers stop holding back the writers sooner. -->
+      <LeaseDuration>3s</LeaseDuration>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
       <Peers>

@@ -12,7 +12,7 @@ DIR=$(mktemp -d)
 declare -A PIDS=()
 cleanup() {
   for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null; done
-  rm -rf "$DIR"
+  [ -n "${KEEP:-}" ] && echo "kept $DIR" || rm -rf "$DIR"
 }
 trap cleanup EXIT
 fail=0

@@ -72,9 +72,10 @@ actor C0 cfg bad 0
 actor C4 cfg other 0
 wait_exit L3 240; rc=$?
 check "the run with malformed samples completes" "[ $rc -eq 0 ]"
-for reason in malformed oversized episode run; do
+for reason in oversized episode run; do
   check "refused ($reason) and logged once" "[ \$(grep -c 'refused a trajectory from actor 77 ($reason)' $DIR/L3.log) -eq 1 ]"
 done
+check "refused (malformed): garbage, schema version and NaN, each logged" "[ \$(grep -c 'refused a trajectory from actor 77 (malformed)' $DIR/L3.log) -eq 3 ]"
 check "all 6 refusals counted" "grep -q '\"refused\":6' $DIR/bad/metrics/learner.jsonl"
 check "schema version and NaN named in the refusals" "grep -q 'schema' $DIR/L3.log && grep -qi 'nan\\|finite' $DIR/L3.log"
 check "nothing of actor 77 is stored" "[ \"\$(stat_json $DIR/bad | json_get \"['per_actor'].get('77', 0)\")\" = 0 ]"
