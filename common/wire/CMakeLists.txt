@@ -5,3 +5,10 @@ idlc_generate(TARGET law_wire_types FILES ${PROJECT_SOURCE_DIR}/idl/law_wire.idl
 add_library(law_wire dds.cc qos.cc)
 target_include_directories(law_wire PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_wire PUBLIC law_core law_wire_types CycloneDDS::ddsc)
+# The shipped loopback configuration, compiled in: the service's default when
+# CYCLONEDDS_URI is unset (Cyclone takes an XML fragment in place of a file URI).
+file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml LAW_LOOPBACK_XML)
+string(REGEX REPLACE "<\\?xml[^>]*\\?>" "" LAW_LOOPBACK_XML "${LAW_LOOPBACK_XML}")
+configure_file(default_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/default_config.h @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml)
+target_include_directories(law_wire PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

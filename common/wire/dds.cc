@@ -1,6 +1,9 @@
 #include "common/wire/dds.h"
 
 #include <cctype>
+#include <cstdlib>
+
+#include "default_config.h"
 
 namespace law::wire {
 
@@ -72,11 +75,15 @@ Status CheckRunName(const std::string& run) {
 
 Result<std::unique_ptr<Participant>> Participant::Create(int domain, std::string run) {
   LAW_RETURN_IF_ERROR(CheckRunName(run));
+  // Without a configuration of the user's, the shipped loopback one (one host).
+  setenv("CYCLONEDDS_URI", kDefaultCycloneConfig, /*overwrite=*/0);
   dds_entity_t pp =
       dds_create_participant(domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(domain), nullptr, nullptr);
   if (pp < 0) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
-    return DdsError(pp, fmt::format("create participant (domain {}, CYCLONEDDS_URI={})", domain, uri ? uri : "unset"));
+    const std::string u = uri ? uri : "";
+    return DdsError(pp, fmt::format("create participant (domain {}, CYCLONEDDS_URI={})", domain,
+                                    u == kDefaultCycloneConfig ? "the built-in loopback.xml" : u));
   }
   return std::unique_ptr<Participant>(new Participant(pp, std::move(run)));
 }

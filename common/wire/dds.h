@@ -26,7 +26,8 @@ core::Status DdsError(dds_return_t rc, const std::string& what);
 
 class Participant {
  public:
-  // `domain` < 0: the configuration's default domain (CYCLONEDDS_URI).
+  // `domain` < 0: the configuration's default domain. The configuration is
+  // CYCLONEDDS_URI's; when it is unset, deploy/cyclonedds/loopback.xml (built in).
   static core::Result<std::unique_ptr<Participant>> Create(int domain, std::string run);
   ~Participant();
   Participant(const Participant&) = delete;

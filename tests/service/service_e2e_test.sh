@@ -11,12 +11,21 @@ D=61  # this test's DDS domain
 for mode in sync async; do
   make_config "$DIR/$mode.yaml" "service: {mode: $mode, max_policy_lag: 0}"
   RUN="$DIR/$mode"
+  if [ $mode = sync ]; then
+    # Actors started before any learner wait, saying so every few seconds.
+    for a in 0 1; do
+      start actor$a-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id $a --domain $D --run "e2e_$mode"
+    done
+    check "an actor with no learner waits and says so" "wait_for $DIR/actor0-$mode.log 'waiting for the learner (no run control' 20"
+  fi
   PORT=$((19530 + ${#mode}))  # this test's Prometheus port (sync 19534, async 19535; below the ephemeral range)
   start learner-$mode "$BIN/law-learner" --config "$DIR/$mode.yaml" --run-dir "$RUN" --domain $D --run "e2e_$mode" \
     --metrics-bind 127.0.0.1:$PORT
-  for a in 0 1; do
-    start actor$a-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id $a --domain $D --run "e2e_$mode"
-  done
+  if [ $mode = async ]; then
+    for a in 0 1; do
+      start actor$a-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id $a --domain $D --run "e2e_$mode"
+    done
+  fi
   start eval-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id 9 --domain $D --run "e2e_$mode" \
     --eval val_seen --eval-episodes 2
   scrape() { curl -sf "http://127.0.0.1:$PORT/metrics" > "$DIR/scrape-$mode.txt" && grep -q '^law_actor_steps_per_s{actor="1"}' "$DIR/scrape-$mode.txt"; }
