@@ -403,8 +403,9 @@ Status Actor::Collect() {
   }
   state_ = kCollecting;
   std::vector<store::TrajectoryRecord> finished;
+  const int labelled = collector_->running();  // environment steps this Step() records
   LAW_RETURN_IF_ERROR(collector_->Step(&finished));
-  ++steps_;
+  steps_ += static_cast<uint64_t>(labelled);
   return Send(finished);
 }
 
@@ -431,8 +432,9 @@ Status Actor::Flush() {
     collector_->Drain();
     while (!collector_->idle()) {
       std::vector<store::TrajectoryRecord> finished;
+      const int labelled = collector_->running();
       LAW_RETURN_IF_ERROR(collector_->Step(&finished));
-      ++steps_;
+      steps_ += static_cast<uint64_t>(labelled);
       LAW_RETURN_IF_ERROR(Send(finished));
       LAW_RETURN_IF_ERROR(Poll());
       Tick();
