@@ -16,8 +16,8 @@ namespace law::learner {
 struct LearnerOptions {
   std::string run_dir;
   bool resume = false;
-  std::string run_name;  // DDS topic prefix ("" = the run directory's name)
-  int domain = -1;       // DDS domain (-1 = the configuration's default)
+  std::string run_name;      // DDS topic prefix ("" = the run directory's name)
+  int domain = -1;           // DDS domain (-1 = the configuration's default)
   std::string metrics_bind;  // "HOST:PORT" of the Prometheus endpoint ("" = none)
   std::string self_exe;      // this binary's path (law-metrics-exporter is beside it)
 };

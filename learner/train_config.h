@@ -36,14 +36,14 @@ struct TrainConfig {
   // checkpoints
   int keep_checkpoints = 3;
   // service (law-learner / law-actor)
-  std::string mode = "sync";           // sync: actors pause while the learner trains; async: they go on
-  int max_policy_lag = -1;             // async: records older than this many versions at arrival are
-                                       // stored but not trained on (-1: no limit)
+  std::string mode = "sync";                // sync: actors pause while the learner trains; async: they go on
+  int max_policy_lag = -1;                  // async: records older than this many versions at arrival are
+                                            // stored but not trained on (-1: no limit)
   uint64_t max_record_bytes = 64ull << 20;  // larger trajectory samples are refused
   uint64_t outbox_bytes = 256ull << 20;     // an actor's unacked trajectories; collection pauses above
-  double resend_seconds = 10;          // an unacked trajectory is sent again after this long
-  double drain_seconds = 60;           // sync: how long the learner waits for actors to pause
-  std::string device = "cpu";          // the learner's LibTorch device: cpu, or cuda[:N] on a CUDA build
+  double resend_seconds = 10;               // an unacked trajectory is sent again after this long
+  double drain_seconds = 60;                // sync: how long the learner waits for actors to pause
+  std::string device = "cpu";               // the learner's LibTorch device: cpu, or cuda[:N] on a CUDA build
 
   static core::Result<TrainConfig> FromYaml(const std::string& yaml, const std::vector<std::string>& overrides = {});
   static core::Result<TrainConfig> FromFile(const std::string& path, const std::vector<std::string>& overrides = {});

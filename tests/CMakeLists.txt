@@ -37,9 +37,7 @@ law_add_test(datagen_test SOURCES datagen/datagen_test.cc LIBS law_datagen law_e
 law_add_test(policy_test SOURCES policy/policy_test.cc policy/networks_test.cc LIBS law_policy law_policy_testing)
 law_add_test(store_test SOURCES store/store_test.cc LIBS law_store)
 law_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS law_monitor)
-add_executable(exporter_fixture monitor/exporter_fixture.cc)
-target_link_libraries(exporter_fixture PRIVATE law_monitor)
-add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/prometheus_scrape_test.sh $<TARGET_FILE:exporter_fixture>)
+add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/prometheus_scrape_test.sh $<TARGET_FILE:law-metrics-exporter>)
 set_tests_properties(prometheus_scrape_test PROPERTIES TIMEOUT 120)
 law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib nlohmann_json::nlohmann_json)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.

@@ -25,10 +25,10 @@ struct Checkpoint {
   uint64_t collected_steps = 0;
   uint64_t train_updates = 0;
   std::vector<double> iteration_loss;
-  uint64_t trained_records = 0;               // the last iteration trained on records [0, trained_records)
-  std::vector<uint64_t> version_records;      // store size when version k+1 was published
-  std::string model;      // Policy::ExportWeights
-  std::string optimizer;  // Policy::ExportOptimizer
+  uint64_t trained_records = 0;           // the last iteration trained on records [0, trained_records)
+  std::vector<uint64_t> version_records;  // store size when version k+1 was published
+  std::string model;                      // Policy::ExportWeights
+  std::string optimizer;                  // Policy::ExportOptimizer
 };
 
 std::string EncodeCheckpoint(const Checkpoint& c);

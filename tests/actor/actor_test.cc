@@ -133,7 +133,7 @@ TEST_F(CollectorTest, StepsUntilThePlanIsDoneAndKeysEveryDraw) {
     }
   }
   for (uint64_t j = 7; j < 14; ++j) EXPECT_TRUE(seqs.count(j)) << j;  // plan 1 of 7: draws 7..13
-  EXPECT_EQ(c.next_draw(), 14u);  // where a following plan continues
+  EXPECT_EQ(c.next_draw(), 14u);                                      // where a following plan continues
   // 5 episodes: draws 7..13 of the endless sequence cover passes 1 and 2; no episode
   // appears 3 times in 7 draws over two passes of 5.
   for (const auto& id : ids) EXPECT_LE(ids.count(id), 2u);

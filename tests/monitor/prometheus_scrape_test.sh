@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# A real Prometheus server (Debian's /usr/bin/prometheus) scrapes a
-# PrometheusExporter every second, and its query API returns the gauges with
-# their values and labels. Kills only the processes it started.
-# Usage: prometheus_scrape_test.sh PATH/TO/exporter_fixture
+# A real Prometheus server (Debian's /usr/bin/prometheus) scrapes the learner's
+# endpoint process (law-metrics-exporter, serving the newest line of a metrics
+# file) every second, and its query API returns the gauges with their values
+# and labels. Kills only the processes it started.
+# Usage: prometheus_scrape_test.sh PATH/TO/law-metrics-exporter
 set -u
-FIXTURE="$1"
+EXPORTER="$1"
 PROMETHEUS="${PROMETHEUS:-/usr/bin/prometheus}"
 DIR=$(mktemp -d)
 pids=()
@@ -17,12 +18,17 @@ fail=0
 check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
 [ -x "$PROMETHEUS" ] || { echo "FAILED: no $PROMETHEUS (scripts/setup.sh installs the prometheus package)"; exit 1; }
 
-"$FIXTURE" '{"t": 1.5, "iteration": 3, "beta": 0.25, "phase": "train", "actors": {"3": {"steps_per_s": 12.5}}}' 120 \
-  > "$DIR/fixture.out" 2> "$DIR/fixture.err" &
+# The learner's endpoint process, serving the newest line of a metrics file.
+echo '{"t": 1.0, "iteration": 2, "beta": 0.5}' > "$DIR/learner.jsonl"
+echo '{"t": 1.5, "iteration": 3, "beta": 0.25, "phase": "train", "actors": {"3": {"steps_per_s": 12.5}}}' >> "$DIR/learner.jsonl"
+EXPORTER_PORT=""
+for p in $(seq 19600 19619); do  # below the ephemeral range, used by no other test
+  if ! (exec 3<> "/dev/tcp/127.0.0.1/$p") 2> /dev/null; then EXPORTER_PORT=$p; break; fi
+done
+[ -n "$EXPORTER_PORT" ] || { echo "FAILED: no free port in 19600-19619"; exit 1; }
+"$EXPORTER" --file "$DIR/learner.jsonl" --bind "127.0.0.1:$EXPORTER_PORT" > "$DIR/exporter.log" 2>&1 &
 pids+=($!)
-for _ in $(seq 100); do grep -q '^port ' "$DIR/fixture.out" && break; sleep 0.1; done
-EXPORTER_PORT=$(sed -n 's/^port //p' "$DIR/fixture.out")
-[ -n "$EXPORTER_PORT" ] || { echo "FAILED: the exporter did not start"; cat "$DIR/fixture.err"; exit 1; }
+for _ in $(seq 100); do curl -sf "http://127.0.0.1:$EXPORTER_PORT/metrics" | grep -q '^law_beta' && break; sleep 0.1; done
 check "the exporter serves law_beta itself" "curl -sf http://127.0.0.1:$EXPORTER_PORT/metrics | grep -qx 'law_beta 0.25'"
 
 # Prometheus's port: the first free one in a range no other test uses.
