@@ -668,6 +668,16 @@ Status Learner::Run() {
         return true;
       },
       30, "the actors to flush");
+  // The evaluation actors' metrics of the final weights belong in this run's eval.jsonl.
+  WaitFor(
+      [&] {
+        for (const auto& [id, a] : actors_)
+          if (a.status.eval_actor && Since(a.last) < 3.0 && a.status.state != kActorStopped &&
+              !evals_logged_.count({id, state_.policy_version}))
+            return false;
+        return true;
+      },
+      600, fmt::format("the evaluation of weights version {}", state_.policy_version));
   std::this_thread::sleep_for(std::chrono::seconds(1));  // the last acks reach the actors
   return Status::Ok();
 }

@@ -9,7 +9,8 @@
 #  3. malformed samples from a separate participant (garbage, wrong schema
 #     version, NaN, oversized, unknown episode, another run's id) are refused
 #     and counted, and the run is unharmed;
-#  4. two runs with different names on one domain at once do not mix.
+#  4. two runs with different names on one domain at once do not mix, and an
+#     actor given SIGTERM flushes and exits 0.
 # Usage: service_fault_test.sh BIN SRC
 source "$(dirname "$0")/lib.sh"
 make_dataset
@@ -70,6 +71,13 @@ for kind in garbage schema nan oversized unknown-episode run; do
 done
 actor C0 cfg bad 0
 actor C4 cfg other 0
+actor C5 cfg other 1
+# SIGTERM to a collecting actor: it finishes its episodes, flushes, exits 0.
+wait_for "$DIR/C5.log" "collecting from draw" 60
+kill -TERM "${PIDS[C5]}"
+wait_exit C5 60; rc=$?
+check "SIGTERM: the actor flushes and exits 0" \
+  "[ $rc -eq 0 ] && grep -q 'signal: finishing' $DIR/C5.log && grep -q 'every trajectory is durable' $DIR/C5.log"
 wait_exit L3 240; rc=$?
 check "the run with malformed samples completes" "[ $rc -eq 0 ]"
 for reason in oversized episode run; do
