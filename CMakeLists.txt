@@ -36,7 +36,33 @@ find_package(Recast REQUIRED)      # cmake/FindRecast.cmake (Debian ships no con
 find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)
 find_package(TinyGLTF REQUIRED)
 find_package(Protobuf REQUIRED)
+# LibTorch: Debian's libtorch-dev (CPU only) by default. Another LibTorch, e.g. an upstream
+# CUDA build from pytorch.org, through -DTorch_DIR=/path/to/libtorch/share/cmake/Torch
+# (README, "GPU"); a CUDA LibTorch's config also needs the CUDA toolkit it was built for.
+set(LAW_REQUESTED_TORCH_DIR "${Torch_DIR}")
 find_package(Torch REQUIRED)
+# A Torch_DIR without a TorchConfig.cmake makes find_package search elsewhere and silently
+# take Debian's CPU LibTorch: refuse that instead.
+if(LAW_REQUESTED_TORCH_DIR)
+  get_filename_component(_law_requested "${LAW_REQUESTED_TORCH_DIR}" REALPATH)
+  get_filename_component(_law_found "${Torch_DIR}" REALPATH)
+  if(NOT _law_requested STREQUAL _law_found)
+    message(FATAL_ERROR "Torch_DIR=${LAW_REQUESTED_TORCH_DIR} holds no TorchConfig.cmake "
+                        "(find_package found ${Torch_DIR} instead); point it at <libtorch>/share/cmake/Torch.")
+  endif()
+endif()
+# The other C++ libraries are Debian's, built with the C++11 libstdc++ ABI, and std::string
+# crosses law_policy's boundary: a pre-C++11-ABI LibTorch would fail at link time.
+if(TORCH_CXX_FLAGS MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+  message(FATAL_ERROR "The LibTorch in ${Torch_DIR} uses the pre-C++11 libstdc++ ABI; "
+                      "use the cxx11 ABI LibTorch (libtorch-cxx11-abi-*.zip).")
+endif()
+if(CAFFE2_USE_CUDA)
+  set(LAW_TORCH_CUDA "with CUDA")
+else()
+  set(LAW_TORCH_CUDA "CPU only")
+endif()
+message(STATUS "LibTorch ${Torch_VERSION} (${LAW_TORCH_CUDA}): ${Torch_DIR}")
 find_package(CycloneDDS REQUIRED)  # ddsc and idlc_generate (Debian: cyclonedds-dev, cyclonedds-tools)
 find_package(prometheus-cpp CONFIG REQUIRED)  # common/monitor only
 

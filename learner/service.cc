@@ -168,8 +168,6 @@ Status Learner::Open() {
   rd_ = std::make_unique<RunDir>(std::move(rd));
   if (opt_.run_name.empty()) opt_.run_name = wire::RunNameFrom(std::filesystem::path(opt_.run_dir).filename());
   LAW_RETURN_IF_ERROR(wire::CheckRunName(opt_.run_name));
-  if (cfg_.device != "cpu")
-    return Status::InvalidArgument("service.device '{}': this build trains on the cpu only", cfg_.device);
   {
     LAW_ASSIGN_OR_RETURN(episodes::Split split, episodes::LoadSplit(cfg_.dataset_dir, cfg_.split));
     for (const auto& e : split.data.episodes) episode_scene_[e.episode_id] = e.scene_id;
@@ -179,7 +177,10 @@ Status Learner::Open() {
   LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st, store::TrajectoryStore::Open(rd_->store_path(), &torn, &keys));
   store_ = std::make_unique<store::TrajectoryStore>(std::move(st));
   if (torn) log_->warn("{}: cut a torn tail of {} bytes (a crash mid-append)", rd_->store_path(), torn);
-  LAW_ASSIGN_OR_RETURN(policy_, policy::Policy::Create(cfg_.policy, core::DeriveSeed(cfg_.seed, "policy-init")));
+  // Only the learner trains on service.device; actors act on the CPU (the weights bytes are CPU tensors).
+  LAW_ASSIGN_OR_RETURN(policy_,
+                       policy::Policy::Create(cfg_.policy, core::DeriveSeed(cfg_.seed, "policy-init"), cfg_.device));
+  if (cfg_.device != "cpu") log_->info("training on {}", cfg_.device);
   ckpt_ = std::make_unique<Checkpointer>(rd_->checkpoints_dir(), cfg_.keep_checkpoints);
   state_.seed = cfg_.seed;
   state_.run_id = rd_->run_id();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace law::policy {
 namespace {
@@ -106,14 +107,15 @@ Instruction NetImpl::EncodeInstruction(const Tensor& tokens) {
   Tensor lengths = (tokens != 0).sum(1).clamp_min(1);
   const int64_t L = lengths.max().item<int64_t>();
   Tensor t = tokens.narrow(1, 0, L);
-  auto packed = nn::utils::rnn::pack_padded_sequence(embed->forward(t), lengths, /*batch_first=*/true,
+  // The lengths of a packed sequence live on the CPU (a no-op there), the data on the device.
+  auto packed = nn::utils::rnn::pack_padded_sequence(embed->forward(t), lengths.to(torch::kCPU), /*batch_first=*/true,
                                                      /*enforce_sorted=*/false);
   auto out = lstm->forward_with_packed_input(packed);
   Tensor seq = std::get<0>(nn::utils::rnn::pad_packed_sequence(std::get<0>(out), true, 0.0, L));
   Tensor hn = std::get<0>(std::get<1>(out));  // [2, B, h]
   Instruction ins;
   ins.seq = seq.permute({0, 2, 1}).contiguous();
-  ins.mask = torch::arange(L).unsqueeze(0) >= lengths.unsqueeze(1);
+  ins.mask = torch::arange(L, lengths.options()).unsqueeze(0) >= lengths.unsqueeze(1);
   ins.final = torch::cat({hn[0], hn[1]}, 1);
   if (cma) ins.key = text_k->forward(ins.seq);
   return ins;
@@ -156,6 +158,20 @@ NetOut NetImpl::Forward(const Tensor& depth_sp, const Tensor& rgb_sp, const Tens
   o.logits = action_head->forward(s2);
   o.progress = torch::tanh(progress_head->forward(s2)).squeeze(2);
   return o;
+}
+
+void NetImpl::MoveTo(torch::Device device) {
+  to(device);
+  for (VisualEncoder* enc : {&depth_enc, &rgb_enc})
+    if ((*enc)->script) (*enc)->script->to(device);
+}
+
+std::string ArchiveToCpu(const std::string& archive_bytes) {
+  std::istringstream in(archive_bytes);
+  torch::jit::Module module = torch::jit::load(in, torch::kCPU);
+  std::ostringstream out;
+  module.save(out);
+  return out.str();
 }
 
 }  // namespace law::policy

@@ -81,7 +81,15 @@ struct NetImpl : torch::nn::Module {
   // shorter episodes does not change their valid outputs.
   NetOut Forward(const torch::Tensor& depth_sp, const torch::Tensor& rgb_sp, const torch::Tensor& prev_idx,
                  const torch::Tensor& h1, const torch::Tensor& h2, const Instruction& ins);
+
+  // Module::to plus the TorchScript encoders, which are not registered submodules.
+  void MoveTo(torch::Device device);
 };
 TORCH_MODULE(Net);
+
+// A serialize::OutputArchive's bytes with every tensor on the CPU (through the
+// TorchScript loader, which places the tensors on the device it is given): what a
+// non-CPU policy exports, so its weights and optimizer state load on CPU-only machines.
+std::string ArchiveToCpu(const std::string& archive_bytes);
 
 }  // namespace law::policy

@@ -136,7 +136,13 @@ class ActingPolicy {
 // The learner's policy: acting plus training and the bytes it checkpoints.
 class Policy : public ActingPolicy {
  public:
-  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed);
+  // `device` is where the modules live and the batches run: "cpu", or "cuda" /
+  // "cuda:N" when this LibTorch was built with CUDA and a GPU is visible (Unavailable
+  // otherwise); any other string is InvalidArgument. The same seed gives the same
+  // initial weights on every device. Results (stats, actions) and the weights and
+  // optimizer bytes are always on the CPU, so a CUDA learner's bytes load on CPU actors.
+  static core::Result<std::unique_ptr<Policy>> Create(const PolicyConfig& config, uint64_t seed,
+                                                      const std::string& device = "cpu");
 
   // --- training ---
   virtual void SetLearningRate(double lr) = 0;

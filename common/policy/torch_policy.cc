@@ -2,6 +2,7 @@
 // training on whole padded episodes, weights and optimizer bytes.
 #include <algorithm>
 #include <cstring>
+#include <optional>
 #include <sstream>
 
 #include "common/core/framing.h"
@@ -21,9 +22,35 @@ using torch::Tensor;
 constexpr uint32_t kWeightsMagic = core::FourCC("LAWW");
 constexpr uint32_t kWeightsVersion = 1;
 
+// "cpu", "cuda" or "cuda:N"; CUDA only when this LibTorch has it and a GPU is visible.
+Result<torch::Device> ParseDevice(const std::string& name) {
+  std::optional<torch::Device> d;
+  try {
+    d.emplace(name);
+  } catch (const std::exception&) {
+  }
+  if (!d || !((d->is_cpu() && d->index() <= 0) || d->is_cuda()))  // LibTorch 1.13 parses "cpu:1" too
+    return Status::InvalidArgument("device '{}' is not cpu, cuda or cuda:N", name);
+  if (d->is_cuda()) {
+    if (!torch::cuda::is_available())
+      return Status::Unavailable(
+          "device '{}': this LibTorch has no CUDA, or no GPU is visible (a CUDA build needs an upstream CUDA LibTorch "
+          "through -DTorch_DIR, see the README's GPU section)",
+          name);
+    const int64_t n = static_cast<int64_t>(torch::cuda::device_count());
+    if (d->has_index() && d->index() >= n)
+      return Status::Unavailable("device '{}': only {} CUDA device(s) visible", name, n);
+  }
+  return *d;
+}
+
 class TorchPolicy : public Policy {
  public:
-  TorchPolicy(const PolicyConfig& cfg, Net net) : cfg_(cfg), net_(std::move(net)) {
+  // The net is built on the CPU (the same seed gives the same weights on every
+  // device) and moved to `device` before the optimizer takes its parameters.
+  TorchPolicy(const PolicyConfig& cfg, Net net, torch::Device device)
+      : cfg_(cfg), net_(std::move(net)), device_(device) {
+    if (!device_.is_cpu()) net_->MoveTo(device_);
     std::vector<Tensor> params;
     for (auto& p : net_->parameters())
       if (p.requires_grad()) params.push_back(p);
@@ -38,8 +65,8 @@ class TorchPolicy : public Policy {
   }
 
   void ResetStates(int num_envs) override {
-    h1_ = torch::zeros({num_envs, cfg_.hidden});
-    h2_ = torch::zeros({num_envs, cfg_.hidden});
+    h1_ = torch::zeros({num_envs, cfg_.hidden}, OnDevice());
+    h2_ = torch::zeros({num_envs, cfg_.hidden}, OnDevice());
     instructions_.assign(num_envs, {});
   }
 
@@ -70,7 +97,7 @@ class TorchPolicy : public Policy {
     core::ByteWriter w;
     w.Bytes(cfg_.Architecture());
     w.Bytes(cfg_.ToJson());
-    w.Bytes(archive_bytes.str());
+    w.Bytes(device_.is_cpu() ? archive_bytes.str() : ArchiveToCpu(archive_bytes.str()));
     return core::EncodeFrame(kWeightsMagic, kWeightsVersion, w.data());
   }
 
@@ -92,7 +119,7 @@ class TorchPolicy : public Policy {
     try {
       std::istringstream in{std::string(params)};
       torch::serialize::InputArchive archive;
-      archive.load_from(in);
+      archive.load_from(in, device_);  // CPU bytes (or any device's) onto this policy's device
       net_->load(archive);
     } catch (const std::exception& e) {
       return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
@@ -105,14 +132,14 @@ class TorchPolicy : public Policy {
     torch::serialize::OutputArchive archive;
     optimizer_->save(archive);
     archive.save_to(s);
-    return s.str();
+    return device_.is_cpu() ? s.str() : ArchiveToCpu(s.str());
   }
 
   Status ImportOptimizer(const std::string& bytes) override {
     try {
       std::istringstream in(bytes);
       torch::serialize::InputArchive archive;
-      archive.load_from(in);
+      archive.load_from(in, device_);
       optimizer_->load(archive);
     } catch (const std::exception& e) {
       return Status::Corruption("optimizer state: {}", std::string(e.what()).substr(0, 200));
@@ -121,6 +148,10 @@ class TorchPolicy : public Policy {
   }
 
  private:
+  // Tensors are built on the CPU from the caller's data and moved with .to(device_),
+  // a no-op on the CPU; results read on the host come back with .to(torch::kCPU).
+  torch::TensorOptions OnDevice() const { return torch::TensorOptions().device(device_); }
+
   // LibTorch reports shape and other runtime errors (e.g. a TorchScript encoder
   // whose output does not match the config) as exceptions: turn them into Status.
   template <typename F>
@@ -138,7 +169,7 @@ class TorchPolicy : public Policy {
     LAW_RETURN_IF_ERROR(CheckTokens(tokens));
     torch::NoGradGuard ng;
     net_->eval();
-    instructions_[env] = net_->EncodeInstruction(TokensTensor({&tokens}));
+    instructions_[env] = net_->EncodeInstruction(TokensTensor({&tokens}).to(device_));
     h1_[env].zero_();
     h2_[env].zero_();
     return Status::Ok();
@@ -165,16 +196,18 @@ class TorchPolicy : public Policy {
       std::memcpy(d[i].data_ptr<float>(), depth[i], sizeof(float) * D * D);
       std::memcpy(r[i].data_ptr<uint8_t>(), rgb[i], static_cast<size_t>(R) * R * 3);
     }
-    Tensor idx = torch::tensor(std::vector<int64_t>(envs.begin(), envs.end()));
+    d = d.to(device_);
+    r = r.to(device_);
+    Tensor idx = torch::tensor(std::vector<int64_t>(envs.begin(), envs.end())).to(device_);
     std::vector<int64_t> pa(n);
     for (int i = 0; i < n; ++i) pa[i] = prev_action[i] + 1;  // 0 = none
     // One step (T = 1) for the n envs, from and back to their recurrent states.
-    NetOut o =
-        net_->Forward(net_->EncodeDepth(d).unsqueeze(0), net_->EncodeRgb(r).unsqueeze(0),
-                      torch::tensor(pa).unsqueeze(0), h1_.index_select(0, idx), h2_.index_select(0, idx), Gather(envs));
+    NetOut o = net_->Forward(net_->EncodeDepth(d).unsqueeze(0), net_->EncodeRgb(r).unsqueeze(0),
+                             torch::tensor(pa).to(device_).unsqueeze(0), h1_.index_select(0, idx),
+                             h2_.index_select(0, idx), Gather(envs));
     h1_.index_copy_(0, idx, o.h1);
     h2_.index_copy_(0, idx, o.h2);
-    Tensor probs = torch::softmax(o.logits[0], 1).contiguous();
+    Tensor probs = torch::softmax(o.logits[0], 1).to(torch::kCPU).contiguous();
     std::vector<int> out(n);
     for (int i = 0; i < n; ++i) {
       const float* p = probs[i].data_ptr<float>();
@@ -328,17 +361,22 @@ class TorchPolicy : public Policy {
         pra[t][b] = e.progress[t];
       }
     }
+    // Built on the CPU above; onto the device now (no-ops on the CPU).
+    for (Tensor* t : {&depth, &rgb, &where, &prev, &act, &mask, &weights, &progress, &act2, &weights2, &has2})
+      *t = t->to(device_);
     // The whole batch at once: the encoders over all valid frames, their features
     // placed at [t, b] (zeros at padding), then every step of every episode in one
     // Net::Forward from zero states. Padding is at the end of each episode, so it does
     // not change the valid steps' outputs; the loss masks it.
-    Instruction ins = net_->EncodeInstruction(TokensTensor(toks));
+    Instruction ins = net_->EncodeInstruction(TokensTensor(toks).to(device_));
     auto place = [&](const Tensor& f) {
-      return torch::zeros({T * B, f.size(1), f.size(2)}).index_copy(0, where, f).view({T, B, f.size(1), f.size(2)});
+      return torch::zeros({T * B, f.size(1), f.size(2)}, f.options())
+          .index_copy(0, where, f)
+          .view({T, B, f.size(1), f.size(2)});
     };
     Tensor depth_sp = place(net_->EncodeDepth(depth));
     Tensor rgb_sp = place(net_->EncodeRgb(rgb));
-    Tensor h0 = torch::zeros({B, cfg_.hidden});
+    Tensor h0 = torch::zeros({B, cfg_.hidden}, OnDevice());
     NetOut o = net_->Forward(depth_sp, rgb_sp, prev, h0, h0, ins);
     Tensor L = o.logits, P = o.progress;
     Forwarded f;
@@ -355,6 +393,7 @@ class TorchPolicy : public Policy {
 
   PolicyConfig cfg_;
   Net net_;
+  torch::Device device_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
   // Inference state per env slot.
   Tensor h1_, h2_;
@@ -363,8 +402,9 @@ class TorchPolicy : public Policy {
 
 }  // namespace
 
-Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t seed) {
+Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t seed, const std::string& device) {
   LAW_RETURN_IF_ERROR(cfg.Validate());
+  LAW_ASSIGN_OR_RETURN(torch::Device dev, ParseDevice(device));
   torch::manual_seed(seed);
   Tensor glove;
   if (!cfg.glove_path.empty()) {
@@ -376,9 +416,9 @@ Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t
   }
   try {
     Net net(cfg, glove);
-    return std::unique_ptr<Policy>(new TorchPolicy(cfg, std::move(net)));
+    return std::unique_ptr<Policy>(new TorchPolicy(cfg, std::move(net), dev));
   } catch (const std::exception& e) {
-    return Status::InvalidArgument("cannot build the policy (an encoder path?): {}",
+    return Status::InvalidArgument("cannot build the policy on {} (an encoder path?): {}", device,
                                    std::string(e.what()).substr(0, 300));
   }
 }

@@ -47,6 +47,21 @@ TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   EXPECT_EQ(TrainConfig::FromYaml("[a, b]: 1\n").status().code(), core::StatusCode::kInvalidArgument);
 }
 
+TEST(TrainConfig, ServiceDeviceIsRead) {
+  EXPECT_EQ(TrainConfig().device, "cpu");
+  auto from_yaml = TrainConfig::FromYaml("service:\n  device: cuda:1\n");
+  ASSERT_TRUE(from_yaml.ok()) << from_yaml.status().ToString();
+  EXPECT_EQ(from_yaml->device, "cuda:1");
+  auto overridden = TrainConfig::FromYaml("service:\n  device: cuda:1\n", {"service.device=cuda"});
+  ASSERT_TRUE(overridden.ok()) << overridden.status().ToString();
+  EXPECT_EQ(overridden->device, "cuda");
+  auto again = TrainConfig::FromYaml(overridden->ToYaml());
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(again->device, "cuda");
+  // The value is checked where the policy is built (Policy::Create), not here.
+  EXPECT_EQ(TrainConfig::FromYaml("", {"service.device=tpu"})->device, "tpu");
+}
+
 TEST(TrainConfig, PolicyKeysComeFromThePolicyConfigFieldList) {
   // Every PolicyConfig field is a policy.* key, with the same name as in its JSON.
   TrainConfig c;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 namespace law::policy {
 namespace {
@@ -103,6 +104,54 @@ TEST_P(SequenceForward, MatchesTheStepLoop) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, SequenceForward, ::testing::Values("cma", "seq2seq"));
+
+// What a non-CPU policy exports: an archive's bytes moved to the CPU by the TorchScript
+// loader. On the CPU it must stay a loadable archive of the same tensors (weights, and
+// the optimizer state with its step counts).
+TEST(ArchiveToCpu, KeepsWeightsAndOptimizerState) {
+  torch::manual_seed(1);
+  Net a(Small("cma"), Tensor());
+  torch::manual_seed(2);
+  Net b(Small("cma"), Tensor());
+  torch::optim::Adam opt_a(a->parameters(), torch::optim::AdamOptions(1e-2));
+  torch::optim::Adam opt_b(b->parameters(), torch::optim::AdamOptions(1e-2));
+  auto step = [](Net& net, torch::optim::Adam& opt) {
+    Tensor loss = torch::zeros({});
+    for (auto& p : net->parameters()) loss = loss + p.sin().sum();
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+  };
+  auto save = [](const auto& thing) {
+    torch::serialize::OutputArchive archive;
+    thing.save(archive);
+    std::ostringstream s;
+    archive.save_to(s);
+    return ArchiveToCpu(s.str());
+  };
+  auto load = [](auto& thing, const std::string& bytes) {
+    std::istringstream in(bytes);
+    torch::serialize::InputArchive archive;
+    archive.load_from(in);
+    thing.load(archive);
+  };
+  auto same = [](Net& x, Net& y) {
+    auto px = x->named_parameters(), py = y->named_parameters();
+    if (px.size() != py.size()) return false;
+    for (const auto& item : px)
+      if (!torch::equal(item.value(), py[item.key()])) return false;
+    return true;
+  };
+  for (int i = 0; i < 3; ++i) step(a, opt_a);
+  ASSERT_FALSE(same(a, b));
+  load(*b, save(*a));
+  EXPECT_TRUE(same(a, b));
+  // The moments and step counts came along: the next Adam step is the same on both.
+  load(opt_b, save(opt_a));
+  step(a, opt_a);
+  step(b, opt_b);
+  EXPECT_TRUE(same(a, b));
+}
 
 }  // namespace
 }  // namespace law::policy

@@ -264,5 +264,90 @@ TEST(Policy, SecondLabelsAverageTheLoss) {
   EXPECT_FALSE(p->Evaluate({&eps[0]}, {}).ok());
 }
 
+// --- devices (Policy::Create's third argument) ---
+
+std::vector<double> TrainLosses(Policy& p, const PolicyConfig& c, int steps) {
+  auto eps = ToyEpisodes(c, 3, 7, 21);
+  std::vector<const EpisodeData*> batch = {&eps[0], &eps[1], &eps[2]};
+  std::vector<double> losses;
+  for (int i = 0; i < steps; ++i) {
+    auto st = p.TrainStep(batch, {});
+    EXPECT_TRUE(st.ok()) << st.status().ToString();
+    losses.push_back(st.ok() ? st->loss : -1);
+  }
+  losses.push_back(p.Evaluate(batch, {})->loss);
+  return losses;
+}
+
+TEST(PolicyDevice, CpuTrainsExactlyAsTheDefault) {
+  for (const char* model : {"cma", "seq2seq"}) {
+    PolicyConfig c = Tiny(model);
+    auto by_default = std::move(Policy::Create(c, 6)).value();
+    auto cpu = Policy::Create(c, 6, "cpu");
+    ASSERT_TRUE(cpu.ok()) << cpu.status().ToString();
+    EXPECT_EQ((*cpu)->ExportWeights(), by_default->ExportWeights()) << model;
+    EXPECT_EQ(TrainLosses(**cpu, c, 4), TrainLosses(*by_default, c, 4)) << model;
+    EXPECT_EQ((*cpu)->ExportWeights(), by_default->ExportWeights()) << model;
+  }
+  EXPECT_TRUE(Policy::Create(Tiny(), 6, "cpu:0").ok());
+}
+
+TEST(PolicyDevice, CudaWithoutAGpuIsAClearError) {
+  auto probe = Policy::Create(Tiny(), 1, "cuda");
+  if (probe.ok()) GTEST_SKIP() << "this LibTorch has CUDA and a GPU is visible (PolicyDevice.CudaTrains covers it)";
+  for (const char* device : {"cuda", "cuda:0", "cuda:3"}) {
+    auto p = Policy::Create(Tiny(), 1, device);
+    ASSERT_FALSE(p.ok()) << device;
+    EXPECT_EQ(p.status().code(), core::StatusCode::kUnavailable) << p.status().ToString();
+    EXPECT_NE(p.status().message().find("device '" + std::string(device) + "'"), std::string::npos)
+        << p.status().ToString();
+    EXPECT_NE(p.status().message().find("this LibTorch has no CUDA, or no GPU is visible"), std::string::npos)
+        << p.status().ToString();
+  }
+}
+
+TEST(PolicyDevice, UnknownDevicesAreInvalidArgument) {
+  for (const char* device : {"tpu", "cuda:x", "gpu", "", "cpu:1", "mps", "cuda:-2"}) {
+    auto p = Policy::Create(Tiny(), 1, device);
+    ASSERT_FALSE(p.ok()) << device;
+    EXPECT_EQ(p.status().code(), core::StatusCode::kInvalidArgument) << device << ": " << p.status().ToString();
+    EXPECT_NE(p.status().message().find("device '" + std::string(device) + "' is not cpu, cuda or cuda:N"),
+              std::string::npos)
+        << p.status().ToString();
+  }
+}
+
+// Runs only where this LibTorch has CUDA and a GPU is visible (not on this project's
+// CI machines): training on the GPU, and bytes that move between a GPU and a CPU policy.
+TEST(PolicyDevice, CudaTrainsAndItsBytesLoadOnTheCpu) {
+  PolicyConfig c = Tiny();
+  auto gpu_or = Policy::Create(c, 6, "cuda");
+  if (!gpu_or.ok()) GTEST_SKIP() << gpu_or.status().ToString();
+  auto gpu = std::move(gpu_or).value();
+  auto cpu = std::move(Policy::Create(c, 6)).value();
+  EXPECT_EQ(gpu->ExportWeights(), cpu->ExportWeights());  // the same initial weights, exported as CPU tensors
+  auto lg = TrainLosses(*gpu, c, 4), lc = TrainLosses(*cpu, c, 4);
+  ASSERT_EQ(lg.size(), lc.size());
+  for (size_t i = 0; i < lg.size(); ++i) EXPECT_NEAR(lg[i], lc[i], 1e-3 * std::max(1.0, lc[i])) << i;
+  auto eps = ToyEpisodes(c, 2, 5, 9);
+  std::vector<const EpisodeData*> batch = {&eps[0], &eps[1]};
+  auto other = std::move(Policy::Create(c, 7)).value();
+  ASSERT_TRUE(other->ImportWeights(gpu->ExportWeights()).ok());
+  ASSERT_TRUE(other->ImportOptimizer(gpu->ExportOptimizer()).ok());
+  EXPECT_NEAR(other->Evaluate(batch, {})->loss, gpu->Evaluate(batch, {})->loss, 1e-4);
+  ASSERT_TRUE(gpu->ImportWeights(cpu->ExportWeights()).ok());
+  ASSERT_TRUE(gpu->ImportOptimizer(cpu->ExportOptimizer()).ok());
+  EXPECT_NEAR(gpu->Evaluate(batch, {})->loss, cpu->Evaluate(batch, {})->loss, 1e-4);
+  ASSERT_TRUE(gpu->TrainStep(batch, {}).ok());
+  // Acting on the GPU.
+  gpu->ResetStates(2);
+  ASSERT_TRUE(gpu->StartEpisode(0, eps[0].tokens).ok());
+  ASSERT_TRUE(gpu->StartEpisode(1, eps[1].tokens).ok());
+  std::vector<float> depth(2 * 16 * 16, 0.5f);
+  auto a = gpu->Act({0, 1}, {&depth[0], &depth[256]}, {&eps[0].rgb[0], &eps[1].rgb[0]}, {-1, -1}, false, nullptr);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_EQ(a->size(), 2u);
+}
+
 }  // namespace
 }  // namespace law::policy
