@@ -3,10 +3,25 @@
 # beside its baseline from the same run. Writes build/bench-results.json
 # ([{"name", "value", "unit", "baseline"?, "ratio"?}]) and prints the table.
 # Extra arguments go to Google Benchmark (e.g. --benchmark_filter=BM_Render).
+# Then the service benchmarks (scripts/bench-service.sh: DDS ingest, collection,
+# weight broadcast, memory; a few minutes), merged into the same file;
+# BENCH_SERVICE=0 skips them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh > /dev/null
 build/bin/law_bench --benchmark_color=false --results=build/bench-results.json "$@"
+if [ "${BENCH_SERVICE:-1}" != 0 ]; then
+  echo
+  echo "== service benchmarks (scripts/bench-service.sh)"
+  scripts/bench-service.sh build/bench-service.json
+  python3 - build/bench-results.json build/bench-service.json <<'PY'
+import json, sys
+main, service = (json.load(open(p)) for p in sys.argv[1:])
+names = {e["name"] for e in service}
+json.dump([e for e in main if e["name"] not in names] + service, open(sys.argv[1], "w"), indent=2)
+open(sys.argv[1], "a").write("\n")
+PY
+fi
 echo
 echo "== build/bench-results.json"
 cat build/bench-results.json

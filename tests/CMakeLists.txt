@@ -57,7 +57,7 @@ set_tests_properties(errors_test PROPERTIES TIMEOUT 300)
 law_add_test(wire_test SOURCES wire/wire_test.cc LIBS law_wire)
 target_compile_definitions(wire_test PRIVATE LAW_DDS_CONFIG="file://${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
 add_executable(law-wire-check wire/wire_check.cc)
-target_link_libraries(law-wire-check PRIVATE law_wire law_store law_core CLI11::CLI11)
+target_link_libraries(law-wire-check PRIVATE law_wire law_store law_episodes law_core CLI11::CLI11)
 add_test(NAME late_joiner_test COMMAND ${CMAKE_SOURCE_DIR}/tests/wire/late_joiner_test.sh $<TARGET_FILE:law-wire-check> ${CMAKE_SOURCE_DIR})
 set_tests_properties(late_joiner_test PROPERTIES TIMEOUT 300)
 # The service: learner + actors as processes on loopback (each test its own DDS domain and run names).

@@ -7,22 +7,41 @@
 //   inject --kind K             publish one malformed trajectory (garbage,
 //                               schema, nan, oversized, unknown-episode, run) on the
 //                               trajectory topic, as actor --actor-id
+//   flood --dataset D --count N publish N valid trajectories (episodes of D's
+//                               split, --steps steps of --size RGB-D) with seqs
+//                               --first-seq.., as fast as reliable delivery
+//                               allows; then wait for the learner's ack of all
+//                               of them; prints the send and acked rates
+//   bcast --bytes N --count K   wait for --readers matched weights readers,
+//                               publish K weights versions --interval s apart,
+//                               print "publish V unix T" for each
+//   read-weights --count K      as above, and keep reading until K versions;
+//                               prints "received version V ... unix T" each
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <mutex>
 #include <thread>
 
 #include "common/core/fileio.h"
 #include "common/core/rng.h"
+#include "common/episodes/episode.h"
 #include "common/store/trajectory.h"
 #include "common/wire/dds.h"
 
 using namespace law;
 
 namespace {
+
+double UnixNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -54,6 +73,39 @@ store::TrajectoryRecord ValidRecord(uint32_t actor, uint64_t run, uint64_t seq, 
   return r;
 }
 
+// A record the learner accepts: a known episode and scene, the policy's sensor
+// sizes, finite poses, valid actions, policy version 0.
+store::TrajectoryRecord FloodRecord(const episodes::Episode& ep, uint32_t actor, uint64_t run, uint64_t seq,
+                                    int steps, int size) {
+  store::TrajectoryRecord r;
+  r.episode_id = ep.episode_id;
+  r.scene_id = ep.scene_id;
+  r.instruction_tokens = ep.instruction_tokens;
+  if (r.instruction_tokens.empty()) r.instruction_tokens = {1, 2, 3};
+  r.depth_size = size;
+  r.rgb_size = size;
+  core::Rng rng(seq + 1);
+  for (int t = 0; t < steps; ++t) {
+    store::StepRecord s;
+    s.depth.resize(static_cast<size_t>(size) * size);
+    s.rgb.resize(static_cast<size_t>(size) * size * 3);
+    for (auto& d : s.depth) d = static_cast<uint16_t>(rng.UniformInt(0, 65535));
+    for (auto& c : s.rgb) c = static_cast<uint8_t>(rng.UniformInt(0, 255));
+    s.prev_action = t == 0 ? -1 : 1;
+    s.oracle_action = t == steps - 1 ? 0 : 1;
+    s.taken_action = s.oracle_action;
+    s.pose.position = {0.25f * t, 0.2f, 0};
+    s.progress = static_cast<float>(t) / steps;
+    r.steps.push_back(s);
+  }
+  r.stopped = true;
+  r.actor_id = actor;
+  r.run_id = run;
+  r.seq = seq;
+  r.oracle = "law-pano";
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -71,6 +123,7 @@ int main(int argc, char** argv) {
   pub->add_option("--hold", hold, "seconds to keep the sample available");
   auto* read = app.add_subcommand("read-weights", "join late and read the current weights");
   double timeout = 60;
+  int count = 1;
   read->add_option("--timeout", timeout, "seconds to wait");
   auto* inject = app.add_subcommand("inject", "publish one malformed trajectory");
   std::string kind = "garbage", episode = "no-such-episode";
@@ -83,6 +136,32 @@ int main(int argc, char** argv) {
   });
   inject->add_option("--seq", seq, "seq the record claims");
   inject->add_option("--episode", episode, "episode id for unknown-episode/valid");
+  read->add_option("--count", count, "versions to receive (distinct), one line each");
+  auto* flood = app.add_subcommand("flood", "publish N valid trajectories as fast as reliable delivery allows");
+  std::string dataset, split = "train";
+  int steps = 40, size = 64, distinct = 16;
+  uint64_t first_seq = 0;
+  double ack_timeout = 600;
+  flood->add_option("--dataset", dataset, "dataset dir (the learner's dataset.dir)")->required();
+  flood->add_option("--split", split, "split (the learner's dataset.split)");
+  flood->add_option("--count", count, "records to publish");
+  flood->add_option("--steps", steps, "steps per record");
+  flood->add_option("--size", size, "depth and RGB size (the policy's)");
+  flood->add_option("--actor-id", actor, "sender actor id");
+  flood->add_option("--run-id", run_id, "run id (hex, RUN/run.json)")->required()->transform([](std::string s) {
+    return std::to_string(std::stoull(s, nullptr, 16));
+  });
+  flood->add_option("--first-seq", first_seq, "seq of the first record (then consecutive)");
+  flood->add_option("--distinct", distinct, "distinct payloads encoded up front (cycled)");
+  flood->add_option("--ack-timeout", ack_timeout, "seconds to wait for the learner's acks (0: do not wait)");
+  auto* bcast = app.add_subcommand("bcast", "publish K weights versions to R matched readers");
+  int readers = 4;
+  double interval = 1;
+  bcast->add_option("--bytes", bytes, "state size in bytes");
+  bcast->add_option("--count", count, "versions to publish (1..K)");
+  bcast->add_option("--readers", readers, "matched readers to wait for");
+  bcast->add_option("--interval", interval, "seconds between versions");
+  bcast->add_option("--hold", hold, "seconds to keep the last sample available");
   CLI11_PARSE(app, argc, argv);
 
   auto pp = wire::Participant::Create(domain, run);
@@ -118,23 +197,159 @@ int main(int argc, char** argv) {
     if (!ws.ok()) return Fail(ws.status());
     (void)ws->Attach(*r);
     const double t0 = Now();
+    int got = 0, rc = 0;
+    uint64_t last = ~0ull;
     while (Now() - t0 < timeout) {
       ws->Wait(0.5);
-      bool got = false;
-      int rc = 0;
       auto n = r->Take([&](const law_wire_Weights& s) {
+        const double at = UnixNow();
+        if (s.version == last) return;
+        last = s.version;
         const uint32_t crc = core::Crc32(wire::View(s.state));
-        std::printf("weights version %llu bytes %u crc %08x %s after %.3f s\n", (unsigned long long)s.version,
-                    s.state._length, crc, crc == s.state_crc ? "verified" : "MISMATCH", Now() - t0);
-        rc = crc == s.state_crc ? 0 : 1;
-        got = true;
+        if (count == 1) {
+          std::printf("weights version %llu bytes %u crc %08x %s after %.3f s\n", (unsigned long long)s.version,
+                      s.state._length, crc, crc == s.state_crc ? "verified" : "MISMATCH", Now() - t0);
+        } else {
+          std::printf("received version %llu bytes %u crc %08x %s unix %.6f\n", (unsigned long long)s.version,
+                      s.state._length, crc, crc == s.state_crc ? "verified" : "MISMATCH", at);
+        }
+        std::fflush(stdout);
+        if (crc != s.state_crc) rc = 1;
+        ++got;
       });
       if (!n.ok()) return Fail(n.status());
-      if (got) return rc;
+      if (got >= count) return rc;
     }
-    std::fprintf(stderr, "error: no weights on %s within %.0f s\n", wire::TopicName(run, wire::Topic::kWeights).c_str(),
-                 timeout);
+    std::fprintf(stderr, "error: %d of %d weights versions on %s within %.0f s\n", got, count,
+                 wire::TopicName(run, wire::Topic::kWeights).c_str(), timeout);
     return 1;
+  }
+  if (*bcast) {
+    auto w = wire::Writer<law_wire_Weights>::Create(**pp);
+    if (!w.ok()) return Fail(w.status());
+    for (int i = 0; i < 600 && w->Matched() < readers; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (w->Matched() < readers) return Fail(core::Status::Unavailable("{} of {} readers matched", w->Matched(), readers));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // readers' waitsets armed
+    std::string cfg = "{}";
+    for (int v = 1; v <= count; ++v) {
+      std::string state(bytes, '\0');
+      core::Rng rng(v);
+      for (size_t i = 0; i + 8 <= state.size(); i += 8) {
+        const uint64_t x = rng.NextU64();
+        std::memcpy(&state[i], &x, 8);
+      }
+      law_wire_Weights s{};
+      s.version = static_cast<uint64_t>(v);
+      s.policy_config_json = wire::BorrowString(cfg);
+      s.state_crc = core::Crc32(state);
+      s.state = wire::BorrowBytes(state);
+      const double t0 = UnixNow();
+      core::Status st;
+      for (int i = 0; i < 30; ++i) {  // as the learner: retry a write held back by slow readers
+        st = w->Write(s);
+        if (st.code() != core::StatusCode::kUnavailable) break;
+      }
+      if (!st.ok()) return Fail(st);
+      std::printf("publish %d bytes %llu unix %.6f write %.3f s\n", v, (unsigned long long)bytes, t0, UnixNow() - t0);
+      std::fflush(stdout);
+      std::this_thread::sleep_for(std::chrono::duration<double>(interval));
+    }
+    const double end = Now() + hold;
+    while (Now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return 0;
+  }
+  if (*flood) {
+    auto split_data = episodes::LoadSplit(dataset, split);
+    if (!split_data.ok()) return Fail(split_data.status());
+    const auto& eps = split_data->data.episodes;
+    if (eps.empty()) return Fail(core::Status::InvalidArgument("{}: split '{}' has no episodes", dataset, split));
+    auto w = wire::Writer<law_wire_Trajectory>::Create(**pp);
+    if (!w.ok()) return Fail(w.status());
+    auto acks = wire::Reader<law_wire_Ack>::Create(**pp);
+    if (!acks.ok()) return Fail(acks.status());
+    // Records are encoded on a producer thread, a few ahead of the writer, so
+    // the loop measures the wire rather than protobuf (and memory stays bounded).
+    std::vector<store::TrajectoryRecord> recs;
+    for (int i = 0; i < distinct; ++i)
+      recs.push_back(FloodRecord(eps[i % eps.size()], actor, run_id, 0, steps, size));
+    std::mutex qmu;
+    std::condition_variable qcv;
+    std::deque<std::string> queue;
+    double encode_s = 0;
+    std::thread producer([&] {
+      for (int i = 0; i < count; ++i) {
+        auto& r = recs[i % distinct];
+        r.seq = first_seq + i;
+        const double e0 = Now();
+        std::string bytes = store::EncodeTrajectory(r);
+        encode_s += Now() - e0;
+        std::unique_lock lock(qmu);
+        qcv.wait(lock, [&] { return queue.size() < 8; });
+        queue.push_back(std::move(bytes));
+        qcv.notify_all();
+      }
+    });
+    for (int i = 0; i < 200 && w->Matched() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (w->Matched() == 0) {
+      producer.detach();
+      return Fail(core::Status::Unavailable("no reader on {}", w->name()));
+    }
+    {
+      std::unique_lock lock(qmu);  // start with a full queue
+      qcv.wait(lock, [&] { return static_cast<int>(queue.size()) >= std::min(8, count); });
+    }
+    const double t0 = Now();
+    const double u0 = UnixNow();
+    uint64_t retries = 0;
+    double total = 0;
+    for (int i = 0; i < count; ++i) {
+      std::string payload;
+      {
+        std::unique_lock lock(qmu);
+        qcv.wait(lock, [&] { return !queue.empty(); });
+        payload = std::move(queue.front());
+        queue.pop_front();
+        qcv.notify_all();
+      }
+      total += static_cast<double>(payload.size());
+      law_wire_Trajectory s{};
+      s.actor_id = actor;
+      s.run_id = run_id;
+      s.seq = first_seq + i;
+      s.policy_version = 0;
+      s.record = wire::BorrowBytes(payload);
+      core::Status st;
+      while (true) {
+        st = w->Write(s);
+        if (st.code() != core::StatusCode::kUnavailable) break;
+        ++retries;  // the reader is 64 samples behind for a second: try again
+      }
+      if (!st.ok()) {
+        producer.detach();
+        return Fail(st);
+      }
+    }
+    producer.join();
+    const double sent = Now() - t0;
+    std::printf("flood: sent %d records (%.0f bytes each) in %.3f s: %.1f records/s %.1f MB/s (%llu blocked writes; encoding %.3f s on its own thread)\n",
+                count, total / count, sent, count / sent, total / sent / 1e6, (unsigned long long)retries, encode_s);
+    std::fflush(stdout);
+    if (ack_timeout <= 0) return 0;
+    const uint64_t want = first_seq + count;
+    uint64_t watermark = 0;
+    while (Now() - t0 < ack_timeout && watermark < want) {
+      auto n = acks->Take([&](const law_wire_Ack& a) {
+        if (a.actor_id == actor && a.run_id == run_id) watermark = std::max<uint64_t>(watermark, a.watermark);
+      });
+      if (!n.ok()) return Fail(n.status());
+      if (watermark < want) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    const double acked = Now() - t0;
+    if (watermark < want)
+      return Fail(core::Status::Unavailable("acked up to seq {} of {} within {} s", watermark, want, ack_timeout));
+    std::printf("flood: acked %d records in %.3f s: %.1f records/s %.1f MB/s (from unix %.3f)\n", count, acked,
+                count / acked, total / acked / 1e6, u0);
+    return 0;
   }
   // inject
   auto w = wire::Writer<law_wire_Trajectory>::Create(**pp);

@@ -1,0 +1,294 @@
+#!/usr/bin/env bash
+# The service benchmarks on loopback (law-learner, law-actor, law-wire-check,
+# Cyclone's ddsperf), each figure beside a baseline measured in the same run.
+# Writes OUT (default build/bench-service.json: [{"name", "value", "unit",
+# "baseline"?, "ratio"?}]), which scripts/bench.sh merges into
+# build/bench-results.json. Raw logs and metrics stay in build/bench-service/.
+# Needs a build (scripts/setup.sh). Domain BENCH_DOMAIN (default 81); runs
+# are named bench_*; every process it starts is killed by pid on exit.
+#   1. ingest: N flood records (40 steps of 64x64 RGB-D) into a learner's
+#      store (disk, and tmpfs where fdatasync is free) vs ddsperf pub/sub at
+#      the same sample size;
+#   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
+#      `law sim run` at the same total envs and image size;
+#   3. weights: publish-to-received to 4 readers (law-wire-check bcast) at the
+#      CPU-default and paper sizes, and the real path (learner "published" to
+#      actor "applied", ImportWeights included) at both sizes;
+#   4. memory: actor RSS, learner RSS at N and 10N stored records.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SRC=$PWD
+BIN=$SRC/build/bin
+OUT=${1:-build/bench-service.json}
+D=${BENCH_DOMAIN:-81}
+N=${BENCH_INGEST_N:-200}             # flood records per ingest measurement
+ENVS=${BENCH_ACTOR_ENVS:-4}          # envs per actor in the collection runs
+COLLECT_S=${BENCH_COLLECT_SECONDS:-20}
+SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights}  # a subset re-runs only those
+W=$SRC/build/bench-service
+export CYCLONEDDS_URI="file://$SRC/deploy/cyclonedds/loopback.xml"
+rm -rf "$W" /dev/shm/law-bench-service.$$
+mkdir -p "$W"
+SHM=/dev/shm/law-bench-service.$$
+declare -A PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  rm -rf "$SHM"
+}
+trap cleanup EXIT
+start() {  # start NAME CMD...: background, log in $W/NAME.log
+  local name="$1"
+  shift
+  "$@" > "$W/$name.log" 2>&1 &
+  PIDS[$name]=$!
+}
+stop() {  # stop NAME...: SIGKILL (scratch runs: nothing to keep)
+  for name in "$@"; do
+    kill -9 "${PIDS[$name]}" 2>/dev/null || true
+    wait "${PIDS[$name]}" 2>/dev/null || true
+    unset "PIDS[$name]"
+  done
+}
+wait_for() {  # wait_for FILE PATTERN SECONDS [NAME: give up when its process exits]
+  for _ in $(seq 1 $(($3 * 10))); do
+    grep -q "$2" "$1" 2>/dev/null && return 0
+    [ -n "${4:-}" ] && ! kill -0 "${PIDS[$4]}" 2>/dev/null && break
+    sleep 0.1
+  done
+  echo "bench-service: '$2' not in $1 within $3 s" >&2
+  tail -n 20 "$1" >&2
+  return 1
+}
+run_id() { python3 -c "import json; print(json.load(open('$1/run.json'))['run_id'])"; }
+log() { echo "bench-service: $*" >&2; }
+
+# A small dataset (2 houses, 40 train episodes), cached across runs.
+DATA=$SRC/build/bench-service-data
+if [ ! -e "$DATA/.done" ]; then
+  log "generating the dataset in $DATA"
+  rm -rf "$DATA"
+  "$BIN/law" dataset gen --out "$DATA" --houses 2 --val-unseen-houses 0 --episodes-per-house 20 \
+    --val-episodes-per-house 2 --seed 4 --two-floor-every 0 > "$W/dataset.log" 2>&1
+  touch "$DATA/.done"
+fi
+CPU=(--config configs/cpu_default.yaml --set "dataset.dir=$DATA")
+RESULTS=$W/results.jsonl
+: > "$RESULTS"
+emit() {  # emit NAME VALUE UNIT [BASELINE]
+  python3 - "$@" >> "$RESULTS" <<'EOF'
+import json, sys
+a = sys.argv[1:]
+e = {"name": a[0], "value": float(a[1]), "unit": a[2]}
+if len(a) > 3 and float(a[3]) > 0:
+    e["baseline"] = float(a[3]); e["ratio"] = e["value"] / e["baseline"]
+print(json.dumps(e))
+EOF
+}
+
+want() { [[ " $SECTIONS " == *" $1 "* ]]; }
+# ---------------------------------------------------------------- 1. ingest
+# start_learner NAME RUNDIR: a learner that stays collecting (update_size above anything flooded).
+start_learner() {
+  start "$1" "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$2" --domain $D --run "bench_${1//-/_}"
+  wait_for "$W/$1.log" "published weights version 0" 120 "$1"
+}
+# flood NAME RUN RUNDIR ACTOR COUNT: prints "records_per_s mb_per_s" (acked, end to end) and the bytes per record.
+flood() {
+  "$BIN/law-wire-check" --domain $D --run "$2" flood --dataset "$DATA" --count "$5" --actor-id "$4" \
+    --run-id "$(run_id "$3")" --steps 40 --size 64 > "$W/$1.log" 2>&1 || { cat "$W/$1.log" >&2; return 1; }
+  cat "$W/$1.log" >&2
+}
+acked() { sed -n "s/.*acked .* records\/s \([0-9.]*\) MB\/s.*/\1/p" "$W/$1.log"; }
+acked_rps() { sed -n "s/.*acked [0-9]* records in [0-9.]* s: \([0-9.]*\) records\/s.*/\1/p" "$W/$1.log"; }
+sent_mbs() { sed -n "s/.*sent .* records\/s \([0-9.]*\) MB\/s.*/\1/p" "$W/$1.log"; }
+rec_bytes() { sed -n "s/.*sent [0-9]* records (\([0-9]*\) bytes each).*/\1/p" "$W/$1.log"; }
+learner_rss() { python3 -c "
+import json; l=[json.loads(x) for x in open('$1/metrics/learner.jsonl')]
+print(max(x['rss_mb'] for x in l[-3:]))"; }
+# The learner's own ingest_mb_per_s, mean over the seconds it was busy (not the first or last partial one).
+busy_mbs() { python3 -c "
+import json; l=[json.loads(x) for x in open('$1/metrics/learner.jsonl')]
+b=[x['ingest_mb_per_s'] for x in l if x['ingest_trajectories_per_s']>0][1:-1]
+print(sum(b)/len(b) if b else 0)"; }
+
+if want ingest; then
+log "1. ingest: learner on disk ($W/ingest)"
+start_learner learner-ingest "$W/ingest"
+flood flood-disk bench_learner_ingest "$W/ingest" 1 "$N"
+sleep 2.5  # a metrics line after the flood
+RSS_N=$(learner_rss "$W/ingest")
+BYTES=$(rec_bytes flood-disk)
+
+log "1. ingest: the same into a learner on tmpfs (fdatasync costs nothing there)"
+start_learner learner-shm "$SHM/ingest"
+flood flood-shm bench_learner_shm "$SHM/ingest" 1 "$N"
+stop learner-shm
+rm -rf "$SHM"
+
+log "1. ingest: ddsperf pub/sub, reliable keep-all, size $BYTES"
+ddsperf -i $D -D 14 -k all sub > "$W/ddsperf-sub.log" 2>&1 &
+PIDS[ddsperf-sub]=$!
+sleep 0.5
+ddsperf -i $D -D 12 -k all pub size "$BYTES" > "$W/ddsperf-pub.log" 2>&1 || true
+wait "${PIDS[ddsperf-sub]}" || true
+unset "PIDS[ddsperf-sub]"
+# Received samples/s over the seconds after the first that saw data, up to the last line with data.
+read -r DP_RPS DP_MBS < <(python3 - "$W/ddsperf-sub.log" "$BYTES" <<'EOF'
+import re, sys
+pts = [(float(m.group(1)), int(m.group(2))) for m in
+       re.finditer(r"\] (\d+\.\d+)\s+size \d+ total (\d+)", open(sys.argv[1]).read())]
+pts = [p for p in pts if p[1] > 0]
+# steady: from the first line with data to the last line whose total grew
+last = max(i for i in range(len(pts)) if i == 0 or pts[i][1] > pts[i - 1][1])
+(t0, n0), (t1, n1) = pts[0], pts[last]
+rps = (n1 - n0) / (t1 - t0) if t1 > t0 else 0
+print(rps, rps * int(sys.argv[2]) / 1e6)
+EOF
+)
+emit service_ingest_mb_per_s "$(acked flood-disk)" MB/s "$DP_MBS"
+emit service_ingest_trajectories_per_s "$(acked_rps flood-disk)" trajectories/s "$DP_RPS"
+emit service_ingest_tmpfs_mb_per_s "$(acked flood-shm)" MB/s "$DP_MBS"
+emit service_ingest_disk_vs_tmpfs_mb_per_s "$(acked flood-disk)" MB/s "$(acked flood-shm)"
+emit service_flood_send_mb_per_s "$(sent_mbs flood-disk)" MB/s "$DP_MBS"
+emit ddsperf_mb_per_s "$DP_MBS" MB/s
+emit service_ingest_record_bytes "$BYTES" bytes
+
+log "4. memory: the learner's store grows to 10N ($((10 * N)) records)"
+flood flood-10n bench_learner_ingest "$W/ingest" 2 $((9 * N))
+sleep 2.5
+RSS_10N=$(learner_rss "$W/ingest")
+RSS_PEAK=$(python3 -c "import json; print(max(json.loads(x)['rss_mb'] for x in open('$W/ingest/metrics/learner.jsonl')))")
+stop learner-ingest
+emit service_learner_rss_10n_mb "$RSS_10N" MiB "$RSS_N"
+emit service_learner_peak_rss_10n_mb "$RSS_PEAK" MiB "$RSS_N"
+emit service_ingest_10n_mb_per_s "$(acked flood-10n)" MB/s "$DP_MBS"
+emit service_ingest_learner_metric_mb_per_s "$(busy_mbs "$W/ingest")" MB/s "$DP_MBS"
+rm -f "$W/ingest/trajectories.log"  # 1.6 GB of synthetic records
+fi
+
+# ---------------------------------------------------------------- 2. collection
+SCENE=$(ls "$DATA"/scenes/procedural/*/*.glb | head -1)
+want collect && for K in 1 2 4; do
+  TOTAL=$((K * ENVS))
+  log "2. collection: $K actor(s) x $ENVS envs"
+  R="$W/collect$K"
+  for a in $(seq 0 $((K - 1))); do
+    start actor$a-c$K "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
+      --run "bench_collect$K"
+  done
+  start learner-c$K "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$R" --domain $D \
+    --run "bench_collect$K"
+  wait_for "$W/learner-c$K.log" "published weights version 0" 120 learner-c$K
+  sleep $((COLLECT_S + 6))
+  stop learner-c$K $(for a in $(seq 0 $((K - 1))); do echo actor$a-c$K; done)
+  # Steady state: the learner's lines from 5 s after the first stored record on.
+  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(python3 - "$R" "$K" <<'EOF'
+import json, sys, glob
+r, k = sys.argv[1], int(sys.argv[2])
+L = [json.loads(x) for x in open(f"{r}/metrics/learner.jsonl")]
+first = next(x["t"] for x in L if x["stored"] > 0)
+w = [x for x in L if x["t"] >= first + 5]
+sps = sum(x["ingest_steps_per_s"] for x in w) / len(w)
+asps, rss = 0.0, []
+for f in glob.glob(f"{r}/metrics/actor-*.jsonl"):
+    A = [json.loads(x) for x in open(f)]
+    a = [x for x in A if x["t"] >= first + 5 and x.get("state") == "collecting"]
+    asps += sum(x["steps_per_s"] for x in a) / max(1, len(a))
+    rss += [x["rss_mb"] for x in a]
+print(sps, asps, max(rss) if rss else 0)
+EOF
+  )
+  "$BIN/law" sim run --scene "$SCENE" --envs $TOTAL --steps $((TOTAL * 1500)) --width 64 --height 64 > "$W/sim$K.log" 2>&1
+  SIM_SPS=$(sed -n 's/.*RGB-D: \([0-9.]*\) steps\/s.*/\1/p' "$W/sim$K.log")
+  emit service_collect_${K}actor_steps_per_s "$LEARNER_SPS" steps/s "$SIM_SPS"
+  emit service_collect_${K}actor_actor_metric_steps_per_s "$ACTOR_SPS" steps/s
+  emit service_actor_rss_${K}actor_mb "$ACTOR_RSS" MiB
+done
+
+# ---------------------------------------------------------------- 3. weights
+# The real path: a sync run whose learner trains tiny iterations; each actor's
+# "applied weights version V" against the learner's "published weights version V".
+# weights_real NAME CONFIG ITERATIONS: emits nothing, leaves logs.
+weights_real() {
+  local name=$1 cfg=$2 its=$3 R="$W/$1"
+  shift 3  # the rest: extra --set overrides for both
+  for a in 0 1 2 3; do
+    start $name-actor$a "$BIN/law-actor" --config "$cfg" --set "dataset.dir=$DATA" --set collect.envs=1 \
+      --set collect.threads=1 "$@" --run-dir "$R" --actor-id $a --domain $D --run "bench_$name"
+  done
+  start $name-learner "$BIN/law-learner" --config "$cfg" --set "dataset.dir=$DATA" --set dagger.iterations=$its \
+    --set dagger.update_size=2 --set dagger.epochs=1 --set dagger.batch_size=2 "$@" --run-dir "$R" --domain $D \
+    --run "bench_$name"
+  wait_for "$W/$name-learner.log" "schedule done" 300 $name-learner
+  sleep 1
+  stop $name-learner $name-actor0 $name-actor1 $name-actor2 $name-actor3
+}
+# latency FILES...: median and max over versions >= 1 of (applied - published), ms; and the weights bytes.
+latency() {
+  python3 - "$W/$1-learner.log" "$W/$1"-actor?.log <<'EOF'
+import re, sys, statistics
+def ms(h, m, s): return (int(h) * 3600 + int(m) * 60 + float(s)) * 1000
+pub, size = {}, 0
+for l in open(sys.argv[1]):
+    m = re.match(r"\[(\d+):(\d+):([\d.]+)\].*published weights version (\d+) \((\d+) bytes", l)
+    if m: pub[int(m.group(4))] = ms(*m.group(1, 2, 3)); size = int(m.group(5))
+lat, per_version = [], {}
+for f in sys.argv[2:]:
+    for l in open(f):
+        m = re.match(r"\[(\d+):(\d+):([\d.]+)\].*applied weights version (\d+)", l)
+        if m and int(m.group(4)) >= 1 and int(m.group(4)) in pub:
+            d = ms(*m.group(1, 2, 3)) - pub[int(m.group(4))]
+            lat.append(d); per_version.setdefault(int(m.group(4)), []).append(d)
+all4 = [max(v) for v in per_version.values() if len(v) == 4]
+print(statistics.median(lat) if lat else 0, statistics.median(all4) if all4 else 0, size, len(lat))
+EOF
+}
+# bcast NAME BYTES COUNT INTERVAL: 4 read-weights processes, publish-to-received.
+bcast() {
+  local name=$1
+  for a in 0 1 2 3; do
+    start $name-r$a "$BIN/law-wire-check" --domain $D --run "bench_$name" read-weights --count "$3" --timeout 120
+  done
+  "$BIN/law-wire-check" --domain $D --run "bench_$name" bcast --bytes "$2" --count "$3" --readers 4 \
+    --interval "$4" --hold 2 > "$W/$name-pub.log" 2>&1
+  for a in 0 1 2 3; do wait "${PIDS[$name-r$a]}" || log "$name reader $a: $(tail -1 "$W/$name-r$a.log")"; unset "PIDS[$name-r$a]"; done
+  python3 - "$W/$name-pub.log" "$W/$name"-r?.log <<'EOF'
+import re, sys, statistics
+pub = {int(m.group(1)): float(m.group(2)) for m in re.finditer(r"publish (\d+) bytes \d+ unix ([\d.]+)", open(sys.argv[1]).read())}
+got = {}
+for f in sys.argv[2:]:
+    for m in re.finditer(r"received version (\d+) bytes \d+ crc \w+ verified unix ([\d.]+)", open(f).read()):
+        got.setdefault(int(m.group(1)), []).append((float(m.group(2)) - pub[int(m.group(1))]) * 1000)
+lat = [d for v in got.values() for d in v]
+all4 = [max(v) for v in got.values() if len(v) == 4]
+print(statistics.median(lat) if lat else 0, statistics.median(all4) if all4 else 0, len(lat))
+EOF
+}
+
+if want weights; then
+log "3. weights: real path at the CPU default (4 actors, 2 tiny iterations)"
+weights_real wcpu configs/cpu_default.yaml 2
+read -r CPU_REAL CPU_REAL4 CPU_BYTES CPU_N < <(latency wcpu)
+log "3. weights: real path at the paper's sizes (4 actors, 1 tiny iteration)"
+# Episodes cut at 10 steps: in sync mode every actor's running episode is drained
+# and trained on (13 records here), at ~2-5 samples/s at the paper's sizes.
+weights_real wpaper configs/paper.yaml 1 --set collect.max_steps=10
+read -r PAPER_REAL PAPER_REAL4 PAPER_BYTES PAPER_N < <(latency wpaper)
+log "3. weights: publish-to-received, 4 law-wire-check readers ($CPU_BYTES and $PAPER_BYTES bytes)"
+read -r CPU_WIRE CPU_WIRE4 _ < <(bcast bcpu "$CPU_BYTES" 5 1)
+read -r PAPER_WIRE PAPER_WIRE4 _ < <(bcast bpaper "$PAPER_BYTES" 5 3)
+emit service_weights_cpu_default_bytes "$CPU_BYTES" bytes
+emit service_weights_paper_bytes "$PAPER_BYTES" bytes
+emit service_weights_cpu_default_applied_ms "$CPU_REAL" ms "$CPU_WIRE"
+emit service_weights_cpu_default_applied_all4_ms "$CPU_REAL4" ms "$CPU_WIRE4"
+emit service_weights_paper_applied_ms "$PAPER_REAL" ms "$PAPER_WIRE"
+emit service_weights_paper_applied_all4_ms "$PAPER_REAL4" ms "$PAPER_WIRE4"
+emit service_weights_cpu_default_received_ms "$CPU_WIRE" ms
+emit service_weights_cpu_default_received_all4_ms "$CPU_WIRE4" ms
+emit service_weights_paper_received_ms "$PAPER_WIRE" ms
+emit service_weights_paper_received_all4_ms "$PAPER_WIRE4" ms
+fi
+
+python3 -c "
+import json; print(json.dumps([json.loads(l) for l in open('$RESULTS')], indent=2))" > "$OUT"
+log "wrote $OUT ($(wc -l < "$RESULTS") figures; logs in $W)"
