@@ -220,8 +220,12 @@ int main(int argc, char** argv) {
       if (!n.ok()) return Fail(n.status());
       if (got >= count) return rc;
     }
-    std::fprintf(stderr, "error: %d of %d weights versions on %s within %.0f s\n", got, count,
-                 wire::TopicName(run, wire::Topic::kWeights).c_str(), timeout);
+    if (got == 0)
+      std::fprintf(stderr, "error: no weights on %s within %.0f s\n", wire::TopicName(run, wire::Topic::kWeights).c_str(),
+                   timeout);
+    else
+      std::fprintf(stderr, "error: %d of %d weights versions on %s within %.0f s\n", got, count,
+                   wire::TopicName(run, wire::Topic::kWeights).c_str(), timeout);
     return 1;
   }
   if (*bcast) {
