@@ -102,7 +102,7 @@ class Learner {
   Status Open();
   Status OpenWire();
   void IngestLoop();
-  void Ingest(const law_wire_Trajectory& s);
+  void Ingest(const std::vector<const law_wire_Trajectory*>& batch);
   Status Refuse(uint32_t actor, const std::string& reason, const std::string& detail);
   void PublishAck(uint32_t actor);
   Status PublishWeights();
@@ -262,71 +262,93 @@ Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::str
   return Status::Ok();
 }
 
-// Caller holds mu_.
-void Learner::Ingest(const law_wire_Trajectory& s) {
-  const std::string_view bytes = wire::View(s.record);
-  if (s.run_id != rd_->run_id()) {
-    (void)Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
-    return;
+// Validates a batch of samples, appends the accepted ones with one fdatasync,
+// then acks each sender once. Caller holds mu_.
+void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
+  struct Accepted {
+    const law_wire_Trajectory* s;
+    size_t steps;
+    uint64_t version;
+  };
+  std::vector<Accepted> accepted;
+  std::set<std::pair<uint32_t, uint64_t>> in_batch;
+  std::set<uint32_t> ack_to;
+  for (const law_wire_Trajectory* sp : batch) {
+    const law_wire_Trajectory& s = *sp;
+    const std::string_view bytes = wire::View(s.record);
+    if (s.run_id != rd_->run_id()) {
+      (void)Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
+      continue;
+    }
+    if (bytes.size() > cfg_.max_record_bytes) {
+      (void)Refuse(s.actor_id, "oversized",
+                   fmt::format("{} bytes, service.max_record_bytes is {}", bytes.size(), cfg_.max_record_bytes));
+      continue;
+    }
+    if (ledger_[s.actor_id].Has(s.seq) || in_batch.count({s.actor_id, s.seq})) {
+      ++duplicates_;
+      ack_to.insert(s.actor_id);  // the actor missed the ack: tell it again
+      continue;
+    }
+    auto rec = store::DecodeTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
+    if (!rec.ok()) {
+      (void)Refuse(s.actor_id, "malformed", rec.status().ToString());
+      continue;
+    }
+    if (rec->actor_id != s.actor_id || rec->run_id != s.run_id || rec->seq != s.seq ||
+        rec->policy_version != s.policy_version) {
+      (void)Refuse(s.actor_id, "header",
+                   fmt::format("sample says actor {} seq {} version {}, its record actor {} seq {} version {}",
+                               s.actor_id, s.seq, s.policy_version, rec->actor_id, rec->seq, rec->policy_version));
+      continue;
+    }
+    auto ep = episode_scene_.find(rec->episode_id);
+    if (ep == episode_scene_.end() || ep->second != rec->scene_id) {
+      (void)Refuse(s.actor_id, "episode",
+                   fmt::format("episode '{}' in scene '{}' is not in {} split '{}'", rec->episode_id, rec->scene_id,
+                               cfg_.dataset_dir, cfg_.split));
+      continue;
+    }
+    if (rec->depth_size != cfg_.policy.depth_size || rec->rgb_size != cfg_.policy.rgb_size) {
+      (void)Refuse(s.actor_id, "sensors",
+                   fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", rec->depth_size, rec->rgb_size,
+                               cfg_.policy.depth_size, cfg_.policy.rgb_size));
+      continue;
+    }
+    if (rec->policy_version > state_.policy_version) {
+      (void)Refuse(
+          s.actor_id, "version",
+          fmt::format("policy version {}, newer than the learner's {}", rec->policy_version, state_.policy_version));
+      continue;
+    }
+    in_batch.insert({s.actor_id, s.seq});
+    accepted.push_back({sp, rec->steps.size(), rec->policy_version});
   }
-  if (bytes.size() > cfg_.max_record_bytes) {
-    (void)Refuse(s.actor_id, "oversized",
-                 fmt::format("{} bytes, service.max_record_bytes is {}", bytes.size(), cfg_.max_record_bytes));
-    return;
+  if (!accepted.empty()) {
+    std::vector<std::string_view> payloads;
+    for (const auto& a : accepted) payloads.push_back(wire::View(a.s->record));
+    if (auto st = store_->AppendBatch(payloads); !st.ok()) {
+      ingest_error_ = st;  // nothing of the batch is acked: the actors send it again
+      return;
+    }
   }
-  if (ledger_[s.actor_id].Has(s.seq)) {
-    ++duplicates_;
-    PublishAck(s.actor_id);  // the actor missed the ack: tell it again
-    return;
+  for (const auto& acc : accepted) {
+    core::CrashPoint("ingest.appended");
+    const auto& s = *acc.s;
+    ledger_[s.actor_id].Add(s.seq);
+    const double lag = static_cast<double>(state_.policy_version - acc.version);
+    lag_.push_back(static_cast<int32_t>(lag));
+    iv_lag_.Add(lag);
+    ++iv_trajectories_;
+    iv_steps_ += acc.steps;
+    iv_bytes_ += s.record._length;
+    auto& a = actors_[s.actor_id];
+    ++a.trajectories;
+    a.steps += acc.steps;
+    a.lag_sum += lag;
+    ack_to.insert(s.actor_id);
   }
-  auto rec = store::DecodeTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
-  if (!rec.ok()) {
-    (void)Refuse(s.actor_id, "malformed", rec.status().ToString());
-    return;
-  }
-  if (rec->actor_id != s.actor_id || rec->run_id != s.run_id || rec->seq != s.seq ||
-      rec->policy_version != s.policy_version) {
-    (void)Refuse(s.actor_id, "header",
-                 fmt::format("sample says actor {} seq {} version {}, its record actor {} seq {} version {}",
-                             s.actor_id, s.seq, s.policy_version, rec->actor_id, rec->seq, rec->policy_version));
-    return;
-  }
-  auto ep = episode_scene_.find(rec->episode_id);
-  if (ep == episode_scene_.end() || ep->second != rec->scene_id) {
-    (void)Refuse(s.actor_id, "episode",
-                 fmt::format("episode '{}' in scene '{}' is not in {} split '{}'", rec->episode_id, rec->scene_id,
-                             cfg_.dataset_dir, cfg_.split));
-    return;
-  }
-  if (rec->depth_size != cfg_.policy.depth_size || rec->rgb_size != cfg_.policy.rgb_size) {
-    (void)Refuse(s.actor_id, "sensors",
-                 fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", rec->depth_size, rec->rgb_size,
-                             cfg_.policy.depth_size, cfg_.policy.rgb_size));
-    return;
-  }
-  if (rec->policy_version > state_.policy_version) {
-    (void)Refuse(
-        s.actor_id, "version",
-        fmt::format("policy version {}, newer than the learner's {}", rec->policy_version, state_.policy_version));
-    return;
-  }
-  if (auto st = store_->Append(std::string(bytes)); !st.ok()) {
-    ingest_error_ = st;
-    return;
-  }
-  core::CrashPoint("ingest.appended");
-  ledger_[s.actor_id].Add(s.seq);
-  const double lag = static_cast<double>(state_.policy_version - rec->policy_version);
-  lag_.push_back(static_cast<int32_t>(lag));
-  iv_lag_.Add(lag);
-  ++iv_trajectories_;
-  iv_steps_ += rec->steps.size();
-  iv_bytes_ += bytes.size();
-  auto& a = actors_[s.actor_id];
-  ++a.trajectories;
-  a.steps += rec->steps.size();
-  a.lag_sum += lag;
-  PublishAck(s.actor_id);
+  for (uint32_t actor : ack_to) PublishAck(actor);
   // Async: actors collect the next iteration's episodes while this one trains,
   // up to update_size of them; then they pause until the new weights.
   if (cfg_.mode == "async" && phase_ == kPhaseTrain && !async_paused_ &&
@@ -340,7 +362,7 @@ void Learner::IngestLoop() {
   while (!stop_threads_) {
     ws_->Wait(0.2);
     std::unique_lock lock(mu_);
-    auto n = traj_in_->Take([&](const law_wire_Trajectory& s) { Ingest(s); });
+    auto n = traj_in_->TakeBatch([&](const std::vector<const law_wire_Trajectory*>& b) { Ingest(b); });
     auto m = status_in_->Take([&](const law_wire_ActorStatus& s) {
       if (s.run_id != rd_->run_id() && s.run_id != 0) return;
       const bool fresh = !actors_.count(s.actor_id) || actors_[s.actor_id].status.incarnation != s.incarnation;

@@ -28,14 +28,19 @@ std::string FourCCName(uint32_t tag) {
   return s;
 }
 
-std::string EncodeFrame(uint32_t magic, uint32_t version, std::string_view payload) {
+std::string EncodeFrameHeader(uint32_t magic, uint32_t version, std::string_view payload) {
   std::string out;
-  out.reserve(kFrameHeaderSize + payload.size());
+  out.reserve(kFrameHeaderSize);
   PutLe(out, magic, 4);
   PutLe(out, version, 4);
   PutLe(out, payload.size(), 8);
   PutLe(out, Crc32(payload), 4);
   PutLe(out, Crc32(out), 4);
+  return out;
+}
+
+std::string EncodeFrame(uint32_t magic, uint32_t version, std::string_view payload) {
+  std::string out = EncodeFrameHeader(magic, version, payload);
   out.append(payload);
   return out;
 }

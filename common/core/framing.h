@@ -39,6 +39,8 @@ struct FrameHeader {
 
 // Header + payload.
 std::string EncodeFrame(uint32_t magic, uint32_t version, std::string_view payload);
+// The 24-byte header alone (for writers that send the payload from where it is).
+std::string EncodeFrameHeader(uint32_t magic, uint32_t version, std::string_view payload);
 // Parses and checks a header (first kFrameHeaderSize bytes of `bytes`): magic,
 // header CRC, version in [1, max_version]. Errors are Corruption naming `origin`.
 Result<FrameHeader> DecodeFrameHeader(std::string_view bytes, uint32_t magic, uint32_t max_version,

@@ -104,28 +104,45 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
   return s;
 }
 
-core::Status TrajectoryStore::Append(const std::string& payload) {
+core::Status TrajectoryStore::Append(std::string_view payload) { return AppendBatch({payload}); }
+
+core::Status TrajectoryStore::AppendBatch(const std::vector<std::string_view>& payloads) {
   if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
-  if (payload.size() > kMaxRecord)
-    return core::Status::InvalidArgument("record of {} bytes exceeds {}", payload.size(), kMaxRecord);
-  const std::string buf = core::EncodeFrame(kMagic, kVersion, payload);
-  const uint64_t end = bytes();  // only this thread moves it
-  size_t done = 0;
-  while (done < buf.size()) {
-    // Crash tests tear a record here: half of it on disk, then SIGKILL.
-    const size_t chunk = done == 0 ? std::max<size_t>(1, buf.size() / 2) : buf.size() - done;
-    if (done > 0) core::CrashPoint("store.append.torn");
-    ssize_t w = ::pwrite(fd_, buf.data() + done, chunk, static_cast<off_t>(end + done));
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
+  for (auto p : payloads)
+    if (p.size() > kMaxRecord)
+      return core::Status::InvalidArgument("record of {} bytes exceeds {}", p.size(), kMaxRecord);
+  auto write_all = [&](const char* data, size_t size, uint64_t at) -> core::Status {
+    size_t done = 0;
+    while (done < size) {
+      ssize_t w = ::pwrite(fd_, data + done, size - done, static_cast<off_t>(at + done));
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
+      }
+      done += static_cast<size_t>(w);
     }
-    done += static_cast<size_t>(w);
+    return core::Status::Ok();
+  };
+  // Each record: its header, then its payload from where it is (no copy);
+  // one fdatasync for the batch, after which the records become visible.
+  const uint64_t start = bytes();  // only this thread moves it
+  uint64_t end = start;
+  std::vector<uint64_t> offsets;
+  for (auto p : payloads) {
+    const std::string header = core::EncodeFrameHeader(kMagic, kVersion, p);
+    LAW_RETURN_IF_ERROR(write_all(header.data(), header.size(), end));
+    // Crash tests tear a record here: its header and half its payload on disk, then SIGKILL.
+    const size_t half = p.size() / 2;
+    LAW_RETURN_IF_ERROR(write_all(p.data(), half, end + header.size()));
+    core::CrashPoint("store.append.torn");
+    LAW_RETURN_IF_ERROR(write_all(p.data() + half, p.size() - half, end + header.size() + half));
+    offsets.push_back(end);
+    end += header.size() + p.size();
   }
   if (::fdatasync(fd_) != 0) return core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(errno));
   std::lock_guard<std::mutex> lock(mu_);
-  offsets_.push_back(end);
-  end_ = end + buf.size();
+  offsets_.insert(offsets_.end(), offsets.begin(), offsets.end());
+  end_ = end;
   return core::Status::Ok();
 }
 

@@ -41,7 +41,10 @@ class TrajectoryStore {
 
   // Appends one record and makes it durable (fdatasync) before returning. One
   // appending thread at a time.
-  core::Status Append(const std::string& payload);
+  core::Status Append(std::string_view payload);
+  // Appends the records in order with one fdatasync for all of them; none is
+  // visible to readers (or counted) before all are durable.
+  core::Status AppendBatch(const std::vector<std::string_view>& payloads);
   // Any thread, concurrently with Append.
   core::Result<std::string> Read(size_t index) const;
   size_t size() const;

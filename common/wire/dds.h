@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "common/core/status.h"
 #include "common/wire/qos.h"
@@ -103,19 +104,27 @@ class Reader {
   // sample is a loan: copy what outlives the call). Returns how many.
   template <class F>
   core::Result<int> Take(F&& fn, int max = 32) const {
+    return TakeBatch(
+        [&](const std::vector<const T*>& samples) {
+          for (const T* s : samples) fn(*s);
+        },
+        max);
+  }
+  // Takes up to `max` samples and calls fn(const std::vector<const T*>&) once
+  // with the valid ones (loans, returned after the call).
+  template <class F>
+  core::Result<int> TakeBatch(F&& fn, int max = 32) const {
     void* buf[64] = {};
     dds_sample_info_t info[64];
     const int n = max > 64 ? 64 : max;
     dds_return_t got = dds_take(r_, buf, info, n, n);
     if (got < 0) return DdsError(got, "take " + name_);
-    int valid = 0;
+    std::vector<const T*> valid;
     for (int i = 0; i < got; ++i)
-      if (info[i].valid_data) {
-        fn(*static_cast<const T*>(buf[i]));
-        ++valid;
-      }
+      if (info[i].valid_data) valid.push_back(static_cast<const T*>(buf[i]));
+    if (!valid.empty()) fn(valid);
     dds_return_loan(r_, buf, got);
-    return valid;
+    return static_cast<int>(valid.size());
   }
   int Matched() const {
     dds_subscription_matched_status_t st{};
