@@ -22,8 +22,8 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <mutex>
@@ -39,9 +39,7 @@ using namespace law;
 
 namespace {
 
-double UnixNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -75,8 +73,8 @@ store::TrajectoryRecord ValidRecord(uint32_t actor, uint64_t run, uint64_t seq, 
 
 // A record the learner accepts: a known episode and scene, the policy's sensor
 // sizes, finite poses, valid actions, policy version 0.
-store::TrajectoryRecord FloodRecord(const episodes::Episode& ep, uint32_t actor, uint64_t run, uint64_t seq,
-                                    int steps, int size) {
+store::TrajectoryRecord FloodRecord(const episodes::Episode& ep, uint32_t actor, uint64_t run, uint64_t seq, int steps,
+                                    int size) {
   store::TrajectoryRecord r;
   r.episode_id = ep.episode_id;
   r.scene_id = ep.scene_id;
@@ -221,8 +219,8 @@ int main(int argc, char** argv) {
       if (got >= count) return rc;
     }
     if (got == 0)
-      std::fprintf(stderr, "error: no weights on %s within %.0f s\n", wire::TopicName(run, wire::Topic::kWeights).c_str(),
-                   timeout);
+      std::fprintf(stderr, "error: no weights on %s within %.0f s\n",
+                   wire::TopicName(run, wire::Topic::kWeights).c_str(), timeout);
     else
       std::fprintf(stderr, "error: %d of %d weights versions on %s within %.0f s\n", got, count,
                    wire::TopicName(run, wire::Topic::kWeights).c_str(), timeout);
@@ -232,7 +230,8 @@ int main(int argc, char** argv) {
     auto w = wire::Writer<law_wire_Weights>::Create(**pp);
     if (!w.ok()) return Fail(w.status());
     for (int i = 0; i < 600 && w->Matched() < readers; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (w->Matched() < readers) return Fail(core::Status::Unavailable("{} of {} readers matched", w->Matched(), readers));
+    if (w->Matched() < readers)
+      return Fail(core::Status::Unavailable("{} of {} readers matched", w->Matched(), readers));
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // readers' waitsets armed
     std::string cfg = "{}";
     for (int v = 1; v <= count; ++v) {
@@ -274,8 +273,7 @@ int main(int argc, char** argv) {
     // Records are encoded on a producer thread, a few ahead of the writer, so
     // the loop measures the wire rather than protobuf (and memory stays bounded).
     std::vector<store::TrajectoryRecord> recs;
-    for (int i = 0; i < distinct; ++i)
-      recs.push_back(FloodRecord(eps[i % eps.size()], actor, run_id, 0, steps, size));
+    for (int i = 0; i < distinct; ++i) recs.push_back(FloodRecord(eps[i % eps.size()], actor, run_id, 0, steps, size));
     std::mutex qmu;
     std::condition_variable qcv;
     std::deque<std::string> queue;
@@ -335,8 +333,10 @@ int main(int argc, char** argv) {
     }
     producer.join();
     const double sent = Now() - t0;
-    std::printf("flood: sent %d records (%.0f bytes each) in %.3f s: %.1f records/s %.1f MB/s (%llu blocked writes; encoding %.3f s on its own thread)\n",
-                count, total / count, sent, count / sent, total / sent / 1e6, (unsigned long long)retries, encode_s);
+    std::printf(
+        "flood: sent %d records (%.0f bytes each) in %.3f s: %.1f records/s %.1f MB/s (%llu blocked writes; encoding "
+        "%.3f s on its own thread)\n",
+        count, total / count, sent, count / sent, total / sent / 1e6, (unsigned long long)retries, encode_s);
     std::fflush(stdout);
     if (ack_timeout <= 0) return 0;
     const uint64_t want = first_seq + count;
