@@ -32,3 +32,11 @@ collect:
   max_steps: 500
 checkpoints:
   keep: 3
+# law-learner / law-actor (docs/ARCHITECTURE.md "The service")
+service:
+  mode: sync           # sync: actors pause while the learner trains (the paper); async: they go on
+  max_policy_lag: -1   # async: older records are stored but not trained on (-1: no limit)
+  outbox_bytes: 268435456
+  resend_seconds: 10
+  drain_seconds: 60
+  device: cpu          # or cuda / cuda:N with a CUDA LibTorch (README "GPU")

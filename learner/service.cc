@@ -112,6 +112,7 @@ class Learner {
   std::vector<uint32_t> LiveActors();
   Status TrainAndCheckpoint(int it);
   void StopThreads();
+  Status StartExporter();
 
   TrainConfig cfg_;
   LearnerOptions opt_;
@@ -608,25 +609,29 @@ void Learner::StopThreads() {
   }
 }
 
+// --metrics-port: the Prometheus endpoint is a child process serving the
+// newest metrics line (see metrics_exporter_main.cc for why not this process).
+Status Learner::StartExporter() {
+  if (opt_.metrics_bind.empty()) return Status::Ok();
+  const std::string exe = (std::filesystem::path(opt_.self_exe).parent_path() / "law-metrics-exporter").string();
+  std::vector<std::string> args = {exe, "--file", rd_->path() + "/metrics/learner.jsonl", "--bind", opt_.metrics_bind};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  if (int err = posix_spawn(&exporter_pid_, exe.c_str(), nullptr, nullptr, argv.data(), environ); err != 0)
+    return Status::Unavailable("cannot start {} for --metrics-port: {}", exe, std::strerror(err));
+  log_->info("Prometheus metrics on http://{}/metrics (law-metrics-exporter, pid {})", opt_.metrics_bind,
+             exporter_pid_);
+  return Status::Ok();
+}
+
 Status Learner::Run() {
   LAW_RETURN_IF_ERROR(Open());
   LAW_RETURN_IF_ERROR(OpenWire());
   ingest_thread_ = std::thread([this] { IngestLoop(); });
   LAW_ASSIGN_OR_RETURN(
       metrics_, monitor::MetricsLog::Start(rd_->path() + "/metrics/learner.jsonl", [this] { return Metrics(); }));
-  if (!opt_.metrics_bind.empty()) {
-    // The Prometheus endpoint is a child process (see metrics_exporter_main.cc for why).
-    const std::string exe = (std::filesystem::path(opt_.self_exe).parent_path() / "law-metrics-exporter").string();
-    const std::string file = rd_->path() + "/metrics/learner.jsonl";
-    std::vector<std::string> args = {exe, "--file", file, "--bind", opt_.metrics_bind};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&exporter_pid_, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-      return Status::Unavailable("cannot start {} for --metrics-port: {}", exe, std::strerror(errno));
-    log_->info("Prometheus metrics on http://{}/metrics (law-metrics-exporter, pid {})", opt_.metrics_bind,
-               exporter_pid_);
-  }
+  LAW_RETURN_IF_ERROR(StartExporter());
   LAW_RETURN_IF_ERROR(PublishWeights());
   const bool sync = cfg_.mode == "sync";
   auto interrupted = [&]() -> Status {
@@ -643,10 +648,9 @@ Status Learner::Run() {
     LAW_RETURN_IF_ERROR(PublishControl(kCollect));
     log_->info("iteration {}: collecting {} episodes (beta {:.3f}, {}, {} mode)", iteration_, cfg_.update_size,
                schedule_.Beta(iteration_), schedule_.Supervision(iteration_), cfg_.mode);
-    const bool collected = WaitFor(
-        [&] { return schedule_.CollectionComplete(static_cast<int>(store_->size() - state_.trained_records)); }, -1,
-        fmt::format("iteration {}'s episodes ({} of {})", iteration_, store_->size() - state_.trained_records,
-                    cfg_.update_size));
+    const bool collected =
+        WaitFor([&] { return schedule_.CollectionComplete(static_cast<int>(store_->size() - state_.trained_records)); },
+                -1, fmt::format("iteration {}'s {} episodes", iteration_, cfg_.update_size));
     if (!collected) return interrupted();
     if (sync) {
       {
