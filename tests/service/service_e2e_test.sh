@@ -28,11 +28,17 @@ for mode in sync async; do
   fi
   start eval-$mode "$BIN/law-actor" --config "$DIR/$mode.yaml" --run-dir "$RUN" --actor-id 9 --domain $D --run "e2e_$mode" \
     --eval val_seen --eval-episodes 2
+  [ $mode = sync ] && start top "$BIN/law" top --run "e2e_$mode" --domain $D --once --wait 5
   scrape() { curl -sf "http://127.0.0.1:$PORT/metrics" > "$DIR/scrape-$mode.txt" && grep -q '^law_actor_steps_per_s{actor="1"}' "$DIR/scrape-$mode.txt"; }
   ok=1; for _ in $(seq 1 100); do scrape && { ok=0; break; }; sleep 0.2; done
   check "$mode: the learner's Prometheus endpoint serves its metrics, per actor" \
     "[ $ok -eq 0 ] && grep -q '^law_stored ' $DIR/scrape-$mode.txt && grep -q '^law_policy_version ' $DIR/scrape-$mode.txt"
   wait_exit learner-$mode 240; rc=$?
+  if [ $mode = sync ]; then
+    wait_exit top 30; rc_top=$?
+    check "law top shows the learner and both actors from the status topics" \
+      "[ $rc_top -eq 0 ] && grep -q '^learner: iteration' $DIR/top.log && grep -qE '^ +0 ' $DIR/top.log && grep -qE '^ +1 ' $DIR/top.log"
+  fi
   check "$mode: learner completes the schedule and exits 0" "[ $rc -eq 0 ]"
   for a in 0 1; do
     wait_exit actor$a-$mode 60; rc=$?
