@@ -30,6 +30,7 @@
 #include <thread>
 
 #include "common/core/fileio.h"
+#include "common/core/process.h"
 #include "common/core/rng.h"
 #include "common/episodes/episode.h"
 #include "common/store/trajectory.h"
@@ -107,6 +108,9 @@ store::TrajectoryRecord FloodRecord(const episodes::Episode& ep, uint32_t actor,
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Large records: keep freed buffers on the heap (a fresh mmap per 800 KB record
+  // made encoding and decoding ~60x slower; core/process.h).
+  core::TuneProcessForPolicy();
   CLI::App app{"law-wire-check: a DDS peer for the service's tests"};
   app.require_subcommand(1);
   std::string run = "wirecheck";
