@@ -44,30 +44,8 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(k.seq);
   LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
   learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
-  store::Checkpoint state;
-  state.seed = cfg.seed;
-  state.run_id = rd.run_id();
-  if (opt.resume) {
-    auto latest = checkpointer.LoadLatest();
-    if (latest.ok()) {
-      if (latest->run_id != rd.run_id())
-        return Status::Corruption("{}: checkpoint {} belongs to run {:016x}, the run dir to run {:016x}",
-                                  checkpointer.dir(), latest->iteration, latest->run_id, rd.run_id());
-      state = std::move(latest).value();
-      LAW_RETURN_IF_ERROR(policy->ImportWeights(state.model).WithContext("resume"));
-      LAW_RETURN_IF_ERROR(policy->ImportOptimizer(state.optimizer).WithContext("resume"));
-      if (traj.size() < state.dataset_episodes)
-        return Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", rd.store_path(),
-                                  traj.size(), state.iteration, state.dataset_episodes);
-      log->info("resuming run {:016x} after iteration {}: {} trajectories ({} since the checkpoint)", rd.run_id(),
-                state.iteration, traj.size(), traj.size() - state.dataset_episodes);
-    } else if (latest.status().code() == core::StatusCode::kNotFound) {
-      log->info("no checkpoint in {}: starting at iteration 0 with the {} stored trajectories", checkpointer.dir(),
-                traj.size());
-    } else {
-      return latest.status();
-    }
-  }
+  LAW_ASSIGN_OR_RETURN(store::Checkpoint state,
+                       learner::StartState(checkpointer, rd.run_id(), cfg.seed, opt.resume, *policy, traj));
   LAW_RETURN_IF_ERROR(rd.WriteConfig(cfg.ToYaml()));
 
   CollectorOptions copt;
@@ -124,19 +102,7 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
     rep.accuracy = tr.accuracy;
     rep.train_seconds = Seconds(t1);
     // Checkpoint.
-    state.iteration = static_cast<uint64_t>(it + 1);
-    state.beta = rep.beta;
-    state.dataset_episodes = traj.size();
-    state.store_bytes = traj.bytes();
-    state.policy_version += 1;
-    state.train_updates += tr.batches;
-    state.policy_config_json = cfg.policy.ToJson();
-    state.train_config_yaml = cfg.ToYaml();
-    state.iteration_loss.push_back(rep.loss);
-    state.trained_records = state.dataset_episodes;
-    state.version_records.push_back(state.dataset_episodes);
-    state.model = policy->ExportWeights();
-    state.optimizer = policy->ExportOptimizer();
+    learner::RecordIteration(state, it, rep.beta, traj.size(), tr, traj, cfg, *policy);
     LAW_RETURN_IF_ERROR(checkpointer.Save(state));
     LAW_RETURN_IF_ERROR(rd.AppendLog(nlohmann::json{
         {"iteration", it},

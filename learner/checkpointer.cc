@@ -13,4 +13,49 @@ core::Result<store::Checkpoint> Checkpointer::LoadLatest() {
   return c;
 }
 
+core::Result<store::Checkpoint> StartState(Checkpointer& checkpointer, uint64_t run_id, uint64_t seed, bool resume,
+                                           policy::Policy& policy, const store::TrajectoryStore& store) {
+  auto log = core::Logger("learner");
+  store::Checkpoint state;
+  state.seed = seed;
+  state.run_id = run_id;
+  if (!resume) return state;
+  auto latest = checkpointer.LoadLatest();
+  if (latest.status().code() == core::StatusCode::kNotFound) {
+    log->info("no checkpoint in {}: starting at iteration 0 with the {} stored trajectories", checkpointer.dir(),
+              store.size());
+    return state;
+  }
+  if (!latest.ok()) return latest.status();
+  if (latest->run_id != run_id)
+    return core::Status::Corruption("{}: checkpoint {} belongs to run {:016x}, the run dir to run {:016x}",
+                                    checkpointer.dir(), latest->iteration, latest->run_id, run_id);
+  state = std::move(latest).value();
+  LAW_RETURN_IF_ERROR(policy.ImportWeights(state.model).WithContext("resume"));
+  LAW_RETURN_IF_ERROR(policy.ImportOptimizer(state.optimizer).WithContext("resume"));
+  if (store.size() < state.dataset_episodes)
+    return core::Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", store.path(),
+                                    store.size(), state.iteration, state.dataset_episodes);
+  log->info("resuming run {:016x} after iteration {}: {} trajectories ({} since the checkpoint)", run_id,
+            state.iteration, store.size(), store.size() - state.dataset_episodes);
+  return state;
+}
+
+void RecordIteration(store::Checkpoint& state, int it, double beta, size_t trained, const TrainReport& report,
+                     const store::TrajectoryStore& store, const TrainConfig& config, const policy::Policy& policy) {
+  state.iteration = static_cast<uint64_t>(it + 1);
+  state.beta = beta;
+  state.dataset_episodes = store.size();
+  state.store_bytes = store.bytes();
+  state.trained_records = trained;
+  state.train_updates += static_cast<uint64_t>(report.batches);
+  state.policy_config_json = config.policy.ToJson();
+  state.train_config_yaml = config.ToYaml();
+  state.iteration_loss.push_back(report.loss);
+  state.policy_version += 1;
+  state.version_records.push_back(store.size());
+  state.model = policy.ExportWeights();
+  state.optimizer = policy.ExportOptimizer();
+}
+
 }  // namespace law::learner

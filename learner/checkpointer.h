@@ -6,7 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
+#include "common/store/trajectory_store.h"
+#include "learner/train_config.h"
+#include "learner/trainer.h"
 
 namespace law::learner {
 
@@ -25,5 +29,18 @@ class Checkpointer {
   int keep_;
   std::vector<std::string> skipped_;
 };
+
+// The run's state to go on from: fresh (seed and run id), or with `resume` the
+// newest valid checkpoint (none: fresh), refused if it belongs to another run
+// or records more trajectories than `store` holds; its weights and optimizer
+// are loaded into `policy`. `law train` and law-learner both start here.
+core::Result<store::Checkpoint> StartState(Checkpointer& checkpointer, uint64_t run_id, uint64_t seed, bool resume,
+                                           policy::Policy& policy, const store::TrajectoryStore& store);
+
+// `state` after iteration `it` (at `beta`) trained on records [0, trained) of
+// `store`: the counters, the next weights version and the store size it is
+// published at, the configs, and the weights and optimizer to save.
+void RecordIteration(store::Checkpoint& state, int it, double beta, size_t trained, const TrainReport& report,
+                     const store::TrajectoryStore& store, const TrainConfig& config, const policy::Policy& policy);
 
 }  // namespace law::learner

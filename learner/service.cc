@@ -183,24 +183,7 @@ Status Learner::Open() {
                        policy::Policy::Create(cfg_.policy, core::DeriveSeed(cfg_.seed, "policy-init"), cfg_.device));
   if (cfg_.device != "cpu") log_->info("training on {}", cfg_.device);
   ckpt_ = std::make_unique<Checkpointer>(rd_->checkpoints_dir(), cfg_.keep_checkpoints);
-  state_.seed = cfg_.seed;
-  state_.run_id = rd_->run_id();
-  if (opt_.resume) {
-    auto latest = ckpt_->LoadLatest();
-    if (latest.ok()) {
-      if (latest->run_id != rd_->run_id())
-        return Status::Corruption("{}: checkpoint {} belongs to run {:016x}, the run dir to run {:016x}", ckpt_->dir(),
-                                  latest->iteration, latest->run_id, rd_->run_id());
-      state_ = std::move(latest).value();
-      LAW_RETURN_IF_ERROR(policy_->ImportWeights(state_.model).WithContext("resume"));
-      LAW_RETURN_IF_ERROR(policy_->ImportOptimizer(state_.optimizer).WithContext("resume"));
-      if (store_->size() < state_.dataset_episodes)
-        return Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", rd_->store_path(),
-                                  store_->size(), state_.iteration, state_.dataset_episodes);
-    } else if (latest.status().code() != core::StatusCode::kNotFound) {
-      return latest.status();
-    }
-  }
+  LAW_ASSIGN_OR_RETURN(state_, StartState(*ckpt_, rd_->run_id(), cfg_.seed, opt_.resume, *policy_, *store_));
   // What is durable, per actor of this run, and each record's lag at arrival
   // (the learner's version then: how many versions were published before it).
   lag_.reserve(keys.size());
@@ -544,7 +527,6 @@ Status Learner::TrainAndCheckpoint(int it) {
     if (cfg_.mode == "async" && cfg_.max_policy_lag >= 0)
       for (size_t r = 0; r < n; ++r) exclude[r] = lag_[r] > cfg_.max_policy_lag;
   }
-  const size_t excluded = std::count(exclude.begin(), exclude.end(), 1);
   const auto t0 = Clock::now();
   Trainer trainer(*policy_, cfg_);
   uint64_t steps = 0;
@@ -560,19 +542,7 @@ Status Learner::TrainAndCheckpoint(int it) {
     std::lock_guard lock(mu_);
     last_loss_ = tr.loss;
     last_train_rate_ = static_cast<double>(tr.samples) / std::max(1e-6, seconds);
-    state_.iteration = static_cast<uint64_t>(it + 1);
-    state_.beta = schedule_.Beta(it);
-    state_.dataset_episodes = store_->size();
-    state_.store_bytes = store_->bytes();
-    state_.trained_records = n;
-    state_.train_updates += tr.batches;
-    state_.policy_config_json = cfg_.policy.ToJson();
-    state_.train_config_yaml = cfg_.ToYaml();
-    state_.iteration_loss.push_back(tr.loss);
-    state_.policy_version += 1;
-    state_.version_records.push_back(store_->size());
-    state_.model = policy_->ExportWeights();
-    state_.optimizer = policy_->ExportOptimizer();
+    RecordIteration(state_, it, schedule_.Beta(it), n, tr, *store_, cfg_, *policy_);
   }
   LAW_RETURN_IF_ERROR(ckpt_->Save(state_));
   core::CrashPoint("checkpoint.saved");
@@ -581,7 +551,7 @@ Status Learner::TrainAndCheckpoint(int it) {
       {"beta", state_.beta},
       {"supervision", schedule_.Supervision(it)},
       {"trained_records", n},
-      {"excluded_stale", excluded},
+      {"excluded_stale", tr.excluded},
       {"dataset", state_.dataset_episodes},
       {"loss", tr.loss},
       {"accuracy", tr.accuracy},
@@ -591,7 +561,7 @@ Status Learner::TrainAndCheckpoint(int it) {
   log_->info(
       "iteration {}: trained on {} trajectories ({} excluded as older than max_policy_lag {}), loss {:.4f}, "
       "accuracy {:.3f}, {:.1f} s; checkpoint {}",
-      it, n - excluded, excluded, cfg_.max_policy_lag, tr.loss, tr.accuracy, seconds, state_.iteration);
+      it, tr.records, tr.excluded, cfg_.max_policy_lag, tr.loss, tr.accuracy, seconds, state_.iteration);
   if (auto st = rd_->PlotTraining(state_.iteration_loss, {}); !st.ok())
     log_->warn("training plot not written: {}", st.ToString());
   return Status::Ok();
