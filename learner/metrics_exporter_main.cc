@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -18,6 +19,27 @@
 
 #include "common/core/process.h"
 #include "common/monitor/prometheus_exporter.h"
+
+namespace {
+
+// The newest complete line of `path`, read from its tail only (the file grows
+// by a line a second for the whole run).
+std::string LastLine(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return "";
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - (64 << 10));
+  std::string tail(static_cast<size_t>(size - from), '\0');
+  in.seekg(from);
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  const size_t end = tail.rfind('\n');  // where the last complete line ends
+  if (end == std::string::npos) return "";
+  const size_t prev = end == 0 ? std::string::npos : tail.rfind('\n', end - 1);
+  const size_t begin = prev == std::string::npos ? 0 : prev + 1;
+  return tail.substr(begin, end - begin);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"law-metrics-exporter: a JSON-lines metrics file as a Prometheus endpoint"};
@@ -35,11 +57,7 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "law-metrics-exporter: serving %s on http://%s/metrics\n", file.c_str(), bind.c_str());
   while (!law::core::StopRequested() && getppid() == parent) {
-    std::ifstream in(file);
-    std::string line, last;
-    while (std::getline(in, line))
-      if (!line.empty()) last = line;
-    auto j = nlohmann::json::parse(last, nullptr, false);
+    auto j = nlohmann::json::parse(LastLine(file), nullptr, false);
     if (j.is_object()) (void)law::monitor::ExportMetrics(**exporter, j);
     std::this_thread::sleep_for(std::chrono::seconds(1));
   }
