@@ -34,26 +34,6 @@ const char* TopicSuffix(Topic t) {
   return "?";
 }
 
-const dds_topic_descriptor_t& Descriptor(Topic t) {
-  switch (t) {
-    case Topic::kTrajectories:
-      return TopicTraits<law_wire_Trajectory>::desc();
-    case Topic::kAcks:
-      return TopicTraits<law_wire_Ack>::desc();
-    case Topic::kWeights:
-      return TopicTraits<law_wire_Weights>::desc();
-    case Topic::kControl:
-      return TopicTraits<law_wire_Control>::desc();
-    case Topic::kActorStatus:
-      return TopicTraits<law_wire_ActorStatus>::desc();
-    case Topic::kLearnerStatus:
-      return TopicTraits<law_wire_LearnerStatus>::desc();
-    case Topic::kEvalResults:
-      return TopicTraits<law_wire_EvalResult>::desc();
-  }
-  return TopicTraits<law_wire_Control>::desc();
-}
-
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }
 
 std::string RunNameFrom(const std::string& text) {
@@ -90,11 +70,11 @@ Result<std::unique_ptr<Participant>> Participant::Create(int domain, std::string
 
 Participant::~Participant() { dds_delete(pp_); }
 
-Result<dds_entity_t> Participant::TopicEntity(Topic t) {
+Result<dds_entity_t> Participant::TopicEntity(Topic t, const dds_topic_descriptor_t& desc) {
   std::lock_guard lock(mu_);
   if (auto it = topics_.find(t); it != topics_.end()) return it->second;
   const std::string name = TopicName(run_, t);
-  dds_entity_t topic = dds_create_topic(pp_, &Descriptor(t), name.c_str(), nullptr, nullptr);
+  dds_entity_t topic = dds_create_topic(pp_, &desc, name.c_str(), nullptr, nullptr);
   if (topic < 0) return DdsError(topic, "create topic " + name);
   topics_[t] = topic;
   return topic;

@@ -36,8 +36,8 @@ class Participant {
 
   dds_entity_t handle() const { return pp_; }
   const std::string& run() const { return run_; }
-  // The topic entity of `t` for this run (made once, then reused).
-  core::Result<dds_entity_t> TopicEntity(Topic t);
+  // The topic entity of `t` (type `desc`) for this run (made once, then reused).
+  core::Result<dds_entity_t> TopicEntity(Topic t, const dds_topic_descriptor_t& desc);
 
  private:
   Participant(dds_entity_t pp, std::string run) : pp_(pp), run_(std::move(run)) {}
@@ -57,15 +57,27 @@ inline std::string_view View(const dds_sequence_octet& s) {
   return {reinterpret_cast<const char*>(s._buffer), s._length};
 }
 
+// What a reader or writer of T is made with: its topic, QoS and name.
+struct Endpoint {
+  dds_entity_t topic;
+  QosPtr qos;
+  std::string name;
+};
+template <class T>
+core::Result<Endpoint> EndpointOf(Participant& pp) {
+  constexpr Topic t = TopicTraits<T>::kTopic;
+  LAW_ASSIGN_OR_RETURN(dds_entity_t topic, pp.TopicEntity(t, TopicTraits<T>::desc()));
+  return Endpoint{topic, MakeQos(t), TopicName(pp.run(), t)};
+}
+
 template <class T>
 class Writer {
  public:
   static core::Result<Writer> Create(Participant& pp) {
-    LAW_ASSIGN_OR_RETURN(dds_entity_t topic, pp.TopicEntity(TopicTraits<T>::kTopic));
-    QosPtr qos = MakeQos(TopicTraits<T>::kTopic);
-    dds_entity_t w = dds_create_writer(pp.handle(), topic, qos.get(), nullptr);
-    if (w < 0) return DdsError(w, "create writer " + TopicName(pp.run(), TopicTraits<T>::kTopic));
-    return Writer(w, TopicName(pp.run(), TopicTraits<T>::kTopic));
+    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp));
+    dds_entity_t w = dds_create_writer(pp.handle(), e.topic, e.qos.get(), nullptr);
+    if (w < 0) return DdsError(w, "create writer " + e.name);
+    return Writer(w, std::move(e.name));
   }
   // Reliable topics block up to their max_blocking_time when the readers
   // are behind; a timeout comes back as kUnavailable (the caller keeps the data).
@@ -93,12 +105,11 @@ template <class T>
 class Reader {
  public:
   static core::Result<Reader> Create(Participant& pp) {
-    LAW_ASSIGN_OR_RETURN(dds_entity_t topic, pp.TopicEntity(TopicTraits<T>::kTopic));
-    QosPtr qos = MakeQos(TopicTraits<T>::kTopic);
-    dds_entity_t r = dds_create_reader(pp.handle(), topic, qos.get(), nullptr);
-    if (r < 0) return DdsError(r, "create reader " + TopicName(pp.run(), TopicTraits<T>::kTopic));
+    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp));
+    dds_entity_t r = dds_create_reader(pp.handle(), e.topic, e.qos.get(), nullptr);
+    if (r < 0) return DdsError(r, "create reader " + e.name);
     dds_set_status_mask(r, DDS_DATA_AVAILABLE_STATUS);
-    return Reader(r, TopicName(pp.run(), TopicTraits<T>::kTopic));
+    return Reader(r, std::move(e.name));
   }
   // Takes up to `max` samples and calls fn(const T&) on each valid one (the
   // sample is a loan: copy what outlives the call). Returns how many.

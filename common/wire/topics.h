@@ -42,6 +42,4 @@ LAW_WIRE_TOPIC(law_wire_LearnerStatus, Topic::kLearnerStatus);
 LAW_WIRE_TOPIC(law_wire_EvalResult, Topic::kEvalResults);
 #undef LAW_WIRE_TOPIC
 
-const dds_topic_descriptor_t& Descriptor(Topic t);
-
 }  // namespace law::wire
