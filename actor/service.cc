@@ -86,7 +86,7 @@ class Actor {
   void Tick();
   Status Collect();
   Status Flush();
-  Status Send(std::vector<store::TrajectoryRecord>& finished);
+  Status StepAndSend();
   Status Evaluate();
   void Wait(double seconds);
 
@@ -402,15 +402,16 @@ Status Actor::Collect() {
     return Status::Ok();
   }
   state_ = kCollecting;
+  return StepAndSend();
+}
+
+// One step of every running environment; the episodes it finished go into the
+// outbox and onto the wire.
+Status Actor::StepAndSend() {
   std::vector<store::TrajectoryRecord> finished;
   const int labelled = collector_->running();  // environment steps this Step() records
   LAW_RETURN_IF_ERROR(collector_->Step(&finished));
   steps_ += static_cast<uint64_t>(labelled);
-  return Send(finished);
-}
-
-// Finished episodes go into the outbox and onto the wire.
-Status Actor::Send(std::vector<store::TrajectoryRecord>& finished) {
   for (auto& r : finished) {
     ++episodes_;
     OutboxEntry e;
@@ -431,11 +432,7 @@ Status Actor::Flush() {
   if (collector_ && control_) {
     collector_->Drain();
     while (!collector_->idle()) {
-      std::vector<store::TrajectoryRecord> finished;
-      const int labelled = collector_->running();
-      LAW_RETURN_IF_ERROR(collector_->Step(&finished));
-      steps_ += static_cast<uint64_t>(labelled);
-      LAW_RETURN_IF_ERROR(Send(finished));
+      LAW_RETURN_IF_ERROR(StepAndSend());
       LAW_RETURN_IF_ERROR(Poll());
       Tick();
     }
