@@ -39,7 +39,7 @@ law_add_test(store_test SOURCES store/store_test.cc LIBS law_store)
 law_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS law_monitor)
 add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/prometheus_scrape_test.sh $<TARGET_FILE:law-metrics-exporter>)
 set_tests_properties(prometheus_scrape_test PROPERTIES TIMEOUT 120)
-law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib nlohmann_json::nlohmann_json)
+law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen TIMEOUT 900)
 add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh $<TARGET_FILE:law>)

@@ -15,6 +15,7 @@
 #include "common/store/trajectory_store.h"
 #include "learner/batch.h"
 #include "learner/prefetch.h"
+#include "tests/testing/policy_fixtures.h"
 
 namespace law::learner {
 namespace {
@@ -165,23 +166,9 @@ TEST(BatchPrefetcher, DestructionMidStreamJoins) {
   SUCCEED();  // a hang here is a ctest timeout
 }
 
-policy::PolicyConfig Tiny() {
-  policy::PolicyConfig c;
-  c.hidden = 32;
-  c.text_hidden = 16;
-  c.depth_size = c.rgb_size = 16;
-  c.depth_channels = c.rgb_channels = 8;
-  c.spatial_embed = 4;
-  c.depth_out = c.rgb_out = 8;
-  c.action_embed = 8;
-  c.vocab_size = 50;
-  c.embed_dim = 8;
-  return c;
-}
-
 TrainConfig TinyTraining() {
   TrainConfig c;
-  c.policy = Tiny();
+  c.policy = testing::TinyPolicy();
   c.seed = 5;
   c.epochs = 2;
   c.batch_size = 2;

@@ -20,20 +20,7 @@ class TrainingProcess : public ::testing::Environment {
 };
 const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
 
-PolicyConfig Tiny(const std::string& model = "cma") {
-  PolicyConfig c;
-  c.model = model;
-  c.hidden = 32;
-  c.text_hidden = 16;
-  c.depth_size = c.rgb_size = 16;
-  c.depth_channels = c.rgb_channels = 8;
-  c.spatial_embed = 4;
-  c.depth_out = c.rgb_out = 8;
-  c.action_embed = 8;
-  c.vocab_size = 50;
-  c.embed_dim = 8;
-  return c;
-}
+PolicyConfig Tiny(const std::string& model = "cma") { return testing::TinyPolicy(model); }
 
 TEST(Loss, MatchesAHandComputedTwoStepBatch) {
   // Episode 0: two steps, both labelled 1. Step 0 has uniform logits: CE = ln 4.

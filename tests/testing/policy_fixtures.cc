@@ -19,4 +19,19 @@ core::Status WriteTileEncoder(const std::string& path, int multiplier) {
   return core::Status::Ok();
 }
 
+policy::PolicyConfig TinyPolicy(const std::string& model) {
+  policy::PolicyConfig c;
+  c.model = model;
+  c.hidden = 32;
+  c.text_hidden = 16;
+  c.depth_size = c.rgb_size = 16;
+  c.depth_channels = c.rgb_channels = 8;
+  c.spatial_embed = 4;
+  c.depth_out = c.rgb_out = 8;
+  c.action_embed = 8;
+  c.vocab_size = 50;
+  c.embed_dim = 8;
+  return c;
+}
+
 }  // namespace law::testing
