@@ -166,6 +166,14 @@ Status WriteScene(const Scene& scene, const std::string& glb_path) {
 
 namespace {
 
+// Component k of an element at p, as a T (unaligned, little-endian as glTF).
+template <typename T>
+double Component(const unsigned char* p, int k) {
+  T v;
+  std::memcpy(&v, p + sizeof(T) * k, sizeof(T));
+  return static_cast<double>(v);
+}
+
 // Checked access to an accessor's elements; every offset is validated against
 // its buffer view and buffer before any byte is read.
 struct AccessorView {
@@ -178,30 +186,18 @@ struct AccessorView {
   double Get(size_t i, int k) const {
     const unsigned char* p = data + i * stride;
     switch (component) {
-      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-        float f;
-        std::memcpy(&f, p + 4 * k, 4);
-        return f;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-        uint32_t v;
-        std::memcpy(&v, p + 4 * k, 4);
-        return v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-        uint16_t v;
-        std::memcpy(&v, p + 2 * k, 2);
-        return v;
-      }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: {
-        int16_t v;
-        std::memcpy(&v, p + 2 * k, 2);
-        return v;
-      }
+      case TINYGLTF_COMPONENT_TYPE_FLOAT:
+        return Component<float>(p, k);
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+        return Component<uint32_t>(p, k);
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+        return Component<uint16_t>(p, k);
+      case TINYGLTF_COMPONENT_TYPE_SHORT:
+        return Component<int16_t>(p, k);
       case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-        return p[k];
+        return Component<uint8_t>(p, k);
       case TINYGLTF_COMPONENT_TYPE_BYTE:
-        return static_cast<int8_t>(p[k]);
+        return Component<int8_t>(p, k);
       default:
         return 0;
     }

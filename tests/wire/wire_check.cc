@@ -127,15 +127,14 @@ int main(int argc, char** argv) {
   double timeout = 60;
   int count = 1;
   read->add_option("--timeout", timeout, "seconds to wait");
+  const auto hex_to_decimal = [](std::string s) { return std::to_string(std::stoull(s, nullptr, 16)); };
   auto* inject = app.add_subcommand("inject", "publish one malformed trajectory");
   std::string kind = "garbage", episode = "no-such-episode";
   uint32_t actor = 900;
   uint64_t run_id = 0, seq = 0;
   inject->add_option("--kind", kind, "garbage|schema|nan|oversized|unknown-episode|run|valid")->required();
   inject->add_option("--actor-id", actor, "sender actor id");
-  inject->add_option("--run-id", run_id, "run id (hex) the record claims")->transform([](std::string s) {
-    return std::to_string(std::stoull(s, nullptr, 16));
-  });
+  inject->add_option("--run-id", run_id, "run id (hex) the record claims")->transform(hex_to_decimal);
   inject->add_option("--seq", seq, "seq the record claims");
   inject->add_option("--episode", episode, "episode id for unknown-episode/valid");
   read->add_option("--count", count, "versions to receive (distinct), one line each");
@@ -150,9 +149,7 @@ int main(int argc, char** argv) {
   flood->add_option("--steps", steps, "steps per record");
   flood->add_option("--size", size, "depth and RGB size (the policy's)");
   flood->add_option("--actor-id", actor, "sender actor id");
-  flood->add_option("--run-id", run_id, "run id (hex, RUN/run.json)")->required()->transform([](std::string s) {
-    return std::to_string(std::stoull(s, nullptr, 16));
-  });
+  flood->add_option("--run-id", run_id, "run id (hex, RUN/run.json)")->required()->transform(hex_to_decimal);
   flood->add_option("--first-seq", first_seq, "seq of the first record (then consecutive)");
   flood->add_option("--distinct", distinct, "distinct payloads encoded up front (cycled)");
   flood->add_option("--ack-timeout", ack_timeout, "seconds to wait for the learner's acks (0: do not wait)");
