@@ -31,6 +31,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+# ISA-L: zlib's CRC-32 (same polynomial and values) at ~10x zlib's speed, which the
+# learner's ingest needs (docs/BENCHMARKS.md "Service"). Debian: libisal-dev.
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)
 find_package(embree 3 REQUIRED)
 find_package(Recast REQUIRED)      # cmake/FindRecast.cmake (Debian ships no config)
 find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)

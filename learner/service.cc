@@ -274,11 +274,12 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
       ack_to.insert(s.actor_id);  // the actor missed the ack: tell it again
       continue;
     }
-    auto rec = store::DecodeTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
-    if (!rec.ok()) {
-      (void)Refuse(s.actor_id, "malformed", rec.status().ToString());
+    auto checked = store::ValidateTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
+    if (!checked.ok()) {
+      (void)Refuse(s.actor_id, "malformed", checked.status().ToString());
       continue;
     }
+    const store::TrajectoryRecord* rec = &checked->header;
     if (rec->actor_id != s.actor_id || rec->run_id != s.run_id || rec->seq != s.seq ||
         rec->policy_version != s.policy_version) {
       (void)Refuse(s.actor_id, "header",
@@ -306,7 +307,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
       continue;
     }
     in_batch.insert({s.actor_id, s.seq});
-    accepted.push_back({sp, rec->steps.size(), rec->policy_version});
+    accepted.push_back({sp, checked->steps, rec->policy_version});
   }
   if (!accepted.empty()) {
     std::vector<std::string_view> payloads;

@@ -23,7 +23,7 @@ function(law_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
-law_add_test(core_test SOURCES core/core_test.cc LIBS law_core)
+law_add_test(core_test SOURCES core/core_test.cc LIBS law_core ZLIB::ZLIB)
 law_add_test(geometry_test SOURCES geometry/geometry_test.cc LIBS law_geometry)
 law_add_test(scene_test SOURCES scene/scene_test.cc LIBS law_scene)
 law_add_test(nav_test SOURCES nav/navmesh_test.cc LIBS law_nav)

@@ -1,6 +1,7 @@
 #include "common/core/fileio.h"
 
 #include <fcntl.h>
+#include <isa-l/crc.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -49,8 +50,9 @@ Status WriteFileAtomic(const std::string& path, std::string_view data) {
 }
 
 uint32_t Crc32(std::string_view data, uint32_t crc) {
-  return static_cast<uint32_t>(
-      ::crc32(crc, reinterpret_cast<const Bytef*>(data.data()), static_cast<uInt>(data.size())));
+  // ISA-L's reflected CRC-32 is zlib's crc32 (same polynomial, init and
+  // chaining; tested against it) with carry-less multiply, and takes a 64-bit length.
+  return crc32_gzip_refl(crc, reinterpret_cast<const unsigned char*>(data.data()), data.size());
 }
 
 Result<std::string> GzipDecompress(std::string_view data, const std::string& origin) {

@@ -1,6 +1,7 @@
 #include "common/store/trajectory.h"
 
 #include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/wire_format_lite.h>
 
 #include <algorithm>
@@ -71,65 +72,129 @@ std::string EncodeTrajectory(const TrajectoryRecord& t) {
   return p.SerializeAsString();
 }
 
-core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin) {
+namespace {
+
+// Walks a message's wire format once: the length-delimited fields numbered
+// `a` or `b` go to on_field(number, bytes) as views into `bytes` (in order);
+// every other field is copied to *rest, for protobuf to parse. So the images
+// of a record are checked where they are and copied at most once. False if
+// the bytes are not a well-formed message.
+template <class F>
+bool SplitFields(std::string_view bytes, int a, int b, std::string* rest, F&& on_field) {
+  using google::protobuf::internal::WireFormatLite;
+  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(bytes.data()),
+                                            static_cast<int>(bytes.size()));
+  google::protobuf::io::StringOutputStream rest_stream(rest);
+  google::protobuf::io::CodedOutputStream out(&rest_stream);
+  while (uint32_t tag = in.ReadTag()) {
+    const int field = WireFormatLite::GetTagFieldNumber(tag);
+    if ((field == a || field == b) &&
+        WireFormatLite::GetTagWireType(tag) == WireFormatLite::WIRETYPE_LENGTH_DELIMITED) {
+      uint32_t length = 0;
+      if (!in.ReadVarint32(&length) || length > bytes.size() - static_cast<size_t>(in.CurrentPosition())) return false;
+      on_field(field, bytes.substr(static_cast<size_t>(in.CurrentPosition()), length));
+      if (!in.Skip(static_cast<int>(length))) return false;
+    } else if (!WireFormatLite::SkipField(&in, tag, &out)) {
+      return false;
+    }
+  }
+  return in.CurrentPosition() == static_cast<int>(bytes.size());
+}
+
+// Parses and validates a record (schema version, sizes, ranges, finite
+// numbers) without copying its images: the header goes to *t (steps left
+// empty), each step to on_step(index, step without images, depth, rgb).
+template <class F>
+core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, TrajectoryRecord* t, F&& on_step) {
+  using T = records::Trajectory;
+  std::string header_bytes;
+  std::vector<std::string_view> step_bytes;
+  if (!SplitFields(bytes, T::kStepsFieldNumber, T::kStepsFieldNumber, &header_bytes,
+                   [&](int, std::string_view v) { step_bytes.push_back(v); }))
+    return NotARecord(bytes, origin);
   records::Trajectory p;
-  if (!p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) return NotARecord(bytes, origin);
+  if (!p.ParseFromString(header_bytes)) return NotARecord(bytes, origin);
   LAW_RETURN_IF_ERROR(CheckSchema(p.schema_version(), origin));
-  TrajectoryRecord t;
-  t.episode_id = p.episode_id();
-  t.scene_id = p.scene_id();
-  t.instruction_tokens.assign(p.instruction_tokens().begin(), p.instruction_tokens().end());
-  t.depth_size = p.depth_size();
-  t.rgb_size = p.rgb_size();
-  if (t.depth_size <= 0 || t.depth_size > 4096 || t.rgb_size <= 0 || t.rgb_size > 4096)
-    return core::Status::Corruption("{}: episode {}: image sizes depth {} rgb {}", origin, t.episode_id, t.depth_size,
-                                    t.rgb_size);
-  const size_t dn = static_cast<size_t>(t.depth_size) * t.depth_size,
-               rn = static_cast<size_t>(t.rgb_size) * t.rgb_size * 3;
-  for (int i = 0; i < p.steps_size(); ++i) {
-    const auto& q = p.steps(i);
-    if (q.depth().size() != dn * 2 || q.rgb().size() != rn)
+  t->episode_id = p.episode_id();
+  t->scene_id = p.scene_id();
+  t->instruction_tokens.assign(p.instruction_tokens().begin(), p.instruction_tokens().end());
+  t->depth_size = p.depth_size();
+  t->rgb_size = p.rgb_size();
+  if (t->depth_size <= 0 || t->depth_size > 4096 || t->rgb_size <= 0 || t->rgb_size > 4096)
+    return core::Status::Corruption("{}: episode {}: image sizes depth {} rgb {}", origin, t->episode_id, t->depth_size,
+                                    t->rgb_size);
+  t->stopped = p.outcome().stopped();
+  t->success = p.outcome().success();
+  t->distance_to_goal = p.outcome().distance_to_goal();
+  t->policy_version = p.policy_version();
+  t->beta = p.beta();
+  t->actor_id = p.actor_id();
+  t->run_id = p.run_id();
+  t->seq = p.seq();
+  t->oracle = p.oracle();
+  t->dagger_iteration = p.dagger_iteration();
+  const size_t dn = static_cast<size_t>(t->depth_size) * t->depth_size,
+               rn = static_cast<size_t>(t->rgb_size) * t->rgb_size * 3;
+  records::Step q;
+  std::string rest;
+  for (size_t i = 0; i < step_bytes.size(); ++i) {
+    using S = records::Step;
+    std::string_view depth, rgb;  // the last occurrence wins, as protobuf's own parser does
+    rest.clear();
+    if (!SplitFields(step_bytes[i], S::kDepthFieldNumber, S::kRgbFieldNumber, &rest,
+                     [&](int field, std::string_view v) { (field == S::kDepthFieldNumber ? depth : rgb) = v; }) ||
+        !q.ParseFromString(rest))
+      return core::Status::Corruption("{}: episode {} step {}: not a step record", origin, t->episode_id, i);
+    if (depth.size() != dn * 2 || rgb.size() != rn)
       return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})",
-                                      origin, t.episode_id, i, q.depth().size(), dn * 2, q.rgb().size(), rn);
+                                      origin, t->episode_id, i, depth.size(), dn * 2, rgb.size(), rn);
     for (int a : {q.oracle_action(), q.taken_action()})
       if (!agent::IsValidAction(a))
-        return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t.episode_id, i, a);
+        return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t->episode_id, i, a);
     for (int a : {q.prev_action(), q.oracle_action_2()})  // -1 = none
       if (a != -1 && !agent::IsValidAction(a))
         return core::Status::Corruption("{}: episode {} step {}: previous/second action {} out of range", origin,
-                                        t.episode_id, i, a);
+                                        t->episode_id, i, a);
     const auto& qp = q.pose();
     for (float v : {qp.x(), qp.y(), qp.z(), qp.qx(), qp.qy(), qp.qz(), qp.qw()})
       if (!std::isfinite(v))
-        return core::Status::Corruption("{}: episode {} step {}: pose value {} is not finite", origin, t.episode_id, i,
+        return core::Status::Corruption("{}: episode {} step {}: pose value {} is not finite", origin, t->episode_id, i,
                                         v);
     if (!std::isfinite(q.progress()))
-      return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t.episode_id, i,
+      return core::Status::Corruption("{}: episode {} step {}: progress {} is not finite", origin, t->episode_id, i,
                                       q.progress());
-    StepRecord s;
-    s.depth.resize(dn);
-    std::memcpy(s.depth.data(), q.depth().data(), dn * 2);
-    s.rgb.assign(q.rgb().begin(), q.rgb().end());
-    s.prev_action = q.prev_action();
-    s.oracle_action = q.oracle_action();
-    s.taken_action = q.taken_action();
-    s.oracle_action_2 = q.oracle_action_2();
-    s.pose.position = geometry::Vec3(q.pose().x(), q.pose().y(), q.pose().z());
-    s.pose.rotation = geometry::Quat(q.pose().qw(), q.pose().qx(), q.pose().qy(), q.pose().qz());
-    s.progress = q.progress();
-    t.steps.push_back(std::move(s));
+    on_step(i, q, depth, rgb);
   }
-  t.stopped = p.outcome().stopped();
-  t.success = p.outcome().success();
-  t.distance_to_goal = p.outcome().distance_to_goal();
-  t.policy_version = p.policy_version();
-  t.beta = p.beta();
-  t.actor_id = p.actor_id();
-  t.run_id = p.run_id();
-  t.seq = p.seq();
-  t.oracle = p.oracle();
-  t.dagger_iteration = p.dagger_iteration();
+  return core::Status::Ok();
+}
+
+}  // namespace
+
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin) {
+  TrajectoryRecord t;
+  LAW_RETURN_IF_ERROR(ParseTrajectory(
+      bytes, origin, &t, [&](size_t, const records::Step& q, std::string_view depth, std::string_view rgb) {
+        StepRecord s;
+        s.depth.resize(depth.size() / 2);
+        std::memcpy(s.depth.data(), depth.data(), depth.size());
+        s.rgb.assign(rgb.begin(), rgb.end());
+        s.prev_action = q.prev_action();
+        s.oracle_action = q.oracle_action();
+        s.taken_action = q.taken_action();
+        s.oracle_action_2 = q.oracle_action_2();
+        s.pose.position = geometry::Vec3(q.pose().x(), q.pose().y(), q.pose().z());
+        s.pose.rotation = geometry::Quat(q.pose().qw(), q.pose().qx(), q.pose().qy(), q.pose().qz());
+        s.progress = q.progress();
+        t.steps.push_back(std::move(s));
+      }));
   return t;
+}
+
+core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin) {
+  TrajectorySummary r;
+  LAW_RETURN_IF_ERROR(ParseTrajectory(
+      bytes, origin, &r.header, [&](size_t, const records::Step&, std::string_view, std::string_view) { ++r.steps; }));
+  return r;
 }
 
 bool TrajectoryKey::operator<(const TrajectoryKey& o) const {

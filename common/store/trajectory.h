@@ -60,6 +60,13 @@ std::string EncodeTrajectory(const TrajectoryRecord& t);
 // Validates the schema version, sizes, ranges and finite numbers; errors name
 // the field and value.
 core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin);
+// The same checks without copying the images (the learner's ingest): the
+// record's fields with `steps` left empty, and how many steps it has.
+struct TrajectorySummary {
+  TrajectoryRecord header;
+  size_t steps = 0;
+};
+core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin);
 // The key fields only (skips the steps without copying them).
 core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const std::string& origin);
 

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <atomic>
 #include <csignal>
@@ -101,6 +102,23 @@ TEST(FileIo, AtomicWriteRoundTripAndMissingFile) {
 }
 
 TEST(Crc32, MatchesTheStandardCheckValue) { EXPECT_EQ(Crc32("123456789"), 0xCBF43926u); }
+
+// Files written while the CRC came from zlib stay readable: ISA-L's value is
+// zlib's for every length around its block sizes, and when chained.
+TEST(Crc32, EqualsZlibAtEveryLengthAndWhenChained) {
+  std::string data(70000, '\0');
+  uint32_t x = 12345;
+  for (char& c : data) c = static_cast<char>((x = x * 1103515245u + 12345u) >> 24);
+  auto zlib = [](std::string_view d, uint32_t crc) {
+    return static_cast<uint32_t>(::crc32(crc, reinterpret_cast<const Bytef*>(d.data()), static_cast<uInt>(d.size())));
+  };
+  for (size_t n = 0; n < 300; ++n)
+    ASSERT_EQ(Crc32(std::string_view(data).substr(0, n)), zlib(data.substr(0, n), 0)) << n;
+  for (size_t n : {1023u, 1024u, 4095u, 4096u, 65537u, 70000u})
+    EXPECT_EQ(Crc32(std::string_view(data).substr(0, n)), zlib(data.substr(0, n), 0)) << n;
+  const std::string_view a = std::string_view(data).substr(0, 333), b = std::string_view(data).substr(333);
+  EXPECT_EQ(Crc32(b, Crc32(a)), zlib(data, 0));
+}
 
 TEST(Framing, HeaderIsLittleEndianAndRoundTrips) {
   constexpr uint32_t kTag = FourCC("TEST");

@@ -110,6 +110,57 @@ TEST(Trajectory, MalformedRecordsAreRefusedByName) {
   EXPECT_NE(other.status().message().find("schema version 0"), std::string::npos) << other.status().ToString();
 }
 
+// The learner's check (no image copies) refuses exactly what the full decode
+// refuses, with the same message, and agrees on what it accepts.
+TEST(Trajectory, ValidateAgreesWithDecode) {
+  std::vector<std::string> inputs = {"", "\xff\xff\xff", std::string("\x0a\x02\x34\x32", 4)};
+  for (int variant = 0; variant < 6; ++variant) {
+    TrajectoryRecord t = Sample(3);
+    if (variant == 1) t.steps[1].rgb.pop_back();
+    if (variant == 2) t.steps[2].depth.push_back(7);
+    if (variant == 3) t.steps[0].taken_action = 9;
+    if (variant == 4) t.steps[1].progress = INFINITY;
+    if (variant == 5) t.rgb_size = 0;
+    inputs.push_back(EncodeTrajectory(t));
+  }
+  const std::string good = EncodeTrajectory(Sample(2));
+  for (size_t n = 0; n < good.size(); ++n) inputs.push_back(good.substr(0, n));  // every truncation
+  inputs.push_back(good);
+  int accepted = 0;
+  for (const auto& in : inputs) {
+    auto d = DecodeTrajectory(in, "x");
+    auto v = ValidateTrajectory(in, "x");
+    ASSERT_EQ(d.ok(), v.ok()) << in.size() << " bytes: " << d.status().ToString() << " / " << v.status().ToString();
+    if (!d.ok()) {
+      EXPECT_EQ(d.status().ToString(), v.status().ToString());
+      continue;
+    }
+    ++accepted;
+    EXPECT_EQ(v->steps, d->steps.size());
+    EXPECT_TRUE(v->header.steps.empty());
+    EXPECT_EQ(v->header.seq, d->seq);
+    EXPECT_EQ(v->header.episode_id, d->episode_id);
+  }
+  EXPECT_EQ(accepted, 2);  // Sample(3) unchanged, and the whole of `good`: no truncation passes
+}
+
+// Protobuf's wire rules hold: two records back to back are one merged record
+// (steps of both, in order; the later scalars win), wherever the steps are.
+TEST(Trajectory, ConcatenatedRecordsMergeAsProtobufSays) {
+  TrajectoryRecord a = Sample(2), b = Sample(3);
+  b.seq = 99;
+  b.episode_id = "7";
+  b.steps[0].rgb[0] = 200;
+  auto m = DecodeTrajectory(EncodeTrajectory(a) + EncodeTrajectory(b), "x");
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  ASSERT_EQ(m->steps.size(), 5u);
+  EXPECT_EQ(m->steps[1].depth, a.steps[1].depth);
+  EXPECT_EQ(m->steps[2].rgb, b.steps[0].rgb);
+  EXPECT_EQ(m->seq, 99u);
+  EXPECT_EQ(m->episode_id, "7");
+  EXPECT_EQ(ValidateTrajectory(EncodeTrajectory(a) + EncodeTrajectory(b), "x")->steps, 5u);
+}
+
 TEST(TrajectoryStore, AppendReopenAndCutATornTail) {
   std::string path = (Dir("log") / "t.log").string();
   {
