@@ -38,7 +38,7 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   // Durable state: the store (indexing which draws of which iteration it holds)
   // and the newest valid checkpoint.
   std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), nullptr, &keys));
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), &keys));
   std::map<int, std::set<uint64_t>> stored_draws;  // this run's draws (seqs), per iteration
   for (const auto& k : keys)
     if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(k.seq);

@@ -40,3 +40,4 @@ service:
   resend_seconds: 10
   drain_seconds: 60
   device: cpu          # or cuda / cuda:N with a CUDA LibTorch (README "GPU")
+  store_direct_io: true  # the store's appends bypass the page cache where the file system allows (false: never)

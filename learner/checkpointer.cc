@@ -1,5 +1,7 @@
 #include "learner/checkpointer.h"
 
+#include <algorithm>
+
 #include "common/core/log.h"
 
 namespace law::learner {
@@ -33,11 +35,18 @@ core::Result<store::Checkpoint> StartState(Checkpointer& checkpointer, uint64_t 
   state = std::move(latest).value();
   LAW_RETURN_IF_ERROR(policy.ImportWeights(state.model).WithContext("resume"));
   LAW_RETURN_IF_ERROR(policy.ImportOptimizer(state.optimizer).WithContext("resume"));
-  if (store.size() < state.dataset_episodes)
-    return core::Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", store.path(),
-                                    store.size(), state.iteration, state.dataset_episodes);
+  if (store.size() < state.dataset_episodes) {
+    if (store.scan().damaged_records == 0)
+      return core::Status::Corruption("{}: holds {} trajectories but checkpoint {} recorded {}", store.path(),
+                                      store.size(), state.iteration, state.dataset_episodes);
+    log->warn(
+        "{}: holds {} trajectories, checkpoint {} recorded {}: damaged records were skipped, so the "
+        "positions the checkpoint counts are shifted by up to {} (the lag and iteration bookkeeping of "
+        "the records after them)",
+        store.path(), store.size(), state.iteration, state.dataset_episodes, store.scan().damaged_records);
+  }
   log->info("resuming run {:016x} after iteration {}: {} trajectories ({} since the checkpoint)", run_id,
-            state.iteration, store.size(), store.size() - state.dataset_episodes);
+            state.iteration, store.size(), store.size() - std::min<uint64_t>(store.size(), state.dataset_episodes));
   return state;
 }
 

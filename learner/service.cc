@@ -174,10 +174,11 @@ Status Learner::Open() {
     for (const auto& e : split.data.episodes) episode_scene_[e.episode_id] = e.scene_id;
   }
   std::vector<store::TrajectoryKey> keys;
-  uint64_t torn = 0;
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st, store::TrajectoryStore::Open(rd_->store_path(), &torn, &keys));
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st,
+                       store::TrajectoryStore::Open(rd_->store_path(), &keys, cfg_.store_direct_io));
   store_ = std::make_unique<store::TrajectoryStore>(std::move(st));
-  if (torn) log_->warn("{}: cut a torn tail of {} bytes (a crash mid-append)", rd_->store_path(), torn);
+  if (auto what = store_->scan().Describe(); !what.empty()) log_->warn("{}: {}", rd_->store_path(), what);
+  log_->info("{}: appends {}", rd_->store_path(), store_->direct_io() ? "with O_DIRECT" : "through the page cache");
   // Only the learner trains on service.device; actors act on the CPU (the weights bytes are CPU tensors).
   LAW_ASSIGN_OR_RETURN(policy_,
                        policy::Policy::Create(cfg_.policy, core::DeriveSeed(cfg_.seed, "policy-init"), cfg_.device));

@@ -56,7 +56,8 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"outbox_bytes", Field(&c->outbox_bytes)},
         {"resend_seconds", Field(&c->resend_seconds)},
         {"drain_seconds", Field(&c->drain_seconds)},
-        {"device", Field(&c->device)}}},
+        {"device", Field(&c->device)},
+        {"store_direct_io", Field(&c->store_direct_io)}}},
   };
 }
 

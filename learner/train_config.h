@@ -44,6 +44,7 @@ struct TrainConfig {
   double resend_seconds = 10;               // an unacked trajectory is sent again after this long
   double drain_seconds = 60;                // sync: how long the learner waits for actors to pause
   std::string device = "cpu";               // the learner's LibTorch device: cpu, or cuda[:N] on a CUDA build
+  bool store_direct_io = true;              // the learner's store appends with O_DIRECT where the file system takes it
 
   static core::Result<TrainConfig> FromYaml(const std::string& yaml, const std::vector<std::string>& overrides = {});
   static core::Result<TrainConfig> FromFile(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -1,5 +1,5 @@
 // `law store stats` and `law store list`: what a run's trajectory store holds,
-// read-only (a torn tail is reported, not cut).
+// read-only (a torn tail or damaged records are reported, not cut).
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -21,19 +21,22 @@ struct StoreArgs {
 };
 
 // Every record's key, in store order.
-core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_dir, uint64_t* bytes, uint64_t* torn) {
+core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_dir, uint64_t* bytes,
+                                                         store::StoreScan* scan) {
   const std::string path = (std::filesystem::path(run_dir) / "trajectories.log").string();
   if (!std::filesystem::exists(path))
     return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
   std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, torn, &keys));
+  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, &keys));
   *bytes = s.bytes();
+  *scan = s.scan();
   return keys;
 }
 
 Status RunStats(const StoreArgs& a) {
-  uint64_t bytes = 0, torn = 0;
-  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &torn));
+  uint64_t bytes = 0;
+  store::StoreScan scan;
+  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
   std::set<store::TrajectoryKey> distinct(keys.begin(), keys.end());
   std::map<uint32_t, int> per_actor;
   std::map<uint64_t, int> per_version;
@@ -47,7 +50,9 @@ Status RunStats(const StoreArgs& a) {
                    {"distinct_keys", distinct.size()},
                    {"duplicates", keys.size() - distinct.size()},
                    {"bytes", bytes},
-                   {"torn_tail_bytes", torn}};
+                   {"torn_tail_bytes", scan.torn_tail_bytes},
+                   {"damaged_records", scan.damaged_records},
+                   {"damaged_bytes", scan.damaged_bytes}};
   auto counts = [](const auto& m) {
     nlohmann::json o = nlohmann::json::object();
     for (const auto& [k, v] : m) o[std::to_string(k)] = v;
@@ -63,7 +68,13 @@ Status RunStats(const StoreArgs& a) {
   std::printf("trajectories   %zu (%zu distinct (actor, run, seq) keys, %zu duplicates)\nbytes          %llu\n",
               keys.size(), distinct.size(), keys.size() - distinct.size(), static_cast<unsigned long long>(bytes));
   std::printf("torn tail      %s\n",
-              torn ? fmt::format("{} bytes (cut when the learner opens the store)", torn).c_str() : "none");
+              scan.torn_tail_bytes
+                  ? fmt::format("{} bytes (cut when the learner opens the store)", scan.torn_tail_bytes).c_str()
+                  : "none");
+  std::printf("damaged       %s\n",
+              scan.damaged_records
+                  ? fmt::format("{} record(s), {} bytes (skipped)", scan.damaged_records, scan.damaged_bytes).c_str()
+                  : "none");
   auto print = [](const char* name, const nlohmann::json& o) {
     std::printf("%-14s", name);
     for (auto it = o.begin(); it != o.end(); ++it) std::printf(" %s:%d", it.key().c_str(), it.value().get<int>());
@@ -76,8 +87,9 @@ Status RunStats(const StoreArgs& a) {
 }
 
 Status RunList(const StoreArgs& a) {
-  uint64_t bytes = 0, torn = 0;
-  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &torn));
+  uint64_t bytes = 0;
+  store::StoreScan scan;
+  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
   std::printf("# index iteration actor run seq policy_version episode_id\n");
   for (size_t i = 0; i < keys.size(); ++i) {
     const auto& k = keys[i];

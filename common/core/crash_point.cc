@@ -39,4 +39,6 @@ void CrashPoint(std::string_view name) {
   if (p.seen.fetch_add(1) + 1 == p.hit) std::raise(SIGKILL);
 }
 
+bool CrashPointArmed(std::string_view name) { return GetPlan().name == name; }
+
 }  // namespace law::core

@@ -9,5 +9,8 @@
 namespace law::core {
 
 void CrashPoint(std::string_view name);
+// Whether LAW_CRASH_AT names this point (for code that must make the crash's
+// state visible first, e.g. write out what it buffered).
+bool CrashPointArmed(std::string_view name);
 
 }  // namespace law::core

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include "common/core/crash_point.h"
@@ -19,6 +20,11 @@ namespace {
 constexpr uint32_t kMagic = core::FourCC("LAWT");
 constexpr uint32_t kVersion = 1;
 constexpr uint64_t kMaxRecord = 1ull << 30;
+constexpr uint64_t kBlock = 4096;        // batch alignment, and O_DIRECT's for offsets, sizes and memory
+constexpr size_t kStaging = 8u << 20;    // direct writes go out in pieces of this size
+constexpr size_t kScanChunk = 1u << 20;  // resynchronisation reads the file in pieces of this size
+
+uint64_t RoundUp(uint64_t v) { return (v + kBlock - 1) / kBlock * kBlock; }
 
 bool PRead(int fd, void* buf, size_t n, uint64_t off) {
   auto* p = static_cast<char*>(buf);
@@ -35,15 +41,88 @@ bool PRead(int fd, void* buf, size_t n, uint64_t off) {
   return true;
 }
 
+// Writes all of [data, data + size) at `at`; false with errno set on failure.
+bool PWrite(int fd, const char* data, size_t size, uint64_t at) {
+  size_t done = 0;
+  while (done < size) {
+    ssize_t w = ::pwrite(fd, data + done, size - done, static_cast<off_t>(at + done));
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<size_t>(w);
+  }
+  return true;
+}
+
+// Whether a whole valid frame starts at `off` (header and payload CRCs); its
+// payload is left in *payload.
+bool FrameAt(int fd, uint64_t off, uint64_t size, const std::string& path, std::string* payload) {
+  char header[core::kFrameHeaderSize];
+  if (off + sizeof(header) > size || !PRead(fd, header, sizeof(header), off)) return false;
+  auto h = core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, path);
+  if (!h.ok() || h->length > kMaxRecord || off + sizeof(header) + h->length > size) return false;
+  payload->resize(h->length);
+  return PRead(fd, payload->data(), h->length, off + sizeof(header)) &&
+         core::CheckFramePayload(*h, *payload, path).ok();
+}
+
+// Whether [off, min(the next block boundary, size)) is all zeros: the padding after a batch.
+bool PaddingAt(int fd, uint64_t off, uint64_t size) {
+  const uint64_t end = std::min(RoundUp(off + 1), size);
+  if (off % kBlock == 0 || end <= off) return false;
+  std::string b(end - off, '\1');
+  return PRead(fd, b.data(), b.size(), off) && b.find_first_not_of('\0') == std::string::npos;
+}
+
+// The offset of the first valid frame at or after `from`, or `size` if none:
+// looks for the magic, then checks the header CRC and the payload CRC.
+uint64_t NextFrame(int fd, uint64_t from, uint64_t size, const std::string& path, std::string* payload) {
+  std::string chunk;
+  for (uint64_t at = from; at < size; at += kScanChunk) {
+    const size_t n = static_cast<size_t>(std::min<uint64_t>(kScanChunk + 3, size - at));  // +3: a magic across chunks
+    chunk.resize(n);
+    if (!PRead(fd, chunk.data(), n, at)) return size;
+    const size_t starts = std::min(n, kScanChunk);  // frames starting in this chunk
+    for (size_t i = 0; i < starts; ++i) {
+      const auto* hit = static_cast<const char*>(std::memchr(chunk.data() + i, 'L', starts - i));
+      if (!hit) break;
+      i = static_cast<size_t>(hit - chunk.data());
+      if (i + 4 <= n && std::memcmp(hit, "LAWT", 4) == 0 && FrameAt(fd, at + i, size, path, payload)) return at + i;
+    }
+  }
+  return size;
+}
+
 }  // namespace
+
+std::string StoreScan::Describe() const {
+  std::string s;
+  if (damaged_records)
+    s += fmt::format("skipped {} damaged record(s) ({} bytes, kept in the file; the records after them are intact)",
+                     damaged_records, damaged_bytes);
+  if (torn_tail_bytes)
+    s += fmt::format("{}a torn tail of {} bytes (a crash mid-append)", s.empty() ? "" : "; ", torn_tail_bytes);
+  return s;
+}
+
+void TrajectoryStore::FreeDeleter::operator()(char* p) const { std::free(p); }
 
 TrajectoryStore::~TrajectoryStore() {
   if (fd_ >= 0) ::close(fd_);
+  if (direct_fd_ >= 0) ::close(direct_fd_);
 }
 
 TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
-    : path_(std::move(o.path_)), fd_(o.fd_), read_only_(o.read_only_), offsets_(std::move(o.offsets_)), end_(o.end_) {
-  o.fd_ = -1;
+    : path_(std::move(o.path_)),
+      fd_(o.fd_),
+      direct_fd_(o.direct_fd_),
+      read_only_(o.read_only_),
+      scan_(o.scan_),
+      staging_(std::move(o.staging_)),
+      offsets_(std::move(o.offsets_)),
+      end_(o.end_) {
+  o.fd_ = o.direct_fd_ = -1;
 }
 
 size_t TrajectoryStore::size() const {
@@ -56,18 +135,17 @@ uint64_t TrajectoryStore::bytes() const {
   return end_;
 }
 
-core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, uint64_t* dropped,
-                                                    std::vector<TrajectoryKey>* keys) {
-  return OpenImpl(path, false, dropped, keys);
+core::Result<TrajectoryStore> TrajectoryStore::Open(const std::string& path, std::vector<TrajectoryKey>* keys,
+                                                    bool direct_io) {
+  return OpenImpl(path, false, keys, direct_io);
 }
 
-core::Result<TrajectoryStore> TrajectoryStore::OpenReadOnly(const std::string& path, uint64_t* dropped,
-                                                            std::vector<TrajectoryKey>* keys) {
-  return OpenImpl(path, true, dropped, keys);
+core::Result<TrajectoryStore> TrajectoryStore::OpenReadOnly(const std::string& path, std::vector<TrajectoryKey>* keys) {
+  return OpenImpl(path, true, keys, false);
 }
 
-core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path, bool read_only, uint64_t* dropped,
-                                                        std::vector<TrajectoryKey>* keys) {
+core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path, bool read_only,
+                                                        std::vector<TrajectoryKey>* keys, bool direct_io) {
   int fd = read_only ? ::open(path.c_str(), O_RDONLY) : ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) return core::Status::IoError("cannot open trajectory store '{}': {}", path, std::strerror(errno));
   TrajectoryStore s(path, fd);
@@ -75,70 +153,156 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
   struct stat st;
   if (::fstat(fd, &st) != 0) return core::Status::IoError("cannot stat '{}': {}", path, std::strerror(errno));
   const uint64_t size = static_cast<uint64_t>(st.st_size);
-  uint64_t off = 0;
+  uint64_t off = 0, valid_end = 0;  // valid_end: after the last valid record or padding
   std::string payload;
-  char header[core::kFrameHeaderSize];
-  while (off + core::kFrameHeaderSize <= size) {
-    if (!PRead(fd, header, sizeof(header), off)) break;
-    auto h = core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, path);
-    if (!h.ok() || h->length > kMaxRecord || off + core::kFrameHeaderSize + h->length > size) break;
-    payload.resize(h->length);
-    if (!PRead(fd, payload.data(), h->length, off + core::kFrameHeaderSize) ||
-        !core::CheckFramePayload(*h, payload, path).ok())
-      break;
-    if (keys) {
-      LAW_ASSIGN_OR_RETURN(auto k, DecodeTrajectoryKey(payload, fmt::format("{}: record {}", path, s.offsets_.size())));
-      keys->push_back(std::move(k));
+  while (off < size) {
+    if (FrameAt(fd, off, size, path, &payload)) {
+      if (keys) {
+        LAW_ASSIGN_OR_RETURN(auto k,
+                             DecodeTrajectoryKey(payload, fmt::format("{}: record {}", path, s.offsets_.size())));
+        keys->push_back(std::move(k));
+      }
+      s.offsets_.push_back(off);
+      off = valid_end = off + core::kFrameHeaderSize + payload.size();
+      continue;
     }
-    s.offsets_.push_back(off);
-    off += core::kFrameHeaderSize + h->length;
+    if (PaddingAt(fd, off, size)) {
+      off = valid_end = std::min(RoundUp(off), size);
+      continue;
+    }
+    // Damage or a torn tail: whatever lies before the next valid frame.
+    const uint64_t next = NextFrame(fd, off + 1, size, path, &payload);
+    if (next >= size) break;
+    s.scan_.damaged_records++;
+    s.scan_.damaged_bytes += next - off;
+    core::Logger("store")->warn("{}: bytes {}..{} before record {} are damaged: skipped", path, off, next,
+                                s.offsets_.size());
+    off = next;
   }
-  s.end_ = off;
-  if (off < size && !read_only) {
-    core::Logger("store")->warn("{}: cutting a damaged or torn tail of {} bytes after {} valid records", path,
-                                size - off, s.offsets_.size());
-    if (::ftruncate(fd, static_cast<off_t>(off)) != 0)
+  s.end_ = valid_end;
+  s.scan_.torn_tail_bytes = size - valid_end;
+  if (s.scan_.torn_tail_bytes && !read_only) {
+    core::Logger("store")->warn("{}: cutting a torn tail of {} bytes after {} valid records", path,
+                                s.scan_.torn_tail_bytes, s.offsets_.size());
+    if (::ftruncate(fd, static_cast<off_t>(valid_end)) != 0)
       return core::Status::IoError("cannot truncate '{}': {}", path, std::strerror(errno));
   }
-  if (dropped) *dropped = size - off;
+  if (!read_only && direct_io) s.direct_fd_ = ::open(path.c_str(), O_WRONLY | O_DIRECT);  // -1 if refused: plain writes
   return s;
 }
 
 core::Status TrajectoryStore::Append(std::string_view payload) { return AppendBatch({payload}); }
+
+core::Status TrajectoryStore::WriteBuffered(const std::vector<std::string_view>& payloads, uint64_t start, uint64_t end,
+                                            int* err) {
+  uint64_t at = start;
+  bool ok = true;
+  for (auto p : payloads) {
+    const std::string header = core::EncodeFrameHeader(kMagic, kVersion, p);
+    const size_t half = p.size() / 2;
+    // Crash tests tear a record here: its header and half its payload on disk, then SIGKILL.
+    ok = PWrite(fd_, header.data(), header.size(), at) && PWrite(fd_, p.data(), half, at + header.size());
+    core::CrashPoint("store.append.torn");
+    ok = ok && PWrite(fd_, p.data() + half, p.size() - half, at + header.size() + half);
+    if (!ok) break;
+    at += header.size() + p.size();
+  }
+  const std::string zeros(end - at, '\0');
+  if (ok && PWrite(fd_, zeros.data(), zeros.size(), at)) return core::Status::Ok();
+  *err = errno;
+  return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
+}
+
+core::Status TrajectoryStore::WriteDirect(const std::vector<std::string_view>& payloads, uint64_t start, uint64_t end,
+                                          int* err) {
+  if (!staging_) {
+    void* p = nullptr;
+    if (::posix_memalign(&p, kBlock, kStaging) != 0) return core::Status::IoError("no memory for {}", path_);
+    staging_.reset(static_cast<char*>(p));
+  }
+  uint64_t at = start;  // file offset of staging_[0]
+  size_t staged = 0;
+  // Sends the staged bytes out, padded with zeros to a whole block.
+  auto flush = [&]() {
+    const size_t n = static_cast<size_t>(RoundUp(staged));
+    std::memset(staging_.get() + staged, 0, n - staged);
+    if (!PWrite(direct_fd_, staging_.get(), n, at)) return false;
+    at += n;
+    staged = 0;
+    return true;
+  };
+  auto stage = [&](const char* data, size_t n) {
+    while (n > 0) {
+      const size_t k = std::min(n, kStaging - staged);
+      std::memcpy(staging_.get() + staged, data, k);
+      staged += k;
+      data += k;
+      n -= k;
+      if (staged == kStaging && !flush()) return false;
+    }
+    return true;
+  };
+  bool ok = true;
+  for (auto p : payloads) {
+    const std::string header = core::EncodeFrameHeader(kMagic, kVersion, p);
+    const size_t half = p.size() / 2;
+    ok = stage(header.data(), header.size()) && stage(p.data(), half);
+    // Crash tests tear a record here (see WriteBuffered): what is staged goes to disk first.
+    if (ok && core::CrashPointArmed("store.append.torn")) {
+      // The partial last block stays staged too, so the rest of the record follows it.
+      const size_t whole = staged / kBlock * kBlock, rest = staged - whole;
+      const std::string tail(staging_.get() + whole, rest);
+      ok = flush();
+      if (rest) {
+        at -= kBlock;
+        std::memcpy(staging_.get(), tail.data(), rest);
+        staged = rest;
+      }
+    }
+    core::CrashPoint("store.append.torn");
+    ok = ok && stage(p.data() + half, p.size() - half);
+    if (!ok) break;
+  }
+  if (ok && staged > 0) ok = flush();
+  if (ok && at == end) return core::Status::Ok();
+  *err = errno;
+  return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
+}
 
 core::Status TrajectoryStore::AppendBatch(const std::vector<std::string_view>& payloads) {
   if (read_only_) return core::Status::InvalidArgument("{} is open read-only", path_);
   for (auto p : payloads)
     if (p.size() > kMaxRecord)
       return core::Status::InvalidArgument("record of {} bytes exceeds {}", p.size(), kMaxRecord);
-  auto write_all = [&](const char* data, size_t size, uint64_t at) -> core::Status {
-    size_t done = 0;
-    while (done < size) {
-      ssize_t w = ::pwrite(fd_, data + done, size - done, static_cast<off_t>(at + done));
-      if (w < 0) {
-        if (errno == EINTR) continue;
-        return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
-      }
-      done += static_cast<size_t>(w);
-    }
-    return core::Status::Ok();
-  };
-  // Each record: its header, then its payload from where it is (no copy);
-  // one fdatasync for the batch, after which the records become visible.
-  const uint64_t start = bytes();  // only this thread moves it
-  uint64_t end = start;
+  // The batch starts on a block boundary (a file from before padding ends
+  // anywhere: the gap is padded first) and ends padded to one.
+  const uint64_t end_before = bytes();  // only this thread moves it
+  const uint64_t start = RoundUp(end_before);
   std::vector<uint64_t> offsets;
+  uint64_t end = start;
   for (auto p : payloads) {
-    const std::string header = core::EncodeFrameHeader(kMagic, kVersion, p);
-    LAW_RETURN_IF_ERROR(write_all(header.data(), header.size(), end));
-    // Crash tests tear a record here: its header and half its payload on disk, then SIGKILL.
-    const size_t half = p.size() / 2;
-    LAW_RETURN_IF_ERROR(write_all(p.data(), half, end + header.size()));
-    core::CrashPoint("store.append.torn");
-    LAW_RETURN_IF_ERROR(write_all(p.data() + half, p.size() - half, end + header.size() + half));
     offsets.push_back(end);
-    end += header.size() + p.size();
+    end += core::kFrameHeaderSize + p.size();
   }
+  end = RoundUp(end);
+  if (start > end_before) {
+    const std::string zeros(start - end_before, '\0');
+    if (!PWrite(fd_, zeros.data(), zeros.size(), end_before))
+      return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
+  }
+  int err = 0;
+  core::Status st = core::Status::Ok();
+  if (direct_fd_ >= 0) {
+    st = WriteDirect(payloads, start, end, &err);
+    if (!st.ok() && err == EINVAL) {  // the file system takes O_DIRECT opens but not these writes
+      core::Logger("store")->info("{}: direct writes refused ({}), writing through the page cache", path_,
+                                  std::strerror(err));
+      ::close(direct_fd_);
+      direct_fd_ = -1;
+    }
+  }
+  if (direct_fd_ < 0) st = WriteBuffered(payloads, start, end, &err);
+  LAW_RETURN_IF_ERROR(st);
   if (::fdatasync(fd_) != 0) return core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(errno));
   std::lock_guard<std::mutex> lock(mu_);
   offsets_.insert(offsets_.end(), offsets.begin(), offsets.end());

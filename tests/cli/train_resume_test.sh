@@ -37,7 +37,7 @@ for point in collect.appended:9 store.append.torn:14 trainer.step:6 checkpoint.s
   check "$point: same episodes per iteration as the uninterrupted run" "diff $DIR/clean.ids $DIR/$name.ids > /dev/null"
   check "$point: nothing stored twice" "\"$LAW\" store stats --run-dir $DIR/$name --json | grep -q '\"duplicates\":0'"
 done
-check "a torn append is cut on resume and reported" "grep -q 'cutting a damaged or torn tail' $DIR/store_append_torn_14.err"
+check "a torn append is cut on resume and reported" "grep -q 'cutting a torn tail' $DIR/store_append_torn_14.err"
 check "two runs with the same seed have different run ids" "! cmp -s $DIR/clean/run.json $DIR/collect_appended_9/run.json"
 
 "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/clean" 2> "$DIR/again.err"; rc=$?

@@ -4,9 +4,11 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "common/core/fileio.h"
+#include "common/core/framing.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
@@ -22,6 +24,10 @@ fs::path Dir(const std::string& name) {
   fs::create_directories(d);
   return d;
 }
+
+// Record i's payload: its index, then a length and fill that vary with i, so a
+// reader that got another record's bytes, or a partial one, sees a mismatch.
+std::string Payload(int i) { return std::to_string(i) + ":" + std::string(100 + (i * 37) % 3000, 'a' + i % 26); }
 
 TrajectoryRecord Sample(int steps) {
   TrajectoryRecord t;
@@ -161,39 +167,155 @@ TEST(Trajectory, ConcatenatedRecordsMergeAsProtobufSays) {
   EXPECT_EQ(ValidateTrajectory(EncodeTrajectory(a) + EncodeTrajectory(b), "x")->steps, 5u);
 }
 
-TEST(TrajectoryStore, AppendReopenAndCutATornTail) {
-  std::string path = (Dir("log") / "t.log").string();
+// Every store test runs with direct writes (where the file system takes them)
+// and with writes through the page cache: the bytes on disk are the same.
+class StoreModes : public ::testing::TestWithParam<bool> {
+ protected:
+  bool direct() const { return GetParam(); }
+};
+INSTANTIATE_TEST_SUITE_P(TrajectoryStore, StoreModes, ::testing::Bool(),
+                         [](const auto& info) { return info.param ? "direct" : "buffered"; });
+
+void Overwrite(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+TEST_P(StoreModes, AppendReopenAndCutATornTail) {
+  std::string path = (Dir(direct() ? "log-d" : "log-b") / "t.log").string();
   {
-    auto s = TrajectoryStore::Open(path);
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
     ASSERT_TRUE(s.ok());
     for (int i = 0; i < 3; ++i) ASSERT_TRUE(s->Append("record " + std::to_string(i)).ok());
     EXPECT_EQ(s->size(), 3u);
+    if (!direct()) EXPECT_FALSE(s->direct_io());
   }
+  // Each append ends padded to a 4 KiB block, which is not a torn tail.
+  EXPECT_EQ(fs::file_size(path), 3u * 4096);
+  EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->scan().torn_tail_bytes, 0u);
   // A crash mid-append leaves a partial record.
   {
     std::ofstream f(path, std::ios::binary | std::ios::app);
     f << "LAWT partial";
   }
-  uint64_t dropped = 0;
-  auto s = TrajectoryStore::Open(path, &dropped);
+  EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->scan().torn_tail_bytes, 12u);  // reported, not cut
+  EXPECT_EQ(fs::file_size(path), 3u * 4096 + 12);
+  auto s = TrajectoryStore::Open(path, nullptr, direct());
   ASSERT_TRUE(s.ok());
   EXPECT_EQ(s->size(), 3u);
-  EXPECT_EQ(dropped, 12u);
+  EXPECT_EQ(s->scan().torn_tail_bytes, 12u);
+  EXPECT_EQ(s->scan().damaged_records, 0u);
+  EXPECT_EQ(fs::file_size(path), 3u * 4096);
   EXPECT_EQ(*s->Read(1), "record 1");
   ASSERT_TRUE(s->Append("record 3").ok());
   EXPECT_EQ(*s->Read(3), "record 3");
   ASSERT_TRUE(s->TruncateTo(2).ok());
-  auto again = TrajectoryStore::Open(path, &dropped);
+  auto again = TrajectoryStore::Open(path, nullptr, direct());
   EXPECT_EQ(again->size(), 2u);
-  EXPECT_EQ(dropped, 0u);
+  EXPECT_EQ(again->scan().torn_tail_bytes, 0u);
   EXPECT_FALSE(again->Read(2).ok());
-  // A flipped byte inside a record cuts the log there.
+  // A flipped byte inside the last record: nothing valid follows it, so it is a torn tail.
   std::string bytes = *core::ReadFile(path);
-  bytes[bytes.size() - 3] ^= 0x40;
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-  auto damaged = TrajectoryStore::Open(path, &dropped);
+  bytes[4096 + 30] ^= 0x40;
+  Overwrite(path, bytes);
+  auto damaged = TrajectoryStore::Open(path, nullptr, direct());
   EXPECT_EQ(damaged->size(), 1u);
-  EXPECT_GT(dropped, 0u);
+  EXPECT_GT(damaged->scan().torn_tail_bytes, 0u);
+}
+
+// A file written before batches were padded (records back to back) reads the
+// same, and the first padded append lines up after it.
+TEST_P(StoreModes, RecordsWithoutPaddingStillRead) {
+  std::string path = (Dir(direct() ? "old-d" : "old-b") / "t.log").string();
+  std::string old;
+  for (int i = 0; i < 3; ++i) old += core::EncodeFrame(core::FourCC("LAWT"), 1, Payload(i));
+  Overwrite(path, old);
+  auto s = TrajectoryStore::Open(path, nullptr, direct());
+  ASSERT_TRUE(s.ok());
+  ASSERT_EQ(s->size(), 3u);
+  EXPECT_EQ(s->scan().torn_tail_bytes, 0u);
+  ASSERT_TRUE(s->AppendBatch({Payload(3), Payload(4)}).ok());
+  auto back = TrajectoryStore::Open(path, nullptr, direct());
+  ASSERT_EQ(back->size(), 5u);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(*back->Read(i), Payload(i)) << i;
+  EXPECT_EQ(fs::file_size(path) % 4096, 0u);
+}
+
+// Bit rot: one flipped byte in a record's payload, another in a later record's
+// header, a third run of garbage over a whole record. Each damaged record is
+// skipped and counted, every other record survives (none is cut), the damage
+// stays in the file for whoever wants to look, and appends go on.
+TEST_P(StoreModes, DamageInsideTheFileSkipsOnlyTheDamagedRecords) {
+  std::string path = (Dir(direct() ? "rot-d" : "rot-b") / "t.log").string();
+  constexpr int kRecords = 2000;
+  std::vector<uint64_t> offsets;
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_TRUE(s.ok());
+    for (int b = 0; b < kRecords / 100; ++b) {
+      std::vector<std::string> batch;
+      for (int i = 0; i < 100; ++i) batch.push_back(Payload(b * 100 + i));
+      std::vector<std::string_view> views(batch.begin(), batch.end());
+      ASSERT_TRUE(s->AppendBatch(views).ok());
+    }
+  }
+  // Offsets by a clean scan, to aim the damage.
+  std::string bytes = *core::ReadFile(path);
+  for (size_t off = 0; offsets.size() < kRecords;) {
+    offsets.push_back(off);
+    const auto h = core::DecodeFrameHeader(std::string_view(bytes).substr(off), core::FourCC("LAWT"), 1, "t");
+    ASSERT_TRUE(h.ok());
+    off += core::kFrameHeaderSize + h->length;
+    if (offsets.size() % 100 == 0) off = (off + 4095) / 4096 * 4096;
+  }
+  bytes[offsets[5] + core::kFrameHeaderSize + 3] ^= 0x01;  // record 5's payload
+  bytes[offsets[1000] + 9] ^= 0x80;                        // record 1000's length field
+  for (size_t i = offsets[1500]; i < offsets[1501]; ++i) bytes[i] = static_cast<char>(0x5a ^ (i & 0xff));
+  Overwrite(path, bytes);
+  const std::set<int> lost = {5, 1000, 1500};
+  auto check = [&](const TrajectoryStore& s, int extra) {
+    ASSERT_EQ(s.size(), kRecords - lost.size() + extra);
+    EXPECT_EQ(s.scan().damaged_records, 3u);
+    EXPECT_EQ(s.scan().torn_tail_bytes, 0u);
+    size_t k = 0;
+    for (int i = 0; i < kRecords + extra; ++i) {
+      if (lost.count(i)) continue;
+      ASSERT_EQ(*s.Read(k++), Payload(i)) << "record " << i;
+    }
+  };
+  {
+    auto ro = TrajectoryStore::OpenReadOnly(path);
+    ASSERT_TRUE(ro.ok());
+    check(*ro, 0);
+    EXPECT_EQ(ro->scan().damaged_bytes,
+              offsets[6] - offsets[5] + offsets[1001] - offsets[1000] + offsets[1501] - offsets[1500]);
+  }
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_TRUE(s.ok());
+    check(*s, 0);
+    EXPECT_EQ(*core::ReadFile(path), bytes);  // nothing cut or rewritten
+    ASSERT_TRUE(s->Append(Payload(kRecords)).ok());
+  }
+  auto s = TrajectoryStore::Open(path, nullptr, direct());
+  check(*s, 1);
+}
+
+// A torn record (crash mid-append, written out record by record) is cut; the
+// records of earlier batches stay.
+TEST_P(StoreModes, DamageAtTheTailIsCut) {
+  std::string path = (Dir(direct() ? "tail-d" : "tail-b") / "t.log").string();
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(s->Append(Payload(i)).ok());
+  }
+  std::string bytes = *core::ReadFile(path);
+  const std::string torn = core::EncodeFrame(core::FourCC("LAWT"), 1, std::string(10000, 'x')).substr(0, 6000);
+  Overwrite(path, bytes + torn);
+  auto s = TrajectoryStore::Open(path, nullptr, direct());
+  ASSERT_EQ(s->size(), 10u);
+  EXPECT_EQ(s->scan().torn_tail_bytes, 6000u);
+  EXPECT_EQ(s->scan().damaged_records, 0u);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(*s->Read(i), Payload(i));
 }
 
 TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
@@ -208,7 +330,7 @@ TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
     }
   }
   std::vector<TrajectoryKey> keys;
-  ASSERT_TRUE(TrajectoryStore::OpenReadOnly(path, nullptr, &keys).ok());
+  ASSERT_TRUE(TrajectoryStore::OpenReadOnly(path, &keys).ok());
   ASSERT_EQ(keys.size(), 2u);
   EXPECT_EQ(keys[0].seq, 4u);
   EXPECT_EQ(keys[1].seq, 9u);
@@ -216,15 +338,11 @@ TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
   // A valid frame whose payload is not a trajectory: the scan with keys stops on it by name.
   ASSERT_TRUE(TrajectoryStore::Open(path)->Append("not a record").ok());
   keys.clear();
-  auto bad = TrajectoryStore::OpenReadOnly(path, nullptr, &keys);
+  auto bad = TrajectoryStore::OpenReadOnly(path, &keys);
   EXPECT_EQ(bad.status().code(), core::StatusCode::kCorruption);
   EXPECT_NE(bad.status().message().find("t.log: record 2"), std::string::npos) << bad.status().ToString();
   EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->size(), 3u);  // without keys the frames are all valid
 }
-
-// Record i's payload: its index, then a length and fill that vary with i, so a
-// reader that got another record's bytes, or a partial one, sees a mismatch.
-std::string Payload(int i) { return std::to_string(i) + ":" + std::string(100 + (i * 37) % 3000, 'a' + i % 26); }
 
 TEST(TrajectoryStore, ReadersSeeEveryRecordWhileOneThreadAppends) {
   std::string path = (Dir("concurrent") / "t.log").string();
