@@ -68,6 +68,7 @@ struct Ledger {
 struct ActorSeen {
   law_wire_ActorStatus status{};
   Clock::time_point last;
+  bool silent = false;  // logged as silent (no status for 3 s), not yet back
   // Ingest counters since the last metrics line.
   uint64_t trajectories = 0, steps = 0;
   double lag_sum = 0;
@@ -157,6 +158,10 @@ class Learner {
   bool async_paused_ = false;  // async: the next iteration's episodes are in while training runs
   double last_loss_ = 0, last_train_rate_ = 0;
   Status ingest_error_;
+  // The store refusing appends (a full disk): nothing is acked meanwhile.
+  std::string store_error_;
+  Clock::time_point store_error_since_, store_error_logged_;
+  uint64_t store_refused_batches_ = 0;
 
   std::atomic<bool> stop_threads_{false};
   std::thread ingest_thread_;
@@ -314,8 +319,24 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
     std::vector<std::string_view> payloads;
     for (const auto& a : accepted) payloads.push_back(wire::View(a.s->record));
     if (auto st = store_->AppendBatch(payloads); !st.ok()) {
-      ingest_error_ = st;  // nothing of the batch is acked: the actors send it again
+      // Nothing of the batch is acked: the actors keep it and send it again,
+      // and the run goes on once the store takes writes (a full disk freed).
+      const auto now = Clock::now();
+      if (store_error_.empty()) store_error_since_ = now;
+      if (store_error_.empty() || Since(store_error_logged_) > 30) {
+        log_->error("the store refuses appends: {}. Nothing is acked meanwhile; the actors hold their trajectories "
+                    "and send them again (logged every 30 s while it lasts)",
+                    st.ToString());
+        store_error_logged_ = now;
+      }
+      store_error_ = st.ToString();
+      ++store_refused_batches_;
       return;
+    }
+    if (!store_error_.empty()) {
+      log_->info("the store takes appends again after {:.0f} s ({} batches refused meanwhile)",
+                 Since(store_error_since_), store_refused_batches_);
+      store_error_.clear();
     }
   }
   for (const auto& acc : accepted) {
@@ -355,6 +376,8 @@ void Learner::IngestLoop() {
       auto& a = actors_[s.actor_id];
       a.status = s;
       a.last = Clock::now();
+      if (a.silent && !fresh) log_->info("actor {} is back", s.actor_id);
+      a.silent = false;
       if (fresh && !s.eval_actor) {
         log_->info("actor {} joined (incarnation {:016x})", s.actor_id, s.incarnation);
         PublishAck(s.actor_id);  // where it continues (watermark 0 for a new one)
@@ -381,6 +404,14 @@ void Learner::IngestLoop() {
     });
     for (auto* r : {&n, &m, &e})
       if (!r->ok() && ingest_error_.ok()) ingest_error_ = r->status();
+    // An actor whose status stopped (stuck, partitioned, killed) is not waited for.
+    for (auto& [id, a] : actors_)
+      if (!a.silent && a.status.state != kActorStopped && Since(a.last) > 3.0) {
+        a.silent = true;
+        log_->warn("actor {} silent for 3 s (stuck, cut off or gone; last state {}, {} unacked): not waited for "
+                   "until it is back",
+                   id, a.status.state, a.status.outbox);
+      }
     lock.unlock();
     cv_.notify_all();
   }
@@ -451,6 +482,8 @@ nlohmann::json Learner::Metrics() {
                       {"collected", store_->size() - state_.trained_records},
                       {"refused", refused_},
                       {"duplicates", duplicates_},
+                      {"store_error", store_error_},
+                      {"store_refused_batches", store_refused_batches_},
                       {"train_samples_per_s", last_train_rate_},
                       {"loss", last_loss_}};
   iv_lag_.Json("lag", j);
@@ -546,9 +579,20 @@ Status Learner::TrainAndCheckpoint(int it) {
     last_train_rate_ = static_cast<double>(tr.samples) / std::max(1e-6, seconds);
     RecordIteration(state_, it, schedule_.Beta(it), n, tr, *store_, cfg_, *policy_);
   }
-  LAW_RETURN_IF_ERROR(ckpt_->Save(state_));
-  core::CrashPoint("checkpoint.saved");
-  LAW_RETURN_IF_ERROR(rd_->AppendLog(nlohmann::json{
+  // A checkpoint that cannot be written (a full disk) is retried, not given
+  // up: the iteration's training is in it.
+  for (auto logged = Clock::time_point{};;) {
+    auto st = ckpt_->Save(state_);
+    if (st.ok()) break;
+    if (core::StopRequested()) return st;
+    if (Since(logged) > 30) {
+      log_->error("checkpoint {} not written: {}. Retrying every 5 s (logged every 30 s while it lasts)",
+                  state_.iteration, st.ToString());
+      logged = Clock::now();
+    }
+    for (int i = 0; i < 50 && !core::StopRequested(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (auto st = rd_->AppendLog(nlohmann::json{
       {"iteration", it},
       {"beta", state_.beta},
       {"supervision", schedule_.Supervision(it)},
@@ -558,8 +602,9 @@ Status Learner::TrainAndCheckpoint(int it) {
       {"loss", tr.loss},
       {"accuracy", tr.accuracy},
       {"train_seconds", seconds},
-      {"policy_version",
-       state_.policy_version}}.dump()));
+      {"policy_version", state_.policy_version}}.dump());
+      !st.ok())
+    log_->warn("train log line of iteration {} not written (the checkpoint has it): {}", it, st.ToString());
   log_->info(
       "iteration {}: trained on {} trajectories ({} excluded as older than max_policy_lag {}), loss {:.4f}, "
       "accuracy {:.3f}, {:.1f} s; checkpoint {}",
@@ -643,8 +688,16 @@ Status Learner::Run() {
           },
           cfg_.drain_seconds, "the actors to pause");
       if (core::StopRequested()) return interrupted();
-      if (!drained)
-        log_->warn("training without the actors' last episodes: they did not pause in {} s", cfg_.drain_seconds);
+      if (!drained) {
+        std::lock_guard lock(mu_);
+        std::vector<std::string> late;
+        for (uint32_t id : LiveActors())
+          if (const auto& st = actors_[id].status; st.state != kActorPaused || st.outbox != 0)
+            late.push_back(fmt::format("actor {} (state {}, {} unacked)", id, st.state, st.outbox));
+        log_->warn("training without the last episodes of {}: not paused with an empty outbox within "
+                   "service.drain_seconds = {} s; they are stored when they arrive",
+                   late.empty() ? std::string("actors that left") : fmt::format("{}", fmt::join(late, ", ")), cfg_.drain_seconds);
+      }
     }
     LAW_RETURN_IF_ERROR(TrainAndCheckpoint(iteration_));
     {

@@ -8,7 +8,8 @@
 # are named bench_*; every process it starts is killed by pid on exit.
 #   1. ingest: N flood records (40 steps of 64x64 RGB-D) into a learner's
 #      store (disk, and tmpfs where fdatasync is free) vs ddsperf pub/sub at
-#      the same sample size;
+#      the same sample size (run before and after the floods, averaged) and vs
+#      the disk's own direct-write rate for the same bytes (dd);
 #   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
 #      `law sim run` at the same total envs and image size;
 #   3. weights: publish-to-received to 4 readers (law-wire-check bcast) at the
@@ -21,7 +22,7 @@ SRC=$PWD
 BIN=$SRC/build/bin
 OUT=${1:-build/bench-service.json}
 D=${BENCH_DOMAIN:-81}
-N=${BENCH_INGEST_N:-200}             # flood records per ingest measurement
+N=${BENCH_INGEST_N:-1000}            # flood records per ingest measurement (~0.8 GB)
 ENVS=${BENCH_ACTOR_ENVS:-4}          # envs per actor in the collection runs
 COLLECT_S=${BENCH_COLLECT_SECONDS:-20}
 SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights}  # a subset re-runs only those
@@ -111,29 +112,17 @@ import json; l=[json.loads(x) for x in open('$1/metrics/learner.jsonl')]
 b=[x['ingest_mb_per_s'] for x in l if x['ingest_trajectories_per_s']>0][1:-1]
 print(sum(b)/len(b) if b else 0)"; }
 
-if want ingest; then
-log "1. ingest: learner on disk ($W/ingest)"
-start_learner learner-ingest "$W/ingest"
-flood flood-disk bench_learner_ingest "$W/ingest" 1 "$N"
-sleep 2.5  # a metrics line after the flood
-RSS_N=$(learner_rss "$W/ingest")
-BYTES=$(rec_bytes flood-disk)
-
-log "1. ingest: the same into a learner on tmpfs (fdatasync costs nothing there)"
-start_learner learner-shm "$SHM/ingest"
-flood flood-shm bench_learner_shm "$SHM/ingest" 1 "$N"
-stop learner-shm
-rm -rf "$SHM"
-
-log "1. ingest: ddsperf pub/sub, reliable keep-all, size $BYTES"
-ddsperf -i $D -D 14 -k all sub > "$W/ddsperf-sub.log" 2>&1 &
-PIDS[ddsperf-sub]=$!
-sleep 0.5
-ddsperf -i $D -D 12 -k all pub size "$BYTES" > "$W/ddsperf-pub.log" 2>&1 || true
-wait "${PIDS[ddsperf-sub]}" || true
-unset "PIDS[ddsperf-sub]"
-# Received samples/s over the seconds after the first that saw data, up to the last line with data.
-read -r DP_RPS DP_MBS < <(python3 - "$W/ddsperf-sub.log" "$BYTES" <<'EOF'
+# ddsperf_run TAG: reliable keep-all pub/sub at the flood's record size for 10 s;
+# prints "samples_per_s MB_per_s", received, over the seconds that saw data.
+ddsperf_run() {
+  log "1. ingest: ddsperf pub/sub ($1), reliable keep-all, size $BYTES"
+  ddsperf -i $D -D 12 -k all sub > "$W/ddsperf-sub-$1.log" 2>&1 &
+  PIDS[ddsperf-sub]=$!
+  sleep 0.5
+  ddsperf -i $D -D 10 -k all pub size "$BYTES" > "$W/ddsperf-pub-$1.log" 2>&1 || true
+  wait "${PIDS[ddsperf-sub]}" || true
+  unset "PIDS[ddsperf-sub]"
+  python3 - "$W/ddsperf-sub-$1.log" "$BYTES" <<'EOF2'
 import re, sys
 pts = [(float(m.group(1)), int(m.group(2))) for m in
        re.finditer(r"\] (\d+\.\d+)\s+size \d+ total (\d+)", open(sys.argv[1]).read())]
@@ -143,9 +132,41 @@ last = max(i for i in range(len(pts)) if i == 0 or pts[i][1] > pts[i - 1][1])
 (t0, n0), (t1, n1) = pts[0], pts[last]
 rps = (n1 - n0) / (t1 - t0) if t1 > t0 else 0
 print(rps, rps * int(sys.argv[2]) / 1e6)
-EOF
-)
+EOF2
+}
+if want ingest; then
+BYTES=821467  # 40 steps of 64x64 RGB-D (the flood's; checked against its own report below)
+read -r DP0_RPS DP0_MBS < <(ddsperf_run before)
+log "1. ingest: learner on disk ($W/ingest)"
+start_learner learner-ingest "$W/ingest"
+flood flood-disk bench_learner_ingest "$W/ingest" 1 "$N"
+sleep 2.5  # a metrics line after the flood
+RSS_N=$(learner_rss "$W/ingest")
+[ $(( $(rec_bytes flood-disk) - BYTES )) -le 16 ] || log "1. ingest: records are $(rec_bytes flood-disk) bytes, ddsperf ran at $BYTES"
+
+log "1. ingest: the same into a learner on tmpfs (fdatasync costs nothing there)"
+start_learner learner-shm "$SHM/ingest"
+flood flood-shm bench_learner_shm "$SHM/ingest" 1 "$N"
+stop learner-shm
+rm -rf "$SHM"
+
+read -r DP1_RPS DP1_MBS < <(ddsperf_run after)
+DP_RPS=$(python3 -c "print(($DP0_RPS + $DP1_RPS) / 2)")
+DP_MBS=$(python3 -c "print(($DP0_MBS + $DP1_MBS) / 2)")
+# The disk's own rate for the same bytes, written the way the store writes
+# them (O_DIRECT, in pieces of a DDS take: 32 records), then fdatasync.
+BS=$(( (32 * BYTES + 4095) / 4096 * 4096 ))
+DD_MBS=$(dd if=/dev/zero of="$W/ingest/dd.bin" bs=$BS count=$((N / 32)) oflag=direct conv=fdatasync 2>&1 |
+  sed -n 's/^\([0-9]*\) bytes .* copied, \([0-9.]*\) s.*/\1 \2/p' | awk '{printf "%.1f", $1 / $2 / 1e6}')
+rm -f "$W/ingest/dd.bin"
+log "1. ingest: ddsperf $DP0_MBS / $DP1_MBS MB/s (before / after), disk direct writes $DD_MBS MB/s"
+CEIL=$(python3 -c "print(min($DP_MBS, $DD_MBS))")
 emit service_ingest_mb_per_s "$(acked flood-disk)" MB/s "$DP_MBS"
+emit service_ingest_vs_disk_mb_per_s "$(acked flood-disk)" MB/s "$DD_MBS"
+emit service_ingest_vs_ceiling_mb_per_s "$(acked flood-disk)" MB/s "$CEIL"
+emit disk_direct_write_mb_per_s "$DD_MBS" MB/s
+emit ddsperf_before_mb_per_s "$DP0_MBS" MB/s
+emit ddsperf_after_mb_per_s "$DP1_MBS" MB/s
 emit service_ingest_trajectories_per_s "$(acked_rps flood-disk)" trajectories/s "$DP_RPS"
 emit service_ingest_tmpfs_mb_per_s "$(acked flood-shm)" MB/s "$DP_MBS"
 emit service_ingest_disk_vs_tmpfs_mb_per_s "$(acked flood-disk)" MB/s "$(acked flood-shm)"

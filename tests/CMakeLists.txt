@@ -64,3 +64,5 @@ add_test(NAME service_e2e_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service
 set_tests_properties(service_e2e_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_fault_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_fault_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_fault_test PROPERTIES TIMEOUT 900)
+add_test(NAME service_disk_full_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_disk_full_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_disk_full_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

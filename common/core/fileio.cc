@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/core/crash_point.h"
+
 namespace law::core {
 
 Result<std::string> ReadFile(const std::string& path) {
@@ -22,13 +24,15 @@ Result<std::string> ReadFile(const std::string& path) {
   return ss.str();
 }
 
-Status WriteFileAtomic(const std::string& path, std::string_view data) {
+Status WriteFileAtomic(const std::string& path, std::string_view data, std::string_view crash_point) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) return Status::IoError("cannot create '{}': {}", tmp, std::strerror(errno));
   size_t off = 0;
   while (off < data.size()) {
-    ssize_t n = ::write(fd, data.data() + off, data.size() - off);
+    const size_t half = data.size() / 2;
+    if (!crash_point.empty() && off == half) CrashPoint(crash_point);
+    ssize_t n = ::write(fd, data.data() + off, (off < half && !crash_point.empty() ? half : data.size()) - off);
     if (n < 0) {
       if (errno == EINTR) continue;
       int err = errno;

@@ -113,8 +113,14 @@ struct MetricsLog::Impl {
     j["t"] = UnixSeconds();
     j["rss_mb"] = ResidentMemoryMb();
     const std::string line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+    // A line that fails half-way (a full disk) is taken back, so the file
+    // never holds a broken line before good ones.
+    const off_t start = ::lseek(fd, 0, SEEK_END);
     Status s = WriteAll(fd, line, path);
-    if (!s.ok()) return Record(s);
+    if (!s.ok()) {
+      if (start >= 0 && ::ftruncate(fd, start) != 0) s = s.WithContext("and cutting the partial line failed");
+      return Record(s);
+    }
     ++lines;
   }
 

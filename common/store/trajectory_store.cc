@@ -302,7 +302,12 @@ core::Status TrajectoryStore::AppendBatch(const std::vector<std::string_view>& p
     }
   }
   if (direct_fd_ < 0) st = WriteBuffered(payloads, start, end, &err);
-  LAW_RETURN_IF_ERROR(st);
+  if (!st.ok()) {
+    // Take back what the failed batch wrote (it frees the space a full disk needs).
+    if (::ftruncate(fd_, static_cast<off_t>(end_before)) != 0)
+      return st.WithContext(fmt::format("and cutting the file back to {} bytes failed", end_before));
+    return st;
+  }
   if (::fdatasync(fd_) != 0) return core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(errno));
   std::lock_guard<std::mutex> lock(mu_);
   offsets_.insert(offsets_.end(), offsets.begin(), offsets.end());
