@@ -1,7 +1,8 @@
 // law-wire-check: a separate DDS participant for the service's tests and
 // benchmarks. Modes:
-//   publish-weights --bytes N   publish one Weights sample of N bytes, then hold
-//                               it (transient-local) for --hold seconds
+//   publish-weights --bytes N   publish one Weights sample of N bytes (of run
+//                               --run-id), then hold it (transient-local) for
+//                               --hold seconds
 //   read-weights                join late, wait for the current weights, verify
 //                               the CRC, print "weights version V bytes N crc C"
 //   inject --kind K             publish one malformed trajectory (garbage,
@@ -123,15 +124,17 @@ int main(int argc, char** argv) {
   pub->add_option("--bytes", bytes, "state size in bytes");
   pub->add_option("--version", version, "weights version");
   pub->add_option("--hold", hold, "seconds to keep the sample available");
+  uint64_t run_id = 0;
   auto* read = app.add_subcommand("read-weights", "join late and read the current weights");
   double timeout = 60;
   int count = 1;
   read->add_option("--timeout", timeout, "seconds to wait");
   const auto hex_to_decimal = [](std::string s) { return std::to_string(std::stoull(s, nullptr, 16)); };
+  pub->add_option("--run-id", run_id, "run id (hex) the sample claims")->transform(hex_to_decimal);
   auto* inject = app.add_subcommand("inject", "publish one malformed trajectory");
   std::string kind = "garbage", episode = "no-such-episode";
   uint32_t actor = 900;
-  uint64_t run_id = 0, seq = 0;
+  uint64_t seq = 0;
   inject->add_option("--kind", kind, "garbage|schema|nan|oversized|unknown-episode|run|valid")->required();
   inject->add_option("--actor-id", actor, "sender actor id");
   inject->add_option("--run-id", run_id, "run id (hex) the record claims")->transform(hex_to_decimal);
@@ -175,6 +178,7 @@ int main(int argc, char** argv) {
     const uint32_t crc = core::Crc32(state);
     std::string cfg = "{}";
     law_wire_Weights s{};
+    s.run_id = run_id;
     s.version = version;
     s.policy_config_json = wire::BorrowString(cfg);
     s.state_crc = crc;
