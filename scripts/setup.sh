@@ -11,7 +11,7 @@ PACKAGES=(
   zlib1g-dev libisal-dev libstb-dev libtinygltf-dev fonts-dejavu-core
   libembree-dev librecast-dev
   libprotobuf-dev protobuf-compiler
-  cyclonedds-dev cyclonedds-tools
+  cyclonedds-dev cyclonedds-tools libddsc0debian openssl
   prometheus-cpp-dev prometheus curl python3
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -64,3 +64,9 @@ add_test(NAME service_e2e_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service
 set_tests_properties(service_e2e_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_fault_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_fault_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_fault_test PROPERTIES TIMEOUT 900)
+# DDS Security (deploy/security/make-identities.sh): a secure run and attacks on it,
+# secure runs that must not mix, and what a capture of the wire shows (domains 70-73).
+foreach(t secure_service_test secure_isolation_test secure_wire_test)
+  add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/security/${t}.sh ${LAW_SERVICE_ARGS})
+  set_tests_properties(${t} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()
