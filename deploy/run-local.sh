@@ -7,9 +7,14 @@
 # everything cleanly on Ctrl-C (resume with --resume), then evaluates the last
 # checkpoint on val_unseen and plots the run.
 #
-#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--resume] [--eval-actor] [--set key=value ...]
+#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--resume] [--eval-actor] [--secure] [--set key=value ...]
 #
-# Watch it with `build/bin/law top --run NAME` (NAME is printed at the start).
+# --secure: DDS Security (authentication, access control, encryption): creates the
+# run's CA and identities in DIR/security/ if missing (deploy/security/
+# make-identities.sh) and runs every process with DIR/security/cyclonedds.xml
+# under its own identity (learner, actor-<id>).
+# Watch it with `build/bin/law top --run NAME` (NAME and, with --secure, the
+# environment it needs are printed at the start).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,6 +22,7 @@ ACTORS=2
 RUN_DIR=runs/local/service
 RESUME=()
 EVAL_ACTOR=0
+SECURE=0
 SETS=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -24,8 +30,9 @@ while [ $# -gt 0 ]; do
     --run-dir) RUN_DIR="$2"; shift 2 ;;
     --resume) RESUME=(--resume); shift ;;
     --eval-actor) EVAL_ACTOR=1; shift ;;
+    --secure) SECURE=1; shift ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "run-local: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -45,6 +52,20 @@ fi
 RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
 LOGS="$RUN_DIR/logs"
 mkdir -p "$LOGS"
+TOP="$BIN/law top --run $RUN_NAME"
+if [ $SECURE -eq 1 ]; then
+  SEC="$(cd "$RUN_DIR" && pwd)/security"
+  need=(learner monitor actor-100)
+  for ((i = 0; i < ACTORS; i++)); do need+=(actor-$i); done
+  for id in "${need[@]}"; do
+    if [ ! -s "$SEC/$id/cert.pem" ] || [ ! -s "$SEC/cyclonedds.xml" ]; then
+      deploy/security/make-identities.sh "$RUN_DIR" --run "$RUN_NAME" --actors "$ACTORS" --actor-ids 100
+      break
+    fi
+  done
+  export CYCLONEDDS_URI="file://$SEC/cyclonedds.xml"
+  TOP="CYCLONEDDS_URI=$CYCLONEDDS_URI LAW_DDS_IDENTITY=monitor $TOP"
+fi
 # The CPU default with a schedule sized for a few minutes on two cores: each
 # actor runs 4 simulators on one thread; 60 new episodes per iteration.
 CONFIG=configs/cpu_default.yaml
@@ -63,18 +84,19 @@ stop_all() {
 trap stop_all INT TERM
 
 start_actor() {
-  $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id "$1" "${COMMON[@]}" \
+  LAW_DDS_IDENTITY=actor-$1 $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id "$1" "${COMMON[@]}" \
     >> "$LOGS/actor-$1.log" 2>&1 &
   PID[actor$1]=$!
 }
 
-echo "run-local: run '$RUN_NAME' in $RUN_DIR: 1 learner, $ACTORS actors (logs in $LOGS/; watch: $BIN/law top --run $RUN_NAME)"
-$BIN/law-learner --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" "${RESUME[@]}" "${COMMON[@]}" \
+echo "run-local: run '$RUN_NAME' in $RUN_DIR: 1 learner, $ACTORS actors$([ $SECURE -eq 1 ] && echo ", DDS Security") (logs in $LOGS/; watch: $TOP)"
+# Each process's DDS identity (read by the secure XML only).
+LAW_DDS_IDENTITY=learner $BIN/law-learner --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" "${RESUME[@]}" "${COMMON[@]}" \
   > >(tee -a "$LOGS/learner.log") 2>&1 &
 PID[learner]=$!
 for ((i = 0; i < ACTORS; i++)); do start_actor $i; done
 if [ $EVAL_ACTOR -eq 1 ]; then
-  $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id 100 --eval val_seen \
+  LAW_DDS_IDENTITY=actor-100 $BIN/law-actor --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id 100 --eval val_seen \
     --eval-episodes 20 "${COMMON[@]}" >> "$LOGS/eval-100.log" 2>&1 &
   PID[eval]=$!
 fi

@@ -14,7 +14,10 @@
 #   3. weights: publish-to-received to 4 readers (law-wire-check bcast) at the
 #      CPU-default and paper sizes, and the real path (learner "published" to
 #      actor "applied", ImportWeights included) at both sizes;
-#   4. memory: actor RSS, learner RSS at N and 10N stored records.
+#   4. memory: actor RSS, learner RSS at N and 10N stored records;
+#   5. secure: ingest,
+#      weights (wire and real path) and a late joiner's first weights with DDS
+#      Security, each beside the same measurement with the plain XML.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
@@ -24,7 +27,7 @@ D=${BENCH_DOMAIN:-81}
 N=${BENCH_INGEST_N:-200}             # flood records per ingest measurement
 ENVS=${BENCH_ACTOR_ENVS:-4}          # envs per actor in the collection runs
 COLLECT_S=${BENCH_COLLECT_SECONDS:-20}
-SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights}  # a subset re-runs only those
+SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights secure}  # a subset re-runs only those
 W=$SRC/build/bench-service
 export CYCLONEDDS_URI="file://$SRC/deploy/cyclonedds/loopback.xml"
 rm -rf "$W" /dev/shm/law-bench-service.$$
@@ -287,6 +290,74 @@ emit service_weights_cpu_default_received_ms "$CPU_WIRE" ms
 emit service_weights_cpu_default_received_all4_ms "$CPU_WIRE4" ms
 emit service_weights_paper_received_ms "$PAPER_WIRE" ms
 emit service_weights_paper_received_all4_ms "$PAPER_WIRE4" ms
+fi
+
+# ---------------------------------------------------------------- 5. secure
+# DDS Security's cost: the ingest and weights measurements above, each run with
+# the plain loopback XML (the baseline) and then with the secure one
+# (deploy/security/make-identities.sh: authentication, access control, AES-GCM
+# payloads, signed submessages) in the same run. The functions above run
+# unchanged: in secure mode BIN is a directory of wrappers that give each
+# binary its identity (learner; actor-<id>; law-wire-check's readers and
+# flooders an actor, its publishers the learner).
+if want secure; then
+SEC=$W/secure
+REAL_BIN=$BIN
+PLAIN_URI=$CYCLONEDDS_URI
+log "5. secure: identities for runs bench_* in $SEC/ids/security"
+deploy/security/make-identities.sh "$SEC/ids" --run 'bench_*' --actors 4 > "$W/secure-identities.log"
+mkdir -p "$SEC/bin"
+printf '#!/bin/sh\nLAW_DDS_IDENTITY=learner exec %s/law-learner "$@"\n' "$REAL_BIN" > "$SEC/bin/law-learner"
+printf '#!/bin/sh\nid=0 prev=\nfor a in "$@"; do [ "$prev" = --actor-id ] && id=$a; prev=$a; done\nLAW_DDS_IDENTITY=actor-$id exec %s/law-actor "$@"\n' \
+  "$REAL_BIN" > "$SEC/bin/law-actor"
+printf '#!/bin/sh\ncase " $* " in *" bcast "*|*" publish-weights "*) id=learner ;; *) id=actor-0 ;; esac\nLAW_DDS_IDENTITY=$id exec %s/law-wire-check "$@"\n' \
+  "$REAL_BIN" > "$SEC/bin/law-wire-check"
+chmod +x "$SEC/bin"/*
+mode() {  # mode plain|secure
+  if [ "$1" = secure ]; then BIN=$SEC/bin CYCLONEDDS_URI="file://$SEC/ids/security/cyclonedds.xml"
+  else BIN=$REAL_BIN CYCLONEDDS_URI=$PLAIN_URI; fi
+  export CYCLONEDDS_URI
+}
+declare -A S_MBS S_RPS S_MBS4 S_CPU S_CPU4 S_PAPER S_PAPER4 S_REAL S_REAL4 S_LATE
+for m in plain secure; do
+  mode $m
+  log "5. secure: ingest ($m), N = $N then 4N"
+  start_learner learner-s$m "$SEC/ingest-$m"
+  flood flood-s$m bench_learner_s$m "$SEC/ingest-$m" 1 "$N"
+  flood flood-s$m-4n bench_learner_s$m "$SEC/ingest-$m" 2 $((4 * N))
+  stop learner-s$m
+  S_MBS[$m]=$(acked flood-s$m) S_RPS[$m]=$(acked_rps flood-s$m) S_MBS4[$m]=$(acked flood-s$m-4n)
+  rm -f "$SEC/ingest-$m/trajectories.log"
+done
+S_BYTES=$(sed -n 's/.*published weights version 0 (\([0-9]*\) bytes.*/\1/p' "$W/learner-splain.log")
+S_PAPER_BYTES=${PAPER_BYTES:-28378709}  # the weights section's figure when it ran, else the paper size measured there
+for m in plain secure; do
+  mode $m
+  log "5. secure: weights to 4 readers ($m; $S_BYTES and $S_PAPER_BYTES bytes)"
+  read -r S_CPU[$m] S_CPU4[$m] _ < <(bcast bs${m}cpu "$S_BYTES" 5 1)
+  read -r S_PAPER[$m] S_PAPER4[$m] _ < <(bcast bs${m}paper "$S_PAPER_BYTES" 5 3)
+  # A late joiner: discovery (and in secure mode the handshake) plus the transient-local sample.
+  start late-pub-$m "$BIN/law-wire-check" --domain $D --run bench_late_$m publish-weights --bytes "$S_BYTES" --hold 30
+  wait_for "$W/late-pub-$m.log" published 30 late-pub-$m
+  sleep 1
+  "$BIN/law-wire-check" --domain $D --run bench_late_$m read-weights --timeout 30 > "$W/late-read-$m.log" 2>&1
+  stop late-pub-$m
+  S_LATE[$m]=$(sed -n 's/.* verified after \([0-9.]*\) s.*/\1/p' "$W/late-read-$m.log")
+  log "5. secure: the real path at the CPU default ($m; 4 actors, 2 tiny iterations)"
+  weights_real ws$m configs/cpu_default.yaml 2
+  read -r S_REAL[$m] S_REAL4[$m] _ < <(latency ws$m)
+done
+mode plain
+emit service_secure_ingest_mb_per_s "${S_MBS[secure]}" MB/s "${S_MBS[plain]}"
+emit service_secure_ingest_trajectories_per_s "${S_RPS[secure]}" trajectories/s "${S_RPS[plain]}"
+emit service_secure_ingest_4n_mb_per_s "${S_MBS4[secure]}" MB/s "${S_MBS4[plain]}"
+emit service_secure_weights_cpu_default_received_ms "${S_CPU[secure]}" ms "${S_CPU[plain]}"
+emit service_secure_weights_cpu_default_received_all4_ms "${S_CPU4[secure]}" ms "${S_CPU4[plain]}"
+emit service_secure_weights_paper_received_ms "${S_PAPER[secure]}" ms "${S_PAPER[plain]}"
+emit service_secure_weights_paper_received_all4_ms "${S_PAPER4[secure]}" ms "${S_PAPER4[plain]}"
+emit service_secure_weights_cpu_default_applied_ms "${S_REAL[secure]}" ms "${S_REAL[plain]}"
+emit service_secure_weights_cpu_default_applied_all4_ms "${S_REAL4[secure]}" ms "${S_REAL4[plain]}"
+emit service_secure_late_joiner_weights_s "${S_LATE[secure]}" s "${S_LATE[plain]}"
 fi
 
 python3 -c "

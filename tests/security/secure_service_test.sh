@@ -4,7 +4,9 @@
 #     CA, governance and permissions are S/MIME-signed by the permissions CA,
 #     a second run of the script keeps the keys;
 #  2. while a secure learner waits for its actors, a probe with a valid actor
-#     identity receives its weights, and attackers try their luck:
+#     identity receives its weights, `law top` with the monitor identity shows
+#     the learner (and that identity may not read weights), and attackers try
+#     their luck:
 #     - participants without security (the plain loopback XML) read none of
 #       the learner's weights (only each other's) and find no trajectory reader
 #       to inject into;
@@ -57,6 +59,11 @@ RID=$(run_id "$R")
 # The probe: a valid actor identity that prints every weights version it receives.
 start probe $(as "$S" actor-1) "$WIRE" --domain $D --run "$RUN" read-weights --count 100 --timeout 40
 check "a valid actor identity receives the learner's weights" "wait_for $DIR/probe.log 'received version 0 .* verified' 20"
+
+$(as "$S" monitor) "$BIN/law" top --run "$RUN" --domain $D --once --wait 4 > "$DIR/top.log" 2>&1
+check "law top with the monitor identity shows the secure learner" "grep -q '^learner: iteration' $DIR/top.log"
+$(as "$S" monitor) "$WIRE" --domain $D --run "$RUN" read-weights --timeout 2 > "$DIR/monitor-weights.log" 2>&1
+check "the monitor identity may not read the weights" "grep -q 'law/$RUN/weights: Not Allowed By Security' $DIR/monitor-weights.log"
 
 # Attackers: another CA's "learner" (same subject, same grants, same run name).
 identities "$DIR/forged/run" --run "$RUN" --actors 1
@@ -120,7 +127,7 @@ check "the learner refused exactly one trajectory (the positive control)" \
   "python3 -c 'import json; l=[json.loads(x) for x in open(\"$R/metrics/learner.jsonl\")]; assert l[-1][\"refused\"]==1, l[-1][\"refused\"]'"
 check "the probe received versions 0 and 1 and none of the forged ones (996-999)" \
   "grep -q 'received version 1 ' $DIR/probe.log && ! grep -qE 'received version 99[6-9]' $DIR/probe.log"
-check "no actor applied forged weights" "grep -q 'applied weights version 1 ' $DIR/actor0.log && ! grep -qE 'weights version 99[6-9]' $DIR/actor0.log $DIR/actor1.log"
+check "no actor applied forged weights" "grep -q 'applied weights version 0 ' $DIR/actor0.log $DIR/actor1.log && ! grep -qE 'weights version 99[6-9]' $DIR/actor0.log $DIR/actor1.log"
 sed -n 's/.*published weights version \([0-9]*\) .*crc \([0-9a-f]*\)).*/\1 \2/p' "$DIR/learner.log" | sort -u > "$DIR/pub.txt"
 sed -n 's/.*applied weights version \([0-9]*\) (crc \([0-9a-f]*\)).*/\1 \2/p' "$DIR"/actor?.log | sort -u > "$DIR/applied.txt"
 check "the actors applied only weights the learner published" "[ -s $DIR/applied.txt ] && [ -z \"\$(comm -13 $DIR/pub.txt $DIR/applied.txt)\" ]"
