@@ -46,6 +46,7 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
   learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
   LAW_ASSIGN_OR_RETURN(store::Checkpoint state,
                        learner::StartState(checkpointer, rd.run_id(), cfg.seed, opt.resume, *policy, traj));
+  if (auto st = learner::CompleteTrainLog(rd, state); !st.ok()) core::Logger("train")->warn("{}", st.ToString());
   LAW_RETURN_IF_ERROR(rd.WriteConfig(cfg.ToYaml()));
 
   CollectorOptions copt;

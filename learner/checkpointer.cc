@@ -1,6 +1,8 @@
 #include "learner/checkpointer.h"
 
 #include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "common/core/log.h"
 
@@ -48,6 +50,27 @@ core::Result<store::Checkpoint> StartState(Checkpointer& checkpointer, uint64_t 
   log->info("resuming run {:016x} after iteration {}: {} trajectories ({} since the checkpoint)", run_id,
             state.iteration, store.size(), store.size() - std::min<uint64_t>(store.size(), state.dataset_episodes));
   return state;
+}
+
+core::Status CompleteTrainLog(const RunDir& run_dir, const store::Checkpoint& state) {
+  if (state.iteration == 0 || state.iteration_loss.size() < state.iteration) return core::Status::Ok();
+  const int last = static_cast<int>(state.iteration) - 1;
+  std::ifstream in(run_dir.path() + "/train_log.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.value("iteration", -1) == last) return core::Status::Ok();
+  }
+  core::Logger("learner")->info("train_log.jsonl lacks iteration {} (killed after its checkpoint): restored from it",
+                                last);
+  return run_dir.AppendLog(nlohmann::json{
+      {"iteration", last},
+      {"beta", state.beta},
+      {"trained_records", state.trained_records},
+      {"dataset", state.dataset_episodes},
+      {"loss", state.iteration_loss[last]},
+      {"policy_version", state.policy_version},
+      {"from_checkpoint",
+       true}}.dump());
 }
 
 void RecordIteration(store::Checkpoint& state, int it, double beta, size_t trained, const TrainReport& report,

@@ -9,6 +9,7 @@
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory_store.h"
+#include "learner/run_dir.h"
 #include "learner/train_config.h"
 #include "learner/trainer.h"
 
@@ -36,6 +37,11 @@ class Checkpointer {
 // are loaded into `policy`. `law train` and law-learner both start here.
 core::Result<store::Checkpoint> StartState(Checkpointer& checkpointer, uint64_t run_id, uint64_t seed, bool resume,
                                            policy::Policy& policy, const store::TrajectoryStore& store);
+
+// A run killed between an iteration's checkpoint and its train_log line lacks
+// that line: after a resume from `state`, appends it from the checkpoint
+// (iteration, beta, loss, counters; marked "from_checkpoint") if missing.
+core::Status CompleteTrainLog(const RunDir& run_dir, const store::Checkpoint& state);
 
 // `state` after iteration `it` (at `beta`) trained on records [0, trained) of
 // `store`: the counters, the next weights version and the store size it is

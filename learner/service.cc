@@ -190,6 +190,7 @@ Status Learner::Open() {
   if (cfg_.device != "cpu") log_->info("training on {}", cfg_.device);
   ckpt_ = std::make_unique<Checkpointer>(rd_->checkpoints_dir(), cfg_.keep_checkpoints);
   LAW_ASSIGN_OR_RETURN(state_, StartState(*ckpt_, rd_->run_id(), cfg_.seed, opt_.resume, *policy_, *store_));
+  if (auto st = CompleteTrainLog(*rd_, state_); !st.ok()) log_->warn("{}", st.ToString());
   // What is durable, per actor of this run, and each record's lag at arrival
   // (the learner's version then: how many versions were published before it).
   lag_.reserve(keys.size());
@@ -324,9 +325,10 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
       const auto now = Clock::now();
       if (store_error_.empty()) store_error_since_ = now;
       if (store_error_.empty() || Since(store_error_logged_) > 30) {
-        log_->error("the store refuses appends: {}. Nothing is acked meanwhile; the actors hold their trajectories "
-                    "and send them again (logged every 30 s while it lasts)",
-                    st.ToString());
+        log_->error(
+            "the store refuses appends: {}. Nothing is acked meanwhile; the actors hold their trajectories "
+            "and send them again (logged every 30 s while it lasts)",
+            st.ToString());
         store_error_logged_ = now;
       }
       store_error_ = st.ToString();
@@ -408,9 +410,10 @@ void Learner::IngestLoop() {
     for (auto& [id, a] : actors_)
       if (!a.silent && a.status.state != kActorStopped && Since(a.last) > 3.0) {
         a.silent = true;
-        log_->warn("actor {} silent for 3 s (stuck, cut off or gone; last state {}, {} unacked): not waited for "
-                   "until it is back",
-                   id, a.status.state, a.status.outbox);
+        log_->warn(
+            "actor {} silent for 3 s (stuck, cut off or gone; last state {}, {} unacked): not waited for "
+            "until it is back",
+            id, a.status.state, a.status.outbox);
       }
     lock.unlock();
     cv_.notify_all();
@@ -593,16 +596,17 @@ Status Learner::TrainAndCheckpoint(int it) {
     for (int i = 0; i < 50 && !core::StopRequested(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (auto st = rd_->AppendLog(nlohmann::json{
-      {"iteration", it},
-      {"beta", state_.beta},
-      {"supervision", schedule_.Supervision(it)},
-      {"trained_records", n},
-      {"excluded_stale", tr.excluded},
-      {"dataset", state_.dataset_episodes},
-      {"loss", tr.loss},
-      {"accuracy", tr.accuracy},
-      {"train_seconds", seconds},
-      {"policy_version", state_.policy_version}}.dump());
+          {"iteration", it},
+          {"beta", state_.beta},
+          {"supervision", schedule_.Supervision(it)},
+          {"trained_records", n},
+          {"excluded_stale", tr.excluded},
+          {"dataset", state_.dataset_episodes},
+          {"loss", tr.loss},
+          {"accuracy", tr.accuracy},
+          {"train_seconds", seconds},
+          {"policy_version",
+           state_.policy_version}}.dump());
       !st.ok())
     log_->warn("train log line of iteration {} not written (the checkpoint has it): {}", it, st.ToString());
   log_->info(
@@ -694,9 +698,11 @@ Status Learner::Run() {
         for (uint32_t id : LiveActors())
           if (const auto& st = actors_[id].status; st.state != kActorPaused || st.outbox != 0)
             late.push_back(fmt::format("actor {} (state {}, {} unacked)", id, st.state, st.outbox));
-        log_->warn("training without the last episodes of {}: not paused with an empty outbox within "
-                   "service.drain_seconds = {} s; they are stored when they arrive",
-                   late.empty() ? std::string("actors that left") : fmt::format("{}", fmt::join(late, ", ")), cfg_.drain_seconds);
+        log_->warn(
+            "training without the last episodes of {}: not paused with an empty outbox within "
+            "service.drain_seconds = {} s; they are stored when they arrive",
+            late.empty() ? std::string("actors that left") : fmt::format("{}", fmt::join(late, ", ")),
+            cfg_.drain_seconds);
       }
     }
     LAW_RETURN_IF_ERROR(TrainAndCheckpoint(iteration_));

@@ -66,6 +66,10 @@ add_test(NAME service_fault_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/servi
 set_tests_properties(service_fault_test PROPERTIES TIMEOUT 900)
 add_test(NAME service_disk_full_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_disk_full_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_disk_full_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME service_stuck_actor_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_stuck_actor_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_stuck_actor_test PROPERTIES TIMEOUT 600)
+add_test(NAME service_chaos_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_chaos_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 # DDS Security (deploy/security/make-identities.sh): a secure run and attacks on it,
 # secure runs that must not mix, and what a capture of the wire shows (domains 70-73).
 foreach(t secure_service_test secure_isolation_test secure_wire_test)

@@ -104,7 +104,8 @@ core::Status SaveCheckpoint(const std::string& dir, const Checkpoint& c, int kee
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return core::Status::IoError("cannot create '{}': {}", dir, ec.message());
-  LAW_RETURN_IF_ERROR(core::WriteFileAtomic(CheckpointPath(dir, c.iteration), EncodeCheckpoint(c), "checkpoint.writing"));
+  LAW_RETURN_IF_ERROR(
+      core::WriteFileAtomic(CheckpointPath(dir, c.iteration), EncodeCheckpoint(c), "checkpoint.writing"));
   core::CrashPoint("checkpoint.saved");
   auto all = ListCheckpoints(dir);
   for (size_t i = 0; keep > 0 && i + keep < all.size(); ++i)

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# A stuck actor (SIGSTOP mid-collection: alive, silent) does not hang a sync
+# iteration: the learner reports it silent after 3 s and goes on with the other
+# actor; when it is continued (SIGCONT) it is reported back, delivers what it
+# held, and the run ends with every episode stored exactly once.
+# Usage: service_stuck_actor_test.sh BIN SRC
+source "$(dirname "$0")/lib.sh"
+make_dataset
+D=64
+make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 30}"
+start L "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --domain $D --run stuck
+for a in 0 1; do
+  start A$a "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --actor-id $a --domain $D --run stuck
+done
+check "actor 1 collects" "wait_for $DIR/A1.log 'collecting from draw' 120"
+kill -STOP "${PIDS[A1]}"
+t0=$(date +%s.%N)
+check "the learner reports actor 1 silent" "wait_for $DIR/L.log 'actor 1 silent for 3 s' 20"
+check "iteration 0 is trained without it" "wait_for $DIR/L.log 'iteration 0: trained on' 120"
+t1=$(date +%s.%N)
+waited=$(python3 -c "print(round($t1 - $t0, 1))")
+check "and did not wait out the drain bound on it (${waited} s after the stop)" "python3 -c 'assert $waited < 30 + 15'"
+kill -CONT "${PIDS[A1]}"
+check "actor 1 is reported back" "wait_for $DIR/L.log 'actor 1 is back' 30"
+wait_exit L 240; rc=$?
+check "the run completes" "[ $rc -eq 0 ] && [ -e $DIR/run/checkpoints/ckpt-000002.law ]"
+wait_exit A0 60; r0=$?; wait_exit A1 60; r1=$?
+check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
+stats=$(stat_json "$DIR/run")
+n=$(echo "$stats" | json_get "['trajectories']")
+sent=$(flushed_episodes "$DIR/A0.log" "$DIR/A1.log")
+check "every episode the actors finished ($sent) is stored exactly once ($n)" \
+  "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+check "the stuck actor's episodes are in the store" "[ \"\$(echo '$stats' | json_get \"['per_actor'].get('1', 0)\")\" -gt 0 ]"
+echo "figures: iteration 0 trained ${waited} s after actor 1 stopped; stored $n of $sent, duplicates 0"
+finish service_stuck_actor_test
