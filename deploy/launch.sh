@@ -1,0 +1,228 @@
+#!/usr/bin/env bash
+# The service on several hosts: the learner on the first host of HOSTS_FILE,
+# actors on the others, started over ssh, DDS over the LAN by
+# deploy/cyclonedds/lan.xml (unicast discovery to the learner's address, or
+# multicast with --multicast). Each process's output is streamed back into
+# RUN/logs/ here; when the learner is done, the small files of the run
+# (metrics, train and eval logs, store stats) are gathered into RUN/ here too.
+# An actor that dies (not one the learner stopped) is restarted; Ctrl-C stops
+# every process (continue with --resume).
+#
+#   deploy/launch.sh HOSTS_FILE [--run-dir DIR] [--config FILE] [--actors-per-host K]
+#                    [--multicast] [--domain D] [--resume] [--eval-actor]
+#                    [--remote-dir DIR] [--set key=value ...] [--dry-run]
+#
+# HOSTS_FILE: one host a line, `HOST [ADDRESS]` ('#' starts a comment). HOST is
+# what LAW_RSH reaches; ADDRESS is its IPv4 address on the LAN, which picks the
+# interface DDS uses there (default: HOST resolved on this machine). Every host
+# needs this checkout, built, at --remote-dir (default: this checkout's path),
+# and the config's dataset at the same path (a shared file system, or copies).
+# Relative --run-dir and --config paths are relative to the checkout on every
+# host; on a shared file system all processes write one run directory.
+# LAW_RSH (default `ssh -o BatchMode=yes`) is called as `$LAW_RSH HOST COMMAND`,
+# ssh's convention: COMMAND is one string for the host's shell
+# (tests/netns/nsrsh.sh does the same for network namespaces).
+# --dry-run prints the command for each host and starts nothing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+REPO=$PWD
+
+usage() { sed -n '2,27p' "$0"; }
+HOSTS_FILE=""
+RUN_DIR=runs/lan/service
+CONFIG=configs/cpu_default.yaml
+PER_HOST=1
+MULTICAST=false
+DOMAIN=0
+RESUME=()
+EVAL_ACTOR=0
+REMOTE_DIR=$REPO
+SETS=()
+DRY_RUN=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --run-dir) RUN_DIR="$2"; shift 2 ;;
+    --config) CONFIG="$2"; shift 2 ;;
+    --actors-per-host) PER_HOST="$2"; shift 2 ;;
+    --multicast) MULTICAST=true; shift ;;
+    --domain) DOMAIN="$2"; shift 2 ;;
+    --resume) RESUME=(--resume); shift ;;
+    --eval-actor) EVAL_ACTOR=1; shift ;;
+    --remote-dir) REMOTE_DIR="$2"; shift 2 ;;
+    --set) SETS+=(--set "$2"); shift 2 ;;
+    --dry-run) DRY_RUN=1; shift ;;
+    -h|--help) usage; exit 0 ;;
+    -*) echo "launch: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+    *) [ -z "$HOSTS_FILE" ] || { echo "launch: one HOSTS_FILE only, got '$HOSTS_FILE' and '$1'" >&2; exit 2; }
+       HOSTS_FILE="$1"; shift ;;
+  esac
+done
+[ -n "$HOSTS_FILE" ] || { usage >&2; exit 2; }
+[ -r "$HOSTS_FILE" ] || { echo "launch: cannot read the hosts file '$HOSTS_FILE'" >&2; exit 2; }
+[[ "$PER_HOST" =~ ^[1-9][0-9]*$ ]] || { echo "launch: --actors-per-host needs a positive number, got '$PER_HOST'" >&2; exit 2; }
+[[ "$DOMAIN" =~ ^[0-9]+$ ]] || { echo "launch: --domain needs a number, got '$DOMAIN'" >&2; exit 2; }
+read -r -a RSH <<< "${LAW_RSH:-ssh -o BatchMode=yes}"
+
+HOSTS=()
+ADDRS=()
+n=0
+while read -r line || [ -n "$line" ]; do
+  n=$((n + 1))
+  line="${line%%#*}"
+  read -r host addr extra <<< "$line" || true
+  [ -n "${host:-}" ] || continue
+  [ -z "${extra:-}" ] || { echo "launch: $HOSTS_FILE:$n: expected 'HOST [ADDRESS]', got '$line'" >&2; exit 2; }
+  if [ -z "${addr:-}" ]; then
+    addr=$(getent ahostsv4 "$host" 2> /dev/null | awk 'NR == 1 {print $1}') || true
+    [ -n "$addr" ] || { echo "launch: $HOSTS_FILE:$n: cannot resolve '$host'; give its address: '$host ADDRESS'" >&2; exit 2; }
+  fi
+  [[ "$addr" =~ ^[0-9]+\.[0-9]+\.[0-9]+\.[0-9]+$ ]] || { echo "launch: $HOSTS_FILE:$n: '$addr' is not an IPv4 address" >&2; exit 2; }
+  HOSTS+=("$host")
+  ADDRS+=("$addr")
+done < "$HOSTS_FILE"
+[ ${#HOSTS[@]} -ge 2 ] || { echo "launch: $HOSTS_FILE needs at least 2 hosts (the learner's, then the actors'), has ${#HOSTS[@]}" >&2; exit 2; }
+
+RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
+LEARNER_ADDR=${ADDRS[0]}
+# Unicast discovery: the actors send it to the learner's host (and so reach
+# every participant there, law top's too), the learner to every actor host.
+# Multicast: no peers.
+ACTOR_ADDRS=$(printf '%s\n' "${ADDRS[@]:1}" | awk '!seen[$0]++' | paste -sd, -)
+LEARNER_PEERS=$ACTOR_ADDRS
+ACTOR_PEERS=$LEARNER_ADDR
+[ "$MULTICAST" = true ] && LEARNER_PEERS="" && ACTOR_PEERS=""
+DDS_URI="${LAW_DDS_CONFIG:-file://$REMOTE_DIR/deploy/cyclonedds/lan.xml}"
+RRUN=$RUN_DIR  # the run directory's path on the hosts
+[[ "$RUN_DIR" = /* ]] || RRUN=$REMOTE_DIR/$RUN_DIR
+COMMON=(--config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --domain "$DOMAIN" "${SETS[@]}")
+
+# The command line for process NAME on a host with address ADDR and DDS peers
+# PEERS: a string for that host's shell, which records the process's pid in
+# RUN/pids/NAME.pid.
+remote_cmd() {
+  local name="$1" addr="$2" peers="$3" q
+  shift 3
+  q=$(printf ' %q' "$@")
+  printf 'cd %q && mkdir -p %q/pids && echo $$ > %q/pids/%s.pid && exec env CYCLONEDDS_URI=%q LAW_DDS_ADDRESS=%q LAW_DDS_PEERS=%s LAW_DDS_MULTICAST=%s%s' \
+    "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$DDS_URI" "$addr" "$peers" "$MULTICAST" "$q"
+}
+
+NAMES=()        # process name -> index in HOST_OF/CMD_OF
+declare -A HOST_OF=() CMD_OF=()
+add_proc() { NAMES+=("$1"); HOST_OF[$1]="$2"; CMD_OF[$1]="$3"; }
+add_proc learner "${HOSTS[0]}" "$(remote_cmd learner "$LEARNER_ADDR" "$LEARNER_PEERS" build/bin/law-learner "${COMMON[@]}" "${RESUME[@]}")"
+ACTOR_IDS=()
+for ((h = 1; h < ${#HOSTS[@]}; h++)); do
+  for ((k = 0; k < PER_HOST; k++)); do
+    id=$(((h - 1) * PER_HOST + k))
+    ACTOR_IDS+=("$id")
+    add_proc "actor-$id" "${HOSTS[$h]}" "$(remote_cmd "actor-$id" "${ADDRS[$h]}" "$ACTOR_PEERS" build/bin/law-actor "${COMMON[@]}" --actor-id "$id")"
+  done
+done
+if [ $EVAL_ACTOR -eq 1 ]; then
+  add_proc eval-100 "${HOSTS[0]}" "$(remote_cmd eval-100 "$LEARNER_ADDR" "$ACTOR_PEERS" build/bin/law-actor "${COMMON[@]}" --actor-id 100 --eval val_seen --eval-episodes 20)"
+fi
+
+discovery="unicast discovery (actors to $LEARNER_ADDR, the learner to $ACTOR_ADDRS)"
+[ "$MULTICAST" = true ] && discovery="multicast discovery"
+echo "launch: run '$RUN_NAME' in $RUN_DIR: learner on ${HOSTS[0]} ($LEARNER_ADDR), ${#ACTOR_IDS[@]} actors on $((${#HOSTS[@]} - 1)) hosts, DDS domain $DOMAIN, $discovery"
+if [ $DRY_RUN -eq 1 ]; then
+  for name in "${NAMES[@]}"; do
+    printf "%s@%s: %s %s '%s'\n" "$name" "${HOST_OF[$name]}" "${RSH[*]}" "${HOST_OF[$name]}" "${CMD_OF[$name]//\'/\'\\\'\'}"
+  done
+  exit 0
+fi
+
+if [ ${#RESUME[@]} -eq 0 ] && [ -e "$RUN_DIR/run.json" ]; then
+  echo "launch: $RUN_DIR already holds a run: continue it with --resume, or remove it" >&2
+  exit 1
+fi
+LOGS="$RUN_DIR/logs"
+mkdir -p "$LOGS" "$RUN_DIR/metrics"
+declare -A PID=()
+start() {
+  local name="$1"
+  if [ "$name" = learner ]; then
+    "${RSH[@]}" "${HOST_OF[$name]}" "${CMD_OF[$name]}" < /dev/null > >(tee -a "$LOGS/$name.log") 2>&1 &
+  else
+    "${RSH[@]}" "${HOST_OF[$name]}" "${CMD_OF[$name]}" < /dev/null >> "$LOGS/$name.log" 2>&1 &
+  fi
+  PID[$name]=$!
+}
+# Signals the remote process (by the pid it recorded, if it is still a law- binary).
+signal_remote() {
+  local name="$1" sig="$2" f
+  f=$(printf '%q/pids/%s.pid' "$RRUN" "$name")
+  "${RSH[@]}" "${HOST_OF[$name]}" "p=\$(cat $f 2>/dev/null) && grep -q law- /proc/\$p/cmdline 2>/dev/null && kill -$sig \$p" \
+    < /dev/null > /dev/null 2>&1 || true
+}
+stop_all() {
+  trap - INT TERM
+  echo "launch: stopping (the run can be continued with --resume)"
+  for name in "${!PID[@]}"; do signal_remote "$name" TERM; done
+  for p in "${PID[@]}"; do wait "$p" 2> /dev/null || true; done
+  exit 130
+}
+trap stop_all INT TERM
+
+echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: build/bin/law top --run $RUN_NAME --domain $DOMAIN"
+for name in "${NAMES[@]}"; do start "$name"; done
+
+# Supervise: an actor that dies (not one the learner stopped) is restarted
+# (an ssh failure, 255, too: after 5 s).
+while kill -0 "${PID[learner]}" 2> /dev/null; do
+  for name in "${NAMES[@]}"; do
+    [ "$name" = learner ] && continue
+    p="${PID[$name]:-}"
+    [ -n "$p" ] || continue
+    if ! kill -0 "$p" 2> /dev/null; then
+      rc=0; wait "$p" || rc=$?
+      if [ $rc -ne 0 ] && [ "$name" != eval-100 ]; then
+        echo "launch: $name on ${HOST_OF[$name]} exited with code $rc: restarting it (see $LOGS/$name.log)"
+        sleep 5
+        start "$name"
+      else
+        unset "PID[$name]"
+      fi
+    fi
+  done
+  sleep 1
+done
+rc=0; wait "${PID[learner]}" || rc=$?
+unset "PID[learner]"
+# The actors flush and exit on the learner's stop; a bounded wait, then TERM.
+for _ in $(seq 1 120); do
+  alive=0
+  for p in "${PID[@]}"; do kill -0 "$p" 2> /dev/null && alive=1; done
+  [ $alive -eq 0 ] && break
+  sleep 1
+done
+for name in "${!PID[@]}"; do kill -0 "${PID[$name]}" 2> /dev/null && signal_remote "$name" TERM; done
+for p in "${PID[@]}"; do wait "$p" 2> /dev/null || true; done
+trap - INT TERM
+
+# Gather the run's small files from each host into RUN/ here (through a
+# temporary directory: on a shared file system they are the same files).
+gather() {
+  local host="$1" tmp
+  shift
+  tmp=$(mktemp -d)
+  "${RSH[@]}" "$host" "cd $(printf %q "$RRUN") 2>/dev/null && tar -cf - $* 2>/dev/null" < /dev/null |
+    tar -xf - -C "$tmp" 2> /dev/null || true
+  cp -rf "$tmp/." "$RUN_DIR/" 2> /dev/null || true
+  rm -rf "$tmp"
+}
+gather "${HOSTS[0]}" run.json config.yaml train_log.jsonl eval.jsonl training.png metrics/learner.jsonl metrics/eval-100.jsonl
+for ((h = 1; h < ${#HOSTS[@]}; h++)); do
+  files=()
+  for ((k = 0; k < PER_HOST; k++)); do files+=("metrics/actor-$(((h - 1) * PER_HOST + k)).jsonl"); done
+  gather "${HOSTS[$h]}" "${files[@]}"
+done
+"${RSH[@]}" "${HOSTS[0]}" "cd $(printf %q "$REMOTE_DIR") && build/bin/law store stats --run-dir $(printf %q "$RUN_DIR") --json" \
+  < /dev/null > "$RUN_DIR/store-stats.json.tmp" 2> /dev/null && mv "$RUN_DIR/store-stats.json.tmp" "$RUN_DIR/store-stats.json" ||
+  rm -f "$RUN_DIR/store-stats.json.tmp"
+if [ $rc -ne 0 ]; then
+  echo "launch: the learner exited with code $rc (see $LOGS/learner.log); continue with --resume" >&2
+  exit $rc
+fi
+echo "launch: done; logs in $LOGS/, metrics in $RUN_DIR/metrics/, store stats in $RUN_DIR/store-stats.json (the store and checkpoints stay on ${HOSTS[0]}); plots: scripts/plot-run $RUN_DIR"
