@@ -10,13 +10,14 @@
 #
 #   deploy/launch.sh HOSTS_FILE [--run-dir DIR] [--config FILE] [--actors-per-host K]
 #                    [--multicast] [--domain D] [--resume] [--eval-actor]
-#                    [--remote-dir DIR] [--set key=value ...] [--dry-run]
+#                    [--remote-dir DIR] [--bin DIR] [--set key=value ...] [--dry-run]
 #
 # HOSTS_FILE: one host a line, `HOST [ADDRESS]` ('#' starts a comment). HOST is
 # what LAW_RSH reaches; ADDRESS is its IPv4 address on the LAN, which picks the
 # interface DDS uses there (default: HOST resolved on this machine). Every host
-# needs this checkout, built, at --remote-dir (default: this checkout's path),
-# and the config's dataset at the same path (a shared file system, or copies).
+# needs this checkout, built, at --remote-dir (default: this checkout's path;
+# binaries in --bin, default build/bin), and the config's dataset at the same
+# path (a shared file system, or copies).
 # Relative --run-dir and --config paths are relative to the checkout on every
 # host; on a shared file system all processes write one run directory.
 # LAW_RSH (default `ssh -o BatchMode=yes`) is called as `$LAW_RSH HOST COMMAND`,
@@ -27,7 +28,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD
 
-usage() { sed -n '2,27p' "$0"; }
+usage() { sed -n '2,26p' "$0"; }
 HOSTS_FILE=""
 RUN_DIR=runs/lan/service
 CONFIG=configs/cpu_default.yaml
@@ -37,6 +38,7 @@ DOMAIN=0
 RESUME=()
 EVAL_ACTOR=0
 REMOTE_DIR=$REPO
+BIN=build/bin
 SETS=()
 DRY_RUN=0
 while [ $# -gt 0 ]; do
@@ -49,6 +51,7 @@ while [ $# -gt 0 ]; do
     --resume) RESUME=(--resume); shift ;;
     --eval-actor) EVAL_ACTOR=1; shift ;;
     --remote-dir) REMOTE_DIR="$2"; shift 2 ;;
+    --bin) BIN="$2"; shift 2 ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
     --dry-run) DRY_RUN=1; shift ;;
     -h|--help) usage; exit 0 ;;
@@ -110,17 +113,17 @@ remote_cmd() {
 NAMES=()        # process name -> index in HOST_OF/CMD_OF
 declare -A HOST_OF=() CMD_OF=()
 add_proc() { NAMES+=("$1"); HOST_OF[$1]="$2"; CMD_OF[$1]="$3"; }
-add_proc learner "${HOSTS[0]}" "$(remote_cmd learner "$LEARNER_ADDR" "$LEARNER_PEERS" build/bin/law-learner "${COMMON[@]}" "${RESUME[@]}")"
+add_proc learner "${HOSTS[0]}" "$(remote_cmd learner "$LEARNER_ADDR" "$LEARNER_PEERS" "$BIN/law-learner" "${COMMON[@]}" "${RESUME[@]}")"
 ACTOR_IDS=()
 for ((h = 1; h < ${#HOSTS[@]}; h++)); do
   for ((k = 0; k < PER_HOST; k++)); do
     id=$(((h - 1) * PER_HOST + k))
     ACTOR_IDS+=("$id")
-    add_proc "actor-$id" "${HOSTS[$h]}" "$(remote_cmd "actor-$id" "${ADDRS[$h]}" "$ACTOR_PEERS" build/bin/law-actor "${COMMON[@]}" --actor-id "$id")"
+    add_proc "actor-$id" "${HOSTS[$h]}" "$(remote_cmd "actor-$id" "${ADDRS[$h]}" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id "$id")"
   done
 done
 if [ $EVAL_ACTOR -eq 1 ]; then
-  add_proc eval-100 "${HOSTS[0]}" "$(remote_cmd eval-100 "$LEARNER_ADDR" "$ACTOR_PEERS" build/bin/law-actor "${COMMON[@]}" --actor-id 100 --eval val_seen --eval-episodes 20)"
+  add_proc eval-100 "${HOSTS[0]}" "$(remote_cmd eval-100 "$LEARNER_ADDR" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id 100 --eval val_seen --eval-episodes 20)"
 fi
 
 discovery="unicast discovery (actors to $LEARNER_ADDR, the learner to $ACTOR_ADDRS)"
@@ -156,16 +159,19 @@ signal_remote() {
   "${RSH[@]}" "${HOST_OF[$name]}" "p=\$(cat $f 2>/dev/null) && grep -q law- /proc/\$p/cmdline 2>/dev/null && kill -$sig \$p" \
     < /dev/null > /dev/null 2>&1 || true
 }
+# The actors first: they finish their episodes and flush them to the learner
+# (at most 60 s each), then the learner stops.
 stop_all() {
   trap - INT TERM
   echo "launch: stopping (the run can be continued with --resume)"
-  for name in "${!PID[@]}"; do signal_remote "$name" TERM; done
-  for p in "${PID[@]}"; do wait "$p" 2> /dev/null || true; done
+  for name in "${!PID[@]}"; do [ "$name" != learner ] && signal_remote "$name" TERM; done
+  for name in "${!PID[@]}"; do [ "$name" != learner ] && { wait "${PID[$name]}" 2> /dev/null || true; }; done
+  [ -n "${PID[learner]:-}" ] && signal_remote learner TERM && { wait "${PID[learner]}" 2> /dev/null || true; }
   exit 130
 }
 trap stop_all INT TERM
 
-echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: build/bin/law top --run $RUN_NAME --domain $DOMAIN"
+echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: $BIN/law top --run $RUN_NAME --domain $DOMAIN"
 for name in "${NAMES[@]}"; do start "$name"; done
 
 # Supervise: an actor that dies (not one the learner stopped) is restarted
@@ -218,7 +224,7 @@ for ((h = 1; h < ${#HOSTS[@]}; h++)); do
   for ((k = 0; k < PER_HOST; k++)); do files+=("metrics/actor-$(((h - 1) * PER_HOST + k)).jsonl"); done
   gather "${HOSTS[$h]}" "${files[@]}"
 done
-"${RSH[@]}" "${HOSTS[0]}" "cd $(printf %q "$REMOTE_DIR") && build/bin/law store stats --run-dir $(printf %q "$RUN_DIR") --json" \
+"${RSH[@]}" "${HOSTS[0]}" "cd $(printf %q "$REMOTE_DIR") && $(printf %q "$BIN")/law store stats --run-dir $(printf %q "$RUN_DIR") --json" \
   < /dev/null > "$RUN_DIR/store-stats.json.tmp" 2> /dev/null && mv "$RUN_DIR/store-stats.json.tmp" "$RUN_DIR/store-stats.json" ||
   rm -f "$RUN_DIR/store-stats.json.tmp"
 if [ $rc -ne 0 ]; then

@@ -12,7 +12,7 @@ PACKAGES=(
   libembree-dev librecast-dev
   libprotobuf-dev protobuf-compiler
   cyclonedds-dev cyclonedds-tools
-  prometheus-cpp-dev prometheus curl python3
+  prometheus-cpp-dev prometheus curl python3 iproute2 openssh-client
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -64,3 +64,11 @@ add_test(NAME service_e2e_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service
 set_tests_properties(service_e2e_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_fault_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_fault_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_fault_test PROPERTIES TIMEOUT 900)
+# Many hosts: learner and actors in separate network namespaces joined by veth
+# pairs and a bridge (tests/netns/; root and ip netns, else skipped with 77):
+# deploy/launch.sh over a namespace remote shell, the Slurm scripts, and a
+# network partition between the actors and the learner.
+foreach(t netns_launch_test netns_slurm_test netns_partition_test)
+  add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/netns/${t}.sh ${LAW_SERVICE_ARGS})
+  set_tests_properties(${t} PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77)
+endforeach()
