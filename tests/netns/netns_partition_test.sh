@@ -5,25 +5,30 @@
 # unicast discovery, a sync run of 2 iterations of 200 episodes. As soon as
 # an actor has its first ack (iteration 0 is collecting), its link goes down;
 # both stay down for PARTITION seconds (default 20; Cyclone's 3 s lease
-# expires on both sides), then come back up. Checks: during the partition nothing reaches the store;
-# the learner counts both actors as gone (its log: 0 live actors; its metrics
-# list none); the actors keep collecting into their outboxes up to their bound
-# (service.outbox_bytes), then stop (back-pressure); after the links return
-# they rejoin, deliver what they held, the run completes, and every episode an
-# actor finished is stored exactly once (counts per actor from the actors' own
-# logs vs the store, no duplicate key, each actor's seqs 0..N-1 without a
-# gap). Prints the figures (docs/RELIABILITY.md, "Many hosts and
-# partitions"). Needs root and ip netns (else skipped, 77).
+# expires on both sides), then come back up (CUT=learner: the learner's link
+# instead, once both actors have their ack). Checks: during the partition
+# nothing reaches the store; the learner counts both actors as gone (its log:
+# 0 live actors; its metrics list none); the actors keep collecting into
+# their outboxes up to their bound (service.outbox_bytes), then stop
+# (back-pressure); after the links return they rejoin and deliver what they
+# held, the run completes, and every episode an actor finished is stored
+# exactly once (counts per actor from the actors' own logs vs the store, no
+# duplicate key, each actor's seqs 0..N-1 without a gap). Prints the figures
+# (docs/RELIABILITY.md, "Many hosts and partitions"). Needs root and ip netns
+# (else skipped, 77). Also RESEND (service.resend_seconds, 2) and BOUND
+# (service.outbox_bytes, 400000).
 # Usage: netns_partition_test.sh BIN SRC
 source "$2/tests/service/lib.sh"
 source "$(dirname "$0")/netns_lib.sh"
 netns_require
 PARTITION=${PARTITION:-20}
+CUT=${CUT:-actors} # whose links go down: the actors' (each at its first ack), or the learner's
 D=76 # this test's DDS domain (the namespaces isolate it anyway)
 URI="file://$SRC/deploy/cyclonedds/lan.xml"
-BOUND=${BOUND:-400000} # service.outbox_bytes: about 10 episodes of the tiny config
+BOUND=${BOUND:-400000} # service.outbox_bytes: a few of the tiny config's episodes
 make_dataset
-make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 60, outbox_bytes: $BOUND}"
+RESEND=${RESEND:-2} # service.resend_seconds
+make_config "$DIR/cfg.yaml" "service: {resend_seconds: $RESEND, drain_seconds: 60, outbox_bytes: $BOUND}"
 sed -i 's/update_size: 8, epochs: 2/update_size: 200, epochs: 1/' "$DIR/cfg.yaml"
 netns_up L A0 A1 || { echo "FAILED: could not set up the namespaces"; exit 1; }
 RUN="$DIR/run"
@@ -46,12 +51,11 @@ done
 # soon as it has its first ack ("collecting from draw": its status reached the
 # learner and the learner's ack came back), well before iteration 0's 200
 # episodes are in.
-bytes_L0=$(ns_bytes L)
 declare -A DOWN=()
 for _ in $(seq 1 1200); do
   for a in 0 1; do
     if [ -z "${DOWN[$a]:-}" ] && grep -q 'collecting from draw' "$DIR/actor$a.log"; then
-      link_down A$a
+      [ "$CUT" = actors ] && link_down A$a
       DOWN[$a]=$(date +%s.%N)
     fi
   done
@@ -59,14 +63,13 @@ for _ in $(seq 1 1200); do
   sleep 0.05
 done
 for a in 0 1; do check "actor $a found the learner across the bridge" "[ -n '${DOWN[$a]:-}' ]"; done
-t_down=$(printf '%s\n' "${DOWN[@]}" | sort -n | tail -n 1)  # both links down from here
+[ "$CUT" = learner ] && link_down L && DOWN[L]=$(date +%s.%N)
+t_down=$(printf '%s\n' "${DOWN[@]}" | sort -n | tail -n 1)  # both actors cut off from here
 echo "partition: links of actors 0 and 1 down"
 sleep "$PARTITION"
 t_up=$(date +%s.%N)
-link_up A0
-link_up A1
+if [ "$CUT" = learner ]; then link_up L; else link_up A0; link_up A1; fi
 echo "partition: links up after $(python3 -c "print(round($t_up - $t_down, 1))") s"
-check "the learner's eth0 carried the DDS traffic" "[ \$(ns_bytes L) -gt $bytes_L0 ]"
 wait_exit learner 240
 rc=$?
 check "the learner completes the schedule and exits 0" "[ $rc -eq 0 ] && [ -e $RUN/checkpoints/ckpt-000002.law ]"
@@ -75,6 +78,9 @@ for a in 0 1; do
   rc=$?
   check "actor $a flushes and exits 0" "[ $rc -eq 0 ] && grep -q 'every trajectory is durable' $DIR/actor$a.log"
 done
+
+check "the actors' eth0 carried the traffic ($(ns_bytes A0) and $(ns_bytes A1) bytes)" \
+  "[ \$(ns_bytes A0) -gt 1000000 ] && [ \$(ns_bytes A1) -gt 1000000 ]"
 
 # The figures: the store (its records in arrival order), the actors' metrics
 # (a line a second: outbox, state, episodes) and the learner's (stored, live actors).
@@ -88,11 +94,15 @@ import json, struct, sys
 run, t_down, t_up, bound, d = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
 lines = lambda p: [json.loads(l) for l in open(p) if l.strip()]
 stats = json.load(open(d + "/stats.json"))
-# The store's frames (magic, version, length u64, 2 CRCs, payload): the largest record.
+# The store's frames (magic "LAWT", version, length u64, 2 CRCs, payload; a
+# batch may be padded with zeros to a 4 KiB boundary): the largest record.
 blob, off, largest = open(run + "/trajectories.log", "rb").read(), 0, 0
 while off + 24 <= len(blob):
-    n = struct.unpack_from("<Q", blob, off + 8)[0]
-    largest, off = max(largest, n), off + 24 + n
+    if blob[off:off + 4] == b"LAWT":
+        n = struct.unpack_from("<Q", blob, off + 8)[0]
+        largest, off = max(largest, n), off + 24 + n
+    else:
+        off = (off // 4096 + 1) * 4096
 keys = [l.split() for l in open(d + "/list.txt")]  # index iteration actor run seq version episode
 lm = lines(run + "/metrics/learner.jsonl")
 # The learner's store count a second after the links went down and when they came back up.
