@@ -110,7 +110,7 @@ remote_cmd() {
     "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$DDS_URI" "$addr" "$peers" "$MULTICAST" "$q"
 }
 
-NAMES=()        # process name -> index in HOST_OF/CMD_OF
+NAMES=()  # the processes, in start order
 declare -A HOST_OF=() CMD_OF=()
 add_proc() { NAMES+=("$1"); HOST_OF[$1]="$2"; CMD_OF[$1]="$3"; }
 add_proc learner "${HOSTS[0]}" "$(remote_cmd learner "$LEARNER_ADDR" "$LEARNER_PEERS" "$BIN/law-learner" "${COMMON[@]}" "${RESUME[@]}")"
@@ -159,14 +159,36 @@ signal_remote() {
   "${RSH[@]}" "${HOST_OF[$name]}" "p=\$(cat $f 2>/dev/null) && grep -q law- /proc/\$p/cmdline 2>/dev/null && kill -$sig \$p" \
     < /dev/null > /dev/null 2>&1 || true
 }
+# wait_for_exit SECONDS NAME...: until those processes' remote shells have
+# exited (the remote process with them), at most SECONDS.
+wait_for_exit() {
+  local secs="$1" name alive
+  shift
+  for _ in $(seq 1 "$secs"); do
+    alive=0
+    for name in "$@"; do kill -0 "${PID[$name]}" 2> /dev/null && alive=1; done
+    [ $alive -eq 0 ] && break
+    sleep 1
+  done
+  for name in "$@"; do
+    kill -0 "${PID[$name]}" 2> /dev/null && echo "launch: $name on ${HOST_OF[$name]} still runs after $secs s"
+  done
+  return 0
+}
+actors_running() { local n; for n in "${!PID[@]}"; do [ "$n" != learner ] && echo "$n"; done; return 0; }
 # The actors first: they finish their episodes and flush them to the learner
-# (at most 60 s each), then the learner stops.
+# (at most 60 s), then the learner stops.
 stop_all() {
   trap - INT TERM
   echo "launch: stopping (the run can be continued with --resume)"
-  for name in "${!PID[@]}"; do [ "$name" != learner ] && signal_remote "$name" TERM; done
-  for name in "${!PID[@]}"; do [ "$name" != learner ] && { wait "${PID[$name]}" 2> /dev/null || true; }; done
-  [ -n "${PID[learner]:-}" ] && signal_remote learner TERM && { wait "${PID[learner]}" 2> /dev/null || true; }
+  local actors name
+  mapfile -t actors < <(actors_running)
+  for name in "${actors[@]}"; do signal_remote "$name" TERM; done
+  wait_for_exit 90 "${actors[@]}"
+  if [ -n "${PID[learner]:-}" ]; then
+    signal_remote learner TERM
+    wait_for_exit 60 learner
+  fi
   exit 130
 }
 trap stop_all INT TERM
@@ -196,15 +218,12 @@ while kill -0 "${PID[learner]}" 2> /dev/null; do
 done
 rc=0; wait "${PID[learner]}" || rc=$?
 unset "PID[learner]"
-# The actors flush and exit on the learner's stop; a bounded wait, then TERM.
-for _ in $(seq 1 120); do
-  alive=0
-  for p in "${PID[@]}"; do kill -0 "$p" 2> /dev/null && alive=1; done
-  [ $alive -eq 0 ] && break
-  sleep 1
-done
-for name in "${!PID[@]}"; do kill -0 "${PID[$name]}" 2> /dev/null && signal_remote "$name" TERM; done
-for p in "${PID[@]}"; do wait "$p" 2> /dev/null || true; done
+# The actors flush and exit on the learner's stop; a bounded wait, then TERM
+# (an actor cut off from the learner when it stopped waits for it otherwise).
+mapfile -t actors < <(actors_running)
+wait_for_exit 120 "${actors[@]}"
+for name in "${actors[@]}"; do kill -0 "${PID[$name]}" 2> /dev/null && signal_remote "$name" TERM; done
+wait_for_exit 90 "${actors[@]}"
 trap - INT TERM
 
 # Gather the run's small files from each host into RUN/ here (through a
