@@ -75,6 +75,7 @@ set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 foreach(t secure_service_test secure_isolation_test secure_wire_test)
   add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/security/${t}.sh ${LAW_SERVICE_ARGS})
   set_tests_properties(${t} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()
 # Many hosts: learner and actors in separate network namespaces joined by veth
 # pairs and a bridge (tests/netns/; root and ip netns, else skipped with 77):
 # deploy/launch.sh over a namespace remote shell, the Slurm scripts, and a
