@@ -1,7 +1,9 @@
 #include "common/store/trajectory_store.h"
 
 #include <fcntl.h>
+#include <linux/magic.h>
 #include <sys/stat.h>
+#include <sys/vfs.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -187,7 +189,11 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
     if (::ftruncate(fd, static_cast<off_t>(valid_end)) != 0)
       return core::Status::IoError("cannot truncate '{}': {}", path, std::strerror(errno));
   }
-  if (!read_only && direct_io) s.direct_fd_ = ::open(path.c_str(), O_WRONLY | O_DIRECT);  // -1 if refused: plain writes
+  // Direct writes where they spare a copy into the page cache: not on tmpfs,
+  // whose pages are the file (there O_DIRECT is one more copy, from staging).
+  struct statfs fs;
+  const bool tmpfs = ::fstatfs(fd, &fs) == 0 && fs.f_type == TMPFS_MAGIC;
+  if (!read_only && direct_io && !tmpfs) s.direct_fd_ = ::open(path.c_str(), O_WRONLY | O_DIRECT);  // -1: refused
   return s;
 }
 

@@ -12,8 +12,9 @@
 // where the file system takes it: staged in an aligned buffer, written in whole
 // blocks that hold no published record, past the page cache (on the project's
 // test VM, buffered writes plus fdatasync reached a third of the disk's
-// direct-write rate). Where O_DIRECT is refused, plain writes lay out the same
-// bytes. Files without padding (written before it) read the same.
+// direct-write rate). Where O_DIRECT is refused, or on tmpfs (where it would
+// only add the staging copy), plain writes lay out the same bytes. Files
+// without padding (written before it) read the same.
 //
 // Thread safety: one thread may Append while any number of others call Read,
 // size() and bytes(). A record becomes visible to them (counted by size(),
