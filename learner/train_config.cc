@@ -124,6 +124,12 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
         "0, "
         "lr > 0, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
         c.iterations, c.update_size, c.epochs, c.batch_size, c.lr, c.p, c.envs);
+  // A simulator, renderer buffers and a policy state per env: a mistyped count
+  // (an extra zero or three) is refused here, not by the OOM killer later.
+  constexpr int kMaxEnvs = 4096;
+  if (c.envs > kMaxEnvs)
+    return Status::InvalidArgument("training config: collect.envs {} is more than {} simulators per process", c.envs,
+                                   kMaxEnvs);
   if (c.mode != "sync" && c.mode != "async")
     return Status::InvalidArgument("training config: service.mode '{}' is not sync or async", c.mode);
   if (!(c.resend_seconds > 0) || !(c.drain_seconds >= 0) || c.outbox_bytes < 1 || c.max_record_bytes < 1)

@@ -37,6 +37,11 @@ TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   auto bad = TrainConfig::FromYaml("dagger:\n  iterations: many\n");
   EXPECT_NE(bad.status().message().find("dagger.iterations"), std::string::npos) << bad.status().ToString();
   EXPECT_FALSE(TrainConfig::FromYaml("dagger:\n  p: 1.5\n").ok());
+  auto huge = TrainConfig::FromYaml("collect:\n  envs: 100000\n");
+  EXPECT_NE(huge.status().message().find("collect.envs 100000 is more than 4096"), std::string::npos)
+      << huge.status().ToString();
+  auto nan_lr = TrainConfig::FromYaml("dagger:\n  lr: .nan\n");
+  EXPECT_NE(nan_lr.status().message().find("lr nan"), std::string::npos) << nan_lr.status().ToString();
   EXPECT_FALSE(TrainConfig::FromYaml("seed: 1", {"nokey"}).ok());
   EXPECT_FALSE(TrainConfig::FromYaml("[1, 2").ok());
   // yaml-cpp throws on these; they come back as one InvalidArgument each.
