@@ -14,13 +14,13 @@ one_error() {
 }
 
 # clear_error NAME PATTERN CMD...: for the service binaries (whose flag errors are CLI11's):
-# exits 1..125 (not a signal, not an abort), PATTERN in its output, no uncaught exception.
+# exits 1..125 but not 124 (not a signal, not an abort, not the 60 s timeout), PATTERN in its output, no uncaught exception.
 clear_error() {
   local name="$1" pattern="$2"
   shift 2
-  timeout 120 "$@" > "$DIR/out.txt" 2> "$DIR/err.txt"
+  timeout 60 "$@" > "$DIR/out.txt" 2> "$DIR/err.txt"
   local rc=$?
-  check "$name" "[ $rc -ge 1 ] && [ $rc -le 125 ] && cat $DIR/out.txt $DIR/err.txt | grep -q -- \"$pattern\" && ! grep -q 'terminate called' $DIR/err.txt"
+  check "$name" "[ $rc -ge 1 ] && [ $rc -le 125 ] && [ $rc -ne 124 ] && cat $DIR/out.txt $DIR/err.txt | grep -q -- \"$pattern\" && ! grep -q 'terminate called' $DIR/err.txt"
 }
 BIN=$(dirname "$LAW")
 
@@ -76,7 +76,7 @@ one_error "a GloVe file that is not there" "/nonexistent/embeddings.json.gz" "$L
 R2R="$(cd "$(dirname "$0")/../.." && pwd)/../shared/data/r2r_vlnce_v1-3"
 head -c 3000 "$R2R/embeddings.json.gz" > "$DIR/emb.json.gz"
 one_error "a truncated GloVe file" "emb.json.gz" "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/rb$((++N))" --set policy.glove_path="$DIR/emb.json.gz" --set policy.embed_dim=50 --set policy.vocab_size=2504
-one_error "an episode id the split does not hold" "99999" "$LAW" episode show --dataset "$DIR/ds" --split val_seen --episode 99999 --out "$DIR/ep.png"
+one_error "an episode id the split does not hold" "episode '99999' is not in split train" "$LAW" episode show --dataset "$DIR/ds" --split train --episode 99999 --out "$DIR/ep.png"
 one_error "a split that is not there" "val_nope" "$LAW" eval-oracle --dataset "$DIR/ds" --split val_nope --oracle goal
 # Scenes and their sidecars.
 "$LAW" scene gen --seed 5 --out "$DIR/sc" > /dev/null 2>&1
@@ -85,7 +85,7 @@ printf '{not json' > "$DIR/sc/h.semantics.json"
 one_error "a scene whose semantics sidecar is not JSON" "h.semantics.json" "$LAW" scene map --scene "$DIR/sc/h.glb" --out "$DIR/m.png"
 sed 's/"version": 1/"version": 7/' "$DIR/sc/house_5.semantics.json" > "$DIR/sc/h.semantics.json"
 one_error "a semantics sidecar of another version" "unsupported version 7" "$LAW" scene map --scene "$DIR/sc/h.glb" --out "$DIR/m.png"
-one_error "an up axis that is not y or z" "up-axis" "$LAW" scene map --scene "$DIR/sc/house_5.glb" --out "$DIR/m.png" --up-axis w
+clear_error "an up axis that is not y or z" "--up-axis: w not in" "$LAW" scene map --scene "$DIR/sc/house_5.glb" --out "$DIR/m.png" --up-axis w
 printf 'not a navmesh' > "$DIR/sc/house_5.navmesh"
 "$LAW" scene map --scene "$DIR/sc/house_5.glb" --out "$DIR/m.png" > "$DIR/out.txt" 2> "$DIR/err.txt"
 check "a corrupt navmesh cache is rebuilt, not trusted (exit 0)" "[ $? -eq 0 ] && [ \$(head -c 4 $DIR/sc/house_5.navmesh) = LAWN ]"
@@ -124,7 +124,7 @@ clear_error "law-learner: a config that is not there" "nothere.yaml" "$BIN/law-l
 clear_error "law-learner: a domain that is not a number" "--domain" "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/sl" --domain abc
 clear_error "law-learner: an unknown flag" "--actors" "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/sl" --actors 3
 clear_error "law-learner: a run name with a slash" "a/b" "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/sl" --run a/b --domain 90
-clear_error "law-learner: a bad --set" "dagger.lr" "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/sl" --set dagger.lr=-1
+clear_error "law-learner: a bad --set" "lr -1" "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/sl" --set dagger.lr=-1
 clear_error "law-actor: an actor id that is not a number" "--actor-id" "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/sa" --actor-id x
 clear_error "law-actor: an actor id beyond 32 bits" "--actor-id" "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/sa" --actor-id 99999999999
 clear_error "law-actor: no --actor-id" "actor-id" "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/sa"
