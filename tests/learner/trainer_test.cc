@@ -110,16 +110,18 @@ TEST(BatchPrefetcher, AFailingRecordEndsTheStreamInOrderWithItsName) {
   const std::string path = StorePath("corrupt");
   std::vector<size_t> sizes;
   auto store = MakeStore(path, 6, &sizes);
-  // Flip a byte inside record 3's payload on disk: its CRC no longer matches.
+  // Flip a byte inside record 3's payload on disk (30 bytes in: past its
+  // 24-byte frame header; each append is padded, so not near its end): its CRC
+  // no longer matches.
   {
     uint64_t offset = 0;
     for (int i = 0; i < 3; ++i) offset += sizes[i];
     std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekg(static_cast<std::streamoff>(offset + sizes[3] - 5));
+    f.seekg(static_cast<std::streamoff>(offset + 30));
     char c = 0;
     f.read(&c, 1);
     c ^= 0x20;
-    f.seekp(static_cast<std::streamoff>(offset + sizes[3] - 5));
+    f.seekp(static_cast<std::streamoff>(offset + 30));
     f.write(&c, 1);
   }
   BatchPrefetcher loader(store, {0, 1, 2, 3, 4, 5}, 2);

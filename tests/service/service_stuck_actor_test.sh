@@ -8,6 +8,9 @@ source "$(dirname "$0")/lib.sh"
 make_dataset
 D=64
 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 30}"
+# Long enough that the stopped actor is continued well before the end (one
+# continued after the learner has exited would wait for it: see RELIABILITY).
+sed -i 's/iterations: 2, update_size: 8/iterations: 4, update_size: 16/' "$DIR/cfg.yaml"
 start L "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --domain $D --run stuck
 for a in 0 1; do
   start A$a "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --actor-id $a --domain $D --run stuck
@@ -23,7 +26,7 @@ check "and did not wait out the drain bound on it (${waited} s after the stop)" 
 kill -CONT "${PIDS[A1]}"
 check "actor 1 is reported back" "wait_for $DIR/L.log 'actor 1 is back' 30"
 wait_exit L 240; rc=$?
-check "the run completes" "[ $rc -eq 0 ] && [ -e $DIR/run/checkpoints/ckpt-000002.law ]"
+check "the run completes" "[ $rc -eq 0 ] && [ -e $DIR/run/checkpoints/ckpt-000004.law ]"
 wait_exit A0 60; r0=$?; wait_exit A1 60; r1=$?
 check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
 stats=$(stat_json "$DIR/run")
