@@ -13,6 +13,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(LAW_BUILD_TESTS "Build the gtest suites" ON)
 option(LAW_BUILD_BENCH "Build the Google Benchmark binary" ON)
+# A separate build directory (scripts/fuzz.sh: build-fuzz/, clang only) with the libFuzzer
+# targets of tests/fuzz and only the LibTorch-free libraries they fuzz; nothing else.
+option(LAW_FUZZ "Build only the libFuzzer targets (tests/fuzz) with clang, ASan and UBSan" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -35,11 +38,16 @@ find_package(PkgConfig REQUIRED)
 # ISA-L: zlib's CRC-32 (same polynomial and values) at ~10x zlib's speed, which the
 # learner's ingest needs (docs/BENCHMARKS.md "Service"). Debian: libisal-dev.
 pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)
+find_package(TinyGLTF REQUIRED)
+find_package(Protobuf REQUIRED)
+if(LAW_FUZZ)
+  # Everything the fuzzed libraries (core, geometry, scene, episodes, store) need is found above.
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 find_package(embree 3 REQUIRED)
 find_package(Recast REQUIRED)      # cmake/FindRecast.cmake (Debian ships no config)
 find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)
-find_package(TinyGLTF REQUIRED)
-find_package(Protobuf REQUIRED)
 # LibTorch: Debian's libtorch-dev (CPU only) by default. Another LibTorch, e.g. an upstream
 # CUDA build from pytorch.org, through -DTorch_DIR=/path/to/libtorch/share/cmake/Torch
 # (README, "GPU"); a CUDA LibTorch's config also needs the CUDA toolkit it was built for.

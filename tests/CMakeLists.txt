@@ -84,3 +84,29 @@ foreach(t netns_launch_test netns_slurm_test netns_partition_test)
   add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/netns/${t}.sh ${LAW_SERVICE_ARGS})
   set_tests_properties(${t} PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77)
 endforeach()
+
+# Fuzzing (tests/fuzz, scripts/fuzz.sh): fuzz_build builds build-fuzz/ with clang (only the
+# libraries the targets read with), then each target runs LAW_FUZZ_SECONDS on its corpus.
+# Needs clang-14 and libFuzzer's runtime (Debian: clang-14, libclang-rt-14-dev).
+set(LAW_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in the test suite (0: no fuzz tests)")
+find_program(LAW_FUZZ_CLANG clang++-14)
+set(_law_fuzzer_rt "")
+if(LAW_FUZZ_CLANG)
+  execute_process(COMMAND ${LAW_FUZZ_CLANG} -print-resource-dir OUTPUT_VARIABLE _law_clang_rd
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  set(_law_fuzzer_rt "${_law_clang_rd}/lib/linux/libclang_rt.fuzzer-x86_64.a")
+endif()
+if(LAW_FUZZ_SECONDS GREATER 0)
+  if(NOT EXISTS "${_law_fuzzer_rt}")
+    message(WARNING "No fuzz tests: clang++-14 or libFuzzer's runtime (libclang-rt-14-dev) is missing")
+  else()
+    add_test(NAME fuzz_build COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --build)
+    # One job: the build shares the cores with the other tests ctest runs meanwhile.
+    set_tests_properties(fuzz_build PROPERTIES TIMEOUT 1800 FIXTURES_SETUP law_fuzz_build LABELS fuzz
+                                               ENVIRONMENT JOBS=1)
+    foreach(t trajectory store dataset scene)
+      add_test(NAME fuzz_${t} COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --no-build ${LAW_FUZZ_SECONDS} ${t})
+      set_tests_properties(fuzz_${t} PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED law_fuzz_build LABELS fuzz)
+    endforeach()
+  endif()
+endif()

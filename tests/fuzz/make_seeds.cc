@@ -1,0 +1,224 @@
+// Writes the seed corpora of the fuzz targets from the project's own encoders, so the
+// seeds are valid inputs of today's formats (the fuzzers mutate from there):
+//   build-fuzz/bin/law_fuzz_seeds tests/fuzz/corpus
+// writes OUT/{trajectory,store,dataset,scene}/seed-*. Nothing here comes from the
+// real R2R files: every episode, record and scene is made up below.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "common/core/fileio.h"
+#include "common/core/framing.h"
+#include "common/episodes/episode.h"
+#include "common/scene/gltf_io.h"
+#include "common/scene/house_generator.h"
+#include "common/store/trajectory.h"
+#include "common/store/trajectory_store.h"
+#include "tests/fuzz/fuzz_input.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace law;
+
+template <class T>
+T OrDie(core::Result<T> r) {
+  if (!r.ok()) {
+    std::fprintf(stderr, "law_fuzz_seeds: %s\n", r.status().ToString().c_str());
+    std::exit(1);
+  }
+  return std::move(r).value();
+}
+void OrDie(const core::Status& s) {
+  if (!s.ok()) {
+    std::fprintf(stderr, "law_fuzz_seeds: %s\n", s.ToString().c_str());
+    std::exit(1);
+  }
+}
+
+// ---- trajectory records ----
+
+store::TrajectoryRecord Record(int steps, int depth_size, int rgb_size, uint64_t seq) {
+  store::TrajectoryRecord t;
+  t.episode_id = std::to_string(100 + seq);
+  t.scene_id = "procedural/house_0/house_0.glb";
+  t.instruction_tokens = {12, 7, 99, 3, 0, 0};
+  t.depth_size = depth_size;
+  t.rgb_size = rgb_size;
+  for (int s = 0; s < steps; ++s) {
+    store::StepRecord r;
+    for (int i = 0; i < depth_size * depth_size; ++i) r.depth.push_back(store::QuantizeDepth(0.1f * (i + s)));
+    for (int i = 0; i < rgb_size * rgb_size * 3; ++i) r.rgb.push_back(static_cast<uint8_t>(40 * s + i));
+    r.prev_action = s == 0 ? -1 : 1 + s % 3;
+    r.oracle_action = s == steps - 1 ? 0 : 1 + (s + 1) % 3;
+    r.taken_action = s % 2 ? r.oracle_action : 1;
+    r.oracle_action_2 = s % 2 ? -1 : 2;
+    r.pose.position = {0.25f * s, 0.0f, -1.5f};
+    r.pose.rotation = geometry::Quat(0.9659258f, 0.0f, 0.2588190f, 0.0f);
+    r.progress = static_cast<float>(s) / steps;
+    t.steps.push_back(std::move(r));
+  }
+  t.stopped = true;
+  t.success = steps > 1;
+  t.distance_to_goal = 0.75f;
+  t.policy_version = seq;
+  t.beta = 0.75f;
+  t.actor_id = 3;
+  t.run_id = 0x5eed5eed5eedull;
+  t.seq = seq;
+  t.oracle = "law-pano";
+  t.dagger_iteration = static_cast<int>(seq / 2);
+  return t;
+}
+
+void WriteTrajectorySeeds(const fs::path& dir) {
+  fuzz::WriteFileOrDie(dir / "seed-no-steps", store::EncodeTrajectory(Record(0, 1, 1, 0)));
+  fuzz::WriteFileOrDie(dir / "seed-one-step", store::EncodeTrajectory(Record(1, 1, 1, 1)));
+  fuzz::WriteFileOrDie(dir / "seed-three-steps", store::EncodeTrajectory(Record(3, 2, 2, 2)));
+  auto t = Record(2, 2, 1, 3);
+  t.oracle = "goal";
+  t.stopped = t.success = false;
+  t.instruction_tokens.clear();
+  fuzz::WriteFileOrDie(dir / "seed-goal-not-stopped", store::EncodeTrajectory(t));
+}
+
+// ---- store files (the first byte selects raw or framed, see store_fuzz.cc) ----
+
+void WriteStoreSeeds(const fs::path& dir) {
+  const std::vector<std::string> records = {store::EncodeTrajectory(Record(1, 1, 1, 0)),
+                                            store::EncodeTrajectory(Record(2, 2, 1, 1))};
+  const fs::path tmp = fuzz::ScratchDir() + "/seed-store.log";
+  fs::remove(tmp);
+  {
+    auto s = OrDie(store::TrajectoryStore::Open(tmp.string()));
+    for (const auto& r : records) OrDie(s.Append(r));
+  }
+  const std::string file = OrDie(core::ReadFile(tmp.string()));
+  fuzz::WriteFileOrDie(dir / "seed-raw-two-records", std::string(1, '\0') + file);
+  fuzz::WriteFileOrDie(dir / "seed-raw-torn", std::string(1, '\0') + file.substr(0, file.size() - 7));
+  std::string damaged = file;
+  damaged[core::kFrameHeaderSize + 3] ^= 0x20;  // first payload's CRC no longer matches
+  fuzz::WriteFileOrDie(dir / "seed-raw-damaged-first", std::string(1, '\0') + damaged);
+  // Framed: [u16 length][payload] per record.
+  std::string framed(1, '\1');
+  for (const auto& r : records) {
+    framed.push_back(static_cast<char>(r.size() & 0xff));
+    framed.push_back(static_cast<char>(r.size() >> 8));
+    framed += r;
+  }
+  fuzz::WriteFileOrDie(dir / "seed-framed-two-records", framed);
+  framed[0] = static_cast<char>(1 | 2 | (5 << 2));  // torn: the last 5 bytes cut
+  fuzz::WriteFileOrDie(dir / "seed-framed-torn", framed);
+}
+
+// ---- datasets (plain JSON: the reader gunzips only files named .gz) ----
+
+episodes::Episode MakeEpisode(int id, bool with_subs) {
+  episodes::Episode e;
+  e.episode_id = std::to_string(id);
+  e.trajectory_id = 4000 + id;
+  e.scene_id = "procedural/house_1/house_1.glb";
+  e.start_position = {1.5f, 0.0f, -2.25f};
+  e.start_rotation = {0.0f, 0.7071068f, 0.0f, 0.7071068f};
+  e.geodesic_distance = 6.5f;
+  e.goals.push_back({{4.0f, 0.0f, 1.0f}, 3.0f});
+  e.reference_path = {{1.5f, 0.0f, -2.25f}, {2.5f, 0.0f, -0.5f}, {4.0f, 0.0f, 1.0f}};
+  e.instruction_text = "walk past the sofa into the kitchen and stop by the fridge.";
+  e.instruction_tokens = {2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 0, 0};
+  if (with_subs) e.sub_instructions = {{"walk past the sofa", 0, 1}, {"stop by the fridge", 1, 2}};
+  return e;
+}
+
+void WriteDatasetSeeds(const fs::path& dir) {
+  episodes::Dataset d;
+  d.vocab = OrDie(episodes::Vocabulary::FromWords(
+      {"<pad>", "<unk>", "walk", "past", "the", "sofa", "into", "kitchen", "and", "stop", "by", "fridge"}));
+  d.episodes = {MakeEpisode(1, true), MakeEpisode(2, false)};
+  d.episodes[1].id_is_int = false;
+  d.episodes[1].episode_id = "ep-2";
+  d.episodes[1].goals[0].radius = 0.5f;
+  OrDie(episodes::SaveDataset(d, (dir / "seed-split.json").string()));
+  episodes::Dataset no_vocab;
+  no_vocab.episodes = {MakeEpisode(7, false)};
+  OrDie(episodes::SaveDataset(no_vocab, (dir / "seed-split-no-vocab.json").string()));
+  episodes::GroundTruthMap gt;
+  gt["1"] = {{{1.5f, 0.0f, -2.25f}, {1.75f, 0.0f, -2.25f}, {2.0f, 0.0f, -2.0f}}, {2, 1, 1, 0}, 2, ""};
+  gt["ep-2"] = {{{0.0f, 0.0f, 0.0f}}, {0}, 0, ""};
+  OrDie(episodes::SaveGroundTruth(gt, (dir / "seed-gt.json").string()));
+  // The same split with a "#N K" line (json_substitute.h): one value replaced by another type's.
+  fuzz::WriteFileOrDie(dir / "seed-substitute-split.json",
+                       "#17 11\n" + OrDie(core::ReadFile((dir / "seed-split.json").string())));
+  fuzz::WriteFileOrDie(dir / "seed-embeddings.json", "[[0.0, 0.0, 0.0], [0.1, -0.2, 0.3], [1e-3, 2.5, -4]]");
+}
+
+// ---- scenes (.glb, optionally + the sidecar after the mark, see scene_fuzz.cc) ----
+
+constexpr std::string_view kSidecarMark = "\n--law-semantics--\n";
+
+void WriteSceneSeeds(const fs::path& dir) {
+  scene::Mesh box;
+  box.AddBox({0, 0, 0}, {1, 1, 1}, {0, 4, {200, 40, 40}});
+  fuzz::WriteFileOrDie(dir / "seed-box.glb", OrDie(scene::EncodeGlb(box)));
+
+  scene::Mesh two;
+  two.AddQuad({0, 0, 0}, {0, 0, 2}, {2, 0, 2}, {2, 0, 0}, {0, 1, {90, 90, 90}});
+  two.AddQuad({2, 0, 0}, {2, 0, 2}, {4, 0, 2}, {4, 0, 0}, {1, 1, {120, 90, 60}});
+  scene::SceneSemantics sem;
+  sem.seed = 5;
+  for (int r = 0; r < 2; ++r) {
+    scene::Room room;
+    room.id = r;
+    room.type = r ? scene::RoomType::kKitchen : scene::RoomType::kBedroom;
+    room.name = scene::RoomTypeName(room.type);
+    room.polygon = {{2.0f * r, 0}, {2.0f * r, 2}, {2.0f * r + 2, 2}, {2.0f * r + 2, 0}};
+    room.doors = {0};
+    sem.rooms.push_back(room);
+  }
+  sem.doors.push_back({0, {0, 1}, {2, 0, 1}, 1.0f, 1});
+  scene::Object obj;
+  obj.category = scene::Category::kBed;
+  obj.room = 0;
+  obj.position = {1, 0, 1};
+  obj.bbox = {{0.5f, 0, 0.5f}, {1.5f, 0.5f, 1.5f}};
+  sem.objects.push_back(obj);
+  const std::string two_glb = OrDie(scene::EncodeGlb(two));
+  fuzz::WriteFileOrDie(dir / "seed-two-rooms.glb", two_glb + std::string(kSidecarMark) + scene::SemanticsToJson(sem));
+  fuzz::WriteFileOrDie(dir / "seed-two-rooms-substitute.glb",
+                       two_glb + std::string(kSidecarMark) + "#9 7\n" + scene::SemanticsToJson(sem));
+
+  // A text glTF (the loader takes .gltf JSON too): one triangle, no indices, buffer as a data URI.
+  fuzz::WriteFileOrDie(dir / "seed-triangle.gltf",
+                       R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,)"
+                       R"("nodes":[{"mesh":0,"translation":[0,1,0],"children":[1]},{"mesh":0,"scale":[2,2,2]}],)"
+                       R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],)"
+                       R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.25,1,1]}}],)"
+                       R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+                       R"("min":[0,0,0],"max":[1,1,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+                       R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
+                       R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})");
+
+  scene::HouseOptions small;
+  small.seed = 1;
+  small.min_rooms = small.max_rooms = 4;
+  small.furnish = false;
+  auto house = OrDie(scene::GenerateHouse(small));
+  fuzz::WriteFileOrDie(dir / "seed-house-4-rooms.glb", OrDie(scene::EncodeGlb(house.mesh)) + std::string(kSidecarMark) +
+                                                           scene::SemanticsToJson(*house.semantics));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: law_fuzz_seeds OUT_DIR\n");
+    return 2;
+  }
+  const fs::path out = argv[1];
+  for (const char* t : {"trajectory", "store", "dataset", "scene"}) fs::create_directories(out / t);
+  WriteTrajectorySeeds(out / "trajectory");
+  WriteStoreSeeds(out / "store");
+  WriteDatasetSeeds(out / "dataset");
+  WriteSceneSeeds(out / "scene");
+  std::printf("law_fuzz_seeds: wrote the seeds under %s\n", out.c_str());
+  return 0;
+}
