@@ -1,5 +1,7 @@
+#include <climits>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "common/core/fileio.h"
@@ -25,7 +27,15 @@ Result<float> Number(const json& j, const std::string& where) {
   if (!j.is_number()) return Status::Corruption("{}: expected a number, got {}", where, j.dump().substr(0, 40));
   double v = j.get<double>();
   if (!std::isfinite(v)) return Status::Corruption("{}: value {} is not finite", where, v);
+  if (std::fabs(v) > std::numeric_limits<float>::max())
+    return Status::Corruption("{}: value {} is not finite as a 32-bit float", where, v);
   return static_cast<float>(v);
+}
+
+// An integer that fits an int (get<int>() would read 2^32 + 5 as 5).
+bool IsInt(const json& j) {
+  if (j.is_number_unsigned()) return j.get<uint64_t>() <= static_cast<uint64_t>(INT_MAX);
+  return j.is_number_integer() && j.get<int64_t>() >= INT_MIN && j.get<int64_t>() <= INT_MAX;
 }
 
 Result<Vec3> Point(const json& j, const std::string& where) {
@@ -121,16 +131,20 @@ Result<Episode> ParseEpisode(const json& e, const std::string& where_in) {
     const json& toks = ins["instruction_tokens"];
     if (!toks.is_array()) return Status::Corruption("{}: instruction_tokens must be a list", where);
     for (size_t i = 0; i < toks.size(); ++i) {
-      if (!toks[i].is_number_integer())
+      if (!IsInt(toks[i]))
         return Status::Corruption("{}: instruction_tokens[{}] = {} is not an integer", where, i, toks[i].dump());
       ep.instruction_tokens.push_back(toks[i].get<int>());
     }
   }
   if (e.contains("sub_instructions")) {
+    if (!e["sub_instructions"].is_array()) return Status::Corruption("{}: sub_instructions must be a list", where);
     for (const auto& s : e["sub_instructions"]) {
       SubInstruction si;
       if (!s.is_object() || !s.contains("text") || !s.contains("start_waypoint") || !s.contains("end_waypoint"))
         return Status::Corruption("{}: sub_instructions entries need text, start_waypoint, end_waypoint", where);
+      if (!s["text"].is_string() || !IsInt(s["start_waypoint"]) || !IsInt(s["end_waypoint"]))
+        return Status::Corruption("{}: sub-instruction {} needs a string text and integer waypoints", where,
+                                  s.dump().substr(0, 80));
       si.text = s["text"].get<std::string>();
       si.start_waypoint = s["start_waypoint"].get<int>();
       si.end_waypoint = s["end_waypoint"].get<int>();
@@ -286,12 +300,11 @@ Result<GroundTruthMap> LoadGroundTruth(const std::string& path) {
     LAW_RETURN_IF_ERROR(st);
     if (!acts.is_array()) return Status::Corruption("{}: actions must be a list", where);
     for (const auto& a : acts) {
-      if (!a.is_number_integer() || a.get<int>() < 0 || a.get<int>() > 3)
+      if (!IsInt(a) || a.get<int>() < 0 || a.get<int>() > 3)
         return Status::Corruption("{}: action {} is not one of 0..3", where, a.dump());
       gt.actions.push_back(a.get<int>());
     }
-    if (v.contains("forward_steps") && v["forward_steps"].is_number_integer())
-      gt.forward_steps = v["forward_steps"].get<int>();
+    if (v.contains("forward_steps") && IsInt(v["forward_steps"])) gt.forward_steps = v["forward_steps"].get<int>();
     gt.raw_json = v.dump();
     out.emplace(it.key(), std::move(gt));
   }

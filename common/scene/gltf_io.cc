@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -288,6 +289,16 @@ bool LenientImageLoader(tinygltf::Image* image, const int index, std::string* er
   return true;
 }
 
+// A label attribute's value at `vertex`: an integer in [0, 0xFFFF] (0xFFFF: none, as
+// WriteScene writes them); a file of another writer may hold any number there.
+Result<int32_t> LabelOf(const AccessorView& v, uint32_t vertex, const std::string& what, const char* attr) {
+  const double x = v.Get(vertex, 0);
+  if (!(x >= 0 && x <= kNoLabel16) || x != std::floor(x))
+    return Status::Corruption("{}: {} of vertex {} is {}, not a label (an integer in [0, {}])", what, attr, vertex, x,
+                              kNoLabel16);
+  return FromLabel16(static_cast<uint32_t>(x));
+}
+
 Status AddPrimitive(const tinygltf::Model& m, const tinygltf::Primitive& prim, const Eigen::Affine3d& xf,
                     const Eigen::Matrix3d& up, const std::string& what, Mesh* mesh) {
   auto pit = prim.attributes.find("POSITION");
@@ -327,15 +338,24 @@ Status AddPrimitive(const tinygltf::Model& m, const tinygltf::Primitive& prim, c
   for (size_t i = 0; i < pos.count; ++i) {
     Eigen::Vector3d p(pos.Get(i, 0), pos.Get(i, 1), pos.Get(i, 2));
     if (!p.allFinite()) return Status::Corruption("{}: vertex {} is not finite", what, i);
-    mesh->positions.push_back((up * (xf * p)).cast<float>());
+    // A node's transform can take a finite vertex out of float range (or to NaN).
+    const Eigen::Vector3d q = up * (xf * p);
+    if (!q.allFinite() || q.cwiseAbs().maxCoeff() > std::numeric_limits<float>::max())
+      return Status::Corruption("{}: vertex {} is ({}, {}, {}) after its node's transform, not a finite float", what, i,
+                                q.x(), q.y(), q.z());
+    mesh->positions.push_back(q.cast<float>());
   }
   const Rgb color = MaterialColor(m, prim.material);
   for (size_t t = 0; t < idx.size(); t += 3) {
     mesh->triangles.push_back({base + idx[t], base + idx[t + 1], base + idx[t + 2]});
     TriangleLabel l;
     l.color = color;
-    if (room) l.room = FromLabel16(static_cast<uint32_t>(room->Get(idx[t], 0)));
-    if (cat) l.category = FromLabel16(static_cast<uint32_t>(cat->Get(idx[t], 0)));
+    if (room) {
+      LAW_ASSIGN_OR_RETURN(l.room, LabelOf(*room, idx[t], what, kRoomAttr));
+    }
+    if (cat) {
+      LAW_ASSIGN_OR_RETURN(l.category, LabelOf(*cat, idx[t], what, kCategoryAttr));
+    }
     mesh->labels.push_back(l);
   }
   return Status::Ok();

@@ -231,7 +231,10 @@ core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const st
     if (!ok) return NotARecord(bytes, origin);
   }
   if (in.CurrentPosition() != static_cast<int>(bytes.size())) return NotARecord(bytes, origin);
-  LAW_RETURN_IF_ERROR(CheckSchema(schema, origin));
+  // schema_version is a uint32 field: protobuf keeps the low 32 bits of a longer varint,
+  // and so must this check, or a record that DecodeTrajectory and the ingest accept
+  // would stop every later open of the store.
+  LAW_RETURN_IF_ERROR(CheckSchema(static_cast<uint32_t>(schema), origin));
   k.actor_id = static_cast<uint32_t>(actor);
   k.dagger_iteration = static_cast<int>(static_cast<int32_t>(iteration));
   return k;

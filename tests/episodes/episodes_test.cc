@@ -160,5 +160,44 @@ TEST(DatasetIo, BadFilesGiveOneClearError) {
   EXPECT_FALSE(LoadGroundTruth(write("badgt.json", R"({"1": {"locations": [[0,0,0]], "actions": [7]}})")).ok());
 }
 
+// Found by tests/fuzz (dataset_fuzz): a sub-instruction whose text or waypoint had
+// another type threw nlohmann's type_error out of LoadDataset (std::terminate in every
+// caller); a coordinate beyond float range loaded as infinity; integers beyond int range
+// were read modulo 2^32 (token 2^32 + 5 as 5, action 2^32 as STOP).
+TEST(DatasetIo, ValuesOfTheWrongTypeOrRangeAreErrors) {
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::string p = Temp(name).string();
+    std::ofstream(p) << text;
+    return p;
+  };
+  const json good = json::parse(R"({"episodes": [{"episode_id": 1, "scene_id": "s.glb",
+      "start_position": [0, 0, 0], "start_rotation": [0, 0, 0, 1], "goals": [{"position": [1, 0, 1]}],
+      "reference_path": [[0, 0, 0], [1, 0, 1]],
+      "instruction": {"instruction_text": "go", "instruction_tokens": [2, 0]},
+      "sub_instructions": [{"text": "go", "start_waypoint": 0, "end_waypoint": 1}]}],
+      "instruction_vocab": {"word_list": ["<pad>", "<unk>", "go"]}})");
+  ASSERT_TRUE(LoadDataset(write("good.json", good.dump())).ok());
+  auto load = [&](const char* name, const json::json_pointer& at, const json& value) {
+    json j = good;
+    j[at] = value;
+    return LoadDataset(write(name, j.dump())).status();
+  };
+  const json::json_pointer sub("/episodes/0/sub_instructions");
+  for (const json& text : {json(5), json(nullptr), json::array()}) {
+    auto st = load("subtext.json", sub / std::size_t{0} / "text", text);
+    EXPECT_NE(st.message().find("needs a string text and integer waypoints"), std::string::npos) << st.ToString();
+  }
+  EXPECT_FALSE(load("subwp.json", sub / std::size_t{0} / "end_waypoint", "1").ok());
+  EXPECT_FALSE(load("subwp2.json", sub / std::size_t{0} / "end_waypoint", 1.5).ok());
+  EXPECT_NE(load("subs.json", sub, json::object()).message().find("must be a list"), std::string::npos);
+  auto far = load("far.json", json::json_pointer("/episodes/0/start_position/1"), 1e300);
+  EXPECT_NE(far.message().find("not finite as a 32-bit float"), std::string::npos) << far.ToString();
+  auto tok =
+      load("widetok.json", json::json_pointer("/episodes/0/instruction/instruction_tokens/0"), (uint64_t{1} << 32) + 2);
+  EXPECT_NE(tok.message().find("is not an integer"), std::string::npos) << tok.ToString();
+  auto gt = LoadGroundTruth(write("widegt.json", R"({"1": {"locations": [[0,0,0]], "actions": [4294967296]}})"));
+  EXPECT_NE(gt.status().message().find("action 4294967296"), std::string::npos) << gt.status().ToString();
+}
+
 }  // namespace
 }  // namespace law::episodes

@@ -1,5 +1,6 @@
 #include "tests/fuzz/json_substitute.h"
 
+#include <cinttypes>
 #include <cstdio>
 #include <iterator>
 #include <nlohmann/json.hpp>
@@ -49,13 +50,21 @@ bool ReplaceValue(json& j, size_t& n, const json& with) {
 }  // namespace
 
 std::string SubstituteJsonValue(std::string_view in) {
-  unsigned long n = 0, k = 0;
-  if (in.empty() || in[0] != '#' || std::sscanf(std::string(in.substr(0, 48)).c_str(), "#%lu %lu", &n, &k) != 2)
-    return std::string(in);
+  if (in.empty() || in[0] != '#') return std::string(in);
   const size_t eol = in.find('\n');
   if (eol == std::string_view::npos) return std::string(in);
-  json j = json::parse(in.substr(eol + 1), nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return std::string(in.substr(eol + 1));
+  const std::string_view rest = in.substr(eol + 1);
+  uint64_t n = 0, k = 0;
+  if (eol == 1) {  // "#": value and substitute from a hash of the rest (FNV-1a)
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : rest) h = (h ^ c) * 1099511628211ull;
+    n = h & 0xffffffff;
+    k = h >> 32;
+  } else if (std::sscanf(std::string(in.substr(0, eol)).c_str(), "#%" SCNu64 " %" SCNu64, &n, &k) != 2) {
+    return std::string(in);
+  }
+  json j = json::parse(rest, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return std::string(rest);
   size_t index = n % CountValues(j);
   ReplaceValue(j, index, json::parse(kSubstitutes[k % std::size(kSubstitutes)]));
   return j.dump(-1, ' ', false, json::error_handler_t::replace);

@@ -145,9 +145,11 @@ void WriteDatasetSeeds(const fs::path& dir) {
   gt["1"] = {{{1.5f, 0.0f, -2.25f}, {1.75f, 0.0f, -2.25f}, {2.0f, 0.0f, -2.0f}}, {2, 1, 1, 0}, 2, ""};
   gt["ep-2"] = {{{0.0f, 0.0f, 0.0f}}, {0}, 0, ""};
   OrDie(episodes::SaveGroundTruth(gt, (dir / "seed-gt.json").string()));
-  // The same split with a "#N K" line (json_substitute.h): one value replaced by another type's.
+  // The same split and ground truth with a "#" line (json_substitute.h): one value replaced
+  // by another type's.
   fuzz::WriteFileOrDie(dir / "seed-substitute-split.json",
-                       "#17 11\n" + OrDie(core::ReadFile((dir / "seed-split.json").string())));
+                       "#\n" + OrDie(core::ReadFile((dir / "seed-split.json").string())));
+  fuzz::WriteFileOrDie(dir / "seed-substitute-gt.json", "#\n" + OrDie(core::ReadFile((dir / "seed-gt.json").string())));
   fuzz::WriteFileOrDie(dir / "seed-embeddings.json", "[[0.0, 0.0, 0.0], [0.1, -0.2, 0.3], [1e-3, 2.5, -4]]");
 }
 
@@ -184,18 +186,20 @@ void WriteSceneSeeds(const fs::path& dir) {
   const std::string two_glb = OrDie(scene::EncodeGlb(two));
   fuzz::WriteFileOrDie(dir / "seed-two-rooms.glb", two_glb + std::string(kSidecarMark) + scene::SemanticsToJson(sem));
   fuzz::WriteFileOrDie(dir / "seed-two-rooms-substitute.glb",
-                       two_glb + std::string(kSidecarMark) + "#9 7\n" + scene::SemanticsToJson(sem));
+                       two_glb + std::string(kSidecarMark) + "#\n" + scene::SemanticsToJson(sem));
 
   // A text glTF (the loader takes .gltf JSON too): one triangle, no indices, buffer as a data URI.
-  fuzz::WriteFileOrDie(dir / "seed-triangle.gltf",
-                       R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,)"
-                       R"("nodes":[{"mesh":0,"translation":[0,1,0],"children":[1]},{"mesh":0,"scale":[2,2,2]}],)"
-                       R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],)"
-                       R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.25,1,1]}}],)"
-                       R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
-                       R"("min":[0,0,0],"max":[1,1,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
-                       R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
-                       R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})");
+  const std::string triangle =
+      R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,)"
+      R"("nodes":[{"mesh":0,"translation":[0,1,0],"children":[1]},{"mesh":0,"scale":[2,2,2]}],)"
+      R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],)"
+      R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.25,1,1]}}],)"
+      R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+      R"("min":[0,0,0],"max":[1,1,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+      R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
+      R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})";
+  fuzz::WriteFileOrDie(dir / "seed-triangle.gltf", triangle);
+  fuzz::WriteFileOrDie(dir / "seed-triangle-substitute.gltf", "#\n" + triangle);
 
   scene::HouseOptions small;
   small.seed = 1;

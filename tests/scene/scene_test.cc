@@ -273,6 +273,37 @@ TEST(GltfIo, MutatedFilesNeverCrash) {
   EXPECT_GT(errors, 300);  // most mutations are caught, and none crashed
 }
 
+// Found by tests/fuzz (scene_fuzz): a label attribute of another component type holding
+// a negative or fractional number was cast to uint32 (undefined behaviour), and a node's
+// transform could carry finite vertices out of float range (infinite vertices loaded).
+TEST(GltfIo, LabelsAndTransformedVerticesOutOfRangeAreErrors) {
+  fs::path dir = TempDir("range");
+  // One triangle (0,0,0) (1,0,0) (0,1,0), then the floats -1, 2.5, 3, 4, 5 for _ROOM_ID.
+  auto gltf = [&](int room_offset, const std::string& node) {
+    std::string p = (dir / ("t" + std::to_string(room_offset) + ".gltf")).string();
+    std::ofstream(p)
+        << R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":56,"uri":"data:application/octet-stream;base64,)"
+        << R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAACAvwAAIEAAAEBAAACAQAAAoEA="}],)"
+        << R"("bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":20}],)"
+        << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"},)"
+        << R"({"bufferView":1,"byteOffset":)" << room_offset << R"(,"componentType":5126,"count":3,"type":"SCALAR"}],)"
+        << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0,"_ROOM_ID":1}}]}],)"
+        << R"("nodes":[)" << node << R"(],"scenes":[{"nodes":[0]}]})";
+    return p;
+  };
+  auto ok = LoadScene(gltf(8, R"({"mesh":0})"));  // labels 3, 4, 5
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->mesh.labels[0].room, 3);
+  for (int offset : {0, 4}) {  // -1, then 2.5
+    auto r = LoadScene(gltf(offset, R"({"mesh":0})"));
+    EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption) << offset;
+    EXPECT_NE(r.status().message().find("_ROOM_ID of vertex 0 is"), std::string::npos) << r.status().ToString();
+  }
+  auto far = LoadScene(gltf(8, R"({"mesh":0,"scale":[1e300,1,1]})"));
+  EXPECT_EQ(far.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(far.status().message().find("after its node's transform"), std::string::npos) << far.status().ToString();
+}
+
 TEST(Semantics, SidecarErrorsNameTheField) {
   Scene s = House(4);
   std::string json = SemanticsToJson(*s.semantics);

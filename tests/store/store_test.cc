@@ -167,6 +167,33 @@ TEST(Trajectory, ConcatenatedRecordsMergeAsProtobufSays) {
   EXPECT_EQ(ValidateTrajectory(EncodeTrajectory(a) + EncodeTrajectory(b), "x")->steps, 5u);
 }
 
+// Found by tests/fuzz (trajectory_fuzz's check that the decoders agree): schema_version
+// is a uint32, so protobuf reads a longer varint as its low 32 bits (2^32 + 1 as 1) and
+// DecodeTrajectory accepted such a record while DecodeTrajectoryKey refused it; stored,
+// it made every later open of the store (with keys, as the learner's) fail.
+TEST(Trajectory, KeyDecodesWheneverTheRecordDoes) {
+  const std::string wide_schema = EncodeTrajectory(Sample(2)) + std::string("\x78\x81\x80\x80\x80\x10", 6);
+  ASSERT_TRUE(DecodeTrajectory(wide_schema, "x").ok());
+  ASSERT_TRUE(ValidateTrajectory(wide_schema, "x").ok());
+  auto k = DecodeTrajectoryKey(wide_schema, "x");
+  ASSERT_TRUE(k.ok()) << k.status().ToString();
+  EXPECT_EQ(k->seq, 17u);
+  const std::string path = (Dir("wide") / "t.log").string();
+  {
+    auto s = TrajectoryStore::Open(path);
+    ASSERT_TRUE(s.ok());
+    ASSERT_TRUE(s->Append(wide_schema).ok());
+  }
+  std::vector<TrajectoryKey> keys;
+  auto s = TrajectoryStore::Open(path, &keys);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(keys.size(), 1u);
+  // A schema that is not 1 in its low 32 bits is still refused by both.
+  const std::string other = EncodeTrajectory(Sample(2)) + std::string("\x78\x82\x80\x80\x80\x10", 6);
+  EXPECT_FALSE(DecodeTrajectory(other, "x").ok());
+  EXPECT_NE(DecodeTrajectoryKey(other, "x").status().message().find("schema version 2"), std::string::npos);
+}
+
 // Every store test runs with direct writes (where the file system takes them)
 // and with writes through the page cache: the bytes on disk are the same.
 class StoreModes : public ::testing::TestWithParam<bool> {
