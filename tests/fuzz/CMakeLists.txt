@@ -20,16 +20,18 @@ endforeach()
 # law_fuzz_NAME from NAME_fuzz.cc; its seed corpus is tests/fuzz/corpus/NAME/.
 function(law_add_fuzzer name)
   add_executable(law_fuzz_${name} ${name}_fuzz.cc fuzz_input.cc json_substitute.cc)
-  target_link_libraries(law_fuzz_${name} PRIVATE nlohmann_json::nlohmann_json ${ARGN})
+  target_link_libraries(law_fuzz_${name} PRIVATE nlohmann_json::nlohmann_json protobuf::libprotobuf ${ARGN})
   target_link_options(law_fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endfunction()
 
-law_add_fuzzer(trajectory law_store protobuf::libprotobuf)  # protobuf: to silence its log
-law_add_fuzzer(store law_store protobuf::libprotobuf)
+law_add_fuzzer(trajectory law_store)
+law_add_fuzzer(store law_store)
 law_add_fuzzer(dataset law_episodes)
-law_add_fuzzer(scene law_scene)
+find_package(Stb REQUIRED)  # stb_image.h for tinygltf_impl.cc
+law_add_fuzzer(scene law_scene TinyGLTF::TinyGLTF Stb::Stb)
+target_sources(law_fuzz_scene PRIVATE tinygltf_impl.cc)
 
 # Writes the seed corpora (tests/fuzz/corpus/) from the project's own encoders:
 # build-fuzz/bin/law_fuzz_seeds tests/fuzz/corpus
 add_executable(law_fuzz_seeds make_seeds.cc fuzz_input.cc)
-target_link_libraries(law_fuzz_seeds PRIVATE law_store law_episodes law_scene)
+target_link_libraries(law_fuzz_seeds PRIVATE law_store law_episodes law_scene protobuf::libprotobuf)

@@ -86,6 +86,11 @@ void RoundTripGroundTruth(const ep::GroundTruthMap& gt) {
 
 }  // namespace
 
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  law::fuzz::QuietLogs();
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static law::fuzz::MemoryFile file("dataset_fuzz");
   const std::string& path = file.Write(law::fuzz::SubstituteJsonValue(law::fuzz::AsView(data, size)));

@@ -1,6 +1,7 @@
 #include "tests/fuzz/fuzz_input.h"
 
 #include <fcntl.h>
+#include <google/protobuf/stubs/logging.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -42,6 +43,11 @@ const std::string& ScratchDir() {
     return d;
   }();
   return dir;
+}
+
+void QuietLogs() {
+  ::setenv("LAW_LOG_LEVEL", "off", /*overwrite=*/0);
+  google::protobuf::SetLogHandler(nullptr);
 }
 
 void WriteFileOrDie(const std::string& path, std::string_view bytes) {

@@ -28,6 +28,10 @@ const std::string& ScratchDir();
 // Writes `bytes` to `path` (replacing it) or aborts: a harness failure, not a finding.
 void WriteFileOrDie(const std::string& path, std::string_view bytes);
 
+// The project's logs (LAW_LOG_LEVEL=off unless set) and protobuf's (its "invalid UTF-8"
+// line for a proto3 string) off: one line per input would cost more than the input.
+void QuietLogs();
+
 inline std::string_view AsView(const uint8_t* data, size_t size) {
   return std::string_view(reinterpret_cast<const char*>(data), size);
 }

@@ -86,19 +86,28 @@ void WriteTrajectorySeeds(const fs::path& dir) {
 
 void WriteStoreSeeds(const fs::path& dir) {
   const std::vector<std::string> records = {store::EncodeTrajectory(Record(1, 1, 1, 0)),
-                                            store::EncodeTrajectory(Record(2, 2, 1, 1))};
+                                            store::EncodeTrajectory(Record(2, 2, 1, 1)),
+                                            store::EncodeTrajectory(Record(1, 1, 2, 2))};
+  // As the store writes them: the first record alone, then a batch of two (each batch
+  // padded with zeros to a 4 KiB boundary).
   const fs::path tmp = fuzz::ScratchDir() + "/seed-store.log";
   fs::remove(tmp);
   {
     auto s = OrDie(store::TrajectoryStore::Open(tmp.string()));
-    for (const auto& r : records) OrDie(s.Append(r));
+    OrDie(s.Append(records[0]));
+    OrDie(s.AppendBatch({records[1], records[2]}));
   }
   const std::string file = OrDie(core::ReadFile(tmp.string()));
-  fuzz::WriteFileOrDie(dir / "seed-raw-two-records", std::string(1, '\0') + file);
-  fuzz::WriteFileOrDie(dir / "seed-raw-torn", std::string(1, '\0') + file.substr(0, file.size() - 7));
-  std::string damaged = file;
-  damaged[core::kFrameHeaderSize + 3] ^= 0x20;  // first payload's CRC no longer matches
-  fuzz::WriteFileOrDie(dir / "seed-raw-damaged-first", std::string(1, '\0') + damaged);
+  const std::string raw(1, '\0');
+  fuzz::WriteFileOrDie(dir / "seed-raw-three-records", raw + file);
+  // Without padding (files written before it): the frames back to back.
+  std::string packed;
+  for (const auto& r : records) packed += core::EncodeFrame(core::FourCC("LAWT"), 1, r);
+  fuzz::WriteFileOrDie(dir / "seed-raw-packed", raw + packed);
+  fuzz::WriteFileOrDie(dir / "seed-raw-torn", raw + packed.substr(0, packed.size() - 7));
+  std::string damaged = packed;
+  damaged[core::kFrameHeaderSize + records[0].size() + core::kFrameHeaderSize + 5] ^= 0x20;  // the second's payload
+  fuzz::WriteFileOrDie(dir / "seed-raw-damaged-middle", raw + damaged);
   // Framed: [u16 length][payload] per record.
   std::string framed(1, '\1');
   for (const auto& r : records) {
@@ -106,7 +115,7 @@ void WriteStoreSeeds(const fs::path& dir) {
     framed.push_back(static_cast<char>(r.size() >> 8));
     framed += r;
   }
-  fuzz::WriteFileOrDie(dir / "seed-framed-two-records", framed);
+  fuzz::WriteFileOrDie(dir / "seed-framed-three-records", framed);
   framed[0] = static_cast<char>(1 | 2 | (5 << 2));  // torn: the last 5 bytes cut
   fuzz::WriteFileOrDie(dir / "seed-framed-torn", framed);
 }
@@ -199,6 +208,14 @@ void WriteSceneSeeds(const fs::path& dir) {
       R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
       R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})";
   fuzz::WriteFileOrDie(dir / "seed-triangle.gltf", triangle);
+  // The triangle with a 2x2 PNG base colour texture (the loader takes its mean colour).
+  std::string textured = triangle;
+  textured.replace(textured.find(R"("baseColorFactor")"), 0, R"("baseColorTexture":{"index":0},)");
+  textured.insert(
+      textured.size() - 1,
+      R"(,"textures":[{"source":0}],"images":[{"mimeType":"image/png","uri":"data:image/png;base64,)"
+      R"(iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAEklEQVR4nGM4oaGhcUKDAUIBAB/uBGEdvUokAAAAAElFTkSuQmCC"}])");
+  fuzz::WriteFileOrDie(dir / "seed-triangle-textured.gltf", textured);
   fuzz::WriteFileOrDie(dir / "seed-triangle-substitute.gltf", "#\n" + triangle);
 
   scene::HouseOptions small;

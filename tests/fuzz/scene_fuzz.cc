@@ -43,6 +43,11 @@ void CheckSemantics(const law::scene::SceneSemantics& s) {
 
 }  // namespace
 
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  law::fuzz::QuietLogs();
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::string glb = law::fuzz::ScratchDir() + "/house.glb";
   static const std::string sidecar = law::scene::SemanticsPathFor(glb);

@@ -6,9 +6,8 @@
 //         harness frames with valid CRCs (as Append does), so mutated payloads get past
 //         the frame checks to the key decoder; bit 1 set tears the file, cutting the
 //         last (first byte >> 2) bytes.
-// Checked: every record the open counts reads back, and nothing past them does.
-#include <google/protobuf/stubs/logging.h>
-
+// Checked: the scan's counts add up to the file, every record the open counts reads
+// back, and nothing past them does.
 #include <cstdio>
 #include <cstdlib>
 
@@ -41,14 +40,16 @@ std::string FramedFile(std::string_view in, uint8_t mode) {
 }
 
 void Check(const std::string& path, uint64_t file_size, bool with_keys) {
-  uint64_t dropped = 0;
   std::vector<law::store::TrajectoryKey> keys;
-  auto store = law::store::TrajectoryStore::OpenReadOnly(path, &dropped, with_keys ? &keys : nullptr);
+  auto store = law::store::TrajectoryStore::OpenReadOnly(path, with_keys ? &keys : nullptr);
   if (!store.ok()) {
-    if (!with_keys) Fail("OpenReadOnly without keys failed (a damaged file is reported, not an error)");
-    return;  // a record whose key does not decode is an error naming it
+    if (!with_keys) Fail("OpenReadOnly without keys failed (damage is skipped and reported, not an error)");
+    return;  // a record with valid CRCs whose key does not decode is an error naming it
   }
-  if (store->bytes() > file_size || dropped > file_size) Fail("the store claims more bytes than the file has");
+  const auto& scan = store->scan();
+  if (store->bytes() > file_size || store->bytes() + scan.torn_tail_bytes != file_size ||
+      scan.damaged_bytes > file_size || (scan.damaged_records == 0) != (scan.damaged_bytes == 0))
+    Fail("the scan's byte counts do not add up to the file");
   if (with_keys && keys.size() != store->size()) Fail("one key per record expected");
   for (size_t i = 0; i < store->size(); ++i)
     if (!store->Read(i).ok()) Fail("a record the open counted does not read back");
@@ -59,7 +60,7 @@ void Check(const std::string& path, uint64_t file_size, bool with_keys) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  google::protobuf::SetLogHandler(nullptr);
+  law::fuzz::QuietLogs();
   return 0;
 }
 

@@ -5,8 +5,6 @@
 // the ingest accepts must decode, and its key must decode (or the learner could store
 // a record that stops its own restart), and what decodes must re-encode to a record
 // that decodes to the same thing.
-#include <google/protobuf/stubs/logging.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -36,7 +34,7 @@ bool SameHeader(const TrajectoryRecord& a, const TrajectoryRecord& b) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  google::protobuf::SetLogHandler(nullptr);  // proto3's "invalid UTF-8" lines, once per input
+  law::fuzz::QuietLogs();
   return 0;
 }
 
