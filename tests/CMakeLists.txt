@@ -110,3 +110,20 @@ if(LAW_FUZZ_SECONDS GREATER 0)
     endforeach()
   endif()
 endif()
+
+# Sanitizers (scripts/test-sanitize.sh, build-asan/): the label sanitize-short marks the
+# tests fast enough under ASan + UBSan for CI, and the target law_sanitize_short builds only
+# their binaries (LibTorch-free, so the slow LibTorch TUs are not compiled).
+set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test viz_test metrics_test
+                       episodes_test oracle_test datagen_test store_test monitor_test wire_test)
+add_custom_target(law_sanitize_short)
+add_dependencies(law_sanitize_short ${LAW_SANITIZE_SHORT})
+# gtest_discover_tests names its tests only at ctest time, in files that set
+# <target>_TESTS; this file is included after them (TEST_INCLUDE_FILES keep their order)
+# and labels those lists.
+set(_law_labels "")
+foreach(t ${LAW_SANITIZE_SHORT})
+  string(APPEND _law_labels "if(DEFINED ${t}_TESTS)\n  set_tests_properties(\${${t}_TESTS} PROPERTIES LABELS sanitize-short)\nendif()\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/law_test_labels.cmake "${_law_labels}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/law_test_labels.cmake)
