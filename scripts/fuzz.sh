@@ -30,10 +30,6 @@ build() {
   cmake --build "$BUILD" -j "${JOBS:-2}"
 }
 
-children_cpu() {  # user + system seconds of this script's finished children
-  times | tail -1 | awk '{ n = 0; for (i = 1; i <= 2; i++) { split($i, a, /[ms]/); n += a[1] * 60 + a[2] } printf "%.1f", n }'
-}
-
 run() {  # run TARGET SECONDS
   local t=$1 secs=$2
   local bin="$BUILD/bin/law_fuzz_$t" work="$BUILD/corpus/$t" log="$BUILD/logs/$t.log"
@@ -41,12 +37,14 @@ run() {  # run TARGET SECONDS
   mkdir -p "$work" "$BUILD/artifacts" "$BUILD/logs"
   local dict=()
   [ -f "tests/fuzz/$t.dict" ] && dict=(-dict="tests/fuzz/$t.dict")
-  local start=$SECONDS rc=0 cpu0
-  cpu0=$(children_cpu)
+  local start=$SECONDS rc=0
   # New inputs go to the first directory (build-fuzz's); the repo's corpus is only read.
-  ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}" UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}" \
-    "$bin" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    -artifact_prefix="$BUILD/artifacts/$t-" "${dict[@]}" "$work" "tests/fuzz/corpus/$t" > "$log" 2>&1 || rc=$?
+  local TIMEFORMAT='%U %S'
+  { time ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}" \
+      UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}" \
+      "$bin" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+      -artifact_prefix="$BUILD/artifacts/$t-" "${dict[@]}" "$work" "tests/fuzz/corpus/$t" > "$log" 2>&1 || rc=$?; } \
+    2> "$BUILD/logs/$t.time"
   local runs rate
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
@@ -58,7 +56,7 @@ run() {  # run TARGET SECONDS
   fi
   local cov cpu
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+ corp: [0-9]+/[0-9]+[a-zA-Z]*' "$log" | tail -1)
-  cpu=$(awk -v a="$cpu0" -v b="$(children_cpu)" 'BEGIN { printf "%.1f", b - a }')
+  cpu=$(awk '{ printf "%.0f", $1 + $2 }' "$BUILD/logs/$t.time")
   echo "fuzz: $t ok: ${runs:-?} inputs in $((SECONDS - start)) s (${rate:-?} exec/s; ${cpu} s of CPU), $cov" \
     "(repo corpus $(ls "tests/fuzz/corpus/$t" | wc -l) files)"
 }

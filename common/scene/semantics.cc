@@ -1,7 +1,10 @@
 #include "common/scene/semantics.h"
 
+#include <climits>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 namespace law::scene {
 namespace {
@@ -95,6 +98,37 @@ core::Result<geometry::Vec3> Vec3From(const json& j, const std::string& field) {
   return v;
 }
 
+// Typed reads of the sidecar's numbers. nlohmann's get<int>() converts a float (undefined
+// behaviour out of int's range: -9.2e18) and wraps a wide integer, and get<float>() turns
+// 1e300 into infinity; these throw FieldError instead, which the reader reports.
+struct FieldError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+int Int(const json& j, const char* field) {
+  if (j.is_number_unsigned() ? j.get<uint64_t>() <= static_cast<uint64_t>(INT_MAX)
+                             : j.is_number_integer() && j.get<int64_t>() >= INT_MIN && j.get<int64_t>() <= INT_MAX)
+    return j.get<int>();
+  throw FieldError(fmt::format("{}: expected an integer, got {}", field, j.dump().substr(0, 40)));
+}
+
+float Float(const json& j, const char* field) {
+  const double v = j.is_number() ? j.get<double>() : NAN;
+  if (!std::isfinite(v) || std::fabs(v) > std::numeric_limits<float>::max())
+    throw FieldError(fmt::format("{}: expected a finite number, got {}", field, j.dump().substr(0, 40)));
+  return static_cast<float>(v);
+}
+
+// A list of `n` integers (n = 0: of any length).
+std::vector<int> Ints(const json& j, const char* field, size_t n = 0) {
+  if (!j.is_array() || (n && j.size() != n))
+    throw FieldError(fmt::format("{}: expected a list of {}integers, got {}", field, n ? std::to_string(n) + " " : "",
+                                 j.dump().substr(0, 40)));
+  std::vector<int> out;
+  for (const auto& v : j) out.push_back(Int(v, field));
+  return out;
+}
+
 }  // namespace
 
 std::string SemanticsToJson(const SceneSemantics& s) {
@@ -151,51 +185,56 @@ core::Result<SceneSemantics> SemanticsFromJson(const std::string& text, const st
                               SceneSemantics::kFormatVersion);
   SceneSemantics s;
   try {
+    if (!j.at("seed").is_number_unsigned()) throw FieldError("seed: expected an unsigned integer");
     s.seed = j.at("seed").get<uint64_t>();
-    s.floors = j.at("floors").get<int>();
+    s.floors = Int(j.at("floors"), "floors");
     for (const auto& r : j.at("rooms")) {
       Room room;
-      room.id = r.at("id").get<int>();
+      room.id = Int(r.at("id"), "room id");
       auto type = RoomTypeFromName(r.at("type").get<std::string>());
       if (!type)
         return Status::Corruption("{}: room {}: unknown type '{}'", origin, room.id, r.at("type").get<std::string>());
       room.type = *type;
       room.name = r.at("name").get<std::string>();
-      room.floor = r.at("floor").get<int>();
-      room.floor_y = r.at("floor_y").get<float>();
-      for (const auto& p : r.at("polygon")) room.polygon.emplace_back(p.at(0).get<float>(), p.at(1).get<float>());
+      room.floor = Int(r.at("floor"), "floor");
+      room.floor_y = Float(r.at("floor_y"), "floor_y");
+      for (const auto& p : r.at("polygon"))
+        room.polygon.emplace_back(Float(p.at(0), "polygon"), Float(p.at(1), "polygon"));
       if (room.polygon.size() < 3)
         return Status::Corruption("{}: room {}: polygon has {} points, need 3", origin, room.id, room.polygon.size());
-      room.doors = r.at("doors").get<std::vector<int>>();
+      room.doors = Ints(r.at("doors"), "room doors");
       s.rooms.push_back(std::move(room));
     }
     for (const auto& d : j.at("doors")) {
       Door door;
-      door.id = d.at("id").get<int>();
-      door.rooms = d.at("rooms").get<std::array<int, 2>>();
+      door.id = Int(d.at("id"), "door id");
+      const std::vector<int> rooms = Ints(d.at("rooms"), "door rooms", 2);
+      door.rooms = {rooms[0], rooms[1]};
       LAW_ASSIGN_OR_RETURN(door.position,
                            Vec3From(d.at("position"), fmt::format("{}: door {} position", origin, door.id)));
-      door.width = d.at("width").get<float>();
-      door.axis = d.at("axis").get<int>();
+      door.width = Float(d.at("width"), "door width");
+      door.axis = Int(d.at("axis"), "door axis");
       s.doors.push_back(door);
     }
     for (const auto& o : j.at("objects")) {
       Object obj;
-      obj.id = o.at("id").get<int>();
+      obj.id = Int(o.at("id"), "object id");
       auto cat = CategoryFromName(o.at("category").get<std::string>());
       if (!cat)
         return Status::Corruption("{}: object {}: unknown category '{}'", origin, obj.id,
                                   o.at("category").get<std::string>());
       obj.category = *cat;
-      obj.room = o.at("room").get<int>();
+      obj.room = Int(o.at("room"), "object room");
       std::string where = fmt::format("{}: object {}", origin, obj.id);
       LAW_ASSIGN_OR_RETURN(obj.position, Vec3From(o.at("position"), where + " position"));
       LAW_ASSIGN_OR_RETURN(obj.bbox.min, Vec3From(o.at("bbox_min"), where + " bbox_min"));
       LAW_ASSIGN_OR_RETURN(obj.bbox.max, Vec3From(o.at("bbox_max"), where + " bbox_max"));
-      obj.heading = o.value("heading", 0.0f);
+      obj.heading = o.contains("heading") ? Float(o["heading"], "heading") : 0.0f;
       s.objects.push_back(obj);
     }
   } catch (const json::exception& e) {
+    return Status::Corruption("{}: {}", origin, e.what());
+  } catch (const FieldError& e) {
     return Status::Corruption("{}: {}", origin, e.what());
   }
   // Cross-references.

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -321,6 +322,38 @@ TEST(Semantics, SidecarErrorsNameTheField) {
   auto extra = json;
   extra.insert(1, "\"comment\": \"hand edited\",");
   EXPECT_TRUE(SemanticsFromJson(extra, "x.json").ok());
+}
+
+// Found by tests/fuzz (scene_fuzz): the sidecar's integers were read with get<int>(),
+// which converts a float (undefined behaviour for -9.2e18) and wraps a wide integer, and
+// its floats with get<float>(), which turns 1e300 into infinity.
+TEST(Semantics, NumbersOfTheWrongTypeOrRangeAreErrors) {
+  Scene s = House(4);
+  const nlohmann::json good = nlohmann::json::parse(SemanticsToJson(*s.semantics));
+  auto with = [&](const char* pointer, const nlohmann::json& value) {
+    nlohmann::json j = good;
+    j[nlohmann::json::json_pointer(pointer)] = value;
+    return SemanticsFromJson(j.dump(), "x.json").status();
+  };
+  struct Case {
+    const char* pointer;
+    nlohmann::json value;
+    const char* message;
+  };
+  const Case cases[] = {{"/doors/0/rooms/0", -9.2e18, "door rooms: expected an integer"},
+                        {"/doors/0/rooms", nlohmann::json::array({0}), "door rooms: expected a list of 2 integers"},
+                        {"/rooms/0/id", uint64_t{1} << 32, "room id: expected an integer"},
+                        {"/rooms/0/floor", 1.5, "floor: expected an integer"},
+                        {"/rooms/0/floor_y", 1e300, "floor_y: expected a finite number"},
+                        {"/rooms/0/polygon/0/1", 1e39, "polygon: expected a finite number"},
+                        {"/doors/0/width", "wide", "door width: expected a finite number"},
+                        {"/objects/0/heading", -1e300, "heading: expected a finite number"},
+                        {"/seed", -1, "seed: expected an unsigned integer"}};
+  for (const auto& c : cases) {
+    auto st = with(c.pointer, c.value);
+    EXPECT_EQ(st.code(), core::StatusCode::kCorruption) << c.pointer;
+    EXPECT_NE(st.message().find(c.message), std::string::npos) << c.pointer << ": " << st.ToString();
+  }
 }
 
 }  // namespace
