@@ -84,3 +84,46 @@ foreach(t netns_launch_test netns_slurm_test netns_partition_test)
   add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/netns/${t}.sh ${LAW_SERVICE_ARGS})
   set_tests_properties(${t} PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77)
 endforeach()
+
+# Fuzzing (tests/fuzz, scripts/fuzz.sh): fuzz_build builds build-fuzz/ with clang (only the
+# libraries the targets read with), then each target runs LAW_FUZZ_SECONDS on its corpus.
+# Needs clang-14 and libFuzzer's runtime (Debian: clang-14, libclang-rt-14-dev).
+set(LAW_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in the test suite (0: no fuzz tests)")
+find_program(LAW_FUZZ_CLANG clang++-14)
+set(_law_fuzzer_rt "")
+if(LAW_FUZZ_CLANG)
+  execute_process(COMMAND ${LAW_FUZZ_CLANG} -print-resource-dir OUTPUT_VARIABLE _law_clang_rd
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  set(_law_fuzzer_rt "${_law_clang_rd}/lib/linux/libclang_rt.fuzzer-x86_64.a")
+endif()
+if(LAW_FUZZ_SECONDS GREATER 0)
+  if(NOT EXISTS "${_law_fuzzer_rt}")
+    message(WARNING "No fuzz tests: clang++-14 or libFuzzer's runtime (libclang-rt-14-dev) is missing")
+  else()
+    add_test(NAME fuzz_build COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --build)
+    # One job: the build shares the cores with the other tests ctest runs meanwhile.
+    set_tests_properties(fuzz_build PROPERTIES TIMEOUT 1800 FIXTURES_SETUP law_fuzz_build LABELS fuzz
+                                               ENVIRONMENT JOBS=1)
+    foreach(t trajectory store dataset scene)
+      add_test(NAME fuzz_${t} COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --no-build ${LAW_FUZZ_SECONDS} ${t})
+      set_tests_properties(fuzz_${t} PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED law_fuzz_build LABELS fuzz)
+    endforeach()
+  endif()
+endif()
+
+# Sanitizers (scripts/test-sanitize.sh, build-asan/): the label sanitize-short marks the
+# tests fast enough under ASan + UBSan for CI, and the target law_sanitize_short builds only
+# their binaries (LibTorch-free, so the slow LibTorch TUs are not compiled).
+set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test viz_test metrics_test
+                       episodes_test oracle_test datagen_test store_test monitor_test wire_test)
+add_custom_target(law_sanitize_short)
+add_dependencies(law_sanitize_short ${LAW_SANITIZE_SHORT})
+# gtest_discover_tests names its tests only at ctest time, in files that set
+# <target>_TESTS; this file is included after them (TEST_INCLUDE_FILES keep their order)
+# and labels those lists.
+set(_law_labels "")
+foreach(t ${LAW_SANITIZE_SHORT})
+  string(APPEND _law_labels "if(DEFINED ${t}_TESTS)\n  set_tests_properties(\${${t}_TESTS} PROPERTIES LABELS sanitize-short)\nendif()\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/law_test_labels.cmake "${_law_labels}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/law_test_labels.cmake)

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -273,6 +274,37 @@ TEST(GltfIo, MutatedFilesNeverCrash) {
   EXPECT_GT(errors, 300);  // most mutations are caught, and none crashed
 }
 
+// Found by tests/fuzz (scene_fuzz): a label attribute of another component type holding
+// a negative or fractional number was cast to uint32 (undefined behaviour), and a node's
+// transform could carry finite vertices out of float range (infinite vertices loaded).
+TEST(GltfIo, LabelsAndTransformedVerticesOutOfRangeAreErrors) {
+  fs::path dir = TempDir("range");
+  // One triangle (0,0,0) (1,0,0) (0,1,0), then the floats -1, 2.5, 3, 4, 5 for _ROOM_ID.
+  auto gltf = [&](int room_offset, const std::string& node) {
+    std::string p = (dir / ("t" + std::to_string(room_offset) + ".gltf")).string();
+    std::ofstream(p)
+        << R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":56,"uri":"data:application/octet-stream;base64,)"
+        << R"(AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAACAvwAAIEAAAEBAAACAQAAAoEA="}],)"
+        << R"("bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":20}],)"
+        << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"},)"
+        << R"({"bufferView":1,"byteOffset":)" << room_offset << R"(,"componentType":5126,"count":3,"type":"SCALAR"}],)"
+        << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0,"_ROOM_ID":1}}]}],)"
+        << R"("nodes":[)" << node << R"(],"scenes":[{"nodes":[0]}]})";
+    return p;
+  };
+  auto ok = LoadScene(gltf(8, R"({"mesh":0})"));  // labels 3, 4, 5
+  ASSERT_TRUE(ok.ok()) << ok.status().ToString();
+  EXPECT_EQ(ok->mesh.labels[0].room, 3);
+  for (int offset : {0, 4}) {  // -1, then 2.5
+    auto r = LoadScene(gltf(offset, R"({"mesh":0})"));
+    EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption) << offset;
+    EXPECT_NE(r.status().message().find("_ROOM_ID of vertex 0 is"), std::string::npos) << r.status().ToString();
+  }
+  auto far = LoadScene(gltf(8, R"({"mesh":0,"scale":[1e300,1,1]})"));
+  EXPECT_EQ(far.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(far.status().message().find("after its node's transform"), std::string::npos) << far.status().ToString();
+}
+
 TEST(Semantics, SidecarErrorsNameTheField) {
   Scene s = House(4);
   std::string json = SemanticsToJson(*s.semantics);
@@ -290,6 +322,38 @@ TEST(Semantics, SidecarErrorsNameTheField) {
   auto extra = json;
   extra.insert(1, "\"comment\": \"hand edited\",");
   EXPECT_TRUE(SemanticsFromJson(extra, "x.json").ok());
+}
+
+// Found by tests/fuzz (scene_fuzz): the sidecar's integers were read with get<int>(),
+// which converts a float (undefined behaviour for -9.2e18) and wraps a wide integer, and
+// its floats with get<float>(), which turns 1e300 into infinity.
+TEST(Semantics, NumbersOfTheWrongTypeOrRangeAreErrors) {
+  Scene s = House(4);
+  const nlohmann::json good = nlohmann::json::parse(SemanticsToJson(*s.semantics));
+  auto with = [&](const char* pointer, const nlohmann::json& value) {
+    nlohmann::json j = good;
+    j[nlohmann::json::json_pointer(pointer)] = value;
+    return SemanticsFromJson(j.dump(), "x.json").status();
+  };
+  struct Case {
+    const char* pointer;
+    nlohmann::json value;
+    const char* message;
+  };
+  const Case cases[] = {{"/doors/0/rooms/0", -9.2e18, "door rooms: expected an integer"},
+                        {"/doors/0/rooms", nlohmann::json::array({0}), "door rooms: expected a list of 2 integers"},
+                        {"/rooms/0/id", uint64_t{1} << 32, "room id: expected an integer"},
+                        {"/rooms/0/floor", 1.5, "floor: expected an integer"},
+                        {"/rooms/0/floor_y", 1e300, "floor_y: expected a finite number"},
+                        {"/rooms/0/polygon/0/1", 1e39, "polygon: expected a finite number"},
+                        {"/doors/0/width", "wide", "door width: expected a finite number"},
+                        {"/objects/0/heading", -1e300, "heading: expected a finite number"},
+                        {"/seed", -1, "seed: expected an unsigned integer"}};
+  for (const auto& c : cases) {
+    auto st = with(c.pointer, c.value);
+    EXPECT_EQ(st.code(), core::StatusCode::kCorruption) << c.pointer;
+    EXPECT_NE(st.message().find(c.message), std::string::npos) << c.pointer << ": " << st.ToString();
+  }
 }
 
 }  // namespace
