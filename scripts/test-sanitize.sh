@@ -4,10 +4,10 @@
 #   scripts/test-sanitize.sh           every test (builds everything: LibTorch's TUs are slow)
 #   scripts/test-sanitize.sh --short   only the tests labelled sanitize-short, building only
 #                                      their binaries (target law_sanitize_short; what CI runs)
-# Any ASan report (overflow, use-after-free, leak) or UBSan report fails the test that hit it.
-# LibTorch (Debian's, not instrumented) runs as it is; the leak check is off for the tests
-# that link it (tests/CMakeLists.txt, LAW_TORCH_TESTS: its allocator caches and static
-# registries look like leaks at exit; see docs/RELIABILITY.md).
+# Any ASan report (overflow, use-after-free, alloc-dealloc mismatch, leak) or UBSan report
+# fails the test that hit it. LibTorch, Cyclone DDS, Embree and the other Debian libraries
+# are not instrumented but run as they are, leak check included: no test needs an
+# exception (docs/RELIABILITY.md, "Fuzzing and sanitizers").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 short=0
@@ -34,8 +34,7 @@ else
   cmake --build "$BUILD" -j "$JOBS"
 fi
 echo "sanitize: built in $((SECONDS - start)) s"
-# abort_on_error: a report ends the process with SIGABRT (ctest shows it as failed);
-# detect_leaks here, and 0 for LibTorch's tests (set per test in tests/CMakeLists.txt).
+# abort_on_error: a report ends the process with SIGABRT (ctest shows it as failed).
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 cd "$BUILD"

@@ -176,12 +176,14 @@ core::Result<SceneSemantics> SemanticsFromJson(const std::string& text, const st
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return Status::Corruption("{}: not valid JSON", origin);
   if (!j.is_object()) return Status::Corruption("{}: top level is not an object", origin);
-  if (j.value("format", "") != "law-scene-semantics")
-    return Status::Corruption("{}: field 'format' is '{}', expected 'law-scene-semantics'", origin,
-                              j.value("format", ""));
-  int version = j.value("version", -1);
-  if (version != SceneSemantics::kFormatVersion)
-    return Status::Corruption("{}: unsupported version {} (this build reads {})", origin, version,
+  // Not j.value(): it throws (outside the try below) when the field has another type.
+  const auto format = j.find("format"), version = j.find("version");
+  if (format == j.end() || !format->is_string() || *format != "law-scene-semantics")
+    return Status::Corruption("{}: field 'format' is {}, expected 'law-scene-semantics'", origin,
+                              format == j.end() ? "missing" : format->dump().substr(0, 60));
+  if (version == j.end() || !version->is_number_integer() || *version != SceneSemantics::kFormatVersion)
+    return Status::Corruption("{}: unsupported version {} (this build reads {})", origin,
+                              version == j.end() ? "none" : version->dump().substr(0, 60),
                               SceneSemantics::kFormatVersion);
   SceneSemantics s;
   try {

@@ -326,7 +326,8 @@ TEST(Semantics, SidecarErrorsNameTheField) {
 
 // Found by tests/fuzz (scene_fuzz): the sidecar's integers were read with get<int>(),
 // which converts a float (undefined behaviour for -9.2e18) and wraps a wide integer, and
-// its floats with get<float>(), which turns 1e300 into infinity.
+// its floats with get<float>(), which turns 1e300 into infinity; a 'format' or 'version'
+// of another type threw out of the reader.
 TEST(Semantics, NumbersOfTheWrongTypeOrRangeAreErrors) {
   Scene s = House(4);
   const nlohmann::json good = nlohmann::json::parse(SemanticsToJson(*s.semantics));
@@ -348,7 +349,11 @@ TEST(Semantics, NumbersOfTheWrongTypeOrRangeAreErrors) {
                         {"/rooms/0/polygon/0/1", 1e39, "polygon: expected a finite number"},
                         {"/doors/0/width", "wide", "door width: expected a finite number"},
                         {"/objects/0/heading", -1e300, "heading: expected a finite number"},
-                        {"/seed", -1, "seed: expected an unsigned integer"}};
+                        {"/seed", -1, "seed: expected an unsigned integer"},
+                        // j.value() threw type_error (std::terminate) for these:
+                        {"/format", 5, "field 'format' is 5"},
+                        {"/version", "1", "unsupported version \"1\""},
+                        {"/version", 1e300, "unsupported version 1e+300"}};
   for (const auto& c : cases) {
     auto st = with(c.pointer, c.value);
     EXPECT_EQ(st.code(), core::StatusCode::kCorruption) << c.pointer;
