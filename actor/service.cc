@@ -450,7 +450,10 @@ Status Actor::Flush() {
   if (!outbox_.empty()) {
     log_->warn("exiting with {} trajectories the learner has not acked ({} bytes)", outbox_.size(), outbox_bytes_);
   } else {
-    log_->info("flushed: every trajectory is durable ({} episodes, {} steps)", episodes_, steps_);
+    // Every draw below the collector's next one was collected here or found stored.
+    const std::string upto =
+        plan_iteration_ >= 0 ? fmt::format("; every draw below {} is stored", collector_->next_draw()) : "";
+    log_->info("flushed: every trajectory is durable ({} episodes, {} steps{})", episodes_, steps_, upto);
   }
   return Status::Ok();
 }

@@ -7,9 +7,9 @@
 # two resumes the newest checkpoint is damaged (a flipped byte, then a torn
 # file), which the resume must detect, report in one line, and pass over for
 # the previous one. In the end: the run
-# completes, nothing is stored twice, and no draw is lost (each actor's stored
-# seqs are 0..max without a gap: what a killed actor held unacked was
-# collected again by its restart).
+# completes, nothing is stored twice, and no draw is lost (every draw below
+# where each actor's last process stopped is stored: what a killed actor held
+# unacked was collected again by a restart).
 # Usage: service_chaos_test.sh BIN SRC
 source "$(dirname "$0")/lib.sh"
 make_dataset
@@ -110,17 +110,30 @@ for a in 0 1 2; do wait_exit "${CUR[$a]}" 60 > /dev/null; done
 check "actors were killed ($actor_kills times) and restarted" "[ $actor_kills -ge 5 ]"
 stats=$(stat_json "$RUN")
 check "nothing stored twice" "[ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+# Each actor's last process began at the learner's watermark and collected in
+# order, so every draw below where it stopped must be stored: what the killed
+# processes held unacked was collected again, and nothing acked was lost.
+# Draws above that point are not lost, only not reached before the run ended
+# (a killed process may have stored some of them out of order).
+for a in 0 1 2; do
+  below=$(sed -n 's/.*every draw below \([0-9]*\) is stored.*/\1/p' "$DIR/${CUR[$a]}.log" | tail -n 1)
+  echo "${below:--1}"
+done > "$DIR/frontier"
 gaps=$("$BIN/law" store list --run-dir "$RUN" | python3 -c "
 import sys, collections
+frontier = [int(x) for x in open('$DIR/frontier')]
 seqs = collections.defaultdict(set)
 for line in sys.stdin:
     if line.startswith('#'): continue
     f = line.split()
     seqs[int(f[2])].add(int(f[4]))
-print(sum(max(s) + 1 - len(s) for s in seqs.values()), len(seqs), sum(len(s) for s in seqs.values()))")
-read -r lost n_actors n_stored <<< "$gaps"
-check "no draw lost: every actor's seqs are 0..max ($lost missing)" "[ $lost -eq 0 ] && [ $n_actors -eq 3 ]"
+lost = sum(1 for a in range(3) for s in range(max(frontier[a], 0)) if s not in seqs[a])
+unreached = sum(max(s) + 1 - len(s) for s in seqs.values()) - lost
+print(lost, min(frontier), unreached, len(seqs), sum(len(s) for s in seqs.values()))")
+read -r lost min_frontier unreached n_actors n_stored <<< "$gaps"
+check "no draw lost: every draw below where each actor's last process stopped is stored ($lost missing)" \
+  "[ $lost -eq 0 ] && [ $min_frontier -ge 0 ] && [ $n_actors -eq 3 ]"
 check "the train log has iterations 0..3 (a line lost to a kill after a checkpoint is restored from it)" \
   "python3 -c 'import json; it=[json.loads(l)[\"iteration\"] for l in open(\"$RUN/train_log.jsonl\")]; assert sorted(set(it))==[0,1,2,3], it'"
-echo "figures: wall ${wall} s; learner killed $learner_kills times (${plans[*]}), resumed $resumes times, damaged checkpoints passed over ${#damaged[@]}; actors killed $actor_kills times; stored $n_stored, duplicates 0, draws lost $lost"
+echo "figures: wall ${wall} s; learner killed $learner_kills times (${plans[*]}), resumed $resumes times, damaged checkpoints passed over ${#damaged[@]}; actors killed $actor_kills times; stored $n_stored, duplicates 0, draws lost $lost, not reached before the end $unreached"
 finish service_chaos_test
