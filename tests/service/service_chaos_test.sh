@@ -10,11 +10,14 @@
 # completes, nothing is stored twice, and no draw is lost (every draw below
 # where each actor's last process stopped is stored: what a killed actor held
 # unacked was collected again by a restart).
+# Each actor holds at most ~10 unacked trajectories (outbox_bytes), so a learner
+# that is down for long under load does not make the actors pile up hundreds
+# of episodes that the next iteration then trains on (or that a kill loses).
 # Usage: service_chaos_test.sh BIN SRC
 source "$(dirname "$0")/lib.sh"
 make_dataset
 D=65
-make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2}" "checkpoints: {keep: 5}"
+make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, outbox_bytes: 400000}" "checkpoints: {keep: 5}"
 sed -i 's/iterations: 2, update_size: 8/iterations: 4, update_size: 10/' "$DIR/cfg.yaml"
 RANDOM=20261214
 RUN="$DIR/run"
