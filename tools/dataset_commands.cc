@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "common/core/fileio.h"
 #include "common/core/progress.h"
 #include "common/datagen/generator.h"
 #include "common/eval/evaluator.h"
@@ -33,21 +34,62 @@ std::string DefaultVocabPath() {
 
 struct GenArgs {
   datagen::DatasetOptions o;
+  std::string preset = "benchmark";
+  float detour_share = -1;   // < 0: the preset's
+  std::string min_progress;  // empty: the preset's
 };
 
 Status RunDatasetGen(GenArgs a) {
   if (a.o.vocab_path.empty()) a.o.vocab_path = DefaultVocabPath();
+  LAW_RETURN_IF_ERROR(datagen::ApplyPreset(a.preset, &a.o.generator));
+  if (a.detour_share >= 0) a.o.generator.detour_share = a.detour_share;
+  if (a.min_progress == "off") {
+    a.o.generator.min_progress = -INFINITY;
+  } else if (!a.min_progress.empty()) {
+    char* end = nullptr;
+    const float v = std::strtof(a.min_progress.c_str(), &end);
+    if (end == a.min_progress.c_str() || *end != '\0' || !std::isfinite(v))
+      return Status::InvalidArgument("--min-progress: expected metres or 'off', got '{}'", a.min_progress);
+    a.o.generator.min_progress = v;
+  }
   const int total = a.o.houses + a.o.val_unseen_houses;
   core::Progress progress("dataset gen", static_cast<uint64_t>(total), "houses");
   LAW_ASSIGN_OR_RETURN(auto sum, datagen::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
   progress.Finish();
   const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2];
+  const auto& g = a.o.generator;
   std::printf(
-      "wrote %s: train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < 0.8; %d "
-      "unknown tokens\n",
-      a.o.out_dir.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
+      "wrote %s (%s): train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < "
+      "0.8; %d unknown tokens\n",
+      a.o.out_dir.c_str(), a.preset.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
       n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
-  return Status::Ok();
+  if (!g.validate_law)
+    std::printf("LAW oracles as agents stray (no success, or nDTW < %.2f) on: pano %d (%.1f%%), step %d (%.1f%%)\n",
+                g.validate_min_ndtw, sum.pano_strays, n ? 100.0 * sum.pano_strays / n : 0.0, sum.step_strays,
+                n ? 100.0 * sum.step_strays / n : 0.0);
+  // What was generated and how, for the experiments that read the dataset.
+  nlohmann::json j = {
+      {"preset", a.preset},
+      {"seed", a.o.seed},
+      {"houses", a.o.houses},
+      {"val_unseen_houses", a.o.val_unseen_houses},
+      {"episodes_per_house", a.o.episodes_per_house},
+      {"val_episodes_per_house", a.o.val_episodes_per_house},
+      {"two_floor_every", a.o.two_floor_every},
+      {"generator",
+       {{"detour_share", g.detour_share},
+        {"detour_max_ndtw", g.detour_max_ndtw},
+        {"shortest_min_ndtw", g.shortest_min_ndtw},
+        {"min_progress", std::isfinite(g.min_progress) ? nlohmann::json(g.min_progress) : nlohmann::json("off")},
+        {"law_filter", g.validate_law},
+        {"law_min_ndtw", g.validate_min_ndtw}}},
+      {"episodes", {{"train", sum.episodes[0]}, {"val_seen", sum.episodes[1]}, {"val_unseen", sum.episodes[2]}}},
+      {"detours", sum.detours},
+      {"ndtw_shortest_below_0_8", sum.below_08},
+      {"ndtw_shortest_below_0_8_share", n ? static_cast<double>(sum.below_08) / n : 0.0},
+      {"unknown_tokens", sum.unknown_tokens}};
+  if (!g.validate_law) j["law_strays"] = {{"pano", sum.pano_strays}, {"step", sum.step_strays}};
+  return core::WriteFileAtomic(a.o.out_dir + "/generation.json", j.dump(1) + "\n");
 }
 
 // ---- dataset stats -----------------------------------------------------------
@@ -258,8 +300,16 @@ void RegisterDatasetCommands(CLI::App& app) {
   g->add_option("--val-episodes-per-house", gen->o.val_episodes_per_house, "val_seen / val_unseen episodes per house")
       ->check(CLI::Range(0, 100000));
   g->add_option("--seed", gen->o.seed, "dataset seed");
-  g->add_option("--detour-share", gen->o.generator.detour_share, "share of episodes that take a described longer way")
+  g->add_option("--preset", gen->preset,
+                "benchmark (routes the LAW oracles follow cleanly, 35% detours) or r2r-like (R2R's share of "
+                "detours, no oracle filter: strays counted)")
+      ->check(CLI::IsMember({"benchmark", "r2r-like"}));
+  g->add_option("--detour-share", gen->detour_share,
+                "share of episodes that take a described longer way (default: the preset's)")
       ->check(CLI::Range(0.0f, 1.0f));
+  g->add_option("--min-progress", gen->min_progress,
+                "each reference waypoint this much nearer the goal (m) than the one before, or 'off' (default: the "
+                "preset's)");
   g->add_option("--two-floor-every", gen->o.two_floor_every, "every k-th house has two floors (0: none)")
       ->check(CLI::Range(0, 1000));
   g->add_option("--vocab", gen->o.vocab_path,

@@ -21,6 +21,10 @@ using core::Status;
 using geometry::Pose;
 using geometry::Vec3;
 
+// R2R's share of episodes with nDTW(shortest path, reference) < 0.8 (about 6%,
+// the paper's supplementary figure of R2R val_unseen).
+constexpr float kR2rLowNdtwShare = 0.06f;
+
 Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const Pose& start,
                                 const std::vector<Vec3>& targets, int max_steps) {
   sim::SimConfig cfg;
@@ -76,16 +80,28 @@ std::vector<int> ViaRoute(const NavGraph& g, int s, int via, int goal) {
 // the reference (nDTW against the gt path at least `min_ndtw`). The candidate
 // rule only considers waypoints nearer the goal than the agent, so a reference
 // whose legs stray farther from the goal than their start makes it turn back.
-bool LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, const GroundTruth& gt, float min_ndtw) {
+// Per oracle: `clean` (the filter: stops within the goal radius + 0.25 m with
+// nDTW >= min_ndtw) and `strays` (misses the goal by the success distance, or
+// nDTW < min_ndtw).
+struct LawCheck {
+  bool pano_clean = true, step_clean = true, pano_strays = false, step_strays = false;
+  bool clean() const { return pano_clean && step_clean; }
+};
+LawCheck LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, const GroundTruth& gt, float min_ndtw) {
   const auto& nav = world->navmesh();
-  for (auto waypoints : {oracle::PanoWaypoints(ep), oracle::StepWaypoints(gt)}) {
+  auto run = [&](std::vector<Vec3> waypoints) {
     auto law = std::make_shared<oracle::LawOracle>(nav, std::move(waypoints), ep.goal());
     eval::AgentFn agent = [law](const sim::Simulator& s) { return law->Label(s.pose()); };
-    eval::EpisodeResult r = eval::RunEpisode(world, ep, &gt, agent, {});
-    if (!r.status.ok() || !r.stopped || r.metrics.ne > agent::kGoalRadius + 0.25f || r.metrics.ndtw < min_ndtw)
-      return false;
-  }
-  return true;
+    return eval::RunEpisode(world, ep, &gt, agent, {});
+  };
+  auto clean = [&](const eval::EpisodeResult& r) {
+    return r.status.ok() && r.stopped && r.metrics.ne <= agent::kGoalRadius + 0.25f && r.metrics.ndtw >= min_ndtw;
+  };
+  auto strays = [&](const eval::EpisodeResult& r) {
+    return !r.status.ok() || !r.metrics.success || r.metrics.ndtw < min_ndtw;
+  };
+  const eval::EpisodeResult pano = run(oracle::PanoWaypoints(ep)), step = run(oracle::StepWaypoints(gt));
+  return {clean(pano), clean(step), strays(pano), strays(step)};
 }
 
 }  // namespace
@@ -149,7 +165,7 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
     float prev = INFINITY;
     for (const auto& w : waypoints) {
       float to_goal = nav.GeodesicDistance(w, goal);
-      monotone &= to_goal < prev - opt.min_progress;
+      monotone &= !(to_goal >= prev - opt.min_progress);  // -inf: always true
       prev = to_goal;
     }
     if (!monotone) continue;
@@ -162,6 +178,7 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
     if (!shortest.ok()) continue;
     float ndtw = static_cast<float>(metrics::Ndtw(shortest->locations, gt->locations));
     if (want_detour && ndtw >= opt.detour_max_ndtw) continue;
+    if (!want_detour && ndtw < opt.shortest_min_ndtw) continue;
 
     GeneratedEpisode ge;
     Episode& ep = ge.episode;
@@ -171,7 +188,8 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
     ep.start_rotation = geometry::QuatToXyzw(pose.rotation);
     ep.goals = {{goal, opt.goal_radius}};
     ep.reference_path = waypoints;
-    if (opt.validate_law && !LawFollows(world, ep, *gt, opt.validate_min_ndtw)) continue;
+    const LawCheck law = LawFollows(world, ep, *gt, opt.validate_min_ndtw);
+    if (opt.validate_law && !law.clean()) continue;
     ep.episode_id = std::to_string(first_id + static_cast<int64_t>(out.size()));
     ep.id_is_int = true;
     ep.trajectory_id = first_id + static_cast<int64_t>(out.size());
@@ -184,6 +202,8 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
     ge.gt = std::move(gt).value();
     ge.ndtw_shortest = ndtw;
     ge.detour = want_detour;
+    ge.pano_strays = law.pano_strays;
+    ge.step_strays = law.step_strays;
     detours += want_detour;
     out.push_back(std::move(ge));
   }
@@ -195,6 +215,21 @@ namespace {
 const char* kSplits[3] = {"train", "val_seen", "val_unseen"};
 
 }  // namespace
+
+Status ApplyPreset(const std::string& name, GeneratorOptions* o) {
+  if (name == "benchmark") {
+    *o = GeneratorOptions{};
+  } else if (name == "r2r-like") {
+    *o = GeneratorOptions{};
+    o->detour_share = kR2rLowNdtwShare;
+    o->shortest_min_ndtw = o->detour_max_ndtw;
+    o->min_progress = -INFINITY;
+    o->validate_law = false;
+  } else {
+    return Status::InvalidArgument("dataset preset '{}': expected benchmark or r2r-like", name);
+  }
+  return Status::Ok();
+}
 
 Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::function<void(int, int)>& progress) {
   namespace fs = std::filesystem;
@@ -237,6 +272,8 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
       for (auto& ge : *eps) {
         sum.detours += ge.detour;
         sum.below_08 += ge.ndtw_shortest < 0.8f;
+        sum.pano_strays += ge.pano_strays;
+        sum.step_strays += ge.step_strays;
         gts[split][ge.episode.episode_id] = std::move(ge.gt);
         splits[split].episodes.push_back(std::move(ge.episode));
       }

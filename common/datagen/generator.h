@@ -22,11 +22,17 @@ struct GeneratorOptions {
   // nDTW(shortest path, step path) < detour_max_ndtw.
   float detour_share = 0.35f;
   float detour_max_ndtw = 0.8f;
-  // Each reference waypoint is at least this much nearer the goal (geodesic) than the previous one.
+  // A route that is not a detour is kept only if nDTW(shortest path, step path)
+  // >= this (0: any): the nav-graph's room-to-door-to-room routes can wander
+  // from the navmesh's shortest path, where R2R's references rarely do.
+  float shortest_min_ndtw = 0.0f;
+  // Each reference waypoint is at least this much nearer the goal (geodesic)
+  // than the previous one; -infinity turns the rule off.
   float min_progress = 0.5f;
   // Keep only episodes that the LAW pano and step oracles follow to the goal
   // (nDTW to the gt path >= validate_min_ndtw): the dataset is consistent with
-  // the supervision it is meant to test.
+  // the supervision it is meant to test. When off, every episode is still
+  // tried with both oracles and the ones they stray on are counted.
   bool validate_law = true;
   float validate_min_ndtw = 0.85f;
   float goal_radius = 3.0f;  // goals[].radius as VLN-CE R2R writes it
@@ -38,7 +44,17 @@ struct GeneratedEpisode {
   episodes::GroundTruth gt;
   float ndtw_shortest = 1.0f;  // nDTW(shortest path, step path)
   bool detour = false;
+  // The LAW oracle as agent misses the goal (success distance) or the reference (nDTW < validate_min_ndtw).
+  bool pano_strays = false, step_strays = false;
 };
+
+// How a preset of `law dataset gen` sets the generator. "benchmark" (the
+// default): routes the LAW oracles follow cleanly, 35% built to take a described
+// longer way. "r2r-like": like R2R, 6% of the routes take a described longer way
+// and every other one stays near the shortest path (nDTW(shortest, reference)
+// >= 0.8), so the share below 0.8 is R2R's ~6%; no waypoint-progress rule and
+// no oracle filter (strays counted instead). InvalidArgument for another name.
+core::Status ApplyPreset(const std::string& name, GeneratorOptions* options);
 
 // Runs the shortest-path follower from `start` through `targets` in order
 // (switching when within 0.5 m of one), recording the positions after each
@@ -69,7 +85,8 @@ struct DatasetOptions {
 struct DatasetSummary {
   int episodes[3] = {0, 0, 0};  // train, val_seen, val_unseen
   int detours = 0;
-  int below_08 = 0;  // episodes with nDTW(shortest, step) < 0.8
+  int below_08 = 0;                      // episodes with nDTW(shortest, step) < 0.8
+  int pano_strays = 0, step_strays = 0;  // episodes the LAW oracles stray on (counted when not filtered)
   int unknown_tokens = 0;
 };
 

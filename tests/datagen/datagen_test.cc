@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -162,6 +163,49 @@ TEST_F(GeneratedDataset, LawOraclesFollowTheReferenceAndTheGoalOracleDoesNot) {
   EXPECT_GE(goal["success"], 0.97);             // it still reaches the goal ...
   EXPECT_LT(goal["ndtw"], law["ndtw"] - 0.15);  // ... but not along the described way
   EXPECT_LT(goal["wa"], law["wa"] - 0.15);
+}
+
+TEST(DatasetPreset, NamesSetTheGenerator) {
+  GeneratorOptions o;
+  ASSERT_TRUE(ApplyPreset("r2r-like", &o).ok());
+  EXPECT_FALSE(o.validate_law);
+  EXPECT_FLOAT_EQ(o.detour_share, 0.06f);
+  EXPECT_FLOAT_EQ(o.shortest_min_ndtw, o.detour_max_ndtw);
+  EXPECT_TRUE(std::isinf(o.min_progress) && o.min_progress < 0);
+  ASSERT_TRUE(ApplyPreset("benchmark", &o).ok());
+  EXPECT_TRUE(o.validate_law);
+  EXPECT_FLOAT_EQ(o.detour_share, GeneratorOptions{}.detour_share);
+  auto bad = ApplyPreset("r2r", &o);
+  EXPECT_EQ(bad.code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.ToString().find("'r2r'"), std::string::npos) << bad.ToString();
+}
+
+// The r2r-like preset: only detours lie below nDTW(shortest, reference) 0.8,
+// and without the oracle filter the strays are counted, consistently with the
+// LAW oracles run as agents over the written split.
+TEST(DatasetPreset, R2rLikeKeepsLowNdtwToTheDetoursAndCountsStrays) {
+  const std::string dir = (fs::temp_directory_path() / ("law_gen_r2r_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  DatasetOptions o = Options(dir);
+  o.val_unseen_houses = 0;
+  o.val_episodes_per_house = 0;
+  o.episodes_per_house = 40;
+  ASSERT_TRUE(ApplyPreset("r2r-like", &o.generator).ok());
+  auto s = GenerateDataset(o);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->episodes[0], 120);
+  EXPECT_EQ(s->detours, 6);  // the quota, per house: round(0.06 * 40) = 2
+  EXPECT_EQ(s->below_08, s->detours);
+  auto split = std::move(eval::OpenSplit(dir, "train", "", /*require_gt=*/true)).value();
+  for (const char* name : {"law-pano", "law-step"}) {
+    eval::EvalOptions opt;
+    opt.progress = false;
+    auto results = *eval::RunSplit(split, eval::OracleAgentFactory(*oracle::ParseOracle(name)), opt);
+    int strays = 0;
+    for (const auto& r : results) strays += !r.status.ok() || !r.metrics.success || r.metrics.ndtw < 0.85;
+    EXPECT_EQ(strays, std::string(name) == "law-pano" ? s->pano_strays : s->step_strays) << name;
+  }
+  fs::remove_all(dir);
 }
 
 TEST(NavGraph, NodesAreSpacedAndEdgesWalkable) {
