@@ -7,7 +7,14 @@
 # everything cleanly on Ctrl-C (resume with --resume), then evaluates the last
 # checkpoint on val_unseen and plots the run.
 #
-#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--resume] [--eval-actor] [--secure] [--set key=value ...]
+#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--config FILE] [--resume] [--eval-actor] [--secure]
+#                       [--no-eval] [--set key=value ...]
+#
+# --config: the training config (default configs/cpu_default.yaml with a
+# schedule for a few minutes: ITERATIONS, UPDATE_SIZE, EPOCHS, ENVS override it);
+# a given config is used as it is, with only --set on top. --no-eval: skip the
+# final evaluation. LAW_NO_SETUP=1 skips scripts/setup.sh (already built);
+# LAW_DOMAIN=N puts the run on DDS domain N (default 0).
 #
 # --secure: DDS Security (authentication, access control, encryption): creates the
 # run's CA and identities in DIR/security/ if missing (deploy/security/
@@ -23,6 +30,8 @@ RUN_DIR=runs/local/service
 RESUME=()
 EVAL_ACTOR=0
 SECURE=0
+CONFIG=""
+FINAL_EVAL=1
 SETS=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -31,14 +40,16 @@ while [ $# -gt 0 ]; do
     --resume) RESUME=(--resume); shift ;;
     --eval-actor) EVAL_ACTOR=1; shift ;;
     --secure) SECURE=1; shift ;;
+    --config) CONFIG="$2"; shift 2 ;;
+    --no-eval) FINAL_EVAL=0; shift ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     *) echo "run-local: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "run-local: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
 
-scripts/setup.sh
+[ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
 BIN=build/bin
 export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$PWD/deploy/cyclonedds/loopback.xml}"
 DATASET="${DATASET:-runs/local/dataset}"
@@ -66,12 +77,18 @@ if [ $SECURE -eq 1 ]; then
   export CYCLONEDDS_URI="file://$SEC/cyclonedds.xml"
   TOP="CYCLONEDDS_URI=$CYCLONEDDS_URI LAW_DDS_IDENTITY=monitor $TOP"
 fi
-# The CPU default with a schedule sized for a few minutes on two cores: each
-# actor runs 4 simulators on one thread; 60 new episodes per iteration.
-CONFIG=configs/cpu_default.yaml
-COMMON=(--set dataset.dir="$DATASET" --set dagger.iterations="${ITERATIONS:-2}"
-        --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs="${EPOCHS:-2}"
-        --set collect.envs="${ENVS:-4}" --set collect.threads=1 "${SETS[@]}")
+if [ -z "$CONFIG" ]; then
+  # The CPU default with a schedule sized for a few minutes on two cores: each
+  # actor runs 4 simulators on one thread; 60 new episodes per iteration.
+  CONFIG=configs/cpu_default.yaml
+  COMMON=(--set dataset.dir="$DATASET" --set dagger.iterations="${ITERATIONS:-2}"
+          --set dagger.update_size="${UPDATE_SIZE:-60}" --set dagger.epochs="${EPOCHS:-2}"
+          --set collect.envs="${ENVS:-4}" --set collect.threads=1 "${SETS[@]}")
+else
+  [ -r "$CONFIG" ] || { echo "run-local: --config '$CONFIG' is not a readable file" >&2; exit 2; }
+  COMMON=(--set dataset.dir="$DATASET" "${SETS[@]}")
+fi
+[ -n "${LAW_DOMAIN:-}" ] && COMMON=(--domain "$LAW_DOMAIN" "${COMMON[@]}")
 
 declare -A PID=()
 stop_all() {
@@ -128,8 +145,12 @@ if [ $rc -ne 0 ]; then
 fi
 
 $BIN/law store stats --run-dir "$RUN_DIR"
-LAST=$(ls "$RUN_DIR/checkpoints"/ckpt-*.law | tail -1)
-$BIN/law eval --checkpoint "$LAST" --dataset "$DATASET" --split val_unseen --out "$RUN_DIR/results_val_unseen.json" \
-  --render 3 --render-dir "$RUN_DIR/eval_maps"
 scripts/plot-run "$RUN_DIR"
-echo "run-local: done; metrics in $RUN_DIR/metrics/, plots in $RUN_DIR/plots/, evaluation in $RUN_DIR/results_val_unseen.json"
+if [ $FINAL_EVAL -eq 1 ]; then
+  LAST=$(ls "$RUN_DIR/checkpoints"/ckpt-*.law | tail -1)
+  $BIN/law eval --checkpoint "$LAST" --dataset "$DATASET" --split val_unseen --out "$RUN_DIR/results_val_unseen.json" \
+    --render 3 --render-dir "$RUN_DIR/eval_maps"
+  echo "run-local: done; metrics in $RUN_DIR/metrics/, plots in $RUN_DIR/plots/, evaluation in $RUN_DIR/results_val_unseen.json"
+else
+  echo "run-local: done; metrics in $RUN_DIR/metrics/, plots in $RUN_DIR/plots/"
+fi

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# scripts/experiment-law-vs-goal.sh --preset smoke end to end (DDS domain 66):
+# 2 seeds of goal and LAW pano through the service, every checkpoint evaluated
+# on both validation splits, summary.json naming every file, the report and its
+# pictures; a second call with the same arguments redoes nothing, an unfinished
+# run is resumed from its checkpoint, and another config in the same directory
+# is refused.
+# Usage: experiment_smoke_test.sh SRC
+set -u
+SRC="$1"
+cd "$SRC"
+DIR=$(mktemp -d)
+trap '[ -n "${KEEP:-}" ] && echo "kept $DIR" || rm -rf "$DIR"' EXIT
+export LAW_NO_SETUP=1 LAW_DOMAIN=66 CYCLONEDDS_URI="file://$SRC/deploy/cyclonedds/loopback.xml"
+EXP="$DIR/exp"
+fail=0
+check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
+run() { timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP" "$@" > "$DIR/run$((++calls)).log" 2>&1; }
+calls=0
+
+run
+rc=$?
+check "the experiment completes (exit $rc)" "[ $rc -eq 0 ]"
+[ $rc -eq 0 ] || { tail -n 30 "$DIR/run1.log"; exit 1; }
+# Every run, every checkpoint, both splits, each a full split of per-episode results.
+check "summary.json names 4 runs, each with iterations 1..2 on val_seen and val_unseen of full splits" "python3 - '$EXP' <<'PY'
+import json, sys, os, gzip
+exp = sys.argv[1]
+s = json.load(open(f'{exp}/summary.json'))
+n = {sp: len(json.load(gzip.open(f'{exp}/datasets/benchmark/{sp}/{sp}.json.gz'))['episodes']) for sp in ('val_seen', 'val_unseen')}
+assert sorted((r['supervision'], r['seed']) for r in s['runs']) == [('goal', 1), ('goal', 2), ('law-pano', 1), ('law-pano', 2)], s['runs']
+for r in s['runs']:
+    got = sorted((e['iteration'], e['split']) for e in r['evals'])
+    assert got == [(1, 'val_seen'), (1, 'val_unseen'), (2, 'val_seen'), (2, 'val_unseen')], (r['name'], got)
+    for e in r['evals']:
+        res = json.load(open(os.path.join(exp, e['results'])))
+        assert len(res['episodes']) == n[e['split']], (e['results'], len(res['episodes']))
+        assert os.path.exists(os.path.join(exp, e['checkpoint'])), e['checkpoint']
+    assert json.load(open(os.path.join(exp, r['run_dir'], 'run.json')))
+    cfg = open(os.path.join(exp, r['run_dir'], 'config.yaml')).read()
+    assert 'supervision: ' + r['supervision'] in cfg, r['name']
+assert s['datasets'][0]['name'] == 'benchmark' and s['wall_s'] > 0
+PY"
+# The learners trained through the service: each run's store holds its episodes, once.
+for r in "$EXP"/runs/*/; do
+  dup=$(build/bin/law store stats --run-dir "$r" --json 2> /dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["duplicates"])')
+  check "$(basename "$r"): stored through the service, no duplicates ($dup)" "[ '$dup' = 0 ] && [ -s '$r/metrics/learner.jsonl' ]"
+done
+REPORT="$EXP/RESULTS.md"
+check "the report exists and names both supervisions and splits" \
+  "grep -q 'val_unseen' '$REPORT' && grep -qi 'pano' '$REPORT' && grep -qi 'goal' '$REPORT'"
+pngs=$(grep -o '([^()]*\.png)' "$REPORT" | tr -d '()' | sort -u)
+missing=0
+for p in $pngs; do [ -s "$EXP/$p" ] && head -c 8 "$EXP/$p" | grep -q PNG || missing=$((missing + 1)); done
+check "every picture the report links is a PNG beside it ($(echo $pngs | wc -w) linked, $missing missing)" \
+  "[ -n '$pngs' ] && [ $missing -eq 0 ]"
+
+# Again with the same arguments: nothing retrained or re-evaluated.
+stamp=$(find "$EXP/runs" -name '*.law' -o -name 'val_*.json' | xargs stat -c '%n %Y' | sort | md5sum)
+t=$(date +%s)
+run
+rc=$?
+check "a second call redoes nothing (exit $rc, $(($(date +%s) - t)) s)" \
+  "[ $rc -eq 0 ] && [ \"\$(find '$EXP/runs' -name '*.law' -o -name 'val_*.json' | xargs stat -c '%n %Y' | sort | md5sum)\" = '$stamp' ]"
+
+# An unfinished run (its last checkpoint and evaluations gone) is resumed.
+R="$EXP/runs/benchmark-goal-s1"
+rm -rf "$R/checkpoints/ckpt-000002.law" "$R/eval/ckpt-000002"
+run
+rc=$?
+check "an unfinished run resumes from its checkpoint (exit $rc)" \
+  "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/eval/ckpt-000002/val_unseen.json' ]"
+
+# Another config in the same directory is refused, in one line naming it.
+echo "# changed" >> "$EXP/config.yaml"
+run
+rc=$?
+check "another config in the same directory is refused (exit $rc)" \
+  "[ $rc -eq 1 ] && grep -q 'started with another config' '$DIR/run$calls.log'"
+if [ $fail -ne 0 ]; then
+  for f in "$DIR"/run*.log; do echo "----- $f"; tail -n 15 "$f"; done
+  exit 1
+fi
+echo "experiment_smoke_test: all checks passed"
