@@ -1,0 +1,127 @@
+// Expected values: closed forms of the t quantile for 1, 2 and 4 degrees of
+// freedom (tan(pi (p - 1/2)); (2p - 1) / sqrt(2p(1 - p)); the trigonometric
+// form of the quartic), the printed t table for the others, binomial tails
+// summed by hand, and bootstrap cases whose answer does not depend on the draws.
+#include "common/eval/stats.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace law::eval {
+namespace {
+
+TEST(StudentT, QuantilesMatchClosedFormsAndTables) {
+  EXPECT_NEAR(StudentTQuantile(0.975, 1), 12.706204736174696, 1e-9);  // tan(0.475 pi)
+  EXPECT_NEAR(StudentTQuantile(0.975, 2), 4.302652729749464, 1e-10);  // 0.95 / sqrt(2 * 0.975 * 0.025)
+  EXPECT_NEAR(StudentTQuantile(0.975, 4), 2.7764451051977943, 1e-10);
+  EXPECT_NEAR(StudentTQuantile(0.95, 1), 6.313751514675043, 1e-9);  // tan(0.45 pi)
+  // Table values (9 significant digits).
+  EXPECT_NEAR(StudentTQuantile(0.975, 3), 3.182446305, 1e-8);
+  EXPECT_NEAR(StudentTQuantile(0.975, 9), 2.262157163, 1e-8);
+  EXPECT_NEAR(StudentTQuantile(0.975, 30), 2.042272456, 1e-8);
+  EXPECT_NEAR(StudentTQuantile(0.995, 5), 4.032142984, 1e-8);
+  EXPECT_NEAR(StudentTQuantile(0.975, 1000000), 1.959963985, 1e-5);  // the normal's 1.96
+  EXPECT_DOUBLE_EQ(StudentTQuantile(0.5, 7), 0.0);
+  EXPECT_NEAR(StudentTQuantile(0.025, 2), -4.302652729749464, 1e-10);
+}
+
+TEST(StudentT, CdfAndOutOfRange) {
+  EXPECT_DOUBLE_EQ(StudentTCdf(0, 3), 0.5);
+  EXPECT_NEAR(StudentTCdf(1, 1), 0.75, 1e-14);  // Cauchy: 1/2 + atan(1) / pi
+  EXPECT_NEAR(StudentTCdf(-1, 1), 0.25, 1e-14);
+  EXPECT_NEAR(StudentTCdf(StudentTQuantile(0.9, 6), 6), 0.9, 1e-12);
+  EXPECT_TRUE(std::isnan(StudentTQuantile(0.975, 0)));
+  EXPECT_TRUE(std::isnan(StudentTQuantile(1.0, 3)));
+  EXPECT_TRUE(std::isnan(StudentTQuantile(0.0, 3)));
+}
+
+TEST(MeanWithInterval, StudentIntervalOverSeeds) {
+  auto r = MeanWithInterval({1, 2, 3});
+  EXPECT_EQ(r.n, 3);
+  EXPECT_DOUBLE_EQ(r.mean, 2);
+  EXPECT_DOUBLE_EQ(r.sd, 1);
+  EXPECT_NEAR(r.half_width, 4.302652729749464 / std::sqrt(3.0), 1e-10);  // t_{0.975, 2} sd / sqrt(3)
+  auto two = MeanWithInterval({0.2, 0.4});
+  EXPECT_NEAR(two.half_width, 12.706204736174696 * 0.1, 1e-9);  // sd = 0.1 * sqrt(2), / sqrt(2)
+  auto one = MeanWithInterval({0.5});
+  EXPECT_DOUBLE_EQ(one.mean, 0.5);
+  EXPECT_TRUE(std::isnan(one.half_width));
+  auto none = MeanWithInterval({});
+  EXPECT_EQ(none.n, 0);
+  EXPECT_TRUE(std::isnan(none.mean));
+}
+
+TEST(BootstrapMean, AllDifferencesEqualGiveAPointInterval) {
+  const int b = 999;
+  auto r = BootstrapMean(std::vector<double>(20, 0.25), b, 7);
+  EXPECT_DOUBLE_EQ(r.mean, 0.25);
+  EXPECT_DOUBLE_EQ(r.lo, 0.25);
+  EXPECT_DOUBLE_EQ(r.hi, 0.25);
+  EXPECT_DOUBLE_EQ(r.p, 2.0 / (b + 1));  // no resampled mean is <= 0: the smallest p
+  auto neg = BootstrapMean(std::vector<double>(5, -1.0), b, 7);
+  EXPECT_DOUBLE_EQ(neg.p, 2.0 / (b + 1));
+  auto zero = BootstrapMean(std::vector<double>(9, 0.0), b, 7);
+  EXPECT_DOUBLE_EQ(zero.lo, 0);
+  EXPECT_DOUBLE_EQ(zero.hi, 0);
+  EXPECT_DOUBLE_EQ(zero.p, 1);
+}
+
+TEST(BootstrapMean, TwoValuesSpanTheirRange) {
+  // Means of two draws from {0, 1}: 0 (1/4), 0.5 (1/2), 1 (1/4): the 2.5% and
+  // 97.5% quantiles are 0 and 1, and m* <= 0 and m* >= 0 each hold 3/4 of the time.
+  auto r = BootstrapMean({0, 1}, 10000, 3);
+  EXPECT_DOUBLE_EQ(r.mean, 0.5);
+  EXPECT_DOUBLE_EQ(r.lo, 0);
+  EXPECT_DOUBLE_EQ(r.hi, 1);
+  auto s = BootstrapMean({-1, 1}, 10000, 3);
+  EXPECT_DOUBLE_EQ(s.p, 1);
+}
+
+TEST(BootstrapMean, IntervalOfManyValuesIsTheNormalOne) {
+  // 0..99: mean 49.5, standard error sqrt((100^2 - 1) / 12) / 10 = 2.8866.
+  std::vector<double> v;
+  for (int i = 0; i < 100; ++i) v.push_back(i);
+  auto r = BootstrapMean(v, 10000, 11);
+  EXPECT_NEAR(r.lo, 49.5 - 1.96 * 2.8866, 0.3);
+  EXPECT_NEAR(r.hi, 49.5 + 1.96 * 2.8866, 0.3);
+  EXPECT_LT(r.p, 0.001);
+}
+
+TEST(BootstrapMean, SameSeedSameInterval) {
+  std::vector<double> v = {0.1, -0.3, 0.7, 0.2, 0.0, 0.4};
+  auto a = BootstrapMean(v, 500, 42), b = BootstrapMean(v, 500, 42), c = BootstrapMean(v, 500, 43);
+  EXPECT_EQ(a.lo, b.lo);
+  EXPECT_EQ(a.hi, b.hi);
+  EXPECT_EQ(a.p, b.p);
+  EXPECT_TRUE(a.lo != c.lo || a.hi != c.hi || a.p != c.p);
+  auto empty = BootstrapMean({}, 500, 42);
+  EXPECT_EQ(empty.n, 0);
+  EXPECT_TRUE(std::isnan(empty.lo));
+}
+
+TEST(SignTest, ExactBinomialTails) {
+  EXPECT_DOUBLE_EQ(SignTestPValue(0, 10), 2.0 / 1024);
+  EXPECT_DOUBLE_EQ(SignTestPValue(2, 10), 2.0 * (1 + 10 + 45) / 1024);
+  EXPECT_DOUBLE_EQ(SignTestPValue(8, 10), 2.0 * (1 + 10 + 45) / 1024);
+  EXPECT_DOUBLE_EQ(SignTestPValue(0, 5), 2.0 / 32);
+  EXPECT_NEAR(SignTestPValue(1, 20), 2.0 * (1 + 20) / 1048576, 1e-18);
+  EXPECT_DOUBLE_EQ(SignTestPValue(5, 10), 1);  // 2 * P(X <= 5) > 1: capped
+  EXPECT_DOUBLE_EQ(SignTestPValue(0, 1), 1);
+  EXPECT_DOUBLE_EQ(SignTestPValue(0, 0), 1);
+  // Past 1000 trials the tail is summed in log space (values from exact rational sums).
+  EXPECT_NEAR(SignTestPValue(480, 1001), 0.20610731083295322, 1e-10);
+  EXPECT_NEAR(SignTestPValue(1900, 4000), 0.0016492663751356998, 1e-12);
+  EXPECT_DOUBLE_EQ(SignTestPValue(2000, 4000), 1);
+}
+
+TEST(SignTest, CountsSignsAndDropsTies) {
+  auto s = SignTestOf({1, -2, 0, 3, 0.5, 0});
+  EXPECT_EQ(s.positive, 3);
+  EXPECT_EQ(s.negative, 1);
+  EXPECT_EQ(s.ties, 2);
+  EXPECT_DOUBLE_EQ(s.p, 2.0 * (1 + 4) / 16);
+}
+
+}  // namespace
+}  // namespace law::eval
