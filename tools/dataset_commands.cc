@@ -119,13 +119,12 @@ Status RunStats(const StatsArgs& a) {
       progress.Add();
       if (it == gt.end()) continue;
       LAW_ASSIGN_OR_RETURN(auto world, worlds.Get(ep.scene_id));
-      auto shortest = datagen::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
-      if (!shortest.ok()) {
+      auto v = datagen::ShortestPathNdtw(world, ep, it->second);
+      if (!v.ok()) {
         ++failed;
         continue;
       }
-      double v = metrics::Ndtw(shortest->locations, it->second.locations);
-      bins[std::min(9, static_cast<int>(v * 10))]++;
+      bins[std::min(9, static_cast<int>(*v * 10))]++;
     }
     progress.Finish();
     j["ndtw_shortest_step_histogram"] = bins;
@@ -196,11 +195,8 @@ Status RunShow(const ShowArgs& a) {
                         fmt::format("geodesic {:.1f} m, {} waypoints", ep.geodesic_distance, ep.reference_path.size()),
                         13, {60, 60, 60});
   if (g != gt.end() && shortest.ok()) {
-    auto follow = datagen::FollowRoute(world, {ep.start_position, ep.StartQuat()}, {ep.goal()});
-    if (follow.ok())
-      y = map.DrawPanelText(
-          y, fmt::format("nDTW(shortest, reference) = {:.2f}", metrics::Ndtw(follow->locations, g->second.locations)),
-          13, {60, 60, 60});
+    if (auto v = datagen::ShortestPathNdtw(world, ep, g->second); v.ok())
+      y = map.DrawPanelText(y, fmt::format("nDTW(shortest, reference) = {:.2f}", *v), 13, {60, 60, 60});
   }
   y = map.DrawPanelText(y + 6, "blue: reference path   red: shortest path", 13, {60, 60, 60});
   y += 8;

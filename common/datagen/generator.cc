@@ -54,6 +54,13 @@ Result<GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const P
   return gt;
 }
 
+Result<double> ShortestPathNdtw(std::shared_ptr<const sim::World> world, const Episode& ep, const GroundTruth& gt) {
+  if (ep.goals.empty()) return Status::InvalidArgument("episode {} has no goal", ep.episode_id);
+  LAW_ASSIGN_OR_RETURN(GroundTruth shortest,
+                       FollowRoute(std::move(world), {ep.start_position, ep.StartQuat()}, {ep.goal()}));
+  return metrics::Ndtw(shortest.locations, gt.locations);
+}
+
 namespace {
 
 struct Route {

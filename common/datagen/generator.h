@@ -47,6 +47,13 @@ struct GeneratedEpisode {
 core::Result<episodes::GroundTruth> FollowRoute(std::shared_ptr<const sim::World> world, const geometry::Pose& start,
                                                 const std::vector<geometry::Vec3>& targets, int max_steps = 500);
 
+// How far an episode's described route is from the shortest one: nDTW of the
+// follower's path from the episode's start pose to its goal against the dense
+// reference `gt.locations` (1 = the same path). Unavailable when the follower
+// does not reach the goal (FollowRoute's error).
+core::Result<double> ShortestPathNdtw(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
+                                      const episodes::GroundTruth& gt);
+
 // `count` episodes in one house. Ids start at `first_id`; unknown-word count added to *unknown.
 core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim::World> world,
                                                              const std::string& scene_id, const NavGraph& graph,
