@@ -29,6 +29,7 @@ law_add_test(scene_test SOURCES scene/scene_test.cc LIBS law_scene)
 law_add_test(nav_test SOURCES nav/navmesh_test.cc LIBS law_nav)
 law_add_test(render_test SOURCES render/renderer_test.cc LIBS law_render law_image)
 law_add_test(sim_test SOURCES sim/simulator_test.cc sim/thirdparty_scenes_test.cc LIBS law_sim)
+law_add_test(image_test SOURCES image/plot_test.cc LIBS law_image)
 law_add_test(viz_test SOURCES viz/topdown_map_test.cc LIBS law_viz)
 law_add_test(metrics_test SOURCES metrics/metrics_test.cc LIBS law_metrics)
 law_add_test(eval_test SOURCES eval/stats_test.cc LIBS law_eval)
@@ -115,7 +116,7 @@ endif()
 # Sanitizers (scripts/test-sanitize.sh, build-asan/): the label sanitize-short marks the
 # tests fast enough under ASan + UBSan for CI, and the target law_sanitize_short builds only
 # their binaries (LibTorch-free, so the slow LibTorch TUs are not compiled).
-set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test viz_test metrics_test
+set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test image_test viz_test metrics_test
                        episodes_test oracle_test eval_test datagen_test store_test monitor_test wire_test)
 add_custom_target(law_sanitize_short)
 add_dependencies(law_sanitize_short ${LAW_SANITIZE_SHORT})

@@ -10,9 +10,14 @@
 namespace law::image {
 namespace {
 
+constexpr Rgb kBlack = {0, 0, 0};
+constexpr Rgb kIntervalColour = {25, 25, 25};
+constexpr float kLegendRow = 18;
+
 struct Range {
   double lo = INFINITY, hi = -INFINITY;
   void Add(double v) {
+    if (!std::isfinite(v)) return;
     lo = std::min(lo, v);
     hi = std::max(hi, v);
   }
@@ -21,22 +26,80 @@ struct Range {
 
 double XAt(const Series& s, size_t i) { return s.x.empty() ? static_cast<double>(i) : s.x[i]; }
 
+// One legend entry: a short line in the colour, then the name.
+struct LegendEntry {
+  std::string name;
+  Rgb color;
+};
+
+// Rows of entries that fit between x = `left` and `right`; returns the rows used.
+int DrawLegend(Canvas& c, const std::vector<LegendEntry>& entries, float left, float right, bool draw) {
+  float x = left, y = 21;
+  int rows = entries.empty() ? 0 : 1;
+  for (const auto& e : entries) {
+    const float w = 40 + c.TextWidth(e.name, 13);
+    if (x + w > right && x > left) {
+      x = left;
+      y += kLegendRow;
+      ++rows;
+    }
+    if (draw) {
+      c.Line({x, y + 7}, {x + 18, y + 7}, 3, e.color);
+      c.Text({x + 22, y}, e.name, 13, kBlack);
+    }
+    x += w;
+  }
+  return rows;
+}
+
+// Left y axis: the line, five ticks and their labels.
+void DrawYAxis(Canvas& c, const Range& yr, float left, float top, float h) {
+  c.Line({left, top}, {left, top + h}, 1.5f, kBlack);
+  for (int k = 0; k <= 4; ++k) {
+    const double v = yr.lo + (yr.hi - yr.lo) * k / 4;
+    const float y = top + static_cast<float>((yr.hi - v) / (yr.hi - yr.lo)) * h;
+    c.Line({left - 4, y}, {left, y}, 1, kBlack);
+    c.Text({4, y - 7}, fmt::format("{:.3g}", v), 12, kBlack);
+  }
+}
+
+void DrawErrorBar(Canvas& c, float x, float y_lo, float y_hi, float cap) {
+  c.Line({x, y_lo}, {x, y_hi}, 1.5f, kIntervalColour);
+  c.Line({x - cap, y_lo}, {x + cap, y_lo}, 1.5f, kIntervalColour);
+  c.Line({x - cap, y_hi}, {x + cap, y_hi}, 1.5f, kIntervalColour);
+}
+
+std::vector<std::string> SplitLines(const std::string& s) {
+  std::vector<std::string> out(1);
+  for (char ch : s) {
+    if (ch == '\n')
+      out.emplace_back();
+    else
+      out.back() += ch;
+  }
+  return out;
+}
+
 }  // namespace
 
-core::Status PlotLines(const std::string& path, const std::string& title, const std::string& x_label,
-                       const std::vector<Series>& series, int width, int height) {
+core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
+                              int width, int height) {
   Range xr, left_y, right_y;
   bool has_x = false, has_right = false;
   for (const auto& s : series) {
-    if (!s.x.empty() && s.x.size() != s.y.size())
-      return core::Status::InvalidArgument("plot '{}': series '{}' has {} x values for {} y values", title, s.name,
-                                           s.x.size(), s.y.size());
+    for (const auto& [v, what] : {std::pair{&s.x, "x"}, std::pair{&s.lo, "lo"}, std::pair{&s.hi, "hi"}})
+      if (!v->empty() && v->size() != s.y.size())
+        return core::Status::InvalidArgument("plot '{}': series '{}' has {} {} values for {} y values", title, s.name,
+                                             v->size(), what, s.y.size());
     has_x |= !s.x.empty();
     has_right |= s.right_axis;
     bool any = false;
+    Range& yr = s.right_axis ? right_y : left_y;
     for (size_t i = 0; i < s.y.size(); ++i)
       if (std::isfinite(s.y[i]) && std::isfinite(XAt(s, i))) {
-        (s.right_axis ? right_y : left_y).Add(s.y[i]);
+        yr.Add(s.y[i]);
+        if (!s.lo.empty()) yr.Add(s.lo[i]);
+        if (!s.hi.empty()) yr.Add(s.hi[i]);
         if (!s.x.empty()) xr.Add(s.x[i]);
         any = true;
       }
@@ -51,54 +114,136 @@ core::Status PlotLines(const std::string& path, const std::string& title, const 
     if (r->hi - r->lo < 1e-9) *r = {r->lo - 0.5, r->hi + 0.5};
   }
   const bool centred = xr.hi - xr.lo < 1e-9;  // one x value: drawn in the middle
-  const float left = 70, right = has_right ? 70 : 20, top = 40, bottom = 50;
-  const float w = width - left - right, h = height - top - bottom;
   Canvas c(width, height, {255, 255, 255});
+  std::vector<LegendEntry> legend;
+  for (const auto& s : series)
+    if (s.in_legend) legend.push_back({s.right_axis ? s.name + " (right)" : s.name, s.color});
+  const float left = 70, right = has_right ? 70 : 20, bottom = 50;
+  const int rows = DrawLegend(c, legend, left + 10, static_cast<float>(width) - right, false);
+  const float top = 40 + kLegendRow * std::max(0, rows - 1);
+  const float w = width - left - right, h = height - top - bottom;
   auto px = [&](double x, double v, const Range& yr) {
     return Point2{left + static_cast<float>(centred ? 0.5 : (x - xr.lo) / (xr.hi - xr.lo)) * w,
                   top + static_cast<float>((yr.hi - v) / (yr.hi - yr.lo)) * h};
   };
-  c.Line({left, top + h}, {left + w, top + h}, 1.5f, {0, 0, 0});
-  c.Line({left, top}, {left, top + h}, 1.5f, {0, 0, 0});
-  if (has_right) c.Line({left + w, top}, {left + w, top + h}, 1.5f, {0, 0, 0});
-  for (int k = 0; k <= 4; ++k) {
-    const float y = px(xr.lo, left_y.lo + (left_y.hi - left_y.lo) * k / 4, left_y).y;
-    c.Line({left - 4, y}, {left, y}, 1, {0, 0, 0});
-    c.Text({4, y - 7}, fmt::format("{:.3g}", left_y.lo + (left_y.hi - left_y.lo) * k / 4), 12, {0, 0, 0});
-    if (has_right) {
-      c.Line({left + w, y}, {left + w + 4, y}, 1, {0, 0, 0});
-      c.Text({left + w + 8, y - 7}, fmt::format("{:.3g}", right_y.lo + (right_y.hi - right_y.lo) * k / 4), 12,
-             {0, 0, 0});
+  c.Line({left, top + h}, {left + w, top + h}, 1.5f, kBlack);
+  DrawYAxis(c, left_y, left, top, h);
+  if (has_right) {
+    c.Line({left + w, top}, {left + w, top + h}, 1.5f, kBlack);
+    for (int k = 0; k <= 4; ++k) {
+      const double v = right_y.lo + (right_y.hi - right_y.lo) * k / 4;
+      const float y = px(xr.lo, v, right_y).y;
+      c.Line({left + w, y}, {left + w + 4, y}, 1, kBlack);
+      c.Text({left + w + 8, y - 7}, fmt::format("{:.3g}", v), 12, kBlack);
     }
   }
   if (has_x) {
     for (int k = 0; k <= 4; ++k) {
       const double x = xr.lo + (xr.hi - xr.lo) * k / 4;
       const std::string label = fmt::format("{:.3g}", x);
-      c.Text({px(x, left_y.lo, left_y).x - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, {0, 0, 0});
+      c.Text({px(x, left_y.lo, left_y).x - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, kBlack);
       if (centred) break;
     }
   } else {
     for (double i = 0; i <= xr.hi; ++i)
-      c.Text({px(i, left_y.lo, left_y).x - 4, top + h + 6}, std::to_string(static_cast<int>(i)), 12, {0, 0, 0});
+      c.Text({px(i, left_y.lo, left_y).x - 4, top + h + 6}, std::to_string(static_cast<int>(i)), 12, kBlack);
   }
-  float legend_x = left + 10;
   for (const auto& s : series) {
     const Range& yr = s.right_axis ? right_y : left_y;
     std::vector<Point2> pts;
-    for (size_t i = 0; i < s.y.size(); ++i)
-      if (std::isfinite(s.y[i]) && std::isfinite(XAt(s, i))) pts.push_back(px(XAt(s, i), s.y[i], yr));
-    c.Polyline(pts, 2.5f, s.color);
-    if (pts.size() <= 200)  // markers only while they can be told apart
+    for (size_t i = 0; i < s.y.size(); ++i) {
+      if (!std::isfinite(s.y[i]) || !std::isfinite(XAt(s, i))) continue;
+      pts.push_back(px(XAt(s, i), s.y[i], yr));
+      if (!s.lo.empty() && !s.hi.empty() && std::isfinite(s.lo[i]) && std::isfinite(s.hi[i]))
+        DrawErrorBar(c, pts.back().x, px(0, s.lo[i], yr).y, px(0, s.hi[i], yr).y, 4);
+    }
+    c.Polyline(pts, s.thickness, s.color);
+    if (s.markers && pts.size() <= 200)  // markers only while they can be told apart
       for (const auto& p : pts) c.Disc(p, 3.5f, s.color);
-    const std::string name = s.right_axis ? s.name + " (right)" : s.name;
-    c.Line({legend_x, 28}, {legend_x + 18, 28}, 3, s.color);
-    c.Text({legend_x + 22, 21}, name, 13, {0, 0, 0});
-    legend_x += 40 + c.TextWidth(name, 13);
   }
-  c.Text({left, 4}, title, 15, {0, 0, 0});
-  c.Text({left + w / 2 - c.TextWidth(x_label, 13) / 2, static_cast<float>(height - 22)}, x_label, 13, {0, 0, 0});
-  return WritePng(path, c.image());
+  DrawLegend(c, legend, left + 10, static_cast<float>(width) - right, true);
+  c.Text({left, 4}, title, 15, kBlack);
+  c.Text({left + w / 2 - c.TextWidth(x_label, 13) / 2, static_cast<float>(height - 22)}, x_label, 13, kBlack);
+  return std::move(c.image());
+}
+
+core::Status PlotLines(const std::string& path, const std::string& title, const std::string& x_label,
+                       const std::vector<Series>& series, int width, int height) {
+  LAW_ASSIGN_OR_RETURN(Image img, DrawLines(title, x_label, series, width, height));
+  return WritePng(path, img);
+}
+
+core::Result<Image> DrawBars(const BarChart& chart) {
+  const size_t n = chart.categories.size();
+  if (n == 0 || chart.series.empty())
+    return core::Status::InvalidArgument("bar chart '{}': {} categories and {} series (needs at least one of each)",
+                                         chart.title, n, chart.series.size());
+  Range yr;
+  yr.Add(chart.y_min);
+  for (const auto& s : chart.series) {
+    for (const auto& [v, what] : {std::pair{&s.values, "values"}, std::pair{&s.lo, "lo"}, std::pair{&s.hi, "hi"}})
+      if (v->size() != n && (v == &s.values || !v->empty()))  // values always, intervals when given
+        return core::Status::InvalidArgument("bar chart '{}': series '{}' has {} {} for {} categories", chart.title,
+                                             s.name, v->size(), what, n);
+    for (size_t i = 0; i < n; ++i) {
+      yr.Add(s.values[i]);
+      if (!s.hi.empty()) yr.Add(s.hi[i]);
+    }
+  }
+  yr.lo = chart.y_min;
+  if (std::isnan(chart.y_max)) {
+    yr.hi = yr.hi > yr.lo ? yr.lo + (yr.hi - yr.lo) * 1.1 : yr.lo + 1;
+  } else {
+    yr.hi = chart.y_max;
+    if (!(yr.hi > yr.lo))
+      return core::Status::InvalidArgument("bar chart '{}': y_max {} is not above y_min {}", chart.title, chart.y_max,
+                                           chart.y_min);
+  }
+  Canvas c(chart.width, chart.height, {255, 255, 255});
+  std::vector<LegendEntry> legend;
+  for (const auto& s : chart.series) legend.push_back({s.name, s.color});
+  size_t label_lines = 1;
+  for (const auto& cat : chart.categories) label_lines = std::max(label_lines, SplitLines(cat).size());
+  const float left = 70, right = 20, bottom = 34 + 15.0f * label_lines;
+  const int rows = DrawLegend(c, legend, left + 10, static_cast<float>(chart.width) - right, false);
+  const float top = 40 + kLegendRow * std::max(0, rows - 1);
+  const float w = chart.width - left - right, h = chart.height - top - bottom;
+  auto py = [&](double v) {
+    return top + static_cast<float>((yr.hi - std::clamp(v, yr.lo, yr.hi)) / (yr.hi - yr.lo)) * h;
+  };
+  DrawYAxis(c, yr, left, top, h);
+  const float group = w / static_cast<float>(n), bar = group * 0.8f / static_cast<float>(chart.series.size());
+  for (size_t i = 0; i < n; ++i) {
+    const float x0 = left + group * static_cast<float>(i) + group * 0.1f;
+    for (size_t k = 0; k < chart.series.size(); ++k) {
+      const BarSeries& s = chart.series[k];
+      const float bx = x0 + bar * static_cast<float>(k);
+      if (std::isfinite(s.values[i]) && s.values[i] > yr.lo)
+        c.FillPolygon({{bx + 1, py(s.values[i])},
+                       {bx + bar - 1, py(s.values[i])},
+                       {bx + bar - 1, py(yr.lo)},
+                       {bx + 1, py(yr.lo)}},
+                      s.color);
+      if (!s.lo.empty() && !s.hi.empty() && std::isfinite(s.lo[i]) && std::isfinite(s.hi[i]))
+        DrawErrorBar(c, bx + bar / 2, py(s.lo[i]), py(s.hi[i]), std::min(6.0f, bar / 4));
+    }
+    float y = top + h + 6;
+    for (const auto& line : SplitLines(chart.categories[i])) {
+      c.Text({x0 + group * 0.4f - c.TextWidth(line, 12) / 2, y}, line, 12, kBlack);
+      y += 15;
+    }
+  }
+  c.Line({left, top + h}, {left + w, top + h}, 1.5f, kBlack);
+  DrawLegend(c, legend, left + 10, static_cast<float>(chart.width) - right, true);
+  c.Text({left, 4}, chart.title, 15, kBlack);
+  c.Text({left + w / 2 - c.TextWidth(chart.x_label, 13) / 2, static_cast<float>(chart.height - 22)}, chart.x_label, 13,
+         kBlack);
+  return std::move(c.image());
+}
+
+core::Status PlotBars(const std::string& path, const BarChart& chart) {
+  LAW_ASSIGN_OR_RETURN(Image img, DrawBars(chart));
+  return WritePng(path, img);
 }
 
 }  // namespace law::image

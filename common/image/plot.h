@@ -1,7 +1,9 @@
-// A minimal line chart as PNG (axes, ticks, one line per series), for training
-// curves and a run's metrics over time.
+// Minimal charts as PNG: a line chart (axes, ticks, one line per series, optional
+// error bars) for training curves and a run's metrics over time, and a grouped
+// bar chart with intervals for metrics per category (e.g. per nDTW bin).
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -16,11 +18,43 @@ struct Series {
   Rgb color = {40, 80, 230};
   std::vector<double> x = {};  // empty, or one value per y
   bool right_axis = false;     // scaled on a second y axis on the right (legend "name (right)")
+  // Empty, or one interval per y: a vertical error bar from lo[i] to hi[i] at x[i]
+  // (non-finite ends are not drawn). The axis range includes the intervals.
+  std::vector<double> lo = {}, hi = {};
+  float thickness = 2.5f;
+  bool markers = true;    // a disc at each point (while there are at most 200)
+  bool in_legend = true;  // false: drawn but not listed (e.g. per-seed lines under their mean)
 };
 
 // Non-finite values are not drawn. An error when no series has a finite value,
-// when a series' x and y differ in length, or when the PNG cannot be written.
+// when a series' x, lo or hi and y differ in length, or when the PNG cannot be written.
+core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
+                              int width = 640, int height = 400);
 core::Status PlotLines(const std::string& path, const std::string& title, const std::string& x_label,
                        const std::vector<Series>& series, int width = 640, int height = 400);
+
+struct BarSeries {
+  std::string name;
+  std::vector<double> values;  // one per category; a non-finite value draws no bar
+  Rgb color = {40, 80, 230};
+  std::vector<double> lo = {}, hi = {};  // empty, or an interval per category (an error bar)
+};
+
+// Categories along x, one bar per series in each, side by side.
+struct BarChart {
+  std::string title;
+  std::string x_label;
+  std::vector<std::string> categories;  // labels under the groups; '\n' starts a new line
+  std::vector<BarSeries> series;
+  double y_min = 0;    // bars rise from y_min
+  double y_max = NAN;  // NaN: 10% above the largest value or interval end
+  int width = 640;
+  int height = 400;
+};
+
+// An error when there is no category or series, when a series' values, lo or hi
+// are not one per category, when y_max <= y_min, or when the PNG cannot be written.
+core::Result<Image> DrawBars(const BarChart& chart);
+core::Status PlotBars(const std::string& path, const BarChart& chart);
 
 }  // namespace law::image
