@@ -101,13 +101,14 @@ BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples
   r.mean = sum / r.n;
   core::Rng rng(seed);
   std::vector<double> means(r.resamples);
-  int at_or_below = 0, at_or_above = 0;
+  int below = 0, above = 0, zero = 0;
   for (double& m : means) {
     double s = 0;
     for (int i = 0; i < r.n; ++i) s += values[static_cast<size_t>(rng.UniformInt(0, r.n - 1))];
     m = s / r.n;
-    at_or_below += m <= 0;
-    at_or_above += m >= 0;
+    below += m < 0;
+    above += m > 0;
+    zero += m == 0;
   }
   std::sort(means.begin(), means.end());
   auto quantile = [&](double q) {
@@ -118,7 +119,7 @@ BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples
   };
   r.lo = quantile((1 - level) / 2);
   r.hi = quantile((1 + level) / 2);
-  r.p = std::min(1.0, 2.0 * (std::min(at_or_below, at_or_above) + 1) / (r.resamples + 1));
+  r.p = std::min(1.0, 2.0 * (std::min(below, above) + 0.5 * zero + 1) / (r.resamples + 1));
   return r;
 }
 

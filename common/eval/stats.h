@@ -32,8 +32,10 @@ struct BootstrapInterval {
   double mean = 0;    // of the values (NaN when n == 0)
   double lo = 0;      // percentile interval of the resampled means at `level`
   double hi = 0;
-  // Two-sided p-value of "the mean is 0": 2 * min(#{m* <= 0} + 1, #{m* >= 0} + 1) / (B + 1),
-  // capped at 1 (the +1 keeps it above 0: the smallest is 2 / (B + 1)).
+  // Two-sided p-value of "the mean is 0": 2 * (min(#{m* < 0}, #{m* > 0}) + #{m* = 0} / 2 + 1) / (B + 1),
+  // capped at 1. Resampled means of exactly 0 (common when most paired episodes
+  // tie, e.g. both agents succeed) count half to each side; the +1 keeps p above
+  // 0 (the smallest is 2 / (B + 1)).
   double p = 1;
 };
 // `resamples` means of n values drawn with replacement from `values`; the

@@ -69,13 +69,23 @@ TEST(BootstrapMean, AllDifferencesEqualGiveAPointInterval) {
 
 TEST(BootstrapMean, TwoValuesSpanTheirRange) {
   // Means of two draws from {0, 1}: 0 (1/4), 0.5 (1/2), 1 (1/4): the 2.5% and
-  // 97.5% quantiles are 0 and 1, and m* <= 0 and m* >= 0 each hold 3/4 of the time.
+  // 97.5% quantiles are 0 and 1. For {-1, 1}, m* < 0 and m* > 0 each a quarter of
+  // the time and m* = 0 half: p = 2 * (1/4 + 1/2 / 2) = 1, up to the draws.
   auto r = BootstrapMean({0, 1}, 10000, 3);
   EXPECT_DOUBLE_EQ(r.mean, 0.5);
   EXPECT_DOUBLE_EQ(r.lo, 0);
   EXPECT_DOUBLE_EQ(r.hi, 1);
   auto s = BootstrapMean({-1, 1}, 10000, 3);
-  EXPECT_DOUBLE_EQ(s.p, 1);
+  EXPECT_NEAR(s.p, 1, 0.03);
+}
+
+TEST(BootstrapMean, ResampledMeansOfZeroCountHalfToEachSide) {
+  // {0, 0, 0, 1}: m* > 0 unless all four draws are 0 ((3/4)^4 = 0.316 of the
+  // time, m* = 0), never m* < 0: p = 2 * (0 + 0.316 / 2) = 0.316, not
+  // 2 * 0.316 (ties on both sides) nor 2 / (B + 1) (ties on neither).
+  auto r = BootstrapMean({0, 0, 0, 1}, 20000, 5);
+  EXPECT_NEAR(r.p, 0.316, 0.02);
+  EXPECT_DOUBLE_EQ(r.lo, 0);
 }
 
 TEST(BootstrapMean, IntervalOfManyValuesIsTheNormalOne) {
