@@ -50,6 +50,8 @@ add_test(NAME train_resume_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/train_resu
 set_tests_properties(train_resume_test PROPERTIES TIMEOUT 600)
 add_test(NAME architecture_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/architecture_test.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME plot_run_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/plot_run_test.sh $<TARGET_FILE:law>)
+add_test(NAME experiment_report_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/experiment_report_test.sh $<TARGET_FILE:law>)
+set_tests_properties(experiment_report_test PROPERTIES TIMEOUT 180)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the

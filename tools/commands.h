@@ -14,6 +14,7 @@ void RegisterTrainCommands(CLI::App& app);
 void RegisterStoreCommands(CLI::App& app);
 void RegisterPlotCommands(CLI::App& app);
 void RegisterTopCommand(CLI::App& app);
+void RegisterExperimentCommands(CLI::App& app);
 
 // Records the outcome of the command that ran (printed to stderr if an error).
 void Finish(const core::Status& status);

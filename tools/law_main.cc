@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterStoreCommands(app);
   law::tools::RegisterPlotCommands(app);
   law::tools::RegisterTopCommand(app);
+  law::tools::RegisterExperimentCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,391 @@
+// The report's pictures and their tables: metrics binned by nDTW(shortest,
+// reference), training curves, and top-down maps of the episodes where goal and
+// LAW pano differ most (sections 5, 7, 8).
+#include <algorithm>
+#include <set>
+
+#include "common/image/plot.h"
+#include "common/viz/topdown_map.h"
+#include "tools/experiment_report.h"
+
+namespace law::tools::experiment {
+namespace {
+
+using core::Result;
+using core::Status;
+
+constexpr image::Rgb kGoalColour = {220, 60, 40};
+constexpr image::Rgb kPanoColour = {30, 150, 60};
+constexpr image::Rgb kReferenceColour = {120, 160, 245};  // light, wide: visible under an agent that follows it
+constexpr image::Rgb kPalette[] = {{220, 60, 40},  {30, 150, 60}, {40, 80, 230},  {150, 60, 190}, {230, 150, 20},
+                                   {20, 160, 170}, {120, 90, 40}, {230, 90, 170}, {90, 90, 90}};
+constexpr const char* kBinnedSplit = "val_unseen";
+constexpr float kFollowThreshold = 0.5f;  // the WA threshold (metrics::MetricParams::waypoint_threshold)
+
+image::Rgb ColourOf(const std::string& supervision, const std::vector<std::string>& all) {
+  if (supervision == kGoal) return kGoalColour;
+  if (supervision == kLawPano) return kPanoColour;
+  size_t i = std::find(all.begin(), all.end(), supervision) - all.begin();
+  return kPalette[2 + i % (std::size(kPalette) - 2)];
+}
+
+image::Rgb Lighter(image::Rgb c) {
+  for (auto& v : c) v = static_cast<uint8_t>(v + (255 - v) * 6 / 10);
+  return c;
+}
+
+std::string Interval(const eval::BootstrapInterval& b) {
+  if (b.n == 0) return "—";
+  return fmt::format("{:.3f} [{:.3f}, {:.3f}]", b.mean, b.lo, b.hi);
+}
+
+// The run with this seed, or null.
+const Run* SeedRun(const std::vector<const Run*>& runs, int seed) {
+  for (const Run* r : runs)
+    if (r->seed == seed) return r;
+  return nullptr;
+}
+
+}  // namespace
+
+Result<std::string> BinnedSection(ReportContext& ctx) {
+  const Experiment& x = ctx.x();
+  const ReportOptions& o = ctx.options();
+  std::vector<std::string> edges;
+  for (double e : o.bin_edges) edges.push_back(fmt::format("{:.2f}", e));
+  std::string md = fmt::format(
+      "## 5. By nDTW(shortest path, reference)\n\n"
+      "Episodes of {} binned by how far the described route is from the shortest one: nDTW of the shortest-path "
+      "follower's path against the dense reference (datagen::ShortestPathNdtw, as `law dataset stats` computes it). "
+      "Bins between {}, merged with a neighbour while they hold fewer than {} episodes. Each bar is the mean over "
+      "the bin's episodes (each episode averaged over the paired seeds) with a 95% bootstrap interval over the "
+      "bin's episodes ({} resamples).\n\n",
+      kBinnedSplit, fmt::join(edges, ", "), o.min_bin_episodes, o.resamples);
+  for (const auto& d : x.datasets) {
+    const auto goal = RunsOf(x, d.name, kGoal), pano = RunsOf(x, d.name, kLawPano);
+    md += fmt::format("### {}\n\n", d.name);
+    if (goal.empty() || pano.empty()) {
+      md += fmt::format("No figure: {} has no {} runs.\n\n", d.name, goal.empty() ? "goal" : "LAW pano");
+      continue;
+    }
+    LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(goal, pano, kBinnedSplit));
+    auto split = ctx.Split(d, kBinnedSplit);
+    if (!split.ok()) {
+      md += fmt::format("No figure: {}.\n\n", split.status().ToString());
+      continue;
+    }
+    if (p.episodes.empty()) {
+      md += fmt::format("No figure: no {} episode is evaluated for both.\n\n", kBinnedSplit);
+      continue;
+    }
+    int failed = 0;
+    LAW_ASSIGN_OR_RETURN(auto ndtw, ShortestPathNdtws(**split, ctx.Worlds(d), o.threads, &failed));
+    std::vector<double> values;
+    std::vector<const PairedEpisode*> eps;
+    for (const auto& e : p.episodes)
+      if (auto it = ndtw.find(e.episode_id); it != ndtw.end()) {
+        values.push_back(it->second);
+        eps.push_back(&e);
+      }
+    const int unbinned = static_cast<int>(p.episodes.size() - eps.size());
+    const auto bins = MakeBins(values, o.bin_edges, o.min_bin_episodes);
+    BinFinding finding{d.name, kBinnedSplit, {}, {}, {}, {}};
+    const Metric binned[] = {Metric::kSr, Metric::kNdtw, Metric::kWa};
+    std::map<Metric, std::array<image::BarSeries, 2>> bars;
+    for (Metric m : binned)
+      bars[m] = {image::BarSeries{"goal", {}, kGoalColour}, image::BarSeries{"LAW pano", {}, kPanoColour}};
+    std::vector<std::string> categories;
+    std::string table =
+        "| nDTW(shortest, reference) | episodes | goal SR | LAW pano SR | goal nDTW | LAW pano nDTW | goal WA | LAW "
+        "pano WA |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const Bin& b : bins) {
+      categories.push_back(fmt::format("{}\nn={}", BinLabel(b), b.members.size()));
+      table += fmt::format("| {} | {} |", BinLabel(b), b.members.size());
+      finding.labels.push_back(BinLabel(b));
+      finding.episodes.push_back(static_cast<int>(b.members.size()));
+      for (Metric m : binned) {
+        const int k = static_cast<int>(m);
+        std::array<eval::BootstrapInterval, 2> iv;
+        for (int side = 0; side < 2; ++side) {
+          std::vector<double> v;
+          for (size_t i : b.members) v.push_back(side == 0 ? eps[i]->a[k] : eps[i]->b[k]);
+          iv[side] = eval::BootstrapMean(v, o.resamples, o.seed);
+          auto& s = bars[m][side];
+          s.values.push_back(iv[side].mean);
+          s.lo.push_back(iv[side].lo);
+          s.hi.push_back(iv[side].hi);
+          table += " " + Interval(iv[side]) + " |";
+        }
+        if (m == Metric::kSr) finding.sr_diff.push_back(iv[1].mean - iv[0].mean);
+        if (m == Metric::kNdtw) finding.ndtw_diff.push_back(iv[1].mean - iv[0].mean);
+      }
+      table += "\n";
+    }
+    ctx.bin_findings.push_back(finding);
+    md += fmt::format("{}, paired{}{}.\n\n", Episodes(eps.size()),
+                      unbinned ? fmt::format(", {} without nDTW(shortest, reference) left out", unbinned) : "",
+                      failed ? fmt::format(" ({} whose shortest path could not be followed)", failed) : "");
+    for (Metric m : {Metric::kSr, Metric::kNdtw}) {
+      image::BarChart chart;
+      chart.title = fmt::format("{} {}: {} by nDTW(shortest path, reference), 95% CI", d.name, kBinnedSplit, Label(m));
+      chart.x_label = "nDTW(shortest path, reference); n = episodes in the bin";
+      chart.categories = categories;
+      chart.series = {bars[m][0], bars[m][1]};
+      chart.y_max = 1;
+      chart.width = 760;
+      const std::string file = fmt::format("binned-{}-{}.png", SafeFileName(d.name), m == Metric::kSr ? "sr" : "ndtw");
+      LAW_RETURN_IF_ERROR(image::PlotBars(ctx.ImagePath(file), chart));
+      md += ctx.ImageLink(file, fmt::format("{} by nDTW bin", Label(m))) + "\n";
+    }
+    md += "\n" + table + "\n";
+  }
+  return md;
+}
+
+Result<std::string> CurvesSection(ReportContext& ctx) {
+  const Experiment& x = ctx.x();
+  std::string md =
+      "## 7. Training curves\n\n"
+      "Per supervision the mean over seeds (thick) and each seed (thin): the training loss of each DAgger iteration "
+      "(`train_log.jsonl`), and val_unseen SR and nDTW of each evaluated checkpoint.\n\n";
+  for (const auto& d : x.datasets) {
+    md += fmt::format("### {}\n\n", d.name);
+    const auto sups = Supervisions(x, d.name);
+    std::vector<image::Series> loss, sr, ndtw;
+    std::string table =
+        "| supervision | seeds | iterations logged | final loss | val_unseen SR by checkpoint iteration (mean over "
+        "seeds) |\n|---|---:|---:|---:|---|\n";
+    for (const auto& s : sups) {
+      const auto runs = RunsOf(x, d.name, s);
+      const image::Rgb colour = ColourOf(s, sups);
+      std::map<int64_t, std::vector<double>> loss_by_it, sr_by_it, ndtw_by_it;
+      auto thin = [&](std::vector<image::Series>& out, const std::string& name, std::vector<double> xs,
+                      std::vector<double> ys) {
+        if (ys.empty()) return;
+        image::Series t{name, std::move(ys), Lighter(colour), std::move(xs)};
+        t.thickness = 1.2f;
+        t.markers = false;
+        t.in_legend = false;
+        out.push_back(std::move(t));
+      };
+      for (const Run* r : runs) {
+        std::vector<double> lx, ly, ex, esr, endtw;
+        for (const auto& t : r->train) {
+          lx.push_back(static_cast<double>(t.iteration));
+          ly.push_back(t.loss);
+          loss_by_it[t.iteration].push_back(t.loss);
+        }
+        std::vector<const Eval*> evals;
+        for (const auto& e : r->evals)
+          if (e.split == "val_unseen") evals.push_back(&e);
+        std::sort(evals.begin(), evals.end(), [](auto* a, auto* b) { return a->iteration < b->iteration; });
+        for (const Eval* e : evals) {
+          const MetricValues m = MeansOf(e->results);
+          ex.push_back(static_cast<double>(e->iteration));
+          esr.push_back(m[static_cast<int>(Metric::kSr)]);
+          endtw.push_back(m[static_cast<int>(Metric::kNdtw)]);
+          sr_by_it[e->iteration].push_back(esr.back());
+          ndtw_by_it[e->iteration].push_back(endtw.back());
+        }
+        if (runs.size() > 1) {
+          const std::string name = fmt::format("{} seed {}", s, r->seed);
+          thin(loss, name, lx, ly);
+          thin(sr, name, ex, esr);
+          thin(ndtw, name, ex, endtw);
+        }
+      }
+      auto mean_series = [&](std::vector<image::Series>& out, const std::map<int64_t, std::vector<double>>& by_it) {
+        image::Series m{SupervisionLabel(s), {}, colour};
+        for (const auto& [it, v] : by_it) {
+          m.x.push_back(static_cast<double>(it));
+          m.y.push_back(eval::MeanWithInterval(v).mean);
+        }
+        if (!m.y.empty()) out.push_back(std::move(m));
+      };
+      mean_series(loss, loss_by_it);
+      mean_series(sr, sr_by_it);
+      mean_series(ndtw, ndtw_by_it);
+      std::vector<std::string> sr_text;
+      for (const auto& [it, v] : sr_by_it)
+        sr_text.push_back(
+            fmt::format("{}: {:.3f}{}", it, eval::MeanWithInterval(v).mean,
+                        v.size() == runs.size() ? "" : fmt::format(" ({} of {} seeds)", v.size(), runs.size())));
+      size_t logged = 0;
+      bool any_log = false;
+      std::vector<double> final_losses;
+      for (const Run* r : runs) {
+        logged = std::max(logged, r->train.size());
+        any_log |= !r->train_log.empty();
+        if (!r->train.empty()) final_losses.push_back(r->train.back().loss);
+      }
+      table += fmt::format(
+          "| {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(), any_log ? std::to_string(logged) : "—",
+          final_losses.empty() ? "—" : fmt::format("{:.4f}", eval::MeanWithInterval(final_losses).mean),
+          sr_text.empty() ? "no val_unseen evals" : fmt::format("{}", fmt::join(sr_text, ", ")));
+    }
+    const std::string base = "curves-" + SafeFileName(d.name);
+    struct Plot {
+      std::vector<image::Series>* series;
+      std::string file, title, x_label, alt;
+    } plots[] = {
+        {&loss, base + "-loss.png", d.name + ": training loss per DAgger iteration", "DAgger iteration", "loss"},
+        {&sr, base + "-val_unseen-sr.png", d.name + ": val_unseen SR per checkpoint", "checkpoint iteration", "SR"},
+        {&ndtw, base + "-val_unseen-ndtw.png", d.name + ": val_unseen nDTW per checkpoint", "checkpoint iteration",
+         "nDTW"},
+    };
+    for (const auto& p : plots) {
+      if (p.series->empty()) {
+        md += fmt::format("No {} values for {}.\n", p.alt, d.name);
+        continue;
+      }
+      LAW_RETURN_IF_ERROR(image::PlotLines(ctx.ImagePath(p.file), p.title, p.x_label, *p.series, 760, 420));
+      md += ctx.ImageLink(p.file, p.alt) + "\n";
+    }
+    md += "\n" + table + "\n";
+  }
+  return md;
+}
+
+namespace {
+
+struct AgentPath {
+  std::string label;
+  image::Rgb colour;
+  const Outcome* outcome;
+  std::vector<bool> followed;
+};
+
+Status DrawExample(ReportContext& ctx, const Dataset& d, const episodes::Episode& ep, const episodes::GroundTruth* gt,
+                   std::vector<AgentPath>& agents, const std::string& path) {
+  LAW_ASSIGN_OR_RETURN(auto world, ctx.Worlds(d).Get(ep.scene_id));
+  const auto& nav = world->navmesh();
+  auto geodesic = [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); };
+  for (auto& a : agents) a.followed = FollowedSubInstructions(ep, a.outcome->positions, geodesic, kFollowThreshold);
+  viz::MapOptions mo;
+  mo.side_panel_px = 480;
+  mo.draw_navmesh = false;
+  viz::TopDownMap map(world->scene(), &nav, mo);
+  if (gt) map.DrawPath(gt->locations, kReferenceColour, 9);
+  for (const auto& a : agents) map.DrawPath(a.outcome->positions, a.colour, 3);
+  for (size_t i = 0; i < ep.reference_path.size(); ++i) {
+    map.DrawMarker(ep.reference_path[i], {20, 40, 140}, 9);
+    auto px = map.ToPixel(ep.reference_path[i]);
+    map.DrawText({px.x - 4, px.y - 8}, std::to_string(i), 13, {255, 255, 255});
+  }
+  map.DrawMarker(ep.start_position, {250, 160, 20}, 6);
+  const float panel_x = static_cast<float>(map.canvas().image().width - mo.side_panel_px + 10);
+  float y = map.DrawPanelText(10, "episode " + ep.episode_id, 16, {0, 0, 0});
+  y = map.DrawPanelText(y, "light blue: reference (gt locations); numbered: reference_path nodes; orange: start", 13,
+                        {60, 60, 60});
+  for (const auto& a : agents) {
+    const auto& m = a.outcome->m;
+    y = map.DrawPanelText(y,
+                          fmt::format("{}: success {}, nDTW {:.2f}, WA {:.2f}, NE {:.2f} m", a.label, m.success ? 1 : 0,
+                                      m.ndtw, m.wa, m.ne),
+                          13, a.colour);
+  }
+  y += 8;
+  if (ep.sub_instructions.empty()) {
+    y = map.DrawPanelText(y, ep.instruction_text, 13, {0, 0, 0});
+  } else {
+    for (size_t i = 0; i < ep.sub_instructions.size(); ++i) {
+      const auto& s = ep.sub_instructions[i];
+      y = map.DrawPanelText(y, fmt::format("{}. ({}->{}) {}", i + 1, s.start_waypoint, s.end_waypoint, s.text), 13,
+                            {0, 0, 0});
+      float x = panel_x + 16;
+      for (const auto& a : agents) {
+        const std::string t = fmt::format("{} {}", a.label, a.followed[i] ? "followed" : "missed");
+        map.canvas().Text({x, y}, t, 12, a.followed[i] ? a.colour : image::Rgb{150, 150, 150});
+        x += map.canvas().TextWidth(t, 12) + 16;
+      }
+      y += 20;
+    }
+  }
+  return map.Save(path);
+}
+
+}  // namespace
+
+Result<std::string> ExamplesSection(ReportContext& ctx) {
+  const Experiment& x = ctx.x();
+  const ReportOptions& o = ctx.options();
+  std::string md = fmt::format(
+      "## 8. Examples: where goal and LAW pano differ most\n\n"
+      "The {} val_unseen episodes per dataset with the largest |ΔWA| + |ΔnDTW| between the goal and the LAW pano "
+      "agent of one seed (seed 1 when both have it). A sub-instruction counts as *followed* when the agent's path "
+      "comes within {} m (the WA threshold; Euclidean and geodesic) of the sub-instruction's end waypoint at or "
+      "after the point where it reached the end of the last followed sub-instruction: order matters, and a missed "
+      "one does not move that point.\n\n",
+      o.examples, kFollowThreshold);
+  for (const auto& d : x.datasets) {
+    md += fmt::format("### {}\n\n", d.name);
+    const auto goal = RunsOf(x, d.name, kGoal), pano = RunsOf(x, d.name, kLawPano);
+    std::set<int> common;
+    for (const Run* g : goal)
+      if (FinalEval(*g, "val_unseen"))
+        for (const Run* p : pano)
+          if (p->seed == g->seed && FinalEval(*p, "val_unseen")) common.insert(g->seed);
+    if (common.empty() || o.examples <= 0) {
+      md += o.examples <= 0 ? "No examples asked for (--examples 0).\n\n"
+                            : "No examples: no seed has val_unseen evals of both goal and LAW pano.\n\n";
+      continue;
+    }
+    const int seed = common.count(1) ? 1 : *common.begin();
+    const Eval *eg = FinalEval(*SeedRun(goal, seed), "val_unseen"), *ep = FinalEval(*SeedRun(pano, seed), "val_unseen");
+    LAW_ASSIGN_OR_RETURN(Results rg, LoadResults(eg->results.path, /*with_positions=*/true));
+    LAW_ASSIGN_OR_RETURN(Results rp, LoadResults(ep->results.path, /*with_positions=*/true));
+    auto split = ctx.Split(d, "val_unseen");
+    if (!split.ok()) {
+      md += fmt::format("No examples: {}.\n\n", split.status().ToString());
+      continue;
+    }
+    struct Candidate {
+      double score;
+      const episodes::Episode* ep;
+      const Outcome *g, *p;
+    };
+    std::vector<Candidate> cands;
+    for (const auto& e : (*split)->data.episodes) {
+      const Outcome *g = rg.Find(e.episode_id), *p = rp.Find(e.episode_id);
+      if (!g || !p || g->error || p->error) continue;
+      cands.push_back({std::fabs(g->m.wa - p->m.wa) + std::fabs(g->m.ndtw - p->m.ndtw), &e, g, p});
+    }
+    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+      return a.score != b.score ? a.score > b.score : a.ep->episode_id < b.ep->episode_id;
+    });
+    if (cands.size() > static_cast<size_t>(o.examples)) cands.resize(o.examples);
+    md += fmt::format("Seed {}: goal `{}` (iteration {}), LAW pano `{}` (iteration {}).\n\n", seed, eg->results.path,
+                      eg->iteration, ep->results.path, ep->iteration);
+    for (const auto& c : cands) {
+      std::vector<AgentPath> agents = {{"goal", kGoalColour, c.g, {}}, {"LAW pano", kPanoColour, c.p, {}}};
+      const std::string file = fmt::format("example-{}-{}.png", SafeFileName(d.name), SafeFileName(c.ep->episode_id));
+      LAW_RETURN_IF_ERROR(DrawExample(ctx, d, *c.ep, (*split)->Gt(c.ep->episode_id), agents, ctx.ImagePath(file)));
+      md += fmt::format("#### Episode {} (|ΔWA| + |ΔnDTW| = {:.3f})\n\n{}\n\n", c.ep->episode_id, c.score,
+                        ctx.ImageLink(file, "episode " + c.ep->episode_id));
+      md += fmt::format("Instruction: \"{}\"\n\n", c.ep->instruction_text);
+      md +=
+          "| agent | success | nDTW | WA | NE (m) | TL (m) | sub-instructions followed "
+          "|\n|---|---:|---:|---:|---:|---:|---:|\n";
+      for (const auto& a : agents) {
+        const int n = static_cast<int>(std::count(a.followed.begin(), a.followed.end(), true));
+        md += fmt::format("| {} | {} | {:.3f} | {:.3f} | {} | {:.2f} | {} |\n", a.label, a.outcome->m.success ? 1 : 0,
+                          a.outcome->m.ndtw, a.outcome->m.wa, FormatValue(a.outcome->m.ne, Metric::kNe),
+                          a.outcome->m.tl, a.followed.empty() ? "—" : fmt::format("{} of {}", n, a.followed.size()));
+      }
+      if (c.ep->sub_instructions.empty()) {
+        md += "\nThe episode has no sub-instructions.\n\n";
+        continue;
+      }
+      md += "\n| # | waypoints | sub-instruction | goal | LAW pano |\n|---:|---|---|---|---|\n";
+      for (size_t i = 0; i < c.ep->sub_instructions.size(); ++i) {
+        const auto& s = c.ep->sub_instructions[i];
+        md += fmt::format("| {} | {}→{} | {} | {} | {} |\n", i + 1, s.start_waypoint, s.end_waypoint, Cell(s.text),
+                          agents[0].followed[i] ? "followed" : "missed", agents[1].followed[i] ? "followed" : "missed");
+      }
+      md += "\n";
+    }
+  }
+  return md;
+}
+
+}  // namespace law::tools::experiment
