@@ -65,7 +65,10 @@ Result<std::string> BinnedSection(ReportContext& ctx) {
     const auto goal = RunsOf(x, d.name, kGoal), pano = RunsOf(x, d.name, kLawPano);
     md += fmt::format("### {}\n\n", d.name);
     if (goal.empty() || pano.empty()) {
-      md += fmt::format("No figure: {} has no {} runs.\n\n", d.name, goal.empty() ? "goal" : "LAW pano");
+      md += fmt::format("No figure: {} has no {} runs.\n\n", d.name,
+                        goal.empty() && pano.empty() ? "goal or LAW pano"
+                        : goal.empty()               ? "goal"
+                                                     : "LAW pano");
       continue;
     }
     LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(goal, pano, kBinnedSplit));
@@ -79,7 +82,12 @@ Result<std::string> BinnedSection(ReportContext& ctx) {
       continue;
     }
     int failed = 0;
-    LAW_ASSIGN_OR_RETURN(auto ndtw, ShortestPathNdtws(**split, ctx.Worlds(d), o.threads, &failed));
+    auto ndtw_or = ShortestPathNdtws(**split, ctx.Worlds(d), o.threads, &failed);
+    if (!ndtw_or.ok()) {  // e.g. a dataset whose scenes are not here (Matterport3D)
+      md += fmt::format("No figure: {}.\n\n", ndtw_or.status().ToString());
+      continue;
+    }
+    const auto& ndtw = *ndtw_or;
     std::vector<double> values;
     std::vector<const PairedEpisode*> eps;
     for (const auto& e : p.episodes)
@@ -255,16 +263,16 @@ struct AgentPath {
   std::vector<bool> followed;
 };
 
-Status DrawExample(ReportContext& ctx, const Dataset& d, const episodes::Episode& ep, const episodes::GroundTruth* gt,
+// Marks each agent's followed sub-instructions and writes the map.
+Status DrawExample(const sim::World& world, const episodes::Episode& ep, const episodes::GroundTruth* gt,
                    std::vector<AgentPath>& agents, const std::string& path) {
-  LAW_ASSIGN_OR_RETURN(auto world, ctx.Worlds(d).Get(ep.scene_id));
-  const auto& nav = world->navmesh();
+  const auto& nav = world.navmesh();
   auto geodesic = [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); };
   for (auto& a : agents) a.followed = FollowedSubInstructions(ep, a.outcome->positions, geodesic, kFollowThreshold);
   viz::MapOptions mo;
   mo.side_panel_px = 480;
   mo.draw_navmesh = false;
-  viz::TopDownMap map(world->scene(), &nav, mo);
+  viz::TopDownMap map(world.scene(), &nav, mo);
   if (gt) map.DrawPath(gt->locations, kReferenceColour, 9);
   for (const auto& a : agents) map.DrawPath(a.outcome->positions, a.colour, 3);
   for (size_t i = 0; i < ep.reference_path.size(); ++i) {
@@ -359,7 +367,12 @@ Result<std::string> ExamplesSection(ReportContext& ctx) {
     for (const auto& c : cands) {
       std::vector<AgentPath> agents = {{"goal", kGoalColour, c.g, {}}, {"LAW pano", kPanoColour, c.p, {}}};
       const std::string file = fmt::format("example-{}-{}.png", SafeFileName(d.name), SafeFileName(c.ep->episode_id));
-      LAW_RETURN_IF_ERROR(DrawExample(ctx, d, *c.ep, (*split)->Gt(c.ep->episode_id), agents, ctx.ImagePath(file)));
+      auto world = ctx.Worlds(d).Get(c.ep->scene_id);
+      if (!world.ok()) {
+        md += fmt::format("#### Episode {}\n\nNo map: {}.\n\n", c.ep->episode_id, world.status().ToString());
+        continue;
+      }
+      LAW_RETURN_IF_ERROR(DrawExample(**world, *c.ep, (*split)->Gt(c.ep->episode_id), agents, ctx.ImagePath(file)));
       md += fmt::format("#### Episode {} (|ΔWA| + |ΔnDTW| = {:.3f})\n\n{}\n\n", c.ep->episode_id, c.score,
                         ctx.ImageLink(file, "episode " + c.ep->episode_id));
       md += fmt::format("Instruction: \"{}\"\n\n", c.ep->instruction_text);

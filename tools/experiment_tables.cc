@@ -194,9 +194,10 @@ Result<std::string> DatasetsSection(ReportContext& ctx) {
     for (const auto& s : splits) {
       std::string source;
       const std::string size = SplitSize(ctx, d, s, &source);
-      std::string below = "— (no stats with --scenes)", geo = "—";
+      std::string below = "— (no stats)", geo = "—";
       if (auto it = d.stats.find(s); it != d.stats.end()) {
         const SplitStats& st = it->second;
+        below = "— (stats made without --scenes)";
         if (st.ndtw_below_08 >= 0 && st.ndtw_counted > 0)
           below = fmt::format("{} ({} of {})",
                               Percent(static_cast<int>(st.ndtw_below_08), static_cast<int>(st.ndtw_counted)),

@@ -22,6 +22,9 @@ for o in goal law-2 law-pano law-step law-4; do
   done
 done
 check "oracle results" "[ \$(ls $E/res | wc -l) -eq 10 ]"
+"$LAW" dataset stats --episodes "$E/D/val_unseen/val_unseen.json.gz" --gt "$E/D/val_unseen/val_unseen_gt.json.gz" \
+  --scenes "$E/D/scenes" --json > "$E/stats-val_unseen.json" 2> /dev/null
+check "dataset stats" "grep -q ndtw_below_0_8 $E/stats-val_unseen.json"
 
 for r in goal/1 goal/2 pano/1 pano/2 law4/1; do mkdir -p "$E/runs/$r"; done
 printf '{"iteration":0,"loss":1.5,"collected":10,"collect_seconds":5,"dataset":10}\n{"iteration":1,"loss":1.1,"collected":10,"collect_seconds":4,"dataset":20}\n' > "$E/runs/goal/1/train_log.jsonl"
@@ -56,7 +59,7 @@ summary() {  # summary FILE RUN...
  "host":{"cores":2,"cpu":"test cpu"},"commands":["scripts/experiment-law-vs-goal.sh --preset test"],"config":"config.yaml",
  "datasets":[
   {"name":"benchmark","dir":"D","gen_command":"law dataset gen --out D","description":"the tiny test dataset",
-   "oracles":[{"oracle":"goal","split":"val_unseen","results":"res/goal-val_unseen.json"}]},
+   "stats":{"val_unseen":"stats-val_unseen.json"},"oracles":[{"oracle":"goal","split":"val_unseen","results":"res/goal-val_unseen.json"}]},
   {"name":"r2r-like","dir":"D","oracles":[{"oracle":"law-pano","split":"val_seen","results":"res/law-pano-val_seen.json"},
                                          {"oracle":"law-step","split":"val_unseen","results":"res/goal-val_unseen.json"}]}],
  "runs":[$(IFS=,; echo "$*")]}
@@ -124,6 +127,11 @@ for oracle, split, file in (("law-pano", "val_seen", "law-pano-val_seen"), ("law
     strays = sum(1 for e in eps if not e["metrics"]["success"] or e["metrics"]["ndtw"] < 0.8)
     text = f"{oracle} on {split}: {strays} of {len(eps)} episodes"
     expect(f"strays of {oracle} ({strays})", text in report, True)
+# Dataset sizes and the share below 0.8 from the stats file.
+st = json.load(open(f"{res}/../stats-val_unseen.json"))
+k, n = st["ndtw_below_0_8"], sum(st["ndtw_shortest_step_histogram"])
+expect("val_unseen size and nDTW < 0.8 from the stats",
+       row(section("benchmark"), "| val_unseen |")[1:3], [str(st["episodes"]), f"{100 * k / n:.1f}% ({k} of {n})"])
 sys.exit(0 if ok else 1)
 EOF
 rc=$?
@@ -150,6 +158,16 @@ check "one example map under --image-prefix" "[ \$(ls $E/img1/example-*.png | wc
 check "no R2R-like dataset: said" "grep -q 'No dataset of this experiment is R2R-like' $E/ONE.md"
 check "no ablation runs: said" "grep -q 'There are no ablation runs' $E/ONE.md"
 check "bins merged to hold 20 episodes: one bin" "grep -qE '^\| \[0.00, 1.00\] \| 3 \|' $E/ONE.md"
+
+# A dataset whose scenes are not here (as real R2R without Matterport3D): no figure, no maps, no failure.
+mkdir -p "$E/Dn"
+cp -r "$E/D/val_seen" "$E/D/val_unseen" "$E/Dn/"
+sed 's/"dir":"D","gen_command"/"dir":"Dn","gen_command"/' "$E/summary.json" > "$E/noscenes.json"
+"$LAW" experiment-report --summary "$E/noscenes.json" --out "$E/NS.md" --images "$E/img2" --resamples 500 \
+  > /dev/null 2> "$DIR/err.txt"
+check "no scenes: the report is written" "[ $? -eq 0 ] && [ -f $E/NS.md ]"
+check "no scenes: the binned figure says why it is missing" "grep -q '^No figure: .*scenes' $E/NS.md"
+check "no scenes: the examples say why they have no map" "grep -q '^No map: .*scenes' $E/NS.md"
 
 # Bad input: exit 1, one error line naming the file or field, no report.
 one_error() {  # NAME PATTERN SUMMARY
