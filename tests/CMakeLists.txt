@@ -29,8 +29,10 @@ law_add_test(scene_test SOURCES scene/scene_test.cc LIBS law_scene)
 law_add_test(nav_test SOURCES nav/navmesh_test.cc LIBS law_nav)
 law_add_test(render_test SOURCES render/renderer_test.cc LIBS law_render law_image)
 law_add_test(sim_test SOURCES sim/simulator_test.cc sim/thirdparty_scenes_test.cc LIBS law_sim)
+law_add_test(image_test SOURCES image/plot_test.cc LIBS law_image)
 law_add_test(viz_test SOURCES viz/topdown_map_test.cc LIBS law_viz)
 law_add_test(metrics_test SOURCES metrics/metrics_test.cc LIBS law_metrics)
+law_add_test(eval_test SOURCES eval/stats_test.cc LIBS law_eval)
 law_add_test(episodes_test SOURCES episodes/episodes_test.cc LIBS law_episodes nlohmann_json::nlohmann_json)
 law_add_test(oracle_test SOURCES oracle/oracle_test.cc LIBS law_oracle)
 law_add_test(datagen_test SOURCES datagen/datagen_test.cc LIBS law_datagen law_eval nlohmann_json::nlohmann_json)
@@ -48,6 +50,8 @@ add_test(NAME train_resume_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/train_resu
 set_tests_properties(train_resume_test PROPERTIES TIMEOUT 600)
 add_test(NAME architecture_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/architecture_test.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME plot_run_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/plot_run_test.sh $<TARGET_FILE:law>)
+add_test(NAME experiment_report_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/experiment_report_test.sh $<TARGET_FILE:law>)
+set_tests_properties(experiment_report_test PROPERTIES TIMEOUT 180)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
@@ -117,8 +121,8 @@ endif()
 # Sanitizers (scripts/test-sanitize.sh, build-asan/): the label sanitize-short marks the
 # tests fast enough under ASan + UBSan for CI, and the target law_sanitize_short builds only
 # their binaries (LibTorch-free, so the slow LibTorch TUs are not compiled).
-set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test viz_test metrics_test
-                       episodes_test oracle_test datagen_test store_test monitor_test wire_test)
+set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test image_test viz_test metrics_test
+                       episodes_test oracle_test eval_test datagen_test store_test monitor_test wire_test)
 add_custom_target(law_sanitize_short)
 add_dependencies(law_sanitize_short ${LAW_SANITIZE_SHORT})
 # gtest_discover_tests names its tests only at ctest time, in files that set
