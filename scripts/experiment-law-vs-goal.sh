@@ -194,7 +194,7 @@ for name in sorted({r[0] for r in runs}):
     d = f"datasets/{name}"
     gen_json = json.load(open(os.path.join(out, d, "generation.json")))
     summary["datasets"].append({
-        "name": name, "dir": d,
+        "name": name, "dir": d, "r2r_like": gen_json["preset"] == "r2r-like",
         "gen_command": f"law dataset gen --out {d} --preset {gen_json['preset']} --seed 0 {gen}",
         "description": gen_json["preset"] + " preset (" + json.dumps(gen_json["generator"]) + ")",
         "generation": f"{d}/generation.json",

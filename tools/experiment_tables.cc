@@ -15,7 +15,9 @@ namespace fs = std::filesystem;
 using core::Result;
 using core::Status;
 
-constexpr double kStrayNdtw = 0.8;  // an oracle "strays" when it fails or its nDTW is below this
+// An oracle "strays" when it fails or its nDTW is below this: the threshold
+// `law dataset gen` counts strays with (GeneratorOptions::validate_min_ndtw).
+constexpr double kStrayNdtw = 0.85;
 
 std::string Duration(double s) {
   if (!std::isfinite(s)) return "—";

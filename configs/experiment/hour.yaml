@@ -1,6 +1,6 @@
 # scripts/experiment-law-vs-goal.sh --preset hour: every run of the experiment
 # trains with this config; only seed and dagger.supervision differ. The small
-# CMA of docs/RESULTS.md (hidden 64, 32x32 RGB-D, frozen GloVe), sized so that
+# CMA (hidden 64, 32x32 RGB-D, frozen GloVe), sized so that
 # 3 seeds of goal and LAW pano, evaluated, take about an hour on 2 cores.
 seed: 1
 dataset: {dir: set-by-the-script}

@@ -120,11 +120,11 @@ pos, neg = sum(x > 0 for x in nd), sum(x < 0 for x in nd)
 n, k = pos + neg, min(pos, neg)
 p = min(1.0, 2 * sum(math.comb(n, i) for i in range(k + 1)) / 2 ** n)
 expect("nDTW sign test", row(paired, "| nDTW (ties dropped) |")[1:5], [str(pos), str(neg), str(len(nd) - n), f"{p:.4g}"])
-# LAW oracle strays on the R2R-like dataset: not success, or nDTW < 0.8 (the goal
+# LAW oracle strays on the R2R-like dataset: not success, or nDTW < 0.85 (the goal
 # oracle's results stand in for a law-step oracle that strays).
 for oracle, split, file in (("law-pano", "val_seen", "law-pano-val_seen"), ("law-step", "val_unseen", "goal-val_unseen")):
     eps = load(file)
-    strays = sum(1 for e in eps if not e["metrics"]["success"] or e["metrics"]["ndtw"] < 0.8)
+    strays = sum(1 for e in eps if not e["metrics"]["success"] or e["metrics"]["ndtw"] < 0.85)
     text = f"{oracle} on {split}: {strays} of {len(eps)} episodes"
     expect(f"strays of {oracle} ({strays})", text in report, True)
 # Dataset sizes and the share below 0.8 from the stats file.

@@ -15,7 +15,10 @@ export LAW_NO_SETUP=1 LAW_DOMAIN=66 CYCLONEDDS_URI="file://$SRC/deploy/cyclonedd
 EXP="$DIR/exp"
 fail=0
 check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
-run() { timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP" "$@" > "$DIR/run$((++calls)).log" 2>&1; }
+run() {
+  calls=$((calls + 1))
+  timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP" "$@" > "$DIR/run$calls.log" 2>&1
+}
 calls=0
 
 run
