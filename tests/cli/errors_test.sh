@@ -40,6 +40,8 @@ mkdir -p "$DIR/r3/config.yaml"
 one_error "a run dir whose config.yaml cannot be written" "r3/config.yaml" "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/r3"
 one_error "a run dir that cannot be created" "cannot create run directory" "$LAW" train --config "$DIR/cfg.yaml" --run-dir /dev/null/run
 one_error "a dataset output that cannot be created" "/dev/null/ds" "$LAW" dataset gen --out /dev/null/ds --houses 1 --val-unseen-houses 0 --episodes-per-house 1 --val-episodes-per-house 0
+one_error "a --min-progress that is not metres or 'off'" "min-progress.*'abc'" "$LAW" dataset gen --out "$DIR/ds_mp" --min-progress abc
+clear_error "an unknown dataset preset" "preset: r2r not in" "$LAW" dataset gen --out "$DIR/ds_pr" --preset r2r
 one_error "a histogram PNG that cannot be written" "/dev/null/h.png" \
   "$LAW" dataset stats --episodes "$DIR/ds/train/train.json.gz" --gt "$DIR/ds/train/train_gt.json.gz" --scenes "$DIR/ds/scenes" --plot /dev/null/h.png
 "$LAW" train --config "$DIR/cfg.yaml" --run-dir "$DIR/ok" > /dev/null 2>&1
