@@ -85,9 +85,11 @@ IMAGES="${IMAGES:-$(dirname "$REPORT")/images/results}"
 export LAW_NO_SETUP=1
 BIN=build/bin
 mkdir -p "$OUT"
-# One config for the whole experiment: a second call must not mix settings.
+# One config for the whole experiment: a second call must not mix settings
+# (comments aside).
+settings() { grep -v -e '^[[:space:]]*#' -e '^[[:space:]]*$' "$1"; }
 if [ -e "$OUT/config.yaml" ]; then
-  cmp -s "$CONFIG" "$OUT/config.yaml" || {
+  cmp -s <(settings "$CONFIG") <(settings "$OUT/config.yaml") || {
     echo "experiment: $OUT was started with another config ($OUT/config.yaml differs from $CONFIG); use another --out" >&2
     exit 1
   }

@@ -75,7 +75,7 @@ check "an unfinished run resumes from its checkpoint (exit $rc)" \
   "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/eval/ckpt-000002/val_unseen.json' ]"
 
 # Another config in the same directory is refused, in one line naming it.
-echo "# changed" >> "$EXP/config.yaml"
+sed -i "s/epochs: 1/epochs: 2/" "$EXP/config.yaml"
 run
 rc=$?
 check "another config in the same directory is refused (exit $rc)" \
