@@ -53,7 +53,9 @@ while [ $# -gt 0 ]; do
 done
 
 # Per preset: the training config, the dataset sizes (law dataset gen flags)
-# and the default seeds. Validation splits: see docs/RESULTS.md "Datasets".
+# and the default seeds. hour: val_seen 200 and val_unseen 160 episodes, as many
+# as an hour allows (each run evaluates 3 checkpoints on both, ~2/3 of its time);
+# paired over 5 seeds that resolves SR differences of about +-0.035 (README).
 case "$PRESET" in
   smoke)
     CONFIG=configs/experiment/smoke.yaml
@@ -143,7 +145,8 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     mkdir -p "$dir"
     local t=$(date +%s)
     DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --config "$OUT/config.yaml" --actors "$ACTORS" \
-      --no-eval "${resume[@]}" --set seed="$seed" --set dagger.supervision="$sup" > "$OUT/runs/$name.log" 2>&1 || {
+      --no-eval "${resume[@]}" --set seed="$seed" --set dagger.supervision="$sup" \
+      --set checkpoints.keep=$((ITERATIONS + 1)) > "$OUT/runs/$name.log" 2>&1 || {
       echo "experiment: run $name failed (see $OUT/runs/$name.log; run the script again to resume it)" >&2
       tail -n 20 "$OUT/runs/$name.log" >&2
       exit 1
@@ -169,13 +172,16 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
 dataset benchmark benchmark
 has_part r2r-like && dataset r2r-like r2r-like
 n=${#RUNS[@]}
+worked=0 worked_s=0  # runs this call trained or evaluated, and their time (for the ETA)
 for i in "${!RUNS[@]}"; do
   read -r ds sup seed <<< "${RUNS[$i]}"
   t_run=$(date +%s)
   train_and_eval "$ds" "$sup" "$seed"
-  done_n=$((i + 1))
-  el=$(($(date +%s) - T0))
-  log "run $done_n/$n $ds $sup seed $seed: $(($(date +%s) - t_run)) s; elapsed ${el} s, ETA $((el * (n - done_n) / done_n)) s"
+  took=$(($(date +%s) - t_run))
+  [ $took -gt 2 ] && worked=$((worked + 1)) worked_s=$((worked_s + took))
+  eta=""
+  [ $worked -gt 0 ] && eta=", ETA $((worked_s * (n - i - 1) / worked)) s"
+  log "run $((i + 1))/$n $ds $sup seed $seed: $took s; elapsed $(($(date +%s) - T0)) s$eta"
 done
 WALL=$(($(date +%s) - T0 + $(cat "$OUT/wall_s" 2> /dev/null || echo 0)))
 echo "$WALL" > "$OUT/wall_s"
