@@ -101,7 +101,8 @@ fi
 ITERATIONS=$(sed -n 's/.*iterations: *\([0-9]*\).*/\1/p' "$OUT/config.yaml" | head -n 1)
 [ -n "$ITERATIONS" ] || { echo "experiment: $OUT/config.yaml names no dagger iterations" >&2; exit 1; }
 T0=$(date +%s)
-STARTED=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+[ -s "$OUT/started" ] || date -u +%Y-%m-%dT%H:%M:%SZ > "$OUT/started"  # the first call's start
+STARTED=$(cat "$OUT/started")
 log() { printf '[experiment %s, %s] %s\n' "$PRESET" "$(date -u -d @$(($(date +%s) - T0)) +%H:%M:%S)" "$*"; }
 
 # ---- datasets: generated once, with their statistics and the oracles as agents
