@@ -67,7 +67,9 @@ Status RunDatasetGen(GenArgs a) {
     std::printf("LAW oracles as agents stray (no success, or nDTW < %.2f) on: pano %d (%.1f%%), step %d (%.1f%%)\n",
                 g.validate_min_ndtw, sum.pano_strays, n ? 100.0 * sum.pano_strays / n : 0.0, sum.step_strays,
                 n ? 100.0 * sum.step_strays / n : 0.0);
-  // What was generated and how, for the experiments that read the dataset.
+  // What was generated and how, for the experiments that read the dataset. A
+  // float as its shortest decimal (0.35, not 0.3499999940395355).
+  auto num = [](float f) { return nlohmann::json(std::stod(fmt::format("{}", f))); };
   nlohmann::json j = {
       {"preset", a.preset},
       {"seed", a.o.seed},
@@ -77,12 +79,12 @@ Status RunDatasetGen(GenArgs a) {
       {"val_episodes_per_house", a.o.val_episodes_per_house},
       {"two_floor_every", a.o.two_floor_every},
       {"generator",
-       {{"detour_share", g.detour_share},
-        {"detour_max_ndtw", g.detour_max_ndtw},
-        {"shortest_min_ndtw", g.shortest_min_ndtw},
-        {"min_progress", std::isfinite(g.min_progress) ? nlohmann::json(g.min_progress) : nlohmann::json("off")},
+       {{"detour_share", num(g.detour_share)},
+        {"detour_max_ndtw", num(g.detour_max_ndtw)},
+        {"shortest_min_ndtw", num(g.shortest_min_ndtw)},
+        {"min_progress", std::isfinite(g.min_progress) ? num(g.min_progress) : nlohmann::json("off")},
         {"law_filter", g.validate_law},
-        {"law_min_ndtw", g.validate_min_ndtw}}},
+        {"law_min_ndtw", num(g.validate_min_ndtw)}}},
       {"episodes", {{"train", sum.episodes[0]}, {"val_seen", sum.episodes[1]}, {"val_unseen", sum.episodes[2]}}},
       {"detours", sum.detours},
       {"ndtw_shortest_below_0_8", sum.below_08},
