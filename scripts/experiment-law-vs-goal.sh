@@ -161,9 +161,10 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
       local f="$dir/eval/$it/$split.json"
       [ -s "$f" ] && continue
       mkdir -p "$dir/eval/$it"
-      $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split $split --out "$f" > /dev/null 2>&1 || {
-        echo "experiment: law eval of $ckpt on $split failed" >&2
-        $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split $split --out "$f" 2>&1 | tail -n 5 >&2
+      $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split $split --out "$f" \
+        > "$dir/eval/$it/$split.log" 2>&1 || {
+        echo "experiment: law eval of $ckpt on $split failed (see $dir/eval/$it/$split.log):" >&2
+        tail -n 5 "$dir/eval/$it/$split.log" >&2
         exit 1
       }
     done
