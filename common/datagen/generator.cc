@@ -89,12 +89,14 @@ std::vector<int> ViaRoute(const NavGraph& g, int s, int via, int goal) {
 // whose legs stray farther from the goal than their start makes it turn back.
 // Per oracle: `clean` (the filter: stops within the goal radius + 0.25 m with
 // nDTW >= min_ndtw) and `strays` (misses the goal by the success distance, or
-// nDTW < min_ndtw).
+// nDTW < min_ndtw). With `filter`, an episode pano is not clean on is not run
+// with step (it is dropped either way).
 struct LawCheck {
   bool pano_clean = true, step_clean = true, pano_strays = false, step_strays = false;
   bool clean() const { return pano_clean && step_clean; }
 };
-LawCheck LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, const GroundTruth& gt, float min_ndtw) {
+LawCheck LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, const GroundTruth& gt, float min_ndtw,
+                    bool filter) {
   const auto& nav = world->navmesh();
   auto run = [&](std::vector<Vec3> waypoints) {
     auto law = std::make_shared<oracle::LawOracle>(nav, std::move(waypoints), ep.goal());
@@ -107,7 +109,9 @@ LawCheck LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, 
   auto strays = [&](const eval::EpisodeResult& r) {
     return !r.status.ok() || !r.metrics.success || r.metrics.ndtw < min_ndtw;
   };
-  const eval::EpisodeResult pano = run(oracle::PanoWaypoints(ep)), step = run(oracle::StepWaypoints(gt));
+  const eval::EpisodeResult pano = run(oracle::PanoWaypoints(ep));
+  if (filter && !clean(pano)) return {false, false, strays(pano), false};
+  const eval::EpisodeResult step = run(oracle::StepWaypoints(gt));
   return {clean(pano), clean(step), strays(pano), strays(step)};
 }
 
@@ -195,7 +199,7 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
     ep.start_rotation = geometry::QuatToXyzw(pose.rotation);
     ep.goals = {{goal, opt.goal_radius}};
     ep.reference_path = waypoints;
-    const LawCheck law = LawFollows(world, ep, *gt, opt.validate_min_ndtw);
+    const LawCheck law = LawFollows(world, ep, *gt, opt.validate_min_ndtw, opt.validate_law);
     if (opt.validate_law && !law.clean()) continue;
     ep.episode_id = std::to_string(first_id + static_cast<int64_t>(out.size()));
     ep.id_is_int = true;
