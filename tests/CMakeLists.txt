@@ -75,7 +75,7 @@ set_tests_properties(service_stuck_actor_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_chaos_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_chaos_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 # scripts/experiment-law-vs-goal.sh --preset smoke: runs, evaluations, summary, report, resume (domain 66).
-add_test(NAME experiment_smoke_test COMMAND ${CMAKE_SOURCE_DIR}/tests/experiment/experiment_smoke_test.sh ${CMAKE_SOURCE_DIR})
+add_test(NAME experiment_smoke_test COMMAND ${CMAKE_SOURCE_DIR}/tests/experiment/experiment_smoke_test.sh $<TARGET_FILE:law> ${CMAKE_SOURCE_DIR})
 set_tests_properties(experiment_smoke_test PROPERTIES TIMEOUT 1200)
 # DDS Security (deploy/security/make-identities.sh): a secure run and attacks on it,
 # secure runs that must not mix, and what a capture of the wire shows (domains 70-73).

@@ -5,16 +5,12 @@
 # pictures; a second call with the same arguments redoes nothing, an unfinished
 # run is resumed from its checkpoint, and another config in the same directory
 # is refused.
-# Usage: experiment_smoke_test.sh SRC
-set -u
-SRC="$1"
+# Usage: experiment_smoke_test.sh PATH/TO/law SRC
+source "$(dirname "$0")/../cli/lib.sh"
+SRC="$2"
 cd "$SRC"
-DIR=$(mktemp -d)
-trap '[ -n "${KEEP:-}" ] && echo "kept $DIR" || rm -rf "$DIR"' EXIT
 export LAW_NO_SETUP=1 LAW_DOMAIN=66 CYCLONEDDS_URI="file://$SRC/deploy/cyclonedds/loopback.xml"
 EXP="$DIR/exp"
-fail=0
-check() { if eval "$2"; then echo "ok: $1"; else echo "FAILED: $1"; fail=1; fi; }
 run() {
   calls=$((calls + 1))
   timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP" "$@" > "$DIR/run$calls.log" 2>&1
@@ -46,7 +42,7 @@ assert s['datasets'][0]['name'] == 'benchmark' and s['wall_s'] > 0
 PY"
 # The learners trained through the service: each run's store holds its episodes, once.
 for r in "$EXP"/runs/*/; do
-  dup=$(build/bin/law store stats --run-dir "$r" --json 2> /dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["duplicates"])')
+  dup=$("$LAW" store stats --run-dir "$r" --json 2> /dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["duplicates"])')
   check "$(basename "$r"): stored through the service, no duplicates ($dup)" "[ '$dup' = 0 ] && [ -s '$r/metrics/learner.jsonl' ]"
 done
 REPORT="$EXP/RESULTS.md"
@@ -80,8 +76,5 @@ run
 rc=$?
 check "another config in the same directory is refused (exit $rc)" \
   "[ $rc -eq 1 ] && grep -q 'started with another config' '$DIR/run$calls.log'"
-if [ $fail -ne 0 ]; then
-  for f in "$DIR"/run*.log; do echo "----- $f"; tail -n 15 "$f"; done
-  exit 1
-fi
-echo "experiment_smoke_test: all checks passed"
+[ $fail -ne 0 ] && for f in "$DIR"/run*.log; do echo "----- $f"; tail -n 15 "$f"; done
+finish experiment_smoke_test
