@@ -149,7 +149,7 @@ class Learner {
   std::set<std::pair<uint32_t, std::string>> refused_logged_;
   std::set<std::pair<uint32_t, uint64_t>> evals_logged_;
   uint64_t refused_ = 0, duplicates_ = 0;
-  uint64_t iv_trajectories_ = 0, iv_steps_ = 0, iv_bytes_ = 0;  // this metrics interval
+  uint64_t iv_trajectories_ = 0, iv_steps_ = 0, iv_bytes_ = 0, iv_appends_ = 0;  // this metrics interval
   MinMeanMax iv_lag_;
   Clock::time_point iv_start_ = Clock::now();
   int iteration_ = 0;
@@ -340,6 +340,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
                  Since(store_error_since_), store_refused_batches_);
       store_error_.clear();
     }
+    ++iv_appends_;
   }
   for (const auto& acc : accepted) {
     core::CrashPoint("ingest.appended");
@@ -479,6 +480,8 @@ nlohmann::json Learner::Metrics() {
                       {"policy_version", state_.policy_version},
                       {"ingest_trajectories_per_s", iv_trajectories_ / dt},
                       {"ingest_steps_per_s", iv_steps_ / dt},
+                      {"ingest_records_per_append",
+                       iv_appends_ ? static_cast<double>(iv_trajectories_) / static_cast<double>(iv_appends_) : 0.0},
                       {"ingest_mb_per_s", iv_bytes_ / dt / 1e6},
                       {"stored", store_->size()},
                       {"store_bytes", store_->bytes()},
@@ -530,7 +533,7 @@ nlohmann::json Learner::Metrics() {
   s.lag_max = j["lag_max"];
   s.rss_mb = j["rss_mb"];
   (void)status_out_->Write(s);
-  iv_trajectories_ = iv_steps_ = iv_bytes_ = 0;
+  iv_trajectories_ = iv_steps_ = iv_bytes_ = iv_appends_ = 0;
   iv_lag_ = {};
   iv_start_ = Clock::now();
   return j;

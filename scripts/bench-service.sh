@@ -8,7 +8,7 @@
 # are named bench_*; every process it starts is killed by pid on exit.
 #   1. ingest: N flood records (40 steps of 64x64 RGB-D) into a learner's
 #      store (disk, and tmpfs where fdatasync is free) vs ddsperf pub/sub at
-#      the same sample size (run before and after the floods, averaged) and vs
+#      the same sample size (REPS interleaved rounds, medians) and vs
 #      the disk's own direct-write rate for the same bytes (dd);
 #   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
 #      `law sim run` at the same total envs and image size;
@@ -96,10 +96,12 @@ start_learner() {
   start "$1" "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$2" --domain $D --run "bench_${1//-/_}"
   wait_for "$W/$1.log" "published weights version 0" 120 "$1"
 }
-# flood NAME RUN RUNDIR ACTOR COUNT: prints "records_per_s mb_per_s" (acked, end to end) and the bytes per record.
+# flood NAME RUN RUNDIR ACTOR COUNT [ARGS...]: prints "records_per_s mb_per_s" (acked, end to end) and the
+# bytes per record. The N-record floods pass --pre-encode: the sender then only writes, as ddsperf's
+# publisher does (on two cores an encoding thread would take CPU from the learner it measures).
 flood() {
   "$BIN/law-wire-check" --domain $D --run "$2" flood --dataset "$DATA" --count "$5" --actor-id "$4" \
-    --run-id "$(run_id "$3")" --steps 40 --size 64 > "$W/$1.log" 2>&1 || { cat "$W/$1.log" >&2; return 1; }
+    --run-id "$(run_id "$3")" --steps 40 --size 64 "${@:6}" > "$W/$1.log" 2>&1 || { cat "$W/$1.log" >&2; return 1; }
   cat "$W/$1.log" >&2
 }
 acked() { sed -n "s/.*acked .* records\/s \([0-9.]*\) MB\/s.*/\1/p" "$W/$1.log"; }
@@ -115,14 +117,13 @@ import json; l=[json.loads(x) for x in open('$1/metrics/learner.jsonl')]
 b=[x['ingest_mb_per_s'] for x in l if x['ingest_trajectories_per_s']>0][1:-1]
 print(sum(b)/len(b) if b else 0)"; }
 
-# ddsperf_run TAG: reliable keep-all pub/sub at the flood's record size for 10 s;
+# ddsperf_run TAG: reliable keep-all pub/sub at the flood's record size for 6 s;
 # prints "samples_per_s MB_per_s", received, over the seconds that saw data.
 ddsperf_run() {
-  log "1. ingest: ddsperf pub/sub ($1), reliable keep-all, size $BYTES"
-  ddsperf -i $D -D 12 -k all sub > "$W/ddsperf-sub-$1.log" 2>&1 &
+  ddsperf -i $D -D 8 -k all sub > "$W/ddsperf-sub-$1.log" 2>&1 &
   PIDS[ddsperf-sub]=$!
   sleep 0.5
-  ddsperf -i $D -D 10 -k all pub size "$BYTES" > "$W/ddsperf-pub-$1.log" 2>&1 || true
+  ddsperf -i $D -D 6 -k all pub size "$BYTES" > "$W/ddsperf-pub-$1.log" 2>&1 || true
   wait "${PIDS[ddsperf-sub]}" || true
   unset "PIDS[ddsperf-sub]"
   python3 - "$W/ddsperf-sub-$1.log" "$BYTES" <<'EOF2'
@@ -137,48 +138,61 @@ rps = (n1 - n0) / (t1 - t0) if t1 > t0 else 0
 print(rps, rps * int(sys.argv[2]) / 1e6)
 EOF2
 }
+# stat KIND V...: the median (KIND med) or the largest (KIND max) of the values.
+stat() { python3 -c "import statistics, sys; v = [float(x) for x in sys.argv[2:]]; print(statistics.median(v) if sys.argv[1] == 'med' else max(v))" "$@"; }
 if want ingest; then
 BYTES=821467  # 40 steps of 64x64 RGB-D (the flood's; checked against its own report below)
-read -r DP0_RPS DP0_MBS < <(ddsperf_run before)
-log "1. ingest: learner on disk ($W/ingest)"
+# ddsperf's rate is bimodal from one run to the next on this VM (1.2-1.5 or 3.7-5.2 k
+# samples/s, whatever the CPU pinning), so one run of each says little: REPS rounds,
+# each ddsperf, then a flood into the learner on disk, one into the learner on tmpfs
+# and the disk's own rate, side by side; figures are medians (and the best of each).
+REPS=${BENCH_INGEST_REPS:-5}
+# The tmpfs learner is a new one each round, its store removed after: a store kept
+# in RAM across rounds made each round slower (1.5 GB/s to 0.4 GB/s over 5 rounds:
+# on this VM the first touch of never-used memory is expensive).
+log "1. ingest: a learner on disk ($W/ingest), and one on tmpfs each round (fdatasync costs nothing there)"
 start_learner learner-ingest "$W/ingest"
-flood flood-disk bench_learner_ingest "$W/ingest" 1 "$N"
-sleep 2.5  # a metrics line after the flood
-RSS_N=$(learner_rss "$W/ingest")
-[ $(( $(rec_bytes flood-disk) - BYTES )) -le 16 ] || log "1. ingest: records are $(rec_bytes flood-disk) bytes, ddsperf ran at $BYTES"
-
-log "1. ingest: the same into a learner on tmpfs (fdatasync costs nothing there)"
-start_learner learner-shm "$SHM/ingest"
-flood flood-shm bench_learner_shm "$SHM/ingest" 1 "$N"
-stop learner-shm
-rm -rf "$SHM"
-
-read -r DP1_RPS DP1_MBS < <(ddsperf_run after)
-DP_RPS=$(python3 -c "print(($DP0_RPS + $DP1_RPS) / 2)")
-DP_MBS=$(python3 -c "print(($DP0_MBS + $DP1_MBS) / 2)")
 # The disk's own rate for the same bytes, written the way the store writes
 # them (O_DIRECT, in pieces of a DDS take: 32 records), then fdatasync.
 BS=$(( (32 * BYTES + 4095) / 4096 * 4096 ))
-DD_MBS=$(dd if=/dev/zero of="$W/ingest/dd.bin" bs=$BS count=$((N / 32)) oflag=direct conv=fdatasync 2>&1 |
-  sed -n 's/^\([0-9]*\) bytes .* copied, \([0-9.]*\) s.*/\1 \2/p' | awk '{printf "%.1f", $1 / $2 / 1e6}')
-rm -f "$W/ingest/dd.bin"
-log "1. ingest: ddsperf $DP0_MBS / $DP1_MBS MB/s (before / after), disk direct writes $DD_MBS MB/s"
+declare -a DP=() DPR=() DISK=() DISKR=() SHMB=() DDW=() SENT=()
+for r in $(seq 1 "$REPS"); do
+  read -r rps mbs < <(ddsperf_run "$r")
+  DP+=("$mbs") DPR+=("$rps")
+  flood flood-disk-$r bench_learner_ingest "$W/ingest" 1 "$N" --pre-encode --first-seq $(((r - 1) * N))
+  [ "$r" = 1 ] && { sleep 2.5; RSS_N=$(learner_rss "$W/ingest"); }  # a metrics line after the flood
+  start_learner learner-shm "$SHM/ingest"
+  flood flood-shm-$r bench_learner_shm "$SHM/ingest" 1 "$N" --pre-encode
+  stop learner-shm
+  rm -rf "$SHM"
+  DISK+=("$(acked flood-disk-$r)") DISKR+=("$(acked_rps flood-disk-$r)") SHMB+=("$(acked flood-shm-$r)")
+  SENT+=("$(sent_mbs flood-disk-$r)")
+  DDW+=("$(dd if=/dev/zero of="$W/ingest/dd.bin" bs=$BS count=$((N / 32)) oflag=direct conv=fdatasync 2>&1 |
+    sed -n 's/^\([0-9]*\) bytes .* copied, \([0-9.]*\) s.*/\1 \2/p' | awk '{printf "%.1f", $1 / $2 / 1e6}')")
+  rm -f "$W/ingest/dd.bin"
+  log "1. ingest, round $r of $REPS: ddsperf $mbs MB/s; learner on disk ${DISK[-1]}, on tmpfs ${SHMB[-1]} MB/s; disk direct writes ${DDW[-1]} MB/s"
+  [ $(( $(rec_bytes flood-disk-$r) - BYTES )) -le 16 ] || log "1. ingest: records are $(rec_bytes flood-disk-$r) bytes, ddsperf ran at $BYTES"
+done
+DP_MBS=$(stat med "${DP[@]}")
+DD_MBS=$(stat med "${DDW[@]}")
 CEIL=$(python3 -c "print(min($DP_MBS, $DD_MBS))")
-emit service_ingest_mb_per_s "$(acked flood-disk)" MB/s "$DP_MBS"
-emit service_ingest_vs_disk_mb_per_s "$(acked flood-disk)" MB/s "$DD_MBS"
-emit service_ingest_vs_ceiling_mb_per_s "$(acked flood-disk)" MB/s "$CEIL"
+emit service_ingest_mb_per_s "$(stat med "${DISK[@]}")" MB/s "$DP_MBS"
+emit service_ingest_vs_disk_mb_per_s "$(stat med "${DISK[@]}")" MB/s "$DD_MBS"
+emit service_ingest_vs_ceiling_mb_per_s "$(stat med "${DISK[@]}")" MB/s "$CEIL"
+emit service_ingest_trajectories_per_s "$(stat med "${DISKR[@]}")" trajectories/s "$(stat med "${DPR[@]}")"
+emit service_ingest_tmpfs_mb_per_s "$(stat med "${SHMB[@]}")" MB/s "$DP_MBS"
+emit service_ingest_tmpfs_best_mb_per_s "$(stat max "${SHMB[@]}")" MB/s "$(stat max "${DP[@]}")"
+emit service_ingest_disk_vs_tmpfs_mb_per_s "$(stat med "${DISK[@]}")" MB/s "$(stat med "${SHMB[@]}")"
+emit service_flood_send_mb_per_s "$(stat med "${SENT[@]}")" MB/s "$DP_MBS"
 emit disk_direct_write_mb_per_s "$DD_MBS" MB/s
-emit ddsperf_before_mb_per_s "$DP0_MBS" MB/s
-emit ddsperf_after_mb_per_s "$DP1_MBS" MB/s
-emit service_ingest_trajectories_per_s "$(acked_rps flood-disk)" trajectories/s "$DP_RPS"
-emit service_ingest_tmpfs_mb_per_s "$(acked flood-shm)" MB/s "$DP_MBS"
-emit service_ingest_disk_vs_tmpfs_mb_per_s "$(acked flood-disk)" MB/s "$(acked flood-shm)"
-emit service_flood_send_mb_per_s "$(sent_mbs flood-disk)" MB/s "$DP_MBS"
 emit ddsperf_mb_per_s "$DP_MBS" MB/s
+emit ddsperf_min_mb_per_s "$(python3 -c "import sys; print(min(float(x) for x in sys.argv[1:]))" "${DP[@]}")" MB/s
+emit ddsperf_max_mb_per_s "$(stat max "${DP[@]}")" MB/s
 emit service_ingest_record_bytes "$BYTES" bytes
+log "1. ingest: medians of $REPS rounds: ddsperf $DP_MBS, learner on disk $(stat med "${DISK[@]}"), on tmpfs $(stat med "${SHMB[@]}"), disk direct $DD_MBS MB/s"
 
 log "4. memory: the learner's store grows to 10N ($((10 * N)) records)"
-flood flood-10n bench_learner_ingest "$W/ingest" 2 $((9 * N))
+flood flood-10n bench_learner_ingest "$W/ingest" 2 $(((10 - REPS) * N))
 sleep 2.5
 RSS_10N=$(learner_rss "$W/ingest")
 RSS_PEAK=$(python3 -c "import json; print(max(json.loads(x)['rss_mb'] for x in open('$W/ingest/metrics/learner.jsonl')))")
@@ -344,7 +358,7 @@ for m in plain secure; do
   mode $m
   log "5. secure: ingest ($m), N = $N then 4N"
   start_learner learner-s$m "$SEC/ingest-$m"
-  flood flood-s$m bench_learner_s$m "$SEC/ingest-$m" 1 "$N"
+  flood flood-s$m bench_learner_s$m "$SEC/ingest-$m" 1 "$N" --pre-encode
   flood flood-s$m-4n bench_learner_s$m "$SEC/ingest-$m" 2 $((4 * N))
   stop learner-s$m
   S_MBS[$m]=$(acked flood-s$m) S_RPS[$m]=$(acked_rps flood-s$m) S_MBS4[$m]=$(acked flood-s$m-4n)

@@ -32,6 +32,10 @@
       <MaxQueuedRexmitBytes>64MiB</MaxQueuedRexmitBytes>
       <Watermarks>
         <WhcHigh>64MiB</WhcHigh>
+        <!-- Fixed at WhcHigh: the adaptive watermark reacts to retransmits, which lo
+             does not have, and left ddsperf at 821 KB samples bimodal from one run to
+             the next (1 or 3-4 k samples/s; fixed: 2.6-3.3 k every run). -->
+        <WhcAdaptive>false</WhcAdaptive>
       </Watermarks>
     </Internal>
   </Domain>

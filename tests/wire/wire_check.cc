@@ -146,6 +146,7 @@ int main(int argc, char** argv) {
   int steps = 40, size = 64, distinct = 16;
   uint64_t first_seq = 0;
   double ack_timeout = 600;
+  bool pre_encode = false;
   flood->add_option("--dataset", dataset, "dataset dir (the learner's dataset.dir)")->required();
   flood->add_option("--split", split, "split (the learner's dataset.split)");
   flood->add_option("--count", count, "records to publish");
@@ -156,6 +157,9 @@ int main(int argc, char** argv) {
   flood->add_option("--first-seq", first_seq, "seq of the first record (then consecutive)");
   flood->add_option("--distinct", distinct, "distinct payloads encoded up front (cycled)");
   flood->add_option("--ack-timeout", ack_timeout, "seconds to wait for the learner's acks (0: do not wait)");
+  flood->add_flag("--pre-encode", pre_encode,
+                  "encode every record before the clock starts (memory: count x record size), so the sender "
+                  "only writes, as ddsperf's publisher does");
   auto* bcast = app.add_subcommand("bcast", "publish K weights versions to R matched readers");
   int readers = 4;
   double interval = 1;
@@ -276,13 +280,15 @@ int main(int argc, char** argv) {
     auto acks = wire::Reader<law_wire_Ack>::Create(**pp);
     if (!acks.ok()) return Fail(acks.status());
     // Records are encoded on a producer thread, a few ahead of the writer, so
-    // the loop measures the wire rather than protobuf (and memory stays bounded).
+    // the loop measures the wire rather than protobuf (and memory stays bounded);
+    // with --pre-encode all of them before the clock starts.
     std::vector<store::TrajectoryRecord> recs;
     for (int i = 0; i < distinct; ++i) recs.push_back(FloodRecord(eps[i % eps.size()], actor, run_id, 0, steps, size));
     std::mutex qmu;
     std::condition_variable qcv;
     std::deque<std::string> queue;
     double encode_s = 0;
+    const int ahead = pre_encode ? std::max(count, 1) : 8;
     std::thread producer([&] {
       for (int i = 0; i < count; ++i) {
         auto& r = recs[i % distinct];
@@ -291,7 +297,7 @@ int main(int argc, char** argv) {
         std::string bytes = store::EncodeTrajectory(r);
         encode_s += Now() - e0;
         std::unique_lock lock(qmu);
-        qcv.wait(lock, [&] { return queue.size() < 8; });
+        qcv.wait(lock, [&] { return static_cast<int>(queue.size()) < ahead; });
         queue.push_back(std::move(bytes));
         qcv.notify_all();
       }
@@ -303,7 +309,7 @@ int main(int argc, char** argv) {
     }
     {
       std::unique_lock lock(qmu);  // start with a full queue
-      qcv.wait(lock, [&] { return static_cast<int>(queue.size()) >= std::min(8, count); });
+      qcv.wait(lock, [&] { return static_cast<int>(queue.size()) >= std::min(ahead, count); });
     }
     const double t0 = Now();
     const double u0 = UnixNow();
