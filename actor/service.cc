@@ -408,6 +408,7 @@ Status Actor::Collect() {
 // One step of every running environment; the episodes it finished go into the
 // outbox and onto the wire.
 Status Actor::StepAndSend() {
+  core::DelayPoint("actor.step");  // LAW_DELAY_AT=actor.step:MS: a slow actor, for tests
   std::vector<store::TrajectoryRecord> finished;
   const int labelled = collector_->running();  // environment steps this Step() records
   LAW_RETURN_IF_ERROR(collector_->Step(&finished));

@@ -38,6 +38,7 @@ service:
   max_policy_lag: -1   # async: older records are stored but not trained on (-1: no limit)
   outbox_bytes: 268435456
   resend_seconds: 10
-  drain_seconds: 60
+  drain_seconds: 60    # sync: how long the learner waits for actors to pause before it trains without them
+  flush_seconds: 120   # at the end: how long it waits for actors to finish, send and stop
   device: cpu          # or cuda / cuda:N with a CUDA LibTorch (README "GPU")
   store_direct_io: true  # the store's appends bypass the page cache where the file system allows (false: never)

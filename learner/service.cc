@@ -722,13 +722,19 @@ Status Learner::Run() {
   LAW_RETURN_IF_ERROR(PublishControl(kStop));
   log_->info("schedule done ({} iterations, {} trajectories): stop published, waiting for the actors to flush",
              cfg_.iterations, store_->size());
-  WaitFor(
-      [&] {
-        for (uint32_t id : LiveActors())
-          if (actors_[id].status.outbox != 0) return false;
-        return true;
-      },
-      30, "the actors to flush");
+  // Each actor finishes its running episodes, sends them, waits for their acks
+  // and reports stopped (a slow one may take a while): wait for that, within
+  // service.flush_seconds; an actor silent for 3 s is not waited for.
+  if (!WaitFor([&] { return LiveActors().empty(); }, cfg_.flush_seconds, "the actors to flush") &&
+      !core::StopRequested()) {
+    std::lock_guard lock(mu_);
+    std::vector<std::string> left;
+    for (uint32_t id : LiveActors())
+      left.push_back(fmt::format("actor {} (state {}, {} unacked)", id, actors_[id].status.state,
+                                 actors_[id].status.outbox));
+    log_->warn("stopping before {} flushed within service.flush_seconds = {} s: what it sends later is not stored",
+               fmt::join(left, ", "), cfg_.flush_seconds);
+  }
   // The evaluation actors' metrics of the final weights belong in this run's eval.jsonl.
   WaitFor(
       [&] {

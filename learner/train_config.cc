@@ -56,6 +56,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"outbox_bytes", Field(&c->outbox_bytes)},
         {"resend_seconds", Field(&c->resend_seconds)},
         {"drain_seconds", Field(&c->drain_seconds)},
+        {"flush_seconds", Field(&c->flush_seconds)},
         {"device", Field(&c->device)},
         {"store_direct_io", Field(&c->store_direct_io)}}},
   };
@@ -132,11 +133,12 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
                                    kMaxEnvs);
   if (c.mode != "sync" && c.mode != "async")
     return Status::InvalidArgument("training config: service.mode '{}' is not sync or async", c.mode);
-  if (!(c.resend_seconds > 0) || !(c.drain_seconds >= 0) || c.outbox_bytes < 1 || c.max_record_bytes < 1)
+  if (!(c.resend_seconds > 0) || !(c.drain_seconds >= 0) || !(c.flush_seconds >= 0) || c.outbox_bytes < 1 ||
+      c.max_record_bytes < 1)
     return Status::InvalidArgument(
-        "training config: need service.resend_seconds > 0, drain_seconds >= 0, outbox_bytes and max_record_bytes "
-        ">= 1 (got {}, {}, {}, {})",
-        c.resend_seconds, c.drain_seconds, c.outbox_bytes, c.max_record_bytes);
+        "training config: need service.resend_seconds > 0, drain_seconds >= 0, flush_seconds >= 0, outbox_bytes and "
+        "max_record_bytes >= 1 (got {}, {}, {}, {}, {})",
+        c.resend_seconds, c.drain_seconds, c.flush_seconds, c.outbox_bytes, c.max_record_bytes);
   return c;
 }
 

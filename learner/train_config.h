@@ -43,6 +43,7 @@ struct TrainConfig {
   uint64_t outbox_bytes = 256ull << 20;     // an actor's unacked trajectories; collection pauses above
   double resend_seconds = 10;               // an unacked trajectory is sent again after this long
   double drain_seconds = 60;                // sync: how long the learner waits for actors to pause
+  double flush_seconds = 120;               // at the end: how long it waits for actors to flush and stop
   std::string device = "cpu";               // the learner's LibTorch device: cpu, or cuda[:N] on a CUDA build
   bool store_direct_io = true;              // the learner's store appends with O_DIRECT where the file system takes it
 

@@ -72,6 +72,8 @@ add_test(NAME service_disk_full_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/s
 set_tests_properties(service_disk_full_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 add_test(NAME service_stuck_actor_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_stuck_actor_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_stuck_actor_test PROPERTIES TIMEOUT 600)
+add_test(NAME service_slow_actor_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_slow_actor_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_slow_actor_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_chaos_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_chaos_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 # scripts/experiment-law-vs-goal.sh --preset smoke: runs, evaluations, summary, report, resume (domain 66).

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <string>
+#include <thread>
 
 namespace law::core {
 namespace {
@@ -15,19 +17,22 @@ struct Plan {
   std::atomic<long> seen{0};
 };
 
-Plan& GetPlan() {
-  static Plan* plan = [] {
-    auto* p = new Plan;
-    if (const char* v = std::getenv("LAW_CRASH_AT"); v && *v) {
-      std::string s(v);
-      if (auto colon = s.rfind(':'); colon != std::string::npos) {
-        p->hit = std::max(1L, std::strtol(s.c_str() + colon + 1, nullptr, 10));
-        s.resize(colon);
-      }
-      p->name = s;
+// LAW_CRASH_AT=name[:N] (hit N, default 1) or LAW_DELAY_AT=name:MS (hit = MS).
+Plan* ReadPlan(const char* var) {
+  auto* p = new Plan;
+  if (const char* v = std::getenv(var); v && *v) {
+    std::string s(v);
+    if (auto colon = s.rfind(':'); colon != std::string::npos) {
+      p->hit = std::max(1L, std::strtol(s.c_str() + colon + 1, nullptr, 10));
+      s.resize(colon);
     }
-    return p;
-  }();
+    p->name = s;
+  }
+  return p;
+}
+
+Plan& GetPlan() {
+  static Plan* plan = ReadPlan("LAW_CRASH_AT");
   return *plan;
 }
 
@@ -40,5 +45,11 @@ void CrashPoint(std::string_view name) {
 }
 
 bool CrashPointArmed(std::string_view name) { return GetPlan().name == name; }
+
+void DelayPoint(std::string_view name) {
+  static Plan* plan = ReadPlan("LAW_DELAY_AT");
+  if (plan->name.empty() || plan->name != name) return;
+  std::this_thread::sleep_for(std::chrono::milliseconds(plan->hit));
+}
 
 }  // namespace law::core

@@ -13,4 +13,8 @@ void CrashPoint(std::string_view name);
 // state visible first, e.g. write out what it buffered).
 bool CrashPointArmed(std::string_view name);
 
+// Slowness for fault tests: LAW_DELAY_AT=name:MS makes every DelayPoint("name")
+// sleep MS milliseconds (a slow but live process). Without it, one relaxed load.
+void DelayPoint(std::string_view name);
+
 }  // namespace law::core

@@ -4,6 +4,7 @@
 #include <zlib.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -230,6 +231,30 @@ TEST(CrashPoint, KillsAtTheChosenHitOnly) {
   EXPECT_EQ(WEXITSTATUS(st), 4);
   st = RunChild("other", body);
   ASSERT_TRUE(WIFSIGNALED(st));
+}
+
+// A child with LAW_DELAY_AT=`plan` reaches "slow" 3 times and "fast" once; its
+// exit code is the elapsed milliseconds / 10 (a sleep is a lower bound only).
+int DelayChildTensOfMs(const char* plan) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    setenv("LAW_DELAY_AT", plan, 1);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < 3; ++i) DelayPoint("slow");
+    DelayPoint("fast");
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count();
+    _exit(static_cast<int>(std::min<long long>(ms / 10, 250)));
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(DelayPoint, SleepsAtTheNamedPointEachTime) {
+  EXPECT_GE(DelayChildTensOfMs("slow:200"), 60);  // 3 x 200 ms, "fast" not delayed
+  EXPECT_LT(DelayChildTensOfMs("fast:5"), 20);    // only the one "fast": 5 ms
+  EXPECT_GE(DelayChildTensOfMs("fast:300"), 30);
 }
 
 }  // namespace
