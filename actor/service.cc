@@ -162,9 +162,12 @@ Status Actor::Open() {
   LAW_ASSIGN_OR_RETURN(control_in_, wire::Reader<law_wire_Control>::Create(*pp_));
   LAW_ASSIGN_OR_RETURN(weights_in_, wire::Reader<law_wire_Weights>::Create(*pp_));
   LAW_ASSIGN_OR_RETURN(ack_in_, wire::Reader<law_wire_Ack>::Create(*pp_));
-  LAW_ASSIGN_OR_RETURN(traj_out_, wire::Writer<law_wire_Trajectory>::Create(*pp_));
-  LAW_ASSIGN_OR_RETURN(status_out_, wire::Writer<law_wire_ActorStatus>::Create(*pp_));
-  LAW_ASSIGN_OR_RETURN(eval_out_, wire::Writer<law_wire_EvalResult>::Create(*pp_));
+  // In this actor's own partition: the learner refuses samples whose writer's
+  // partition does not name the actor they claim to come from.
+  const std::string mine = wire::ActorPartition(opt_.actor_id);
+  LAW_ASSIGN_OR_RETURN(traj_out_, wire::Writer<law_wire_Trajectory>::Create(*pp_, mine));
+  LAW_ASSIGN_OR_RETURN(status_out_, wire::Writer<law_wire_ActorStatus>::Create(*pp_, mine));
+  LAW_ASSIGN_OR_RETURN(eval_out_, wire::Writer<law_wire_EvalResult>::Create(*pp_, mine));
   LAW_ASSIGN_OR_RETURN(ws_, wire::WaitSet::Create(*pp_));
   LAW_RETURN_IF_ERROR(ws_->Attach(*control_in_));
   LAW_RETURN_IF_ERROR(ws_->Attach(*weights_in_));

@@ -16,6 +16,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <thread>
 #include <unordered_map>
@@ -103,7 +104,33 @@ class Learner {
   Status Open();
   Status OpenWire();
   void IngestLoop();
-  void Ingest(const std::vector<const law_wire_Trajectory*>& batch);
+  void Ingest(const std::vector<const law_wire_Trajectory*>& batch, const std::vector<dds_instance_handle_t>& writers);
+  // Who a writer speaks for: the actor id of its one "actor-<id>" partition
+  // (wire::ActorPartition; with DDS Security only that actor's identity may
+  // publish there). Cached per writer once its partitions are known.
+  struct WriterId {
+    std::optional<uint32_t> actor;
+    std::string partitions;  // for messages
+  };
+  template <class T>
+  WriterId IdentifyWriter(const wire::Reader<T>& r, dds_instance_handle_t w) {
+    if (auto it = writer_ids_.find(w); it != writer_ids_.end()) return it->second;
+    auto parts = r.WriterPartitions(w);
+    if (!parts.ok()) return {std::nullopt, parts.status().message()};
+    WriterId id{wire::ActorOfPartitions(*parts), fmt::format("'{}'", fmt::join(*parts, "', '"))};
+    return writer_ids_.emplace(w, id).first->second;
+  }
+  // Whether a status or eval sample claiming `actor` came from that actor's
+  // partition; if not it is dropped, logged once per writer and topic.
+  template <class T>
+  bool FromClaimedActor(const wire::Reader<T>& r, dds_instance_handle_t w, uint32_t actor) {
+    const WriterId id = IdentifyWriter(r, w);
+    if (id.actor == actor) return true;
+    if (misattributed_logged_.insert({w, r.name()}).second)
+      log_->warn("ignoring samples on {} that say actor {} from a writer in partition {} (logged once per writer)",
+                 r.name(), actor, id.partitions);
+    return false;
+  }
   Status Refuse(uint32_t actor, const std::string& reason, const std::string& detail);
   void PublishAck(uint32_t actor);
   Status PublishWeights();
@@ -149,6 +176,8 @@ class Learner {
   std::set<std::pair<uint32_t, std::string>> refused_logged_;
   std::set<std::pair<uint32_t, uint64_t>> evals_logged_;
   uint64_t refused_ = 0, duplicates_ = 0;
+  std::map<dds_instance_handle_t, WriterId> writer_ids_;
+  std::set<std::pair<dds_instance_handle_t, std::string>> misattributed_logged_;
   uint64_t iv_trajectories_ = 0, iv_steps_ = 0, iv_bytes_ = 0, iv_appends_ = 0;  // this metrics interval
   MinMeanMax iv_lag_;
   Clock::time_point iv_start_ = Clock::now();
@@ -211,9 +240,9 @@ Status Learner::Open() {
 
 Status Learner::OpenWire() {
   LAW_ASSIGN_OR_RETURN(pp_, wire::Participant::Create(opt_.domain, opt_.run_name));
-  LAW_ASSIGN_OR_RETURN(traj_in_, wire::Reader<law_wire_Trajectory>::Create(*pp_));
-  LAW_ASSIGN_OR_RETURN(status_in_, wire::Reader<law_wire_ActorStatus>::Create(*pp_));
-  LAW_ASSIGN_OR_RETURN(eval_in_, wire::Reader<law_wire_EvalResult>::Create(*pp_));
+  LAW_ASSIGN_OR_RETURN(traj_in_, wire::Reader<law_wire_Trajectory>::Create(*pp_, wire::kAnyActorPartition));
+  LAW_ASSIGN_OR_RETURN(status_in_, wire::Reader<law_wire_ActorStatus>::Create(*pp_, wire::kAnyActorPartition));
+  LAW_ASSIGN_OR_RETURN(eval_in_, wire::Reader<law_wire_EvalResult>::Create(*pp_, wire::kAnyActorPartition));
   LAW_ASSIGN_OR_RETURN(ack_out_, wire::Writer<law_wire_Ack>::Create(*pp_));
   LAW_ASSIGN_OR_RETURN(weights_out_, wire::Writer<law_wire_Weights>::Create(*pp_));
   LAW_ASSIGN_OR_RETURN(control_out_, wire::Writer<law_wire_Control>::Create(*pp_));
@@ -255,7 +284,8 @@ Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::str
 
 // Validates a batch of samples, appends the accepted ones with one fdatasync,
 // then acks each sender once. Caller holds mu_.
-void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
+void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
+                     const std::vector<dds_instance_handle_t>& writers) {
   struct Accepted {
     const law_wire_Trajectory* s;
     size_t steps;
@@ -264,9 +294,16 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch) {
   std::vector<Accepted> accepted;
   std::set<std::pair<uint32_t, uint64_t>> in_batch;
   std::set<uint32_t> ack_to;
-  for (const law_wire_Trajectory* sp : batch) {
+  for (size_t i = 0; i < batch.size(); ++i) {
+    const law_wire_Trajectory* sp = batch[i];
     const law_wire_Trajectory& s = *sp;
     const std::string_view bytes = wire::View(s.record);
+    if (const WriterId who = IdentifyWriter(*traj_in_, writers[i]); who.actor != s.actor_id) {
+      (void)Refuse(s.actor_id, "identity",
+                   fmt::format("the sample says actor {}, its writer publishes in partition {} (actor {}'s is '{}')",
+                               s.actor_id, who.partitions, s.actor_id, wire::ActorPartition(s.actor_id)));
+      continue;
+    }
     if (s.run_id != rd_->run_id()) {
       (void)Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
       continue;
@@ -372,9 +409,11 @@ void Learner::IngestLoop() {
   while (!stop_threads_) {
     ws_->Wait(0.2);
     std::unique_lock lock(mu_);
-    auto n = traj_in_->TakeBatch([&](const std::vector<const law_wire_Trajectory*>& b) { Ingest(b); });
-    auto m = status_in_->Take([&](const law_wire_ActorStatus& s) {
+    auto n = traj_in_->TakeBatch([&](const std::vector<const law_wire_Trajectory*>& b,
+                                     const std::vector<dds_instance_handle_t>& w) { Ingest(b, w); });
+    auto m = status_in_->Take([&](const law_wire_ActorStatus& s, dds_instance_handle_t w) {
       if (s.run_id != rd_->run_id() && s.run_id != 0) return;
+      if (!FromClaimedActor(*status_in_, w, s.actor_id)) return;
       const bool fresh = !actors_.count(s.actor_id) || actors_[s.actor_id].status.incarnation != s.incarnation;
       auto& a = actors_[s.actor_id];
       a.status = s;
@@ -386,8 +425,10 @@ void Learner::IngestLoop() {
         PublishAck(s.actor_id);  // where it continues (watermark 0 for a new one)
       }
     });
-    auto e = eval_in_->Take([&](const law_wire_EvalResult& r) {
-      if (r.run_id != rd_->run_id() || !evals_logged_.insert({r.actor_id, r.policy_version}).second) return;
+    auto e = eval_in_->Take([&](const law_wire_EvalResult& r, dds_instance_handle_t w) {
+      if (r.run_id != rd_->run_id() || !FromClaimedActor(*eval_in_, w, r.actor_id) ||
+          !evals_logged_.insert({r.actor_id, r.policy_version}).second)
+        return;
       nlohmann::json j = {{"t", UnixNow()},
                           {"policy_version", r.policy_version},
                           {"iteration", r.iteration},
@@ -730,8 +771,8 @@ Status Learner::Run() {
     std::lock_guard lock(mu_);
     std::vector<std::string> left;
     for (uint32_t id : LiveActors())
-      left.push_back(fmt::format("actor {} (state {}, {} unacked)", id, actors_[id].status.state,
-                                 actors_[id].status.outbox));
+      left.push_back(
+          fmt::format("actor {} (state {}, {} unacked)", id, actors_[id].status.state, actors_[id].status.outbox));
     log_->warn("stopping before {} flushed within service.flush_seconds = {} s: what it sends later is not stored",
                fmt::join(left, ", "), cfg_.flush_seconds);
   }

@@ -68,7 +68,7 @@ Status RunTop(const TopArgs& a) {
   LAW_RETURN_IF_ERROR(wire::CheckRunName(a.run));
   LAW_ASSIGN_OR_RETURN(auto pp, wire::Participant::Create(a.domain, a.run));
   LAW_ASSIGN_OR_RETURN(auto lr, wire::Reader<law_wire_LearnerStatus>::Create(*pp));
-  LAW_ASSIGN_OR_RETURN(auto ar, wire::Reader<law_wire_ActorStatus>::Create(*pp));
+  LAW_ASSIGN_OR_RETURN(auto ar, wire::Reader<law_wire_ActorStatus>::Create(*pp, wire::kAnyActorPartition));
   std::optional<law_wire_LearnerStatus> learner;
   std::map<uint32_t, std::pair<law_wire_ActorStatus, Clock::time_point>> actors;
   const bool tty = isatty(STDOUT_FILENO) && !a.once;

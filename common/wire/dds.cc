@@ -34,6 +34,39 @@ const char* TopicSuffix(Topic t) {
   return "?";
 }
 
+std::string ActorPartition(uint32_t actor_id) { return "actor-" + std::to_string(actor_id); }
+
+std::optional<uint32_t> ActorOfPartitions(const std::vector<std::string>& partitions) {
+  if (partitions.size() != 1 || partitions[0].rfind("actor-", 0) != 0) return std::nullopt;
+  const std::string digits = partitions[0].substr(6);
+  if (digits.empty() || digits.size() > 10 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
+  uint64_t id = 0;
+  for (char c : digits) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
+    id = id * 10 + static_cast<uint64_t>(c - '0');
+  }
+  if (id > UINT32_MAX) return std::nullopt;
+  return static_cast<uint32_t>(id);
+}
+
+Result<std::vector<std::string>> MatchedWriterPartitions(dds_entity_t reader, dds_instance_handle_t writer,
+                                                         const std::string& name) {
+  dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer);
+  if (ep == nullptr) return Status::NotFound("{}: writer {:016x} is not (or no longer) matched", name, writer);
+  std::vector<std::string> out;
+  uint32_t n = 0;
+  char** ps = nullptr;
+  if (ep->qos != nullptr && dds_qget_partition(ep->qos, &n, &ps)) {
+    for (uint32_t i = 0; i < n; ++i) {
+      out.emplace_back(ps[i]);
+      dds_free(ps[i]);
+    }
+    dds_free(ps);
+  }
+  dds_builtintopic_free_endpoint(ep);
+  return out;
+}
+
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }
 
 std::string RunNameFrom(const std::string& text) {

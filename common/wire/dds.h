@@ -13,7 +13,9 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/core/status.h"
@@ -24,6 +26,18 @@
 namespace law::wire {
 
 core::Status DdsError(dds_return_t rc, const std::string& what);
+
+// An actor's publications (trajectories, status, eval results) go in the DDS
+// partition "actor-<id>"; the learner and monitors read "actor-*". With DDS
+// Security each actor's permissions grant it its own partition only, so the
+// partition a sample's writer publishes in names the identity that sent it.
+std::string ActorPartition(uint32_t actor_id);
+inline constexpr const char* kAnyActorPartition = "actor-*";
+// The actor id of partitions {"actor-<id>"} (exactly one, a decimal id), else nullopt.
+std::optional<uint32_t> ActorOfPartitions(const std::vector<std::string>& partitions);
+// The partitions of the writer `writer` matched with `reader` (`name`: for the error).
+core::Result<std::vector<std::string>> MatchedWriterPartitions(dds_entity_t reader, dds_instance_handle_t writer,
+                                                               const std::string& name);
 
 class Participant {
  public:
@@ -63,18 +77,25 @@ struct Endpoint {
   QosPtr qos;
   std::string name;
 };
+// `partition`: empty for the default one.
 template <class T>
-core::Result<Endpoint> EndpointOf(Participant& pp) {
+core::Result<Endpoint> EndpointOf(Participant& pp, const std::string& partition) {
   constexpr Topic t = TopicTraits<T>::kTopic;
   LAW_ASSIGN_OR_RETURN(dds_entity_t topic, pp.TopicEntity(t, TopicTraits<T>::desc()));
-  return Endpoint{topic, MakeQos(t), TopicName(pp.run(), t)};
+  QosPtr qos = MakeQos(t);
+  std::string name = TopicName(pp.run(), t);
+  if (!partition.empty()) {
+    dds_qset_partition1(qos.get(), partition.c_str());
+    name += " [" + partition + "]";
+  }
+  return Endpoint{topic, std::move(qos), std::move(name)};
 }
 
 template <class T>
 class Writer {
  public:
-  static core::Result<Writer> Create(Participant& pp) {
-    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp));
+  static core::Result<Writer> Create(Participant& pp, const std::string& partition = "") {
+    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp, partition));
     dds_entity_t w = dds_create_writer(pp.handle(), e.topic, e.qos.get(), nullptr);
     if (w < 0) return DdsError(w, "create writer " + e.name);
     return Writer(w, std::move(e.name));
@@ -104,25 +125,31 @@ class Writer {
 template <class T>
 class Reader {
  public:
-  static core::Result<Reader> Create(Participant& pp) {
-    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp));
+  static core::Result<Reader> Create(Participant& pp, const std::string& partition = "") {
+    LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp, partition));
     dds_entity_t r = dds_create_reader(pp.handle(), e.topic, e.qos.get(), nullptr);
     if (r < 0) return DdsError(r, "create reader " + e.name);
     dds_set_status_mask(r, DDS_DATA_AVAILABLE_STATUS);
     return Reader(r, std::move(e.name));
   }
-  // Takes up to `max` samples and calls fn(const T&) on each valid one (the
-  // sample is a loan: copy what outlives the call). Returns how many.
+  // Takes up to `max` samples and calls fn(const T&) on each valid one, or
+  // fn(const T&, writer) with the instance handle of the writer that sent it
+  // (the sample is a loan: copy what outlives the call). Returns how many.
   template <class F>
   core::Result<int> Take(F&& fn, int max = 32) const {
     return TakeBatch(
-        [&](const std::vector<const T*>& samples) {
-          for (const T* s : samples) fn(*s);
+        [&](const std::vector<const T*>& samples, const std::vector<dds_instance_handle_t>& writers) {
+          for (size_t i = 0; i < samples.size(); ++i) {
+            if constexpr (std::is_invocable_v<F, const T&, dds_instance_handle_t>)
+              fn(*samples[i], writers[i]);
+            else
+              fn(*samples[i]);
+          }
         },
         max);
   }
-  // Takes up to `max` samples and calls fn(const std::vector<const T*>&) once
-  // with the valid ones (loans, returned after the call).
+  // Takes up to `max` samples and calls fn(samples, writers) once with the
+  // valid ones (loans, returned after the call) and their writers' handles.
   template <class F>
   core::Result<int> TakeBatch(F&& fn, int max = 32) const {
     void* buf[64] = {};
@@ -131,11 +158,19 @@ class Reader {
     dds_return_t got = dds_take(r_, buf, info, n, n);
     if (got < 0) return DdsError(got, "take " + name_);
     std::vector<const T*> valid;
+    std::vector<dds_instance_handle_t> writers;
     for (int i = 0; i < got; ++i)
-      if (info[i].valid_data) valid.push_back(static_cast<const T*>(buf[i]));
-    if (!valid.empty()) fn(valid);
+      if (info[i].valid_data) {
+        valid.push_back(static_cast<const T*>(buf[i]));
+        writers.push_back(info[i].publication_handle);
+      }
+    if (!valid.empty()) fn(valid, writers);
     dds_return_loan(r_, buf, got);
     return static_cast<int>(valid.size());
+  }
+  // The partitions a matched writer of this reader publishes in.
+  core::Result<std::vector<std::string>> WriterPartitions(dds_instance_handle_t writer) const {
+    return MatchedWriterPartitions(r_, writer, name_);
   }
   int Matched() const {
     dds_subscription_matched_status_t st{};

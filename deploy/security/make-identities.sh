@@ -20,8 +20,11 @@
 #
 # Permissions (topics law/<run>/<name>, common/wire/topics.h):
 #   learner   publishes weights, acks, control, learner_status; reads trajectories, actor_status, eval_results
-#   actor-<id> publishes trajectories, actor_status, eval_results; reads weights, control, acks
-#   monitor   (law top) reads actor_status and learner_status
+#             in the partitions actor-*
+#   actor-<id> publishes trajectories, actor_status, eval_results in the partition actor-<id> only (the
+#             learner refuses a sample whose writer's partition is not the actor it claims);
+#             reads weights, control, acks
+#   monitor   (law top) reads actor_status (actor-*) and learner_status
 # everything else is denied. --run is the run name the grants name (default: RUN_DIR's
 # name made valid, as deploy/run-local.sh names its runs); it may be a pattern
 # ('*' any characters, '?' one), e.g. 'bench_*'. --actors N makes actor-0..actor-<N-1>
@@ -33,7 +36,7 @@
 set -euo pipefail
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
 
-usage() { sed -n '2,31p' "$0"; }
+usage() { sed -n '2,35p' "$0"; }
 die() { echo "make-identities: $*" >&2; exit 2; }
 [ $# -ge 1 ] || { usage >&2; exit 2; }
 case "$1" in -h|--help) usage; exit 0 ;; esac
@@ -170,30 +173,32 @@ NOT_AFTER=$(date -u -d "+$DAYS days" +%Y-%m-%dT%H:%M:%S)
 topics() {  # topics NAME...: <topic> elements of this run
   for t in "$@"; do echo "          <topic>law/$RUN/$t</topic>"; done
 }
-# permissions NAME "PUBLISHED TOPICS" "READ TOPICS": NAME's grant, signed.
+# permissions NAME CRITERION...: NAME's grant, signed. A CRITERION is
+# "publish|subscribe:PARTITION:TOPIC..." (an empty PARTITION: the default one).
 permissions() {
-  local d="$S/$1" pub sub=""
-  pub="        <publish><topics>
-$(topics $2)
-        </topics></publish>"
-  [ -z "$2" ] && pub=""
-  [ -n "$3" ] && sub="        <subscribe><topics>
-$(topics $3)
-        </topics></subscribe>"
+  local name="$1" d="$S/$1" rules="" c kind part names
+  shift
+  for c in "$@"; do
+    IFS=: read -r kind part names <<< "$c"
+    rules+="        <$kind><topics>
+$(topics $names)
+        </topics>"
+    [ -n "$part" ] && rules+="<partitions><partition>$part</partition></partitions>"
+    rules+="</$kind>
+"
+  done
   cat > "$d/permissions.xml" << XML
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- law-vln permissions of $1 (deploy/security/make-identities.sh) -->
+<!-- law-vln permissions of $name (deploy/security/make-identities.sh) -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_permissions.xsd">
   <permissions>
-    <grant name="$1">
-      <subject_name>$(subject "$1")</subject_name>
+    <grant name="$name">
+      <subject_name>$(subject "$name")</subject_name>
       <validity><not_before>$NOT_BEFORE</not_before><not_after>$NOT_AFTER</not_after></validity>
       <allow_rule>
         <domains>$DOMAINS</domains>
-$pub
-$sub
-      </allow_rule>
+$rules      </allow_rule>
       <default>DENY</default>
     </grant>
   </permissions>
@@ -203,13 +208,14 @@ XML
 }
 
 make_identity learner
-permissions learner "weights acks control learner_status" "trajectories actor_status eval_results"
+permissions learner "publish::weights acks control learner_status" \
+  "subscribe:actor-*:trajectories actor_status eval_results"
 make_identity monitor
-permissions monitor "" "actor_status learner_status"
+permissions monitor "subscribe:actor-*:actor_status" "subscribe::learner_status"
 ids=$(seq 0 $((ACTORS - 1)) 2> /dev/null; for id in $EXTRA_IDS; do echo "$id"; done)
 for id in $(echo "$ids" | sort -nu); do
   make_identity "actor-$id"
-  permissions "actor-$id" "trajectories actor_status eval_results" "weights control acks"
+  permissions "actor-$id" "publish:actor-$id:trajectories actor_status eval_results" "subscribe::weights control acks"
 done
 
 # The configuration: the base transport settings with the security section added

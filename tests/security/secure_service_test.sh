@@ -18,9 +18,13 @@
 #       governance its weights still match no reader;
 #     - a valid actor identity injecting a malformed trajectory does reach the
 #       learner (refused by its validation): the positive control;
+#     - actor 0's identity may not publish in actor 1's partition (local access
+#       control), and claiming actor 1 in its own partition is refused by the
+#       learner (identity);
 #  3. then two secure actors complete the iteration: every episode stored once,
 #     only the real actors' records in the store, the learner refused only the
-#     positive control, the actors and the probe saw none of the forged weights.
+#     positive control and the misattributed sample, the actors and the probe
+#     saw none of the forged weights.
 # Usage: secure_service_test.sh BIN SRC
 source "$(dirname "$0")/../service/lib.sh"
 source "$(dirname "$0")/lib.sh"
@@ -83,16 +87,27 @@ sed "s|$S/governance.p7s|$T/governance.p7s|" "$S/cyclonedds.xml" > "$T/cyclonedd
 start plain-read $(plain) "$WIRE" --domain $D --run "$RUN" read-weights --count 100 --timeout 8
 start plain-inject $(plain) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 900 --run-id "$RID"
 start plain-weights $(plain) "$WIRE" --domain $D --run "$RUN" publish-weights --version 999 --run-id "$RID" --bytes 4096 --hold 60
-start forged-inject $(as "$F" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 901 --run-id "$RID"
+start forged-inject $(as "$F" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 901 \
+  --partition actor-0 --run-id "$RID"
 start forged-weights $(as "$F" learner) "$WIRE" --domain $D --run "$RUN" publish-weights --version 998 --run-id "$RID" --bytes 4096 --hold 60
 start tampered-weights $(as "$T" actor-0) "$WIRE" --domain $D --run "$RUN" publish-weights --version 997 --run-id "$RID" --bytes 4096 --hold 60
 $(as "$S" actor-0) "$WIRE" --domain $D --run "$RUN" publish-weights --version 996 --run-id "$RID" --hold 0 > "$DIR/actor-weights.log" 2>&1
 rc=$?
 check "a valid actor identity may not create a weights writer" "[ $rc -ne 0 ] && grep -q 'create writer law/$RUN/weights: Not Allowed By Security' $DIR/actor-weights.log"
-$(as "$S" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 902 --run-id "$RID" > "$DIR/control-inject.log" 2>&1
+$(as "$S" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 0 --run-id "$RID" > "$DIR/control-inject.log" 2>&1
 rc=$?
 check "positive control: a valid actor identity's trajectory reaches the learner (and is refused as malformed)" \
-  "[ $rc -eq 0 ] && wait_for $DIR/learner.log 'refused a trajectory from actor 902 (malformed)' 10"
+  "[ $rc -eq 0 ] && wait_for $DIR/learner.log 'refused a trajectory from actor 0 (malformed)' 10"
+# Actor 0's identity speaking for actor 1: its grant has only the partition actor-0.
+$(as "$S" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 1 --run-id "$RID" > "$DIR/as-1.log" 2>&1
+rc=$?
+check "a valid actor identity may not publish in another actor's partition" \
+  "[ $rc -ne 0 ] && grep -q 'create writer law/$RUN/trajectories \[actor-1\]: Not Allowed By Security' $DIR/as-1.log"
+$(as "$S" actor-0) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 1 --partition actor-0 --run-id "$RID" \
+  > "$DIR/claims-1.log" 2>&1
+rc=$?
+check "a valid actor identity claiming another actor id in its own partition is refused (identity)" \
+  "[ $rc -eq 0 ] && wait_for $DIR/learner.log \"refused a trajectory from actor 1 (identity): the sample says actor 1, its writer publishes in partition 'actor-0'\" 10"
 wait_exit plain-read 30; rc=$?
 check "a participant without security reads none of the learner's weights (only its fellow attacker's)" \
   "[ $rc -ne 0 ] && grep -q 'received version 999 ' $DIR/plain-read.log && ! grep -qv 'received version 999 \|^error:' $DIR/plain-read.log"
@@ -123,8 +138,8 @@ check "every episode the secure actors finished ($sent) is stored once ($n)" \
   "[ $n -ge 8 ] && [ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
 check "the store holds only actors 0 and 1" "[ \"\$(echo '$stats' | json_get \"['per_actor'].keys()\" )\" = \"dict_keys(['0', '1'])\" ]"
 check "the learner never saw the attackers' trajectories (actors 900, 901)" "! grep -qE 'actor (900|901)' $DIR/learner.log"
-check "the learner refused exactly one trajectory (the positive control)" \
-  "python3 -c 'import json; l=[json.loads(x) for x in open(\"$R/metrics/learner.jsonl\")]; assert l[-1][\"refused\"]==1, l[-1][\"refused\"]'"
+check "the learner refused exactly two trajectories (the positive control, actor 0 claiming actor 1)" \
+  "python3 -c 'import json; l=[json.loads(x) for x in open(\"$R/metrics/learner.jsonl\")]; assert l[-1][\"refused\"]==2, l[-1][\"refused\"]'"
 check "the probe received versions 0 and 1 and none of the forged ones (996-999)" \
   "grep -q 'received version 1 ' $DIR/probe.log && ! grep -qE 'received version 99[6-9]' $DIR/probe.log"
 check "no actor applied forged weights" "grep -q 'applied weights version 0 ' $DIR/actor0.log $DIR/actor1.log && ! grep -qE 'weights version 99[6-9]' $DIR/actor0.log $DIR/actor1.log"

@@ -34,9 +34,9 @@ for mode in plain secure; do
   check "$mode: the learner publishes weights version 0" "wait_for $DIR/learner-$mode.log 'published weights version 0' 60"
   $A "$WIRE" --domain $D --run "$RUN" read-weights --timeout 20 > "$DIR/probe-$mode.log" 2>&1
   check "$mode: the probe receives the weights and verifies their CRC" "grep -q 'weights version 0 .* verified' $DIR/probe-$mode.log"
-  $A "$WIRE" --domain $D --run "$RUN" inject --kind valid --episode "$MARK" --actor-id 903 --run-id "$(run_id "$R")" \
+  $A "$WIRE" --domain $D --run "$RUN" inject --kind valid --episode "$MARK" --actor-id 0 --run-id "$(run_id "$R")" \
     > "$DIR/inject-$mode.log" 2>&1
-  check "$mode: the marker trajectory reaches the learner" "wait_for $DIR/learner-$mode.log 'refused a trajectory from actor 903' 10"
+  check "$mode: the marker trajectory reaches the learner" "wait_for $DIR/learner-$mode.log 'refused a trajectory from actor 0 (episode)' 10"
   kill -TERM "${PIDS[sniff-$mode]}"
   wait_exit sniff-$mode 10
   kill -TERM "${PIDS[learner-$mode]}"

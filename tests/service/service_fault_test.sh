@@ -69,6 +69,12 @@ for kind in garbage schema nan oversized unknown-episode run; do
   "$BIN/law-wire-check" --domain $D --run bad inject --kind $kind --actor-id 77 --run-id "$RUNID" --seq 1 > "$DIR/inject-$kind.log" 2>&1
   check "injected $kind" "grep -q injected $DIR/inject-$kind.log"
 done
+# A sample claiming actor 77 from a writer in actor 78's partition (what DDS
+# Security stops one identity from doing in another's name; here plain).
+"$BIN/law-wire-check" --domain $D --run bad inject --kind valid --actor-id 77 --partition actor-78 --run-id "$RUNID" \
+  --seq 2 --episode "$(python3 -c "import gzip, json; print(json.load(gzip.open('$DIR/ds/train/train.json.gz'))['episodes'][0]['episode_id'])")" \
+  > "$DIR/inject-identity.log" 2>&1
+check "injected a valid record in another actor's partition" "grep -q injected $DIR/inject-identity.log"
 actor C0 cfg bad 0
 actor C4 cfg other 0
 actor C5 cfg other 1
@@ -80,11 +86,11 @@ check "SIGTERM: the actor flushes and exits 0" \
   "[ $rc -eq 0 ] && grep -q 'signal: finishing' $DIR/C5.log && grep -q 'every trajectory is durable' $DIR/C5.log"
 wait_exit L3 240; rc=$?
 check "the run with malformed samples completes" "[ $rc -eq 0 ]"
-for reason in oversized episode run; do
+for reason in oversized episode run identity; do
   check "refused ($reason) and logged once" "[ \$(grep -c 'refused a trajectory from actor 77 ($reason)' $DIR/L3.log) -eq 1 ]"
 done
 check "refused (malformed): garbage, schema version and NaN, each logged" "[ \$(grep -c 'refused a trajectory from actor 77 (malformed)' $DIR/L3.log) -eq 3 ]"
-check "all 6 refusals counted" "grep -q '\"refused\":6' $DIR/bad/metrics/learner.jsonl"
+check "all 7 refusals counted" "grep -q '\"refused\":7' $DIR/bad/metrics/learner.jsonl"
 check "schema version and NaN named in the refusals" "grep -q 'schema' $DIR/L3.log && grep -qi 'nan\\|finite' $DIR/L3.log"
 check "nothing of actor 77 is stored" "[ \"\$(stat_json $DIR/bad | json_get \"['per_actor'].get('77', 0)\")\" = 0 ]"
 wait_exit L4 240; rc=$?

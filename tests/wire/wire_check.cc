@@ -140,6 +140,8 @@ int main(int argc, char** argv) {
   inject->add_option("--run-id", run_id, "run id (hex) the record claims")->transform(hex_to_decimal);
   inject->add_option("--seq", seq, "seq the record claims");
   inject->add_option("--episode", episode, "episode id for unknown-episode/valid");
+  std::string partition;
+  inject->add_option("--partition", partition, "DDS partition to publish in (default: actor-<actor id>)");
   read->add_option("--count", count, "versions to receive (distinct), one line each");
   auto* flood = app.add_subcommand("flood", "publish N valid trajectories as fast as reliable delivery allows");
   std::string dataset, split = "train";
@@ -275,7 +277,7 @@ int main(int argc, char** argv) {
     if (!split_data.ok()) return Fail(split_data.status());
     const auto& eps = split_data->data.episodes;
     if (eps.empty()) return Fail(core::Status::InvalidArgument("{}: split '{}' has no episodes", dataset, split));
-    auto w = wire::Writer<law_wire_Trajectory>::Create(**pp);
+    auto w = wire::Writer<law_wire_Trajectory>::Create(**pp, wire::ActorPartition(actor));
     if (!w.ok()) return Fail(w.status());
     auto acks = wire::Reader<law_wire_Ack>::Create(**pp);
     if (!acks.ok()) return Fail(acks.status());
@@ -367,7 +369,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   // inject
-  auto w = wire::Writer<law_wire_Trajectory>::Create(**pp);
+  auto w = wire::Writer<law_wire_Trajectory>::Create(**pp, partition.empty() ? wire::ActorPartition(actor) : partition);
   if (!w.ok()) return Fail(w.status());
   store::TrajectoryRecord rec = ValidRecord(actor, run_id, seq, episode);
   std::string payload;

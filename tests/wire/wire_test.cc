@@ -1,4 +1,11 @@
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <thread>
 
 #include "common/wire/dds.h"
 
@@ -117,6 +124,61 @@ TEST(Wire, ABadRunNameIsRefusedBeforeDds) {
   auto p = Participant::Create(42, "bad name");
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.status().message().find("run name"), std::string::npos);
+}
+
+TEST(Wire, ActorOfPartitionsTakesExactlyOneActorPartition) {
+  EXPECT_EQ(ActorPartition(7), "actor-7");
+  EXPECT_EQ(ActorOfPartitions({"actor-7"}), std::optional<uint32_t>(7));
+  EXPECT_EQ(ActorOfPartitions({"actor-4294967295"}), std::optional<uint32_t>(4294967295u));
+  for (const auto& bad : std::vector<std::vector<std::string>>{{},
+                                                               {""},
+                                                               {"actor-"},
+                                                               {"actor-*"},
+                                                               {"actor-07"},
+                                                               {"actor-4294967296"},
+                                                               {"actor-1x"},
+                                                               {"Actor-1"},
+                                                               {"actor-1", "actor-2"}})
+    EXPECT_FALSE(ActorOfPartitions(bad).has_value()) << fmt::format("{}", fmt::join(bad, ","));
+}
+
+// Actor publications in "actor-<id>" reach a reader of "actor-*" (not one of the
+// default partition), which learns each sample's writer and its partition.
+TEST(Wire, ActorPartitionsNameTheWriter) {
+  auto pp = Participant::Create(42, "wire_unit_partitions");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto w3 = Writer<law_wire_ActorStatus>::Create(**pp, ActorPartition(3));
+  auto w5 = Writer<law_wire_ActorStatus>::Create(**pp, ActorPartition(5));
+  auto any = Reader<law_wire_ActorStatus>::Create(**pp, kAnyActorPartition);
+  auto plain = Reader<law_wire_ActorStatus>::Create(**pp);
+  ASSERT_TRUE(w3.ok() && w5.ok() && any.ok() && plain.ok());
+  EXPECT_NE(w3->name().find("[actor-3]"), std::string::npos) << w3->name();
+  for (int i = 0; i < 100 && (w3->Matched() < 1 || w5->Matched() < 1); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(w3->Matched(), 1);  // the "actor-*" reader only
+  law_wire_ActorStatus s{};
+  s.actor_id = 9;  // written by actor 3's writer: a claim its partition does not back
+  ASSERT_TRUE(w3->Write(s).ok());
+  s.actor_id = 5;  // (status is keep-last 1 per actor id: another key)
+  ASSERT_TRUE(w5->Write(s).ok());
+  std::vector<std::pair<uint32_t, std::optional<uint32_t>>> got;  // (claimed, writer's partition's actor)
+  for (int i = 0; i < 100 && got.size() < 2; ++i) {
+    ASSERT_TRUE(any->Take([&](const law_wire_ActorStatus& x, dds_instance_handle_t w) {
+                     auto parts = any->WriterPartitions(w);
+                     ASSERT_TRUE(parts.ok()) << parts.status().ToString();
+                     got.push_back({x.actor_id, ActorOfPartitions(*parts)});
+                   })
+                    .ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::sort(got.begin(), got.end());
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0], (std::pair<uint32_t, std::optional<uint32_t>>(5, 5)));
+  EXPECT_EQ(got[1], (std::pair<uint32_t, std::optional<uint32_t>>(9, 3)));
+  int in_default = 0;
+  ASSERT_TRUE(plain->Take([&](const law_wire_ActorStatus&) { ++in_default; }).ok());
+  EXPECT_EQ(in_default, 0);
+  EXPECT_EQ(any->WriterPartitions(12345).status().code(), core::StatusCode::kNotFound);
 }
 
 }  // namespace
