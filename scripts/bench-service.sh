@@ -345,7 +345,9 @@ mkdir -p "$SEC/bin"
 printf '#!/bin/sh\nLAW_DDS_IDENTITY=learner exec %s/law-learner "$@"\n' "$REAL_BIN" > "$SEC/bin/law-learner"
 printf '#!/bin/sh\nid=0 prev=\nfor a in "$@"; do [ "$prev" = --actor-id ] && id=$a; prev=$a; done\nLAW_DDS_IDENTITY=actor-$id exec %s/law-actor "$@"\n' \
   "$REAL_BIN" > "$SEC/bin/law-actor"
-printf '#!/bin/sh\ncase " $* " in *" bcast "*|*" publish-weights "*) id=learner ;; *) id=actor-0 ;; esac\nLAW_DDS_IDENTITY=$id exec %s/law-wire-check "$@"\n' \
+# law-wire-check: the learner's identity to publish weights, else the actor's it floods as
+# (an actor identity may publish only in its own partition).
+printf '#!/bin/sh\nid=0 prev=\nfor a in "$@"; do [ "$prev" = --actor-id ] && id=$a; prev=$a; done\nid=actor-$id\ncase " $* " in *" bcast "*|*" publish-weights "*) id=learner ;; esac\nLAW_DDS_IDENTITY=$id exec %s/law-wire-check "$@"\n' \
   "$REAL_BIN" > "$SEC/bin/law-wire-check"
 chmod +x "$SEC/bin"/*
 mode() {  # mode plain|secure
