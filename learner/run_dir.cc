@@ -72,8 +72,8 @@ Status RunDir::WriteConfig(const std::string& yaml) const {
   return core::WriteFileAtomic(In(path_, "config.yaml"), yaml);
 }
 
-Status RunDir::AppendLog(const std::string& json_line) const {
-  const std::string file = In(path_, "train_log.jsonl");
+Status RunDir::AppendLine(const std::string& file_name, const std::string& json_line) const {
+  const std::string file = In(path_, file_name.c_str());
   int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (fd < 0) return Status::IoError("cannot open '{}': {}", file, std::strerror(errno));
   const std::string line = json_line + "\n";

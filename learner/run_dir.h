@@ -29,7 +29,9 @@ class RunDir {
 
   core::Status WriteConfig(const std::string& yaml) const;
   // Appends one line (a JSON object) to train_log.jsonl and flushes it to disk.
-  core::Status AppendLog(const std::string& json_line) const;
+  core::Status AppendLog(const std::string& json_line) const { return AppendLine("train_log.jsonl", json_line); }
+  // The same for any file of the run directory (e.g. eval.jsonl).
+  core::Status AppendLine(const std::string& file_name, const std::string& json_line) const;
   core::Status PlotTraining(const std::vector<double>& loss, const std::vector<double>& accuracy) const;
 
  private:

@@ -12,7 +12,6 @@
 #include <csignal>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -442,7 +441,8 @@ void Learner::IngestLoop() {
                           {"ndtw", r.ndtw},
                           {"sdtw", r.sdtw},
                           {"wa", r.wa}};
-      std::ofstream(rd_->path() + "/eval.jsonl", std::ios::app) << j.dump() << "\n";
+      if (auto st = rd_->AppendLine("eval.jsonl", j.dump()); !st.ok())
+        log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
       log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version, r.split,
                  r.episodes, r.sr, r.spl, r.ndtw);
     });

@@ -118,8 +118,13 @@ TEST(Embeddings, GloveRowsInVocabularyOrder) {
 }
 
 TEST(DatasetIo, BadFilesGiveOneClearError) {
+  // Each error names the file and what is wrong with it.
+  auto says = [](const core::Status& st, const std::string& file, const std::string& what) {
+    return st.message().find(file) != std::string::npos && st.message().find(what) != std::string::npos;
+  };
   auto missing = LoadDataset(Temp("none.json.gz").string());
   EXPECT_EQ(missing.status().code(), core::StatusCode::kNotFound);
+  EXPECT_TRUE(says(missing.status(), "none.json.gz", "cannot open")) << missing.status().ToString();
   // Truncated gzip.
   std::string gz = *core::ReadFile(testing::R2RPath("val_seen/val_seen.json.gz"));
   std::string trunc = Temp("trunc.json.gz").string();
@@ -132,13 +137,17 @@ TEST(DatasetIo, BadFilesGiveOneClearError) {
   for (size_t i = 100; i < 200; ++i) bad[i] = static_cast<char>(bad[i] ^ 0xff);
   std::string dam = Temp("damaged.json.gz").string();
   std::ofstream(dam, std::ios::binary) << bad;
-  EXPECT_EQ(LoadDataset(dam).status().code(), core::StatusCode::kCorruption);
+  auto d = LoadDataset(dam);
+  EXPECT_EQ(d.status().code(), core::StatusCode::kCorruption);
+  EXPECT_TRUE(says(d.status(), "damaged.json.gz", "gzip data is damaged")) << d.status().ToString();
   auto write = [&](const std::string& name, const std::string& text) {
     std::string p = Temp(name).string();
     std::ofstream(p) << text;
     return p;
   };
-  EXPECT_EQ(LoadDataset(write("notjson.json", "{episodes: [")).status().code(), core::StatusCode::kCorruption);
+  auto nj = LoadDataset(write("notjson.json", "{episodes: ["));
+  EXPECT_EQ(nj.status().code(), core::StatusCode::kCorruption);
+  EXPECT_TRUE(says(nj.status(), "notjson.json", "not valid JSON")) << nj.status().ToString();
   json j = json::parse(testing::ReadGzip(testing::R2RPath("val_seen/val_seen.json.gz")));
   j["episodes"].erase(j["episodes"].begin() + 2, j["episodes"].end());
   json no_goal = j;
@@ -157,7 +166,9 @@ TEST(DatasetIo, BadFilesGiveOneClearError) {
   json bad_rot = j;
   bad_rot["episodes"][0]["start_rotation"] = {0.0, 0.0, 0.0, 3.0};
   EXPECT_NE(LoadDataset(write("badrot.json", bad_rot.dump())).status().message().find("norm 3"), std::string::npos);
-  EXPECT_FALSE(LoadGroundTruth(write("badgt.json", R"({"1": {"locations": [[0,0,0]], "actions": [7]}})")).ok());
+  auto gt = LoadGroundTruth(write("badgt.json", R"({"1": {"locations": [[0,0,0]], "actions": [7]}})"));
+  EXPECT_EQ(gt.status().code(), core::StatusCode::kCorruption);
+  EXPECT_TRUE(says(gt.status(), "badgt.json", "action 7 is not one of 0..3")) << gt.status().ToString();
 }
 
 // Found by tests/fuzz (dataset_fuzz): a sub-instruction whose text or waypoint had

@@ -36,14 +36,19 @@ TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   EXPECT_NE(unknown.status().message().find("'dagger.iteratons'"), std::string::npos) << unknown.status().ToString();
   auto bad = TrainConfig::FromYaml("dagger:\n  iterations: many\n");
   EXPECT_NE(bad.status().message().find("dagger.iterations"), std::string::npos) << bad.status().ToString();
-  EXPECT_FALSE(TrainConfig::FromYaml("dagger:\n  p: 1.5\n").ok());
+  auto p_high = TrainConfig::FromYaml("dagger:\n  p: 1.5\n");
+  EXPECT_NE(p_high.status().message().find("0 < p <= 1"), std::string::npos) << p_high.status().ToString();
+  EXPECT_NE(p_high.status().message().find("p 1.5"), std::string::npos) << p_high.status().ToString();
   auto huge = TrainConfig::FromYaml("collect:\n  envs: 100000\n");
   EXPECT_NE(huge.status().message().find("collect.envs 100000 is more than 4096"), std::string::npos)
       << huge.status().ToString();
   auto nan_lr = TrainConfig::FromYaml("dagger:\n  lr: .nan\n");
   EXPECT_NE(nan_lr.status().message().find("lr nan"), std::string::npos) << nan_lr.status().ToString();
   EXPECT_FALSE(TrainConfig::FromYaml("seed: 1", {"nokey"}).ok());
-  EXPECT_FALSE(TrainConfig::FromYaml("[1, 2").ok());
+  auto syntax = TrainConfig::FromYaml("[1, 2");
+  EXPECT_EQ(syntax.status().code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(syntax.status().message().find("training config: not valid YAML"), std::string::npos)
+      << syntax.status().ToString();
   // yaml-cpp throws on these; they come back as one InvalidArgument each.
   auto bad_set = TrainConfig::FromYaml("", {"dagger.iterations=[1"});
   EXPECT_EQ(bad_set.status().code(), core::StatusCode::kInvalidArgument);

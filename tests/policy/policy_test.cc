@@ -167,15 +167,21 @@ TEST(Policy, WeightsRoundTripAndRefuseAnotherArchitecture) {
   EXPECT_NE(st.message().find("hidden 64 vs 32"), std::string::npos) << st.ToString();
   EXPECT_NE(st.message().find("rgb_out 12 vs 8"), std::string::npos) << st.ToString();
   std::string bytes = a->ExportWeights();
-  EXPECT_EQ(b->ImportWeights(bytes.substr(0, bytes.size() / 2)).code(), core::StatusCode::kCorruption);
-  EXPECT_EQ(b->ImportWeights("garbage").code(), core::StatusCode::kCorruption);
+  for (const std::string& cut : {bytes.substr(0, bytes.size() / 2), std::string("garbage")}) {
+    auto st_cut = b->ImportWeights(cut);
+    EXPECT_EQ(st_cut.code(), core::StatusCode::kCorruption);
+    EXPECT_NE(st_cut.message().find("policy weights: "), std::string::npos) << st_cut.ToString();
+    EXPECT_NE(st_cut.message().find("truncated"), std::string::npos) << st_cut.ToString();
+  }
   // The weights are one core frame: magic LAWW, and a flipped byte is caught by its CRC.
   EXPECT_EQ(bytes.substr(0, 4), "LAWW");
   std::string flipped = bytes;
   flipped[flipped.size() / 2] ^= 1;
   auto damaged = b->ImportWeights(flipped);
   EXPECT_NE(damaged.message().find("policy weights: payload CRC mismatch"), std::string::npos) << damaged.ToString();
-  EXPECT_EQ(b->ImportOptimizer("garbage").code(), core::StatusCode::kCorruption);
+  auto opt = b->ImportOptimizer("garbage");
+  EXPECT_EQ(opt.code(), core::StatusCode::kCorruption);
+  EXPECT_EQ(opt.message().rfind("optimizer state: ", 0), 0u) << opt.ToString();
 }
 
 TEST(Policy, GloveEmbeddingsAndBadInput) {

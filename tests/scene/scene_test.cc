@@ -231,13 +231,23 @@ TEST(GltfIo, BadFilesGiveOneClearError) {
     auto r = LoadScene(write("trunc.glb", good.substr(0, len)));
     EXPECT_FALSE(r.ok()) << "length " << len;
     EXPECT_EQ(r.status().code(), core::StatusCode::kCorruption) << r.status().ToString();
+    const std::string& m = r.status().message();
+    // (3 bytes are too few for the glb magic: they are read as glTF JSON)
+    EXPECT_TRUE(m.find("trunc.glb") != std::string::npos &&
+                (m.find("truncated") != std::string::npos || m.find("empty") != std::string::npos ||
+                 m.find("not a readable glTF") != std::string::npos))
+        << "length " << len << ": " << m;
   }
   // Garbage with a glTF magic and a consistent length.
   std::string junk = good;
   for (size_t i = 20; i < junk.size(); i += 7) junk[i] = static_cast<char>(junk[i] ^ 0x5a);
-  EXPECT_FALSE(LoadScene(write("junk.glb", junk)).ok());
+  auto j = LoadScene(write("junk.glb", junk));
+  EXPECT_FALSE(j.ok());
+  EXPECT_NE(j.status().message().find("junk.glb"), std::string::npos) << j.status().ToString();
   // Not glTF at all.
-  EXPECT_EQ(LoadScene(write("text.glb", "hello world")).status().code(), core::StatusCode::kCorruption);
+  auto t = LoadScene(write("text.glb", "hello world"));
+  EXPECT_EQ(t.status().code(), core::StatusCode::kCorruption);
+  EXPECT_NE(t.status().message().find("text.glb: not a readable glTF"), std::string::npos) << t.status().ToString();
   // A glTF whose accessor points past its buffer.
   std::string gltf =
       R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],

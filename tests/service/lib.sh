@@ -2,8 +2,9 @@
 # Gives: DIR (scratch, removed on exit), check/finish, a tiny dataset and
 # config (make_dataset, make_config NAME [yaml lines]), start NAME CMD... (runs
 # in the background, logs to DIR/NAME.log, remembers the pid), wait_exit NAME
-# SECONDS (its exit code, or 124 after killing it), and a cleanup that kills
-# only the processes this test started.
+# SECONDS (its exit code, or 124 after killing it), check_exactly_once (stored =
+# flushed, no duplicates), and a cleanup that kills only the processes this
+# test started.
 set -u
 BIN="$1"
 SRC="$2"
@@ -78,4 +79,16 @@ wait_for() {
 # Sum of the "flushed: every trajectory is durable (N episodes" counts in the given logs.
 flushed_episodes() { cat "$@" | sed -n 's/.*every trajectory is durable (\([0-9]*\) episodes.*/\1/p' | awk '{s+=$1} END {print s+0}'; }
 stat_json() { "$BIN/law" store stats --run-dir "$1" --json; }
+# check_exactly_once RUNDIR ACTOR_LOG...: the check that every episode the actors
+# flushed (their logs' counts) is in RUNDIR's store once: stored = flushed and no
+# duplicate key. Leaves stats (the store's JSON), n (stored) and sent (flushed).
+check_exactly_once() {
+  local run="$1"
+  shift
+  stats=$(stat_json "$run")
+  n=$(echo "$stats" | json_get "['trajectories']")
+  sent=$(flushed_episodes "$@")
+  check "every episode the actors finished ($sent) is stored exactly once ($n)" \
+    "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+}
 json_get() { python3 -c "import json,sys; d=json.load(sys.stdin); print(d$1)"; }

@@ -44,11 +44,7 @@ wait_exit L 240; rc=$?
 check "the run completes both iterations" "[ $rc -eq 0 ] && [ -e $RUN/checkpoints/ckpt-000002.law ]"
 wait_exit A0 60; r0=$?; wait_exit A1 60; r1=$?
 check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
-stats=$(stat_json "$RUN")
-n=$(echo "$stats" | json_get "['trajectories']")
-sent=$(flushed_episodes "$DIR/A0.log" "$DIR/A1.log")
-check "every episode the actors finished ($sent) is stored exactly once ($n)" \
-  "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+check_exactly_once "$RUN" "$DIR/A0.log" "$DIR/A1.log"
 check "the store is intact (no damage, no torn tail)" \
   "[ \"\$(echo '$stats' | json_get \"['damaged_records'] + d['torn_tail_bytes']\")\" = 0 ]"
 echo "figures: held by the actors during the outage $held trajectories (largest outbox $held_mb MB), stored meanwhile $n1, in the end $n, lost $((sent - n)), duplicates 0"

@@ -50,11 +50,7 @@ wait_exit L2c 240; rc=$?
 check "resumed again, the learner completes all 3 iterations" "[ $rc -eq 0 ] && [ -e $DIR/lkill/checkpoints/ckpt-000003.law ]"
 wait_exit B0 60; r0=$?; wait_exit B1 60; r1=$?
 check "both actors lived through both learner crashes and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
-stats=$(stat_json "$DIR/lkill")
-n=$(echo "$stats" | json_get "['trajectories']")
-sent=$(flushed_episodes "$DIR/B0.log" "$DIR/B1.log")
-check "every episode the actors finished ($sent) is stored exactly once ($n)" \
-  "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+check_exactly_once "$DIR/lkill" "$DIR/B0.log" "$DIR/B1.log"
 check "the actors resent what the dead learner had not acked" "grep -q 'learner [0-9a-f]* of run' $DIR/B0.log && [ \$(grep -c 'learner [0-9a-f]* of run' $DIR/B0.log) -ge 3 ]"
 check "the train log has iterations 0..2 once each" \
   "python3 -c 'import json; it=[json.loads(l)[\"iteration\"] for l in open(\"$DIR/lkill/train_log.jsonl\")]; assert sorted(set(it))==[0,1,2], it'"

@@ -25,11 +25,7 @@ wait_exit A0 60; r0=$?; wait_exit A1 120; r1=$?
 check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
 check "the learner waits for the slow actor's last flush (no 'stopping before')" "! grep -q 'stopping before' $DIR/L.log"
 check "the slow actor is never reported silent" "! grep -q 'actor 1 silent' $DIR/L.log"
-stats=$(stat_json "$DIR/run")
-n=$(echo "$stats" | json_get "['trajectories']")
-sent=$(flushed_episodes "$DIR/A0.log" "$DIR/A1.log")
-check "every episode the actors finished ($sent) is stored exactly once ($n)" \
-  "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+check_exactly_once "$DIR/run" "$DIR/A0.log" "$DIR/A1.log"
 # Late: actor 1's records stored after their iteration was trained (the next one trains on them).
 "$BIN/law" store list --run-dir "$DIR/run" > "$DIR/list.txt"
 read -r late first_trained < <(python3 - "$DIR/list.txt" "$DIR/run/train_log.jsonl" <<'PY'

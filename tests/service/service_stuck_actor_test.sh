@@ -29,11 +29,7 @@ wait_exit L 240; rc=$?
 check "the run completes" "[ $rc -eq 0 ] && [ -e $DIR/run/checkpoints/ckpt-000004.law ]"
 wait_exit A0 60; r0=$?; wait_exit A1 60; r1=$?
 check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
-stats=$(stat_json "$DIR/run")
-n=$(echo "$stats" | json_get "['trajectories']")
-sent=$(flushed_episodes "$DIR/A0.log" "$DIR/A1.log")
-check "every episode the actors finished ($sent) is stored exactly once ($n)" \
-  "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
+check_exactly_once "$DIR/run" "$DIR/A0.log" "$DIR/A1.log"
 check "the stuck actor's episodes are in the store" "[ \"\$(echo '$stats' | json_get \"['per_actor'].get('1', 0)\")\" -gt 0 ]"
 echo "figures: iteration 0 trained ${waited} s after actor 1 stopped; stored $n of $sent, duplicates 0"
 finish service_stuck_actor_test
