@@ -8,6 +8,7 @@
 #include <set>
 
 #include "actor/collector.h"
+#include "common/core/clock.h"
 #include "common/core/crash_point.h"
 #include "common/core/log.h"
 #include "common/core/progress.h"
@@ -21,14 +22,6 @@ namespace law::actor {
 
 using core::Result;
 using core::Status;
-
-namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-}  // namespace
 
 Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRunOptions& opt) {
   auto log = core::Logger("learner");
@@ -95,13 +88,13 @@ Result<RunSummary> RunLocalDagger(const learner::TrainConfig& cfg, const LocalRu
       rep.collected_success = static_cast<double>(successes) / need;
     }
     rep.dataset = traj.size();
-    rep.collect_seconds = Seconds(t0);
+    rep.collect_seconds = core::SecondsSince(t0);
     // Train over the aggregate.
     auto t1 = std::chrono::steady_clock::now();
     LAW_ASSIGN_OR_RETURN(learner::TrainReport tr, trainer.TrainIteration(traj, it));
     rep.loss = tr.loss;
     rep.accuracy = tr.accuracy;
-    rep.train_seconds = Seconds(t1);
+    rep.train_seconds = core::SecondsSince(t1);
     // Checkpoint.
     learner::RecordIteration(state, it, rep.beta, traj.size(), tr, traj, cfg, *policy);
     LAW_RETURN_IF_ERROR(checkpointer.Save(state));

@@ -13,6 +13,7 @@
 
 #include "actor/collector.h"
 #include "actor/policy_agent.h"
+#include "common/core/clock.h"
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
 #include "common/core/log.h"
@@ -25,11 +26,9 @@ namespace law::actor {
 
 using core::Result;
 using core::Status;
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 namespace {
-
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 enum Phase : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };
 enum State : uint8_t {
@@ -274,7 +273,7 @@ Status Actor::Publish(uint64_t seq, OutboxEntry& e) {
   // After a write timed out (a reader that does not ack: the learner is behind,
   // or dead and not yet expired) nothing more is written for a second; the
   // outbox keeps the trajectories and Resend() tries again.
-  if (blocked_ && Since(blocked_at_) < 1.0) return Status::Ok();
+  if (blocked_ && core::SecondsSince(blocked_at_) < 1.0) return Status::Ok();
   Status st = traj_out_->Write(s);
   blocked_ = st.code() == core::StatusCode::kUnavailable;
   if (blocked_) {
@@ -293,13 +292,14 @@ Status Actor::Resend() {
   if (!control_ || traj_out_->Matched() == 0) return Status::Ok();
   for (auto& [seq, e] : outbox_) {
     if (blocked_) break;
-    if (e.sent_to != control_->incarnation || Since(e.sent) > cfg_.resend_seconds) LAW_RETURN_IF_ERROR(Publish(seq, e));
+    if (e.sent_to != control_->incarnation || core::SecondsSince(e.sent) > cfg_.resend_seconds)
+      LAW_RETURN_IF_ERROR(Publish(seq, e));
   }
   return Status::Ok();
 }
 
 void Actor::Tick() {
-  const double dt = Since(tick_);
+  const double dt = core::SecondsSince(tick_);
   if (dt < 1.0) return;
   const CollectorTimes now = collector_ ? collector_->times() : CollectorTimes{};
   auto share = [&](double a, double b) { return static_cast<float>(std::clamp((a - b) / dt, 0.0, 1.0)); };
@@ -352,7 +352,7 @@ void Actor::Tick() {
 void Actor::Wait(double seconds) {
   const auto t0 = Clock::now();
   ws_->Wait(seconds);
-  waiting_ += Since(t0);
+  waiting_ += core::SecondsSince(t0);
 }
 
 Status Actor::Collect() {
@@ -369,7 +369,7 @@ Status Actor::Collect() {
       // A (re)started actor continues after what the learner holds of it.
       if (ack_incarnation_ != control_->incarnation) {
         state_ = kWaitLearner;
-        if (Since(last_wait_log_) > 5) {
+        if (core::SecondsSince(last_wait_log_) > 5) {
           log_->info("waiting for the learner's ack of actor {}", opt_.actor_id);
           last_wait_log_ = Clock::now();
         }
@@ -442,7 +442,7 @@ Status Actor::Flush() {
     }
   }
   const auto t0 = Clock::now();
-  while (!outbox_.empty() && Since(t0) < 60) {
+  while (!outbox_.empty() && core::SecondsSince(t0) < 60) {
     LAW_RETURN_IF_ERROR(Poll());
     LAW_RETURN_IF_ERROR(Resend());
     Tick();
@@ -547,7 +547,7 @@ Status Actor::Run() {
     }
     if (!control_) {
       state_ = kWaitLearner;
-      if (Since(last_wait_log_) > 5) {
+      if (core::SecondsSince(last_wait_log_) > 5) {
         log_->info("waiting for the learner (no run control on {} yet)",
                    wire::TopicName(opt_.run_name, wire::Topic::kControl));
         last_wait_log_ = Clock::now();

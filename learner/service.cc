@@ -20,6 +20,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "common/core/clock.h"
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
 #include "common/core/log.h"
@@ -40,12 +41,9 @@ namespace law::learner {
 
 using core::Result;
 using core::Status;
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 namespace {
-
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 enum Phase : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };
 enum LearnerPhase : uint8_t { kPhaseCollect = 0, kPhaseDrain = 1, kPhaseTrain = 2, kPhaseDone = 3 };
@@ -360,7 +358,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
       // and the run goes on once the store takes writes (a full disk freed).
       const auto now = Clock::now();
       if (store_error_.empty()) store_error_since_ = now;
-      if (store_error_.empty() || Since(store_error_logged_) > 30) {
+      if (store_error_.empty() || core::SecondsSince(store_error_logged_) > 30) {
         log_->error(
             "the store refuses appends: {}. Nothing is acked meanwhile; the actors hold their trajectories "
             "and send them again (logged every 30 s while it lasts)",
@@ -373,7 +371,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
     }
     if (!store_error_.empty()) {
       log_->info("the store takes appends again after {:.0f} s ({} batches refused meanwhile)",
-                 Since(store_error_since_), store_refused_batches_);
+                 core::SecondsSince(store_error_since_), store_refused_batches_);
       store_error_.clear();
     }
     ++iv_appends_;
@@ -428,7 +426,7 @@ void Learner::IngestLoop() {
       if (r.run_id != rd_->run_id() || !FromClaimedActor(*eval_in_, w, r.actor_id) ||
           !evals_logged_.insert({r.actor_id, r.policy_version}).second)
         return;
-      nlohmann::json j = {{"t", UnixNow()},
+      nlohmann::json j = {{"t", core::UnixSeconds()},
                           {"policy_version", r.policy_version},
                           {"iteration", r.iteration},
                           {"split", r.split},
@@ -450,7 +448,7 @@ void Learner::IngestLoop() {
       if (!r->ok() && ingest_error_.ok()) ingest_error_ = r->status();
     // An actor whose status stopped (stuck, partitioned, killed) is not waited for.
     for (auto& [id, a] : actors_)
-      if (!a.silent && a.status.state != kActorStopped && Since(a.last) > 3.0) {
+      if (!a.silent && a.status.state != kActorStopped && core::SecondsSince(a.last) > 3.0) {
         a.silent = true;
         log_->warn(
             "actor {} silent for 3 s (stuck, cut off or gone; last state {}, {} unacked): not waited for "
@@ -504,13 +502,13 @@ Status Learner::PublishControl(uint8_t phase) {
 std::vector<uint32_t> Learner::LiveActors() {
   std::vector<uint32_t> out;
   for (const auto& [id, a] : actors_)
-    if (!a.status.eval_actor && Since(a.last) < 3.0 && a.status.state != kActorStopped) out.push_back(id);
+    if (!a.status.eval_actor && core::SecondsSince(a.last) < 3.0 && a.status.state != kActorStopped) out.push_back(id);
   return out;
 }
 
 nlohmann::json Learner::Metrics() {
   std::lock_guard lock(mu_);
-  const double dt = std::max(1e-3, Since(iv_start_));
+  const double dt = std::max(1e-3, core::SecondsSince(iv_start_));
   nlohmann::json j = {{"process", "learner"},
                       {"iteration", iteration_},
                       {"beta", schedule_.Beta(std::min(iteration_, cfg_.iterations - 1))},
@@ -536,7 +534,7 @@ nlohmann::json Learner::Metrics() {
   iv_lag_.Json("lag", j);
   nlohmann::json actors = nlohmann::json::object();
   for (auto& [id, a] : actors_) {
-    if (Since(a.last) > 10) continue;
+    if (core::SecondsSince(a.last) > 10) continue;
     actors[std::to_string(id)] = {{"steps_per_s", a.status.steps_per_s},
                                   {"trajectories_per_s", a.trajectories / dt},
                                   {"lag_mean", a.trajectories ? a.lag_sum / a.trajectories : 0.0},
@@ -587,10 +585,11 @@ bool Learner::WaitFor(const std::function<bool()>& done, double timeout_s, const
   auto last_log = t0;
   std::unique_lock lock(mu_);
   while (!done()) {
-    if (core::StopRequested() || !ingest_error_.ok() || (timeout_s >= 0 && Since(t0) > timeout_s)) return false;
+    if (core::StopRequested() || !ingest_error_.ok() || (timeout_s >= 0 && core::SecondsSince(t0) > timeout_s))
+      return false;
     cv_.wait_for(lock, std::chrono::milliseconds(250));
-    if (Since(last_log) > 10) {
-      log_->info("waiting for {} ({:.0f} s; {} live actors)", waiting_for, Since(t0), LiveActors().size());
+    if (core::SecondsSince(last_log) > 10) {
+      log_->info("waiting for {} ({:.0f} s; {} live actors)", waiting_for, core::SecondsSince(t0), LiveActors().size());
       last_log = Clock::now();
     }
   }
@@ -616,10 +615,10 @@ Status Learner::TrainAndCheckpoint(int it) {
     steps += static_cast<uint64_t>(st.steps);
     std::lock_guard lock(mu_);
     last_loss_ = st.loss;
-    last_train_rate_ = steps / std::max(1e-6, Since(t0));
+    last_train_rate_ = steps / std::max(1e-6, core::SecondsSince(t0));
   });
   LAW_ASSIGN_OR_RETURN(TrainReport tr, trainer.TrainIteration(*store_, it, &exclude));
-  const double seconds = Since(t0);
+  const double seconds = core::SecondsSince(t0);
   {
     std::lock_guard lock(mu_);
     last_loss_ = tr.loss;
@@ -632,7 +631,7 @@ Status Learner::TrainAndCheckpoint(int it) {
     auto st = ckpt_->Save(state_);
     if (st.ok()) break;
     if (core::StopRequested()) return st;
-    if (Since(logged) > 30) {
+    if (core::SecondsSince(logged) > 30) {
       log_->error("checkpoint {} not written: {}. Retrying every 5 s (logged every 30 s while it lasts)",
                   state_.iteration, st.ToString());
       logged = Clock::now();
@@ -780,7 +779,7 @@ Status Learner::Run() {
   WaitFor(
       [&] {
         for (const auto& [id, a] : actors_)
-          if (a.status.eval_actor && Since(a.last) < 3.0 && a.status.state != kActorStopped &&
+          if (a.status.eval_actor && core::SecondsSince(a.last) < 3.0 && a.status.state != kActorStopped &&
               !evals_logged_.count({id, state_.policy_version}))
             return false;
         return true;

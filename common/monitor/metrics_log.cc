@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "common/core/clock.h"
 #include "common/core/fileio.h"
 #include "common/core/log.h"
 
@@ -70,10 +71,6 @@ Status CutTornTail(int fd, const std::string& path) {
   return Status::Ok();
 }
 
-double UnixSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 struct MetricsLog::Impl {
@@ -110,7 +107,7 @@ struct MetricsLog::Impl {
     }
     if (!j.is_object())
       return Record(Status::InvalidArgument("{}: the metrics sampler returned {}, not an object", path, j.type_name()));
-    j["t"] = UnixSeconds();
+    j["t"] = core::UnixSeconds();
     j["rss_mb"] = ResidentMemoryMb();
     const std::string line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     // A line that fails half-way (a full disk) is taken back, so the file

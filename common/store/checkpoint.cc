@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "common/core/clock.h"
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
 #include "common/core/framing.h"
@@ -35,7 +36,7 @@ std::string EncodeCheckpoint(const Checkpoint& c) {
   m.set_train_updates(c.train_updates);
   m.set_model_bytes(c.model.size());
   m.set_optimizer_bytes(c.optimizer.size());
-  m.set_created_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+  m.set_created_unix(core::UnixSeconds());
   for (double l : c.iteration_loss) m.add_iteration_loss(l);
   m.set_trained_records(c.trained_records);
   for (uint64_t r : c.version_records) m.add_version_records(r);

@@ -30,6 +30,7 @@
 #include <mutex>
 #include <thread>
 
+#include "common/core/clock.h"
 #include "common/core/fileio.h"
 #include "common/core/process.h"
 #include "common/core/rng.h"
@@ -40,8 +41,6 @@
 using namespace law;
 
 namespace {
-
-double UnixNow() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -211,7 +210,7 @@ int main(int argc, char** argv) {
     while (Now() - t0 < timeout) {
       ws->Wait(0.5);
       auto n = r->Take([&](const law_wire_Weights& s) {
-        const double at = UnixNow();
+        const double at = core::UnixSeconds();
         if (s.version == last) return;
         last = s.version;
         const uint32_t crc = core::Crc32(wire::View(s.state));
@@ -257,14 +256,15 @@ int main(int argc, char** argv) {
       s.policy_config_json = wire::BorrowString(cfg);
       s.state_crc = core::Crc32(state);
       s.state = wire::BorrowBytes(state);
-      const double t0 = UnixNow();
+      const double t0 = core::UnixSeconds();
       core::Status st;
       for (int i = 0; i < 30; ++i) {  // as the learner: retry a write held back by slow readers
         st = w->Write(s);
         if (st.code() != core::StatusCode::kUnavailable) break;
       }
       if (!st.ok()) return Fail(st);
-      std::printf("publish %d bytes %llu unix %.6f write %.3f s\n", v, (unsigned long long)bytes, t0, UnixNow() - t0);
+      std::printf("publish %d bytes %llu unix %.6f write %.3f s\n", v, (unsigned long long)bytes, t0,
+                  core::UnixSeconds() - t0);
       std::fflush(stdout);
       std::this_thread::sleep_for(std::chrono::duration<double>(interval));
     }
@@ -314,7 +314,7 @@ int main(int argc, char** argv) {
       qcv.wait(lock, [&] { return static_cast<int>(queue.size()) >= std::min(ahead, count); });
     }
     const double t0 = Now();
-    const double u0 = UnixNow();
+    const double u0 = core::UnixSeconds();
     uint64_t retries = 0;
     double total = 0;
     for (int i = 0; i < count; ++i) {
