@@ -101,7 +101,7 @@ class Learner {
   Status Open();
   Status OpenWire();
   void IngestLoop();
-  void Ingest(const std::vector<const law_wire_Trajectory*>& batch, const std::vector<dds_instance_handle_t>& writers);
+  void Ingest(const std::vector<wire::TrajectoryView>& batch, const std::vector<dds_instance_handle_t>& writers);
   // Who a writer speaks for: the actor id of its one "actor-<id>" partition
   // (wire::ActorPartition; with DDS Security only that actor's identity may
   // publish there). Cached per writer once its partitions are known.
@@ -281,10 +281,10 @@ Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::str
 
 // Validates a batch of samples, appends the accepted ones with one fdatasync,
 // then acks each sender once. Caller holds mu_.
-void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
+void Learner::Ingest(const std::vector<wire::TrajectoryView>& batch,
                      const std::vector<dds_instance_handle_t>& writers) {
   struct Accepted {
-    const law_wire_Trajectory* s;
+    const wire::TrajectoryView* s;
     size_t steps;
     uint64_t version;
   };
@@ -292,9 +292,9 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
   std::set<std::pair<uint32_t, uint64_t>> in_batch;
   std::set<uint32_t> ack_to;
   for (size_t i = 0; i < batch.size(); ++i) {
-    const law_wire_Trajectory* sp = batch[i];
-    const law_wire_Trajectory& s = *sp;
-    const std::string_view bytes = wire::View(s.record);
+    const wire::TrajectoryView* sp = &batch[i];
+    const wire::TrajectoryView& s = *sp;
+    const std::string_view bytes = s.record;
     if (const WriterId who = IdentifyWriter(*traj_in_, writers[i]); who.actor != s.actor_id) {
       (void)Refuse(s.actor_id, "identity",
                    fmt::format("the sample says actor {}, its writer publishes in partition {} (actor {}'s is '{}')",
@@ -352,7 +352,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
   }
   if (!accepted.empty()) {
     std::vector<std::string_view> payloads;
-    for (const auto& a : accepted) payloads.push_back(wire::View(a.s->record));
+    for (const auto& a : accepted) payloads.push_back(a.s->record);
     if (auto st = store_->AppendBatch(payloads); !st.ok()) {
       // Nothing of the batch is acked: the actors keep it and send it again,
       // and the run goes on once the store takes writes (a full disk freed).
@@ -385,7 +385,7 @@ void Learner::Ingest(const std::vector<const law_wire_Trajectory*>& batch,
     iv_lag_.Add(lag);
     ++iv_trajectories_;
     iv_steps_ += acc.steps;
-    iv_bytes_ += s.record._length;
+    iv_bytes_ += s.record.size();
     auto& a = actors_[s.actor_id];
     ++a.trajectories;
     a.steps += acc.steps;
@@ -406,8 +406,18 @@ void Learner::IngestLoop() {
   while (!stop_threads_) {
     ws_->Wait(0.2);
     std::unique_lock lock(mu_);
-    auto n = traj_in_->TakeBatch([&](const std::vector<const law_wire_Trajectory*>& b,
-                                     const std::vector<dds_instance_handle_t>& w) { Ingest(b, w); });
+    // In place (dds_takecdr): the records are validated and stored from DDS's
+    // receive buffers, without a deserialised copy.
+    auto n = wire::TakeTrajectories(
+        *traj_in_, [&](const std::vector<wire::TrajectoryView>& b, const std::vector<dds_instance_handle_t>& w,
+                       const std::vector<std::string>& errors) {
+          for (const auto& e : errors) {  // Cyclone checks a sample's CDR on receipt: not seen so far
+            ++refused_;
+            if (refused_logged_.insert({UINT32_MAX, "cdr"}).second)
+              log_->warn("refused a trajectory sample that does not parse: {} (logged once)", e);
+          }
+          if (!b.empty()) Ingest(b, w);
+        });
     auto m = status_in_->Take([&](const law_wire_ActorStatus& s, dds_instance_handle_t w) {
       if (s.run_id != rd_->run_id() && s.run_id != 0) return;
       if (!FromClaimedActor(*status_in_, w, s.actor_id)) return;

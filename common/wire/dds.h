@@ -10,11 +10,13 @@
 
 #include <dds/dds.h>
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -184,6 +186,28 @@ class Reader {
   dds_entity_t r_;
   std::string name_;
 };
+
+// A trajectory sample read where it lies in DDS's receive buffer: its fields,
+// and `record` a view of the bytes (no deserialisation into a law_wire_Trajectory,
+// which would copy the ~1 MB record once more).
+struct TrajectoryView {
+  uint32_t actor_id = 0;
+  uint64_t run_id = 0, seq = 0, policy_version = 0;
+  uint32_t iteration = 0;
+  std::string_view record;
+};
+// Parses the serialized law_wire_Trajectory (idl/law_wire.idl, @final): the 4-byte
+// encapsulation header, then XCDR1 (8-byte alignment) or XCDR2 (4-byte), either
+// byte order. An error names what does not fit.
+core::Result<TrajectoryView> ParseTrajectoryCdr(std::string_view cdr);
+// Takes up to `max` trajectories from `reader` (dds_takecdr) and calls
+// fn(views, writers, errors) once: the parsed samples with their writers'
+// handles, and a message for each sample that did not parse. The views are
+// valid during the call. Returns how many samples were taken.
+using TrajectoryBatchFn = std::function<void(
+    const std::vector<TrajectoryView>&, const std::vector<dds_instance_handle_t>&, const std::vector<std::string>&)>;
+core::Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const TrajectoryBatchFn& fn,
+                                   int max = 32);
 
 // Waits for data on the attached readers, or for Wake().
 class WaitSet {

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <optional>
+#include <string>
 #include <thread>
+#include <tuple>
 
 #include "common/wire/dds.h"
 
@@ -179,6 +181,95 @@ TEST(Wire, ActorPartitionsNameTheWriter) {
   ASSERT_TRUE(plain->Take([&](const law_wire_ActorStatus&) { ++in_default; }).ok());
   EXPECT_EQ(in_default, 0);
   EXPECT_EQ(any->WriterPartitions(12345).status().code(), core::StatusCode::kNotFound);
+}
+
+// Hand-made CDR of a Trajectory: `id` the encapsulation, XCDR1 pads the first
+// uint64 to 8 (XCDR2 aligns to 4), `big` the byte order.
+std::string TrajectoryCdr(unsigned id, bool big, uint32_t actor, uint64_t run, uint64_t seq, uint64_t version,
+                          uint32_t iteration, const std::string& record) {
+  std::string out = {static_cast<char>(id >> 8), static_cast<char>(id & 0xff), 0, 0};
+  const size_t align8 = id >= 6 ? 4 : 8;
+  auto put = [&](uint64_t v, size_t size) {
+    const size_t a = std::min(size, align8), body = out.size() - 4;
+    out.append((a - body % a) % a, '\0');
+    for (size_t i = 0; i < size; ++i) out += static_cast<char>(v >> (8 * (big ? size - 1 - i : i)));
+  };
+  put(actor, 4);
+  put(run, 8);
+  put(seq, 8);
+  put(version, 8);
+  put(iteration, 4);
+  put(record.size(), 4);
+  return out + record;
+}
+
+TEST(Wire, TrajectoryCdrParsesEveryEncodingAndRefusesWhatDoesNotFit) {
+  const std::string record = "the protobuf bytes";
+  for (unsigned id : {0u, 1u, 6u, 7u}) {
+    const std::string cdr = TrajectoryCdr(id, !(id & 1), 7, 0xabcdef0123456789ull, 42, 3, 2, record);
+    auto v = ParseTrajectoryCdr(cdr);
+    ASSERT_TRUE(v.ok()) << id << ": " << v.status().ToString();
+    EXPECT_EQ(v->actor_id, 7u);
+    EXPECT_EQ(v->run_id, 0xabcdef0123456789ull);
+    EXPECT_EQ(v->seq, 42u);
+    EXPECT_EQ(v->policy_version, 3u);
+    EXPECT_EQ(v->iteration, 2u);
+    EXPECT_EQ(v->record, record);
+    EXPECT_EQ(cdr.size() - record.size(), id >= 6 ? 4u + 36u : 4u + 40u);  // the padding after actor_id
+    for (size_t cut : {size_t{0}, size_t{3}, size_t{10}, cdr.size() - record.size() - 1, cdr.size() - 1}) {
+      auto t = ParseTrajectoryCdr(std::string_view(cdr).substr(0, cut));
+      EXPECT_EQ(t.status().code(), core::StatusCode::kCorruption) << id << " cut " << cut;
+      EXPECT_NE(t.status().message().find("trajectory sample: "), std::string::npos) << t.status().ToString();
+    }
+  }
+  auto xml = ParseTrajectoryCdr(std::string("\x00\x02\x00\x00", 4) + std::string(64, '\0'));
+  EXPECT_NE(xml.status().message().find("encapsulation 0x0002"), std::string::npos) << xml.status().ToString();
+}
+
+// What Cyclone puts on the wire parses to what was written, read in place.
+TEST(Wire, TrajectoriesAreTakenInPlace) {
+  auto pp = Participant::Create(42, "wire_unit_cdr");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto w = Writer<law_wire_Trajectory>::Create(**pp, ActorPartition(4));
+  auto r = Reader<law_wire_Trajectory>::Create(**pp, kAnyActorPartition);
+  ASSERT_TRUE(w.ok() && r.ok());
+  for (int i = 0; i < 100 && w->Matched() < 1; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::vector<std::string> records;
+  for (int i = 0; i < 3; ++i) {
+    records.push_back(std::string(1000 * (i + 1) + i, static_cast<char>('a' + i)));
+    law_wire_Trajectory s{};
+    s.actor_id = 4;
+    s.run_id = 0x1234;
+    s.seq = 10 + static_cast<uint64_t>(i);
+    s.policy_version = 5;
+    s.iteration = 1;
+    s.record = BorrowBytes(records.back());
+    ASSERT_TRUE(w->Write(s).ok());
+  }
+  std::vector<std::tuple<uint64_t, std::string, std::optional<uint32_t>>> got;
+  for (int i = 0; i < 100 && got.size() < 3; ++i) {
+    auto n =
+        TakeTrajectories(*r, [&](const std::vector<TrajectoryView>& v, const std::vector<dds_instance_handle_t>& wr,
+                                 const std::vector<std::string>& errors) {
+          EXPECT_TRUE(errors.empty()) << errors.front();
+          ASSERT_EQ(v.size(), wr.size());
+          for (size_t k = 0; k < v.size(); ++k) {
+            EXPECT_EQ(v[k].actor_id, 4u);
+            EXPECT_EQ(v[k].run_id, 0x1234u);
+            EXPECT_EQ(v[k].policy_version, 5u);
+            EXPECT_EQ(v[k].iteration, 1u);
+            got.emplace_back(v[k].seq, std::string(v[k].record), ActorOfPartitions(*r->WriterPartitions(wr[k])));
+          }
+        });
+    ASSERT_TRUE(n.ok()) << n.status().ToString();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(got.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(std::get<0>(got[i]), 10u + i);
+    EXPECT_EQ(std::get<1>(got[i]), records[i]);
+    EXPECT_EQ(std::get<2>(got[i]), std::optional<uint32_t>(4));
+  }
 }
 
 }  // namespace
