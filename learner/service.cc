@@ -128,7 +128,11 @@ class Learner {
                  r.name(), actor, id.partitions);
     return false;
   }
-  Status Refuse(uint32_t actor, const std::string& reason, const std::string& detail);
+  // Counts a refused trajectory and logs it once per sender (nullopt: a sample
+  // too broken to say) and kind of error.
+  void Refuse(std::optional<uint32_t> actor, const std::string& reason, const std::string& detail);
+  // "actor N (state S, K unacked)", from its last status, for warnings.
+  std::string DescribeActor(uint32_t id);
   void PublishAck(uint32_t actor);
   Status PublishWeights();
   Status PublishControl(uint8_t phase);
@@ -170,7 +174,7 @@ class Learner {
   std::map<uint32_t, Ledger> ledger_;
   std::vector<int32_t> lag_;  // per stored record: learner version at arrival - record version
   std::map<uint32_t, ActorSeen> actors_;
-  std::set<std::pair<uint32_t, std::string>> refused_logged_;
+  std::set<std::pair<std::optional<uint32_t>, std::string>> refused_logged_;
   std::set<std::pair<uint32_t, uint64_t>> evals_logged_;
   uint64_t refused_ = 0, duplicates_ = 0;
   std::map<dds_instance_handle_t, WriterId> writer_ids_;
@@ -268,15 +272,20 @@ void Learner::PublishAck(uint32_t actor) {
   if (auto st = ack_out_->Write(a); !st.ok()) log_->warn("ack to actor {}: {}", actor, st.ToString());
 }
 
-Status Learner::Refuse(uint32_t actor, const std::string& reason, const std::string& detail) {
+void Learner::Refuse(std::optional<uint32_t> actor, const std::string& reason, const std::string& detail) {
   ++refused_;
   // Once per sender and kind of error (the message without its numbers).
   std::string kind = reason + ":";
   for (char c : detail)
     if (!std::isdigit(static_cast<unsigned char>(c))) kind += c;
   if (refused_logged_.insert({actor, kind}).second)
-    log_->warn("refused a trajectory from actor {} ({}): {} (logged once per sender and kind)", actor, reason, detail);
-  return Status::Ok();
+    log_->warn("refused a trajectory from {} ({}): {} (logged once per sender and kind)",
+               actor ? fmt::format("actor {}", *actor) : std::string("a sender it does not name"), reason, detail);
+}
+
+std::string Learner::DescribeActor(uint32_t id) {
+  const auto& st = actors_[id].status;
+  return fmt::format("actor {} (state {}, {} unacked)", id, st.state, st.outbox);
 }
 
 // Validates a batch of samples, appends the accepted ones with one fdatasync,
@@ -292,22 +301,21 @@ void Learner::Ingest(const std::vector<wire::TrajectoryView>& batch,
   std::set<std::pair<uint32_t, uint64_t>> in_batch;
   std::set<uint32_t> ack_to;
   for (size_t i = 0; i < batch.size(); ++i) {
-    const wire::TrajectoryView* sp = &batch[i];
-    const wire::TrajectoryView& s = *sp;
+    const wire::TrajectoryView& s = batch[i];
     const std::string_view bytes = s.record;
     if (const WriterId who = IdentifyWriter(*traj_in_, writers[i]); who.actor != s.actor_id) {
-      (void)Refuse(s.actor_id, "identity",
-                   fmt::format("the sample says actor {}, its writer publishes in partition {} (actor {}'s is '{}')",
-                               s.actor_id, who.partitions, s.actor_id, wire::ActorPartition(s.actor_id)));
+      Refuse(s.actor_id, "identity",
+             fmt::format("the sample says actor {}, its writer publishes in partition {} (actor {}'s is '{}')",
+                         s.actor_id, who.partitions, s.actor_id, wire::ActorPartition(s.actor_id)));
       continue;
     }
     if (s.run_id != rd_->run_id()) {
-      (void)Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
+      Refuse(s.actor_id, "run", fmt::format("run id {:016x}, this run is {:016x}", s.run_id, rd_->run_id()));
       continue;
     }
     if (bytes.size() > cfg_.max_record_bytes) {
-      (void)Refuse(s.actor_id, "oversized",
-                   fmt::format("{} bytes, service.max_record_bytes is {}", bytes.size(), cfg_.max_record_bytes));
+      Refuse(s.actor_id, "oversized",
+             fmt::format("{} bytes, service.max_record_bytes is {}", bytes.size(), cfg_.max_record_bytes));
       continue;
     }
     if (ledger_[s.actor_id].Has(s.seq) || in_batch.count({s.actor_id, s.seq})) {
@@ -317,38 +325,37 @@ void Learner::Ingest(const std::vector<wire::TrajectoryView>& batch,
     }
     auto checked = store::ValidateTrajectory(bytes, fmt::format("actor {} seq {}", s.actor_id, s.seq));
     if (!checked.ok()) {
-      (void)Refuse(s.actor_id, "malformed", checked.status().ToString());
+      Refuse(s.actor_id, "malformed", checked.status().ToString());
       continue;
     }
     const store::TrajectoryRecord* rec = &checked->header;
     if (rec->actor_id != s.actor_id || rec->run_id != s.run_id || rec->seq != s.seq ||
         rec->policy_version != s.policy_version) {
-      (void)Refuse(s.actor_id, "header",
-                   fmt::format("sample says actor {} seq {} version {}, its record actor {} seq {} version {}",
-                               s.actor_id, s.seq, s.policy_version, rec->actor_id, rec->seq, rec->policy_version));
+      Refuse(s.actor_id, "header",
+             fmt::format("sample says actor {} seq {} version {}, its record actor {} seq {} version {}", s.actor_id,
+                         s.seq, s.policy_version, rec->actor_id, rec->seq, rec->policy_version));
       continue;
     }
     auto ep = episode_scene_.find(rec->episode_id);
     if (ep == episode_scene_.end() || ep->second != rec->scene_id) {
-      (void)Refuse(s.actor_id, "episode",
-                   fmt::format("episode '{}' in scene '{}' is not in {} split '{}'", rec->episode_id, rec->scene_id,
-                               cfg_.dataset_dir, cfg_.split));
+      Refuse(s.actor_id, "episode",
+             fmt::format("episode '{}' in scene '{}' is not in {} split '{}'", rec->episode_id, rec->scene_id,
+                         cfg_.dataset_dir, cfg_.split));
       continue;
     }
     if (rec->depth_size != cfg_.policy.depth_size || rec->rgb_size != cfg_.policy.rgb_size) {
-      (void)Refuse(s.actor_id, "sensors",
-                   fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", rec->depth_size, rec->rgb_size,
-                               cfg_.policy.depth_size, cfg_.policy.rgb_size));
+      Refuse(s.actor_id, "sensors",
+             fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", rec->depth_size, rec->rgb_size,
+                         cfg_.policy.depth_size, cfg_.policy.rgb_size));
       continue;
     }
     if (rec->policy_version > state_.policy_version) {
-      (void)Refuse(
-          s.actor_id, "version",
-          fmt::format("policy version {}, newer than the learner's {}", rec->policy_version, state_.policy_version));
+      Refuse(s.actor_id, "version",
+             fmt::format("policy version {}, newer than the learner's {}", rec->policy_version, state_.policy_version));
       continue;
     }
     in_batch.insert({s.actor_id, s.seq});
-    accepted.push_back({sp, checked->steps, rec->policy_version});
+    accepted.push_back({&s, checked->steps, rec->policy_version});
   }
   if (!accepted.empty()) {
     std::vector<std::string_view> payloads;
@@ -411,11 +418,8 @@ void Learner::IngestLoop() {
     auto n = wire::TakeTrajectories(
         *traj_in_, [&](const std::vector<wire::TrajectoryView>& b, const std::vector<dds_instance_handle_t>& w,
                        const std::vector<std::string>& errors) {
-          for (const auto& e : errors) {  // Cyclone checks a sample's CDR on receipt: not seen so far
-            ++refused_;
-            if (refused_logged_.insert({UINT32_MAX, "cdr"}).second)
-              log_->warn("refused a trajectory sample that does not parse: {} (logged once)", e);
-          }
+          // Cyclone checks a sample's CDR on receipt: not seen so far.
+          for (const auto& e : errors) Refuse(std::nullopt, "malformed", e);
           if (!b.empty()) Ingest(b, w);
         });
     auto m = status_in_->Take([&](const law_wire_ActorStatus& s, dds_instance_handle_t w) {
@@ -750,7 +754,7 @@ Status Learner::Run() {
         std::vector<std::string> late;
         for (uint32_t id : LiveActors())
           if (const auto& st = actors_[id].status; st.state != kActorPaused || st.outbox != 0)
-            late.push_back(fmt::format("actor {} (state {}, {} unacked)", id, st.state, st.outbox));
+            late.push_back(DescribeActor(id));
         log_->warn(
             "training without the last episodes of {}: not paused with an empty outbox within "
             "service.drain_seconds = {} s; they are stored when they arrive",
@@ -779,9 +783,7 @@ Status Learner::Run() {
       !core::StopRequested()) {
     std::lock_guard lock(mu_);
     std::vector<std::string> left;
-    for (uint32_t id : LiveActors())
-      left.push_back(
-          fmt::format("actor {} (state {}, {} unacked)", id, actors_[id].status.state, actors_[id].status.outbox));
+    for (uint32_t id : LiveActors()) left.push_back(DescribeActor(id));
     log_->warn("stopping before {} flushed within service.flush_seconds = {} s: what it sends later is not stored",
                fmt::join(left, ", "), cfg_.flush_seconds);
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cctype>
+#include <charconv>
 #include <cstdlib>
 #include <cstring>
 
@@ -43,15 +44,12 @@ std::string ActorPartition(uint32_t actor_id) { return "actor-" + std::to_string
 
 std::optional<uint32_t> ActorOfPartitions(const std::vector<std::string>& partitions) {
   if (partitions.size() != 1 || partitions[0].rfind("actor-", 0) != 0) return std::nullopt;
-  const std::string digits = partitions[0].substr(6);
-  if (digits.empty() || digits.size() > 10 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
-  uint64_t id = 0;
-  for (char c : digits) {
-    if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
-    id = id * 10 + static_cast<uint64_t>(c - '0');
-  }
-  if (id > UINT32_MAX) return std::nullopt;
-  return static_cast<uint32_t>(id);
+  const std::string_view digits = std::string_view(partitions[0]).substr(6);
+  if (digits.size() > 1 && digits[0] == '0') return std::nullopt;  // one spelling per id
+  uint32_t id = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), id);
+  if (ec != std::errc() || end != digits.data() + digits.size()) return std::nullopt;
+  return id;
 }
 
 Result<std::vector<std::string>> MatchedWriterPartitions(dds_entity_t reader, dds_instance_handle_t writer,

@@ -139,36 +139,23 @@ class Reader {
   // (the sample is a loan: copy what outlives the call). Returns how many.
   template <class F>
   core::Result<int> Take(F&& fn, int max = 32) const {
-    return TakeBatch(
-        [&](const std::vector<const T*>& samples, const std::vector<dds_instance_handle_t>& writers) {
-          for (size_t i = 0; i < samples.size(); ++i) {
-            if constexpr (std::is_invocable_v<F, const T&, dds_instance_handle_t>)
-              fn(*samples[i], writers[i]);
-            else
-              fn(*samples[i]);
-          }
-        },
-        max);
-  }
-  // Takes up to `max` samples and calls fn(samples, writers) once with the
-  // valid ones (loans, returned after the call) and their writers' handles.
-  template <class F>
-  core::Result<int> TakeBatch(F&& fn, int max = 32) const {
     void* buf[64] = {};
     dds_sample_info_t info[64];
     const int n = max > 64 ? 64 : max;
     dds_return_t got = dds_take(r_, buf, info, n, n);
     if (got < 0) return DdsError(got, "take " + name_);
-    std::vector<const T*> valid;
-    std::vector<dds_instance_handle_t> writers;
-    for (int i = 0; i < got; ++i)
-      if (info[i].valid_data) {
-        valid.push_back(static_cast<const T*>(buf[i]));
-        writers.push_back(info[i].publication_handle);
-      }
-    if (!valid.empty()) fn(valid, writers);
+    int valid = 0;
+    for (int i = 0; i < got; ++i) {
+      if (!info[i].valid_data) continue;
+      ++valid;
+      const T& sample = *static_cast<const T*>(buf[i]);
+      if constexpr (std::is_invocable_v<F, const T&, dds_instance_handle_t>)
+        fn(sample, info[i].publication_handle);
+      else
+        fn(sample);
+    }
     dds_return_loan(r_, buf, got);
-    return static_cast<int>(valid.size());
+    return valid;
   }
   // The partitions a matched writer of this reader publishes in.
   core::Result<std::vector<std::string>> WriterPartitions(dds_instance_handle_t writer) const {

@@ -31,7 +31,8 @@ make_dataset() {
     --val-episodes-per-house 2 --seed 4 --two-floor-every 0 > /dev/null 2>&1
 }
 
-# make_config FILE [extra top-level YAML lines...]
+# make_config FILE [extra top-level YAML lines...]; CFG_ITERATIONS and CFG_UPDATE_SIZE
+# (default 2 and 8) set the DAgger schedule, e.g. CFG_ITERATIONS=4 make_config ...
 make_config() {
   local f="$1"
   shift
@@ -39,7 +40,7 @@ make_config() {
 seed: 3
 dataset: {dir: $DIR/ds}
 policy: {hidden: 32, text_hidden: 16, depth_size: 16, rgb_size: 16, depth_channels: 8, rgb_channels: 8, spatial_embed: 4, depth_out: 8, rgb_out: 8, glove: $SRC/../shared/data/r2r_vlnce_v1-3/embeddings.json.gz}
-dagger: {iterations: 2, update_size: 8, epochs: 2, batch_size: 3, p: 0.5}
+dagger: {iterations: ${CFG_ITERATIONS:-2}, update_size: ${CFG_UPDATE_SIZE:-8}, epochs: 2, batch_size: 3, p: 0.5}
 collect: {envs: 2, max_steps: 120, threads: 1}
 YAML
   for line in "$@"; do echo "$line" >> "$f"; done

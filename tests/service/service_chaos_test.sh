@@ -17,8 +17,8 @@
 source "$(dirname "$0")/lib.sh"
 make_dataset
 D=65
-make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, outbox_bytes: 400000}" "checkpoints: {keep: 5}"
-sed -i 's/iterations: 2, update_size: 8/iterations: 4, update_size: 10/' "$DIR/cfg.yaml"
+CFG_ITERATIONS=4 CFG_UPDATE_SIZE=10 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, outbox_bytes: 400000}" \
+  "checkpoints: {keep: 5}"
 RANDOM=20261214
 RUN="$DIR/run"
 points=(ingest.appended checkpoint.saved trainer.step checkpoint.writing)

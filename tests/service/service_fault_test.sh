@@ -16,8 +16,7 @@ source "$(dirname "$0")/lib.sh"
 make_dataset
 D=62
 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2}"
-make_config "$DIR/long.yaml" "service: {resend_seconds: 2}" "checkpoints: {keep: 5}"
-sed -i 's/iterations: 2, update_size: 8/iterations: 3, update_size: 8/' "$DIR/long.yaml"
+CFG_ITERATIONS=3 make_config "$DIR/long.yaml" "service: {resend_seconds: 2}" "checkpoints: {keep: 5}"
 
 learner() { start "$1" "$BIN/law-learner" --config "$DIR/$2.yaml" --run-dir "$DIR/$3" --domain $D --run "$3" "${@:4}"; }
 actor() { start "$1" "$BIN/law-actor" --config "$DIR/$2.yaml" --run-dir "$DIR/$3" --actor-id "$4" --domain $D --run "$3"; }

@@ -11,8 +11,7 @@
 source "$(dirname "$0")/lib.sh"
 make_dataset
 D=67
-make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 2}"
-sed -i 's/iterations: 2, update_size: 8/iterations: 3, update_size: 12/' "$DIR/cfg.yaml"
+CFG_ITERATIONS=3 CFG_UPDATE_SIZE=12 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 2}"
 start L "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --domain $D --run slow
 start A0 "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --actor-id 0 --domain $D --run slow
 start A1 env LAW_DELAY_AT=actor.step:250 "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" \

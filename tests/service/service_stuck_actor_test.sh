@@ -7,10 +7,9 @@
 source "$(dirname "$0")/lib.sh"
 make_dataset
 D=64
-make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 30}"
 # Long enough that the stopped actor is continued well before the end (one
 # continued after the learner has exited would wait for it: see RELIABILITY).
-sed -i 's/iterations: 2, update_size: 8/iterations: 4, update_size: 16/' "$DIR/cfg.yaml"
+CFG_ITERATIONS=4 CFG_UPDATE_SIZE=16 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 30}"
 start L "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --domain $D --run stuck
 for a in 0 1; do
   start A$a "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --actor-id $a --domain $D --run stuck
