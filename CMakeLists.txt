@@ -39,6 +39,7 @@ find_package(PkgConfig REQUIRED)
 # learner's ingest needs (docs/BENCHMARKS.md "Service"). Debian: libisal-dev.
 pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)
 find_package(TinyGLTF REQUIRED)
+find_package(utf8cpp REQUIRED)  # UTF-8 checks of text peers send (Debian: libutfcpp-dev)
 find_package(Protobuf REQUIRED)
 if(LAW_FUZZ)
   # Everything the fuzzed libraries (core, geometry, scene, episodes, store) need is found above.
@@ -90,6 +91,8 @@ add_subdirectory(tools)
 include(LawDeps)
 law_forbid_links(law_learner_lib law_sim law_render law_nav law_actor_lib embree Recast Detour)
 law_forbid_links(law-learner law_sim law_render law_nav law_actor_lib embree Recast Detour)
+# An actor collects and acts: it links no trainer, checkpointer or DAgger driver.
+law_forbid_links(law-actor law_learner_lib law_local_dagger)
 
 if(LAW_BUILD_TESTS)
   find_package(GTest REQUIRED)

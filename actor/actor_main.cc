@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--eval-episodes", opt.eval_episodes, "with --eval: the split's first N episodes (0 = all)");
   CLI11_PARSE(app, argc, argv);
   law::core::InstallStopSignals();
-  auto cfg = law::learner::TrainConfig::FromFile(config, overrides);
+  auto cfg = law::config::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {
     std::fprintf(stderr, "law-actor: %s\n", cfg.status().ToString().c_str());
     return 1;

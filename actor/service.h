@@ -17,7 +17,7 @@
 #include <string>
 
 #include "common/core/status.h"
-#include "learner/train_config.h"
+#include "common/config/train_config.h"
 
 namespace law::actor {
 
@@ -30,6 +30,6 @@ struct ActorOptions {
   int eval_episodes = 0;  // 0 = the whole split
 };
 
-core::Status RunActor(const learner::TrainConfig& config, const ActorOptions& options);
+core::Status RunActor(const config::TrainConfig& config, const ActorOptions& options);
 
 }  // namespace law::actor

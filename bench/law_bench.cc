@@ -312,8 +312,8 @@ struct BenchStore {
   store::TrajectoryStore store;
 };
 
-learner::TrainConfig BenchTraining() {
-  learner::TrainConfig t;
+config::TrainConfig BenchTraining() {
+  config::TrainConfig t;
   t.epochs = 1;
   t.batch_size = 5;  // as BM_TrainStep: 200 samples per batch
   return t;
@@ -321,7 +321,7 @@ learner::TrainConfig BenchTraining() {
 
 // One pass (epoch) per iteration over 40 records, through the prefetcher: 8 batches.
 void BM_TrainFromStore(benchmark::State& state) {
-  const learner::TrainConfig cfg = BenchTraining();
+  const config::TrainConfig cfg = BenchTraining();
   BenchStore s("train_from_store.log");
   s.GrowTo(cfg.policy, 40);
   auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
@@ -349,7 +349,7 @@ BENCHMARK(BM_TrainFromStore)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 // the store or the prefetcher: BM_TrainFromStore's work minus its input path
 // (BM_TrainStep repeats one episode five times).
 void BM_TrainInMemory40(benchmark::State& state) {
-  const learner::TrainConfig cfg = BenchTraining();
+  const config::TrainConfig cfg = BenchTraining();
   std::vector<policy::EpisodeData> eps;
   for (uint64_t i = 0; i < 40; ++i) eps.push_back(std::move(SyntheticEpisodes(cfg.policy, 1, 40, 100 + i)[0]));
   auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
@@ -372,11 +372,12 @@ BENCHMARK(BM_TrainInMemory40)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 // What the prefetcher hides: reading, decoding and converting one such record.
 void BM_LoadEpisode(benchmark::State& state) {
-  const learner::TrainConfig cfg = BenchTraining();
+  const config::TrainConfig cfg = BenchTraining();
   BenchStore s("load_episode.log");
   s.GrowTo(cfg.policy, 40);
   size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(learner::LoadEpisode(s.store, i++ % s.store.size()));
+  const learner::RecordContract contract = learner::TrainingContract(cfg);
+  for (auto _ : state) benchmark::DoNotOptimize(learner::LoadEpisode(s.store, i++ % s.store.size(), contract));
 }
 BENCHMARK(BM_LoadEpisode)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
@@ -395,7 +396,7 @@ double ProcStatusMiB(const std::string& field) {
 // benchmarks) and the peak is reset (clear_refs 5); each pass reports VmRSS after
 // it and VmHWM (the peak) during it.
 void BM_TrainerRss(benchmark::State& state) {
-  const learner::TrainConfig cfg = BenchTraining();
+  const config::TrainConfig cfg = BenchTraining();
   BenchStore s("trainer_rss.log");
   auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
   learner::Trainer trainer(*p, cfg);

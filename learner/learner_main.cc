@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   if (metrics_port >= 0 && opt.metrics_bind.empty()) opt.metrics_bind = "0.0.0.0:" + std::to_string(metrics_port);
   law::core::InstallStopSignals();
   opt.self_exe = argv[0];
-  auto cfg = law::learner::TrainConfig::FromFile(config, overrides);
+  auto cfg = law::config::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {
     std::fprintf(stderr, "law-learner: %s\n", cfg.status().ToString().c_str());
     return 1;

@@ -7,17 +7,33 @@
 
 namespace law::learner {
 
-core::Result<policy::EpisodeData> LoadEpisode(const store::TrajectoryStore& store, size_t index) {
-  LAW_ASSIGN_OR_RETURN(std::string bytes, store.Read(index));
-  LAW_ASSIGN_OR_RETURN(auto rec, store::DecodeTrajectory(bytes, fmt::format("{}: record {}", store.path(), index)));
-  return ToEpisodeData(rec);
+core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::TrajectoryStore& store, size_t index,
+                                                             const RecordContract& contract, SkippedRecord* skipped) {
+  auto skip = [&](std::string why) -> std::optional<policy::EpisodeData> {
+    if (skipped) *skipped = {index, std::move(why)};
+    return std::nullopt;
+  };
+  auto bytes = store.Read(index);
+  if (!bytes.ok()) {
+    // A frame whose CRC no longer verifies is damage in this record only; any
+    // other failure is the disk's, and training cannot go on without it.
+    if (bytes.status().code() == core::StatusCode::kCorruption) return skip(bytes.status().ToString());
+    return bytes.status();
+  }
+  const std::string origin = fmt::format("{}: record {}", store.path(), index);
+  auto rec = store::DecodeTrajectory(*bytes, origin);
+  if (!rec.ok()) return skip(rec.status().ToString());
+  if (auto refused = CheckRecord(store::Summarize(*rec), contract))
+    return skip(fmt::format("{}: {} ({})", origin, refused->message, Name(refused->kind)));
+  return std::optional<policy::EpisodeData>(ToEpisodeData(*rec));
 }
 
 BatchPrefetcher::BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                                 size_t depth)
+                                 RecordContract contract, size_t depth)
     : store_(store),
       order_(std::move(order)),
       batch_size_(std::max<size_t>(1, batch_size)),
+      contract_(contract),
       depth_(std::max<size_t>(1, depth)),
       thread_([this] { Run(); }) {}
 
@@ -52,13 +68,18 @@ void BatchPrefetcher::Run() {
     Batch batch;
     core::Status failure;
     for (size_t k = b; k < std::min(order_.size(), b + batch_size_); ++k) {
-      auto episode = LoadEpisode(store_, order_[k]);
+      SkippedRecord skipped;
+      auto episode = LoadEpisode(store_, order_[k], contract_, &skipped);
       if (!episode.ok()) {
         failure = episode.status();
         break;
       }
+      if (!episode->has_value()) {
+        batch.skipped.push_back(std::move(skipped));
+        continue;
+      }
       batch.records.push_back(order_[k]);
-      batch.episodes.push_back(std::move(episode).value());
+      batch.episodes.push_back(std::move(**episode));
     }
     std::unique_lock<std::mutex> lock(mu_);
     space_.wait(lock, [&] { return stop_ || queue_.size() < depth_; });

@@ -6,7 +6,10 @@
 // built and the consumer holds the one it took, so memory is bounded by
 // (depth + 2) batches whatever the store's size.
 //
-// Errors: a record that cannot be read or decoded ends the stream. The batches
+// Records training cannot use (damaged in a way the store's CRC missed, written
+// by another build, or outside the record contract of learner/ingest.h) are
+// left out of their batch and listed in Batch::skipped; they never stop the
+// stream. A record that cannot be read (an I/O error) ends it: the batches
 // before it are delivered in order, then its Status (naming the store and the
 // record), which every later Next() returns again; the thread stops there.
 //
@@ -20,23 +23,36 @@
 #include <cstddef>
 #include <deque>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "common/core/status.h"
 #include "common/policy/policy.h"
 #include "common/store/trajectory_store.h"
+#include "learner/ingest.h"
 
 namespace law::learner {
+
+struct SkippedRecord {
+  size_t index;
+  std::string why;
+};
 
 struct Batch {
   std::vector<size_t> records;  // store indices, in training order
   std::vector<policy::EpisodeData> episodes;
+  std::vector<SkippedRecord> skipped;  // records of this batch's slots that training cannot use
 };
 
-// Reads, decodes (store::DecodeTrajectory) and converts (ToEpisodeData) record
-// `index`: the synchronous path the loader runs ahead of the consumer.
-core::Result<policy::EpisodeData> LoadEpisode(const store::TrajectoryStore& store, size_t index);
+// Reads, decodes (store::DecodeTrajectory), checks against `contract` and
+// converts (ToEpisodeData) record `index`: the synchronous path the loader runs
+// ahead of the consumer. A record it cannot use is a SkippedRecord in *skipped
+// (and an empty result); a read error is the error.
+core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::TrajectoryStore& store, size_t index,
+                                                             const RecordContract& contract,
+                                                             SkippedRecord* skipped = nullptr);
 
 class BatchPrefetcher {
  public:
@@ -45,7 +61,7 @@ class BatchPrefetcher {
   // Batches are `batch_size` consecutive entries of `order` (the last one may be
   // shorter). Starts the thread.
   BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                  size_t depth = kDefaultDepth);
+                  RecordContract contract, size_t depth = kDefaultDepth);
   ~BatchPrefetcher();
   BatchPrefetcher(const BatchPrefetcher&) = delete;
   BatchPrefetcher& operator=(const BatchPrefetcher&) = delete;
@@ -64,6 +80,7 @@ class BatchPrefetcher {
   const store::TrajectoryStore& store_;
   const std::vector<size_t> order_;
   const size_t batch_size_;
+  const RecordContract contract_;
   const size_t depth_;
 
   // State below is protected by mu_.

@@ -6,13 +6,13 @@
 
 #include <string>
 
-#include "learner/train_config.h"
+#include "common/config/train_config.h"
 
 namespace law::learner {
 
 class DaggerSchedule {
  public:
-  explicit DaggerSchedule(const TrainConfig& config) : c_(config) {}
+  explicit DaggerSchedule(const config::TrainConfig& config) : c_(config) {}
 
   int iterations() const { return c_.iterations; }
   int update_size() const { return c_.update_size; }
@@ -24,7 +24,7 @@ class DaggerSchedule {
   bool Finished(int completed) const { return completed >= c_.iterations; }
 
  private:
-  TrainConfig c_;
+  config::TrainConfig c_;
 };
 
 }  // namespace law::learner

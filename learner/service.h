@@ -9,7 +9,7 @@
 #include <string>
 
 #include "common/core/status.h"
-#include "learner/train_config.h"
+#include "common/config/train_config.h"
 
 namespace law::learner {
 
@@ -24,6 +24,6 @@ struct LearnerOptions {
 
 // Runs until the schedule is done (0) or a signal stops it (the run can be
 // resumed); errors are returned, never thrown.
-core::Status RunLearner(const TrainConfig& config, const LearnerOptions& options);
+core::Status RunLearner(const config::TrainConfig& config, const LearnerOptions& options);
 
 }  // namespace law::learner

@@ -1,16 +1,28 @@
 #include "learner/trainer.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/core/crash_point.h"
+#include "common/core/log.h"
 #include "common/core/progress.h"
 #include "common/core/rng.h"
 #include "learner/prefetch.h"
 
 namespace law::learner {
 
-Trainer::Trainer(policy::Policy& policy, const TrainConfig& config) : policy_(policy), cfg_(config) {
+RecordContract TrainingContract(const config::TrainConfig& c) {
+  RecordContract r;
+  r.max_steps = c.max_steps;
+  r.vocab_size = c.policy.vocab_size;
+  r.depth_size = c.policy.depth_size;
+  r.rgb_size = c.policy.rgb_size;
+  return r;
+}
+
+Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : policy_(policy), cfg_(config) {
   policy_.SetLearningRate(cfg_.lr);
+  policy_.SetGradClip(cfg_.grad_clip);
 }
 
 core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& store, int iteration,
@@ -29,32 +41,54 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   TrainReport rep;
   rep.records = m;
   rep.excluded = n - m;
-  double loss_sum = 0, acc_sum = 0;
+  const RecordContract contract = TrainingContract(cfg_);
+  std::set<size_t> skipped;
+  double loss_sum = 0, acc_sum = 0, norm_sum = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     core::Rng rng(
         core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order = included;
     for (size_t i = m; i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
-    BatchPrefetcher loader(store, std::move(order), bs);
+    BatchPrefetcher loader(store, std::move(order), bs, contract);
     for (;;) {
       LAW_ASSIGN_OR_RETURN(Batch batch, loader.Next());
-      if (batch.episodes.empty()) break;
+      for (const auto& s : batch.skipped) {
+        skipped.insert(s.index);
+        if (warned_.insert(s.index).second)
+          core::Logger("train")->warn("training leaves out record {}: {} (warned once per record)", s.index, s.why);
+      }
+      if (batch.episodes.empty() && batch.skipped.empty()) break;
+      if (batch.episodes.empty()) {
+        progress.Add();
+        continue;
+      }
       std::vector<const policy::EpisodeData*> ptrs;
       for (const auto& d : batch.episodes) ptrs.push_back(&d);
       LAW_ASSIGN_OR_RETURN(auto st, policy_.TrainStep(ptrs, loss_params));
       core::CrashPoint("trainer.step");
-      loss_sum += st.loss;
-      acc_sum += st.accuracy;
-      rep.samples += static_cast<uint64_t>(st.steps);
-      ++rep.batches;
+      if (st.skipped) {
+        ++rep.skipped_updates;
+      } else {
+        loss_sum += st.loss;
+        acc_sum += st.accuracy;
+        norm_sum += st.grad_norm;
+        rep.grad_norm_max = std::max(rep.grad_norm_max, st.grad_norm);
+        rep.samples += static_cast<uint64_t>(st.steps);
+        ++rep.batches;
+      }
       if (on_step_) on_step_(st);
       progress.Add();
     }
     rep.input_wait_seconds += loader.wait_seconds();
   }
   progress.Finish();
+  if (rep.skipped_updates > 0)
+    core::Logger("train")->warn("iteration {}: {} of {} updates skipped (loss or gradient not finite)", iteration,
+                                rep.skipped_updates, rep.skipped_updates + rep.batches);
+  rep.skipped_records = skipped.size();
   rep.loss = rep.batches ? loss_sum / rep.batches : 0;
   rep.accuracy = rep.batches ? acc_sum / rep.batches : 0;
+  rep.grad_norm_mean = rep.batches ? norm_sum / rep.batches : 0;
   return rep;
 }
 

@@ -4,7 +4,7 @@
 #include <mutex>
 #include <thread>
 
-#include "actor/local_dagger.h"
+#include "tools/local_dagger.h"
 #include "actor/policy_agent.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
@@ -25,11 +25,11 @@ struct TrainArgs {
 };
 
 Status RunTrain(const TrainArgs& a) {
-  LAW_ASSIGN_OR_RETURN(auto cfg, learner::TrainConfig::FromFile(a.config, a.overrides));
-  actor::LocalRunOptions opt;
+  LAW_ASSIGN_OR_RETURN(auto cfg, config::TrainConfig::FromFile(a.config, a.overrides));
+  LocalRunOptions opt;
   opt.run_dir = a.run_dir;
   opt.resume = a.resume;
-  LAW_ASSIGN_OR_RETURN(auto sum, actor::RunLocalDagger(cfg, opt));
+  LAW_ASSIGN_OR_RETURN(auto sum, RunLocalDagger(cfg, opt));
   std::printf(
       "train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in "
       "%s/checkpoints\n",

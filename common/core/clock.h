@@ -6,6 +6,7 @@
 namespace law::core {
 
 using SteadyClock = std::chrono::steady_clock;
+using SteadyClockTimePoint = SteadyClock::time_point;
 
 // Seconds elapsed since `t` on the steady clock (timeouts, rates).
 inline double SecondsSince(SteadyClock::time_point t) {

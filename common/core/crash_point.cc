@@ -52,4 +52,10 @@ void DelayPoint(std::string_view name) {
   std::this_thread::sleep_for(std::chrono::milliseconds(plan->hit));
 }
 
+bool FailPoint(std::string_view name) {
+  static Plan* plan = ReadPlan("LAW_FAIL_AT");
+  if (plan->name.empty() || plan->name != name) return false;
+  return plan->seen.fetch_add(1) < plan->hit;
+}
+
 }  // namespace law::core

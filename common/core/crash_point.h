@@ -17,4 +17,9 @@ bool CrashPointArmed(std::string_view name);
 // sleep MS milliseconds (a slow but live process). Without it, one relaxed load.
 void DelayPoint(std::string_view name);
 
+// Failures for fault tests: LAW_FAIL_AT=name:N makes the first N calls of
+// FailPoint("name") return true (the caller then fails as if the operation
+// had, e.g. a checkpoint write). Without it, one relaxed load and false.
+bool FailPoint(std::string_view name);
+
 }  // namespace law::core

@@ -47,8 +47,16 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
     if (!o.ok()) return fail(o.status());
     r.positions.push_back(sim.pose().position);
   }
-  r.stopped = sim.last().stopped;
-  const auto& nav = world->navmesh();
+  return ScoreEpisode(*world, ep, gt, std::move(r.positions), sim.last().stopped, opt.metric_params);
+}
+
+EpisodeResult ScoreEpisode(const sim::World& world, const episodes::Episode& ep, const episodes::GroundTruth* gt,
+                           std::vector<geometry::Vec3> positions, bool stopped, const metrics::MetricParams& params) {
+  EpisodeResult r;
+  r.episode_id = ep.episode_id;
+  r.positions = std::move(positions);
+  r.stopped = stopped;
+  const auto& nav = world.navmesh();
   metrics::EpisodeInput in;
   in.positions = r.positions;
   in.stopped = r.stopped;
@@ -58,8 +66,7 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
   if (gt) in.reference_dense = gt->locations;
   in.waypoints = ep.reference_path;
   r.metrics = metrics::Evaluate(
-      in, [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); },
-      opt.metric_params);
+      in, [&](const geometry::Vec3& a, const geometry::Vec3& b) { return nav.GeodesicDistance(a, b); }, params);
   return r;
 }
 

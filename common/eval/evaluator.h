@@ -56,6 +56,13 @@ struct EvalOptions {
 EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes::Episode& ep,
                          const episodes::GroundTruth* gt, const AgentFn& agent, const EvalOptions& options);
 
+// Scores an episode the agent walked: `positions` (the start, then one per
+// step) and whether it called STOP, with every metric against the episode's
+// goal, reference path and (when given) dense ground truth.
+EpisodeResult ScoreEpisode(const sim::World& world, const episodes::Episode& ep, const episodes::GroundTruth* gt,
+                           std::vector<geometry::Vec3> positions, bool stopped,
+                           const metrics::MetricParams& params = {});
+
 // Every episode of the split, in parallel.
 core::Result<std::vector<EpisodeResult>> RunSplit(const SplitWorlds& split, const AgentFactory& factory,
                                                   const EvalOptions& options);

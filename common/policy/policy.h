@@ -97,6 +97,8 @@ struct TrainStats {
   double progress_loss = 0;
   double accuracy = 0;  // greedy action == oracle action, over valid steps
   int steps = 0;
+  double grad_norm = 0;  // L2 norm of the gradient before clipping (NaN when skipped for the loss)
+  bool skipped = false;  // a non-finite loss or gradient: no update was made
 };
 
 // Inflection weights: coef where the action differs from the previous step's (step 0 counts), else 1.
@@ -146,8 +148,15 @@ class Policy : public ActingPolicy {
 
   // --- training ---
   virtual void SetLearningRate(double lr) = 0;
-  // One Adam step on a batch of whole episodes (padded and masked, no truncation).
+  // Gradients whose L2 norm exceeds `max_norm` are scaled down to it before the
+  // step (0: no clipping).
+  virtual void SetGradClip(double max_norm) = 0;
+  // One Adam step on a batch of whole episodes (padded and masked, no
+  // truncation). A loss or gradient that is not finite makes no update: the
+  // step is reported with skipped = true and the weights stay as they were.
   virtual core::Result<TrainStats> TrainStep(const std::vector<const EpisodeData*>& batch, const LossParams& p) = 0;
+  // Ok when every parameter is finite; else an error naming the first that is not.
+  virtual core::Status CheckFinite() const = 0;
   // Loss and accuracy without updating (no gradient).
   virtual core::Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) = 0;
 

@@ -1,7 +1,9 @@
 // The torch-backed Policy: batched acting with recurrent state per environment,
 // training on whole padded episodes, weights and optimizer bytes.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -87,6 +89,21 @@ class TorchPolicy : public Policy {
 
   void SetLearningRate(double lr) override {
     for (auto& g : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+  }
+  void SetGradClip(double max_norm) override { grad_clip_ = max_norm; }
+
+  Status CheckFinite() const override {
+    try {
+      for (const auto& p : net_->named_parameters()) {
+        torch::NoGradGuard ng;
+        if (!torch::isfinite(p.value()).all().item<bool>())
+          return Status::Corruption("policy: parameter '{}' has {} values that are not finite", p.key(),
+                                    (~torch::isfinite(p.value())).sum().item<int64_t>());
+      }
+    } catch (const std::exception& e) {
+      return Status::Internal("policy: {}", std::string(e.what()).substr(0, 300));
+    }
+    return Status::Ok();
   }
 
   std::string ExportWeights() const override {
@@ -233,7 +250,24 @@ class TorchPolicy : public Policy {
     net_->train();
     LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
     optimizer_->zero_grad();
+    if (!std::isfinite(fw.stats.loss)) {  // e.g. a huge progress target squared: nothing to learn from
+      fw.stats.skipped = true;
+      fw.stats.grad_norm = NAN;
+      return fw.stats;
+    }
     fw.loss.total.backward();
+    std::vector<Tensor> params;
+    for (auto& g : optimizer_->param_groups())
+      for (auto& t : g.params())
+        if (t.grad().defined()) params.push_back(t);
+    // The total norm before clipping (clip_grad_norm_ with an infinite bound only measures).
+    const double bound = grad_clip_ > 0 ? grad_clip_ : std::numeric_limits<double>::infinity();
+    fw.stats.grad_norm = torch::nn::utils::clip_grad_norm_(params, bound);
+    if (!std::isfinite(fw.stats.grad_norm)) {
+      optimizer_->zero_grad();
+      fw.stats.skipped = true;
+      return fw.stats;
+    }
     optimizer_->step();
     return fw.stats;
   }
@@ -395,6 +429,7 @@ class TorchPolicy : public Policy {
   Net net_;
   torch::Device device_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
+  double grad_clip_ = 0;
   // Inference state per env slot.
   Tensor h1_, h2_;
   std::vector<Instruction> instructions_;

@@ -105,8 +105,12 @@ bool SplitFields(std::string_view bytes, int a, int b, std::string* rest, F&& on
 // numbers) without copying its images: the header goes to *t (steps left
 // empty), each step to on_step(index, step without images, depth, rgb).
 template <class F>
-core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, TrajectoryRecord* t, F&& on_step) {
+core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, TrajectoryRecord* t,
+                             RecordFault* fault, F&& on_step) {
   using T = records::Trajectory;
+  RecordFault ignored;
+  RecordFault& why = fault ? *fault : ignored;
+  why = RecordFault::kNotARecord;
   std::string header_bytes;
   std::vector<std::string_view> step_bytes;
   if (!SplitFields(bytes, T::kStepsFieldNumber, T::kStepsFieldNumber, &header_bytes,
@@ -114,7 +118,9 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
     return NotARecord(bytes, origin);
   records::Trajectory p;
   if (!p.ParseFromString(header_bytes)) return NotARecord(bytes, origin);
+  why = RecordFault::kSchema;
   LAW_RETURN_IF_ERROR(CheckSchema(p.schema_version(), origin));
+  why = RecordFault::kImage;
   t->episode_id = p.episode_id();
   t->scene_id = p.scene_id();
   t->instruction_tokens.assign(p.instruction_tokens().begin(), p.instruction_tokens().end());
@@ -141,13 +147,16 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
     using S = records::Step;
     std::string_view depth, rgb;  // the last occurrence wins, as protobuf's own parser does
     rest.clear();
+    why = RecordFault::kNotARecord;
     if (!SplitFields(step_bytes[i], S::kDepthFieldNumber, S::kRgbFieldNumber, &rest,
                      [&](int field, std::string_view v) { (field == S::kDepthFieldNumber ? depth : rgb) = v; }) ||
         !q.ParseFromString(rest))
       return core::Status::Corruption("{}: episode {} step {}: not a step record", origin, t->episode_id, i);
+    why = RecordFault::kImage;
     if (depth.size() != dn * 2 || rgb.size() != rn)
       return core::Status::Corruption("{}: episode {} step {}: depth {} bytes (want {}), rgb {} bytes (want {})",
                                       origin, t->episode_id, i, depth.size(), dn * 2, rgb.size(), rn);
+    why = RecordFault::kAction;
     for (int a : {q.oracle_action(), q.taken_action()})
       if (!agent::IsValidAction(a))
         return core::Status::Corruption("{}: episode {} step {}: action {}", origin, t->episode_id, i, a);
@@ -155,6 +164,7 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
       if (a != -1 && !agent::IsValidAction(a))
         return core::Status::Corruption("{}: episode {} step {}: previous/second action {} out of range", origin,
                                         t->episode_id, i, a);
+    why = RecordFault::kNumber;
     const auto& qp = q.pose();
     for (float v : {qp.x(), qp.y(), qp.z(), qp.qx(), qp.qy(), qp.qz(), qp.qw()})
       if (!std::isfinite(v))
@@ -165,15 +175,17 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
                                       q.progress());
     on_step(i, q, depth, rgb);
   }
+  why = RecordFault::kNone;
   return core::Status::Ok();
 }
 
 }  // namespace
 
-core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin) {
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin,
+                                                RecordFault* fault) {
   TrajectoryRecord t;
   LAW_RETURN_IF_ERROR(ParseTrajectory(
-      bytes, origin, &t, [&](size_t, const records::Step& q, std::string_view depth, std::string_view rgb) {
+      bytes, origin, &t, fault, [&](size_t, const records::Step& q, std::string_view depth, std::string_view rgb) {
         StepRecord s;
         s.depth.resize(depth.size() / 2);
         std::memcpy(s.depth.data(), depth.data(), depth.size());
@@ -190,10 +202,29 @@ core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const st
   return t;
 }
 
-core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin) {
+core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin,
+                                                   RecordFault* fault) {
   TrajectorySummary r;
-  LAW_RETURN_IF_ERROR(ParseTrajectory(
-      bytes, origin, &r.header, [&](size_t, const records::Step&, std::string_view, std::string_view) { ++r.steps; }));
+  LAW_RETURN_IF_ERROR(ParseTrajectory(bytes, origin, &r.header, fault,
+                                      [&](size_t i, const records::Step& q, std::string_view, std::string_view) {
+                                        const float p = q.progress();
+                                        r.progress_min = i == 0 ? p : std::min(r.progress_min, p);
+                                        r.progress_max = i == 0 ? p : std::max(r.progress_max, p);
+                                        ++r.steps;
+                                      }));
+  return r;
+}
+
+TrajectorySummary Summarize(const TrajectoryRecord& t) {
+  TrajectorySummary r;
+  r.header = t;
+  r.header.steps.clear();
+  r.steps = t.steps.size();
+  for (size_t i = 0; i < t.steps.size(); ++i) {
+    const float p = t.steps[i].progress;
+    r.progress_min = i == 0 ? p : std::min(r.progress_min, p);
+    r.progress_max = i == 0 ? p : std::max(r.progress_max, p);
+  }
   return r;
 }
 
@@ -226,6 +257,12 @@ core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const st
       ok = in.ReadVarint64(slot);
     else if (field == T::kEpisodeIdFieldNumber && type == WireFormatLite::WIRETYPE_LENGTH_DELIMITED)
       ok = WireFormatLite::ReadString(&in, &k.episode_id);
+    else if (field == T::kOutcomeFieldNumber && type == WireFormatLite::WIRETYPE_LENGTH_DELIMITED) {
+      std::string outcome;
+      records::Outcome o;
+      ok = WireFormatLite::ReadBytes(&in, &outcome) && o.ParseFromString(outcome);
+      k.success = ok && o.success();
+    }
     else
       ok = WireFormatLite::SkipField(&in, tag);
     if (!ok) return NotARecord(bytes, origin);

@@ -48,6 +48,7 @@ struct TrajectoryRecord {
 // the steps: (actor_id, run_id, seq) is the dedup key.
 struct TrajectoryKey {
   std::string episode_id;
+  bool success = false;  // the episode's outcome (Outcome.success)
   uint32_t actor_id = 0;
   uint64_t run_id = 0;
   uint64_t seq = 0;
@@ -56,17 +57,34 @@ struct TrajectoryKey {
   bool operator<(const TrajectoryKey& o) const;  // by (actor_id, run_id, seq)
 };
 
+// What a decoder found wrong with a record (for callers that count faults by
+// kind; the Status says it in words).
+enum class RecordFault {
+  kNone,
+  kNotARecord,  // not a protobuf message of this schema, or a step that is not one
+  kSchema,      // another schema version
+  kImage,       // image sizes out of range, or image bytes that do not match them
+  kAction,      // an action outside STOP..TURN_RIGHT (-1 where "none" is allowed)
+  kNumber,      // a pose or progress value that is not finite
+};
+
 std::string EncodeTrajectory(const TrajectoryRecord& t);
 // Validates the schema version, sizes, ranges and finite numbers; errors name
-// the field and value.
-core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin);
+// the field and value. With `fault`, also says which kind of check failed.
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin,
+                                                RecordFault* fault = nullptr);
 // The same checks without copying the images (the learner's ingest): the
-// record's fields with `steps` left empty, and how many steps it has.
+// record's fields with `steps` left empty, how many steps it has, and the
+// range of its progress targets.
 struct TrajectorySummary {
   TrajectoryRecord header;
   size_t steps = 0;
+  float progress_min = 0, progress_max = 0;  // 0, 0 without steps
 };
-core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin);
+core::Result<TrajectorySummary> ValidateTrajectory(std::string_view bytes, const std::string& origin,
+                                                   RecordFault* fault = nullptr);
+// The summary of a decoded record (what ValidateTrajectory would return for its bytes).
+TrajectorySummary Summarize(const TrajectoryRecord& t);
 // The key fields only (skips the steps without copying them).
 core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const std::string& origin);
 

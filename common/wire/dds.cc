@@ -70,67 +70,6 @@ Result<std::vector<std::string>> MatchedWriterPartitions(dds_entity_t reader, dd
   return out;
 }
 
-namespace {
-
-template <class U>
-U ByteSwap(U x) {
-  if constexpr (sizeof(U) == 8)
-    return __builtin_bswap64(x);
-  else if constexpr (sizeof(U) == 4)
-    return __builtin_bswap32(x);
-  else
-    return x;
-}
-
-// Reads CDR primitives at their alignment (relative to the end of the header).
-class CdrReader {
- public:
-  CdrReader(std::string_view body, bool swap, size_t max_align) : body_(body), swap_(swap), max_align_(max_align) {}
-  template <class U>
-  bool Get(U* out) {
-    const size_t align = std::min(sizeof(U), max_align_);
-    pos_ = (pos_ + align - 1) / align * align;
-    if (pos_ > body_.size() || body_.size() - pos_ < sizeof(U)) return false;
-    std::memcpy(out, body_.data() + pos_, sizeof(U));
-    if (swap_) *out = ByteSwap(*out);
-    pos_ += sizeof(U);
-    return true;
-  }
-  bool Bytes(uint32_t n, std::string_view* out) {
-    if (pos_ > body_.size() || body_.size() - pos_ < n) return false;
-    *out = body_.substr(pos_, n);
-    pos_ += n;
-    return true;
-  }
-
- private:
-  std::string_view body_;
-  bool swap_;
-  size_t max_align_;
-  size_t pos_ = 0;
-};
-
-}  // namespace
-
-Result<TrajectoryView> ParseTrajectoryCdr(std::string_view cdr) {
-  if (cdr.size() < 4) return Status::Corruption("trajectory sample: {} bytes, no encapsulation header", cdr.size());
-  // Encapsulation identifier (big-endian on the wire): 0/1 CDR BE/LE (XCDR1),
-  // 6/7 PLAIN_CDR2 BE/LE (XCDR2; a @final struct has no DHEADER).
-  const unsigned id = static_cast<unsigned char>(cdr[0]) << 8 | static_cast<unsigned char>(cdr[1]);
-  if (id != 0 && id != 1 && id != 6 && id != 7)
-    return Status::Corruption("trajectory sample: encapsulation {:#06x} is not CDR or plain CDR2", id);
-  const bool little = id & 1;
-  CdrReader r(cdr.substr(4), little != (std::endian::native == std::endian::little), id >= 6 ? 4 : 8);
-  TrajectoryView v;
-  uint32_t length = 0;
-  if (!r.Get(&v.actor_id) || !r.Get(&v.run_id) || !r.Get(&v.seq) || !r.Get(&v.policy_version) || !r.Get(&v.iteration) ||
-      !r.Get(&length))
-    return Status::Corruption("trajectory sample: {} bytes end inside the fixed fields", cdr.size());
-  if (!r.Bytes(length, &v.record))
-    return Status::Corruption("trajectory sample: record of {} bytes in a sample of {}", length, cdr.size());
-  return v;
-}
-
 Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const TrajectoryBatchFn& fn, int max) {
   ddsi_serdata* sd[64] = {};
   dds_sample_info_t info[64];
@@ -159,6 +98,41 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
   for (auto& [held, ref] : refs) ddsi_serdata_to_ser_unref(held, &ref);
   for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
   return static_cast<int>(views.size() + errors.size());
+}
+
+core::SteadyClockTimePoint SampleInfo::Arrival() const {
+  const auto now = core::SteadyClock::now();
+  const double age = core::UnixSeconds() - static_cast<double>(source_time) / 1e9;
+  if (!(age > 0 && age < 60)) return now;
+  return now - std::chrono::duration_cast<core::SteadyClock::duration>(std::chrono::duration<double>(age));
+}
+
+const WriterIdentities::Identity& WriterIdentities::Lookup(
+    dds_instance_handle_t w, const std::function<Result<std::vector<std::string>>()>& partitions) {
+  if (auto it = ids_.find(w); it != ids_.end()) return it->second;
+  auto parts = partitions();
+  // Not matched (yet, or any longer): not cached, so a later sample looks again.
+  if (!parts.ok()) {
+    static thread_local Identity unknown;
+    unknown = Identity{std::nullopt, parts.status().message()};
+    return unknown;
+  }
+  if (ids_.size() >= max_writers_) {
+    ids_.erase(order_.front());
+    order_.pop_front();
+  }
+  order_.push_back(w);
+  return ids_.emplace(w, Identity{ActorOfPartitions(*parts), fmt::format("'{}'", fmt::join(*parts, "', '"))})
+      .first->second;
+}
+
+void WriterIdentities::Misattributed(dds_instance_handle_t w, const std::string& topic, uint32_t actor,
+                                     const std::string& partitions) {
+  auto it = ids_.find(w);
+  if (it == ids_.end() || it->second.warned) return;
+  it->second.warned = true;
+  log_->warn("ignoring samples on {} that say actor {} from a writer in partition {} (logged once per writer)",
+             topic, actor, partitions);
 }
 
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }

@@ -6,8 +6,8 @@
 #include <set>
 
 #include "actor/collector.h"
-#include "actor/local_dagger.h"
 #include "actor/policy_agent.h"
+#include "actor/policy_eval.h"
 #include "common/core/process.h"
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
@@ -17,7 +17,6 @@ namespace law::actor {
 namespace {
 
 namespace fs = std::filesystem;
-using learner::TrainConfig;
 
 // These tests run the policy as `law` does: the same process tuning
 // (common/core/process.h: allocator, BLAS threads).
@@ -252,72 +251,74 @@ TEST_F(CollectorTest, BetaBelowOneWithoutAPolicyIsRefused) {
   EXPECT_FALSE(fresh.Step(&out).ok());  // Step before Begin
 }
 
-// A short DAgger run must beat a forward-only and a random agent on SR.
-TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
-  const std::string dir = (fs::temp_directory_path() / ("law_learn_" + std::to_string(::getpid()))).string();
-  fs::remove_all(dir);
-  datagen::DatasetOptions d;
-  d.out_dir = dir + "/data";
-  d.houses = 3;
-  d.val_unseen_houses = 0;
-  d.episodes_per_house = 30;
-  d.val_episodes_per_house = 20;  // 60 val_seen episodes: one success is 0.017 SR
-  d.seed = 11;
-  d.two_floor_every = 0;
-  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
-  ASSERT_TRUE(datagen::GenerateDataset(d).ok());
-
-  auto cfg = TrainConfig::FromYaml(
-      "seed: 1\n"
-      "policy: {hidden: 64, text_hidden: 32, depth_size: 32, rgb_size: 32, depth_channels: 16, rgb_channels: 16,"
-      " spatial_embed: 8, depth_out: 16, rgb_out: 16}\n"
-      "dagger: {iterations: 3, update_size: 60, epochs: 6, batch_size: 5, lr: 1.0e-3, p: 0.5, supervision: law-pano}\n"
-      "collect: {envs: 6, max_steps: 200}\n",
-      {"dataset.dir=" + d.out_dir, "policy.glove=" + testing::R2RPath("embeddings.json.gz")});
-  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
-  LocalRunOptions opt;
-  opt.run_dir = dir + "/run";
-  auto run = RunLocalDagger(*cfg, opt);
-  ASSERT_TRUE(run.ok()) << run.status().ToString();
-  EXPECT_EQ(run->iterations_done, 3);
-  EXPECT_EQ(run->dataset, 180u);
-
-  auto ckpt = store::LoadLatestCheckpoint(opt.run_dir + "/checkpoints");
-  ASSERT_TRUE(ckpt.ok());
-  auto val = std::move(eval::OpenSplit(d.out_dir, "val_seen")).value();
+TEST_F(CollectorTest, BatchedEvaluationWithOneSlotIsThePerEpisodePath) {
+  // One slot: the batched evaluator runs the same episodes, one after the
+  // other, through the same policy; every position and metric must match the
+  // per-episode agents (PolicyPool + eval::RunSplit) it replaced.
+  auto split = Split();
+  auto p = std::move(policy::Policy::Create(SmallPolicy(), 3)).value();
+  PolicyEvalOptions o;
+  o.envs = 1;
+  o.threads = 1;
+  o.max_steps = 40;
+  o.progress = false;
+  auto batched = EvaluatePolicy(split, *p, o);
+  ASSERT_TRUE(batched.ok()) << batched.status().ToString();
+  auto pool = *PolicyPool::Create(SmallPolicy(), p->ExportWeights(), 1);
   eval::EvalOptions eo;
+  eo.threads = 1;
+  eo.max_steps = 40;
   eo.progress = false;
-  eo.threads = 2;
-  auto pool = *PolicyPool::Create(cfg->policy, ckpt->model, 2);
-  auto trained = eval::Summary(*eval::RunSplit(
-      val,
-      [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
+  auto per_episode = eval::RunSplit(
+      split, [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
         return pool->MakeAgent(ep);
-      },
-      eo));
-  auto forward = eval::Summary(*eval::RunSplit(
-      val,
-      [](const sim::World&, const episodes::Episode&, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
-        return eval::AgentFn(
-            [](const sim::Simulator&) -> core::Result<sim::Action> { return sim::Action::kMoveForward; });
-      },
-      eo));
-  auto random = eval::Summary(*eval::RunSplit(
-      val,
-      [](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
-        auto rng = std::make_shared<core::Rng>(std::hash<std::string>()(ep.episode_id));
-        return eval::AgentFn([rng](const sim::Simulator&) -> core::Result<sim::Action> {
-          return static_cast<sim::Action>(rng->UniformInt(0, agent::kNumActions - 1));
-        });
-      },
-      eo));
-  std::printf("val_seen SR: trained %.3f, forward-only %.3f, random %.3f; nDTW trained %.3f forward %.3f random %.3f\n",
-              trained["success"], forward["success"], random["success"], trained["ndtw"], forward["ndtw"],
-              random["ndtw"]);
-  EXPECT_GE(trained["success"], forward["success"] + 0.1);
-  EXPECT_GE(trained["success"], random["success"] + 0.1);
-  EXPECT_GT(trained["ndtw"], forward["ndtw"]);
-  fs::remove_all(dir);
+      }, eo);
+  ASSERT_TRUE(per_episode.ok());
+  ASSERT_EQ(batched->size(), per_episode->size());
+  for (size_t i = 0; i < batched->size(); ++i) {
+    const auto& a = (*batched)[i];
+    const auto& b = (*per_episode)[i];
+    SCOPED_TRACE("episode " + a.episode_id);
+    EXPECT_EQ(a.episode_id, b.episode_id);
+    ASSERT_EQ(a.positions.size(), b.positions.size());
+    for (size_t t = 0; t < a.positions.size(); ++t) EXPECT_LT((a.positions[t] - b.positions[t]).norm(), 1e-5f);
+    EXPECT_EQ(a.stopped, b.stopped);
+    EXPECT_DOUBLE_EQ(a.metrics.ndtw, b.metrics.ndtw);
+    EXPECT_DOUBLE_EQ(a.metrics.ne, b.metrics.ne);
+  }
+}
+
+TEST_F(CollectorTest, BatchedEvaluationRunsEachChosenEpisodeOnce) {
+  auto split = Split();
+  auto p = std::move(policy::Policy::Create(SmallPolicy(), 4)).value();
+  PolicyEvalOptions o;
+  o.envs = 3;  // more slots than... fewer than episodes: slots are reused as episodes end
+  o.threads = 2;
+  o.max_steps = 30;
+  o.progress = false;
+  o.episodes = {4, 0, 2, 1};
+  auto r = EvaluatePolicy(split, *p, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->size(), 4u);
+  const auto& eps = split.split.data.episodes;
+  for (size_t i = 0; i < r->size(); ++i) {
+    const auto& res = (*r)[i];
+    EXPECT_EQ(res.episode_id, eps[o.episodes[i]].episode_id);  // results in the order asked
+    EXPECT_TRUE(res.status.ok()) << res.status.ToString();
+    ASSERT_GE(res.positions.size(), 2u);
+    EXPECT_LE(res.positions.size(), 31u);  // the start, then at most max_steps
+    EXPECT_LT((res.positions[0] - eps[o.episodes[i]].start_position).norm(), 0.5f);
+    // TL is the walked length: at most 0.25 m a step.
+    EXPECT_LE(res.metrics.tl, 0.25 * (res.positions.size() - 1) + 1e-4);
+  }
+  // The same policy and episodes again: the same walk (greedy, no randomness).
+  auto again = EvaluatePolicy(split, *p, o);
+  ASSERT_TRUE(again.ok());
+  for (size_t i = 0; i < r->size(); ++i) EXPECT_EQ((*r)[i].positions.size(), (*again)[i].positions.size());
+  // An index outside the split is refused by value.
+  o.episodes = {9};
+  EXPECT_NE(EvaluatePolicy(split, *p, o).status().message().find("episode index 9 of a split of 5"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -68,6 +70,9 @@ store::TrajectoryStore MakeStore(const std::string& path, int n, std::vector<siz
   return std::move(s).value();
 }
 
+// The contract Record() satisfies (TinyPolicy's 16x16 sensors and 50 words).
+RecordContract Contract() { return {500, 50, 16, 16}; }
+
 void ExpectSameEpisode(const policy::EpisodeData& a, const policy::EpisodeData& b, size_t record) {
   SCOPED_TRACE("record " + std::to_string(record));
   EXPECT_EQ(a.tokens, b.tokens);
@@ -84,7 +89,7 @@ TEST(BatchPrefetcher, BatchesEqualTheSynchronousPath) {
   auto store = MakeStore(StorePath("equal"), 11);
   const std::vector<size_t> order = {7, 2, 9, 0, 10, 4, 1, 8, 3, 6, 5};
   for (size_t depth : {1, 2, 4}) {
-    BatchPrefetcher loader(store, order, 3, depth);
+    BatchPrefetcher loader(store, order, 3, Contract(), depth);
     size_t next = 0;
     for (;;) {
       auto batch = loader.Next();
@@ -94,9 +99,9 @@ TEST(BatchPrefetcher, BatchesEqualTheSynchronousPath) {
       EXPECT_EQ(batch->records.size(), std::min<size_t>(3, order.size() - next));  // 3, 3, 3, 2
       for (size_t k = 0; k < batch->records.size(); ++k, ++next) {
         ASSERT_EQ(batch->records[k], order[next]);
-        auto sync = LoadEpisode(store, order[next]);
-        ASSERT_TRUE(sync.ok());
-        ExpectSameEpisode(batch->episodes[k], *sync, order[next]);
+        auto sync = LoadEpisode(store, order[next], Contract());
+        ASSERT_TRUE(sync.ok() && sync->has_value());
+        ExpectSameEpisode(batch->episodes[k], **sync, order[next]);
         // And the record's own content, not only agreement of two paths.
         EXPECT_EQ(batch->episodes[k].depth[0], 1000 * order[next]);
       }
@@ -106,13 +111,13 @@ TEST(BatchPrefetcher, BatchesEqualTheSynchronousPath) {
   }
 }
 
-TEST(BatchPrefetcher, AFailingRecordEndsTheStreamInOrderWithItsName) {
+TEST(BatchPrefetcher, RecordsTrainingCannotUseAreLeftOutByName) {
   const std::string path = StorePath("corrupt");
   std::vector<size_t> sizes;
   auto store = MakeStore(path, 6, &sizes);
   // Flip a byte inside record 3's payload on disk (30 bytes in: past its
   // 24-byte frame header; each append is padded, so not near its end): its CRC
-  // no longer matches.
+  // no longer matches, after the store was opened (bit rot while it runs).
   {
     uint64_t offset = 0;
     for (int i = 0; i < 3; ++i) offset += sizes[i];
@@ -124,28 +129,40 @@ TEST(BatchPrefetcher, AFailingRecordEndsTheStreamInOrderWithItsName) {
     f.seekp(static_cast<std::streamoff>(offset + 30));
     f.write(&c, 1);
   }
-  BatchPrefetcher loader(store, {0, 1, 2, 3, 4, 5}, 2);
-  auto first = loader.Next();
-  ASSERT_TRUE(first.ok()) << first.status().ToString();
-  EXPECT_EQ(first->records, (std::vector<size_t>{0, 1}));
-  auto failed = loader.Next();  // records 2 and 3
-  ASSERT_FALSE(failed.ok());
-  EXPECT_EQ(failed.status().code(), core::StatusCode::kCorruption);
-  EXPECT_NE(failed.status().message().find("trajectories.log: record 3"), std::string::npos)
-      << failed.status().ToString();
-  auto again = loader.Next();  // the stream stays stopped on the error
-  ASSERT_FALSE(again.ok());
-  EXPECT_EQ(again.status().message(), failed.status().message());
-
-  // A valid frame that is not a trajectory fails in DecodeTrajectory, by name;
-  // an index past the store's end fails in Read.
+  // A valid frame that is not a trajectory (record 6), and one whose record
+  // breaks the contract: no step at all (record 7), and a progress target of
+  // 3e38 (record 8), which the loss would square to infinity.
   ASSERT_TRUE(store.Append("not a record").ok());
-  BatchPrefetcher undecodable(store, {4, 6}, 1);
-  EXPECT_TRUE(undecodable.Next().ok());
-  auto bad = undecodable.Next();
-  EXPECT_NE(bad.status().message().find("trajectories.log: record 6"), std::string::npos) << bad.status().ToString();
-  BatchPrefetcher past_end(store, {40}, 4);
-  EXPECT_NE(past_end.Next().status().message().find("record 40 of 7"), std::string::npos);
+  store::TrajectoryRecord empty = Record(7);
+  empty.steps.clear();
+  ASSERT_TRUE(store.Append(store::EncodeTrajectory(empty)).ok());
+  store::TrajectoryRecord huge = Record(8);
+  huge.steps[1].progress = 3e38f;
+  ASSERT_TRUE(store.Append(store::EncodeTrajectory(huge)).ok());
+
+  BatchPrefetcher loader(store, {0, 1, 2, 3, 4, 5, 6, 7, 8}, 2, Contract());
+  std::vector<size_t> trained;
+  std::map<size_t, std::string> skipped;
+  for (;;) {
+    auto b = loader.Next();
+    ASSERT_TRUE(b.ok()) << b.status().ToString();
+    if (b->episodes.empty() && b->skipped.empty()) break;
+    trained.insert(trained.end(), b->records.begin(), b->records.end());
+    for (const auto& s : b->skipped) skipped[s.index] = s.why;
+  }
+  EXPECT_EQ(trained, (std::vector<size_t>{0, 1, 2, 4, 5}));
+  ASSERT_EQ(skipped.size(), 4u);
+  EXPECT_NE(skipped[3].find("trajectories.log: record 3 changed on disk"), std::string::npos) << skipped[3];
+  EXPECT_NE(skipped[6].find("trajectories.log: record 6: not a trajectory record"), std::string::npos) << skipped[6];
+  EXPECT_NE(skipped[7].find("record 7: 0 steps"), std::string::npos) << skipped[7];
+  EXPECT_NE(skipped[8].find("progress targets from 0 to 3e+38"), std::string::npos) << skipped[8];
+
+  // An index past the store's end is not a damaged record: it ends the stream, by name.
+  BatchPrefetcher past_end(store, {40}, 4, Contract());
+  auto failed = past_end.Next();
+  ASSERT_FALSE(failed.ok());
+  EXPECT_NE(failed.status().message().find("record 40 of 9"), std::string::npos) << failed.status().ToString();
+  EXPECT_EQ(past_end.Next().status().message(), failed.status().message());  // and stays stopped
 }
 
 TEST(BatchPrefetcher, DestructionMidStreamJoins) {
@@ -154,22 +171,22 @@ TEST(BatchPrefetcher, DestructionMidStreamJoins) {
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   // Never read from (the thread blocks on a full queue), after one batch, and
   // drained to the end: each destructor must return.
-  { BatchPrefetcher loader(store, order, 1, 1); }
+  { BatchPrefetcher loader(store, order, 1, Contract(), 1); }
   {
-    BatchPrefetcher loader(store, order, 2, 2);
+    BatchPrefetcher loader(store, order, 2, Contract(), 2);
     ASSERT_TRUE(loader.Next().ok());
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // let the queue fill
   }
   {
-    BatchPrefetcher loader(store, order, 5, 1);
+    BatchPrefetcher loader(store, order, 5, Contract(), 1);
     while (!loader.Next()->episodes.empty()) {
     }
   }
   SUCCEED();  // a hang here is a ctest timeout
 }
 
-TrainConfig TinyTraining() {
-  TrainConfig c;
+config::TrainConfig TinyTraining() {
+  config::TrainConfig c;
   c.policy = testing::TinyPolicy();
   c.seed = 5;
   c.epochs = 2;
@@ -181,7 +198,7 @@ TEST(Trainer, TrainsOnWhatTheSynchronousLoopTrainedOn) {
   // The loop the trainer ran before the prefetcher, written out: the same
   // shuffle, each record read and decoded in the consumer's thread.
   auto store = MakeStore(StorePath("trainer_sync"), 5);
-  const TrainConfig cfg = TinyTraining();
+  const config::TrainConfig cfg = TinyTraining();
   auto a = std::move(policy::Policy::Create(cfg.policy, 1)).value();
   auto b = std::move(policy::Policy::Create(cfg.policy, 1)).value();
   Trainer trainer(*a, cfg);
@@ -200,7 +217,7 @@ TEST(Trainer, TrainsOnWhatTheSynchronousLoopTrainedOn) {
     for (size_t i = n; i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
     for (size_t s = 0; s < n; s += 2) {
       std::vector<policy::EpisodeData> data;
-      for (size_t k = s; k < std::min(n, s + 2); ++k) data.push_back(*LoadEpisode(store, order[k]));
+      for (size_t k = s; k < std::min(n, s + 2); ++k) data.push_back(**LoadEpisode(store, order[k], Contract()));
       std::vector<const policy::EpisodeData*> ptrs;
       for (const auto& d : data) ptrs.push_back(&d);
       ASSERT_TRUE(b->TrainStep(ptrs, {cfg.inflection_coef, cfg.progress_alpha}).ok());
@@ -219,22 +236,72 @@ TEST(Trainer, ExcludedRecordsAreNeitherReadNorTrainedOn) {
   auto store = MakeStore(path, 2);
   ASSERT_TRUE(store.Append("not a record").ok());  // record 2
   ASSERT_TRUE(store.Append(store::EncodeTrajectory(Record(3))).ok());
-  const TrainConfig cfg = TinyTraining();
+  const config::TrainConfig cfg = TinyTraining();
   auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
   Trainer trainer(*p, cfg);
+  // Record 2 cannot be used: left out (counted once), the iteration goes on.
   auto all = trainer.TrainIteration(store, 0);
-  ASSERT_FALSE(all.ok());
-  EXPECT_NE(all.status().message().find("record 2"), std::string::npos) << all.status().ToString();
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  EXPECT_EQ(all->records, 4u);
+  EXPECT_EQ(all->skipped_records, 1u);
+  EXPECT_EQ(all->batches, 4);  // 2 epochs of (2, 1): record 2's slot in a batch of 2 is empty
 
   const std::vector<uint8_t> exclude = {0, 0, 1};  // record 3 is past the list: included
   auto rep = trainer.TrainIteration(store, 0, &exclude);
   ASSERT_TRUE(rep.ok()) << rep.status().ToString();
   EXPECT_EQ(rep->records, 3u);
   EXPECT_EQ(rep->excluded, 1u);
+  EXPECT_EQ(rep->skipped_records, 0u);
   EXPECT_EQ(rep->batches, 4);  // 2 epochs of (2, 1)
 
   const std::vector<uint8_t> too_long(5, 0);
   EXPECT_EQ(trainer.TrainIteration(store, 0, &too_long).status().code(), core::StatusCode::kInvalidArgument);
+}
+
+TEST(Trainer, ANonFiniteLossMakesNoUpdate) {
+  // A record whose progress target is finite but huge passes the decoder's
+  // finite check; were it trained on, the loss would square it to infinity and
+  // Adam would turn every weight into NaN. The policy skips such a step.
+  const config::TrainConfig cfg = TinyTraining();
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  p->SetLearningRate(cfg.lr);
+  store::TrajectoryRecord r = Record(1);
+  r.steps[0].progress = 3e38f;
+  const policy::EpisodeData poisoned = ToEpisodeData(r), good = ToEpisodeData(Record(2));
+  const std::string before = p->ExportWeights();
+  auto st = p->TrainStep({&poisoned}, {cfg.inflection_coef, cfg.progress_alpha});
+  ASSERT_TRUE(st.ok()) << st.status().ToString();
+  EXPECT_TRUE(st->skipped);
+  EXPECT_FALSE(std::isfinite(st->loss));
+  EXPECT_TRUE(p->ExportWeights() == before);  // no update
+  EXPECT_TRUE(p->CheckFinite().ok());
+  auto ok = p->TrainStep({&good}, {cfg.inflection_coef, cfg.progress_alpha});
+  ASSERT_TRUE(ok.ok());
+  EXPECT_FALSE(ok->skipped);
+  EXPECT_GT(ok->grad_norm, 0);
+  EXPECT_FALSE(p->ExportWeights() == before);  // a finite step does update
+}
+
+TEST(Trainer, GradientsAreClippedToTheConfiguredNorm) {
+  // With clipping at 1e-6 every step moves the weights by Adam's normalised
+  // step regardless; what clipping changes is the gradient the moments see,
+  // so two policies that differ only in the clip bound end up apart, and the
+  // reported norm is the one before clipping (the same for both).
+  config::TrainConfig cfg = TinyTraining();
+  auto a = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  auto b = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  a->SetLearningRate(cfg.lr);
+  b->SetLearningRate(cfg.lr);
+  b->SetGradClip(1e-6);
+  const policy::EpisodeData d1 = ToEpisodeData(Record(1)), d2 = ToEpisodeData(Record(2));
+  auto sa = a->TrainStep({&d1}, {});
+  auto sb = b->TrainStep({&d1}, {});
+  ASSERT_TRUE(sa.ok() && sb.ok());
+  EXPECT_NEAR(sa->grad_norm, sb->grad_norm, 1e-6 * sa->grad_norm);
+  EXPECT_GT(sa->grad_norm, 1e-3);
+  ASSERT_TRUE(a->TrainStep({&d2}, {}).ok());
+  ASSERT_TRUE(b->TrainStep({&d2}, {}).ok());
+  EXPECT_FALSE(a->ExportWeights() == b->ExportWeights());
 }
 
 }  // namespace

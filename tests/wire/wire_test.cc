@@ -164,11 +164,18 @@ TEST(Wire, ActorPartitionsNameTheWriter) {
   s.actor_id = 5;  // (status is keep-last 1 per actor id: another key)
   ASSERT_TRUE(w5->Write(s).ok());
   std::vector<std::pair<uint32_t, std::optional<uint32_t>>> got;  // (claimed, writer's partition's actor)
+  std::map<uint32_t, bool> speaks;
+  WriterIdentities ids(core::Logger("test"));
   for (int i = 0; i < 100 && got.size() < 2; ++i) {
-    ASSERT_TRUE(any->Take([&](const law_wire_ActorStatus& x, dds_instance_handle_t w) {
-                     auto parts = any->WriterPartitions(w);
+    ASSERT_TRUE(any->Take([&](const law_wire_ActorStatus& x, const SampleInfo& info) {
+                     auto parts = any->WriterPartitions(info.writer);
                      ASSERT_TRUE(parts.ok()) << parts.status().ToString();
                      got.push_back({x.actor_id, ActorOfPartitions(*parts)});
+                     speaks[x.actor_id] = ids.Speaks(*any, info.writer, x.actor_id);
+                     EXPECT_EQ(ids.ActorOf(*any, info.writer), ActorOfPartitions(*parts));
+                     // Arrival from the source timestamp: just now, never in the future.
+                     EXPECT_LE(info.Arrival(), core::SteadyClock::now());
+                     EXPECT_LT(core::SecondsSince(info.Arrival()), 5.0);
                    })
                     .ok());
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -177,6 +184,8 @@ TEST(Wire, ActorPartitionsNameTheWriter) {
   ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0], (std::pair<uint32_t, std::optional<uint32_t>>(5, 5)));
   EXPECT_EQ(got[1], (std::pair<uint32_t, std::optional<uint32_t>>(9, 3)));
+  EXPECT_TRUE(speaks[5]);
+  EXPECT_FALSE(speaks[9]);  // actor 3's writer claiming actor 9
   int in_default = 0;
   ASSERT_TRUE(plain->Take([&](const law_wire_ActorStatus&) { ++in_default; }).ok());
   EXPECT_EQ(in_default, 0);

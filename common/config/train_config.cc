@@ -1,4 +1,4 @@
-#include "learner/train_config.h"
+#include "common/config/train_config.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,7 +9,7 @@
 
 #include "common/core/fileio.h"
 
-namespace law::learner {
+namespace law::config {
 namespace {
 
 using core::Status;
@@ -23,6 +23,20 @@ struct Key {
 template <typename T>
 Key Field(T* field) {
   return {[field](const YAML::Node& n) { *field = n.as<T>(); }, [field](YAML::Emitter& e) { e << *field; }};
+}
+
+// service.mode is parsed here once; everything after reads the enum.
+Key ModeField(ServiceMode* field) {
+  return {[field](const YAML::Node& n) {
+            const std::string s = n.as<std::string>();
+            if (s == "sync")
+              *field = ServiceMode::kSync;
+            else if (s == "async")
+              *field = ServiceMode::kAsync;
+            else
+              throw YAML::Exception(n.Mark(), "'" + s + "' is not sync or async");
+          },
+          [field](YAML::Emitter& e) { e << Name(*field); }};
 }
 
 std::map<std::string, Key> PolicyKeys(policy::PolicyConfig* p) {
@@ -46,11 +60,12 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"supervision", Field(&c->supervision)},
         {"switch_iteration", Field(&c->switch_iteration)},
         {"inflection_coef", Field(&c->inflection_coef)},
-        {"progress_alpha", Field(&c->progress_alpha)}}},
+        {"progress_alpha", Field(&c->progress_alpha)},
+        {"grad_clip", Field(&c->grad_clip)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
-      {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}}},
+      {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}, {"retry_seconds", Field(&c->checkpoint_retry_seconds)}}},
       {"service",
-       {{"mode", Field(&c->mode)},
+       {{"mode", ModeField(&c->mode)},
         {"max_policy_lag", Field(&c->max_policy_lag)},
         {"max_record_bytes", Field(&c->max_record_bytes)},
         {"outbox_bytes", Field(&c->outbox_bytes)},
@@ -79,6 +94,8 @@ Status Set(std::map<std::string, std::map<std::string, Key>>& schema, const std:
 }
 
 }  // namespace
+
+const char* Name(ServiceMode m) { return m == ServiceMode::kAsync ? "async" : "sync"; }
 
 core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const std::vector<std::string>& overrides) {
   TrainConfig c;
@@ -118,7 +135,11 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     LAW_RETURN_IF_ERROR(Set(schema, section, key, node, "override '" + o + "'"));
   }
   LAW_RETURN_IF_ERROR(c.policy.Validate());
-  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0) ||
+  if (!(c.grad_clip >= 0) || !std::isfinite(c.grad_clip) || !(c.checkpoint_retry_seconds > 0))
+    return Status::InvalidArgument(
+        "training config: need dagger.grad_clip >= 0 (0: off) and checkpoints.retry_seconds > 0 (got {}, {})",
+        c.grad_clip, c.checkpoint_retry_seconds);
+  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0 && std::isfinite(c.lr)) ||
       !(c.p > 0 && c.p <= 1) || c.envs < 1 || c.max_steps < 1 || c.keep_checkpoints < 1)
     return Status::InvalidArgument(
         "training config: need iterations, update_size, batch_size, envs, max_steps, checkpoints.keep >= 1, epochs >= "
@@ -131,8 +152,6 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (c.envs > kMaxEnvs)
     return Status::InvalidArgument("training config: collect.envs {} is more than {} simulators per process", c.envs,
                                    kMaxEnvs);
-  if (c.mode != "sync" && c.mode != "async")
-    return Status::InvalidArgument("training config: service.mode '{}' is not sync or async", c.mode);
   if (!(c.resend_seconds > 0) || !(c.drain_seconds >= 0) || !(c.flush_seconds >= 0) || c.outbox_bytes < 1 ||
       c.max_record_bytes < 1)
     return Status::InvalidArgument(
@@ -173,4 +192,4 @@ std::string TrainConfig::ToYaml() const {
   return std::string(e.c_str()) + "\n";
 }
 
-}  // namespace law::learner
+}  // namespace law::config

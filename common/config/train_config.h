@@ -8,7 +8,12 @@
 #include "common/core/status.h"
 #include "common/policy/policy.h"
 
-namespace law::learner {
+namespace law::config {
+
+// service.mode: sync, the paper's regime (actors pause while the learner
+// trains), or async (they go on collecting with the weights they have).
+enum class ServiceMode { kSync, kAsync };
+const char* Name(ServiceMode m);
 
 struct TrainConfig {
   uint64_t seed = 0;
@@ -29,14 +34,16 @@ struct TrainConfig {
   int switch_iteration = 1;              // first iteration of the part after "->"
   float inflection_coef = 3.2f;
   float progress_alpha = 1.0f;
+  double grad_clip = 0;  // gradients above this L2 norm are scaled down to it (0: no clipping); see below
   // collection
   int envs = 4;
   int threads = 0;
   int max_steps = 500;
   // checkpoints
   int keep_checkpoints = 3;
+  double checkpoint_retry_seconds = 5;  // a checkpoint that cannot be written is retried this often
   // service (law-learner / law-actor)
-  std::string mode = "sync";                // sync: actors pause while the learner trains; async: they go on
+  ServiceMode mode = ServiceMode::kSync;
   int max_policy_lag = -1;                  // async: records older than this many versions at arrival are
                                             // stored but not trained on (-1: no limit)
   uint64_t max_record_bytes = 64ull << 20;  // larger trajectory samples are refused
@@ -52,4 +59,4 @@ struct TrainConfig {
   std::string ToYaml() const;
 };
 
-}  // namespace law::learner
+}  // namespace law::config

@@ -1,0 +1,129 @@
+// An actor's side of the wire: its DDS participant, readers of the learner's
+// run control, weights and acks, writers of its trajectories, status and
+// evaluation results (in its own partition, wire::ActorPartition), and the
+// status it reports at 1 Hz (to DDS and to its metrics file). Both kinds of
+// actor (collecting, evaluating) talk to the learner through it.
+//
+// Every sample read is checked first (learner/ingest.h): a control sample of
+// another wire version, or one that breaks the contract, is refused with one
+// warning and ignored; weights whose CRC does not match are ignored.
+//
+// Thread safety: one actor thread; the metrics file's thread reads the last
+// status through its own lock.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "actor/outbox.h"
+#include "actor/service.h"
+#include "common/core/log.h"
+#include "common/core/rng.h"
+#include "common/monitor/metrics_log.h"
+#include "common/wire/dds.h"
+#include "common/wire/protocol.h"
+
+namespace law::actor {
+
+// The learner's run control, copied out of its DDS sample.
+struct Control {
+  uint64_t run_id = 0, incarnation = 0, policy_version = 0;
+  int iteration = 0, iterations = 0;
+  double beta = 1;
+  std::string supervision;
+  wire::Command phase = wire::Command::kCollect;
+  bool async = false;
+};
+
+struct Weights {
+  uint64_t version = 0;
+  uint32_t crc = 0;
+  std::string config_json, state;
+};
+
+// Where the learner says this actor stands: every seq below the watermark is
+// durable, and each in `above`.
+struct AckState {
+  uint64_t incarnation = 0;  // 0: no ack from any learner yet
+  uint64_t watermark = 0;
+  std::set<uint64_t> above;
+};
+
+// What the actor reports each second.
+struct ActorReport {
+  wire::ActorState state = wire::ActorState::kWaitLearner;
+  uint32_t iteration = 0;
+  uint64_t policy_version = 0;
+  uint32_t weights_crc = 0;
+  uint64_t steps = 0, episodes = 0;
+  double steps_per_s = 0;
+  float share_render = 0, share_label = 0, share_inference = 0, share_waiting = 0;
+};
+
+class LearnerLink {
+ public:
+  static core::Result<std::unique_ptr<LearnerLink>> Open(const ActorOptions& options, bool eval_actor,
+                                                         std::shared_ptr<spdlog::logger> log);
+
+  // Takes what arrived: the newest run control, the newest weights (kept as
+  // pending until taken), acks of this actor (applied to `outbox`, if given).
+  core::Status Poll(Outbox* outbox);
+  const std::optional<Control>& control() const { return control_; }
+  bool has_pending_weights() const { return pending_.has_value(); }
+  std::optional<Weights> TakePendingWeights();
+  // Weights of this version are applied: the same version is not pending again.
+  void AppliedVersion(uint64_t version) { applied_ = version; }
+  const AckState& ack() const { return ack_; }
+
+  // Sends `seq` from `outbox` (or everything due again) to the current learner.
+  core::Status Send(Outbox& outbox, uint64_t seq);
+  core::Status Resend(Outbox& outbox, double resend_seconds);
+  bool LearnerMatched() const { return traj_out_->Matched() > 0; }
+  core::Status PublishEval(const law_wire_EvalResult& e) { return eval_out_->Write(e); }
+  // Publishes `r` (with the outbox's size) on the status topic and as the
+  // metrics file's next line.
+  void Report(const ActorReport& r, const Outbox* outbox);
+
+  // Blocks on the DDS waitset (new control, weights, acks) for up to `seconds`;
+  // returns the seconds waited.
+  double Wait(double seconds);
+  const std::string& run_name() const { return opt_.run_name; }
+
+ private:
+  LearnerLink(ActorOptions opt, bool eval_actor, std::shared_ptr<spdlog::logger> log)
+      : opt_(std::move(opt)), eval_actor_(eval_actor), log_(std::move(log)), incarnation_(core::RandomId()) {}
+  void Refuse(const char* what, const std::string& why);
+  Outbox::SendFn Writer();  // writes an outbox entry as a trajectory sample
+
+  ActorOptions opt_;
+  const bool eval_actor_;
+  std::shared_ptr<spdlog::logger> log_;
+  const uint64_t incarnation_;
+
+  std::unique_ptr<wire::Participant> pp_;
+  std::optional<wire::Reader<law_wire_Control>> control_in_;
+  std::optional<wire::Reader<law_wire_Weights>> weights_in_;
+  std::optional<wire::Reader<law_wire_Ack>> ack_in_;
+  std::optional<wire::Writer<law_wire_Trajectory>> traj_out_;
+  std::optional<wire::Writer<law_wire_ActorStatus>> status_out_;
+  std::optional<wire::Writer<law_wire_EvalResult>> eval_out_;
+  std::optional<wire::WaitSet> ws_;
+
+  std::optional<Control> control_;
+  std::optional<Weights> pending_;
+  std::optional<uint64_t> applied_;
+  AckState ack_;
+  std::set<std::string> refused_logged_;  // kinds of refused samples logged (bounded: a few kinds)
+
+  // The newest status as JSON, for the metrics log's thread.
+  std::mutex status_mu_;
+  nlohmann::json status_json_ = nlohmann::json::object();
+  std::unique_ptr<monitor::MetricsLog> metrics_;
+};
+
+}  // namespace law::actor

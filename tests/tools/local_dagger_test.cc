@@ -1,0 +1,95 @@
+// `law train`'s composition (tools/local_dagger.cc): DAgger in one process.
+#include "tools/local_dagger.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "actor/policy_eval.h"
+#include "common/core/process.h"
+#include "common/datagen/generator.h"
+#include "common/store/checkpoint.h"
+#include "tests/testing/fixtures.h"
+
+namespace law::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TrainingProcess : public ::testing::Environment {
+ public:
+  void SetUp() override { core::TuneProcessForPolicy(); }
+};
+const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new TrainingProcess);
+
+// A short DAgger run must beat a forward-only and a random agent on SR.
+TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
+  const std::string dir = (fs::temp_directory_path() / ("law_learn_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  datagen::DatasetOptions d;
+  d.out_dir = dir + "/data";
+  d.houses = 3;
+  d.val_unseen_houses = 0;
+  d.episodes_per_house = 30;
+  d.val_episodes_per_house = 20;  // 60 val_seen episodes: one success is 0.017 SR
+  d.seed = 11;
+  d.two_floor_every = 0;
+  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
+  ASSERT_TRUE(datagen::GenerateDataset(d).ok());
+
+  auto cfg = config::TrainConfig::FromYaml(
+      "seed: 1\n"
+      "policy: {hidden: 64, text_hidden: 32, depth_size: 32, rgb_size: 32, depth_channels: 16, rgb_channels: 16,"
+      " spatial_embed: 8, depth_out: 16, rgb_out: 16}\n"
+      "dagger: {iterations: 3, update_size: 60, epochs: 6, batch_size: 5, lr: 1.0e-3, p: 0.5, supervision: law-pano}\n"
+      "collect: {envs: 6, max_steps: 200}\n",
+      {"dataset.dir=" + d.out_dir, "policy.glove=" + testing::R2RPath("embeddings.json.gz")});
+  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+  LocalRunOptions opt;
+  opt.run_dir = dir + "/run";
+  auto run = RunLocalDagger(*cfg, opt);
+  ASSERT_TRUE(run.ok()) << run.status().ToString();
+  EXPECT_EQ(run->iterations_done, 3);
+  EXPECT_EQ(run->dataset, 180u);
+
+  auto ckpt = store::LoadLatestCheckpoint(opt.run_dir + "/checkpoints");
+  ASSERT_TRUE(ckpt.ok());
+  auto val = std::move(eval::OpenSplit(d.out_dir, "val_seen")).value();
+  eval::EvalOptions eo;
+  eo.progress = false;
+  eo.threads = 2;
+  auto policy = std::move(policy::Policy::Create(cfg->policy, 0)).value();
+  ASSERT_TRUE(policy->ImportWeights(ckpt->model).ok());
+  actor::PolicyEvalOptions po;
+  po.progress = false;
+  po.threads = 2;
+  po.max_steps = eo.max_steps;
+  auto trained = eval::Summary(*actor::EvaluatePolicy(val, *policy, po));
+  auto forward = eval::Summary(*eval::RunSplit(
+      val,
+      [](const sim::World&, const episodes::Episode&, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
+        return eval::AgentFn(
+            [](const sim::Simulator&) -> core::Result<sim::Action> { return sim::Action::kMoveForward; });
+      },
+      eo));
+  auto random = eval::Summary(*eval::RunSplit(
+      val,
+      [](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
+        auto rng = std::make_shared<core::Rng>(std::hash<std::string>()(ep.episode_id));
+        return eval::AgentFn([rng](const sim::Simulator&) -> core::Result<sim::Action> {
+          return static_cast<sim::Action>(rng->UniformInt(0, agent::kNumActions - 1));
+        });
+      },
+      eo));
+  std::printf("val_seen SR: trained %.3f, forward-only %.3f, random %.3f; nDTW trained %.3f forward %.3f random %.3f\n",
+              trained["success"], forward["success"], random["success"], trained["ndtw"], forward["ndtw"],
+              random["ndtw"]);
+  EXPECT_GE(trained["success"], forward["success"] + 0.1);
+  EXPECT_GE(trained["success"], random["success"] + 0.1);
+  EXPECT_GT(trained["ndtw"], forward["ndtw"]);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace law::tools

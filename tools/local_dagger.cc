@@ -1,0 +1,125 @@
+#include "tools/local_dagger.h"
+
+#include <map>
+#include <set>
+
+#include "actor/collector.h"
+#include "common/core/clock.h"
+#include "common/core/crash_point.h"
+#include "common/core/log.h"
+#include "common/core/process.h"
+#include "common/core/progress.h"
+#include "common/store/trajectory_store.h"
+#include "learner/checkpointer.h"
+#include "learner/run_dir.h"
+
+namespace law::tools {
+
+using core::Result;
+using core::Status;
+
+namespace {
+
+// Collection in this process: the draws of an iteration that the store does
+// not hold yet, appended one by one as they finish.
+class LocalCollection : public learner::IterationHooks {
+ public:
+  LocalCollection(actor::Collector& collector, store::TrajectoryStore& store, int update_size,
+                  std::map<int, std::set<uint64_t>> stored_draws,
+                  std::function<void(const learner::IterationLog&)> on_iteration,
+                  const learner::DaggerDriver* driver)
+      : collector_(collector),
+        store_(store),
+        update_size_(update_size),
+        stored_draws_(std::move(stored_draws)),
+        on_iteration_(std::move(on_iteration)),
+        driver_(driver) {}
+
+  Result<learner::CollectReport> Collect(const learner::IterationStart& it, bool* stopped) override {
+    learner::CollectReport rep;
+    const auto t0 = core::SteadyClock::now();
+    const auto& done = stored_draws_[it.iteration];
+    const int need = update_size_ - static_cast<int>(done.size());
+    if (need > 0) {
+      LAW_ASSIGN_OR_RETURN(auto sup, actor::ParseSupervision(it.supervision));
+      const uint64_t first_draw = static_cast<uint64_t>(it.iteration) * update_size_;
+      LAW_RETURN_IF_ERROR(
+          collector_.Begin({it.iteration, it.beta, sup, it.policy_version, first_draw, update_size_, done}));
+      core::Progress progress(fmt::format("collect it {}", it.iteration), static_cast<uint64_t>(need), "episodes");
+      std::vector<store::TrajectoryRecord> finished;
+      while (!collector_.idle()) {
+        if (core::StopRequested()) {
+          *stopped = true;
+          return rep;
+        }
+        LAW_RETURN_IF_ERROR(collector_.Step(&finished));
+        for (auto& r : finished) {
+          LAW_RETURN_IF_ERROR(store_.Append(store::EncodeTrajectory(r)));
+          core::CrashPoint("collect.appended");
+          ++rep.collected;
+          rep.successes += r.success;
+          rep.steps += r.steps.size();
+          progress.Add();
+        }
+        finished.clear();
+      }
+      progress.Finish();
+    }
+    rep.collect_seconds = core::SecondsSince(t0);
+    return rep;
+  }
+
+  Status Publish(const store::Checkpoint&) override {
+    if (on_iteration_ && !driver_->iterations().empty()) on_iteration_(driver_->iterations().back());
+    return Status::Ok();
+  }
+
+ private:
+  actor::Collector& collector_;
+  store::TrajectoryStore& store_;
+  const int update_size_;
+  std::map<int, std::set<uint64_t>> stored_draws_;  // this run's draws (seqs), per iteration
+  std::function<void(const learner::IterationLog&)> on_iteration_;
+  const learner::DaggerDriver* driver_;
+};
+
+}  // namespace
+
+Result<RunSummary> RunLocalDagger(const config::TrainConfig& cfg, const LocalRunOptions& opt) {
+  LAW_ASSIGN_OR_RETURN(learner::RunDir rd, learner::RunDir::Open(opt.run_dir, opt.resume));
+  LAW_ASSIGN_OR_RETURN(eval::SplitWorlds split, eval::OpenSplit(cfg.dataset_dir, cfg.split, cfg.scenes_dir));
+
+  // Durable state: the store (indexing which draws of which iteration it holds)
+  // and the newest valid checkpoint.
+  std::vector<store::TrajectoryKey> keys;
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), &keys));
+  std::map<int, std::set<uint64_t>> stored_draws;
+  for (const auto& k : keys)
+    if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(k.seq);
+  LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
+  learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
+  LAW_ASSIGN_OR_RETURN(store::Checkpoint state,
+                       learner::StartState(checkpointer, rd.run_id(), cfg.seed, opt.resume, *policy, traj));
+  if (auto st = learner::CompleteTrainLog(rd, state); !st.ok()) core::Logger("train")->warn("{}", st.ToString());
+  LAW_RETURN_IF_ERROR(rd.WriteConfig(cfg.ToYaml()));
+
+  actor::CollectorOptions copt;
+  copt.envs = cfg.envs;
+  copt.threads = cfg.threads;
+  copt.max_steps = cfg.max_steps;
+  copt.seed = cfg.seed;
+  copt.run_id = rd.run_id();
+  actor::Collector collector(split, policy.get(), cfg.policy.depth_size, cfg.policy.rgb_size, copt);
+
+  RunSummary summary;
+  summary.start_iteration = static_cast<int>(state.iteration);
+  learner::DaggerDriver driver(cfg, rd, traj, *policy, checkpointer, std::move(state));
+  LocalCollection hooks(collector, traj, cfg.update_size, std::move(stored_draws), opt.on_iteration, &driver);
+  LAW_RETURN_IF_ERROR(driver.Run(hooks));
+  if (driver.stopped()) core::Logger("learner")->info("stopped by a signal; continue with --resume");
+  summary.iterations_done = static_cast<int>(driver.state().iteration);
+  summary.dataset = traj.size();
+  return summary;
+}
+
+}  // namespace law::tools
