@@ -12,6 +12,8 @@ const char* Name(Refusal r) {
   switch (r) {
     case Refusal::kMalformed:
       return "malformed";
+    case Refusal::kSchema:
+      return "schema";
     case Refusal::kWireVersion:
       return "wire_version";
     case Refusal::kIdentity:
@@ -95,9 +97,10 @@ Refusal FromRecordFault(store::RecordFault f) {
       return Refusal::kAction;
     case store::RecordFault::kNumber:
       return Refusal::kNumber;
+    case store::RecordFault::kSchema:
+      return Refusal::kSchema;
     case store::RecordFault::kNone:
     case store::RecordFault::kNotARecord:
-    case store::RecordFault::kSchema:
       break;
   }
   return Refusal::kMalformed;

@@ -33,7 +33,8 @@ namespace law::learner {
 
 // Why a sample was refused.
 enum class Refusal : uint8_t {
-  kMalformed,    // the bytes do not parse (CDR, protobuf, another record schema)
+  kMalformed,    // the bytes do not parse (CDR, protobuf)
+  kSchema,       // a record of another schema version (another build)
   kWireVersion,  // a status or control sample of another wire version
   kIdentity,     // the writer's partition does not name the actor the sample claims
   kRun,          // another run's id

@@ -42,6 +42,7 @@ law_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS law_monitor)
 add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/prometheus_scrape_test.sh $<TARGET_FILE:law-metrics-exporter>)
 set_tests_properties(prometheus_scrape_test PROPERTIES TIMEOUT 120)
 law_add_test(config_test SOURCES config/config_test.cc LIBS law_config nlohmann_json::nlohmann_json)
+law_add_test(learner_core_test SOURCES learner/learner_core_test.cc LIBS law_learner_core nlohmann_json::nlohmann_json)
 law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
@@ -126,7 +127,8 @@ endif()
 # tests fast enough under ASan + UBSan for CI, and the target law_sanitize_short builds only
 # their binaries (LibTorch-free, so the slow LibTorch TUs are not compiled).
 set(LAW_SANITIZE_SHORT core_test geometry_test scene_test nav_test render_test sim_test image_test viz_test metrics_test
-                       episodes_test oracle_test eval_test datagen_test store_test monitor_test wire_test)
+                       episodes_test oracle_test eval_test datagen_test store_test monitor_test wire_test
+                       learner_core_test)
 add_custom_target(law_sanitize_short)
 add_dependencies(law_sanitize_short ${LAW_SANITIZE_SHORT})
 # gtest_discover_tests names its tests only at ctest time, in files that set

@@ -7,13 +7,35 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
+#include <set>
 #include <tuple>
+
+#include "common/core/log.h"
 
 #include "common/agent/agent.h"
 #include "law_records.pb.h"
 
 namespace law::store {
 namespace {
+
+// Protobuf logs an ERROR line for every string field with invalid UTF-8 it
+// parses, and such bytes come from peers: a record like that is refused with
+// its own error, so protobuf's lines go to the store's logger, the first of
+// each kind only (a bounded set), instead of one line per hostile sample.
+void ProtobufLogOnce(google::protobuf::LogLevel level, const char* file, int line, const std::string& message) {
+  static std::mutex mu;
+  static std::set<std::string> seen;
+  std::lock_guard lock(mu);
+  const std::string kind = message.substr(0, message.find(" when "));
+  if (seen.size() >= 32 || !seen.insert(kind).second) return;
+  core::Logger("store")->warn("protobuf ({}:{}): {} (logged once)", file, line, message);
+}
+
+void RouteProtobufLogs() {
+  static std::once_flag once;
+  std::call_once(once, [] { google::protobuf::SetLogHandler(&ProtobufLogOnce); });
+}
 
 // Both decoders refuse a record of another schema with the same words.
 core::Status CheckSchema(uint64_t version, const std::string& origin) {
@@ -111,6 +133,7 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
   RecordFault ignored;
   RecordFault& why = fault ? *fault : ignored;
   why = RecordFault::kNotARecord;
+  RouteProtobufLogs();
   std::string header_bytes;
   std::vector<std::string_view> step_bytes;
   if (!SplitFields(bytes, T::kStepsFieldNumber, T::kStepsFieldNumber, &header_bytes,

@@ -81,12 +81,12 @@ check "SIGTERM: the actor flushes and exits 0" \
   "[ $rc -eq 0 ] && grep -q 'signal: finishing' $DIR/C5.log && grep -q 'every trajectory is durable' $DIR/C5.log"
 wait_exit L3 240; rc=$?
 check "the run with malformed samples completes" "[ $rc -eq 0 ]"
-for reason in oversized episode run identity; do
+# One kind each: garbage (malformed), schema, NaN (number), oversized, episode, run, identity.
+for reason in malformed schema number oversized episode run identity; do
   check "refused ($reason) and logged once" "[ \$(grep -c 'refused a trajectory from actor 77 ($reason)' $DIR/L3.log) -eq 1 ]"
 done
-check "refused (malformed): garbage, schema version and NaN, each logged" "[ \$(grep -c 'refused a trajectory from actor 77 (malformed)' $DIR/L3.log) -eq 3 ]"
-check "all 7 refusals counted" "grep -q '\"refused\":7' $DIR/bad/metrics/learner.jsonl"
-check "schema version and NaN named in the refusals" "grep -q 'schema' $DIR/L3.log && grep -qi 'nan\\|finite' $DIR/L3.log"
+check "all 7 refusals counted, by kind" "grep -q '\"refused\":7' $DIR/bad/metrics/learner.jsonl && grep -q '\"schema\":1' $DIR/bad/metrics/learner.jsonl"
+check "schema version and NaN named in the refusals" "grep -q 'schema version' $DIR/L3.log && grep -qi 'nan\\|finite' $DIR/L3.log"
 check "nothing of actor 77 is stored" "[ \"\$(stat_json $DIR/bad | json_get \"['per_actor'].get('77', 0)\")\" = 0 ]"
 wait_exit L4 240; rc=$?
 check "the other run completes alongside" "[ $rc -eq 0 ]"
