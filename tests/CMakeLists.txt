@@ -43,7 +43,7 @@ add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/p
 set_tests_properties(prometheus_scrape_test PROPERTIES TIMEOUT 120)
 law_add_test(config_test SOURCES config/config_test.cc LIBS law_config nlohmann_json::nlohmann_json)
 law_add_test(learner_core_test SOURCES learner/learner_core_test.cc LIBS law_learner_core nlohmann_json::nlohmann_json)
-law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
+law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc learner/dagger_driver_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
 law_add_test(local_dagger_test SOURCES tools/local_dagger_test.cc LIBS law_local_dagger law_datagen TIMEOUT 900)

@@ -139,12 +139,12 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     return Status::InvalidArgument(
         "training config: need dagger.grad_clip >= 0 (0: off) and checkpoints.retry_seconds > 0 (got {}, {})",
         c.grad_clip, c.checkpoint_retry_seconds);
-  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0 && std::isfinite(c.lr)) ||
+  if (c.iterations < 1 || c.update_size < 1 || c.epochs < 0 || c.batch_size < 1 || !(c.lr > 0 && c.lr <= 1) ||
       !(c.p > 0 && c.p <= 1) || c.envs < 1 || c.max_steps < 1 || c.keep_checkpoints < 1)
     return Status::InvalidArgument(
         "training config: need iterations, update_size, batch_size, envs, max_steps, checkpoints.keep >= 1, epochs >= "
         "0, "
-        "lr > 0, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
+        "0 < lr <= 1, 0 < p <= 1 (got iterations {}, update_size {}, epochs {}, batch_size {}, lr {}, p {}, envs {})",
         c.iterations, c.update_size, c.epochs, c.batch_size, c.lr, c.p, c.envs);
   // A simulator, renderer buffers and a policy state per env: a mistyped count
   // (an extra zero or three) is refused here, not by the OOM killer later.

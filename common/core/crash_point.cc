@@ -52,10 +52,22 @@ void DelayPoint(std::string_view name) {
   std::this_thread::sleep_for(std::chrono::milliseconds(plan->hit));
 }
 
-bool FailPoint(std::string_view name) {
+static Plan& FailPlan() {
   static Plan* plan = ReadPlan("LAW_FAIL_AT");
-  if (plan->name.empty() || plan->name != name) return false;
-  return plan->seen.fetch_add(1) < plan->hit;
+  return *plan;
+}
+
+bool FailPoint(std::string_view name) {
+  Plan& p = FailPlan();
+  if (p.name.empty() || p.name != name) return false;
+  return p.seen.fetch_add(1) < p.hit;
+}
+
+void ArmFailPoint(std::string_view name, long times) {
+  Plan& p = FailPlan();
+  p.name = name;
+  p.hit = times;
+  p.seen = 0;
 }
 
 }  // namespace law::core

@@ -21,5 +21,7 @@ void DelayPoint(std::string_view name);
 // FailPoint("name") return true (the caller then fails as if the operation
 // had, e.g. a checkpoint write). Without it, one relaxed load and false.
 bool FailPoint(std::string_view name);
+// For unit tests: as if LAW_FAIL_AT=name:times were set (replaces any plan).
+void ArmFailPoint(std::string_view name, long times);
 
 }  // namespace law::core

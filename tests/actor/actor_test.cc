@@ -6,6 +6,7 @@
 #include <set>
 
 #include "actor/collector.h"
+#include "actor/outbox.h"
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
 #include "common/core/process.h"
@@ -36,6 +37,78 @@ TEST(Supervision, ParsesSingleAndMixtures) {
   EXPECT_EQ(either->mix, Supervision::Mix::kEither);
   EXPECT_EQ(either->second->n, 4);
   EXPECT_FALSE(ParseSupervision("goal+nothing").ok());
+}
+
+Outbox::Entry Bytes(size_t n) {
+  Outbox::Entry e;
+  e.bytes.assign(n, 'x');
+  return e;
+}
+
+TEST(Outbox, KeepsEveryTrajectoryUntilAnAckCoversIt) {
+  Outbox box;
+  for (uint64_t seq : {0, 1, 2, 3}) box.Add(seq, Bytes(10));
+  EXPECT_EQ(box.bytes(), 40u);
+  EXPECT_FALSE(box.Over(40));
+  EXPECT_TRUE(box.Over(39));
+  const uint64_t above[] = {3};
+  EXPECT_EQ(box.OnAck(1, above, 1), 2u);  // 0 (below the watermark) and 3
+  EXPECT_TRUE(box.Has(1));
+  EXPECT_TRUE(box.Has(2));
+  EXPECT_FALSE(box.Has(3));
+  EXPECT_EQ(box.bytes(), 20u);
+  EXPECT_EQ(box.OnAck(3, nullptr, 0), 2u);
+  EXPECT_TRUE(box.empty());
+  EXPECT_EQ(box.bytes(), 0u);
+}
+
+TEST(Outbox, SendsOnceThenAgainAfterResendSecondsOrToANewLearner) {
+  Outbox box;
+  std::vector<std::pair<uint64_t, size_t>> sent;  // (seq, bytes)
+  core::Status next = core::Status::Ok();
+  auto send = [&](uint64_t seq, const Outbox::Entry& e) {
+    sent.push_back({seq, e.bytes.size()});
+    return next;
+  };
+  const TimePoint t0 = core::SteadyClock::now();
+  box.Add(5, Bytes(3));
+  box.Add(6, Bytes(4));
+  ASSERT_TRUE(box.Send(5, /*incarnation=*/1, t0, send).ok());
+  ASSERT_TRUE(box.Send(6, 1, t0, send).ok());
+  EXPECT_EQ(sent.size(), 2u);
+  ASSERT_TRUE(box.Resend(1, 10.0, t0 + std::chrono::seconds(5), send).ok());
+  EXPECT_EQ(sent.size(), 2u);  // not due yet
+  ASSERT_TRUE(box.Resend(1, 10.0, t0 + std::chrono::seconds(11), send).ok());
+  EXPECT_EQ(sent.size(), 4u);  // both again, in seq order
+  EXPECT_EQ(sent[2].first, 5u);
+  EXPECT_EQ(sent[3].first, 6u);
+  ASSERT_TRUE(box.Resend(2, 10.0, t0 + std::chrono::seconds(12), send).ok());
+  EXPECT_EQ(sent.size(), 6u);  // a restarted learner (incarnation 2) gets everything at once
+  EXPECT_FALSE(box.Send(9, 2, t0, send).ok());  // not in the box
+}
+
+TEST(Outbox, AWriteThatTimesOutHoldsTheWireForASecond) {
+  Outbox box;
+  int writes = 0;
+  core::Status next = core::Status::Unavailable("readers are behind");
+  auto send = [&](uint64_t, const Outbox::Entry&) {
+    ++writes;
+    return next;
+  };
+  const TimePoint t0 = core::SteadyClock::now();
+  for (uint64_t seq : {1, 2, 3}) box.Add(seq, Bytes(1));
+  ASSERT_TRUE(box.Send(1, 1, t0, send).ok());  // timed out: kept, wire blocked
+  EXPECT_TRUE(box.Blocked(t0 + std::chrono::milliseconds(500)));
+  ASSERT_TRUE(box.Resend(1, 10.0, t0 + std::chrono::milliseconds(500), send).ok());
+  EXPECT_EQ(writes, 1);  // nothing written while blocked
+  next = core::Status::Ok();
+  ASSERT_TRUE(box.Resend(1, 10.0, t0 + std::chrono::milliseconds(1100), send).ok());
+  EXPECT_EQ(writes, 4);  // unblocked: 1 (never delivered), 2 and 3
+  EXPECT_FALSE(box.Blocked(t0 + std::chrono::milliseconds(1100)));
+  next = core::Status::Internal("broken");
+  box.Add(4, Bytes(1));
+  EXPECT_EQ(box.Send(4, 1, t0 + std::chrono::seconds(2), send).code(), core::StatusCode::kInternal);
+  EXPECT_TRUE(box.Has(4));  // an error is returned, the entry kept
 }
 
 // One small generated house shared by the collector tests.

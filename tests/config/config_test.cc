@@ -46,6 +46,30 @@ TEST(TrainConfig, YamlOverridesAndStrictKeys) {
   EXPECT_EQ(TrainConfig::FromYaml("[a, b]: 1\n").status().code(), core::StatusCode::kInvalidArgument);
 }
 
+TEST(TrainConfig, ModeIsAnEnumParsedOnce) {
+  EXPECT_EQ(TrainConfig().mode, ServiceMode::kSync);
+  auto a = TrainConfig::FromYaml("service: {mode: async}\n");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_EQ(a->mode, ServiceMode::kAsync);
+  EXPECT_EQ(TrainConfig::FromYaml(a->ToYaml())->mode, ServiceMode::kAsync);  // written back as "async"
+  auto bad = TrainConfig::FromYaml("", {"service.mode=later"});
+  EXPECT_NE(bad.status().message().find("'later' is not sync or async"), std::string::npos) << bad.status().ToString();
+}
+
+TEST(TrainConfig, TrainingSafetyKeys) {
+  auto c = TrainConfig::FromYaml("dagger: {grad_clip: 5}\ncheckpoints: {retry_seconds: 2}\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_DOUBLE_EQ(c->grad_clip, 5);
+  EXPECT_DOUBLE_EQ(c->checkpoint_retry_seconds, 2);
+  EXPECT_NE(TrainConfig::FromYaml("dagger: {grad_clip: -1}\n").status().message().find("grad_clip >= 0"),
+            std::string::npos);
+  EXPECT_NE(TrainConfig::FromYaml("dagger: {grad_clip: .inf}\n").status().message().find("grad_clip"),
+            std::string::npos);
+  // A learning rate LibTorch cannot even represent as a float is refused here, not at the first step.
+  EXPECT_NE(TrainConfig::FromYaml("dagger: {lr: 1.0e39}\n").status().message().find("0 < lr <= 1"),
+            std::string::npos);
+}
+
 TEST(TrainConfig, ServiceDeviceIsRead) {
   EXPECT_EQ(TrainConfig().device, "cpu");
   auto from_yaml = TrainConfig::FromYaml("service:\n  device: cuda:1\n");
