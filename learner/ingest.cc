@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include "common/agent/agent.h"
 #include "common/core/text.h"
 #include "common/wire/protocol.h"
 

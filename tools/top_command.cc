@@ -10,6 +10,8 @@
 
 #include "common/core/process.h"
 #include "common/wire/dds.h"
+#include "common/wire/protocol.h"
+#include "learner/ingest.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -25,18 +27,19 @@ struct TopArgs {
   double wait = 3;
 };
 
-const char* ActorState(uint8_t s) {
-  static const char* names[] = {"no-learner", "no-weights", "collect", "paused", "flush", "stopped", "eval"};
-  return s < 7 ? names[s] : "?";
-}
-const char* LearnerPhase(uint8_t p) {
-  static const char* names[] = {"collect", "drain", "train", "done"};
-  return p < 4 ? names[p] : "?";
-}
+// Names of checked samples' enum values (CheckActorStatus / CheckLearnerStatus refused the others).
+const char* ActorState(uint8_t s) { return wire::Name(*wire::FromWire<wire::ActorState>(s)); }
+const char* LearnerPhase(uint8_t p) { return wire::Name(*wire::FromWire<wire::LearnerPhase>(p)); }
 
 std::string View(const std::string& run, const law_wire_LearnerStatus* l,
-                 const std::map<uint32_t, std::pair<law_wire_ActorStatus, Clock::time_point>>& actors) {
+                 const std::map<uint32_t, std::pair<law_wire_ActorStatus, Clock::time_point>>& actors,
+                 const std::map<std::string, uint64_t>& ignored) {
   std::string out = fmt::format("run {}\n", run);
+  if (!ignored.empty()) {
+    std::vector<std::string> kinds;
+    for (const auto& [k, n] : ignored) kinds.push_back(fmt::format("{} {}", n, k));
+    out += fmt::format("ignored status samples that break the contract: {}\n", fmt::join(kinds, ", "));
+  }
   if (!l) {
     out += "learner: not seen\n";
   } else {
@@ -59,7 +62,7 @@ std::string View(const std::string& run, const law_wire_LearnerStatus* l,
         "{:>6} {:<10} {:>5} {:>8.1f} {:>4} {:>9} {:>7} {:>7} {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>7.0f}{}\n",
         fmt::format("{}{}", s.eval_actor ? "e" : "", id), ActorState(s.state), s.iteration, s.steps_per_s,
         s.policy_version, lag, s.episodes, s.outbox, 100 * s.share_render, 100 * s.share_label, 100 * s.share_inference,
-        100 * s.share_waiting, s.rss_mb, age > 3 ? fmt::format("  (silent {:.0f} s)", age) : "");
+        100 * s.share_waiting, s.rss_mb, age > wire::kLivenessSeconds ? fmt::format("  (silent {:.0f} s)", age) : "");
   }
   return out;
 }
@@ -71,20 +74,30 @@ Status RunTop(const TopArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto ar, wire::Reader<law_wire_ActorStatus>::Create(*pp, wire::kAnyActorPartition));
   std::optional<law_wire_LearnerStatus> learner;
   std::map<uint32_t, std::pair<law_wire_ActorStatus, Clock::time_point>> actors;
+  std::map<std::string, uint64_t> ignored;  // refused samples by kind
   const bool tty = isatty(STDOUT_FILENO) && !a.once;
   const auto t0 = Clock::now();
   core::InstallStopSignals();
   while (!core::StopRequested()) {
     const auto next = Clock::now() + std::chrono::seconds(1);
     while (Clock::now() < next && !core::StopRequested()) {
-      // Strings in the samples are not kept: the view copies numbers only.
-      LAW_RETURN_IF_ERROR(lr.Take([&](const law_wire_LearnerStatus& s) { learner = s; }).status());
+      // Every sample is checked before use (learner/ingest.h); the view keeps
+      // numbers only, and a refused sample is counted by kind, not shown.
+      LAW_RETURN_IF_ERROR(lr.Take([&](const law_wire_LearnerStatus& s) {
+                              if (auto r = learner::CheckLearnerStatus(s))
+                                ++ignored[learner::Name(r->kind)];
+                              else
+                                learner = s;
+                            }).status());
       LAW_RETURN_IF_ERROR(ar.Take([&](const law_wire_ActorStatus& s) {
-                              actors[s.actor_id] = {s, Clock::now()};
+                              if (auto r = learner::CheckActorStatus(s, 0))
+                                ++ignored[learner::Name(r->kind)];
+                              else if (actors.size() < 4096 || actors.count(s.actor_id))
+                                actors[s.actor_id] = {s, Clock::now()};
                             }).status());
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    const std::string v = View(a.run, learner ? &*learner : nullptr, actors);
+    const std::string v = View(a.run, learner ? &*learner : nullptr, actors, ignored);
     if (a.once) {
       if (std::chrono::duration<double>(Clock::now() - t0).count() < a.wait) continue;
       std::fputs(v.c_str(), stdout);

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# A test of the architecture test (architecture_test.py): it passes on this
+# tree, and fails, saying why, on an empty tree, on a copy with a planted
+# include of a module its target does not link, and on a copy missing a
+# CMakeLists.txt. Usage: architecture_selftest.sh SOURCE_DIR
+source "$(dirname "$0")/lib.sh" "$1"
+SRC="$1"
+T="$(dirname "$0")/architecture_test.py"
+copy() {  # the parts of the tree the test reads
+  mkdir -p "$1" && cp -r "$SRC"/common "$SRC"/actor "$SRC"/learner "$SRC"/tools "$SRC"/bench "$SRC"/docs "$1"/
+}
+check "this tree passes" "python3 $T $SRC > $DIR/real.log && grep -q '^ok: [1-9][0-9]* targets, [1-9][0-9]* project includes' $DIR/real.log"
+mkdir -p "$DIR/empty"
+check "an empty tree fails" "! python3 $T $DIR/empty > $DIR/empty.log && grep -q 'no targets found' $DIR/empty.log"
+copy "$DIR/planted"
+sed -i '1a #include "common/sim/simulator.h"' "$DIR/planted/learner/ledger.cc"
+check "a planted include fails, by file, line and target" \
+  "! python3 $T $DIR/planted > $DIR/planted.log && grep -q 'learner/ledger.cc:2: target law_learner_core includes common/sim/simulator.h of law_sim, which it does not link' $DIR/planted.log"
+copy "$DIR/nocmake"
+rm "$DIR/nocmake/learner/CMakeLists.txt"
+check "a missing CMakeLists.txt fails" "! python3 $T $DIR/nocmake > $DIR/nocmake.log && grep -q 'learner/CMakeLists.txt: missing' $DIR/nocmake.log"
+copy "$DIR/nolink"
+sed -i 's/target_link_libraries(law_learner_core PUBLIC law_store law_wire law_core/target_link_libraries(law_learner_core PUBLIC law_wire law_core/' "$DIR/nolink/learner/CMakeLists.txt"
+check "an include whose link was removed fails" \
+  "! python3 $T $DIR/nolink > $DIR/nolink.log && grep -q 'target law_learner_core includes common/store/' $DIR/nolink.log"
+for f in planted nocmake nolink; do sed 's/^/  /' "$DIR/$f.log" | head -4; done
+finish architecture_selftest
