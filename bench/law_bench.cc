@@ -262,6 +262,78 @@ void TrainBench(benchmark::State& state, const policy::PolicyConfig& cfg, const 
   state.counters["parameters"] = static_cast<double>((*p)->num_parameters());
 }
 
+// The experiment preset's CMA (hidden 64, 32x32 RGB-D; configs/experiment/*.yaml)
+// on DAgger-like mixed lengths, `batch` episodes a step, on `threads` compute
+// threads: the learner's training phase. Run with OMP_WAIT_POLICY as the
+// learner's process has it (scripts/bench.sh runs it both ways).
+policy::PolicyConfig PresetPolicy() {
+  policy::PolicyConfig c;
+  c.hidden = 64;
+  c.text_hidden = 32;
+  c.depth_size = c.rgb_size = 32;
+  c.depth_channels = c.rgb_channels = 16;
+  c.spatial_embed = 8;
+  c.depth_out = c.rgb_out = 16;
+  return c;
+}
+void BM_TrainPhase(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  const int before = policy::ComputeThreads();
+  policy::SetComputeThreads(threads);
+  std::vector<int> steps;
+  for (int i = 0; i < batch; ++i) steps.push_back(30 + (i * 17) % 41);  // 30..70 steps
+  TrainBench(state, PresetPolicy(), steps);
+  policy::SetComputeThreads(before);
+}
+BENCHMARK(BM_TrainPhase)
+    ->Args({5, 1})
+    ->Args({5, 2})
+    ->Args({16, 1})
+    ->Args({16, 2})
+    ->ArgNames({"batch", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
+
+// The trainer over a real store (LAW_BENCH_STORE=RUN/trajectories.log of the
+// preset's size; skipped without it): one pass over its first 200 records in
+// batches of `batch`, on `threads` compute threads, through the prefetcher.
+void BM_TrainPhaseOnStore(benchmark::State& state) {
+  const char* path = std::getenv("LAW_BENCH_STORE");
+  if (!path) return state.SkipWithError("set LAW_BENCH_STORE to a store of the preset's size");
+  auto st = store::TrajectoryStore::OpenReadOnly(path);
+  if (!st.ok()) return state.SkipWithError(st.status().ToString().c_str());
+  config::TrainConfig cfg;
+  cfg.policy = PresetPolicy();
+  cfg.epochs = 1;
+  cfg.batch_size = static_cast<int>(state.range(0));
+  cfg.max_steps = 500;
+  const int before = policy::ComputeThreads();
+  policy::SetComputeThreads(static_cast<int>(state.range(1)));
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  learner::Trainer trainer(*p, cfg);
+  std::vector<uint8_t> exclude(st->size(), 1);
+  for (size_t i = 0; i < std::min<size_t>(200, exclude.size()); ++i) exclude[i] = 0;
+  uint64_t samples = 0;
+  int it = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    auto rep = trainer.TrainIteration(*st, it++, &exclude);
+    if (!rep.ok()) std::abort();
+    samples += rep->samples;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["samples_per_s"] = static_cast<double>(samples) / seconds;
+  policy::SetComputeThreads(before);
+}
+BENCHMARK(BM_TrainPhaseOnStore)
+    ->Args({5, 1})
+    ->Args({5, 2})
+    ->Args({16, 1})
+    ->Args({16, 2})
+    ->ArgNames({"batch", "threads"})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+
 // Five 40-step episodes (200 samples).
 void BM_TrainStep(benchmark::State& state) {
   TrainBench(state, state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{}, {40, 40, 40, 40, 40});

@@ -62,6 +62,9 @@ set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # paper-size late-joiner test through the shipped Cyclone configuration.
 law_add_test(wire_test SOURCES wire/wire_test.cc LIBS law_wire)
 target_compile_definitions(wire_test PRIVATE LAW_DDS_CONFIG="file://${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+# A hostile peer built on the IDL alone: C, Cyclone and the idlc-generated types, no project code.
+add_executable(law-hostile-peer wire/hostile_peer.c)
+target_link_libraries(law-hostile-peer PRIVATE law_wire_types CycloneDDS::ddsc m)
 add_executable(law-wire-check wire/wire_check.cc)
 target_link_libraries(law-wire-check PRIVATE law_wire law_store law_episodes law_core CLI11::CLI11)
 add_test(NAME late_joiner_test COMMAND ${CMAKE_SOURCE_DIR}/tests/wire/late_joiner_test.sh $<TARGET_FILE:law-wire-check> ${CMAKE_SOURCE_DIR})
@@ -78,6 +81,10 @@ add_test(NAME service_stuck_actor_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service
 set_tests_properties(service_stuck_actor_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_slow_actor_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_slow_actor_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_slow_actor_test PROPERTIES TIMEOUT 600)
+add_test(NAME service_hostile_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_hostile_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(service_hostile_test PROPERTIES TIMEOUT 600)
+add_test(NAME driver_parity_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/driver_parity_test.sh ${LAW_SERVICE_ARGS})
+set_tests_properties(driver_parity_test PROPERTIES TIMEOUT 600)
 add_test(NAME service_chaos_test COMMAND ${CMAKE_SOURCE_DIR}/tests/service/service_chaos_test.sh ${LAW_SERVICE_ARGS})
 set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 # scripts/experiment-law-vs-goal.sh --preset smoke: runs, evaluations, summary, report, resume (domain 66).

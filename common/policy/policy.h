@@ -72,6 +72,11 @@ struct PolicyConfig {
 
 using agent::kNumActions;
 
+// The threads LibTorch's CPU kernels use in this process (intra-op, OpenMP):
+// set per phase by the learner (both cores while the actors are paused).
+void SetComputeThreads(int threads);
+int ComputeThreads();
+
 // One recorded episode, ready for training: per step the observation, the
 // previous taken action (-1 at step 0), the oracle action and the progress target.
 struct EpisodeData {

@@ -437,6 +437,9 @@ class TorchPolicy : public Policy {
 
 }  // namespace
 
+void SetComputeThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+int ComputeThreads() { return torch::get_num_threads(); }
+
 Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t seed, const std::string& device) {
   LAW_RETURN_IF_ERROR(cfg.Validate());
   LAW_ASSIGN_OR_RETURN(torch::Device dev, ParseDevice(device));

@@ -21,7 +21,10 @@ check "the learner reports actor 1 silent" "wait_for $DIR/L.log 'actor 1 silent 
 check "iteration 0 is trained without it" "wait_for $DIR/L.log 'iteration 0: trained on' 120"
 t1=$(date +%s.%N)
 waited=$(python3 -c "print(round($t1 - $t0, 1))")
-check "and did not wait out the drain bound on it (${waited} s after the stop)" "python3 -c 'assert $waited < 30 + 15'"
+# The learner's own record of the wait: from iteration 0's last episode to training.
+drained=$(python3 -c "import json; print(round(json.loads(open('$DIR/run/train_log.jsonl').readline())['drain_seconds'], 1))")
+check "it trained well inside service.drain_seconds = 30 (drain ${drained} s, ${waited} s after the stop)" \
+  "python3 -c 'assert $drained < 10'"
 kill -CONT "${PIDS[A1]}"
 check "actor 1 is reported back" "wait_for $DIR/L.log 'actor 1 is back' 30"
 wait_exit L 240; rc=$?
@@ -30,5 +33,5 @@ wait_exit A0 60; r0=$?; wait_exit A1 60; r1=$?
 check "both actors flush and exit 0" "[ $r0 -eq 0 ] && [ $r1 -eq 0 ]"
 check_exactly_once "$DIR/run" "$DIR/A0.log" "$DIR/A1.log"
 check "the stuck actor's episodes are in the store" "[ \"\$(echo '$stats' | json_get \"['per_actor'].get('1', 0)\")\" -gt 0 ]"
-echo "figures: iteration 0 trained ${waited} s after actor 1 stopped; stored $n of $sent, duplicates 0"
+echo "figures: iteration 0 trained ${waited} s after actor 1 stopped (drain ${drained} s); stored $n of $sent, duplicates 0"
 finish service_stuck_actor_test
