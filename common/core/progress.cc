@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 
 namespace law::core {
 
@@ -11,13 +14,21 @@ Progress::Progress(std::string label, uint64_t total, std::string unit)
       unit_(std::move(unit)),
       total_(total),
       start_(std::chrono::steady_clock::now()),
-      last_print_(start_) {}
+      last_print_(start_) {
+  static const bool tty = isatty(STDERR_FILENO);
+  static const char* env = std::getenv("LAW_PROGRESS_SECONDS");
+  period_ = std::chrono::milliseconds(env ? static_cast<long>(1000 * std::atof(env)) : tty ? 500 : 10000);
+  next_tenth_ = tty || total_ == 0 ? UINT64_MAX : (total_ + 9) / 10;
+}
 
 void Progress::Add(uint64_t n) {
   done_ += n;
   auto now = std::chrono::steady_clock::now();
-  if (now - last_print_ >= std::chrono::milliseconds(500)) {
+  const bool tenth = done_ >= next_tenth_;
+  if (now - last_print_ >= period_ || tenth) {
     last_print_ = now;
+    if (tenth)
+      while (next_tenth_ <= done_) next_tenth_ += (total_ + 9) / 10;
     Print(false);
   }
 }

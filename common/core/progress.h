@@ -1,5 +1,7 @@
-// Progress reporting for long-running commands: rate and ETA on stderr,
-// at most a few lines per second.
+// Progress reporting for long-running commands: rate and ETA on stderr. On a
+// terminal a line every 0.5 s; into a log (stderr not a terminal) a line every
+// 10 s or every 10% of the total, whichever comes first, so a log stays
+// readable (LAW_PROGRESS_SECONDS overrides the period).
 #pragma once
 
 #include <chrono>
@@ -28,6 +30,8 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_print_;
   bool finished_ = false;
+  std::chrono::milliseconds period_;
+  uint64_t next_tenth_ = 0;  // log mode: the count at which the next 10% line is due
 };
 
 }  // namespace law::core

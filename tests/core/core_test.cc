@@ -13,8 +13,10 @@
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
 #include "common/core/framing.h"
+#include "common/core/progress.h"
 #include "common/core/rng.h"
 #include "common/core/status.h"
+#include "common/core/text.h"
 #include "common/core/thread_pool.h"
 
 namespace law::core {
@@ -195,6 +197,43 @@ TEST(DeriveSeed, OneStreamPerPurposeAndIndex) {
   EXPECT_EQ(seen.size(), 2u * 3u * 3u * 2u);  // no two (seed, purpose, indices) share a stream
   // Index order matters: (1, 2) and (2, 1) are different iterations/actors.
   EXPECT_NE(DeriveSeed(3, "x", {1, 2}), DeriveSeed(3, "x", {2, 1}));
+}
+
+TEST(Progress, IntoALogALineEveryTenthNotEveryHalfSecond) {
+  // ctest runs each test with stderr on a pipe: the log mode.
+  if (isatty(STDERR_FILENO)) GTEST_SKIP() << "stderr is a terminal";
+  testing::internal::CaptureStderr();
+  Progress p("work", 100, "items");
+  for (int i = 0; i < 100; ++i) p.Add();
+  p.Finish();
+  const std::string out = testing::internal::GetCapturedStderr();
+  size_t lines = 0;
+  for (char c : out) lines += c == '\n';
+  EXPECT_EQ(lines, 11u) << out;  // 10%, 20%, ..., 100%, and the final line
+  EXPECT_NE(out.find("work: 10/100 items (10.0%)"), std::string::npos) << out;
+  EXPECT_NE(out.find("work: 100/100 items (100.0%)"), std::string::npos) << out;
+}
+
+TEST(Text, Utf8ChecksAndPrintableEscapes) {
+  EXPECT_TRUE(IsValidUtf8("plain and \xc3\xa9"));
+  EXPECT_FALSE(IsValidUtf8("bad \xff"));
+  EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));  // a UTF-16 surrogate encoded
+  EXPECT_EQ(Printable("a\xff" "b\nc"), "a\\xffb\\x0ac");
+  EXPECT_EQ(Printable("abcdef", 3), "abc...");
+  EXPECT_TRUE(IsValidUtf8(Printable(std::string("\xe2\x82\xac\xe2\x82", 5), 4)));  // a cut character escaped
+  EXPECT_EQ(CheckText("name", "ok", 8), "");
+  EXPECT_EQ(CheckText("name", "too long", 3), "name of 8 bytes is longer than 3");
+  EXPECT_EQ(CheckText("split", "v\xffl", 8), "split 'v\\xffl' is not valid UTF-8 (byte 1: 0xff)");
+}
+
+TEST(FailPoint, FailsTheFirstNCalls) {
+  ArmFailPoint("x.write", 2);
+  EXPECT_TRUE(FailPoint("x.write"));
+  EXPECT_FALSE(FailPoint("y.write"));
+  EXPECT_TRUE(FailPoint("x.write"));
+  EXPECT_FALSE(FailPoint("x.write"));
+  ArmFailPoint("", 0);
+  EXPECT_FALSE(FailPoint("x.write"));
 }
 
 TEST(RandomId, TwoIdsDiffer) {
