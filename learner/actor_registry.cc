@@ -94,6 +94,17 @@ std::string ActorRegistry::Describe(uint32_t id) const {
   return fmt::format("actor {} ({}, {} unacked)", id, state ? wire::Describe(*state) : "?", s.outbox);
 }
 
+std::string ActorRegistry::Describe(const std::vector<uint32_t>& ids) const {
+  std::vector<std::string> parts;
+  for (uint32_t id : ids) parts.push_back(Describe(id));
+  return fmt::format("{}", fmt::join(parts, ", "));
+}
+
+void ActorRegistry::Fill(LearnerNumbers* n, TimePoint now) const {
+  for (const auto* s : Recent(now, 10))
+    n->actors.push_back({s->actor_id, s->steps_per_s, 0, 0, s->outbox, s->policy_version, s->eval_actor});
+}
+
 std::vector<const law_wire_ActorStatus*> ActorRegistry::Recent(TimePoint now, double max_age) const {
   std::vector<const law_wire_ActorStatus*> out;
   for (const auto& [id, e] : actors_)

@@ -141,10 +141,9 @@ std::optional<Refused> CheckSender(const wire::TrajectoryView& s, std::optional<
                                    uint64_t run_id) {
   if (writer_actor != s.actor_id)
     return Refused{Refusal::kIdentity,
-                   fmt::format("the sample says actor {}, its writer publishes in {} (actor {}'s partition is "
-                               "'actor-{}')",
+                   fmt::format("the sample says actor {}, its writer publishes in {} (actor {}'s is 'actor-{}')",
                                s.actor_id,
-                               writer_actor ? fmt::format("actor {}'s partition", *writer_actor)
+                               writer_actor ? fmt::format("partition 'actor-{}'", *writer_actor)
                                             : std::string("no single actor's partition"),
                                s.actor_id, s.actor_id)};
   if (s.run_id != run_id)

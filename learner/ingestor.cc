@@ -114,6 +114,15 @@ uint64_t Ingestor::Successes(size_t from, size_t to) const {
   return n;
 }
 
+void Ingestor::Fill(LearnerNumbers* n) {
+  n->duplicates = duplicates_;
+  n->refused = refusals_.counts();
+  n->store_error = store_error_;
+  n->store_refused_batches = store_refused_batches_;
+  n->SetIngest(TakeInterval(), core::SecondsSince(interval_start_));
+  interval_start_ = core::SteadyClock::now();
+}
+
 IngestInterval Ingestor::TakeInterval() {
   IngestInterval out = std::move(interval_);
   interval_ = {};

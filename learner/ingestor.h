@@ -61,6 +61,9 @@ class Ingestor {
   uint64_t store_refused_batches() const { return store_refused_batches_; }
   // The counters since the last call (and resets them).
   IngestInterval TakeInterval();
+  // Its numbers into the learner's: duplicates, refusals, the store's state and
+  // the rates since the last Fill (which starts the next interval).
+  void Fill(LearnerNumbers* n);
 
  private:
   store::TrajectoryStore& store_;
@@ -72,6 +75,7 @@ class Ingestor {
   std::vector<uint8_t> success_;  // per record: its episode's outcome
   uint64_t duplicates_ = 0;
   IngestInterval interval_;
+  core::SteadyClock::time_point interval_start_ = core::SteadyClock::now();
   // The store refusing appends (a full disk): nothing is acked meanwhile.
   std::string store_error_;
   core::SteadyClock::time_point store_error_since_, store_error_logged_;

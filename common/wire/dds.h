@@ -205,7 +205,7 @@ core::Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, co
 // oldest are forgotten and looked up again if they write again).
 class WriterIdentities {
  public:
-  explicit WriterIdentities(std::shared_ptr<spdlog::logger> log, size_t max_writers = 4096)
+  explicit WriterIdentities(std::shared_ptr<spdlog::logger> log = core::Logger("wire"), size_t max_writers = 4096)
       : log_(std::move(log)), max_writers_(max_writers) {}
   template <class T>
   std::optional<uint32_t> ActorOf(const Reader<T>& r, dds_instance_handle_t w) {

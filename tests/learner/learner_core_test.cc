@@ -137,7 +137,7 @@ TEST_F(Contract, AGoodRecordIsAcceptedWithItsNumbers) {
 TEST_F(Contract, IdentityAndRun) {
   auto r = Refusal(Check(GoodRecord(), 5));
   EXPECT_EQ(r.kind, Refusal::kIdentity);
-  EXPECT_NE(r.message.find("says actor 4, its writer publishes in actor 5's partition"), std::string::npos) << r.message;
+  EXPECT_EQ(r.message, "the sample says actor 4, its writer publishes in partition 'actor-5' (actor 4's is 'actor-4')");
   EXPECT_EQ(Refusal(Check(GoodRecord(), std::nullopt)).kind, Refusal::kIdentity);
   auto t = GoodRecord();
   t.run_id = 98;

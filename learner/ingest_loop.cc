@@ -1,0 +1,127 @@
+#include "learner/ingest_loop.h"
+
+#include "common/core/clock.h"
+#include "common/core/process.h"
+
+namespace law::learner {
+
+using core::Result;
+using core::Status;
+
+namespace {
+TimePoint Now() { return core::SteadyClock::now(); }
+}  // namespace
+
+IngestLoop::IngestLoop(Publisher& out, const RunDir& rd, const config::TrainConfig& cfg,
+                       const store::TrajectoryStore& store, std::function<uint64_t()> version)
+    : out_(out), rd_(rd), cfg_(cfg), schedule_(cfg), store_(store), version_(std::move(version)),
+      log_(core::Logger("learner")) {}
+
+Result<std::unique_ptr<IngestLoop>> IngestLoop::Start(wire::Participant& pp, Publisher& out, const RunDir& rd,
+                                                      const config::TrainConfig& cfg,
+                                                      const store::TrajectoryStore& store,
+                                                      std::unique_ptr<Ingestor> ingest,
+                                                      std::function<uint64_t()> version) {
+  std::unique_ptr<IngestLoop> l(new IngestLoop(out, rd, cfg, store, std::move(version)));
+  LAW_ASSIGN_OR_RETURN(l->traj_in_, wire::Reader<law_wire_Trajectory>::Create(pp, wire::kAnyActorPartition));
+  LAW_ASSIGN_OR_RETURN(l->status_in_, wire::Reader<law_wire_ActorStatus>::Create(pp, wire::kAnyActorPartition));
+  LAW_ASSIGN_OR_RETURN(l->eval_in_, wire::Reader<law_wire_EvalResult>::Create(pp, wire::kAnyActorPartition));
+  LAW_ASSIGN_OR_RETURN(l->ws_, wire::WaitSet::Create(pp));
+  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->traj_in_));
+  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->status_in_));
+  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->eval_in_));
+  {
+    core::MutexLock lock(l->mu_);
+    l->state_.ingest = std::move(ingest);
+    // A restarted actor continues from what is durable: every known actor's
+    // state is published before anything else (transient-local).
+    for (uint32_t actor : l->state_.ingest->ledger().Actors()) out.Ack(actor, l->state_.ingest->ledger().Of(actor));
+  }
+  IngestLoop* self = l.get();
+  l->thread_ = std::thread([self] { self->Loop(); });
+  return l;
+}
+
+IngestLoop::~IngestLoop() {
+  stop_ = true;
+  if (ws_) ws_->Wake();
+  if (thread_.joinable()) thread_.join();
+}
+
+void IngestLoop::Loop() {
+  // The thread's boundary: anything thrown ends the run cleanly with that error.
+  while (!stop_) {
+    ws_->Wait(0.2);
+    try {
+      Once();
+    } catch (const std::exception& e) {
+      core::MutexLock lock(mu_);
+      if (state_.error.ok()) state_.error = Status::Internal("the ingest thread failed: {}", e.what());
+    }
+    cv_.NotifyAll();
+  }
+}
+
+void IngestLoop::Once() {
+  core::MutexLock lock(mu_);
+  LearnerState& s = state_;
+  Ingestor& in = *s.ingest;
+  const uint64_t version = version_(), run = rd_.run_id();
+  // In place (dds_takecdr): the records are validated and stored from DDS's
+  // receive buffers, without a deserialised copy.
+  auto n = wire::TakeTrajectories(*traj_in_, [&](const std::vector<wire::TrajectoryView>& b,
+                                                 const std::vector<dds_instance_handle_t>& w,
+                                                 const std::vector<std::string>& errors) {
+    for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
+    std::vector<std::optional<uint32_t>> who;
+    for (auto h : w) who.push_back(s.writers.ActorOf(*traj_in_, h));
+    for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
+  });
+  auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) {
+    if (auto r = CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
+    if (!s.writers.Speaks(*status_in_, info.writer, a.actor_id)) return;
+    if (s.registry.OnStatus(a, info.Arrival()) == ActorRegistry::Seen::kJoined)
+      out_.Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
+  });
+  auto e = eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) {
+    if (auto refused = CheckEvalResult(r, run, version)) return in.Refuse(r.actor_id, *refused, "an evaluation");
+    if (!s.writers.Speaks(*eval_in_, info.writer, r.actor_id) || s.registry.Evaluated(r.actor_id, r.policy_version))
+      return;
+    s.registry.OnEvaluation(r.actor_id, r.policy_version);
+    if (auto st = rd_.AppendLine("eval.jsonl", EvalLine(r, core::UnixSeconds())); !st.ok())
+      log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
+    log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version, r.split,
+               r.episodes, r.sr, r.spl, r.ndtw);
+  });
+  for (auto* r : {&n, &m, &e})
+    if (!r->ok() && s.error.ok()) s.error = r->status();
+  s.registry.Sweep(Now());  // an actor whose status stopped (stuck, partitioned, killed) is not waited for
+  // Async: actors collect the next iteration's episodes while this one trains,
+  // up to update_size of them; then they pause until the new weights.
+  if (cfg_.mode == config::ServiceMode::kAsync && s.phase == wire::LearnerPhase::kTrain && !s.async_paused &&
+      schedule_.CollectionComplete(static_cast<int>(store_.size() - s.snapshot))) {
+    s.async_paused = true;
+    if (auto st = out_.Control(wire::Command::kPause, s.iteration, version); !st.ok())
+      log_->warn("pause: {}", st.ToString());
+  }
+}
+
+bool IngestLoop::WaitFor(const std::function<bool(const LearnerState&)>& done, double timeout_s,
+                         const std::string& what) {
+  const auto t0 = Now();
+  auto last_log = t0;
+  core::MutexLock lock(mu_);
+  while (!done(state_)) {
+    if (core::StopRequested() || !state_.error.ok() || (timeout_s >= 0 && core::SecondsSince(t0) > timeout_s))
+      return false;
+    cv_.WaitFor(mu_, std::chrono::milliseconds(250));
+    if (core::SecondsSince(last_log) > 10) {
+      log_->info("waiting for {} ({:.0f} s; {} live actors)", what, core::SecondsSince(t0),
+                 state_.registry.Live(Now()).size());
+      last_log = Now();
+    }
+  }
+  return true;
+}
+
+}  // namespace law::learner
