@@ -42,7 +42,9 @@ find_package(TinyGLTF REQUIRED)
 find_package(utf8cpp REQUIRED)  # UTF-8 checks of text peers send (Debian: libutfcpp-dev)
 find_package(Protobuf REQUIRED)
 if(LAW_FUZZ)
-  # Everything the fuzzed libraries (core, geometry, scene, episodes, store) need is found above.
+  # The fuzzed libraries (core, geometry, scene, episodes, store, wire, the
+  # learner's core) need what is found above and Cyclone DDS.
+  find_package(CycloneDDS REQUIRED)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -5,6 +5,9 @@
 add_library(law_learner_core ledger.cc ingest.cc ingestor.cc actor_registry.cc status.cc)
 target_include_directories(law_learner_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_learner_core PUBLIC law_store law_wire law_core PRIVATE nlohmann_json::nlohmann_json)
+if(LAW_FUZZ)
+  return()  # the clang build (tests/fuzz) takes only the core
+endif()
 
 # The learning side: DAgger schedule, trainer over the durable store,
 # checkpointer, run directory and the one DAgger iteration driver. Links no

@@ -69,21 +69,22 @@ void IngestLoop::Once() {
   const uint64_t version = version_(), run = rd_.run_id();
   // In place (dds_takecdr): the records are validated and stored from DDS's
   // receive buffers, without a deserialised copy.
+  // The handlers run inside the takes below, with mu_ held.
   auto n = wire::TakeTrajectories(*traj_in_, [&](const std::vector<wire::TrajectoryView>& b,
                                                  const std::vector<dds_instance_handle_t>& w,
-                                                 const std::vector<std::string>& errors) {
+                                                 const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
     for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
     std::vector<std::optional<uint32_t>> who;
     for (auto h : w) who.push_back(s.writers.ActorOf(*traj_in_, h));
     for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
   });
-  auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) {
+  auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
     if (auto r = CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
     if (!s.writers.Speaks(*status_in_, info.writer, a.actor_id)) return;
     if (s.registry.OnStatus(a, info.Arrival()) == ActorRegistry::Seen::kJoined)
       out_.Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
   });
-  auto e = eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) {
+  auto e = eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
     if (auto refused = CheckEvalResult(r, run, version)) return in.Refuse(r.actor_id, *refused, "an evaluation");
     if (!s.writers.Speaks(*eval_in_, info.writer, r.actor_id) || s.registry.Evaluated(r.actor_id, r.policy_version))
       return;

@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # libFuzzer targets of the readers of untrusted bytes (tests/fuzz): the trajectory record
-# decoder, the trajectory store's reader, the VLN-CE dataset reader and the scene loader.
+# decoder, the trajectory store's reader, the VLN-CE dataset reader, the scene loader,
+# and the samples the learner and `law top` read off the wire (the in-place trajectory
+# parser, the actor and learner status and the evaluation result through Cyclone's
+# deserialiser), each followed by the input contract (learner/ingest.h). The build
+# also runs clang's thread-safety analysis (-Werror=thread-safety) over the annotated locks.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]   build build-fuzz/, run each target SECONDS (20)
 #   scripts/fuzz.sh --build                 only build
 #   scripts/fuzz.sh --no-build SECONDS T    only run (ctest: the build is its own test)
 #   scripts/fuzz.sh --seeds                 rewrite tests/fuzz/corpus/*/seed-* (law_fuzz_seeds)
 #   scripts/fuzz.sh --merge [TARGET...]     minimise the inputs found so far into tests/fuzz/corpus
-# TARGET: trajectory store dataset scene (default: all). build-fuzz/ is a clang build
+# TARGET: trajectory store dataset scene trajectory_sample actor_status eval_result learner_status (default: all). build-fuzz/ is a clang build
 # (-DLAW_FUZZ=ON: ASan, UBSan, libFuzzer) of only the libraries the targets need. A run
 # reads tests/fuzz/corpus/TARGET and keeps what it finds in build-fuzz/corpus/TARGET
 # (the repo's corpus changes only with --merge); any crash, leak, UB report, or input
@@ -15,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 BUILD="${FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
-ALL=(trajectory store dataset scene)
+ALL=(trajectory store dataset scene trajectory_sample actor_status eval_result learner_status)
 
 build() {
   export CCACHE_DIR="${CCACHE_DIR:-$ROOT/.cache/ccache}"

@@ -124,7 +124,7 @@ if(LAW_FUZZ_SECONDS GREATER 0)
     # One job: the build shares the cores with the other tests ctest runs meanwhile.
     set_tests_properties(fuzz_build PROPERTIES TIMEOUT 1800 FIXTURES_SETUP law_fuzz_build LABELS fuzz
                                                ENVIRONMENT JOBS=1)
-    foreach(t trajectory store dataset scene)
+    foreach(t trajectory store dataset scene trajectory_sample actor_status eval_result learner_status)
       add_test(NAME fuzz_${t} COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --no-build ${LAW_FUZZ_SECONDS} ${t})
       set_tests_properties(fuzz_${t} PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED law_fuzz_build LABELS fuzz)
     endforeach()

@@ -23,6 +23,7 @@
 
 #include "common/core/clock.h"
 #include "common/core/log.h"
+#include "common/core/mutex.h"
 #include "common/core/status.h"
 #include "common/wire/cdr.h"
 #include "common/wire/qos.h"
@@ -153,8 +154,10 @@ class Reader {
   // Takes up to `max` samples and calls fn(const T&) on each valid one, or
   // fn(const T&, const SampleInfo&) with the writer that sent it and when
   // (the sample is a loan: copy what outlives the call). Returns how many.
+  // fn runs synchronously on the calling thread, under whatever locks the
+  // caller holds (so the thread-safety analysis does not look into it here).
   template <class F>
-  core::Result<int> Take(F&& fn, int max = 32) const {
+  core::Result<int> Take(F&& fn, int max = 32) const LAW_NO_THREAD_SAFETY_ANALYSIS {
     void* buf[64] = {};
     dds_sample_info_t info[64];
     const int n = max > 64 ? 64 : max;

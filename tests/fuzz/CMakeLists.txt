@@ -13,9 +13,19 @@ add_compile_options(${LAW_FUZZ_SANITIZERS} -fsanitize=fuzzer-no-link -fno-omit-f
                     -Wall -Wextra -Wno-unused-parameter)
 add_link_options(${LAW_FUZZ_SANITIZERS})
 
-foreach(module core agent geometry scene episodes store)
+# clang's thread-safety analysis of every annotated lock (common/core/mutex.h:
+# which member each mutex guards, which function needs it): a finding fails the build.
+add_compile_options(-Wthread-safety -Werror=thread-safety)
+
+foreach(module core agent geometry scene episodes store wire)
   add_subdirectory(${PROJECT_SOURCE_DIR}/common/${module} ${PROJECT_BINARY_DIR}/common/${module})
 endforeach()
+add_subdirectory(${PROJECT_SOURCE_DIR}/learner ${PROJECT_BINARY_DIR}/learner)  # law_learner_core only
+# Compiled, never linked (they need LibTorch): the learner's wiring, for the
+# analysis of the lock its ingest thread and its schedule share.
+add_library(law_thread_safety_check OBJECT ${PROJECT_SOURCE_DIR}/learner/ingest_loop.cc
+                                           ${PROJECT_SOURCE_DIR}/learner/service.cc)
+target_link_libraries(law_thread_safety_check PRIVATE law_learner_core nlohmann_json::nlohmann_json)
 
 # law_fuzz_NAME from NAME_fuzz.cc; its seed corpus is tests/fuzz/corpus/NAME/.
 function(law_add_fuzzer name)
@@ -25,6 +35,15 @@ function(law_add_fuzzer name)
 endfunction()
 
 law_add_fuzzer(trajectory law_store)
+# The samples the learner and `law top` read off the wire: the in-place
+# trajectory parser and the contract (trajectory_sample), and each status and
+# result type through Cyclone's own deserialiser, then the contract.
+law_add_fuzzer(trajectory_sample law_learner_core)
+foreach(t actor_status eval_result learner_status)
+  law_add_fuzzer(${t} law_learner_core)
+  target_sources(law_fuzz_${t} PRIVATE cdr_sample.cc)
+  target_compile_definitions(law_fuzz_${t} PRIVATE LAW_FUZZ_DDS_CONFIG="file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+endforeach()
 law_add_fuzzer(store law_store)
 law_add_fuzzer(dataset law_episodes)
 find_package(Stb REQUIRED)  # stb_image.h for tinygltf_impl.cc
@@ -33,5 +52,6 @@ target_sources(law_fuzz_scene PRIVATE tinygltf_impl.cc)
 
 # Writes the seed corpora (tests/fuzz/corpus/) from the project's own encoders:
 # build-fuzz/bin/law_fuzz_seeds tests/fuzz/corpus
-add_executable(law_fuzz_seeds make_seeds.cc fuzz_input.cc)
-target_link_libraries(law_fuzz_seeds PRIVATE law_store law_episodes law_scene protobuf::libprotobuf)
+add_executable(law_fuzz_seeds make_seeds.cc fuzz_input.cc cdr_sample.cc)
+target_link_libraries(law_fuzz_seeds PRIVATE law_store law_episodes law_scene law_learner_core protobuf::libprotobuf)
+target_compile_definitions(law_fuzz_seeds PRIVATE LAW_FUZZ_DDS_CONFIG="file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")

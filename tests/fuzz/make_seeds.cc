@@ -3,6 +3,8 @@
 //   build-fuzz/bin/law_fuzz_seeds tests/fuzz/corpus
 // writes OUT/{trajectory,store,dataset,scene}/seed-*. Nothing here comes from the
 // real R2R files: every episode, record and scene is made up below.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +16,9 @@
 #include "common/scene/house_generator.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
+#include "common/wire/protocol.h"
+#include "law_wire.h"
+#include "tests/fuzz/cdr_sample.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace {
@@ -227,6 +232,76 @@ void WriteSceneSeeds(const fs::path& dir) {
                                                            scene::SemanticsToJson(*house.semantics));
 }
 
+// ---- samples off the wire ----
+
+// A Trajectory sample as DDS serializes it (idl/law_wire.idl, @final): the
+// encapsulation header (0x0001 XCDR1 or 0x0007 XCDR2, little-endian), then the
+// fields at their alignment (8 in XCDR1, at most 4 in XCDR2).
+std::string TrajectoryCdr(bool xcdr2, uint32_t actor, uint64_t run, uint64_t seq, uint64_t version,
+                          const std::string& record) {
+  std::string out = {0, static_cast<char>(xcdr2 ? 7 : 1), 0, 0};
+  auto put = [&](auto v) {
+    const size_t align = std::min(sizeof(v), xcdr2 ? size_t{4} : size_t{8});
+    while ((out.size() - 4) % align) out += '\0';
+    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
+  };
+  put(actor);
+  put(run);
+  put(seq);
+  put(version);
+  put(uint32_t{0});  // iteration
+  put(static_cast<uint32_t>(record.size()));
+  return out + record;
+}
+
+void WriteSampleSeeds(const fs::path& out) {
+  // trajectory_sample: the contract of tests/fuzz/trajectory_sample_fuzz.cc
+  // (run 7, episodes 100.., 4x4 sensors): accepted as they are.
+  store::TrajectoryRecord t = Record(3, 4, 4, 0);
+  t.actor_id = 3;
+  t.run_id = 7;
+  t.policy_version = 1;
+  const std::string rec = store::EncodeTrajectory(t);
+  fuzz::WriteFileOrDie(out / "trajectory_sample" / "seed-xcdr1", TrajectoryCdr(false, 3, 7, 0, 1, rec));
+  fuzz::WriteFileOrDie(out / "trajectory_sample" / "seed-xcdr2", TrajectoryCdr(true, 3, 7, 0, 1, rec));
+  t.steps.clear();
+  fuzz::WriteFileOrDie(out / "trajectory_sample" / "seed-no-steps",
+                       TrajectoryCdr(true, 3, 7, 0, 1, store::EncodeTrajectory(t)));
+  // The status and result types, serialized by Cyclone: a valid one each, and
+  // one that breaks the contract.
+  law_wire_ActorStatus a{};
+  a.wire_version = wire::kWireVersion;
+  a.actor_id = 2;
+  a.state = 2;
+  a.steps_per_s = 150;
+  a.share_render = 0.4f;
+  a.rss_mb = 300;
+  const fuzz::CdrType actor_status(law_wire_ActorStatus_desc, &a);
+  fuzz::WriteFileOrDie(out / "actor_status" / "seed-collecting", actor_status.ToCdr(&a));
+  a.steps_per_s = NAN;
+  fuzz::WriteFileOrDie(out / "actor_status" / "seed-nan", actor_status.ToCdr(&a));
+  law_wire_LearnerStatus l{};
+  l.wire_version = wire::kWireVersion;
+  l.phase = 2;
+  l.beta = 0.5;
+  l.loss = 0.8;
+  const fuzz::CdrType learner_status(law_wire_LearnerStatus_desc, &l);
+  fuzz::WriteFileOrDie(out / "learner_status" / "seed-training", learner_status.ToCdr(&l));
+  l.wire_version = 99;
+  fuzz::WriteFileOrDie(out / "learner_status" / "seed-other-version", learner_status.ToCdr(&l));
+  char split[] = "val_unseen", bad[] = "\xffval";
+  law_wire_EvalResult e{};
+  e.split = split;
+  e.episodes = 10;
+  e.sr = e.os = e.spl = e.ndtw = e.sdtw = e.wa = 0.3;
+  e.tl = 9;
+  e.ne = 6;
+  const fuzz::CdrType eval_result(law_wire_EvalResult_desc, &e);
+  fuzz::WriteFileOrDie(out / "eval_result" / "seed-val-unseen", eval_result.ToCdr(&e));
+  e.split = bad;
+  fuzz::WriteFileOrDie(out / "eval_result" / "seed-not-utf8", eval_result.ToCdr(&e));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -235,11 +310,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path out = argv[1];
-  for (const char* t : {"trajectory", "store", "dataset", "scene"}) fs::create_directories(out / t);
+  for (const char* t :
+       {"trajectory", "store", "dataset", "scene", "trajectory_sample", "actor_status", "eval_result", "learner_status"})
+    fs::create_directories(out / t);
   WriteTrajectorySeeds(out / "trajectory");
   WriteStoreSeeds(out / "store");
   WriteDatasetSeeds(out / "dataset");
   WriteSceneSeeds(out / "scene");
+  WriteSampleSeeds(out);
   std::printf("law_fuzz_seeds: wrote the seeds under %s\n", out.c_str());
   return 0;
 }
