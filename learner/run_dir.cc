@@ -74,8 +74,10 @@ Status RunDir::WriteConfig(const std::string& yaml) const {
 
 Status RunDir::AppendLine(const std::string& file_name, const std::string& json_line) const {
   const std::string file = In(path_, file_name.c_str());
+  const bool existed = ::access(file.c_str(), F_OK) == 0;
   int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (fd < 0) return Status::IoError("cannot open '{}': {}", file, std::strerror(errno));
+  if (!existed) (void)core::SyncDirectoryOf(file);  // the new name survives a power loss (its data: fdatasync below)
   const std::string line = json_line + "\n";
   const ssize_t n = ::write(fd, line.data(), line.size());
   const int err = errno;

@@ -50,6 +50,20 @@ Status WriteFileAtomic(const std::string& path, std::string_view data, std::stri
     ::unlink(tmp.c_str());
     return Status::IoError("rename '{}' -> '{}' failed: {}", tmp, path, std::strerror(errno));
   }
+  // The rename is in the directory: without its fsync a power loss can leave
+  // the old name (or none) even though the file's data are on disk.
+  return SyncDirectoryOf(path);
+}
+
+Status SyncDirectoryOf(const std::string& path) {
+  const size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return Status::IoError("cannot open directory '{}' to sync it: {}", dir, std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) return Status::IoError("fsync of directory '{}' failed: {}", dir, std::strerror(err));
   return Status::Ok();
 }
 

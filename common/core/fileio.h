@@ -12,9 +12,13 @@ namespace law::core {
 
 Result<std::string> ReadFile(const std::string& path);
 // Writes `data` to `path` atomically: readers see the old file or the new one, never a mix.
-// `crash_point`, if given, is a CrashPoint reached with half the data in the
-// temporary file (crash tests of a write cut short).
+// The file is fsync'ed before the rename and its directory after it, so once
+// this returns the new file survives a power loss. `crash_point`, if given, is
+// a CrashPoint reached with half the data in the temporary file (crash tests of
+// a write cut short).
 Status WriteFileAtomic(const std::string& path, std::string_view data, std::string_view crash_point = {});
+// fsync of the directory that holds `path` (after creating or renaming it).
+Status SyncDirectoryOf(const std::string& path);
 uint32_t Crc32(std::string_view data, uint32_t crc = 0);
 
 // gzip (RFC 1952) through zlib. Decompression accepts gzip or zlib streams and

@@ -69,6 +69,24 @@ bool FrameAt(int fd, uint64_t off, uint64_t size, const std::string& path, std::
          core::CheckFramePayload(*h, *payload, path).ok();
 }
 
+// Whether a damaged record (not a torn one) starts at `off`: a frame whose
+// header verifies and whose payload lies wholly in the file, with a payload CRC
+// that fails over a payload whose last byte is there (not zero). An append cut
+// short leaves the frame's end missing, or zeros (the rest of a direct write's
+// block); a record ends with its schema_version field, never a zero byte.
+// *end: where the frame ends.
+bool DamagedFrameAt(int fd, uint64_t off, uint64_t size, const std::string& path, uint64_t* end) {
+  char header[core::kFrameHeaderSize];
+  if (off + sizeof(header) > size || !PRead(fd, header, sizeof(header), off)) return false;
+  auto h = core::DecodeFrameHeader(std::string_view(header, sizeof(header)), kMagic, kVersion, path);
+  if (!h.ok() || h->length == 0 || h->length > kMaxRecord || off + sizeof(header) + h->length > size) return false;
+  std::string payload(h->length, '\0');
+  if (!PRead(fd, payload.data(), h->length, off + sizeof(header))) return false;
+  if (core::CheckFramePayload(*h, payload, path).ok() || payload.back() == '\0') return false;
+  *end = off + sizeof(header) + h->length;
+  return true;
+}
+
 // Whether [off, min(the next block boundary, size)) is all zeros: the padding after a batch.
 bool PaddingAt(int fd, uint64_t off, uint64_t size) {
   const uint64_t end = std::min(RoundUp(off + 1), size);
@@ -148,8 +166,15 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenReadOnly(const std::string& p
 
 core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path, bool read_only,
                                                         std::vector<TrajectoryKey>* keys, bool direct_io) {
+  const bool existed = ::access(path.c_str(), F_OK) == 0;
   int fd = read_only ? ::open(path.c_str(), O_RDONLY) : ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) return core::Status::IoError("cannot open trajectory store '{}': {}", path, std::strerror(errno));
+  if (!existed && !read_only) {  // a new file's name is in the directory: sync it, or a power loss can lose it
+    if (auto st = core::SyncDirectoryOf(path); !st.ok()) {
+      ::close(fd);
+      return st;
+    }
+  }
   TrajectoryStore s(path, fd);
   s.read_only_ = read_only;
   struct stat st;
@@ -173,8 +198,20 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
       continue;
     }
     // Damage or a torn tail: whatever lies before the next valid frame.
-    const uint64_t next = NextFrame(fd, off + 1, size, path, &payload);
-    if (next >= size) break;
+    uint64_t next = NextFrame(fd, off + 1, size, path, &payload);
+    if (next >= size) {
+      // Nothing valid after it. Bit rot in the last record is damage (kept,
+      // counted, reported), not a torn tail to cut silently.
+      uint64_t frame_end = 0;
+      if (!DamagedFrameAt(fd, off, size, path, &frame_end)) break;
+      next = std::min(RoundUp(frame_end), size);
+      s.scan_.damaged_records++;
+      s.scan_.damaged_bytes += next - off;
+      core::Logger("store")->warn("{}: bytes {}..{} (the last record, {} of them) are damaged: kept, skipped", path,
+                                  off, next, s.offsets_.size());
+      off = valid_end = next;
+      continue;
+    }
     s.scan_.damaged_records++;
     s.scan_.damaged_bytes += next - off;
     core::Logger("store")->warn("{}: bytes {}..{} before record {} are damaged: skipped", path, off, next,
@@ -212,6 +249,10 @@ core::Status TrajectoryStore::WriteBuffered(const std::vector<std::string_view>&
     ok = ok && PWrite(fd_, p.data() + half, p.size() - half, at + header.size() + half);
     if (!ok) break;
     at += header.size() + p.size();
+  }
+  if (ok && core::FailPoint("store.write")) {  // fault tests: a write that fails (a full disk)
+    errno = ENOSPC;
+    ok = false;
   }
   const std::string zeros(end - at, '\0');
   if (ok && PWrite(fd_, zeros.data(), zeros.size(), at)) return core::Status::Ok();
@@ -270,6 +311,10 @@ core::Status TrajectoryStore::WriteDirect(const std::vector<std::string_view>& p
     if (!ok) break;
   }
   if (ok && staged > 0) ok = flush();
+  if (ok && core::FailPoint("store.write")) {  // fault tests: a write that fails (a full disk)
+    errno = ENOSPC;
+    ok = false;
+  }
   if (ok && at == end) return core::Status::Ok();
   *err = errno;
   return core::Status::IoError("append to '{}' failed: {}", path_, std::strerror(errno));
@@ -314,7 +359,17 @@ core::Status TrajectoryStore::AppendBatch(const std::vector<std::string_view>& p
       return st.WithContext(fmt::format("and cutting the file back to {} bytes failed", end_before));
     return st;
   }
-  if (::fdatasync(fd_) != 0) return core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(errno));
+  const bool synced = core::FailPoint("store.fdatasync") ? (errno = EIO, false) : ::fdatasync(fd_) == 0;
+  if (!synced) {
+    // Not durable, so not counted: and not left beyond the end either, where a
+    // later Open would find the frames intact and adopt records that were
+    // never acked (and are sent again: duplicates).
+    const int e = errno;
+    const core::Status st = core::Status::IoError("fdatasync of '{}' failed: {}", path_, std::strerror(e));
+    if (::ftruncate(fd_, static_cast<off_t>(end_before)) != 0)
+      return st.WithContext(fmt::format("and cutting the file back to {} bytes failed", end_before));
+    return st;
+  }
   std::lock_guard<std::mutex> lock(mu_);
   offsets_.insert(offsets_.end(), offsets.begin(), offsets.end());
   end_ = end;

@@ -7,6 +7,7 @@
 #include <set>
 #include <thread>
 
+#include "common/core/crash_point.h"
 #include "common/core/fileio.h"
 #include "common/core/framing.h"
 #include "common/store/checkpoint.h"
@@ -240,13 +241,50 @@ TEST_P(StoreModes, AppendReopenAndCutATornTail) {
   EXPECT_EQ(again->size(), 2u);
   EXPECT_EQ(again->scan().torn_tail_bytes, 0u);
   EXPECT_FALSE(again->Read(2).ok());
-  // A flipped byte inside the last record: nothing valid follows it, so it is a torn tail.
+  // A flipped byte inside the last record, whole on disk (bit rot, not a crash
+  // mid-append): damage, reported, counted and kept, not cut as a torn tail.
   std::string bytes = *core::ReadFile(path);
   bytes[4096 + 30] ^= 0x40;
   Overwrite(path, bytes);
-  auto damaged = TrajectoryStore::Open(path, nullptr, direct());
-  EXPECT_EQ(damaged->size(), 1u);
-  EXPECT_GT(damaged->scan().torn_tail_bytes, 0u);
+  {
+    auto damaged = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_TRUE(damaged.ok());
+    EXPECT_EQ(damaged->size(), 1u);
+    EXPECT_EQ(damaged->scan().torn_tail_bytes, 0u);
+    EXPECT_EQ(damaged->scan().damaged_records, 1u);
+    EXPECT_EQ(*core::ReadFile(path), bytes);  // nothing cut
+    ASSERT_TRUE(damaged->Append("record 4").ok());
+  }
+  auto after = TrajectoryStore::Open(path, nullptr, direct());
+  ASSERT_EQ(after->size(), 2u);
+  EXPECT_EQ(after->scan().damaged_records, 1u);
+  EXPECT_EQ(*after->Read(1), "record 4");
+}
+
+// A batch whose write or fdatasync fails is cut back: it is not counted, and
+// no later Open finds its frames beyond the end (they were never acked, and
+// would come back as duplicates when the actors send them again).
+TEST_P(StoreModes, AFailedWriteOrSyncLeavesNothingBeyondTheEnd) {
+  for (const char* point : {"store.write", "store.fdatasync"}) {
+    SCOPED_TRACE(point);
+    std::string path = (Dir(std::string(direct() ? "fail-d-" : "fail-b-") + point) / "t.log").string();
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_TRUE(s.ok());
+    ASSERT_TRUE(s->Append(Payload(0)).ok());
+    const uint64_t size = fs::file_size(path);
+    core::ArmFailPoint(point, 1);
+    auto failed = s->AppendBatch({Payload(1), Payload(2)});
+    core::ArmFailPoint("", 0);
+    ASSERT_FALSE(failed.ok());
+    EXPECT_EQ(failed.code(), core::StatusCode::kIoError);
+    EXPECT_EQ(s->size(), 1u);
+    EXPECT_EQ(fs::file_size(path), size);  // cut back
+    ASSERT_TRUE(s->Append(Payload(3)).ok());  // the store goes on
+    auto reopened = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_EQ(reopened->size(), 2u);
+    EXPECT_EQ(*reopened->Read(1), Payload(3));
+    EXPECT_EQ(reopened->scan().damaged_records, 0u);
+  }
 }
 
 // A file written before batches were padded (records back to back) reads the
