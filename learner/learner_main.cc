@@ -30,8 +30,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "law-learner: %s\n", cfg.status().ToString().c_str());
     return 1;
   }
-  if (auto st = law::learner::RunLearner(*cfg, opt); !st.ok()) {
-    std::fprintf(stderr, "law-learner: %s\n", st.ToString().c_str());
+  // The process's boundary: anything a part throws ends it with one line and
+  // exit 1 (threads hand theirs to the main thread), never std::terminate.
+  try {
+    if (auto st = law::learner::RunLearner(*cfg, opt); !st.ok()) {
+      std::fprintf(stderr, "law-learner: %s\n", st.ToString().c_str());
+      return 1;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "law-learner: stopped by an unexpected error: %s\n", e.what());
     return 1;
   }
   return 0;

@@ -69,7 +69,16 @@ void BatchPrefetcher::Run() {
     core::Status failure;
     for (size_t k = b; k < std::min(order_.size(), b + batch_size_); ++k) {
       SkippedRecord skipped;
-      auto episode = LoadEpisode(store_, order_[k], contract_, &skipped);
+      // The thread's boundary: what decoding a record throws (no memory, say)
+      // ends the stream as an error, never the process.
+      auto load = [&]() -> core::Result<std::optional<policy::EpisodeData>> {
+        try {
+          return LoadEpisode(store_, order_[k], contract_, &skipped);
+        } catch (const std::exception& e) {
+          return core::Status::Internal("{}: record {}: {}", store_.path(), order_[k], e.what());
+        }
+      };
+      auto episode = load();
       if (!episode.ok()) {
         failure = episode.status();
         break;

@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const std::exception& e) {  // the process's boundary: one line, exit 1, never std::terminate
+    std::fprintf(stderr, "law: stopped by an unexpected error: %s\n", e.what());
+    return 1;
   }
   return law::tools::ExitCode();
 }

@@ -1,5 +1,7 @@
 #include "common/core/thread_pool.h"
 
+#include <utility>
+
 namespace law::core {
 
 ThreadPool::ThreadPool(int threads) {
@@ -24,8 +26,14 @@ void ThreadPool::RunChunk() {
     int i = next_++;
     const auto* fn = fn_;
     lock.unlock();
-    (*fn)(i);
+    std::exception_ptr error;
+    try {
+      (*fn)(i);
+    } catch (...) {
+      error = std::current_exception();
+    }
     lock.lock();
+    if (error && !error_) error_ = error;
     if (--pending_ == 0) done_cv_.notify_all();
   }
 }
@@ -46,7 +54,13 @@ void ThreadPool::WorkerLoop() {
 void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   if (n <= 0) return;
   if (workers_.empty() || n == 1) {
-    for (int i = 0; i < n; ++i) fn(i);
+    std::exception_ptr error;
+    for (int i = 0; i < n; ++i) try {
+        fn(i);
+      } catch (...) {
+        if (!error) error = std::current_exception();
+      }
+    if (error) std::rethrow_exception(error);
     return;
   }
   {
@@ -62,6 +76,7 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   std::unique_lock<std::mutex> lock(mu_);
   done_cv_.wait(lock, [&] { return pending_ == 0; });
   fn_ = nullptr;
+  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
 }
 
 }  // namespace law::core

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <condition_variable>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -20,7 +21,10 @@ class ThreadPool {
 
   int size() const { return num_threads_; }
   // Calls fn(i) for every i in [0, n), spread over the pool; returns when all are done.
-  // Not reentrant: one ParallelFor at a time per pool.
+  // An exception that fn throws on any thread is caught there (a worker never
+  // dies of it), the remaining indices still run, and the first one is
+  // rethrown here, on the calling thread. Not reentrant: one ParallelFor at a
+  // time per pool.
   void ParallelFor(int n, const std::function<void(int)>& fn);
 
  private:
@@ -39,6 +43,7 @@ class ThreadPool {
   int pending_ = 0;
   uint64_t generation_ = 0;
   bool stop_ = false;
+  std::exception_ptr error_;  // the first exception of the running ParallelFor
 };
 
 }  // namespace law::core

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <set>
+#include <stdexcept>
 
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
@@ -86,6 +87,23 @@ TEST(ThreadPool, VisitsEveryIndexExactlyOnce) {
       pool.ParallelFor(37, [&](int i) { hits[i]++; });
       for (auto& h : hits) EXPECT_EQ(h.load(), 1);
     }
+  }
+}
+
+TEST(ThreadPool, AThrowingTaskIsRethrownOnTheCallerAndThePoolGoesOn) {
+  for (int threads : {1, 3}) {
+    ThreadPool pool(threads);
+    std::atomic<int> ran{0};
+    EXPECT_THROW(pool.ParallelFor(20,
+                                  [&](int i) {
+                                    ++ran;
+                                    if (i % 7 == 3) throw std::runtime_error("task " + std::to_string(i));
+                                  }),
+                 std::runtime_error);
+    EXPECT_EQ(ran.load(), 20);  // the other indices still ran
+    std::atomic<int> again{0};
+    pool.ParallelFor(10, [&](int) { ++again; });  // no worker died of it
+    EXPECT_EQ(again.load(), 10);
   }
 }
 
