@@ -4,10 +4,15 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
+#include "common/config/train_config.h"
+#include "common/core/text.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
+#include "learner/prefetch.h"
+#include "learner/trainer.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -33,10 +38,30 @@ core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_
   return keys;
 }
 
+// The records training cannot use (learner/ingest.h CheckRecord against the
+// run's RUN/config.yaml): their indices with why, in store order. nullopt
+// without a config.yaml to check against.
+core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusable(const std::string& run_dir) {
+  const auto dir = std::filesystem::path(run_dir);
+  using Found = std::optional<std::vector<std::pair<size_t, std::string>>>;
+  if (!std::filesystem::exists(dir / "config.yaml")) return Found();
+  LAW_ASSIGN_OR_RETURN(auto cfg, config::TrainConfig::FromFile((dir / "config.yaml").string()));
+  const learner::RecordContract contract = learner::TrainingContract(cfg);
+  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly((dir / "trajectories.log").string()));
+  std::vector<std::pair<size_t, std::string>> out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    learner::SkippedRecord why;
+    LAW_ASSIGN_OR_RETURN(auto e, learner::LoadEpisode(s, i, contract, &why));
+    if (!e) out.emplace_back(i, why.why);
+  }
+  return Found(std::move(out));
+}
+
 Status RunStats(const StoreArgs& a) {
   uint64_t bytes = 0;
   store::StoreScan scan;
   LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
+  LAW_ASSIGN_OR_RETURN(auto unusable, Unusable(a.run_dir));
   std::set<store::TrajectoryKey> distinct(keys.begin(), keys.end());
   std::map<uint32_t, int> per_actor;
   std::map<uint64_t, int> per_version;
@@ -53,6 +78,14 @@ Status RunStats(const StoreArgs& a) {
                    {"torn_tail_bytes", scan.torn_tail_bytes},
                    {"damaged_records", scan.damaged_records},
                    {"damaged_bytes", scan.damaged_bytes}};
+  // Records training leaves out: counted (null when the run has no config.yaml to check them against).
+  j["unusable_records"] = unusable ? nlohmann::json(unusable->size()) : nlohmann::json(nullptr);
+  if (unusable) {
+    nlohmann::json first = nlohmann::json::array();
+    for (size_t i = 0; i < std::min<size_t>(10, unusable->size()); ++i)
+      first.push_back({{"index", (*unusable)[i].first}, {"why", core::Printable((*unusable)[i].second, 300)}});
+    j["unusable_first"] = first;
+  }
   auto counts = [](const auto& m) {
     nlohmann::json o = nlohmann::json::object();
     for (const auto& [k, v] : m) o[std::to_string(k)] = v;
@@ -71,10 +104,17 @@ Status RunStats(const StoreArgs& a) {
               scan.torn_tail_bytes
                   ? fmt::format("{} bytes (cut when the learner opens the store)", scan.torn_tail_bytes).c_str()
                   : "none");
-  std::printf("damaged       %s\n",
+  std::printf("damaged        %s\n",
               scan.damaged_records
                   ? fmt::format("{} record(s), {} bytes (skipped)", scan.damaged_records, scan.damaged_bytes).c_str()
                   : "none");
+  if (!unusable)
+    std::printf("unusable       not checked (no config.yaml in the run directory)\n");
+  else if (unusable->empty())
+    std::printf("unusable       none (every record passes the training contract)\n");
+  else
+    std::printf("unusable       %zu record(s) training leaves out, the first: record %zu: %s\n", unusable->size(),
+                unusable->front().first, core::Printable(unusable->front().second, 300).c_str());
   auto print = [](const char* name, const nlohmann::json& o) {
     std::printf("%-14s", name);
     for (auto it = o.begin(); it != o.end(); ++it) std::printf(" %s:%d", it.key().c_str(), it.value().get<int>());

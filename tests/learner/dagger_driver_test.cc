@@ -68,6 +68,9 @@ class FakeCollection : public IterationHooks {
   std::vector<double> betas;
   std::vector<uint64_t> published;
 
+ protected:
+  store::TrajectoryStore& store() { return store_; }
+
  private:
   store::TrajectoryStore& store_;
   int n_, next_ = 0;
@@ -132,6 +135,53 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
   FakeCollection none(*again.store, 4);
   ASSERT_TRUE(resumed.Run(none).ok());
   EXPECT_TRUE(none.betas.empty());
+}
+
+// Collection that also puts a record training cannot use into the store (no
+// step at all: an older build's, or a bug's), as a learner could find it.
+class PoisonedCollection : public FakeCollection {
+ public:
+  using FakeCollection::FakeCollection;
+  core::Result<CollectReport> Collect(const IterationStart& it, bool* stopped) override {
+    if (it.iteration == 0) {
+      auto bad = Episode(99);
+      bad.steps.clear();
+      LAW_RETURN_IF_ERROR(store().Append(store::EncodeTrajectory(bad)));
+    }
+    return FakeCollection::Collect(it, stopped);
+  }
+};
+
+TEST(DaggerDriver, ARecordTrainingCannotUseNeverFailsAnIterationOrAResume) {
+  auto cfg = Config();
+  cfg.iterations = 1;
+  const std::string dir = RunDirPath("unusable");
+  {
+    auto run = std::move(OpenRun(cfg, dir, false, false)).value();
+    DaggerDriver driver(cfg, *run.dir, *run.store, *run.policy, *run.checkpointer, run.state);
+    PoisonedCollection hooks(*run.store, 4);
+    ::testing::internal::CaptureStderr();
+    auto st = driver.Run(hooks);
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    ASSERT_TRUE(st.ok()) << st.ToString();
+    EXPECT_NE(err.find("training leaves out record 0: "), std::string::npos) << err;  // named
+    EXPECT_NE(err.find("0 steps"), std::string::npos) << err;
+  }
+  auto log = TrainLog(dir);
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_EQ(log[0]["skipped_records"], 1);  // counted
+  EXPECT_EQ(log[0]["trained_records"], 5);
+  // A resume, one iteration more, over the same store: it goes on.
+  cfg.iterations = 2;
+  auto again = std::move(OpenRun(cfg, dir, true, false)).value();
+  DaggerDriver resumed(cfg, *again.dir, *again.store, *again.policy, *again.checkpointer, again.state);
+  FakeCollection more(*again.store, 4);
+  ASSERT_TRUE(resumed.Run(more).ok());
+  log = TrainLog(dir);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[1]["skipped_records"], 1);
+  EXPECT_EQ(log[1]["dataset"], 9);
+  EXPECT_TRUE(std::isfinite(log[1]["loss"].get<double>()));
 }
 
 TEST(DaggerDriver, RetriesACheckpointThatCannotBeWritten) {
