@@ -9,7 +9,7 @@
 # every process (continue with --resume).
 #
 #   deploy/launch.sh HOSTS_FILE [--run-dir DIR] [--config FILE] [--actors-per-host K]
-#                    [--multicast] [--domain D] [--resume] [--eval-actor]
+#                    [--multicast] [--domain D] [--resume] [--eval-actor] [--secure]
 #                    [--remote-dir DIR] [--bin DIR] [--set key=value ...] [--dry-run]
 #
 # HOSTS_FILE: one host a line, `HOST [ADDRESS]` ('#' starts a comment). HOST is
@@ -24,11 +24,18 @@
 # ssh's convention: COMMAND is one string for the host's shell
 # (tests/netns/nsrsh.sh does the same for network namespaces).
 # --dry-run prints the command for each host and starts nothing.
+# --secure: DDS Security on every host. The run's identities are made here
+# (deploy/security/make-identities.sh into RUN/security, over lan.xml, the CA
+# keys staying on this machine), and each host is sent only what its processes
+# need (the CA certificates, the signed governance, the XML, and its own
+# identities' certificate, key and signed permissions) into RUN/security at its
+# run directory's path; each process runs under its own identity (learner,
+# actor-<id>, monitor for law top).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD
 
-usage() { sed -n '2,26p' "$0"; }
+usage() { sed -n '2,33p' "$0"; }
 HOSTS_FILE=""
 RUN_DIR=runs/lan/service
 CONFIG=configs/cpu_default.yaml
@@ -37,6 +44,7 @@ MULTICAST=false
 DOMAIN=0
 RESUME=()
 EVAL_ACTOR=0
+SECURE=0
 REMOTE_DIR=$REPO
 BIN=build/bin
 SETS=()
@@ -50,6 +58,7 @@ while [ $# -gt 0 ]; do
     --domain) DOMAIN="$2"; shift 2 ;;
     --resume) RESUME=(--resume); shift ;;
     --eval-actor) EVAL_ACTOR=1; shift ;;
+    --secure) SECURE=1; shift ;;
     --remote-dir) REMOTE_DIR="$2"; shift 2 ;;
     --bin) BIN="$2"; shift 2 ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
@@ -97,17 +106,24 @@ ACTOR_PEERS=$LEARNER_ADDR
 DDS_URI="${LAW_DDS_CONFIG:-file://$REMOTE_DIR/deploy/cyclonedds/lan.xml}"
 RRUN=$RUN_DIR  # the run directory's path on the hosts
 [[ "$RUN_DIR" = /* ]] || RRUN=$REMOTE_DIR/$RUN_DIR
+SEC_ENV=""  # with --secure: the XML and where its files are, on every host
+if [ $SECURE -eq 1 ]; then
+  DDS_URI="file://$RRUN/security/cyclonedds.xml"
+  SEC_ENV=$(printf ' LAW_DDS_SECURITY_DIR=%q' "$RRUN/security")
+fi
 COMMON=(--config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --domain "$DOMAIN" "${SETS[@]}")
 
 # The command line for process NAME on a host with address ADDR and DDS peers
 # PEERS: a string for that host's shell, which records the process's pid in
 # RUN/pids/NAME.pid.
 remote_cmd() {
-  local name="$1" addr="$2" peers="$3" q
+  local name="$1" addr="$2" peers="$3" q id=""
   shift 3
   q=$(printf ' %q' "$@")
-  printf 'cd %q && mkdir -p %q/pids && echo $$ > %q/pids/%s.pid && exec env CYCLONEDDS_URI=%q LAW_DDS_ADDRESS=%q LAW_DDS_PEERS=%s LAW_DDS_MULTICAST=%s%s' \
-    "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$DDS_URI" "$addr" "$peers" "$MULTICAST" "$q"
+  # Its DDS identity (read by the secure XML only): the process's name, eval-N is actor-N.
+  [ $SECURE -eq 1 ] && id=" LAW_DDS_IDENTITY=${name/#eval-/actor-}$SEC_ENV"
+  printf 'cd %q && mkdir -p %q/pids && echo $$ > %q/pids/%s.pid && exec env CYCLONEDDS_URI=%q LAW_DDS_ADDRESS=%q LAW_DDS_PEERS=%s LAW_DDS_MULTICAST=%s%s%s' \
+    "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$DDS_URI" "$addr" "$peers" "$MULTICAST" "$id" "$q"
 }
 
 NAMES=()  # the processes, in start order
@@ -128,7 +144,11 @@ fi
 
 discovery="unicast discovery (actors to $LEARNER_ADDR, the learner to $ACTOR_ADDRS)"
 [ "$MULTICAST" = true ] && discovery="multicast discovery"
-echo "launch: run '$RUN_NAME' in $RUN_DIR: learner on ${HOSTS[0]} ($LEARNER_ADDR), ${#ACTOR_IDS[@]} actors on $((${#HOSTS[@]} - 1)) hosts, DDS domain $DOMAIN, $discovery"
+echo "launch: run '$RUN_NAME' in $RUN_DIR: learner on ${HOSTS[0]} ($LEARNER_ADDR), ${#ACTOR_IDS[@]} actors on $((${#HOSTS[@]} - 1)) hosts, DDS domain $DOMAIN, $discovery$([ $SECURE -eq 1 ] && echo ", DDS Security")"
+# The identities each host's processes run under (--secure).
+declare -A IDS_OF=()
+for name in "${NAMES[@]}"; do IDS_OF[${HOST_OF[$name]}]+=" ${name/#eval-/actor-}"; done
+IDS_OF[${HOSTS[0]}]+=" monitor"  # law top on the learner's host
 if [ $DRY_RUN -eq 1 ]; then
   for name in "${NAMES[@]}"; do
     printf "%s@%s: %s %s '%s'\n" "$name" "${HOST_OF[$name]}" "${RSH[*]}" "${HOST_OF[$name]}" "${CMD_OF[$name]//\'/\'\\\'\'}"
@@ -142,6 +162,24 @@ if [ ${#RESUME[@]} -eq 0 ] && [ -e "$RUN_DIR/run.json" ]; then
 fi
 LOGS="$RUN_DIR/logs"
 mkdir -p "$LOGS" "$RUN_DIR/metrics"
+if [ $SECURE -eq 1 ]; then
+  # Identities for every process of the run (kept if they exist: a resume keeps its keys).
+  extra=""
+  [ $EVAL_ACTOR -eq 1 ] && extra=100
+  deploy/security/make-identities.sh "$RUN_DIR" --run "$RUN_NAME" --actors "${#ACTOR_IDS[@]}" --actor-ids "$extra" \
+    --domain "$DOMAIN" --base deploy/cyclonedds/lan.xml > "$LOGS/make-identities.log" 2>&1 ||
+    { cat "$LOGS/make-identities.log" >&2; exit 1; }
+  # Each host gets its part: public CA certificates, the signed governance, the
+  # XML, and its own identities (never the CA keys, never another host's key).
+  for host in "${!IDS_OF[@]}"; do
+    files=(ca/identity_ca.pem ca/permissions_ca.pem governance.p7s cyclonedds.xml)
+    for id in ${IDS_OF[$host]}; do files+=("$id/cert.pem" "$id/key.pem" "$id/permissions.p7s"); done
+    tar -C "$RUN_DIR/security" -cf - "${files[@]}" |
+      "${RSH[@]}" "$host" "mkdir -p $(printf %q "$RRUN/security") && tar -xf - -C $(printf %q "$RRUN/security")" ||
+      { echo "launch: could not send $host its identities" >&2; exit 1; }
+  done
+  echo "launch: DDS Security: identities in $RUN_DIR/security; each host has its own ($(for h in "${!IDS_OF[@]}"; do printf '%s:%s; ' "$h" "${IDS_OF[$h]# }"; done | sed 's/; $//'))"
+fi
 declare -A PID=()
 start() {
   local name="$1"
@@ -193,7 +231,9 @@ stop_all() {
 }
 trap stop_all INT TERM
 
-echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: $BIN/law top --run $RUN_NAME --domain $DOMAIN"
+TOP="$BIN/law top --run $RUN_NAME --domain $DOMAIN"
+[ $SECURE -eq 1 ] && TOP="CYCLONEDDS_URI=$DDS_URI LAW_DDS_IDENTITY=monitor$SEC_ENV $TOP"
+echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: $TOP"
 for name in "${NAMES[@]}"; do start "$name"; done
 
 # Supervise: an actor that dies (not one the learner stopped) is restarted

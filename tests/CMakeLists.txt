@@ -100,7 +100,7 @@ endforeach()
 # pairs and a bridge (tests/netns/; root and ip netns, else skipped with 77):
 # deploy/launch.sh over a namespace remote shell, the Slurm scripts, and a
 # network partition between the actors and the learner.
-foreach(t netns_launch_test netns_slurm_test netns_partition_test)
+foreach(t netns_launch_test netns_slurm_test netns_partition_test netns_secure_test)
   add_test(NAME ${t} COMMAND ${CMAKE_SOURCE_DIR}/tests/netns/${t}.sh ${LAW_SERVICE_ARGS})
   set_tests_properties(${t} PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77)
 endforeach()

@@ -17,6 +17,7 @@
 #
 # A process picks its identity with LAW_DDS_IDENTITY (the XML reads it), e.g.
 #   CYCLONEDDS_URI=file://$PWD/RUN_DIR/security/cyclonedds.xml LAW_DDS_IDENTITY=actor-0 build/bin/law-actor ...
+# and finds the files in LAW_DDS_SECURITY_DIR (default: this RUN_DIR/security).
 #
 # Permissions (topics law/<run>/<name>, common/wire/topics.h):
 #   learner   publishes weights, acks, control, learner_status; reads trajectories, actor_status, eval_results
@@ -222,21 +223,25 @@ done
 # to its Domain. Cyclone expands \${LAW_DDS_IDENTITY} when a participant is created,
 # so one file serves every process of the run.
 ID='${LAW_DDS_IDENTITY:?must name this process'"'"'s identity (learner, monitor, actor-N); }'
+# Where the files are on the host that reads the XML: this directory, unless
+# LAW_DDS_SECURITY_DIR says otherwise (deploy/launch.sh --secure ships each host
+# its part of this directory to the run directory's path there).
+SD='${LAW_DDS_SECURITY_DIR:-'"$S"'}'
 {
   sed -n '/<\/Domain>/q;p' "$BASE" | sed 's|^<CycloneDDS|<!-- '"$(basename "$BASE")"' + DDS Security, written by deploy/security/make-identities.sh -->\n&|'
   cat << XML
     <Security>
       <Authentication>
         <Library path="$PLUGINS/libdds_security_auth.so" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
-        <IdentityCA>file:$S/ca/identity_ca.pem</IdentityCA>
-        <IdentityCertificate>file:$S/$ID/cert.pem</IdentityCertificate>
-        <PrivateKey>file:$S/$ID/key.pem</PrivateKey>
+        <IdentityCA>file:$SD/ca/identity_ca.pem</IdentityCA>
+        <IdentityCertificate>file:$SD/$ID/cert.pem</IdentityCertificate>
+        <PrivateKey>file:$SD/$ID/key.pem</PrivateKey>
       </Authentication>
       <AccessControl>
         <Library path="$PLUGINS/libdds_security_ac.so" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
-        <PermissionsCA>file:$S/ca/permissions_ca.pem</PermissionsCA>
-        <Governance>file:$S/governance.p7s</Governance>
-        <Permissions>file:$S/$ID/permissions.p7s</Permissions>
+        <PermissionsCA>file:$SD/ca/permissions_ca.pem</PermissionsCA>
+        <Governance>file:$SD/governance.p7s</Governance>
+        <Permissions>file:$SD/$ID/permissions.p7s</Permissions>
       </AccessControl>
       <Cryptographic>
         <Library path="$PLUGINS/libdds_security_crypto.so" initFunction="init_crypto" finalizeFunction="finalize_crypto"/>

@@ -18,7 +18,7 @@ RUN_DIR="${1:?usage: actors.sbatch RUN_DIR [law-actor args...]}"
 shift
 RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
 ID=$((${LAW_ACTOR_ID_BASE:-0} + ${SLURM_ARRAY_TASK_ID:?actors.sbatch runs as a job array task (sbatch --array=...)}))
-law_dds_env
+law_dds_env "actor-$ID"
 learner=""
 for _ in $(seq 1 "${LAW_WAIT_LEARNER:-600}"); do
   if read -r job addr < "$RUN_DIR/learner.addr" 2> /dev/null && [ -n "${addr:-}" ] &&

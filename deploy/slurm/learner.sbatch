@@ -15,7 +15,7 @@ source deploy/slurm/common.sh
 RUN_DIR="${1:?usage: learner.sbatch RUN_DIR [law-learner args...]}"
 shift
 RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
-law_dds_env
+law_dds_env learner
 # Unicast: the learner sends no discovery of its own (the actors are not known
 # yet); it answers each actor's, which goes to this address.
 export LAW_DDS_PEERS=""

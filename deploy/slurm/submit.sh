@@ -5,7 +5,11 @@
 # shares (RUN_DIR too, and the config's dataset), built (scripts/setup.sh).
 #
 #   deploy/slurm/submit.sh RUN_DIR [--actors N] [--config FILE] [--domain D] [--multicast]
-#                          [--resume] [--set key=value ...] [--sbatch "ARGS"]
+#                          [--secure] [--resume] [--set key=value ...] [--sbatch "ARGS"]
+#
+# --secure: DDS Security. The run's identities are made in RUN_DIR/security
+# (deploy/security/make-identities.sh over lan.xml) before the jobs are
+# submitted; the learner runs as `learner`, actor task K as `actor-K`.
 #
 # Logs: RUN_DIR/logs/learner-JOB.log and actor-TASK.log; watch from any node:
 # build/bin/law top --run NAME --domain D (with the same LAW_DDS_* environment).
@@ -17,6 +21,7 @@ ACTORS=4
 CONFIG=configs/cpu_default.yaml
 DOMAIN=0
 RESUME=()
+SECURE=0
 SETS=()
 EXTRA=""
 while [ $# -gt 0 ]; do
@@ -26,6 +31,7 @@ while [ $# -gt 0 ]; do
     --domain) DOMAIN="$2"; shift 2 ;;
     --multicast) export LAW_DDS_MULTICAST=true; shift ;;
     --resume) RESUME=(--resume); shift ;;
+    --secure) SECURE=1; shift ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
     --sbatch) EXTRA="$2"; shift 2 ;;
     *) echo "submit: unknown argument '$1'" >&2; exit 2 ;;
@@ -35,6 +41,15 @@ done
 [[ "$RUN_DIR" = /* ]] || RUN_DIR=$PWD/$RUN_DIR
 mkdir -p "$RUN_DIR/logs"
 rm -f "$RUN_DIR/learner.addr"
+if [ $SECURE -eq 1 ]; then
+  RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
+  deploy/security/make-identities.sh "$RUN_DIR" --run "$RUN_NAME" --actors "$ACTORS" --domain "$DOMAIN" \
+    --base deploy/cyclonedds/lan.xml > "$RUN_DIR/logs/make-identities.log" 2>&1 ||
+    { cat "$RUN_DIR/logs/make-identities.log" >&2; exit 1; }
+  # The jobs' environment (sbatch --export=ALL): the secure XML, and that each
+  # job picks its own identity (common.sh).
+  export LAW_DDS_CONFIG="file://$RUN_DIR/security/cyclonedds.xml" LAW_DDS_SECURE=1
+fi
 ARGS=(--config "$CONFIG" --domain "$DOMAIN" "${SETS[@]}")
 # shellcheck disable=SC2086  # EXTRA is a list of sbatch options
 LJOB=$(sbatch --parsable $EXTRA --output="$RUN_DIR/logs/learner-%j.log" deploy/slurm/learner.sbatch "$RUN_DIR" "${ARGS[@]}" "${RESUME[@]}")

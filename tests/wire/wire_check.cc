@@ -18,6 +18,14 @@
 //                               print "publish V unix T" for each
 //   read-weights --count K      as above, and keep reading until K versions;
 //                               prints "received version V ... unix T" each
+//   forge --what W              a forged learner sample (W: acks, weights,
+//                               control): create a writer of the learner's
+//                               topic (exit 3 if DDS Security refuses it), wait
+//                               --timeout s for a matched reader (exit 4 if
+//                               none: a peer DDS Security does not let in), then
+//                               write what would harm the run (an ack that says
+//                               actor --actor-id's seqs are all durable; weights
+//                               version 999; control "stop") and exit 0
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -169,10 +177,67 @@ int main(int argc, char** argv) {
   bcast->add_option("--readers", readers, "matched readers to wait for");
   bcast->add_option("--interval", interval, "seconds between versions");
   bcast->add_option("--hold", hold, "seconds to keep the last sample available");
+  auto* forge = app.add_subcommand("forge", "try to publish a forged ack, weights or control sample");
+  std::string what;
+  forge->add_option("--what", what, "acks|weights|control")->required()->check(CLI::IsMember({"acks", "weights", "control"}));
+  forge->add_option("--actor-id", actor, "the actor a forged ack is for");
+  forge->add_option("--run-id", run_id, "run id (hex) the sample claims")->transform(hex_to_decimal);
+  forge->add_option("--timeout", timeout, "seconds to wait for a matched reader");
   CLI11_PARSE(app, argc, argv);
 
   auto pp = wire::Participant::Create(domain, run);
   if (!pp.ok()) return Fail(pp.status());
+
+  if (*forge) {
+    // Each kind: create the writer, wait for a reader, write the forgery.
+    auto attempt = [&](auto writer, auto fill) -> int {
+      if (!writer.ok()) {
+        std::printf("refused: %s\n", writer.status().ToString().c_str());
+        return 3;
+      }
+      const double end = Now() + timeout;
+      while (writer->Matched() == 0 && Now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (writer->Matched() == 0) {
+        std::printf("no reader matched on %s within %.0f s\n", writer->name().c_str(), timeout);
+        return 4;
+      }
+      auto sample = fill();
+      if (auto st = writer->Write(sample); !st.ok()) return Fail(st);
+      std::printf("forged %s written to %d reader(s)\n", what.c_str(), writer->Matched());
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+      return 0;
+    };
+    std::string cfg = "{}", state = "forged", sup = "goal";
+    if (what == "acks")
+      return attempt(wire::Writer<law_wire_Ack>::Create(**pp), [&] {
+        law_wire_Ack a{};
+        a.actor_id = actor;
+        a.run_id = run_id;
+        a.learner_incarnation = 1;
+        a.watermark = 1ull << 40;  // "everything you hold is durable"
+        return a;
+      });
+    if (what == "weights")
+      return attempt(wire::Writer<law_wire_Weights>::Create(**pp), [&] {
+        law_wire_Weights w{};
+        w.run_id = run_id;
+        w.version = 999;
+        w.policy_config_json = wire::BorrowString(cfg);
+        w.state_crc = core::Crc32(state);
+        w.state = wire::BorrowBytes(state);
+        return w;
+      });
+    return attempt(wire::Writer<law_wire_Control>::Create(**pp), [&] {
+      law_wire_Control c{};
+      c.wire_version = wire::kWireVersion;
+      c.run_id = run_id;
+      c.learner_incarnation = 1;
+      c.beta = 1;
+      c.supervision = wire::BorrowString(sup);
+      c.phase = wire::ToWire(wire::Command::kStop);
+      return c;
+    });
+  }
 
   if (*pub) {
     auto w = wire::Writer<law_wire_Weights>::Create(**pp);
