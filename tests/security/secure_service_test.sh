@@ -82,7 +82,7 @@ mkdir -p "$T" && cp -r "$S/." "$T/"
 sed -i 's|<enable_write_access_control>true|<enable_write_access_control>false|' "$T/governance.xml"
 openssl smime -sign -text -in "$T/governance.xml" -out "$T/governance.p7s" -signer "$S/ca/permissions_ca.pem" \
   -inkey "$S/ca/permissions_ca_key.pem"
-sed "s|$S/governance.p7s|$T/governance.p7s|" "$S/cyclonedds.xml" > "$T/cyclonedds.xml"
+sed "s|file:[^<]*/governance.p7s|file:$T/governance.p7s|" "$S/cyclonedds.xml" > "$T/cyclonedds.xml"
 
 start plain-read $(plain) "$WIRE" --domain $D --run "$RUN" read-weights --count 100 --timeout 8
 start plain-inject $(plain) "$WIRE" --domain $D --run "$RUN" inject --kind garbage --actor-id 900 --run-id "$RID"
