@@ -27,6 +27,7 @@ dagger:
   supervision: law-pano
   inflection_coef: 3.2
   progress_alpha: 1.0
+  grad_clip: 10        # L2 norm; above every normal step measured, so it bites only on outliers (0: off)
 collect:
   envs: 8
   max_steps: 500

@@ -43,6 +43,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   rep.excluded = n - m;
   const RecordContract contract = TrainingContract(cfg_);
   std::set<size_t> skipped;
+  std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     core::Rng rng(
@@ -72,7 +73,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
         loss_sum += st.loss;
         acc_sum += st.accuracy;
         norm_sum += st.grad_norm;
-        rep.grad_norm_max = std::max(rep.grad_norm_max, st.grad_norm);
+        norms.push_back(st.grad_norm);
+        rep.clipped += cfg_.grad_clip > 0 && st.grad_norm > cfg_.grad_clip;
         rep.samples += static_cast<uint64_t>(st.steps);
         ++rep.batches;
       }
@@ -89,6 +91,11 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   rep.loss = rep.batches ? loss_sum / rep.batches : 0;
   rep.accuracy = rep.batches ? acc_sum / rep.batches : 0;
   rep.grad_norm_mean = rep.batches ? norm_sum / rep.batches : 0;
+  if (!norms.empty()) {
+    std::sort(norms.begin(), norms.end());
+    rep.grad_norm_p99 = norms[std::min(norms.size() - 1, norms.size() * 99 / 100)];
+    rep.grad_norm_max = norms.back();
+  }
   return rep;
 }
 

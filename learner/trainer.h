@@ -32,7 +32,9 @@ struct TrainReport {
   int skipped_updates = 0;        // batches whose loss or gradient was not finite
   double input_wait_seconds = 0;  // blocked waiting for the prefetcher (input-bound time)
   uint64_t samples = 0;           // steps trained on, over all epochs
-  double grad_norm_mean = 0, grad_norm_max = 0;  // before clipping, over the batches that updated
+  // Gradient L2 norms before clipping, over the batches that updated.
+  double grad_norm_mean = 0, grad_norm_p99 = 0, grad_norm_max = 0;
+  int clipped = 0;  // updates whose gradient was scaled down to dagger.grad_clip
 };
 
 // The record contract training applies (the config's collection and policy sizes).

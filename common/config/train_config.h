@@ -34,7 +34,11 @@ struct TrainConfig {
   int switch_iteration = 1;              // first iteration of the part after "->"
   float inflection_coef = 3.2f;
   float progress_alpha = 1.0f;
-  double grad_clip = 0;  // gradients above this L2 norm are scaled down to it (0: no clipping); see below
+  // Gradients above this L2 norm are scaled down to it (0: no clipping). 10 is
+  // above every step of normal training measured (docs/RELIABILITY.md, "Training
+  // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so
+  // it bites only on an outlier batch; VLN-CE does not clip.
+  double grad_clip = 10;
   // collection
   int envs = 4;
   int threads = 0;

@@ -123,8 +123,9 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
   std::vector<std::string> keys;
   for (auto it = log[0].begin(); it != log[0].end(); ++it) keys.push_back(it.key());
   EXPECT_EQ(keys, (std::vector<std::string>{"accuracy", "beta", "checkpoint_attempts", "checkpoint_seconds",
-                                            "collect_seconds", "collected", "collected_success", "dataset",
-                                            "drain_seconds", "excluded_stale", "grad_norm_max", "grad_norm_mean",
+                                            "clipped_updates", "collect_seconds", "collected", "collected_success",
+                                            "dataset", "drain_seconds", "excluded_stale", "grad_norm_max",
+                                            "grad_norm_mean", "grad_norm_p99",
                                             "iteration", "loss", "policy_version", "skipped_records",
                                             "skipped_updates", "supervision", "train_samples", "train_seconds",
                                             "trained_records", "weights_restored"}));
