@@ -6,6 +6,7 @@
 #include "common/core/process.h"
 
 int main(int argc, char** argv) {
+  law::core::UsePassiveOpenMp(argv);
   law::core::TuneProcessForPolicy();
   CLI::App app{"law-actor: steps simulators, labels every state with the oracle, streams trajectories to the learner"};
   std::string config;

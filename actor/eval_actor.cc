@@ -88,7 +88,6 @@ Status EvaluationActor::Run() {
                          try {
                            PolicyEvalOptions eo;
                            eo.envs = cfg_.envs;
-                           eo.threads = cfg_.threads;
                            eo.max_steps = cfg_.max_steps;
                            eo.progress = false;
                            LAW_ASSIGN_OR_RETURN(auto results, EvaluatePolicy(split_, *p, eo));

@@ -1,7 +1,10 @@
 #include "actor/policy_eval.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <mutex>
+#include <thread>
 
 #include "common/core/progress.h"
 #include "common/sim/vec_env.h"
@@ -11,25 +14,35 @@ namespace law::actor {
 using core::Result;
 using core::Status;
 
-Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds& split, policy::ActingPolicy& policy,
-                                                        const PolicyEvalOptions& opt) {
-  const auto& eps = split.split.data.episodes;
-  std::vector<size_t> order = opt.episodes;
-  if (order.empty())
-    for (size_t i = 0; i < eps.size(); ++i) order.push_back(i);
-  for (size_t i : order)
-    if (i >= eps.size()) return Status::InvalidArgument("episode index {} of a split of {}", i, eps.size());
-  std::vector<eval::EpisodeResult> results(order.size());
+namespace {
+
+// What the workers share: the episodes still to start, the results, the progress.
+struct Shared {
+  const eval::SplitWorlds& split;
+  const std::vector<size_t>& order;
+  const PolicyEvalOptions& opt;
+  std::vector<eval::EpisodeResult>& results;
+  std::atomic<size_t> next{0};
+  std::mutex mu;  // the progress line
+  core::Progress progress;
+  void Done() {
+    if (!opt.progress) return;
+    std::lock_guard lock(mu);
+    progress.Add();
+  }
+};
+
+// One batched loop: K slots of a VecEnv driven by `policy`, taking episodes
+// from the shared queue until it is empty.
+Status RunWorker(Shared& sh, policy::ActingPolicy& policy, int K) {
+  const auto& eps = sh.split.split.data.episodes;
   const auto& pc = policy.config();
   sim::SimConfig sc;
   sc.camera.width = sc.camera.height = pc.rgb_size;
   sc.depth_size = pc.depth_size;
-  sc.max_steps = opt.max_steps;
-  const int K = std::max(1, std::min<int>(opt.envs, static_cast<int>(order.size())));
-  sim::VecEnv env(K, sc, opt.threads);
+  sc.max_steps = sh.opt.max_steps;
+  sim::VecEnv env(K, sc, /*threads=*/1);  // this worker's thread steps its simulators
   policy.ResetStates(K);
-  core::Progress progress("eval", order.size(), "episodes");
-
   struct Slot {
     size_t result = 0;  // index into results
     std::shared_ptr<const sim::World> world;
@@ -38,26 +51,24 @@ Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds&
     bool active = false;
   };
   std::vector<Slot> slots(K);
-  size_t next = 0;
   auto fail = [&](size_t r, const Status& st) {
-    results[r].episode_id = eps[order[r]].episode_id;
-    results[r].status = st;
-    results[r].metrics.ne = INFINITY;
-    if (opt.progress) progress.Add();
+    sh.results[r].episode_id = eps[sh.order[r]].episode_id;
+    sh.results[r].status = st;
+    sh.results[r].metrics.ne = INFINITY;
+    sh.Done();
   };
   // Starts the next runnable episode in slot k (episodes that cannot start are
   // recorded as failed and passed over).
   auto start = [&](int k) -> Status {
     Slot& s = slots[k];
     s.active = false;
-    while (next < order.size()) {
-      const size_t r = next++;
-      const auto& ep = eps[order[r]];
+    for (size_t r; (r = sh.next.fetch_add(1)) < sh.order.size();) {
+      const auto& ep = eps[sh.order[r]];
       if (ep.goals.empty()) {
         fail(r, Status::InvalidArgument("episode {} has no goal", ep.episode_id));
         continue;
       }
-      auto w = split.worlds->Get(ep.scene_id);
+      auto w = sh.split.worlds->Get(ep.scene_id);
       if (!w.ok()) {
         fail(r, w.status().WithContext("episode " + ep.episode_id));
         continue;
@@ -91,7 +102,7 @@ Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds&
         rgb.push_back(env.rgb(k));
         prev.push_back(slots[k].prev);
       }
-    if (running.empty()) break;
+    if (running.empty()) return Status::Ok();
     LAW_ASSIGN_OR_RETURN(auto acts, policy.Act(running, depth, rgb, prev, /*sample=*/false, nullptr));
     std::fill(active.begin(), active.end(), false);
     for (size_t i = 0; i < running.size(); ++i) {
@@ -104,15 +115,62 @@ Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds&
       Slot& s = slots[k];
       s.positions.push_back(env.sim(k).pose().position);
       if (!env.outcome(k).done) continue;
-      const auto& ep = eps[order[s.result]];
-      results[s.result] = eval::ScoreEpisode(*s.world, ep, split.split.Gt(ep.episode_id), std::move(s.positions),
-                                             env.outcome(k).stopped, opt.metric_params);
-      if (opt.progress) progress.Add();
+      const auto& ep = eps[sh.order[s.result]];
+      sh.results[s.result] = eval::ScoreEpisode(*s.world, ep, sh.split.split.Gt(ep.episode_id),
+                                                std::move(s.positions), env.outcome(k).stopped, sh.opt.metric_params);
+      sh.Done();
       LAW_RETURN_IF_ERROR(start(k));
     }
   }
-  if (opt.progress) progress.Finish();
+}
+
+Result<std::vector<eval::EpisodeResult>> Evaluate(const eval::SplitWorlds& split,
+                                                  const std::vector<policy::ActingPolicy*>& policies,
+                                                  const PolicyEvalOptions& opt) {
+  const auto& eps = split.split.data.episodes;
+  std::vector<size_t> order = opt.episodes;
+  if (order.empty())
+    for (size_t i = 0; i < eps.size(); ++i) order.push_back(i);
+  for (size_t i : order)
+    if (i >= eps.size()) return Status::InvalidArgument("episode index {} of a split of {}", i, eps.size());
+  std::vector<eval::EpisodeResult> results(order.size());
+  Shared sh{split, order, opt, results, {}, {}, core::Progress("eval", order.size(), "episodes")};
+  const int W = static_cast<int>(policies.size());
+  const int K = std::max(1, std::min<int>(opt.envs, static_cast<int>((order.size() + W - 1) / std::max(1, W))));
+  std::vector<Status> status(W);
+  std::vector<std::thread> threads;
+  for (int w = 1; w < W; ++w)
+    threads.emplace_back([&, w] {
+      try {
+        status[w] = RunWorker(sh, *policies[w], K);
+      } catch (const std::exception& e) {  // the thread's boundary
+        status[w] = Status::Internal("evaluation worker {}: {}", w, e.what());
+      }
+    });
+  status[0] = RunWorker(sh, *policies[0], K);
+  for (auto& t : threads) t.join();
+  for (const auto& st : status) LAW_RETURN_IF_ERROR(st);
+  if (opt.progress) sh.progress.Finish();
   return results;
+}
+
+}  // namespace
+
+Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds& split, policy::ActingPolicy& policy,
+                                                        const PolicyEvalOptions& options) {
+  return Evaluate(split, {&policy}, options);
+}
+
+Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds& split, const PolicyFactory& make_policy,
+                                                        const PolicyEvalOptions& options) {
+  std::vector<std::unique_ptr<policy::ActingPolicy>> owned;
+  std::vector<policy::ActingPolicy*> policies;
+  for (int w = 0; w < std::max(1, options.workers); ++w) {
+    LAW_ASSIGN_OR_RETURN(auto p, make_policy());
+    policies.push_back(p.get());
+    owned.push_back(std::move(p));
+  }
+  return Evaluate(split, policies, options);
 }
 
 }  // namespace law::actor

@@ -644,6 +644,7 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
 }  // namespace law
 
 int main(int argc, char** argv) {
+  law::core::UsePassiveOpenMp(argv);
   law::core::TuneProcessForPolicy();  // as in `law` (see process.h)
   std::string results = "build/bench-results.json";
   std::vector<char*> args;

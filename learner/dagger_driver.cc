@@ -39,6 +39,7 @@ std::string IterationLog::ToJson() const {
       {"collect_seconds", collect.collect_seconds},
       {"drain_seconds", collect.drain_seconds},
       {"train_seconds", train_seconds},
+      {"train_threads", train_threads},
       {"checkpoint_seconds", checkpoint_seconds},
       {"checkpoint_attempts", checkpoint_attempts},
       {"policy_version", policy_version}}
@@ -127,7 +128,15 @@ Status DaggerDriver::RunIteration(int it, IterationHooks& hooks) {
     if (!st.skipped) samples += static_cast<uint64_t>(st.steps);
     hooks.OnTrainStep(st, static_cast<double>(samples) / std::max(1e-6, core::SecondsSince(t0)));
   });
-  LAW_ASSIGN_OR_RETURN(log.train, trainer_.TrainIteration(store_, it, exclude.empty() ? nullptr : &exclude));
+  // Training has the cores (sync: the actors are paused; `law train`: the
+  // collector is idle); acting, between iterations, runs on one.
+  const int threads =
+      cfg_.train_threads > 0 ? cfg_.train_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  policy::SetComputeThreads(threads);
+  auto trained = trainer_.TrainIteration(store_, it, exclude.empty() ? nullptr : &exclude);
+  policy::SetComputeThreads(1);
+  LAW_ASSIGN_OR_RETURN(log.train, std::move(trained));
+  log.train_threads = threads;
   log.train_seconds = core::SecondsSince(t0);
   if (Status finite = policy_.CheckFinite(); !finite.ok()) {
     logger->error(

@@ -77,6 +77,7 @@ struct IterationLog {
   size_t dataset = 0;  // records in the store when training began
   TrainReport train;
   double train_seconds = 0, checkpoint_seconds = 0;
+  int train_threads = 1;
   int checkpoint_attempts = 0;
   bool weights_restored = false;  // training left non-finite weights: the previous ones were kept
   uint64_t policy_version = 0;

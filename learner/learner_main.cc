@@ -7,6 +7,7 @@
 #include "learner/service.h"
 
 int main(int argc, char** argv) {
+  law::core::UsePassiveOpenMp(argv);
   law::core::TuneProcessForPolicy();
   CLI::App app{"law-learner: ingests the actors' trajectories over DDS, trains, checkpoints, publishes weights"};
   std::string config;

@@ -6,6 +6,7 @@
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
+  law::core::UsePassiveOpenMp(argv);
   law::core::TuneProcessForPolicy();  // every command may run the policy (see process.h)
   CLI::App app{"law: language-aligned waypoint supervision for VLN-CE"};
   app.require_subcommand(1);

@@ -6,6 +6,7 @@
 
 #include "tools/local_dagger.h"
 #include "actor/policy_agent.h"
+#include "actor/policy_eval.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
@@ -41,6 +42,10 @@ struct EvalArgs {
   std::string checkpoint, dataset, split, out, scenes, render_dir = "renders";
   int threads = 0;
   int render = 0;
+  int envs = 16;
+  int max_steps = 500;
+  int first = 0;  // only the split's first N episodes (0: all)
+  bool per_episode = false;
 };
 
 Status RenderEpisodes(const EvalArgs& a, const eval::SplitWorlds& split,
@@ -78,15 +83,36 @@ Status RunEval(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto ckpt, store::LoadCheckpoint(a.checkpoint));
   LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(ckpt.policy_config_json));
   LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes));
+  if (a.first > 0 && static_cast<size_t>(a.first) < split.split.data.episodes.size())
+    split.split.data.episodes.resize(a.first);
   const int workers = a.threads > 0 ? a.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  auto pool = actor::PolicyPool::Create(pcfg, ckpt.model, workers);
-  if (!pool.ok()) return pool.status().WithContext(a.checkpoint);
-  auto factory = [pool = *pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
-    return pool->MakeAgent(ep);
-  };
-  eval::EvalOptions opt;
-  opt.threads = workers;
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split, factory, opt));
+  std::vector<eval::EpisodeResult> results;
+  if (a.per_episode) {
+    // One simulator and one policy per episode, episodes in parallel (the path
+    // the batched evaluator replaced; kept as the benchmark's baseline).
+    auto pool = actor::PolicyPool::Create(pcfg, ckpt.model, workers);
+    if (!pool.ok()) return pool.status().WithContext(a.checkpoint);
+    auto factory = [pool = *pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
+      return pool->MakeAgent(ep);
+    };
+    eval::EvalOptions opt;
+    opt.threads = workers;
+    opt.max_steps = a.max_steps;
+    LAW_ASSIGN_OR_RETURN(results, eval::RunSplit(split, factory, opt));
+  } else {
+    pcfg.glove_path.clear();  // the embeddings are part of the weights
+    actor::PolicyEvalOptions opt;
+    opt.envs = a.envs;
+    opt.workers = workers;  // one batched loop per core, one compute thread each
+    opt.max_steps = a.max_steps;
+    policy::SetComputeThreads(1);
+    auto make = [&]() -> core::Result<std::unique_ptr<policy::ActingPolicy>> {
+      LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg, 0));
+      LAW_RETURN_IF_ERROR(p->ImportWeights(ckpt.model).WithContext(a.checkpoint));
+      return std::unique_ptr<policy::ActingPolicy>(std::move(p));
+    };
+    LAW_ASSIGN_OR_RETURN(results, actor::EvaluatePolicy(split, make, opt));
+  }
   auto summary = eval::Summary(results);
   std::printf("%s (iteration %llu) on %s/%s: %zu episodes (%d errors)\n%s", a.checkpoint.c_str(),
               static_cast<unsigned long long>(ckpt.iteration), a.dataset.c_str(), a.split.c_str(), results.size(),
@@ -121,7 +147,12 @@ void RegisterTrainCommands(CLI::App& app) {
   e->add_option("--split", ea->split, "split")->required();
   e->add_option("--out", ea->out, "results.json");
   e->add_option("--scenes", ea->scenes, "scene directory (default DATASET/scenes)");
-  e->add_option("--threads", ea->threads, "threads (0 = all cores)");
+  e->add_option("--threads", ea->threads, "workers (0 = all cores): batched loops, or per-episode agents");
+  e->add_option("--envs", ea->envs, "episodes at once per worker, one batched policy step for all (default 16)");
+  e->add_option("--max-steps", ea->max_steps, "steps an episode may take (VLN-CE: 500)");
+  e->add_option("--first", ea->first, "only the split's first N episodes (0 = all)");
+  e->add_flag("--per-episode", ea->per_episode,
+              "one simulator and one policy per episode (the unbatched path, for comparison)");
   e->add_option("--render", ea->render, "top-down PNGs of the first N episodes");
   e->add_option("--render-dir", ea->render_dir, "where --render writes");
   e->callback([ea] { Finish(RunEval(*ea)); });

@@ -61,7 +61,8 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"switch_iteration", Field(&c->switch_iteration)},
         {"inflection_coef", Field(&c->inflection_coef)},
         {"progress_alpha", Field(&c->progress_alpha)},
-        {"grad_clip", Field(&c->grad_clip)}}},
+        {"grad_clip", Field(&c->grad_clip)},
+        {"train_threads", Field(&c->train_threads)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
       {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}, {"retry_seconds", Field(&c->checkpoint_retry_seconds)}}},
       {"service",
@@ -135,6 +136,9 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     LAW_RETURN_IF_ERROR(Set(schema, section, key, node, "override '" + o + "'"));
   }
   LAW_RETURN_IF_ERROR(c.policy.Validate());
+  if (c.train_threads < 0 || c.train_threads > 1024)
+    return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
+                                   c.train_threads);
   if (!(c.grad_clip >= 0) || !std::isfinite(c.grad_clip) || !(c.checkpoint_retry_seconds > 0))
     return Status::InvalidArgument(
         "training config: need dagger.grad_clip >= 0 (0: off) and checkpoints.retry_seconds > 0 (got {}, {})",

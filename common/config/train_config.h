@@ -39,6 +39,7 @@ struct TrainConfig {
   // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so
   // it bites only on an outlier batch; VLN-CE does not clip.
   double grad_clip = 10;
+  int train_threads = 0;  // LibTorch threads while training (0: every core; acting uses 1)
   // collection
   int envs = 4;
   int threads = 0;

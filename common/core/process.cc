@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 
 namespace law::core {
 
@@ -23,6 +24,12 @@ bool SetBlasThreads(int threads) {
   if (!set) return false;
   set(threads);
   return true;
+}
+
+void UsePassiveOpenMp(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+  setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  execv("/proc/self/exe", argv);  // returns only on failure: then go on as we are
 }
 
 namespace {

@@ -20,12 +20,20 @@ namespace law::core {
 //   of a step, competing for the cores with LibTorch's OpenMP threads and with the
 //   program's own worker threads.
 //
-// LibTorch's own threads are left as LibTorch chooses (OMP_NUM_THREADS when set): on
-// this VM it counts one physical core and runs one OpenMP thread. OMP_NUM_THREADS=2
-// trained 1.3-1.5x faster on an idle machine but 10-18x slower while another process
-// held a core (libgomp's threads spin at every barrier waiting for a descheduled
-// partner), so it is the user's choice, not a default.
+// LibTorch's own threads are set where a program knows what runs beside them
+// (policy::SetComputeThreads: the DAgger driver trains on every core, acting runs
+// one). See UsePassiveOpenMp for how they wait.
 void TuneProcessForPolicy();
+
+// libgomp's threads spin at every barrier waiting for a partner; when another
+// process holds a core that partner is descheduled and a two-thread training
+// step took 2.4-18x longer than on one thread (docs/BENCHMARKS.md, "Threads").
+// OMP_WAIT_POLICY=PASSIVE makes them sleep instead (the same speed on an idle
+// machine here), but libgomp reads it once, when the program loads. So: when
+// the variable is unset, this sets it and re-executes the program (same pid,
+// arguments and descriptors), once; a user's own OMP_WAIT_POLICY is kept.
+// Call it first thing in main() of a program that trains on several threads.
+void UsePassiveOpenMp(char** argv);
 
 // Sets the number of threads of the BLAS when it is OpenBLAS (the library behind
 // libblas.so.3 that Debian's LibTorch calls) and returns true; returns false and

@@ -332,7 +332,6 @@ TEST_F(CollectorTest, BatchedEvaluationWithOneSlotIsThePerEpisodePath) {
   auto p = std::move(policy::Policy::Create(SmallPolicy(), 3)).value();
   PolicyEvalOptions o;
   o.envs = 1;
-  o.threads = 1;
   o.max_steps = 40;
   o.progress = false;
   auto batched = EvaluatePolicy(split, *p, o);
@@ -365,8 +364,7 @@ TEST_F(CollectorTest, BatchedEvaluationRunsEachChosenEpisodeOnce) {
   auto split = Split();
   auto p = std::move(policy::Policy::Create(SmallPolicy(), 4)).value();
   PolicyEvalOptions o;
-  o.envs = 3;  // more slots than... fewer than episodes: slots are reused as episodes end
-  o.threads = 2;
+  o.envs = 3;  // fewer slots than episodes: slots are reused as episodes end
   o.max_steps = 30;
   o.progress = false;
   o.episodes = {4, 0, 2, 1};
@@ -384,10 +382,27 @@ TEST_F(CollectorTest, BatchedEvaluationRunsEachChosenEpisodeOnce) {
     // TL is the walked length: at most 0.25 m a step.
     EXPECT_LE(res.metrics.tl, 0.25 * (res.positions.size() - 1) + 1e-4);
   }
-  // The same policy and episodes again: the same walk (greedy, no randomness).
-  auto again = EvaluatePolicy(split, *p, o);
-  ASSERT_TRUE(again.ok());
-  for (size_t i = 0; i < r->size(); ++i) EXPECT_EQ((*r)[i].positions.size(), (*again)[i].positions.size());
+  // Two workers (each its own policy of the same weights, 2 slots each) taking
+  // from one queue: the same walk for every episode (greedy, slots independent).
+  const std::string weights = p->ExportWeights();
+  PolicyEvalOptions two = o;
+  two.workers = 2;
+  two.envs = 2;
+  auto again = EvaluatePolicy(
+      split,
+      [&]() -> core::Result<std::unique_ptr<policy::ActingPolicy>> {
+        LAW_ASSIGN_OR_RETURN(auto q, policy::Policy::Create(SmallPolicy(), 0));
+        LAW_RETURN_IF_ERROR(q->ImportWeights(weights));
+        return std::unique_ptr<policy::ActingPolicy>(std::move(q));
+      },
+      two);
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  for (size_t i = 0; i < r->size(); ++i) {
+    EXPECT_EQ((*again)[i].episode_id, (*r)[i].episode_id);
+    ASSERT_EQ((*r)[i].positions.size(), (*again)[i].positions.size());
+    for (size_t t = 0; t < (*r)[i].positions.size(); ++t)
+      EXPECT_LT(((*r)[i].positions[t] - (*again)[i].positions[t]).norm(), 1e-5f);
+  }
   // An index outside the split is refused by value.
   o.episodes = {9};
   EXPECT_NE(EvaluatePolicy(split, *p, o).status().message().find("episode index 9 of a split of 5"),

@@ -128,7 +128,7 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
                                             "grad_norm_mean", "grad_norm_p99",
                                             "iteration", "loss", "policy_version", "skipped_records",
                                             "skipped_updates", "supervision", "train_samples", "train_seconds",
-                                            "trained_records", "weights_restored"}));
+                                            "train_threads", "trained_records", "weights_restored"}));
   // Resumed, the schedule is done: nothing more is collected.
   auto again = std::move(OpenRun(cfg, dir, true, false)).value();
   EXPECT_EQ(again.state.iteration, 3u);

@@ -63,7 +63,6 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   ASSERT_TRUE(policy->ImportWeights(ckpt->model).ok());
   actor::PolicyEvalOptions po;
   po.progress = false;
-  po.threads = 2;
   po.max_steps = eo.max_steps;
   auto trained = eval::Summary(*actor::EvaluatePolicy(val, *policy, po));
   auto forward = eval::Summary(*eval::RunSplit(
