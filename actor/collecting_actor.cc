@@ -20,7 +20,7 @@ Status CollectingActor::ApplyWeights() {
   if (!w) return Status::Ok();
   if (!policy_) {
     LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(w->config_json));
-    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg, 0));
+    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg.ForImport(), 0));  // the weights follow
     policy_ = std::move(p);
     CollectorOptions co;
     co.envs = cfg_.envs;

@@ -38,7 +38,7 @@ struct PolicyAgent {
 
 core::Result<std::shared_ptr<PolicyPool>> PolicyPool::Create(policy::PolicyConfig config, const std::string& weights,
                                                              int workers) {
-  config.glove_path.clear();  // the embeddings are part of the weights
+  config = config.ForImport();  // the embeddings and encoders are part of the weights
   auto pool = std::make_shared<PolicyPool>();
   for (int i = 0; i < std::max(1, workers); ++i) {
     LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(config, 0));

@@ -15,6 +15,7 @@ void RegisterStoreCommands(CLI::App& app);
 void RegisterPlotCommands(CLI::App& app);
 void RegisterTopCommand(CLI::App& app);
 void RegisterExperimentCommands(CLI::App& app);
+void RegisterPretrainCommands(CLI::App& app);
 
 // Records the outcome of the command that ran (printed to stderr if an error).
 void Finish(const core::Status& status);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   law::tools::RegisterPlotCommands(app);
   law::tools::RegisterTopCommand(app);
   law::tools::RegisterExperimentCommands(app);
+  law::tools::RegisterPretrainCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -100,7 +100,7 @@ Status RunEval(const EvalArgs& a) {
     opt.max_steps = a.max_steps;
     LAW_ASSIGN_OR_RETURN(results, eval::RunSplit(split, factory, opt));
   } else {
-    pcfg.glove_path.clear();  // the embeddings are part of the weights
+    pcfg = pcfg.ForImport();  // the embeddings and encoders are part of the weights
     actor::PolicyEvalOptions opt;
     opt.envs = a.envs;
     opt.workers = workers;  // one batched loop per core, one compute thread each

@@ -21,6 +21,13 @@ PolicyConfig PolicyConfig::Paper() {
   return c;
 }
 
+PolicyConfig PolicyConfig::ForImport() const {
+  PolicyConfig c = *this;
+  c.glove_path.clear();
+  c.encoders_path.clear();
+  return c;
+}
+
 std::string PolicyConfig::ToJson() const {
   json j;
   VisitFields(*this, [&](const char* key, const auto& value) { j[key] = value; });

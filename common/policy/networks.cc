@@ -61,7 +61,15 @@ VisualEncoderImpl::VisualEncoderImpl(int in, int out, int spatial_dim, const std
 }
 
 Tensor VisualEncoderImpl::forward(const Tensor& x) {
-  Tensor f = cnn ? cnn->forward(x) : script->forward({x}).toTensor().detach();
+  Tensor f;
+  if (!cnn) {
+    f = script->forward({x}).toTensor().detach();
+  } else if (frozen) {
+    torch::NoGradGuard ng;  // no graph through the frozen CNN: its backward is most of a step's cost
+    f = cnn->forward(x);
+  } else {
+    f = cnn->forward(x);
+  }
   f = torch::adaptive_avg_pool2d(f, {4, 4}).flatten(2);
   Tensor s = spatial->weight.t().unsqueeze(0).expand({f.size(0), -1, -1});
   return torch::cat({f, s}, 1);

@@ -29,6 +29,7 @@ TORCH_MODULE(CnnEncoder);
 // A visual encoder: the CNN, or a frozen TorchScript module loaded by path.
 struct VisualEncoderImpl : torch::nn::Module {
   CnnEncoder cnn{nullptr};
+  bool frozen = false;  // the CNN is not trained: it runs without gradients
   std::shared_ptr<torch::jit::script::Module> script;
   torch::nn::Embedding spatial{nullptr};  // one learned vector per 4x4 cell
   VisualEncoderImpl(int in, int out, int spatial_dim, const std::string& script_path);
@@ -36,6 +37,10 @@ struct VisualEncoderImpl : torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
 };
 TORCH_MODULE(VisualEncoder);
+
+// Pretrained encoders (encoder_pretrain.h): loads the bytes PretrainEncoders
+// wrote into `depth` and `rgb`; an error names what does not match.
+core::Status LoadEncoders(const std::string& bytes, const PolicyConfig& config, CnnEncoder& depth, CnnEncoder& rgb);
 
 struct Instruction {
   torch::Tensor seq;    // [B, 2h, L]

@@ -37,6 +37,11 @@ struct PolicyConfig {
   std::string glove_path;          // embeddings.json.gz; empty = learned embeddings
   std::string depth_encoder_path;  // optional TorchScript encoders: [N,1,D,D] -> [N,C,4,4]
   std::string rgb_encoder_path;    //                                 [N,3,R,R] -> [N,C,4,4]
+  // Pretrained CNN encoders (PretrainEncoders, encoder_pretrain.h) loaded into
+  // the policy's two encoders when it is made; frozen (not trained, and run
+  // without gradients) when freeze_encoders is set, as VLN-CE keeps its ResNets.
+  std::string encoders_path;
+  bool freeze_encoders = false;
 
   // Every field once, with its config key: ToJson/FromJson and the training
   // config's policy.* YAML keys are generated from this list.
@@ -59,9 +64,14 @@ struct PolicyConfig {
     f("glove", c.glove_path);
     f("depth_encoder", c.depth_encoder_path);
     f("rgb_encoder", c.rgb_encoder_path);
+    f("encoders", c.encoders_path);
+    f("freeze_encoders", c.freeze_encoders);
   }
 
   static PolicyConfig Paper();
+  // This config for a policy whose weights are loaded right after (ImportWeights):
+  // no file to read (GloVe, pretrained encoders), since the weights hold them.
+  PolicyConfig ForImport() const;
   std::string ToJson() const;
   static core::Result<PolicyConfig> FromJson(const std::string& json);
   // Fields that shape the weights, as "name=value" lines; Diff lists the differences.
@@ -124,6 +134,8 @@ class ActingPolicy {
 
   virtual const PolicyConfig& config() const = 0;
   virtual int64_t num_parameters() const = 0;
+  // Those that training updates (all but frozen embeddings and frozen encoders).
+  virtual int64_t num_trained_parameters() const = 0;
 
   virtual void ResetStates(int num_envs) = 0;
   // Starts an episode in env slot `env` with its instruction.

@@ -7,6 +7,7 @@
 #include <optional>
 #include <sstream>
 
+#include "common/core/fileio.h"
 #include "common/core/framing.h"
 #include "common/episodes/episode.h"
 #include "common/policy/loss.h"
@@ -63,6 +64,11 @@ class TorchPolicy : public Policy {
   int64_t num_parameters() const override {
     int64_t n = 0;
     for (const auto& p : net_->parameters()) n += p.numel();
+    return n;
+  }
+  int64_t num_trained_parameters() const override {
+    int64_t n = 0;
+    for (const auto& p : net_->parameters()) n += p.requires_grad() ? p.numel() : 0;
     return n;
   }
 
@@ -454,6 +460,19 @@ Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t
   }
   try {
     Net net(cfg, glove);
+    if (!cfg.encoders_path.empty()) {
+      if (!net->depth_enc->cnn || !net->rgb_enc->cnn)
+        return Status::InvalidArgument("policy config: pretrained encoders ({}) with a TorchScript encoder",
+                                       cfg.encoders_path);
+      LAW_ASSIGN_OR_RETURN(std::string bytes, core::ReadFile(cfg.encoders_path));
+      LAW_RETURN_IF_ERROR(LoadEncoders(bytes, cfg, net->depth_enc->cnn, net->rgb_enc->cnn).WithContext(cfg.encoders_path));
+    }
+    if (cfg.freeze_encoders)
+      for (VisualEncoder* e : {&net->depth_enc, &net->rgb_enc})
+        if ((*e)->cnn) {
+          (*e)->frozen = true;
+          for (auto& p : (*e)->cnn->parameters()) p.set_requires_grad(false);
+        }
     return std::unique_ptr<Policy>(new TorchPolicy(cfg, std::move(net), dev));
   } catch (const std::exception& e) {
     return Status::InvalidArgument("cannot build the policy on {} (an encoder path?): {}", device,

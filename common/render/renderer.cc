@@ -23,6 +23,7 @@ struct Frame {
   float* depth;
   uint8_t* rgb;
   int32_t* category;
+  int32_t* room;
 
   // Camera-space direction (u, v, -1) of pixel (x, y), rotated into the world.
   void Dir(int x, int y, float* d) const {
@@ -42,6 +43,7 @@ struct Renderer::Impl {
   TraceMode native = TraceMode::kPacket8;
   std::vector<uint32_t> color;    // per triangle, 0x00BBGGRR
   std::vector<int32_t> category;  // per triangle
+  std::vector<int32_t> room;      // per triangle
   std::vector<float> normal;      // per triangle, unit, 3 floats
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -56,6 +58,7 @@ struct Renderer::Impl {
       f.depth[i] = (d - f.min_depth) / (f.max_depth - f.min_depth);
     }
     if (f.category) f.category[i] = hit ? category[prim] : -1;
+    if (f.room) f.room[i] = hit ? room[prim] : -1;
     if (!f.rgb) return;
     uint8_t* out = f.rgb + i * 3;
     if (!hit) {
@@ -169,6 +172,7 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
   impl->color.resize(mesh.triangles.size());
   impl->normal.reserve(mesh.triangles.size() * 3);
   impl->category.resize(mesh.triangles.size());
+  impl->room.resize(mesh.triangles.size());
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) {
       if (mesh.triangles[t][k] >= mesh.positions.size()) {
@@ -183,6 +187,7 @@ core::Result<std::unique_ptr<Renderer>> Renderer::Create(const scene::Mesh& mesh
     const geometry::Vec3 n = mesh.TriangleNormal(t);
     impl->normal.insert(impl->normal.end(), {n.x(), n.y(), n.z()});
     impl->category[t] = mesh.labels[t].category;
+    impl->room[t] = mesh.labels[t].room;
   }
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl->scene, geom);
@@ -203,7 +208,7 @@ size_t Renderer::num_triangles() const { return impl_->color.size(); }
 TraceMode Renderer::native_mode() const { return impl_->native; }
 
 core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam, float* depth, uint8_t* rgb,
-                              int32_t* category, TraceMode mode) const {
+                              int32_t* category, TraceMode mode, int32_t* room) const {
   if (!agent.position.allFinite() || !agent.rotation.coeffs().allFinite())
     return Status::InvalidArgument("render: pose is not finite (position {} {} {})", agent.position.x(),
                                    agent.position.y(), agent.position.z());
@@ -234,6 +239,7 @@ core::Status Renderer::Render(const geometry::Pose& agent, const CameraSpec& cam
   f.depth = depth;
   f.rgb = rgb;
   f.category = category;
+  f.room = room;
   if (mode == TraceMode::kAuto) mode = impl_->native;
   switch (mode) {
     case TraceMode::kAuto:

@@ -47,9 +47,10 @@ class Renderer {
   // Renders the view of an agent standing at `agent` (camera sensor_height above
   // it). `depth` holds width*height floats, `rgb` width*height*3 bytes, row-major
   // from the top-left; either may be null. `category`, if not null, receives the
-  // category id of each pixel's triangle (-1 for a miss or an unlabelled mesh).
+  // category id of each pixel's triangle (-1 for a miss or an unlabelled mesh),
+  // `room` the triangle's room id (-1 likewise).
   core::Status Render(const geometry::Pose& agent, const CameraSpec& cam, float* depth, uint8_t* rgb,
-                      int32_t* category = nullptr, TraceMode mode = TraceMode::kAuto) const;
+                      int32_t* category = nullptr, TraceMode mode = TraceMode::kAuto, int32_t* room = nullptr) const;
   // What kAuto resolves to on this machine.
   TraceMode native_mode() const;
 

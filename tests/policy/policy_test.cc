@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "common/core/fileio.h"
 #include "common/core/process.h"
+#include "common/policy/encoder_pretrain.h"
 #include "common/core/rng.h"
 #include "tests/testing/fixtures.h"
 #include "tests/testing/policy_fixtures.h"
@@ -242,6 +244,83 @@ TEST(Policy, TorchScriptEncodersLoadByPath) {
   c.rgb_channels = 7;
   auto wrong = std::move(Policy::Create(c, 1)).value();
   EXPECT_FALSE(wrong->TrainStep({&eps[0]}, {}).ok());
+}
+
+// Frames whose targets a CNN can learn from the pixels: the top half of the
+// view red (class 0) or blue (class 1), the bottom half grey (class 2); the
+// room targets copy the top half's colour.
+EncoderFrames ColourFrames(int size, size_t n, uint64_t seed) {
+  EncoderFrames f;
+  f.depth_size = f.rgb_size = size;
+  f.category_classes = 3;
+  f.room_classes = 2;
+  f.frames = n;
+  core::Rng rng(seed);
+  for (size_t i = 0; i < n; ++i) {
+    const bool red = rng.Bernoulli(0.5);
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const bool top = y < size / 2;
+        f.rgb.insert(f.rgb.end(), {uint8_t(top && red ? 220 : top ? 20 : 128), uint8_t(top ? 20 : 128),
+                                   uint8_t(top && !red ? 220 : top ? 20 : 128)});
+        f.depth.push_back(static_cast<uint16_t>(top ? (red ? 60000 : 20000) : 40000));
+      }
+    for (int cell = 0; cell < 16; ++cell) {
+      const bool top = cell < 8;
+      const int c = top ? (red ? 0 : 1) : 2;
+      for (int k = 0; k < 3; ++k) f.category.push_back(k == c ? 1.0f : 0.0f);
+      for (int k = 0; k < 2; ++k) f.room.push_back(k == (red ? 0 : 1) ? 1.0f : 0.0f);
+    }
+  }
+  return f;
+}
+
+TEST(EncoderPretraining, LearnsTheLabelsAndLoadsFrozenIntoAPolicy) {
+  PolicyConfig c = Tiny();
+  EncoderPretrainOptions o;
+  o.epochs = 12;
+  o.batch = 32;
+  o.progress = false;
+  EncoderPretrainReport rep;
+  auto bytes = PretrainEncoders(c, ColourFrames(c.rgb_size, 400, 1), o, &rep);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
+  // Held-out frames (10%): the colour of a cell is in its pixels.
+  EXPECT_GT(rep.rgb_category_accuracy, 0.95);
+  // The depth stripes tell the colours apart too (0.75: the grey half right, the top half guessed).
+  EXPECT_GT(rep.depth_category_accuracy, 0.85);
+  EXPECT_LT(rep.holdout_loss, 1.0);
+  const std::string path = ::testing::TempDir() + "/encoders.law";
+  ASSERT_TRUE(core::WriteFileAtomic(path, *bytes).ok());
+  c.encoders_path = path;
+  auto tuned = Policy::Create(c, 1);
+  ASSERT_TRUE(tuned.ok()) << tuned.status().ToString();
+  EXPECT_EQ((*tuned)->num_trained_parameters(), (*tuned)->num_parameters());  // loaded, not frozen
+  c.freeze_encoders = true;
+  auto frozen = Policy::Create(c, 1);
+  ASSERT_TRUE(frozen.ok()) << frozen.status().ToString();
+  EXPECT_LT((*frozen)->num_trained_parameters(), (*frozen)->num_parameters());
+  auto eps = ToyEpisodes(c, 2, 4, 5);
+  auto st = (*frozen)->TrainStep({&eps[0], &eps[1]}, {});
+  ASSERT_TRUE(st.ok()) << st.status().ToString();
+  EXPECT_FALSE(st->skipped);
+  // Two policies made from the file act alike (the same encoders, the rest seeded alike).
+  auto again = std::move(Policy::Create(c, 1)).value();
+  EXPECT_TRUE(again->ExportWeights() == std::move(Policy::Create(c, 1)).value()->ExportWeights());
+  // Encoders of another width are refused by name; a damaged file is one error.
+  PolicyConfig wide = c;
+  wide.rgb_channels = c.rgb_channels + 4;
+  auto other = Policy::Create(wide, 1);
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.status().message().find("pretrained encoders are 'cnn depth_channels="), std::string::npos)
+      << other.status().ToString();
+  ASSERT_TRUE(core::WriteFileAtomic(path, bytes->substr(0, bytes->size() / 2)).ok());
+  auto cut = Policy::Create(c, 1);
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.status().message().find(path), std::string::npos) << cut.status().ToString();
+  // Frames that do not fit the policy are refused by value.
+  auto small = ColourFrames(c.rgb_size * 2, 10, 1);
+  EXPECT_NE(PretrainEncoders(Tiny(), small, o, nullptr).status().message().find("the policy takes depth"),
+            std::string::npos);
 }
 
 TEST(Policy, SecondLabelsAverageTheLoss) {
