@@ -2,12 +2,16 @@
 // read-only (a torn tail or damaged records are reported, not cut).
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
+#include <cmath>
 #include <map>
+#include <numeric>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 
 #include "common/config/train_config.h"
+#include "common/eval/evaluator.h"
 #include "common/core/text.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
@@ -23,6 +27,7 @@ using core::Status;
 struct StoreArgs {
   std::string run_dir;
   bool json = false;
+  bool labels = false;  // list: each record's oracle labels too
 };
 
 // Every record's key, in store order.
@@ -130,12 +135,111 @@ Status RunList(const StoreArgs& a) {
   uint64_t bytes = 0;
   store::StoreScan scan;
   LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
-  std::printf("# index iteration actor run seq policy_version episode_id\n");
+  std::printf("# index iteration actor run seq policy_version episode_id%s\n",
+              a.labels ? " labels (S stop, F forward, L left, R right; lower case: the action taken differs)" : "");
+  std::optional<store::TrajectoryStore> s;
+  if (a.labels) {
+    LAW_ASSIGN_OR_RETURN(auto opened,
+                         store::TrajectoryStore::OpenReadOnly((std::filesystem::path(a.run_dir) / "trajectories.log").string()));
+    s.emplace(std::move(opened));
+  }
   for (size_t i = 0; i < keys.size(); ++i) {
     const auto& k = keys[i];
-    std::printf("%zu %d %u %016llx %llu %llu %s\n", i, k.dagger_iteration, k.actor_id,
+    std::string labels;
+    if (s) {
+      LAW_ASSIGN_OR_RETURN(std::string bytes, s->Read(i));
+      LAW_ASSIGN_OR_RETURN(auto r, store::DecodeTrajectory(bytes, fmt::format("record {}", i)));
+      labels = " ";
+      for (const auto& st : r.steps) {
+        const char c = "SFLR"[st.oracle_action];
+        labels += st.taken_action == st.oracle_action ? c : static_cast<char>(c + 32);
+      }
+    }
+    std::printf("%zu %d %u %016llx %llu %llu %s%s\n", i, k.dagger_iteration, k.actor_id,
                 static_cast<unsigned long long>(k.run_id), static_cast<unsigned long long>(k.seq),
-                static_cast<unsigned long long>(k.policy_version), k.episode_id.c_str());
+                static_cast<unsigned long long>(k.policy_version), k.episode_id.c_str(), labels.c_str());
+  }
+  return Status::Ok();
+}
+
+struct LabelArgs {
+  std::string run_dir, dataset, split = "train", scenes;
+  bool json = false, by_iteration = false;
+};
+
+// Per supervision (the records' oracle): how its labels look, from the store.
+// With --dataset, where each episode's first STOP label falls: the geodesic
+// distance from that step's pose to the episode's goal.
+Status RunLabels(const LabelArgs& a) {
+  const auto path = (std::filesystem::path(a.run_dir) / "trajectories.log").string();
+  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path));
+  std::optional<eval::SplitWorlds> split;
+  std::map<std::string, const episodes::Episode*> by_id;
+  if (!a.dataset.empty()) {
+    LAW_ASSIGN_OR_RETURN(auto sw, eval::OpenSplit(a.dataset, a.split, a.scenes));
+    split = std::move(sw);
+    for (const auto& e : split->split.data.episodes) by_id[e.episode_id] = &e;
+  }
+  struct Sums {
+    uint64_t episodes = 0, steps = 0, inflections = 0, stop_labels = 0, stopped = 0, success = 0, no_stop = 0;
+    std::vector<double> stop_to_goal;  // geodesic, metres, at the first STOP label
+  };
+  std::map<std::string, Sums> per;
+  for (size_t i = 0; i < s.size(); ++i) {
+    LAW_ASSIGN_OR_RETURN(std::string bytes, s.Read(i));
+    LAW_ASSIGN_OR_RETURN(auto r, store::DecodeTrajectory(bytes, fmt::format("{}: record {}", path, i)));
+    Sums& m = per[a.by_iteration ? fmt::format("{} it {}", r.oracle, r.dagger_iteration) : r.oracle];
+    ++m.episodes;
+    m.steps += r.steps.size();
+    m.stopped += r.stopped;
+    m.success += r.success;
+    int first_stop = -1;
+    for (size_t t = 0; t < r.steps.size(); ++t) {
+      const int l = r.steps[t].oracle_action;
+      m.inflections += t == 0 || l != r.steps[t - 1].oracle_action;
+      if (l == 0) {
+        ++m.stop_labels;
+        if (first_stop < 0) first_stop = static_cast<int>(t);
+      }
+    }
+    if (first_stop < 0) ++m.no_stop;
+    auto ep = by_id.find(r.episode_id);
+    if (first_stop >= 0 && ep != by_id.end()) {
+      LAW_ASSIGN_OR_RETURN(auto world, split->worlds->Get(ep->second->scene_id));
+      const float g = world->navmesh().GeodesicDistance(r.steps[first_stop].pose.position, ep->second->goal());
+      if (std::isfinite(g)) m.stop_to_goal.push_back(g);
+    }
+  }
+  nlohmann::json j = nlohmann::json::object();
+  for (auto& [oracle, m] : per) {
+    auto& d = m.stop_to_goal;
+    std::sort(d.begin(), d.end());
+    const double n = static_cast<double>(std::max<uint64_t>(1, m.episodes));
+    j[oracle] = {{"episodes", m.episodes},
+                 {"steps_per_episode", m.steps / n},
+                 {"inflections_per_episode", m.inflections / n},
+                 {"inflections_per_step", m.steps ? static_cast<double>(m.inflections) / m.steps : 0.0},
+                 {"stop_labels_per_episode", m.stop_labels / n},
+                 {"episodes_without_a_stop_label", m.no_stop},
+                 {"stopped", m.stopped / n},
+                 {"success", m.success / n},
+                 {"stop_to_goal_mean", d.empty() ? 0.0 : std::accumulate(d.begin(), d.end(), 0.0) / d.size()},
+                 {"stop_to_goal_p90", d.empty() ? 0.0 : d[d.size() * 9 / 10]},
+                 {"stop_to_goal_measured", d.size()}};
+  }
+  if (a.json) {
+    std::printf("%s\n", j.dump().c_str());
+    return Status::Ok();
+  }
+  std::printf("%-18s %8s %8s %10s %8s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep",
+              "stops/ep", "no-stop", "stopped", "success", "stop->goal", "p90");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const auto& v = it.value();
+    std::printf("%-18s %8llu %8.1f %10.2f %8.2f %8llu %8.3f %8.3f %10.2f %10.2f\n", it.key().c_str(),
+                v["episodes"].get<unsigned long long>(), v["steps_per_episode"].get<double>(),
+                v["inflections_per_episode"].get<double>(), v["stop_labels_per_episode"].get<double>(),
+                v["episodes_without_a_stop_label"].get<unsigned long long>(), v["stopped"].get<double>(),
+                v["success"].get<double>(), v["stop_to_goal_mean"].get<double>(), v["stop_to_goal_p90"].get<double>());
   }
   return Status::Ok();
 }
@@ -153,7 +257,17 @@ void RegisterStoreCommands(CLI::App& app) {
   auto la = std::make_shared<StoreArgs>();
   auto* list = store->add_subcommand("list", "one line per stored trajectory: its key and episode");
   list->add_option("--run-dir", la->run_dir, "run directory")->required();
+  list->add_flag("--labels", la->labels, "each record's oracle labels (one letter a step)");
   list->callback([la] { Finish(RunList(*la)); });
+  auto lb = std::make_shared<LabelArgs>();
+  auto* labels = store->add_subcommand("labels", "per supervision: steps, inflections, STOP labels and where they fall");
+  labels->add_option("--run-dir", lb->run_dir, "run directory")->required();
+  labels->add_option("--dataset", lb->dataset, "the run's dataset: measure the goal distance at each first STOP label");
+  labels->add_option("--split", lb->split, "its split (default train)");
+  labels->add_option("--scenes", lb->scenes, "scene directory (default DATASET/scenes)");
+  labels->add_flag("--json", lb->json, "one JSON object");
+  labels->add_flag("--by-iteration", lb->by_iteration, "one row per supervision and DAgger iteration");
+  labels->callback([lb] { Finish(RunLabels(*lb)); });
 }
 
 }  // namespace law::tools

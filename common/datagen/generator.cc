@@ -111,7 +111,7 @@ LawCheck LawFollows(std::shared_ptr<const sim::World> world, const Episode& ep, 
   };
   const eval::EpisodeResult pano = run(oracle::PanoWaypoints(ep));
   if (filter && !clean(pano)) return {false, false, strays(pano), false};
-  const eval::EpisodeResult step = run(oracle::StepWaypoints(gt));
+  const eval::EpisodeResult step = run(oracle::StepWaypoints(ep, gt));
   return {clean(pano), clean(step), strays(pano), strays(step)};
 }
 

@@ -99,22 +99,23 @@ Result<agent::Action> LawOracle::Label(const Pose& pose) const {
 
 std::vector<Vec3> PanoWaypoints(const episodes::Episode& ep) { return ep.reference_path; }
 
-std::vector<Vec3> StepWaypoints(const episodes::GroundTruth& gt) { return gt.locations; }
+std::vector<Vec3> StepWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt) {
+  std::vector<Vec3> out = gt.locations;
+  if (out.empty() || (out.back() - ep.goal()).norm() > 1e-3f) out.push_back(ep.goal());
+  return out;
+}
 
-std::vector<Vec3> NWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt, int n) {
+std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& ep, const episodes::GroundTruth& gt,
+                             int n) {
   const auto& path = gt.locations;
   std::vector<Vec3> out = {ep.start_position};
-  if (path.size() >= 2) {
-    std::vector<float> cum(path.size(), 0.0f);
-    for (size_t i = 1; i < path.size(); ++i) cum[i] = cum[i - 1] + (path[i] - path[i - 1]).norm();
-    const float total = cum.back();
+  if (!path.empty()) {
+    const float L = nav.GeodesicDistance(ep.start_position, ep.goal());
+    size_t j = 0;  // the next location that may be picked: the points keep the path's order
     for (int k = 1; k <= n; ++k) {
-      float s = total * static_cast<float>(k) / static_cast<float>(n + 1);
-      size_t j = std::upper_bound(cum.begin(), cum.end(), s) - cum.begin();
-      j = std::clamp<size_t>(j, 1, path.size() - 1);
-      float seg = cum[j] - cum[j - 1];
-      float t = seg > 0 ? (s - cum[j - 1]) / seg : 0.0f;
-      out.push_back(path[j - 1] + t * (path[j] - path[j - 1]));
+      const float s = std::isfinite(L) ? L * static_cast<float>(k) / static_cast<float>(n + 1) : 0.0f;
+      while (j + 1 < path.size() && !(nav.GeodesicDistance(ep.start_position, path[j]) >= s)) ++j;
+      out.push_back(path[j]);
     }
   }
   out.push_back(ep.goal());
@@ -142,10 +143,10 @@ Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::Na
       return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal));
     case OracleKind::kLawStep:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(*gt), goal));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal));
     case OracleKind::kLawN:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(ep, *gt, spec.n), goal));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal));
   }
   return Status::Internal("unhandled oracle kind");
 }

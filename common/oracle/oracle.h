@@ -75,11 +75,17 @@ class LawOracle : public Oracle {
   std::vector<float> waypoint_to_goal_;  // geodesic(w, goal), fixed per episode
 };
 
-// Waypoint sets. pano: reference_path; step: the gt locations; #N: start, N points
-// along the step path at arc lengths k L / (N + 1), goal.
+// Waypoint sets, each ending at the goal. pano: the reference_path (which ends
+// there). step: the gt locations, then the goal (the dense path stops up to the
+// goal radius short of it: without the goal the step oracle would STOP up to
+// 1 m away, where pano and #N stop within 0.5 m; docs/RESULTS.md, "LAW step").
+// #N: start, N gt locations at geodesic distances k L / (N + 1) from the start
+// (L = geodesic start -> goal; the first location, after the previous one,
+// at least that far), goal (../shared/DESIGN.md section 4).
 std::vector<Vec3> PanoWaypoints(const episodes::Episode& ep);
-std::vector<Vec3> StepWaypoints(const episodes::GroundTruth& gt);
-std::vector<Vec3> NWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt, int n);
+std::vector<Vec3> StepWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt);
+std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& ep, const episodes::GroundTruth& gt,
+                             int n);
 
 // The oracle `spec` for an episode (gt needed for law-step and law-N).
 core::Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav,

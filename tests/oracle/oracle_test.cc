@@ -92,7 +92,7 @@ TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {
   ep.goals = {{P(4, 0), 3.0f}};
   episodes::GroundTruth gt;
   for (int i = 0; i <= 16; ++i) gt.locations.push_back(P(0.25f * i, 0));
-  auto w = NWaypoints(ep, gt, 3);
+  auto w = NWaypoints(*nav_, ep, gt, 3);
   ASSERT_EQ(w.size(), 5u);
   for (int k = 0; k < 5; ++k) EXPECT_NEAR(w[k].x(), static_cast<float>(k), 1e-3) << k;
   auto spec = ParseOracle("law-3");
@@ -102,6 +102,47 @@ TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {
   EXPECT_EQ(dynamic_cast<LawOracle&>(**o).waypoints().size(), 5u);
   // law-step and law-N need the ground truth.
   EXPECT_EQ(MakeOracle(*spec, *nav_, ep, nullptr).status().code(), core::StatusCode::kNotFound);
+}
+
+TEST_F(OpenRoom, NWaypointsAreSpacedByGeodesicDistanceFromTheStart) {
+  // A detour: up 2 m, across 2 m, back down to a goal 2 m from the start. By
+  // arc length (6 m) #1's point would be the middle of the crossing (1, 2);
+  // spaced by geodesic distance from the start (L = 2 m), it is the first
+  // location 1 m from the start, (0, 1), as ../shared/DESIGN.md defines it.
+  episodes::Episode ep;
+  ep.start_position = P(0, 0);
+  ep.goals = {{P(2, 0), 3.0f}};
+  episodes::GroundTruth gt;
+  for (int i = 0; i <= 8; ++i) gt.locations.push_back(P(0, 0.25f * i));
+  for (int i = 1; i <= 8; ++i) gt.locations.push_back(P(0.25f * i, 2));
+  for (int i = 1; i <= 8; ++i) gt.locations.push_back(P(2, 2 - 0.25f * i));
+  auto w = NWaypoints(*nav_, ep, gt, 1);
+  ASSERT_EQ(w.size(), 3u);
+  EXPECT_LT((w[1] - P(0, 1)).norm(), 1e-3) << w[1].transpose();
+  // #3 (spacing 0.5 m): in the path's order, each the first far enough.
+  w = NWaypoints(*nav_, ep, gt, 3);
+  ASSERT_EQ(w.size(), 5u);
+  EXPECT_LT((w[1] - P(0, 0.5f)).norm(), 1e-3);
+  EXPECT_LT((w[2] - P(0, 1.0f)).norm(), 1e-3);
+  EXPECT_LT((w[3] - P(0, 1.5f)).norm(), 1e-3);
+  EXPECT_LT((w[4] - P(2, 0)).norm(), 1e-3);  // the goal
+}
+
+TEST_F(OpenRoom, StepWaypointsEndAtTheGoal) {
+  episodes::Episode ep;
+  ep.start_position = P(0, 0);
+  ep.goals = {{P(3, 0), 3.0f}};
+  episodes::GroundTruth gt;
+  for (int i = 0; i <= 10; ++i) gt.locations.push_back(P(0.25f * i, 0));  // stops 0.5 m short of the goal
+  auto w = StepWaypoints(ep, gt);
+  ASSERT_EQ(w.size(), 12u);
+  EXPECT_LT((w.back() - ep.goal()).norm(), 1e-6);
+  // So the step oracle stops within 0.5 m of the goal, as pano does (not of the last location, 1 m away).
+  LawOracle o(*nav_, w, ep.goal());
+  EXPECT_EQ(*o.Label(At(2.4f, 0, -90)), agent::Action::kMoveForward);
+  EXPECT_EQ(*o.Label(At(2.6f, 0, -90)), agent::Action::kStop);
+  gt.locations.push_back(ep.goal());  // a path that ends at the goal gets no second copy
+  EXPECT_EQ(StepWaypoints(ep, gt).size(), 12u);
 }
 
 TEST(Oracle, ParseNames) {
