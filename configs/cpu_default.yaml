@@ -21,6 +21,8 @@ dagger:
   iterations: 5
   update_size: 200
   epochs: 4
+  tf_episodes: 0       # iteration 0 (teacher forcing) as a phase of its own size (0: update_size)
+  tf_epochs: -1        # and its epochs (-1: epochs)
   batch_size: 5
   lr: 2.5e-4
   p: 0.75
@@ -28,6 +30,7 @@ dagger:
   inflection_coef: 3.2
   progress_alpha: 1.0
   grad_clip: 10        # L2 norm; above every normal step measured, so it bites only on outliers (0: off)
+  train_threads: 0     # compute threads while training (0: every core); acting uses one
 collect:
   envs: 8
   max_steps: 500

@@ -111,7 +111,9 @@ Status DaggerDriver::RunIteration(int it, IterationHooks& hooks) {
   log.beta = schedule_.Beta(it);
   log.supervision = schedule_.Supervision(it);
   bool stopped = false;
-  LAW_ASSIGN_OR_RETURN(log.collect, hooks.Collect({it, log.beta, log.supervision, state_.policy_version}, &stopped));
+  LAW_ASSIGN_OR_RETURN(log.collect, hooks.Collect({it, log.beta, log.supervision, state_.policy_version,
+                                                   schedule_.UpdateSize(it), schedule_.FirstDraw(it)},
+                                                  &stopped));
   if (stopped) {
     stopped_ = true;
     return Status::Ok();
@@ -133,7 +135,7 @@ Status DaggerDriver::RunIteration(int it, IterationHooks& hooks) {
   const int threads =
       cfg_.train_threads > 0 ? cfg_.train_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   policy::SetComputeThreads(threads);
-  auto trained = trainer_.TrainIteration(store_, it, exclude.empty() ? nullptr : &exclude);
+  auto trained = trainer_.TrainIteration(store_, it, exclude.empty() ? nullptr : &exclude, schedule_.Epochs(it));
   policy::SetComputeThreads(1);
   LAW_ASSIGN_OR_RETURN(log.train, std::move(trained));
   log.train_threads = threads;

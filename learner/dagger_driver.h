@@ -51,6 +51,8 @@ struct IterationStart {
   double beta = 1;
   std::string supervision;
   uint64_t policy_version = 0;  // the weights it collects with
+  int episodes = 0;             // new episodes it collects
+  uint64_t first_draw = 0;      // `law train`: where its draws start (the draws of the iterations before)
 };
 
 class IterationHooks {

@@ -100,7 +100,7 @@ void IngestLoop::Once() {
   // Async: actors collect the next iteration's episodes while this one trains,
   // up to update_size of them; then they pause until the new weights.
   if (cfg_.mode == config::ServiceMode::kAsync && s.phase == wire::LearnerPhase::kTrain && !s.async_paused &&
-      schedule_.CollectionComplete(static_cast<int>(store_.size() - s.snapshot))) {
+      schedule_.CollectionComplete(s.iteration + 1, static_cast<int>(store_.size() - s.snapshot))) {
     s.async_paused = true;
     if (auto st = out_.Control(wire::Command::kPause, s.iteration, version); !st.ok())
       log_->warn("pause: {}", st.ToString());

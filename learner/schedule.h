@@ -1,7 +1,9 @@
 // The DAgger schedule (VLN-CE): iteration i collects update_size new episodes
-// with beta = p^i (iteration 0 is teacher forcing) under the supervision of
-// that iteration ("a->b" switches at switch_iteration), then trains. The
-// learner process drives it on its own; `law train` drives it in one process.
+// with beta = p^i under the supervision of that iteration ("a->b" switches at
+// switch_iteration), then trains `epochs` passes over everything collected.
+// Iteration 0 (beta 1) is teacher forcing, and may be a phase of its own size
+// (tf_episodes, tf_epochs). The DaggerDriver runs it, in law-learner and in
+// `law train`.
 #pragma once
 
 #include <string>
@@ -15,11 +17,15 @@ class DaggerSchedule {
   explicit DaggerSchedule(const config::TrainConfig& config) : c_(config) {}
 
   int iterations() const { return c_.iterations; }
-  int update_size() const { return c_.update_size; }
   double Beta(int iteration) const;
   std::string Supervision(int iteration) const;
-  // An iteration's collection is complete once this many of its episodes are durable.
-  bool CollectionComplete(int stored) const { return stored >= c_.update_size; }
+  // New episodes iteration `it` collects, and the epochs it trains.
+  int UpdateSize(int it) const { return it == 0 && c_.tf_episodes > 0 ? c_.tf_episodes : c_.update_size; }
+  int Epochs(int it) const { return it == 0 && c_.tf_epochs >= 0 ? c_.tf_epochs : c_.epochs; }
+  // The draws before iteration `it` (where its draws start, in one actor's sequence).
+  uint64_t FirstDraw(int it) const;
+  // Iteration `it`'s collection is complete once this many of its episodes are durable.
+  bool CollectionComplete(int it, int stored) const { return stored >= UpdateSize(it); }
   // Every iteration trained (`completed` = iterations checkpointed).
   bool Finished(int completed) const { return completed >= c_.iterations; }
 

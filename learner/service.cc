@@ -111,11 +111,12 @@ nlohmann::json Learner::Metrics() {
   n.stored = run_.store->size();
   n.store_bytes = run_.store->bytes();
   n.collected = n.stored - driver_->trained_records();
-  n.update_size = static_cast<uint64_t>(cfg_.update_size);
+  n.update_size = 0;
   const double rss = monitor::ResidentMemoryMb();
   n.rss_mb = std::isfinite(rss) ? rss : 0;
   loop_->Locked([&](LearnerState& s) {
     n.iteration = static_cast<uint32_t>(s.iteration);
+    n.update_size = static_cast<uint64_t>(schedule_.UpdateSize(s.iteration));
     n.beta = schedule_.Beta(std::min(s.iteration, cfg_.iterations - 1));
     n.phase = s.phase;
     n.train_samples_per_s = s.train_rate;
@@ -133,12 +134,14 @@ Result<CollectReport> Learner::Collect(const IterationStart& it, bool* stopped) 
   const auto t0 = Now();
   SetPhase(LearnerPhase::kCollect);
   LAW_RETURN_IF_ERROR(out_->Control(wire::Command::kCollect, it.iteration, it.policy_version));
-  log_->info("iteration {}: collecting {} episodes (beta {:.3f}, {}, {} mode)", it.iteration, cfg_.update_size,
-             it.beta, it.supervision, config::Name(cfg_.mode));
+  log_->info("iteration {}: collecting {} episodes (beta {:.3f}, {}, {} mode)", it.iteration, it.episodes, it.beta,
+             it.supervision, config::Name(cfg_.mode));
   const uint64_t trained = driver_->trained_records();
   *stopped = !loop_->WaitFor(
-      [&](const LearnerState&) { return schedule_.CollectionComplete(static_cast<int>(run_.store->size() - trained)); },
-      -1, fmt::format("iteration {}'s {} episodes", it.iteration, cfg_.update_size));
+      [&](const LearnerState&) {
+        return schedule_.CollectionComplete(it.iteration, static_cast<int>(run_.store->size() - trained));
+      },
+      -1, fmt::format("iteration {}'s {} episodes", it.iteration, it.episodes));
   CollectReport rep;
   if (*stopped) return rep;
   rep.collect_seconds = core::SecondsSince(t0);

@@ -26,7 +26,8 @@ Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : po
 }
 
 core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& store, int iteration,
-                                                  const std::vector<uint8_t>* exclude) {
+                                                  const std::vector<uint8_t>* exclude, int epochs) {
+  if (epochs < 0) epochs = cfg_.epochs;
   const policy::LossParams loss_params{cfg_.inflection_coef, cfg_.progress_alpha};
   const size_t n = store.size();
   if (exclude && exclude->size() > n)
@@ -37,7 +38,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
     if (!exclude || i >= exclude->size() || !(*exclude)[i]) included.push_back(i);
   const size_t m = included.size();
   const size_t bs = static_cast<size_t>(cfg_.batch_size);
-  core::Progress progress(fmt::format("train it {}", iteration), (m + bs - 1) / bs * cfg_.epochs, "batches");
+  core::Progress progress(fmt::format("train it {}", iteration), (m + bs - 1) / bs * epochs, "batches");
   TrainReport rep;
   rep.records = m;
   rep.excluded = n - m;
@@ -45,7 +46,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   std::set<size_t> skipped;
   std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;
-  for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
+  for (int epoch = 0; epoch < epochs; ++epoch) {
     core::Rng rng(
         core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order = included;

@@ -47,9 +47,9 @@ class Trainer {
   // passes; records appended meanwhile wait for the next call. With `exclude`,
   // record i is skipped when i < exclude->size() and (*exclude)[i] != 0 (e.g.
   // trajectories too stale to train on); the shuffle is over the included
-  // records. Errors only for a store that cannot be read.
+  // records. `epochs` < 0: config.epochs. Errors only for a store that cannot be read.
   core::Result<TrainReport> TrainIteration(const store::TrajectoryStore& store, int iteration,
-                                           const std::vector<uint8_t>* exclude = nullptr);
+                                           const std::vector<uint8_t>* exclude = nullptr, int epochs = -1);
   // Called after every step (a live view of training: the service's metrics).
   void OnStep(std::function<void(const policy::TrainStats&)> f) { on_step_ = std::move(f); }
 

@@ -24,13 +24,12 @@ namespace {
 // not hold yet, appended one by one as they finish.
 class LocalCollection : public learner::IterationHooks {
  public:
-  LocalCollection(actor::Collector& collector, store::TrajectoryStore& store, int update_size,
+  LocalCollection(actor::Collector& collector, store::TrajectoryStore& store,
                   std::map<int, std::set<uint64_t>> stored_draws,
                   std::function<void(const learner::IterationLog&)> on_iteration,
                   const learner::DaggerDriver* driver)
       : collector_(collector),
         store_(store),
-        update_size_(update_size),
         stored_draws_(std::move(stored_draws)),
         on_iteration_(std::move(on_iteration)),
         driver_(driver) {}
@@ -39,12 +38,11 @@ class LocalCollection : public learner::IterationHooks {
     learner::CollectReport rep;
     const auto t0 = core::SteadyClock::now();
     const auto& done = stored_draws_[it.iteration];
-    const int need = update_size_ - static_cast<int>(done.size());
+    const int need = it.episodes - static_cast<int>(done.size());
     if (need > 0) {
       LAW_ASSIGN_OR_RETURN(auto sup, actor::ParseSupervision(it.supervision));
-      const uint64_t first_draw = static_cast<uint64_t>(it.iteration) * update_size_;
       LAW_RETURN_IF_ERROR(
-          collector_.Begin({it.iteration, it.beta, sup, it.policy_version, first_draw, update_size_, done}));
+          collector_.Begin({it.iteration, it.beta, sup, it.policy_version, it.first_draw, it.episodes, done}));
       core::Progress progress(fmt::format("collect it {}", it.iteration), static_cast<uint64_t>(need), "episodes");
       std::vector<store::TrajectoryRecord> finished;
       while (!collector_.idle()) {
@@ -77,7 +75,6 @@ class LocalCollection : public learner::IterationHooks {
  private:
   actor::Collector& collector_;
   store::TrajectoryStore& store_;
-  const int update_size_;
   std::map<int, std::set<uint64_t>> stored_draws_;  // this run's draws (seqs), per iteration
   std::function<void(const learner::IterationLog&)> on_iteration_;
   const learner::DaggerDriver* driver_;
@@ -114,7 +111,7 @@ Result<RunSummary> RunLocalDagger(const config::TrainConfig& cfg, const LocalRun
   RunSummary summary;
   summary.start_iteration = static_cast<int>(state.iteration);
   learner::DaggerDriver driver(cfg, rd, traj, *policy, checkpointer, std::move(state));
-  LocalCollection hooks(collector, traj, cfg.update_size, std::move(stored_draws), opt.on_iteration, &driver);
+  LocalCollection hooks(collector, traj, std::move(stored_draws), opt.on_iteration, &driver);
   LAW_RETURN_IF_ERROR(driver.Run(hooks));
   if (driver.stopped()) core::Logger("learner")->info("stopped by a signal; continue with --resume");
   summary.iterations_done = static_cast<int>(driver.state().iteration);

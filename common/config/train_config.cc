@@ -54,6 +54,8 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
        {{"iterations", Field(&c->iterations)},
         {"update_size", Field(&c->update_size)},
         {"epochs", Field(&c->epochs)},
+        {"tf_episodes", Field(&c->tf_episodes)},
+        {"tf_epochs", Field(&c->tf_epochs)},
         {"batch_size", Field(&c->batch_size)},
         {"lr", Field(&c->lr)},
         {"p", Field(&c->p)},
@@ -136,6 +138,10 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     LAW_RETURN_IF_ERROR(Set(schema, section, key, node, "override '" + o + "'"));
   }
   LAW_RETURN_IF_ERROR(c.policy.Validate());
+  if (c.tf_episodes < 0 || c.tf_epochs < -1)
+    return Status::InvalidArgument(
+        "training config: need dagger.tf_episodes >= 0 (0: update_size) and tf_epochs >= -1 (-1: epochs), got {}, {}",
+        c.tf_episodes, c.tf_epochs);
   if (c.train_threads < 0 || c.train_threads > 1024)
     return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
                                    c.train_threads);

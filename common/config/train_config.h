@@ -27,6 +27,11 @@ struct TrainConfig {
   int iterations = 10;
   int update_size = 5000;  // new episodes per iteration
   int epochs = 4;          // passes over the aggregate per iteration
+  // Iteration 0 (beta = 1: teacher forcing) may be its own phase, as VLN-CE
+  // trains on teacher-forced episodes before DAgger: its episodes (0: update_size)
+  // and epochs (-1: epochs).
+  int tf_episodes = 0;
+  int tf_epochs = -1;
   int batch_size = 5;      // episodes
   double lr = 2.5e-4;
   double p = 0.75;                       // beta = p^i

@@ -103,12 +103,37 @@ TEST(DaggerSchedule, SupervisionSwitchesAndCompletion) {
   EXPECT_EQ(s.Supervision(0), "goal");
   EXPECT_EQ(s.Supervision(1), "goal");
   EXPECT_EQ(s.Supervision(2), "goal+law-pano");
-  EXPECT_FALSE(s.CollectionComplete(6));
-  EXPECT_TRUE(s.CollectionComplete(7));
+  EXPECT_FALSE(s.CollectionComplete(0, 6));
+  EXPECT_TRUE(s.CollectionComplete(0, 7));
+  EXPECT_EQ(s.UpdateSize(0), 7);  // no teacher-forcing phase of its own
+  EXPECT_EQ(s.Epochs(0), 4);
+  EXPECT_EQ(s.FirstDraw(2), 14u);
   EXPECT_FALSE(s.Finished(2));
   EXPECT_TRUE(s.Finished(3));
   EXPECT_DOUBLE_EQ(s.Beta(0), 1.0);  // teacher forcing
   EXPECT_DOUBLE_EQ(s.Beta(2), 0.75 * 0.75);  // VLN-CE's p = 0.75
+}
+
+TEST(DaggerSchedule, TeacherForcingPhaseHasItsOwnSizeAndEpochs) {
+  auto c = *config::TrainConfig::FromYaml(
+      "dagger:\n  update_size: 100\n  epochs: 3\n  tf_episodes: 250\n  tf_epochs: 8\n  iterations: 4\n");
+  DaggerSchedule s(c);
+  EXPECT_EQ(s.UpdateSize(0), 250);
+  EXPECT_EQ(s.UpdateSize(1), 100);
+  EXPECT_EQ(s.Epochs(0), 8);
+  EXPECT_EQ(s.Epochs(3), 3);
+  EXPECT_FALSE(s.CollectionComplete(0, 249));
+  EXPECT_TRUE(s.CollectionComplete(0, 250));
+  EXPECT_TRUE(s.CollectionComplete(1, 100));
+  // Draws run on: iteration 2 starts after 250 + 100.
+  EXPECT_EQ(s.FirstDraw(0), 0u);
+  EXPECT_EQ(s.FirstDraw(1), 250u);
+  EXPECT_EQ(s.FirstDraw(2), 350u);
+  // tf_epochs 0 is a real choice (collect, train nothing), -1 means `epochs`.
+  auto z = *config::TrainConfig::FromYaml("dagger:\n  tf_epochs: 0\n");
+  EXPECT_EQ(DaggerSchedule(z).Epochs(0), 0);
+  EXPECT_FALSE(config::TrainConfig::FromYaml("dagger:\n  tf_epochs: -2\n").ok());
+  EXPECT_FALSE(config::TrainConfig::FromYaml("dagger:\n  tf_episodes: -1\n").ok());
 }
 
 }  // namespace
