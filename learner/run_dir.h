@@ -3,8 +3,14 @@
 //   RUN/config.yaml         the configuration of the latest start (snapshot)
 //   RUN/trajectories.log    the durable trajectory store
 //   RUN/checkpoints/        ckpt-NNNNNN.law
-//   RUN/train_log.jsonl     one JSON object per completed iteration
+//   RUN/train_log.jsonl     one JSON object per completed iteration (IterationLog::ToJson)
 //   RUN/training.png        loss and accuracy per iteration
+// and, written by the service's processes and scripts:
+//   RUN/eval.jsonl          one line per evaluated weights version (the evaluation actor's)
+//   RUN/metrics/*.jsonl     one line per second per process (learner.jsonl, actor-<id>.jsonl)
+//   RUN/logs/               the processes' logs (deploy/run-local.sh, launch.sh)
+//   RUN/security/           DDS Security identities (deploy/security/make-identities.sh)
+//   RUN/plots/              law plot-run's pictures
 // Every write is checked; a failure is a Status naming the file.
 #pragma once
 
