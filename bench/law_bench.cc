@@ -276,21 +276,28 @@ policy::PolicyConfig PresetPolicy() {
   c.depth_out = c.rgb_out = 16;
   return c;
 }
+// `frozen`: the encoders frozen (policy.freeze_encoders, the four-hour preset's
+// recipe with pretrained encoders: they run without gradients).
 void BM_TrainPhase(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
   const int before = policy::ComputeThreads();
   policy::SetComputeThreads(threads);
   std::vector<int> steps;
   for (int i = 0; i < batch; ++i) steps.push_back(30 + (i * 17) % 41);  // 30..70 steps
-  TrainBench(state, PresetPolicy(), steps);
+  policy::PolicyConfig cfg = PresetPolicy();
+  cfg.freeze_encoders = state.range(2) != 0;
+  TrainBench(state, cfg, steps);
   policy::SetComputeThreads(before);
 }
 BENCHMARK(BM_TrainPhase)
-    ->Args({5, 1})
-    ->Args({5, 2})
-    ->Args({16, 1})
-    ->Args({16, 2})
-    ->ArgNames({"batch", "threads"})
+    ->Args({5, 1, 0})
+    ->Args({5, 2, 0})
+    ->Args({16, 1, 0})
+    ->Args({16, 2, 0})
+    ->Args({16, 2, 1})
+    ->Args({32, 2, 1})
+    ->Args({64, 2, 1})
+    ->ArgNames({"batch", "threads", "frozen"})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 
@@ -631,6 +638,24 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
     add("policy_act_batch" + std::to_string(k) + "_steps_per_s",
         "BM_PolicyAct/batch:" + std::to_string(k) + "/min_time:1.000:steps_per_s", "steps/s",
         k == 1 ? "" : "BM_PolicyAct/batch:1/min_time:1.000:steps_per_s");
+  // The learner's training phase at the experiment preset's model size: two
+  // threads against one at the same batch, and the four-hour recipe (batch 16,
+  // both cores, frozen pretrained encoders) against the hour preset's (batch 5,
+  // one thread) as it trained before.
+  auto phase = [](int batch, int threads, int frozen) {
+    return "BM_TrainPhase/batch:" + std::to_string(batch) + "/threads:" + std::to_string(threads) +
+           "/frozen:" + std::to_string(frozen) + "/min_time:3.000:samples_per_s";
+  };
+  for (int batch : {5, 16}) {
+    const std::string b = "train_phase_batch" + std::to_string(batch);
+    add(b + "_1thread_samples_per_s", phase(batch, 1, 0), "samples/s");
+    add(b + "_2threads_samples_per_s", phase(batch, 2, 0), "samples/s", phase(batch, 1, 0));
+  }
+  add("train_phase_recipe_samples_per_s", phase(16, 2, 1), "samples/s", phase(5, 1, 0));
+  for (int batch : {5, 16})
+    add("train_phase_on_store_batch" + std::to_string(batch) + "_2threads_samples_per_s",
+        "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:2/iterations:1:samples_per_s", "samples/s",
+        "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:1/iterations:1:samples_per_s");
   // Label cost against one simulator step (baseline): the budget is 20% of a step.
   const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
   const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};

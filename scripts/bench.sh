@@ -3,13 +3,26 @@
 # beside its baseline from the same run. Writes build/bench-results.json
 # ([{"name", "value", "unit", "baseline"?, "ratio"?}]) and prints the table.
 # Extra arguments go to Google Benchmark (e.g. --benchmark_filter=BM_Render).
-# Then the service benchmarks (scripts/bench-service.sh: DDS ingest, collection,
+# Then batched evaluation against the per-episode path (scripts/bench-eval.sh;
+# BENCH_EVAL=0 skips it), and the service benchmarks (scripts/bench-service.sh: DDS ingest, collection,
 # weight broadcast, memory; a few minutes), merged into the same file;
 # BENCH_SERVICE=0 skips them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh > /dev/null
 build/bin/law_bench --benchmark_color=false --results=build/bench-results.json "$@"
+if [ "${BENCH_EVAL:-1}" != 0 ]; then
+  echo
+  echo "== evaluation: batched against per-episode (scripts/bench-eval.sh)"
+  scripts/bench-eval.sh build/bench-eval.json
+  python3 - build/bench-results.json build/bench-eval.json <<'PY'
+import json, sys
+main, extra = (json.load(open(p)) for p in sys.argv[1:])
+names = {e["name"] for e in extra}
+json.dump([e for e in main if e["name"] not in names] + extra, open(sys.argv[1], "w"), indent=2)
+open(sys.argv[1], "a").write("\n")
+PY
+fi
 if [ "${BENCH_SERVICE:-1}" != 0 ]; then
   echo
   echo "== service benchmarks (scripts/bench-service.sh)"

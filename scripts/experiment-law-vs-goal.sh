@@ -2,19 +2,28 @@
 # The paper's comparison, through the service: CMA agents trained with goal and
 # LAW pano supervision (and the #N ablation: LAW step, #2, #4) with identical
 # settings, several seeds, each run a law-learner and law-actors over DDS
-# (deploy/run-local.sh); every checkpoint evaluated on val_seen and val_unseen;
-# then `law experiment-report` writes the report and its pictures from the files.
+# (deploy/run-local.sh). Each dataset's visual encoders are pretrained once
+# (law pretrain-encoders) and loaded frozen by every run on it. Every checkpoint
+# of a run is evaluated on the first SELECT episodes of val_seen; the best of
+# them (SR, then nDTW, then the later) is the run's checkpoint, evaluated on
+# the whole of val_seen and val_unseen (val_unseen never chooses anything).
+# Then `law experiment-report` writes the report and its pictures from the files.
 #
-#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|paper] [--seeds N] [--parts LIST]
-#                                     [--out DIR] [--actors N] [--report FILE] [--images DIR]
+#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|paper] [--seeds N] [--parts LIST]
+#                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
-#            hour (default): 3 seeds of goal and LAW pano on the benchmark dataset in
-#            about an hour on 2 cores; with the ablation and the R2R-like dataset
-#            (one seed each) about two hours in all.
+#            four-hour (default): 3 seeds of goal, LAW pano, the ablation and the
+#            R2R-like pair (21 runs) in about four hours on 2 cores
+#            (configs/experiment/four-hour.yaml: a teacher-forcing phase, then DAgger).
+#            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
 #            10 iterations of 5,000 episodes) for bigger machines.
-# --seeds    seeds of goal and LAW pano (the ablation and R2R-like runs use seed 1)
+# --seeds    seeds of every supervision on every dataset
+# --pack     also write the compact per-episode results and everything the report
+#            reads into DIR (default for four-hour: docs/results/law-vs-goal), so that
+#            `law experiment-report --summary DIR/summary.json` regenerates the report
+#            without the runs or the datasets
 # --parts    comma-separated: main (goal, LAW pano x seeds), ablation (law-step, law-2,
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
@@ -31,7 +40,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 ARGS="$*"
-PRESET=hour
+PRESET=four-hour
+PACK=""
+
 SEEDS=""
 PARTS=""
 OUT=""
@@ -47,29 +58,38 @@ while [ $# -gt 0 ]; do
     --actors) ACTORS="$2"; shift 2 ;;
     --report) REPORT="$2"; shift 2 ;;
     --images) IMAGES="$2"; shift 2 ;;
+    --pack) PACK="$2"; shift 2 ;;
     -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "experiment: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 
-# Per preset: the training config, the dataset sizes (law dataset gen flags)
-# and the default seeds. hour: val_seen 200 and val_unseen 160 episodes, as many
-# as an hour allows (each run evaluates 3 checkpoints on both, ~2/3 of its time);
-# paired over 5 seeds that resolves SR differences of about +-0.035 (README).
+# Per preset: the training config, the dataset sizes (law dataset gen flags),
+# the default seeds, the encoder pretraining (frames, epochs; none: random
+# encoders trained end to end) and the val_seen episodes that choose each run's
+# checkpoint.
 case "$PRESET" in
   smoke)
     CONFIG=configs/experiment/smoke.yaml
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
+    PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
+  four-hour)
+    CONFIG=configs/experiment/four-hour.yaml
+    GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
+    PRETRAIN=(--frames 20000 --epochs 8) SELECT=200
+    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal}" ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
     GEN=(--houses 10 --val-unseen-houses 8 --episodes-per-house 50 --val-episodes-per-house 20)
+    PRETRAIN=() SELECT=100
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
   paper)
     CONFIG=configs/paper.yaml
     GEN=(--houses 60 --val-unseen-houses 11 --episodes-per-house 180 --val-episodes-per-house 30)
+    PRETRAIN=() SELECT=500
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  *) echo "experiment: --preset expects smoke, hour or paper, got '$PRESET'" >&2; exit 2 ;;
+  *) echo "experiment: --preset expects smoke, four-hour, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [[ "$SEEDS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --seeds needs a positive number, got '$SEEDS'" >&2; exit 2; }
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
@@ -87,6 +107,7 @@ IMAGES="${IMAGES:-$(dirname "$REPORT")/images/results}"
 export LAW_NO_SETUP=1
 BIN=build/bin
 mkdir -p "$OUT"
+OUT_ABS=$(cd "$OUT" && pwd)
 # One config for the whole experiment: a second call must not mix settings
 # (comments aside).
 settings() { grep -v -e '^[[:space:]]*#' -e '^[[:space:]]*$' "$1"; }
@@ -125,15 +146,48 @@ dataset() {  # dataset NAME PRESET
       [ -s "$f" ] || $BIN/law eval-oracle --dataset "$dir" --split $split --oracle $oracle --out "$f" > /dev/null
     done
   done
+  # The dataset's encoders, pretrained on its training split's views (no
+  # instruction, action or oracle): every run on it starts from them, frozen.
+  if [ ${#PRETRAIN[@]} -gt 0 ] && [ ! -s "$dir/encoders.law" ]; then
+    log "dataset $name: law pretrain-encoders ${PRETRAIN[*]}"
+    local t=$(date +%s)
+    $BIN/law pretrain-encoders --config "$OUT/config.yaml" --set dataset.dir="$dir" "${PRETRAIN[@]}" \
+      --out "$dir/encoders.law.tmp" > "$dir/pretrain.log" 2>&1 || {
+      echo "experiment: law pretrain-encoders on $dir failed (see $dir/pretrain.log)" >&2
+      tail -n 5 "$dir/pretrain.log" >&2
+      exit 1
+    }
+    echo $(($(date +%s) - t)) > "$dir/pretrain_wall_s"
+    mv "$dir/encoders.law.tmp" "$dir/encoders.law"
+  fi
 }
 
 # ---- runs: the service (learner + actors), then every checkpoint evaluated
+# Seed by seed, so that an experiment cut short still holds every part's first seeds.
 RUNS=()
 for s in $(seq 1 "$SEEDS"); do
   has_part main && RUNS+=("benchmark goal $s" "benchmark law-pano $s")
+  has_part ablation && RUNS+=("benchmark law-step $s" "benchmark law-2 $s" "benchmark law-4 $s")
+  has_part r2r-like && RUNS+=("r2r-like goal $s" "r2r-like law-pano $s")
 done
-if has_part ablation; then RUNS+=("benchmark law-step 1" "benchmark law-2 1" "benchmark law-4 1"); fi
-if has_part r2r-like; then RUNS+=("r2r-like goal 1" "r2r-like law-pano 1"); fi
+
+# eval_into CKPT DS SPLIT FILE [ARGS...]: law eval, its time added to the run's eval_wall_s.
+eval_into() {
+  local ckpt="$1" ds="$2" split="$3" f="$4" t
+  shift 4
+  [ -s "$f" ] && return 0
+  mkdir -p "$(dirname "$f")"
+  t=$(date +%s.%N)
+  $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split "$split" --out "$f.tmp" "$@" \
+    > "${f%.json}.log" 2>&1 || {
+    echo "experiment: law eval of $ckpt on $split failed (see ${f%.json}.log):" >&2
+    tail -n 5 "${f%.json}.log" >&2
+    exit 1
+  }
+  mv "$f.tmp" "$f"
+  python3 -c "import sys; print(float(sys.argv[1]) + $(date +%s.%N) - $t)" "$(cat "$EVAL_WALL" 2> /dev/null || echo 0)" \
+    > "$EVAL_WALL.tmp" && mv "$EVAL_WALL.tmp" "$EVAL_WALL"
+}
 
 train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
   local ds="$1" sup="$2" seed="$3"
@@ -144,9 +198,10 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     local resume=()
     [ -e "$dir/run.json" ] && resume=(--resume)
     mkdir -p "$dir"
-    local t=$(date +%s)
+    local t=$(date +%s) enc=()
+    [ ${#PRETRAIN[@]} -gt 0 ] && enc=(--set policy.encoders="$OUT_ABS/datasets/$ds/encoders.law" --set policy.freeze_encoders=true)
     DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --config "$OUT/config.yaml" --actors "$ACTORS" \
-      --no-eval "${resume[@]}" --set seed="$seed" --set dagger.supervision="$sup" \
+      --no-eval "${resume[@]}" --set seed="$seed" --set dagger.supervision="$sup" "${enc[@]}" \
       --set checkpoints.keep=$((ITERATIONS + 1)) > "$OUT/runs/$name.log" 2>&1 || {
       echo "experiment: run $name failed (see $OUT/runs/$name.log; run the script again to resume it)" >&2
       tail -n 20 "$OUT/runs/$name.log" >&2
@@ -154,20 +209,27 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     }
     echo $(($(date +%s) - t + $(cat "$dir/train_wall_s" 2> /dev/null || echo 0))) > "$dir/train_wall_s"
   fi
+  EVAL_WALL="$dir/eval_wall_s"
+  # Selection: every checkpoint on val_seen's first SELECT episodes.
   for ckpt in "$dir"/checkpoints/ckpt-*.law; do
-    local it
-    it=$(basename "$ckpt" .law)
-    for split in val_seen val_unseen; do
-      local f="$dir/eval/$it/$split.json"
-      [ -s "$f" ] && continue
-      mkdir -p "$dir/eval/$it"
-      $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split $split --out "$f" \
-        > "$dir/eval/$it/$split.log" 2>&1 || {
-        echo "experiment: law eval of $ckpt on $split failed (see $dir/eval/$it/$split.log):" >&2
-        tail -n 5 "$dir/eval/$it/$split.log" >&2
-        exit 1
-      }
-    done
+    eval_into "$ckpt" "$ds" val_seen "$dir/select/$(basename "$ckpt" .law).json" --first "$SELECT"
+  done
+  # The best on them (SR, then nDTW, then the later checkpoint) is the run's checkpoint.
+  local chosen
+  chosen=$(python3 - "$dir/select" <<'PY'
+import glob, json, os, sys
+best = None
+for f in glob.glob(os.path.join(sys.argv[1], "ckpt-*.json")):
+    s = json.load(open(f))["summary"]
+    it = int(os.path.basename(f)[5:11])
+    key = (round(s["success"], 9), round(s["ndtw"], 9), it)
+    best = max(best, key) if best else key
+print(f"ckpt-{best[2]:06d}")
+PY
+  )
+  echo "${chosen#ckpt-}" | sed 's/^0*//' > "$dir/selected_iteration"
+  for split in val_seen val_unseen; do
+    eval_into "$dir/checkpoints/$chosen.law" "$ds" $split "$dir/eval/$chosen/$split.json"
   done
 }
 
@@ -190,11 +252,13 @@ echo "$WALL" > "$OUT/wall_s"
 
 # ---- summary.json: what was run and where every file is
 COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
-python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$ARGS" "${GEN[*]}" "${RUNS[@]}" <<'PY'
+python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$ARGS" "${GEN[*]}" "$SELECT" "${RUNS[@]}" <<'PY'
 import json, os, sys, glob, platform
-out, preset, commit, started, wall, args, gen = sys.argv[1:8]
-runs = [r.split() for r in sys.argv[8:]]
+out, preset, commit, started, wall, args, gen, select = sys.argv[1:9]
+runs = [r.split() for r in sys.argv[9:]]
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
+def number_in(path):
+    return float(open(path).read()) if os.path.exists(path) else None
 summary = {
     "experiment": "law-vs-goal", "preset": preset, "commit": commit, "started": started, "wall_s": float(wall),
     "host": {"cores": os.cpu_count(), "cpu": cpu},
@@ -208,6 +272,7 @@ for name in sorted({r[0] for r in runs}):
         "gen_command": f"law dataset gen --out {d} --preset {gen_json['preset']} --seed 0 {gen}",
         "description": gen_json["preset"] + " preset (" + json.dumps(gen_json["generator"]) + ")",
         "generation": f"{d}/generation.json",
+        "pretrain_wall_s": number_in(os.path.join(out, d, "pretrain_wall_s")),
         "stats": {s: f"{d}/stats-{s}.json" for s in ("train", "val_seen", "val_unseen")},
         "oracles": [{"oracle": o, "split": s, "results": f"{d}/oracle-{o}-{s}.json"}
                     for o in ("goal", "law-pano", "law-step") for s in ("val_seen", "val_unseen")]})
@@ -218,17 +283,89 @@ for ds, sup, seed in runs:
         it = os.path.basename(os.path.dirname(f))
         evals.append({"checkpoint": f"{rd}/checkpoints/{it}.law", "iteration": int(it.split("-")[1]),
                       "split": os.path.basename(f)[:-5], "results": os.path.relpath(f, out)})
-    wall_f = os.path.join(out, rd, "train_wall_s")
+    selection = [{"checkpoint": f"{rd}/checkpoints/{os.path.basename(f)[:-5]}.law",
+                  "iteration": int(os.path.basename(f)[5:11]), "results": os.path.relpath(f, out)}
+                 for f in sorted(glob.glob(os.path.join(out, rd, "select", "ckpt-*.json")))]
+    sel = number_in(os.path.join(out, rd, "selected_iteration"))
     summary["runs"].append({
         "name": f"{ds}/{sup}/seed{seed}", "dataset": ds, "supervision": sup, "seed": int(seed), "run_dir": rd,
-        "wall_s": float(open(wall_f).read()) if os.path.exists(wall_f) else None,
-        "metrics": f"{rd}/metrics/learner.jsonl", "evals": evals})
+        "wall_s": number_in(os.path.join(out, rd, "train_wall_s")),
+        "eval_wall_s": number_in(os.path.join(out, rd, "eval_wall_s")),
+        "metrics": f"{rd}/metrics/learner.jsonl", "evals": evals,
+        "selection": {"split": "val_seen", "episodes": int(select), "evals": selection,
+                      "selected_iteration": int(sel) if sel is not None else None}})
 tmp = os.path.join(out, "summary.json.tmp")
 json.dump(summary, open(tmp, "w"), indent=1)
 os.replace(tmp, os.path.join(out, "summary.json"))
 PY
 log "wrote $OUT/summary.json ($n runs, ${WALL} s)"
+SUMMARY="$OUT/summary.json"
+REPORT_ARGS=()
+if [ -n "$PACK" ]; then
+  # The compact copy the repository keeps: per-episode results gzipped without
+  # positions (except the agents the examples draw), train logs, the learner's
+  # collect-phase throughput, the datasets' statistics; the report is written
+  # from it, and what it computes from the datasets (the splits and scenes,
+  # which stay outside) goes to PACK/derived.json, read in their place when
+  # they are not there.
+  python3 - "$OUT" "$PACK" <<'PY'
+import gzip, json, os, shutil, sys
+out, pack = sys.argv[1], sys.argv[2]
+s = json.load(open(os.path.join(out, "summary.json")))
+shutil.rmtree(pack, ignore_errors=True)
+os.makedirs(pack)
+def put(rel, text):
+    path = os.path.join(pack, rel)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    if rel.endswith(".gz"):
+        with gzip.GzipFile(path, "wb", mtime=0) as f:
+            f.write(text.encode())
+    else:
+        open(path, "w").write(text)
+def results(rel, keep_positions):
+    r = json.load(open(os.path.join(out, rel)))
+    for e in r["episodes"]:
+        e["metrics"] = {k: (round(v, 5) if isinstance(v, float) else v) for k, v in e["metrics"].items()}
+        if keep_positions and "positions" in e:
+            e["positions"] = [[round(c, 2) for c in p] for p in e["positions"]]
+        else:
+            e.pop("positions", None)
+    put(rel + ".gz", json.dumps(r, separators=(",", ":")))
+    return rel + ".gz"
+shutil.copy(os.path.join(out, s["config"]), os.path.join(pack, "config.yaml"))
+for d in s["datasets"]:
+    d["data_dir"] = os.path.abspath(os.path.join(out, d["dir"]))
+    os.makedirs(os.path.join(pack, d["dir"]), exist_ok=True)
+    for f in [d["generation"]] + list(d["stats"].values()):
+        shutil.copy(os.path.join(out, f), os.path.join(pack, f))
+    for o in d["oracles"]:
+        o["results"] = results(o["results"], False)
+for r in s["runs"]:
+    rd = r["run_dir"]
+    os.makedirs(os.path.join(pack, rd), exist_ok=True)
+    tl = os.path.join(out, rd, "train_log.jsonl")
+    if os.path.exists(tl):
+        shutil.copy(tl, os.path.join(pack, rd, "train_log.jsonl"))
+    keys = ("t", "phase", "stored", "ingest_trajectories_per_s", "ingest_steps_per_s")
+    m = os.path.join(out, rd, "metrics", "learner.jsonl")
+    if os.path.exists(m):
+        lines = [json.loads(l) for l in open(m) if l.strip()]
+        put(os.path.join(rd, "metrics", "learner.jsonl.gz"),
+            "".join(json.dumps({k: l[k] for k in keys if k in l}, separators=(",", ":")) + "\n" for l in lines))
+        r["metrics"] = os.path.join(rd, "metrics", "learner.jsonl.gz")
+    draw = r["seed"] == 1 and r["supervision"] in ("goal", "law-pano")
+    for e in r["evals"]:
+        e["results"] = results(e["results"], draw and e["split"] == "val_unseen")
+    for e in r["selection"]["evals"]:
+        e["results"] = results(e["results"], False)
+s["derived"] = "derived.json"
+json.dump(s, open(os.path.join(pack, "summary.json"), "w"), indent=1)
+PY
+  SUMMARY="$PACK/summary.json"
+  REPORT_ARGS=(--write-derived "$PACK/derived.json")
+  log "packed the results into $PACK ($(du -sh "$PACK" | cut -f1))"
+fi
 mkdir -p "$IMAGES"
-$BIN/law experiment-report --summary "$OUT/summary.json" --out "$REPORT" --images "$IMAGES" \
+$BIN/law experiment-report --summary "$SUMMARY" --out "$REPORT" --images "$IMAGES" "${REPORT_ARGS[@]}" \
   --image-prefix "$(python3 -c 'import os,sys; print(os.path.relpath(sys.argv[1], os.path.dirname(sys.argv[2]) or "."))' "$IMAGES" "$REPORT")"
 log "wrote $REPORT and its pictures in $IMAGES"

@@ -73,6 +73,15 @@ struct TrainPoint {
   double loss = NAN;
 };
 
+// Where a run's wall time went, from its train log (sums over the iterations)
+// and the experiment's eval_wall_s; start-up is the rest of the run's wall time
+// (processes starting, the store and checkpoint opened, the actors joining).
+struct TimeSplit {
+  double collect = 0, wait = 0, train = 0, checkpoint = 0;  // collect_seconds, drain_seconds, ...
+  double eval = NAN;                                          // eval_wall_s (law eval, after training)
+  bool logged = false;                                        // a train log with those keys
+};
+
 struct Run {
   std::string name;
   std::string dataset;
@@ -81,8 +90,16 @@ struct Run {
   std::string run_dir;
   double wall_s = NAN;
   std::vector<Eval> evals;        // as listed
+  // Checkpoint selection: every checkpoint on the first `selection_episodes` of
+  // `selection_split`; the reported checkpoint is `selected_iteration` (-1: none
+  // chosen, the highest iteration evaluated is the run's).
+  std::string selection_split;
+  int selection_episodes = 0;
+  std::vector<Eval> selection;
+  int64_t selected_iteration = -1;
   std::string train_log;          // RUN/train_log.jsonl when it exists
   std::vector<TrainPoint> train;  // its lines with an iteration and a finite loss
+  TimeSplit time;
   Throughput throughput;
 };
 
@@ -97,7 +114,9 @@ struct SplitStats {
 
 struct Dataset {
   std::string name;
-  std::string dir;
+  std::string dir;       // what summary.json says: the dataset, or a compact copy of its statistics
+  std::string data_dir;  // the splits and scenes: "data_dir" when given, else dir
+  double pretrain_wall_s = NAN;
   std::string gen_command;
   std::string description;
   // R2R-like: summary.json says "r2r_like": true, or the name contains "r2r".
@@ -117,6 +136,9 @@ struct Experiment {
   std::string config_text;  // its contents; empty when the file is missing
   std::vector<Dataset> datasets;
   std::vector<Run> runs;
+  // What the report computed from the datasets' splits and scenes, to read in
+  // their place when they are not there ("derived" in summary.json; empty: none).
+  std::string derived_path;
 
   const Dataset* FindDataset(const std::string& name) const;
 };

@@ -81,8 +81,14 @@ std::vector<const Run*> RunsOf(const Experiment& x, const std::string& dataset, 
 
 const Eval* FinalEval(const Run& run, const std::string& split) {
   const Eval* best = nullptr;
-  for (const auto& e : run.evals)
-    if (e.split == split && (!best || e.iteration > best->iteration)) best = &e;
+  for (const auto& e : run.evals) {
+    if (e.split != split) continue;
+    if (run.selected_iteration >= 0) {
+      if (e.iteration == run.selected_iteration) return &e;
+    } else if (!best || e.iteration > best->iteration) {
+      best = &e;
+    }
+  }
   return best;
 }
 
@@ -145,6 +151,7 @@ Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<c
             split, ra->seed, x.path, x.episodes.size(), y.path, y.episodes.size(), *missing, *where);
       p.seeds.push_back(ra->seed);
       p.files.emplace_back(x.path, y.path);
+      auto& diffs = p.per_seed.emplace_back();
       for (const auto& oa : x.episodes) {
         const Outcome* ob = y.Find(oa.episode_id);
         if (oa.error || ob->error) {
@@ -153,9 +160,11 @@ Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<c
         }
         Sums& s = sums[oa.episode_id];
         ++s.n;
+        MetricValues& d = diffs[oa.episode_id];
         for (int k = 0; k < kNumMetrics; ++k) {
           s.a[k] += Value(oa.m, kMetrics[k]);
           s.b[k] += Value(ob->m, kMetrics[k]);
+          d[k] = Value(ob->m, kMetrics[k]) - Value(oa.m, kMetrics[k]);
         }
       }
     }
@@ -187,6 +196,40 @@ Comparison Compare(const Pairing& p, Metric m, int resamples, uint64_t seed) {
   c.mean_b = d.empty() ? NAN : sb / d.size();
   c.difference = eval::BootstrapMean(d, resamples, seed);
   return c;
+}
+
+ClusteredDifference CompareClustered(const Pairing& p, Metric m, const std::map<std::string, std::string>& house_of,
+                                     int resamples, uint64_t seed) {
+  ClusteredDifference r;
+  const int k = static_cast<int>(m);
+  std::vector<std::string> ids;
+  for (const auto& e : p.episodes) {
+    bool everywhere = house_of.count(e.episode_id) > 0;
+    for (const auto& s : p.per_seed) everywhere = everywhere && s.count(e.episode_id) > 0;
+    if (everywhere)
+      ids.push_back(e.episode_id);
+    else
+      ++r.left_out;
+  }
+  std::map<std::string, int> house_index;
+  std::vector<int> cluster;
+  for (const auto& id : ids)
+    cluster.push_back(house_index.emplace(house_of.at(id), static_cast<int>(house_index.size())).first->second);
+  r.houses = static_cast<int>(house_index.size());
+  std::vector<std::vector<double>> values;
+  std::vector<double> seed_means;
+  for (const auto& s : p.per_seed) {
+    auto& v = values.emplace_back();
+    double sum = 0;
+    for (const auto& id : ids) {
+      v.push_back(s.at(id)[k]);
+      sum += v.back();
+    }
+    if (!ids.empty()) seed_means.push_back(sum / static_cast<double>(ids.size()));
+  }
+  r.clustered = eval::ClusteredBootstrapMean(values, cluster, resamples, seed);
+  r.seeds = eval::MeanWithInterval(seed_means);
+  return r;
 }
 
 eval::SignTest SignTestOf(const Pairing& p, Metric m) {

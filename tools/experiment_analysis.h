@@ -31,7 +31,8 @@ MetricValues MeansOf(const Results& r);
 
 // The runs of `dataset` with `supervision`, by seed.
 std::vector<const Run*> RunsOf(const Experiment& x, const std::string& dataset, const std::string& supervision);
-// The run's eval of `split` with the highest iteration, or null.
+// The run's reported eval of `split`: that of its selected checkpoint when it
+// has one (chosen on another split), else the highest iteration's; or null.
 const Eval* FinalEval(const Run& run, const std::string& split);
 // The supervisions run on `dataset` from sparse to dense as the paper orders its
 // ablation: goal (#1), law-N by N with law-pano as #6 (the paper's "pano(6)"),
@@ -61,6 +62,8 @@ struct Pairing {
   std::vector<std::pair<std::string, std::string>> files;  // (a, b) results file per seed
   std::vector<PairedEpisode> episodes;                     // sorted by episode_id
   int dropped = 0;  // (episode, seed) pairs left out because either run has an error there
+  // Per paired seed (as `seeds`), each episode's b - a (episodes with an error in either run left out).
+  std::vector<std::map<std::string, MetricValues>> per_seed;
 };
 // An error when a seed's two results files hold different episodes (naming
 // both files, their sizes and an episode only one has).
@@ -74,6 +77,19 @@ struct Comparison {
 };
 // Every metric's comparison uses the same resampled episodes (the same seed).
 Comparison Compare(const Pairing& p, Metric m, int resamples, uint64_t seed);
+
+// b - a over seeds and episodes with every source of noise resampled
+// (eval::ClusteredBootstrapMean: seeds, houses, episodes within a house), on the
+// episodes every paired seed has and `house_of` names; beside it the Student t
+// interval over the seeds' mean differences.
+struct ClusteredDifference {
+  eval::BootstrapInterval clustered;
+  eval::MeanInterval seeds;
+  int houses = 0;
+  int left_out = 0;  // paired episodes not in every seed, or of no known house
+};
+ClusteredDifference CompareClustered(const Pairing& p, Metric m, const std::map<std::string, std::string>& house_of,
+                                     int resamples, uint64_t seed);
 // Sign test on the per-episode b - a of a metric (ties dropped).
 eval::SignTest SignTestOf(const Pairing& p, Metric m);
 

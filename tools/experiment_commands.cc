@@ -54,6 +54,9 @@ void RegisterExperimentCommands(CLI::App& app) {
   c->add_option("--ablation-dataset", a->o.ablation_dataset,
                 "dataset of the waypoint-density table (default: 'benchmark', else the first)");
   c->add_option("--threads", a->o.threads, "threads for nDTW(shortest, reference) (0 = all cores)");
+  c->add_option("--write-derived", a->o.write_derived,
+                "write what the report computed from the datasets' splits and scenes to this file (summary.json's "
+                "\"derived\" file, read in their place when they are not there)");
   c->callback([a] { Finish(RunExperimentReport(*a)); });
 }
 

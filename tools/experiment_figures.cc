@@ -46,6 +46,31 @@ const Run* SeedRun(const std::vector<const Run*>& runs, int seed) {
   return nullptr;
 }
 
+// nDTW(shortest path, reference) of each episode of d's split: computed from
+// the dataset when it is there, else read from the derived file; *failed: the
+// episodes whose shortest path could not be followed.
+Result<std::map<std::string, double>> ShortestNdtwOf(ReportContext& ctx, const Dataset& d, const std::string& split,
+                                                     int* failed) {
+  const std::string key = "shortest_ndtw/" + split;
+  std::map<std::string, double> out;
+  *failed = 0;
+  auto s = ctx.Split(d, split);
+  if (s.ok()) {
+    LAW_ASSIGN_OR_RETURN(out, ShortestPathNdtws(**s, ctx.Worlds(d), ctx.options().threads, failed));
+  } else if (const nlohmann::json* c = ctx.Cached(d, key); c && c->is_object()) {
+    const nlohmann::json values = c->value("values", nlohmann::json::object());
+    for (const auto& [id, v] : values.items())
+      if (v.is_number()) out[id] = v.get<double>();
+    *failed = c->value("failed", 0);
+  } else {
+    return s.status();
+  }
+  nlohmann::json values = nlohmann::json::object();
+  for (const auto& [id, v] : out) values[id] = v;
+  ctx.Derived(d)[key] = {{"values", std::move(values)}, {"failed", *failed}};
+  return out;
+}
+
 }  // namespace
 
 Result<std::string> BinnedSection(ReportContext& ctx) {
@@ -72,17 +97,12 @@ Result<std::string> BinnedSection(ReportContext& ctx) {
       continue;
     }
     LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(goal, pano, kBinnedSplit));
-    auto split = ctx.Split(d, kBinnedSplit);
-    if (!split.ok()) {
-      md += fmt::format("No figure: {}.\n\n", split.status().ToString());
-      continue;
-    }
     if (p.episodes.empty()) {
       md += fmt::format("No figure: no {} episode is evaluated for both.\n\n", kBinnedSplit);
       continue;
     }
     int failed = 0;
-    auto ndtw_or = ShortestPathNdtws(**split, ctx.Worlds(d), o.threads, &failed);
+    auto ndtw_or = ShortestNdtwOf(ctx, d, kBinnedSplit, &failed);
     if (!ndtw_or.ok()) {  // e.g. a dataset whose scenes are not here (Matterport3D)
       md += fmt::format("No figure: {}.\n\n", ndtw_or.status().ToString());
       continue;
@@ -155,14 +175,30 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
   std::string md =
       "## 7. Training curves\n\n"
       "Per supervision the mean over seeds (thick) and each seed (thin): the training loss of each DAgger iteration "
-      "(`train_log.jsonl`), and val_unseen SR and nDTW of each evaluated checkpoint.\n\n";
+      "(`train_log.jsonl`), and SR and nDTW of every checkpoint on the episodes that choose the run's checkpoint "
+      "(the selection split's first episodes), or on val_unseen when the runs chose none.\n\n";
   for (const auto& d : x.datasets) {
     md += fmt::format("### {}\n\n", d.name);
     const auto sups = Supervisions(x, d.name);
     std::vector<image::Series> loss, sr, ndtw;
-    std::string table =
-        "| supervision | seeds | iterations logged | final loss | val_unseen SR by checkpoint iteration (mean over "
-        "seeds) |\n|---|---:|---:|---:|---|\n";
+    // Every checkpoint's evals: the selection's when a run has them, else its val_unseen evals.
+    std::string curve_split = "val_unseen";
+    for (const Run& r : x.runs)
+      if (r.dataset == d.name && !r.selection.empty()) {
+        curve_split = fmt::format("{} (first {})", r.selection_split, r.selection_episodes);
+        break;
+      }
+    auto curve_evals = [](const Run& r) {
+      std::vector<const Eval*> evals;
+      for (const auto& e : r.selection.empty() ? r.evals : r.selection)
+        if (!r.selection.empty() || e.split == "val_unseen") evals.push_back(&e);
+      std::sort(evals.begin(), evals.end(), [](auto* a, auto* b) { return a->iteration < b->iteration; });
+      return evals;
+    };
+    std::string table = fmt::format(
+        "| supervision | seeds | iterations logged | final loss | {} SR by checkpoint iteration (mean over "
+        "seeds) | checkpoints chosen |\n|---|---:|---:|---:|---|---|\n",
+        curve_split);
     for (const auto& s : sups) {
       const auto runs = RunsOf(x, d.name, s);
       const image::Rgb colour = ColourOf(s, sups);
@@ -183,11 +219,7 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
           ly.push_back(t.loss);
           loss_by_it[t.iteration].push_back(t.loss);
         }
-        std::vector<const Eval*> evals;
-        for (const auto& e : r->evals)
-          if (e.split == "val_unseen") evals.push_back(&e);
-        std::sort(evals.begin(), evals.end(), [](auto* a, auto* b) { return a->iteration < b->iteration; });
-        for (const Eval* e : evals) {
+        for (const Eval* e : curve_evals(*r)) {
           const MetricValues m = MeansOf(e->results);
           ex.push_back(static_cast<double>(e->iteration));
           esr.push_back(m[static_cast<int>(Metric::kSr)]);
@@ -221,15 +253,18 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
       size_t logged = 0;
       bool any_log = false;
       std::vector<double> final_losses;
+      std::vector<std::string> chosen;
       for (const Run* r : runs) {
         logged = std::max(logged, r->train.size());
         any_log |= !r->train_log.empty();
         if (!r->train.empty()) final_losses.push_back(r->train.back().loss);
+        if (r->selected_iteration >= 0) chosen.push_back(fmt::format("seed {}: {}", r->seed, r->selected_iteration));
       }
       table += fmt::format(
-          "| {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(), any_log ? std::to_string(logged) : "—",
+          "| {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(), any_log ? std::to_string(logged) : "—",
           final_losses.empty() ? "—" : fmt::format("{:.4f}", eval::MeanWithInterval(final_losses).mean),
-          sr_text.empty() ? "no val_unseen evals" : fmt::format("{}", fmt::join(sr_text, ", ")));
+          sr_text.empty() ? "no evals" : fmt::format("{}", fmt::join(sr_text, ", ")),
+          chosen.empty() ? "the last" : fmt::format("{}", fmt::join(chosen, ", ")));
     }
     const std::string base = "curves-" + SafeFileName(d.name);
     struct Plot {
@@ -237,9 +272,10 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
       std::string file, title, x_label, alt;
     } plots[] = {
         {&loss, base + "-loss.png", d.name + ": training loss per DAgger iteration", "DAgger iteration", "loss"},
-        {&sr, base + "-val_unseen-sr.png", d.name + ": val_unseen SR per checkpoint", "checkpoint iteration", "SR"},
-        {&ndtw, base + "-val_unseen-ndtw.png", d.name + ": val_unseen nDTW per checkpoint", "checkpoint iteration",
-         "nDTW"},
+        {&sr, base + "-checkpoints-sr.png", d.name + ": " + curve_split + " SR per checkpoint", "checkpoint iteration",
+         "SR"},
+        {&ndtw, base + "-checkpoints-ndtw.png", d.name + ": " + curve_split + " nDTW per checkpoint",
+         "checkpoint iteration", "nDTW"},
     };
     for (const auto& p : plots) {
       if (p.series->empty()) {
@@ -343,39 +379,64 @@ Result<std::string> ExamplesSection(ReportContext& ctx) {
     LAW_ASSIGN_OR_RETURN(Results rg, LoadResults(eg->results.path, /*with_positions=*/true));
     LAW_ASSIGN_OR_RETURN(Results rp, LoadResults(ep->results.path, /*with_positions=*/true));
     auto split = ctx.Split(d, "val_unseen");
-    if (!split.ok()) {
+    const nlohmann::json* cached = ctx.Cached(d, "examples");
+    if (!split.ok() && !cached) {
       md += fmt::format("No examples: {}.\n\n", split.status().ToString());
       continue;
     }
     struct Candidate {
       double score;
-      const episodes::Episode* ep;
+      std::string id;
       const Outcome *g, *p;
     };
     std::vector<Candidate> cands;
-    for (const auto& e : (*split)->data.episodes) {
-      const Outcome *g = rg.Find(e.episode_id), *p = rp.Find(e.episode_id);
-      if (!g || !p || g->error || p->error) continue;
-      cands.push_back({std::fabs(g->m.wa - p->m.wa) + std::fabs(g->m.ndtw - p->m.ndtw), &e, g, p});
+    for (const Outcome& g : rg.episodes) {
+      const Outcome* p = rp.Find(g.episode_id);
+      if (!p || g.error || p->error) continue;
+      cands.push_back({std::fabs(g.m.wa - p->m.wa) + std::fabs(g.m.ndtw - p->m.ndtw), g.episode_id, &g, p});
     }
     std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
-      return a.score != b.score ? a.score > b.score : a.ep->episode_id < b.ep->episode_id;
+      return a.score != b.score ? a.score > b.score : a.id < b.id;
     });
     if (cands.size() > static_cast<size_t>(o.examples)) cands.resize(o.examples);
     md += fmt::format("Seed {}: goal `{}` (iteration {}), LAW pano `{}` (iteration {}).\n\n", seed, eg->results.path,
                       eg->iteration, ep->results.path, ep->iteration);
+    nlohmann::json& derived = ctx.Derived(d)["examples"];
+    if (!derived.is_object()) derived = nlohmann::json::object();
     for (const auto& c : cands) {
       std::vector<AgentPath> agents = {{"goal", kGoalColour, c.g, {}}, {"LAW pano", kPanoColour, c.p, {}}};
-      const std::string file = fmt::format("example-{}-{}.png", SafeFileName(d.name), SafeFileName(c.ep->episode_id));
-      auto world = ctx.Worlds(d).Get(c.ep->scene_id);
-      if (!world.ok()) {
-        md += fmt::format("#### Episode {}\n\nNo map: {}.\n\n", c.ep->episode_id, world.status().ToString());
+      const std::string file = fmt::format("example-{}-{}.png", SafeFileName(d.name), SafeFileName(c.id));
+      // The episode's text and which sub-instructions each agent followed: from
+      // the dataset (drawing the map), else from the derived file.
+      nlohmann::json facts;
+      const episodes::Episode* e = nullptr;
+      if (split.ok())
+        for (const auto& x : (*split)->data.episodes)
+          if (x.episode_id == c.id) e = &x;
+      if (e) {
+        auto world = ctx.Worlds(d).Get(e->scene_id);
+        if (!world.ok()) {
+          md += fmt::format("#### Episode {}\n\nNo map: {}.\n\n", c.id, world.status().ToString());
+          continue;
+        }
+        LAW_RETURN_IF_ERROR(DrawExample(**world, *e, (*split)->Gt(e->episode_id), agents, ctx.ImagePath(file)));
+        facts = {{"instruction", e->instruction_text}, {"sub_instructions", nlohmann::json::array()},
+                 {"followed", nlohmann::json::object()}};
+        for (const auto& si : e->sub_instructions)
+          facts["sub_instructions"].push_back({si.start_waypoint, si.end_waypoint, si.text});
+        for (const auto& a : agents) facts["followed"][a.label] = a.followed;
+      } else if (cached && cached->contains(c.id)) {
+        facts = (*cached)[c.id];
+        for (auto& a : agents) a.followed = facts["followed"].value(a.label, std::vector<bool>{});
+      } else {
+        md += fmt::format("#### Episode {}\n\nNo map: the episode is in neither the dataset nor the derived file.\n\n",
+                          c.id);
         continue;
       }
-      LAW_RETURN_IF_ERROR(DrawExample(**world, *c.ep, (*split)->Gt(c.ep->episode_id), agents, ctx.ImagePath(file)));
-      md += fmt::format("#### Episode {} (|ΔWA| + |ΔnDTW| = {:.3f})\n\n{}\n\n", c.ep->episode_id, c.score,
-                        ctx.ImageLink(file, "episode " + c.ep->episode_id));
-      md += fmt::format("Instruction: \"{}\"\n\n", c.ep->instruction_text);
+      derived[c.id] = facts;
+      md += fmt::format("#### Episode {} (|ΔWA| + |ΔnDTW| = {:.3f})\n\n{}\n\n", c.id, c.score,
+                        ctx.ImageLink(file, "episode " + c.id));
+      md += fmt::format("Instruction: \"{}\"\n\n", facts["instruction"].get<std::string>());
       md +=
           "| agent | success | nDTW | WA | NE (m) | TL (m) | sub-instructions followed "
           "|\n|---|---:|---:|---:|---:|---:|---:|\n";
@@ -385,15 +446,16 @@ Result<std::string> ExamplesSection(ReportContext& ctx) {
                           a.outcome->m.ndtw, a.outcome->m.wa, FormatValue(a.outcome->m.ne, Metric::kNe),
                           a.outcome->m.tl, a.followed.empty() ? "—" : fmt::format("{} of {}", n, a.followed.size()));
       }
-      if (c.ep->sub_instructions.empty()) {
+      const auto& subs = facts["sub_instructions"];
+      if (subs.empty()) {
         md += "\nThe episode has no sub-instructions.\n\n";
         continue;
       }
       md += "\n| # | waypoints | sub-instruction | goal | LAW pano |\n|---:|---|---|---|---|\n";
-      for (size_t i = 0; i < c.ep->sub_instructions.size(); ++i) {
-        const auto& s = c.ep->sub_instructions[i];
-        md += fmt::format("| {} | {}→{} | {} | {} | {} |\n", i + 1, s.start_waypoint, s.end_waypoint, Cell(s.text),
-                          agents[0].followed[i] ? "followed" : "missed", agents[1].followed[i] ? "followed" : "missed");
+      for (size_t i = 0; i < subs.size(); ++i) {
+        auto said = [&](const AgentPath& a) { return i < a.followed.size() && a.followed[i] ? "followed" : "missed"; };
+        md += fmt::format("| {} | {}→{} | {} | {} | {} |\n", i + 1, subs[i][0].get<int>(), subs[i][1].get<int>(),
+                          Cell(subs[i][2].get<std::string>()), said(agents[0]), said(agents[1]));
       }
       md += "\n";
     }

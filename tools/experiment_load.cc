@@ -77,7 +77,7 @@ Result<json> ParseJsonFile(const std::string& path, const std::string& named_by)
   if (!fs::is_regular_file(path))
     return named_by.empty() ? Status::NotFound("{}: no such file", path)
                             : Status::NotFound("{}: no such file (named by {})", path, named_by);
-  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path));
+  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadMaybeGzip(path));
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return Status::Corruption("{}: not valid JSON", path);
   if (!j.is_object()) return Status::Corruption("{}: expected a JSON object, got {}", path, Shown(j));
@@ -209,15 +209,25 @@ Throughput FromTrainLog(const std::vector<json>& lines, const std::string& path)
   return t;
 }
 
-Status LoadRunLogs(Run& run) {
+// `metrics`: the metrics file summary.json names (empty: look in the run dir).
+Status LoadRunLogs(Run& run, const std::string& metrics) {
   const std::string log = (fs::path(run.run_dir) / "train_log.jsonl").string();
   LAW_ASSIGN_OR_RETURN(std::vector<json> train, ReadLinesIfPresent(log));
   if (fs::is_regular_file(log)) run.train_log = log;
   for (const auto& j : train) {
     const double it = NumberOr(j, {"iteration"}), loss = NumberOr(j, {"loss"});
     if (std::isfinite(it) && std::isfinite(loss)) run.train.push_back({static_cast<int64_t>(it), loss});
+    const double c = NumberOr(j, {"collect_seconds"}), t = NumberOr(j, {"train_seconds"});
+    if (!std::isfinite(c) || !std::isfinite(t)) continue;
+    run.time.logged = true;
+    run.time.collect += c;
+    run.time.train += t;
+    run.time.wait += NumberOr(j, {"drain_seconds"}, 0);
+    run.time.checkpoint += NumberOr(j, {"checkpoint_seconds"}, 0);
   }
-  for (const char* name : {"metrics.jsonl", "metrics/learner.jsonl"}) {
+  std::vector<std::string> candidates = {metrics};
+  if (metrics.empty()) candidates = {"metrics.jsonl", "metrics/learner.jsonl"};
+  for (const auto& name : candidates) {
     const std::string path = (fs::path(run.run_dir) / name).string();
     if (!fs::is_regular_file(path)) continue;
     LAW_ASSIGN_OR_RETURN(std::vector<json> lines, monitor::ReadJsonLines(path));
@@ -255,6 +265,9 @@ Result<Dataset> LoadDatasetEntry(const json& d, const At& at, const std::string&
   ds.dir = Resolve(base, dir);
   if (!fs::is_directory(ds.dir))
     return Status::NotFound("{}: {}.dir: '{}' is not a directory", at.file, at.path, ds.dir);
+  LAW_ASSIGN_OR_RETURN(std::string data_dir, GetString(d, at, "data_dir", false));
+  ds.data_dir = data_dir.empty() ? ds.dir : Resolve(base, data_dir);
+  LAW_ASSIGN_OR_RETURN(ds.pretrain_wall_s, GetNumber(d, at, "pretrain_wall_s", false));
   LAW_ASSIGN_OR_RETURN(ds.gen_command, GetString(d, at, "gen_command", false));
   LAW_ASSIGN_OR_RETURN(ds.description, GetString(d, at, "description", false));
   std::string lower = ds.name;
@@ -293,6 +306,38 @@ Result<Dataset> LoadDatasetEntry(const json& d, const At& at, const std::string&
   return ds;
 }
 
+// A run's list of evals: each with an iteration, a split (`split`: the one
+// every entry has, given by the list's owner) and a results file; unique per
+// (split, iteration).
+Result<std::vector<Eval>> LoadEvals(const json& evals, const At& at, const std::string& base,
+                                    const std::string& run_name, const std::string& split) {
+  std::vector<Eval> out;
+  std::set<std::pair<std::string, int64_t>> seen;
+  for (size_t i = 0; i < evals.size(); ++i) {
+    const json& e = evals[i];
+    const At eat = at.Index(i);
+    if (!e.is_object()) return WrongType(eat, "an object", e);
+    Eval ev;
+    LAW_ASSIGN_OR_RETURN(ev.checkpoint, GetString(e, eat, "checkpoint", false));
+    LAW_ASSIGN_OR_RETURN(ev.iteration, GetInt(e, eat, "iteration", true));
+    if (split.empty()) {
+      LAW_ASSIGN_OR_RETURN(ev.split, GetString(e, eat, "split", true));
+    } else {
+      ev.split = split;
+    }
+    if (!seen.insert({ev.split, ev.iteration}).second)
+      return Status::InvalidArgument("{}: {}: run '{}' has two evals of iteration {} on {}", at.file, eat.path,
+                                     run_name, ev.iteration, ev.split);
+    LAW_ASSIGN_OR_RETURN(std::string results, GetString(e, eat, "results", true));
+    const std::string path = Resolve(base, results);
+    if (!fs::is_regular_file(path))
+      return Status::NotFound("{}: no such file (named by {} {}.results)", path, at.file, eat.path);
+    LAW_ASSIGN_OR_RETURN(ev.results, LoadResults(path));
+    out.push_back(std::move(ev));
+  }
+  return out;
+}
+
 Result<Run> LoadRunEntry(const json& r, const At& at, const std::string& base) {
   if (!r.is_object()) return WrongType(at, "an object", r);
   Run run;
@@ -306,30 +351,31 @@ Result<Run> LoadRunEntry(const json& r, const At& at, const std::string& base) {
   if (!fs::is_directory(run.run_dir))
     return Status::NotFound("{}: {}.run_dir: '{}' is not a directory", at.file, at.path, run.run_dir);
   LAW_ASSIGN_OR_RETURN(run.wall_s, GetNumber(r, at, "wall_s", false));
+  LAW_ASSIGN_OR_RETURN(run.time.eval, GetNumber(r, at, "eval_wall_s", false));
   LAW_ASSIGN_OR_RETURN(const json* evals, GetArray(r, at, "evals", true));
   if (evals->empty())
     return Status::InvalidArgument("{}: {}.evals: run '{}' has no evals (every run needs at least one)", at.file,
                                    at.path, run.name);
-  std::set<std::pair<std::string, int64_t>> seen;
-  for (size_t i = 0; i < evals->size(); ++i) {
-    const json& e = (*evals)[i];
-    const At eat = at.Field("evals").Index(i);
-    if (!e.is_object()) return WrongType(eat, "an object", e);
-    Eval ev;
-    LAW_ASSIGN_OR_RETURN(ev.checkpoint, GetString(e, eat, "checkpoint", false));
-    LAW_ASSIGN_OR_RETURN(ev.iteration, GetInt(e, eat, "iteration", true));
-    LAW_ASSIGN_OR_RETURN(ev.split, GetString(e, eat, "split", true));
-    if (!seen.insert({ev.split, ev.iteration}).second)
-      return Status::InvalidArgument("{}: {}: run '{}' has two evals of iteration {} on {}", at.file, eat.path,
-                                     run.name, ev.iteration, ev.split);
-    LAW_ASSIGN_OR_RETURN(std::string results, GetString(e, eat, "results", true));
-    const std::string path = Resolve(base, results);
-    if (!fs::is_regular_file(path))
-      return Status::NotFound("{}: no such file (named by {} {}.results)", path, at.file, eat.path);
-    LAW_ASSIGN_OR_RETURN(ev.results, LoadResults(path));
-    run.evals.push_back(std::move(ev));
+  LAW_ASSIGN_OR_RETURN(run.evals, LoadEvals(*evals, at.Field("evals"), base, run.name, ""));
+  LAW_ASSIGN_OR_RETURN(const json* sel, Get(r, at, "selection", false));
+  if (sel) {
+    const At sat = at.Field("selection");
+    if (!sel->is_object()) return WrongType(sat, "an object", *sel);
+    LAW_ASSIGN_OR_RETURN(run.selection_split, GetString(*sel, sat, "split", true));
+    LAW_ASSIGN_OR_RETURN(int64_t n, GetInt(*sel, sat, "episodes", true));
+    run.selection_episodes = static_cast<int>(n);
+    LAW_ASSIGN_OR_RETURN(const json* sevals, GetArray(*sel, sat, "evals", true));
+    LAW_ASSIGN_OR_RETURN(run.selection, LoadEvals(*sevals, sat.Field("evals"), base, run.name, run.selection_split));
+    LAW_ASSIGN_OR_RETURN(run.selected_iteration, GetInt(*sel, sat, "selected_iteration", false, -1));
+    if (run.selected_iteration >= 0 &&
+        std::none_of(run.evals.begin(), run.evals.end(),
+                     [&](const Eval& e) { return e.iteration == run.selected_iteration; }))
+      return Status::InvalidArgument("{}: {}.selected_iteration: run '{}' has no eval of iteration {}", at.file,
+                                     sat.path, run.name, run.selected_iteration);
   }
-  LAW_RETURN_IF_ERROR(LoadRunLogs(run));
+  LAW_ASSIGN_OR_RETURN(std::string metrics, GetString(r, at, "metrics", false));
+  if (!metrics.empty()) metrics = fs::path(Resolve(base, metrics)).lexically_relative(run.run_dir).string();
+  LAW_RETURN_IF_ERROR(LoadRunLogs(run, metrics));
   return run;
 }
 
@@ -399,6 +445,8 @@ Result<Experiment> LoadExperiment(const std::string& summary_path) {
     LAW_ASSIGN_OR_RETURN(x.config_text, core::ReadFile(x.config_path));
   }
 
+  LAW_ASSIGN_OR_RETURN(std::string derived, GetString(j, at, "derived", false));
+  if (!derived.empty()) x.derived_path = Resolve(x.base_dir, derived);
   LAW_ASSIGN_OR_RETURN(const json* datasets, GetArray(j, at, "datasets", true));
   if (datasets->empty()) return Status::InvalidArgument("{}: datasets: the experiment lists no dataset", summary_path);
   for (size_t i = 0; i < datasets->size(); ++i) {

@@ -38,7 +38,7 @@ Result<const episodes::Split*> ReportContext::Split(const Dataset& d, const std:
   const std::string key = d.name + "/" + split;
   auto it = splits_.find(key);
   if (it == splits_.end()) {
-    auto s = episodes::LoadSplit(d.dir, split);
+    auto s = episodes::LoadSplit(d.data_dir, split);
     if (!s.ok()) return s.status().WithContext("dataset " + d.name);
     it = splits_.emplace(key, std::make_unique<episodes::Split>(std::move(*s))).first;
   }
@@ -47,8 +47,24 @@ Result<const episodes::Split*> ReportContext::Split(const Dataset& d, const std:
 
 sim::WorldCache& ReportContext::Worlds(const Dataset& d) {
   auto& w = worlds_[d.name];
-  if (!w) w = std::make_unique<sim::WorldCache>((fs::path(d.dir) / "scenes").string());
+  if (!w) w = std::make_unique<sim::WorldCache>((fs::path(d.data_dir) / "scenes").string());
   return *w;
+}
+
+Status ReportContext::LoadDerived() {
+  if (x_.derived_path.empty() || !fs::is_regular_file(x_.derived_path)) return Status::Ok();
+  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadMaybeGzip(x_.derived_path));
+  auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) return Status::Corruption("{}: not a JSON object (the report's derived file)", x_.derived_path);
+  derived_in_ = std::move(j);
+  return Status::Ok();
+}
+
+const nlohmann::json* ReportContext::Cached(const Dataset& d, const std::string& key) const {
+  auto ds = derived_in_.find(d.name);
+  if (ds == derived_in_.end() || !ds->is_object()) return nullptr;
+  auto v = ds->find(key);
+  return v == ds->end() ? nullptr : &*v;
 }
 
 std::string ReportContext::ImagePath(const std::string& file) const {
@@ -117,6 +133,23 @@ std::string ReadingSection(const ReportContext& ctx) {
         "paper.\n";
     return md;
   }
+  // The primary comparisons first: does LAW pano beat goal where the paper says it does?
+  std::vector<std::string> primary;
+  std::string primary_ds;
+  for (const auto& f : ctx.findings) {
+    if (!f.primary) continue;
+    primary_ds = f.dataset;
+    const auto& d = f.Interval();
+    const double paper = PaperDifference(f.split, f.c.metric);
+    const char* verdict = d.lo > 0 ? "LAW pano beats goal" : d.hi < 0 ? "goal beats LAW pano" : "no difference resolved";
+    primary.push_back(fmt::format("{}: {} ({}, 95% interval over seeds, houses and episodes {} to {}, p {:.3g}; the "
+                                  "paper's gap {})",
+                                  Label(f.c.metric), verdict, FormatSigned(d.mean), FormatSigned(d.lo),
+                                  FormatSigned(d.hi), d.p, FormatSigned(paper)));
+  }
+  if (!primary.empty())
+    md += fmt::format("**Primary comparisons** ({} {}, LAW pano − goal): {}.\n\n", primary_ds,
+                      kPrimarySplit, Join(primary, "; "));
   std::map<std::pair<std::string, std::string>, std::vector<const Finding*>> by_split;
   for (const auto& f : ctx.findings) by_split[{f.dataset, f.split}].push_back(&f);
   int outside = 0, agree = 0, paper_inside = 0;
@@ -124,7 +157,7 @@ std::string ReadingSection(const ReportContext& ctx) {
   for (const auto& [key, fs] : by_split) {
     std::vector<std::string> up, down, noise, covers;
     for (const Finding* f : fs) {
-      const auto& d = f->c.difference;
+      const auto& d = f->Interval();
       const double paper = PaperDifference(f->split, f->c.metric);
       paper_lo = std::min(paper_lo, paper);
       paper_hi = std::max(paper_hi, paper);
@@ -201,6 +234,7 @@ Status WriteReport(const Experiment& x, const ReportOptions& options) {
     return Status::InvalidArgument("--ablation-dataset '{}' is not a dataset of {}", options.ablation_dataset,
                                    x.summary_path);
   ReportContext ctx(x, options);
+  LAW_RETURN_IF_ERROR(ctx.LoadDerived());
   std::string md = fmt::format("# Experiment report: {}{}\n\n", x.name.empty() ? "(unnamed)" : x.name,
                                x.preset.empty() ? "" : " (preset " + x.preset + ")");
   md += fmt::format(
@@ -218,6 +252,8 @@ Status WriteReport(const Experiment& x, const ReportOptions& options) {
   LAW_ASSIGN_OR_RETURN(std::string curves, CurvesSection(ctx));
   LAW_ASSIGN_OR_RETURN(std::string examples, ExamplesSection(ctx));
   md += paired + "\n" + binned + "\n" + ablation + "\n" + curves + "\n" + examples + "\n" + ReadingSection(ctx);
+  if (!options.write_derived.empty())
+    LAW_RETURN_IF_ERROR(core::WriteFileAtomic(options.write_derived, ctx.derived().dump(1) + "\n"));
   return core::WriteFileAtomic(options.out, md);
 }
 

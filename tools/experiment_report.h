@@ -7,6 +7,7 @@
 
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,7 @@ struct ReportOptions {
   std::vector<double> bin_edges = {0, 0.6, 0.7, 0.8, 0.9, 1.0};
   std::string ablation_dataset;  // default: the dataset named "benchmark", else the first
   int threads = 0;               // for nDTW(shortest, reference); 0 = all cores
+  std::string write_derived;     // where to write what was computed from the datasets (empty: nowhere)
 };
 
 // The supervisions the comparisons are about.
@@ -36,11 +38,25 @@ inline constexpr const char* kLawPano = "law-pano";
 inline constexpr const char* kSplits[] = {"val_seen", "val_unseen"};
 // The metrics of the paired comparison (the paper's Table 1).
 inline constexpr Metric kCompared[] = {Metric::kSr, Metric::kSpl, Metric::kNdtw, Metric::kSdtw, Metric::kWa};
+// The primary comparisons (the paper's claim): these metrics on val_unseen of
+// the benchmark dataset (the ablation's); every other paired comparison is
+// secondary and Holm-corrected as one family.
+inline constexpr Metric kPrimary[] = {Metric::kSr, Metric::kNdtw, Metric::kWa};
+inline constexpr const char* kPrimarySplit = "val_unseen";
 
-// One paired comparison of LAW pano against goal, for the Reading paragraph.
+// One paired comparison of LAW pano against goal, for the Reading paragraph:
+// `c` over episodes averaged across seeds; `clustered` resamples seeds, houses
+// and episodes (the reading uses it); `seeds` is the t interval over the seeds'
+// mean differences.
 struct Finding {
   std::string dataset, split;
   Comparison c;
+  eval::BootstrapInterval clustered;
+  eval::MeanInterval seeds;
+  bool primary = false;
+  double p_holm = NAN;  // secondary comparisons: Holm-adjusted clustered p
+  // The interval the reading uses: the clustered one when there is one.
+  const eval::BootstrapInterval& Interval() const { return clustered.n > 0 ? clustered : c.difference; }
 };
 
 // A bin's means for the Reading paragraph: per bin, LAW pano - goal.
@@ -56,6 +72,8 @@ struct BinFinding {
 class ReportContext {
  public:
   ReportContext(const Experiment& x, const ReportOptions& o) : x_(x), o_(o) {}
+  // Reads the experiment's derived file, when it names one that exists.
+  core::Status LoadDerived();
   const Experiment& x() const { return x_; }
   const ReportOptions& options() const { return o_; }
   // DATASET/split with its ground truth, loaded on first use.
@@ -66,6 +84,14 @@ class ReportContext {
   std::string ImagePath(const std::string& file) const;
   // The dataset the ablation is on (or null when there is none).
   const Dataset* AblationDataset() const;
+  // What the report computes from a dataset's splits and scenes (episode ->
+  // scene, nDTW(shortest, reference), the examples' texts and which
+  // sub-instructions an agent followed, the waypoint spacing) goes into
+  // Derived(d)[key]; when the dataset is not there, Cached(d, key) is the same
+  // value from the experiment's derived file (null: none).
+  nlohmann::json& Derived(const Dataset& d) { return derived_out_[d.name]; }
+  const nlohmann::json* Cached(const Dataset& d, const std::string& key) const;
+  const nlohmann::json& derived() const { return derived_out_; }
 
   std::vector<Finding> findings;
   std::vector<BinFinding> bin_findings;
@@ -75,6 +101,7 @@ class ReportContext {
   const ReportOptions& o_;
   std::map<std::string, std::unique_ptr<episodes::Split>> splits_;
   std::map<std::string, std::unique_ptr<sim::WorldCache>> worlds_;
+  nlohmann::json derived_in_ = nlohmann::json::object(), derived_out_ = nlohmann::json::object();
 };
 
 std::string RunsSection(const ReportContext& ctx);              // 1

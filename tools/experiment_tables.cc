@@ -118,9 +118,69 @@ Strays CountStrays(const Results& r) {
 
 std::string Percent(int k, int n) { return n ? fmt::format("{:.1f}%", 100.0 * k / n) : "—"; }
 
-std::string PValue(const eval::BootstrapInterval& b) {
-  const double floor = 2.0 / (b.resamples + 1);
-  return b.p <= floor ? fmt::format("≤ {:.4f}", floor) : fmt::format("{:.4f}", b.p);
+// A bootstrap p of `resamples` (its floor is 2 / (B + 1)).
+std::string PValue(double p, int resamples) {
+  const double floor = 2.0 / (resamples + 1);
+  return p <= floor ? fmt::format("≤ {:.4f}", floor) : fmt::format("{:.4f}", p);
+}
+std::string PValue(const eval::BootstrapInterval& b) { return PValue(b.p, b.resamples); }
+
+std::string Share(double part, double whole) {
+  return std::isfinite(part) && whole > 0 ? fmt::format("{:.0f}%", 100 * part / whole) : "—";
+}
+
+// Where each run's time went (train log sums, the eval time the experiment
+// measured; start-up is the rest of the run's wall time), and the experiment's.
+std::string TimeSplitTable(const Experiment& x) {
+  std::string md =
+      "### Where the time went\n\n"
+      "Per run, from its train log (sums over the iterations of `collect_seconds`, `drain_seconds` (waiting for the "
+      "actors to pause), `train_seconds`, `checkpoint_seconds`) and the experiment's timing of its `law eval` calls "
+      "(`eval_wall_s`: checkpoint selection and the final evaluations); start-up is the rest of the run's wall time "
+      "(processes starting, DDS discovery, the store and checkpoints opened, the final flush).\n\n"
+      "| run | wall (training) | start-up | collection | waiting | training | checkpoints | evaluation | evaluation "
+      "share |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  double wall = 0, startup = 0, collect = 0, wait = 0, train = 0, ckpt = 0, evals = 0;
+  int timed = 0;
+  for (const auto& r : x.runs) {
+    const TimeSplit& t = r.time;
+    if (!t.logged || !std::isfinite(r.wall_s)) {
+      md += fmt::format("| {} | {} | no train log with times |\n", Cell(r.name), Duration(r.wall_s));
+      continue;
+    }
+    const double up = std::max(0.0, r.wall_s - t.collect - t.wait - t.train - t.checkpoint);
+    const double ev = std::isfinite(t.eval) ? t.eval : 0;
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", Cell(r.name), Duration(r.wall_s),
+                      Duration(up), Duration(t.collect), Duration(t.wait), Duration(t.train), Duration(t.checkpoint),
+                      Duration(t.eval), Share(t.eval, r.wall_s + ev));
+    ++timed;
+    wall += r.wall_s;
+    startup += up;
+    collect += t.collect;
+    wait += t.wait;
+    train += t.train;
+    ckpt += t.checkpoint;
+    evals += ev;
+  }
+  if (timed == 0) return md + "\n";
+  md += fmt::format("| **all runs** | {} | {} | {} | {} | {} | {} | {} | {} |\n", Duration(wall), Duration(startup),
+                    Duration(collect), Duration(wait), Duration(train), Duration(ckpt), Duration(evals),
+                    Share(evals, wall + evals));
+  std::vector<std::string> pre;
+  for (const auto& d : x.datasets)
+    if (std::isfinite(d.pretrain_wall_s)) pre.push_back(fmt::format("{} {}", d.name, Duration(d.pretrain_wall_s)));
+  md += fmt::format(
+      "\nShares of all runs' time: start-up {}, collection {}, waiting {}, training {}, checkpoints {}, evaluation "
+      "{}.",
+      Share(startup, wall + evals), Share(collect, wall + evals), Share(wait, wall + evals), Share(train, wall + evals),
+      Share(ckpt, wall + evals), Share(evals, wall + evals));
+  if (std::isfinite(x.wall_s) && x.wall_s > 0)
+    md += fmt::format(
+        " Of the experiment's wall time ({}), evaluation took {}; the rest of it outside the runs ({}) is making the "
+        "datasets, their statistics and oracle evaluations{}.",
+        Duration(x.wall_s), Share(evals, x.wall_s), Duration(std::max(0.0, x.wall_s - wall - evals)),
+        pre.empty() ? "" : fmt::format(", and pretraining the encoders ({})", fmt::join(pre, ", ")));
+  return md + "\n\n";
 }
 
 }  // namespace
@@ -177,7 +237,7 @@ std::string RunsSection(const ReportContext& ctx) {
                       t.stored >= 0 ? std::to_string(t.stored) : "—",
                       t.source.empty() ? "no metrics or train log" : Cell(Relative(t.source, r.run_dir)));
   }
-  return md;
+  return md + "\n" + TimeSplitTable(x);
 }
 
 Result<std::string> DatasetsSection(ReportContext& ctx) {
@@ -287,62 +347,145 @@ std::string MainTableSection(const ReportContext& ctx) {
   return md;
 }
 
+namespace {
+
+// Episode -> scene (its house) of a dataset's split: from the split when it is
+// there, else from the derived file; empty when neither has it.
+std::map<std::string, std::string> SceneOf(ReportContext& ctx, const Dataset& d, const std::string& split) {
+  const std::string key = "scene_of/" + split;
+  std::map<std::string, std::string> out;
+  if (auto s = ctx.Split(d, split); s.ok()) {
+    for (const auto& e : (*s)->data.episodes) out[e.episode_id] = e.scene_id;
+  } else if (const nlohmann::json* c = ctx.Cached(d, key); c && c->is_object()) {
+    for (const auto& [id, v] : c->items())
+      if (v.is_string()) out[id] = v.get<std::string>();
+  }
+  if (!out.empty()) ctx.Derived(d)[key] = out;
+  return out;
+}
+
+std::string Bracket(const eval::BootstrapInterval& b) {
+  return b.n == 0 || !std::isfinite(b.lo) ? "—" : fmt::format("[{}, {}]", FormatSigned(b.lo), FormatSigned(b.hi));
+}
+
+std::string TBracket(const eval::MeanInterval& m) {
+  if (m.n < 2 || !std::isfinite(m.half_width)) return m.n == 1 ? "— (one seed)" : "—";
+  return fmt::format("[{}, {}]", FormatSigned(m.mean - m.half_width), FormatSigned(m.mean + m.half_width));
+}
+
+}  // namespace
+
 Result<std::string> PairedSection(ReportContext& ctx) {
   const Experiment& x = ctx.x();
   const ReportOptions& o = ctx.options();
+  const Dataset* primary_ds = ctx.AblationDataset();
   std::string md = fmt::format(
       "## 4. Paired comparison: LAW pano − goal\n\n"
-      "Seed k of goal is paired with seed k of LAW pano (final checkpoints), episode by episode; each episode's "
-      "difference is averaged over the seeds both have, and episodes with an error in either run are left out. The "
-      "interval is the 95% percentile interval of the mean difference over {} paired bootstrap resamples of the "
-      "episodes (seed {}), the p-value the bootstrap's two-sided one for \"no difference\". The sign tests are exact "
-      "binomial tests on the sign of each episode's difference (ties dropped): for success these are the discordant "
-      "episodes.\n\n",
-      o.resamples, o.seed);
+      "Seed k of goal is paired with seed k of LAW pano (each run's reported checkpoint), episode by episode. "
+      "**Intervals count every source of noise:** the 95% interval of the mean difference resamples seeds, the houses "
+      "of the split, and the episodes within each house ({} resamples, seed {}; a cluster bootstrap over the seed × "
+      "episode matrix, `eval::ClusteredBootstrapMean`), and its p is the two-sided bootstrap p for \"no difference\"; "
+      "beside it the Student t interval over the seeds' mean differences, and the episode-only bootstrap (episodes "
+      "averaged over seeds) that earlier reports used. **Primary** comparisons are {} on {} of {} (the paper's claim); "
+      "every other row is secondary, and its p is Holm-adjusted over all secondary rows of this section (the column "
+      "\"p (Holm)\"). The sign tests are exact binomial tests on the sign of each episode's seed-averaged difference "
+      "(ties dropped): for success these are the discordant episodes.\n\n",
+      o.resamples, o.seed, "SR, nDTW and WA", kPrimarySplit, primary_ds ? primary_ds->name : "the benchmark dataset");
+  struct Block {
+    const Dataset* d;
+    std::string split;
+    Pairing p;
+    size_t first_finding = 0, findings = 0;
+    int houses = 0, left_out = 0;
+  };
+  std::vector<Block> blocks;
+  std::vector<std::string> notes;  // per dataset without both supervisions
   for (const auto& d : x.datasets) {
     const auto goal = RunsOf(x, d.name, kGoal), pano = RunsOf(x, d.name, kLawPano);
     if (goal.empty() || pano.empty()) {
-      md += fmt::format("### {}\n\nNo comparison: {} has no {} runs.\n\n", d.name, d.name,
-                        goal.empty() && pano.empty() ? "goal or LAW pano"
-                        : goal.empty()               ? "goal"
-                                                     : "LAW pano");
+      blocks.push_back({&d, "", {}, 0, 0, 0, 0});
       continue;
     }
     for (const char* split : kSplits) {
-      md += fmt::format("### {}, {}\n\n", d.name, split);
       LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(goal, pano, split));
-      if (p.episodes.empty()) {
-        md += fmt::format("No episode of {} is evaluated for both (seeds in common with an eval of the split: {}).\n\n",
-                          split, p.seeds.size());
-        continue;
+      Block b{&d, split, std::move(p), ctx.findings.size(), 0, 0, 0};
+      if (!b.p.episodes.empty()) {
+        const auto house_of = SceneOf(ctx, d, split);
+        for (Metric m : kCompared) {
+          Finding f{d.name, split, Compare(b.p, m, o.resamples, o.seed), {}, {}, false, NAN};
+          const ClusteredDifference cd = CompareClustered(b.p, m, house_of, o.resamples, o.seed);
+          f.clustered = cd.clustered;
+          f.seeds = cd.seeds;
+          b.houses = cd.houses;
+          b.left_out = cd.left_out;
+          f.primary = &d == primary_ds && b.split == kPrimarySplit &&
+                      std::find(std::begin(kPrimary), std::end(kPrimary), m) != std::end(kPrimary);
+          ctx.findings.push_back(f);
+          ++b.findings;
+        }
       }
-      md += fmt::format("Seeds paired: {}; {}{}.\n\n", fmt::join(p.seeds, ", "), Episodes(p.episodes.size()),
-                        p.dropped ? fmt::format(" ({} episode runs with an error left out)", p.dropped) : "");
-      md +=
-          "| metric | goal | LAW pano | LAW pano − goal | 95% interval | p (bootstrap) | reading |\n"
-          "|---|---:|---:|---:|---:|---:|---|\n";
-      for (Metric m : kCompared) {
-        const Comparison c = Compare(p, m, o.resamples, o.seed);
-        const auto& b = c.difference;
-        const bool outside = b.lo > 0 || b.hi < 0;
-        md += fmt::format("| {} | {} | {} | {} | [{}, {}] | {} | {} |\n", Label(m), FormatValue(c.mean_a, m),
-                          FormatValue(c.mean_b, m), FormatSigned(b.mean), FormatSigned(b.lo), FormatSigned(b.hi),
-                          PValue(b),
-                          outside ? (b.mean > 0 ? "LAW pano higher, outside noise" : "LAW pano lower, outside noise")
-                                  : "within noise (interval contains 0)");
-        ctx.findings.push_back({d.name, split, c});
-      }
-      md +=
-          "\n| sign test | LAW pano better | goal better | ties | p (exact) |\n"
-          "|---|---:|---:|---:|---:|\n";
-      for (Metric m : {Metric::kSr, Metric::kNdtw}) {
-        const eval::SignTest t = SignTestOf(p, m);
-        md += fmt::format("| {} | {} | {} | {} | {:.4g} |\n",
-                          m == Metric::kSr ? "success (discordant episodes)" : "nDTW (ties dropped)", t.positive,
-                          t.negative, t.ties, t.p);
-      }
-      md += "\n";
+      blocks.push_back(std::move(b));
     }
+  }
+  // Holm over the secondary comparisons.
+  std::vector<size_t> secondary;
+  std::vector<double> ps;
+  for (size_t i = 0; i < ctx.findings.size(); ++i)
+    if (!ctx.findings[i].primary) {
+      secondary.push_back(i);
+      ps.push_back(ctx.findings[i].Interval().p);
+    }
+  const std::vector<double> holm = eval::HolmAdjust(ps);
+  for (size_t j = 0; j < secondary.size(); ++j) ctx.findings[secondary[j]].p_holm = holm[j];
+
+  for (const Block& b : blocks) {
+    if (b.split.empty()) {
+      const bool g = RunsOf(x, b.d->name, kGoal).empty(), p = RunsOf(x, b.d->name, kLawPano).empty();
+      md += fmt::format("### {}\n\nNo comparison: {} has no {} runs.\n\n", b.d->name, b.d->name,
+                        g && p ? "goal or LAW pano" : g ? "goal" : "LAW pano");
+      continue;
+    }
+    md += fmt::format("### {}, {}\n\n", b.d->name, b.split);
+    if (b.p.episodes.empty()) {
+      md += fmt::format("No episode of {} is evaluated for both (seeds in common with an eval of the split: {}).\n\n",
+                        b.split, b.p.seeds.size());
+      continue;
+    }
+    md += fmt::format("Seeds paired: {}; {}{} in {} houses{}.\n\n", fmt::join(b.p.seeds, ", "),
+                      Episodes(b.p.episodes.size()),
+                      b.p.dropped ? fmt::format(" ({} episode runs with an error left out)", b.p.dropped) : "",
+                      b.houses,
+                      b.left_out ? fmt::format(" ({} not in every seed or of no known house: not in the cluster "
+                                               "bootstrap)",
+                                               b.left_out)
+                                 : "");
+    md +=
+        "| metric | goal | LAW pano | LAW pano − goal | 95% interval (seeds, houses, episodes) | p | p (Holm) | "
+        "t interval over seeds | episode bootstrap | reading |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    for (size_t i = b.first_finding; i < b.first_finding + b.findings; ++i) {
+      const Finding& f = ctx.findings[i];
+      const auto& iv = f.Interval();
+      const bool outside = iv.lo > 0 || iv.hi < 0;
+      const Metric m = f.c.metric;
+      md += fmt::format(
+          "| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", Label(m), f.primary ? " (primary)" : "",
+          FormatValue(f.c.mean_a, m), FormatValue(f.c.mean_b, m), FormatSigned(f.c.difference.mean), Bracket(iv),
+          PValue(iv), f.primary ? "—" : PValue(f.p_holm, iv.resamples), TBracket(f.seeds),
+          Bracket(f.c.difference),
+          outside ? (iv.mean > 0 ? "LAW pano higher, outside noise" : "LAW pano lower, outside noise")
+                  : "within noise (interval contains 0)");
+    }
+    md +=
+        "\n| sign test | LAW pano better | goal better | ties | p (exact) |\n"
+        "|---|---:|---:|---:|---:|\n";
+    for (Metric m : {Metric::kSr, Metric::kNdtw}) {
+      const eval::SignTest t = SignTestOf(b.p, m);
+      md += fmt::format("| {} | {} | {} | {} | {:.4g} |\n",
+                        m == Metric::kSr ? "success (discordant episodes)" : "nDTW (ties dropped)", t.positive,
+                        t.negative, t.ties, t.p);
+    }
+    md += "\n";
   }
   return md;
 }
@@ -368,6 +511,7 @@ Result<std::string> AblationSection(ReportContext& ctx) {
   auto val = ctx.Split(*d, "val_unseen");
   double length = 0, pano_gap = 0, step_gap = 0;
   int n = 0;
+  const nlohmann::json* cached = ctx.Cached(*d, "spacing");
   const std::vector<episodes::Episode> none;
   for (const auto& ep : val.ok() ? (*val)->data.episodes : none) {
     const episodes::GroundTruth* gt = (*val)->Gt(ep.episode_id);
@@ -380,6 +524,15 @@ Result<std::string> AblationSection(ReportContext& ctx) {
     step_gap += l / static_cast<double>(gt->locations.size() - 1);
     ++n;
   }
+  const bool measured = val.ok() || (cached && cached->is_object());
+  if (!val.ok() && measured) {  // the dataset is not here: the sums the report made from it
+    n = cached->value("episodes", 0);
+    length = cached->value("length", 0.0);
+    pano_gap = cached->value("pano_gap", 0.0);
+    step_gap = cached->value("step_gap", 0.0);
+  }
+  if (measured)
+    ctx.Derived(*d)["spacing"] = {{"episodes", n}, {"length", length}, {"pano_gap", pano_gap}, {"step_gap", step_gap}};
   auto spacing = [&](const std::string& s) -> std::string {
     if (n == 0) return "—";
     if (s == kGoal) return fmt::format("{:.2f}m", length / n);
@@ -391,7 +544,7 @@ Result<std::string> AblationSection(ReportContext& ctx) {
     }
     return "—";
   };
-  if (val.ok())
+  if (measured)
     md += fmt::format(
         "Our distance between waypoints is measured on {} val_unseen ({} episodes with ground truth): goal the mean "
         "length L of the dense reference, LAW #N L / (N + 1), pano the mean gap between reference_path nodes, step "

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "common/core/rng.h"
 
@@ -90,6 +91,30 @@ MeanInterval MeanWithInterval(const std::vector<double>& values, double level) {
   return r;
 }
 
+namespace {
+
+// The percentile interval and p of resampled means (sorted in place).
+void Summarise(std::vector<double>& means, double level, BootstrapInterval* r) {
+  int below = 0, above = 0, zero = 0;
+  for (double m : means) {
+    below += m < 0;
+    above += m > 0;
+    zero += m == 0;
+  }
+  std::sort(means.begin(), means.end());
+  auto quantile = [&](double q) {
+    const double h = q * (static_cast<double>(means.size()) - 1);
+    const size_t i = static_cast<size_t>(std::floor(h));
+    if (i + 1 >= means.size()) return means.back();
+    return means[i] + (h - static_cast<double>(i)) * (means[i + 1] - means[i]);
+  };
+  r->lo = quantile((1 - level) / 2);
+  r->hi = quantile((1 + level) / 2);
+  r->p = std::min(1.0, 2.0 * (std::min(below, above) + 0.5 * zero + 1) / (r->resamples + 1));
+}
+
+}  // namespace
+
 BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples, uint64_t seed, double level) {
   BootstrapInterval r;
   r.n = static_cast<int>(values.size());
@@ -101,26 +126,71 @@ BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples
   r.mean = sum / r.n;
   core::Rng rng(seed);
   std::vector<double> means(r.resamples);
-  int below = 0, above = 0, zero = 0;
   for (double& m : means) {
     double s = 0;
     for (int i = 0; i < r.n; ++i) s += values[static_cast<size_t>(rng.UniformInt(0, r.n - 1))];
     m = s / r.n;
-    below += m < 0;
-    above += m > 0;
-    zero += m == 0;
   }
-  std::sort(means.begin(), means.end());
-  auto quantile = [&](double q) {
-    const double h = q * (r.resamples - 1);
-    const size_t i = static_cast<size_t>(std::floor(h));
-    if (i + 1 >= means.size()) return means.back();
-    return means[i] + (h - static_cast<double>(i)) * (means[i + 1] - means[i]);
-  };
-  r.lo = quantile((1 - level) / 2);
-  r.hi = quantile((1 + level) / 2);
-  r.p = std::min(1.0, 2.0 * (std::min(below, above) + 0.5 * zero + 1) / (r.resamples + 1));
+  Summarise(means, level, &r);
   return r;
+}
+
+
+BootstrapInterval ClusteredBootstrapMean(const std::vector<std::vector<double>>& values,
+                                         const std::vector<int>& cluster, int resamples, uint64_t seed,
+                                         double level) {
+  BootstrapInterval r;
+  r.resamples = std::max(1, resamples);
+  r.mean = r.lo = r.hi = kNan;
+  const size_t seeds = values.size(), n = cluster.size();
+  r.n = static_cast<int>(n);
+  if (seeds == 0 || n == 0) return r;
+  for (const auto& v : values)
+    if (v.size() != n) return r;  // not a complete matrix: no interval
+  std::map<int, std::vector<size_t>> by_cluster;
+  for (size_t e = 0; e < n; ++e) by_cluster[cluster[e]].push_back(e);
+  std::vector<const std::vector<size_t>*> clusters;
+  for (const auto& [_, members] : by_cluster) clusters.push_back(&members);
+  double sum = 0;
+  for (const auto& v : values)
+    for (double x : v) sum += x;
+  r.mean = sum / static_cast<double>(seeds * n);
+  core::Rng rng(seed);
+  std::vector<double> means(r.resamples), weight(seeds);
+  const int64_t last_seed = static_cast<int64_t>(seeds) - 1, last_cluster = static_cast<int64_t>(clusters.size()) - 1;
+  for (double& m : means) {
+    std::fill(weight.begin(), weight.end(), 0.0);
+    for (size_t s = 0; s < seeds; ++s) weight[static_cast<size_t>(rng.UniformInt(0, last_seed))] += 1;
+    double total = 0;
+    size_t count = 0;
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      const auto& members = *clusters[static_cast<size_t>(rng.UniformInt(0, last_cluster))];
+      const int64_t last = static_cast<int64_t>(members.size()) - 1;
+      for (size_t k = 0; k < members.size(); ++k) {
+        const size_t e = members[static_cast<size_t>(rng.UniformInt(0, last))];
+        for (size_t s = 0; s < seeds; ++s)
+          if (weight[s] > 0) total += weight[s] * values[s][e];
+      }
+      count += members.size();
+    }
+    m = total / (static_cast<double>(seeds) * static_cast<double>(count));
+  }
+  Summarise(means, level, &r);
+  return r;
+}
+
+std::vector<double> HolmAdjust(const std::vector<double>& p) {
+  const size_t m = p.size();
+  std::vector<size_t> order(m);
+  for (size_t i = 0; i < m; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return p[a] < p[b]; });
+  std::vector<double> out(m);
+  double running = 0;
+  for (size_t j = 0; j < m; ++j) {
+    running = std::max(running, std::min(1.0, static_cast<double>(m - j) * p[order[j]]));
+    out[order[j]] = running;
+  }
+  return out;
 }
 
 double SignTestPValue(int k, int n) {

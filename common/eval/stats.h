@@ -45,6 +45,23 @@ struct BootstrapInterval {
 // episodes come from the same resamples.
 BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples, uint64_t seed, double level = 0.95);
 
+// The same for a mean over seeds and episodes grouped in clusters (houses),
+// resampling every source of noise: each resample draws S seeds with
+// replacement, the clusters with replacement, and within each drawn cluster its
+// episodes with replacement (the same episode draws for every drawn seed: seeds
+// and episodes are crossed), and takes the mean of values[seed][episode] over
+// the drawn pairs. values[s] holds the same episodes for every s (a complete
+// matrix); cluster[e] names episode e's cluster (any integers). The interval and
+// p are as BootstrapMean's; n is the number of episodes.
+BootstrapInterval ClusteredBootstrapMean(const std::vector<std::vector<double>>& values,
+                                         const std::vector<int>& cluster, int resamples, uint64_t seed,
+                                         double level = 0.95);
+
+// Holm's step-down adjustment of p-values for a family of tests (the adjusted
+// p of the i-th smallest is max over j <= i of min(1, (m - j + 1) p_(j))), in
+// the order given.
+std::vector<double> HolmAdjust(const std::vector<double>& p);
+
 // Exact two-sided binomial test of k of n with p = 1/2:
 // min(1, 2 * P(X <= min(k, n - k))). 1 when n == 0.
 double SignTestPValue(int k, int n);

@@ -186,7 +186,7 @@ int MetricsLog::lines_written() const { return impl_->lines.load(); }
 
 core::Result<std::vector<nlohmann::json>> ReadJsonLines(const std::string& path, bool* skipped_tail) {
   if (skipped_tail) *skipped_tail = false;
-  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path));
+  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadMaybeGzip(path));
   std::vector<nlohmann::json> out;
   size_t pos = 0;
   for (int number = 1; pos < text.size(); ++number) {

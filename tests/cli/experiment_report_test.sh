@@ -27,7 +27,7 @@ check "oracle results" "[ \$(ls $E/res | wc -l) -eq 10 ]"
 check "dataset stats" "grep -q ndtw_below_0_8 $E/stats-val_unseen.json"
 
 for r in goal/1 goal/2 pano/1 pano/2 law4/1; do mkdir -p "$E/runs/$r"; done
-printf '{"iteration":0,"loss":1.5,"collected":10,"collect_seconds":5,"dataset":10}\n{"iteration":1,"loss":1.1,"collected":10,"collect_seconds":4,"dataset":20}\n' > "$E/runs/goal/1/train_log.jsonl"
+printf '{"iteration":0,"loss":1.5,"collected":10,"collect_seconds":5,"dataset":10,"train_seconds":0.2,"checkpoint_seconds":0.1,"drain_seconds":0}\n{"iteration":1,"loss":1.1,"collected":10,"collect_seconds":4,"dataset":20,"train_seconds":0.3}\n' > "$E/runs/goal/1/train_log.jsonl"
 printf '{"iteration":0,"loss":1.4}\n{"iteration":1,"loss":1.0}\n' > "$E/runs/goal/2/train_log.jsonl"
 printf '{"iteration":0,"loss":1.6}\n{"iteration":1,"loss":0.9}\n' > "$E/runs/pano/1/train_log.jsonl"
 mkdir -p "$E/runs/pano/2/metrics"
@@ -42,7 +42,7 @@ ev() { echo "{\"checkpoint\":\"ckpt-$2.law\",\"iteration\":$2,\"split\":\"$3\",\
 run() {  # run NAME SUPERVISION SEED DIR EVALS...
   local name=$1 sup=$2 seed=$3 dir=$4
   shift 4
-  echo "{\"name\":\"$name\",\"dataset\":\"benchmark\",\"supervision\":\"$sup\",\"seed\":$seed,\"run_dir\":\"runs/$dir\",\"wall_s\":$((seed + 9)),\"evals\":[$(IFS=,; echo "$*")]}"
+  echo "{\"name\":\"$name\",\"dataset\":\"benchmark\",\"supervision\":\"$sup\",\"seed\":$seed,\"run_dir\":\"runs/$dir\",\"wall_s\":$((seed + 9)),\"eval_wall_s\":2,\"evals\":[$(IFS=,; echo "$*")]}"
 }
 RUNS=(
   "$(run goal/1 goal 1 goal/1 "$(ev law-4 1 val_unseen)" "$(ev goal 2 val_unseen)" "$(ev goal 2 val_seen)")"
@@ -71,8 +71,8 @@ summary "$E/summary.json" "${RUNS[@]}"
   --resamples 2000 > "$DIR/out.txt" 2> "$DIR/err.txt"
 check "experiment-report exits 0" "[ $? -eq 0 ] && grep -q '^wrote $E/RESULTS.md' $DIR/out.txt"
 R="$E/RESULTS.md"
-for f in binned-benchmark-sr binned-benchmark-ndtw curves-benchmark-loss curves-benchmark-val_unseen-sr \
-         curves-benchmark-val_unseen-ndtw; do
+for f in binned-benchmark-sr binned-benchmark-ndtw curves-benchmark-loss curves-benchmark-checkpoints-sr \
+         curves-benchmark-checkpoints-ndtw; do
   check "$f.png is a PNG and linked under the default prefix" "is_png $E/img/$f.png && grep -qF '](images/results/$f.png)' $R"
 done
 check "three example maps (val_unseen has 3 episodes), each a PNG and named in the report" \
@@ -114,7 +114,27 @@ def diff(metric):
     return list(d.values())
 paired = report.split("## 4.", 1)[1].split("## 5.", 1)[0].split("### benchmark, val_unseen\n", 1)[1]
 wa = diff("wa")
-expect("paired WA difference", row(paired, "| WA |")[3], f"{sum(wa) / len(wa):+.3f}")
+expect("paired WA difference", row(paired, "| WA (primary) |")[3], f"{sum(wa) / len(wa):+.3f}")
+# The t interval over the two seeds' mean WA differences: mean ± t_{0.975,1} |d1 - d2| / 2.
+def seed_diff(g, p, metric):
+    gm = {e["episode_id"]: e["metrics"][metric] for e in load(g)}
+    v = [e["metrics"][metric] - gm[e["episode_id"]] for e in load(p)]
+    return sum(v) / len(v)
+d1, d2 = (seed_diff(g, p, "wa") for g, p in pairs)
+half = 12.706204736174696 * abs(d1 - d2) / 2
+expect("WA t interval over seeds", row(paired, "| WA (primary) |")[7], f"[{(d1 + d2) / 2 - half:+.3f}, {(d1 + d2) / 2 + half:+.3f}]")
+# Holm over every secondary row of section 4 (from their printed p's, so to the rounding).
+sec = [l for l in report.split("## 4.", 1)[1].split("## 5.", 1)[0].splitlines()
+       if l.startswith("| ") and l.split("|")[1].strip() in ("SR", "SPL", "nDTW", "SDTW", "WA")]
+num = lambda c: float(c.replace("≤", "").strip())
+praw = [num(l.split("|")[6]) for l in sec]
+pholm = [num(l.split("|")[7]) for l in sec]
+order = sorted(range(len(praw)), key=lambda i: praw[i])
+want, run_max = [0.0] * len(praw), 0.0
+for j, i in enumerate(order):
+    run_max = max(run_max, min(1.0, (len(praw) - j) * praw[i]))
+    want[i] = run_max
+expect(f"Holm over the {len(sec)} secondary rows", len(sec) > 0 and all(abs(a - b) < 2e-3 for a, b in zip(pholm, want)), True)
 nd = diff("ndtw")
 pos, neg = sum(x > 0 for x in nd), sum(x < 0 for x in nd)
 n, k = pos + neg, min(pos, neg)
@@ -145,6 +165,10 @@ check "the paper's Table 1 numbers are beside ours" "grep -qE '^\| LAW pano \| p
 check "a dataset without runs says so" "grep -q 'No comparison: r2r-like has no goal or LAW pano runs' $R"
 check "the ablation lists LAW #4 with one seed" "grep -qE '^\| #4 \| ours \| [0-9.]+m \| 1 seed \| 3 \|' $R"
 check "the ablation names what was not run" "grep -q 'Not run here (in the paper): #2, #15, step' $R"
+check "the time split: start-up = wall - collection - waiting - training - checkpoints; evaluation 2 of 12 s" \
+  "grep -qF '| goal/1 | 10.0 s | 0.4 s | 9.0 s | 0.0 s | 0.5 s | 0.1 s | 2.0 s | 17% |' $R"
+check "a run without times in its train log says so" "grep -qF '| goal/2 | 11.0 s | no train log with times |' $R"
+check "the primary comparisons are read first" "grep -qE '^\*\*Primary comparisons\*\* \(benchmark val_unseen, LAW pano − goal\): SR: ' $R"
 check "the reading is generated" "grep -qE 'comparisons are outside noise|No difference between LAW pano and goal is outside noise' $R"
 
 # One seed only, no ablation runs, no R2R-like dataset, another image prefix.
@@ -169,6 +193,36 @@ check "no scenes: the report is written" "[ $? -eq 0 ] && [ -f $E/NS.md ]"
 check "no scenes: the binned figure says why it is missing" "grep -q '^No figure: .*scenes' $E/NS.md"
 check "no scenes: the examples say why they have no map" "grep -q '^No map: .*scenes' $E/NS.md"
 
+# A run whose checkpoint was chosen on another split reports that one: goal
+# seed 1 chose iteration 1 (law-4's results), not its highest (2).
+SEL=$(run goal/1 goal 1 goal/1 "$(ev law-4 1 val_unseen)" "$(ev goal 2 val_unseen)" "$(ev goal 2 val_seen)" | \
+  sed 's|,"evals":|,"selection":{"split":"val_seen","episodes":3,"evals":[{"iteration":1,"results":"res/law-4-val_seen.json"},{"iteration":2,"results":"res/goal-val_seen.json"}],"selected_iteration":1},"evals":|')
+summary "$E/sel.json" "$SEL" "${RUNS[2]}"
+"$LAW" experiment-report --summary "$E/sel.json" --out "$E/SEL.md" --images "$E/img3" --resamples 500 > /dev/null 2>&1
+check "selected checkpoint: reported instead of the highest" \
+  "grep -qE '^\| goal \| ours \| 1 seed \| 3 \| 1 \| ' $E/SEL.md && grep -q 'seed 1: 1' $E/SEL.md"
+check "selected checkpoint: the curves are of the selection split" "grep -q 'val_seen (first 3) SR by checkpoint' $E/SEL.md"
+SEL2=$(echo "$SEL" | sed 's/"selected_iteration":1/"selected_iteration":7/')
+summary "$E/bad6.json" "$SEL2" "${RUNS[2]}"
+
+# The compact copy: without the dataset's splits and scenes, what the report
+# took from them comes from the derived file, and the Markdown is the same.
+mkdir -p "$E/Dstats"
+cp -r "$E/D" "$E/Dfull"
+sed 's/"dir":"D","gen_command"/"dir":"Dstats","data_dir":"Dfull","gen_command"/; s/"dir":"D","oracles"/"dir":"Dstats","data_dir":"Dfull","oracles"/; s/^ "datasets":\[/ "derived":"derived.json","datasets":[/' \
+  "$E/summary.json" > "$E/pack.json"
+"$LAW" experiment-report --summary "$E/pack.json" --out "$E/P1.md" --images "$E/img4" --min-bin-episodes 1 \
+  --resamples 2000 --write-derived "$E/derived.json" > /dev/null 2>&1
+check "with the dataset: the report and its derived file" "[ \$? -eq 0 ] && grep -q shortest_ndtw $E/derived.json"
+mv "$E/Dfull" "$E/Dgone"
+"$LAW" experiment-report --summary "$E/pack.json" --out "$E/P2.md" --images "$E/img5" --min-bin-episodes 1 \
+  --resamples 2000 > /dev/null 2>&1
+check "without it: the same Markdown from the derived file" "[ \$? -eq 0 ] && cmp -s $E/P1.md $E/P2.md && grep -q '^#### Episode ' $E/P2.md"
+check "without it and without the derived file: said, not guessed" \
+  "mv $E/derived.json $E/derived.off && $LAW experiment-report --summary $E/pack.json --out $E/P3.md --images $E/img6 \
+   --resamples 500 > /dev/null 2>&1 && grep -q '^No examples: ' $E/P3.md && ! cmp -s $E/P1.md $E/P3.md"
+mv "$E/Dgone" "$E/Dfull"
+
 # Bad input: exit 1, one error line naming the file or field, no report.
 one_error() {  # NAME PATTERN SUMMARY
   rm -f "$DIR/bad.md"
@@ -186,6 +240,7 @@ summary "$E/bad4.json" "${RUNS[0]}" "$(run pano/1 law-pano 1 pano/1 "$(ev law-pa
 cp "$E/res/law-pano-val_seen.json" "$E/res/law-pano-seen-as-unseen-val_unseen.json"
 one_error "paired runs with different episodes name both files" \
   "seed 1 hold different episodes: $E/res/goal-val_unseen.json (3 episodes) and $E/res/law-pano-seen-as-unseen-val_unseen.json (6 episodes)" "$E/bad4.json"
+one_error "a selected iteration without its eval" "selection.selected_iteration: run 'goal/1' has no eval of iteration 7" "$E/bad6.json"
 echo '{"datasets": [' > "$E/bad5.json"
 one_error "a summary that is not JSON" "$E/bad5.json: not valid JSON" "$E/bad5.json"
 finish experiment_report_test

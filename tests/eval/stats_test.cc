@@ -110,6 +110,72 @@ TEST(BootstrapMean, SameSeedSameInterval) {
   EXPECT_TRUE(std::isnan(empty.lo));
 }
 
+TEST(ClusteredBootstrap, EqualValuesGiveAPointAndTheGrandMean) {
+  // 2 seeds x 4 episodes in 2 houses, every difference 0.25: every resample's mean is 0.25.
+  std::vector<std::vector<double>> v = {{0.25, 0.25, 0.25, 0.25}, {0.25, 0.25, 0.25, 0.25}};
+  auto r = ClusteredBootstrapMean(v, {0, 0, 1, 1}, 1000, 3);
+  EXPECT_EQ(r.n, 4);
+  EXPECT_DOUBLE_EQ(r.mean, 0.25);
+  EXPECT_DOUBLE_EQ(r.lo, 0.25);
+  EXPECT_DOUBLE_EQ(r.hi, 0.25);
+  EXPECT_NEAR(r.p, 2.0 / 1001, 1e-12);  // no resampled mean at or below 0
+  // The grand mean over seeds and episodes, not the mean of house means.
+  auto g = ClusteredBootstrapMean({{1, 0, 0}, {1, 0, 0}}, {0, 1, 1}, 100, 1);
+  EXPECT_DOUBLE_EQ(g.mean, 1.0 / 3);
+}
+
+TEST(ClusteredBootstrap, SeedsAreResampled) {
+  // One episode, two seeds reading 0 and 1: each resample is the mean of two
+  // seed draws, 0 with probability 1/4, 1/2 with 1/2, 1 with 1/4. So the 95%
+  // interval is [0, 1], and with 1/4 of the means exactly 0 (half to each side)
+  // and none below, p = 2 (B/8 + 1) / (B + 1) ~ 1/4.
+  auto r = ClusteredBootstrapMean({{0.0}, {1.0}}, {7}, 20000, 5);
+  EXPECT_DOUBLE_EQ(r.mean, 0.5);
+  EXPECT_DOUBLE_EQ(r.lo, 0.0);
+  EXPECT_DOUBLE_EQ(r.hi, 1.0);
+  EXPECT_NEAR(r.p, 0.25, 0.02);
+}
+
+TEST(ClusteredBootstrap, HousesWidenTheIntervalAnEpisodeBootstrapUnderstates) {
+  // 10 houses of 20 episodes; inside a house every episode has the same value,
+  // houses differ (+1 or -1, mean 0.2). Resampling episodes alone treats 200
+  // values as independent; resampling houses sees 10.
+  std::vector<double> flat;
+  std::vector<int> house;
+  for (int h = 0; h < 10; ++h)
+    for (int e = 0; e < 20; ++e) {
+      flat.push_back(h < 6 ? 1.0 : -1.0);
+      house.push_back(h);
+    }
+  auto naive = BootstrapMean(flat, 4000, 2);
+  auto clustered = ClusteredBootstrapMean({flat}, house, 4000, 2);
+  EXPECT_DOUBLE_EQ(clustered.mean, 0.2);
+  // House means +-1 with p = 0.6: sd of the mean of 10 = 2 sqrt(0.24 / 10) = 0.31,
+  // against 2 sqrt(0.24 / 200) = 0.069 for 200 independent values.
+  EXPECT_NEAR(clustered.hi - clustered.lo, 2 * 1.96 * 0.31, 0.15);
+  EXPECT_NEAR(naive.hi - naive.lo, 2 * 1.96 * 0.069, 0.04);
+  EXPECT_LT(naive.p, 0.01);
+  EXPECT_GT(clustered.p, 0.3);
+  // Not a complete matrix: no interval.
+  EXPECT_TRUE(std::isnan(ClusteredBootstrapMean({{1, 2}, {1}}, {0, 0}, 10, 1).mean));
+}
+
+TEST(Holm, StepDownAdjustment) {
+  // Sorted 0.01, 0.02, 0.04, 0.30: x4, x3, x2, x1 = 0.04, 0.06, 0.08, 0.30 (monotone).
+  auto a = HolmAdjust({0.04, 0.30, 0.01, 0.02});
+  ASSERT_EQ(a.size(), 4u);
+  EXPECT_DOUBLE_EQ(a[2], 0.04);
+  EXPECT_DOUBLE_EQ(a[3], 0.06);
+  EXPECT_DOUBLE_EQ(a[0], 0.08);
+  EXPECT_DOUBLE_EQ(a[1], 0.30);
+  // Monotonicity: 0.04 x 2 = 0.08 is raised to the first step's 0.03 x 3 = 0.09.
+  auto b = HolmAdjust({0.04, 0.03, 0.9});
+  EXPECT_DOUBLE_EQ(b[1], 0.09);
+  EXPECT_DOUBLE_EQ(b[0], 0.09);
+  EXPECT_DOUBLE_EQ(b[2], 0.9);
+  EXPECT_TRUE(HolmAdjust({}).empty());
+}
+
 TEST(SignTest, ExactBinomialTails) {
   EXPECT_DOUBLE_EQ(SignTestPValue(0, 10), 2.0 / 1024);
   EXPECT_DOUBLE_EQ(SignTestPValue(2, 10), 2.0 * (1 + 10 + 45) / 1024);
