@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # scripts/experiment-law-vs-goal.sh --preset smoke end to end (DDS domain 66):
-# 2 seeds of goal and LAW pano through the service, every checkpoint evaluated
-# on both validation splits, summary.json naming every file, the report and its
-# pictures; a second call with the same arguments redoes nothing, an unfinished
-# run is resumed from its checkpoint, and another config in the same directory
-# is refused.
+# the dataset's encoders pretrained once, 2 seeds of goal and LAW pano through
+# the service starting from them, every checkpoint evaluated on val_seen's first
+# episodes and the best of them on both whole validation splits, summary.json
+# naming every file, the report and its pictures; a second call with the same
+# arguments redoes nothing and packs the results, from which the report comes
+# out the same without the datasets; an unfinished run is resumed from its
+# checkpoint, and another config in the same directory is refused.
 # Usage: experiment_smoke_test.sh PATH/TO/law SRC
 source "$(dirname "$0")/../cli/lib.sh"
 SRC="$2"
@@ -22,15 +24,26 @@ rc=$?
 check "the experiment completes (exit $rc)" "[ $rc -eq 0 ]"
 [ $rc -eq 0 ] || { tail -n 30 "$DIR/run1.log"; exit 1; }
 # Every run, every checkpoint, both splits, each a full split of per-episode results.
-check "summary.json names 4 runs, each with iterations 1..2 on val_seen and val_unseen of full splits" "python3 - '$EXP' <<'PY'
+check "summary.json names 4 runs: every checkpoint on val_seen's first 6, the best on both whole splits" "python3 - '$EXP' <<'PY'
 import json, sys, os, gzip
 exp = sys.argv[1]
 s = json.load(open(f'{exp}/summary.json'))
 n = {sp: len(json.load(gzip.open(f'{exp}/datasets/benchmark/{sp}/{sp}.json.gz'))['episodes']) for sp in ('val_seen', 'val_unseen')}
 assert sorted((r['supervision'], r['seed']) for r in s['runs']) == [('goal', 1), ('goal', 2), ('law-pano', 1), ('law-pano', 2)], s['runs']
+assert os.path.getsize(f'{exp}/datasets/benchmark/encoders.law') > 0
 for r in s['runs']:
+    sel = r['selection']
+    assert sel['split'] == 'val_seen' and sel['episodes'] == 6 and sorted(e['iteration'] for e in sel['evals']) == [1, 2], sel
+    score = {}
+    for e in sel['evals']:
+        res = json.load(open(os.path.join(exp, e['results'])))
+        assert len(res['episodes']) == 6, e['results']
+        score[e['iteration']] = (round(res['summary']['success'], 9), round(res['summary']['ndtw'], 9), e['iteration'])
+    best = max(score.values())[2]
+    assert sel['selected_iteration'] == best, (r['name'], score, sel['selected_iteration'])
     got = sorted((e['iteration'], e['split']) for e in r['evals'])
-    assert got == [(1, 'val_seen'), (1, 'val_unseen'), (2, 'val_seen'), (2, 'val_unseen')], (r['name'], got)
+    assert got == [(best, 'val_seen'), (best, 'val_unseen')], (r['name'], got)
+    assert r['eval_wall_s'] > 0 and r['wall_s'] > 0
     for e in r['evals']:
         res = json.load(open(os.path.join(exp, e['results'])))
         assert len(res['episodes']) == n[e['split']], (e['results'], len(res['episodes']))
@@ -38,6 +51,7 @@ for r in s['runs']:
     assert json.load(open(os.path.join(exp, r['run_dir'], 'run.json')))
     cfg = open(os.path.join(exp, r['run_dir'], 'config.yaml')).read()
     assert 'supervision: ' + r['supervision'] in cfg, r['name']
+    assert 'datasets/benchmark/encoders.law' in cfg and 'freeze_encoders: true' in cfg, r['name']
 assert s['datasets'][0]['name'] == 'benchmark' and s['wall_s'] > 0
 PY"
 # The learners trained through the service: each run's store holds its episodes, once.
@@ -54,21 +68,30 @@ for p in $pngs; do [ -s "$EXP/$p" ] && head -c 8 "$EXP/$p" | grep -q PNG || miss
 check "every picture the report links is a PNG beside it ($(echo $pngs | wc -w) linked, $missing missing)" \
   "[ -n '$pngs' ] && [ $missing -eq 0 ]"
 
-# Again with the same arguments: nothing retrained or re-evaluated.
-stamp=$(find "$EXP/runs" -name '*.law' -o -name 'val_*.json' | xargs stat -c '%n %Y' | sort | md5sum)
+# Again with the same arguments and --pack: nothing retrained or re-evaluated.
+stamp=$(find "$EXP/runs" "$EXP/datasets" -name '*.law' -o -name 'val_*.json' -o -name 'ckpt-*.json' | xargs stat -c '%n %Y' | sort | md5sum)
 t=$(date +%s)
-run
+run --pack "$DIR/pack" --report "$DIR/packed/RESULTS.md"
 rc=$?
 check "a second call redoes nothing (exit $rc, $(($(date +%s) - t)) s)" \
-  "[ $rc -eq 0 ] && [ \"\$(find '$EXP/runs' -name '*.law' -o -name 'val_*.json' | xargs stat -c '%n %Y' | sort | md5sum)\" = '$stamp' ]"
+  "[ $rc -eq 0 ] && [ \"\$(find '$EXP/runs' '$EXP/datasets' -name '*.law' -o -name 'val_*.json' -o -name 'ckpt-*.json' | xargs stat -c '%n %Y' | sort | md5sum)\" = '$stamp' ]"
+# The pack: gzipped per-episode results, small, and the report regenerates from it alone.
+check "the pack holds gzipped results and the derived file, under 2 MB" \
+  "[ -s $DIR/pack/derived.json ] && [ \$(find $DIR/pack -name '*.json.gz' | wc -l) -ge 12 ] && [ \$(du -sk $DIR/pack | cut -f1) -lt 2048 ]"
+mv "$EXP/datasets" "$EXP/datasets.away"
+(cd "$SRC" && "$LAW" experiment-report --summary "$DIR/pack/summary.json" --out "$DIR/again.md" --images "$DIR/again-img" \
+  --image-prefix images/results > "$DIR/again.log" 2>&1)
+check "without the datasets, the report from the pack is the same" "cmp -s $DIR/packed/RESULTS.md $DIR/again.md"
+mv "$EXP/datasets.away" "$EXP/datasets"
 
 # An unfinished run (its last checkpoint and evaluations gone) is resumed.
 R="$EXP/runs/benchmark-goal-s1"
-rm -rf "$R/checkpoints/ckpt-000002.law" "$R/eval/ckpt-000002"
+rm -rf "$R/checkpoints/ckpt-000002.law" "$R/eval" "$R/select/ckpt-000002.json"
 run
 rc=$?
 check "an unfinished run resumes from its checkpoint (exit $rc)" \
-  "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/eval/ckpt-000002/val_unseen.json' ]"
+  "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/select/ckpt-000002.json' ] && \
+   [ -s '$R/eval/ckpt-00000'\$(cat $R/selected_iteration)'/val_unseen.json' ]"
 
 # Another config in the same directory is refused, in one line naming it.
 sed -i "s/epochs: 1/epochs: 2/" "$EXP/config.yaml"
