@@ -44,7 +44,9 @@ void CollectingActor::Tick(bool now) {
   const double dt = core::SecondsSince(tick_);
   if (dt < wire::kStatusPeriodSeconds && !now) return;
   const CollectorTimes t = collector_ ? collector_->times() : CollectorTimes{};
-  auto share = [&](double a, double b) { return static_cast<float>(std::clamp((a - b) / std::max(dt, 1e-3), 0.0, 1.0)); };
+  auto share = [&](double a, double b) {
+    return static_cast<float>(std::clamp((a - b) / std::max(dt, 1e-3), 0.0, 1.0));
+  };
   ActorReport r;
   r.state = state_;
   r.iteration = static_cast<uint32_t>(std::max(0, plan_iteration_));

@@ -82,20 +82,20 @@ Status EvaluationActor::Run() {
       LAW_ASSIGN_OR_RETURN(std::unique_ptr<policy::ActingPolicy> p, policy::Policy::Create(pcfg, 0));
       LAW_RETURN_IF_ERROR(p->ImportWeights(current->state).WithContext(fmt::format("weights {}", current->version)));
       job_version = current->version;
-      job = std::async(std::launch::async,
-                       [this, p = std::shared_ptr<policy::ActingPolicy>(std::move(p))]()
-                           -> Result<std::map<std::string, double>> {
-                         try {
-                           PolicyEvalOptions eo;
-                           eo.envs = cfg_.envs;
-                           eo.max_steps = cfg_.max_steps;
-                           eo.progress = false;
-                           LAW_ASSIGN_OR_RETURN(auto results, EvaluatePolicy(split_, *p, eo));
-                           return eval::Summary(results);
-                         } catch (const std::exception& e) {
-                           return Status::Internal("evaluation thread: {}", e.what());
-                         }
-                       });
+      job = std::async(
+          std::launch::async,
+          [this, p = std::shared_ptr<policy::ActingPolicy>(std::move(p))]() -> Result<std::map<std::string, double>> {
+            try {
+              PolicyEvalOptions eo;
+              eo.envs = cfg_.envs;
+              eo.max_steps = cfg_.max_steps;
+              eo.progress = false;
+              LAW_ASSIGN_OR_RETURN(auto results, EvaluatePolicy(split_, *p, eo));
+              return eval::Summary(results);
+            } catch (const std::exception& e) {
+              return Status::Internal("evaluation thread: {}", e.what());
+            }
+          });
       continue;
     }
     if (!busy) {

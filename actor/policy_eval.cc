@@ -116,8 +116,8 @@ Status RunWorker(Shared& sh, policy::ActingPolicy& policy, int K) {
       s.positions.push_back(env.sim(k).pose().position);
       if (!env.outcome(k).done) continue;
       const auto& ep = eps[sh.order[s.result]];
-      sh.results[s.result] = eval::ScoreEpisode(*s.world, ep, sh.split.split.Gt(ep.episode_id),
-                                                std::move(s.positions), env.outcome(k).stopped, sh.opt.metric_params);
+      sh.results[s.result] = eval::ScoreEpisode(*s.world, ep, sh.split.split.Gt(ep.episode_id), std::move(s.positions),
+                                                env.outcome(k).stopped, sh.opt.metric_params);
       sh.Done();
       LAW_RETURN_IF_ERROR(start(k));
     }
@@ -161,7 +161,8 @@ Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds&
   return Evaluate(split, {&policy}, options);
 }
 
-Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds& split, const PolicyFactory& make_policy,
+Result<std::vector<eval::EpisodeResult>> EvaluatePolicy(const eval::SplitWorlds& split,
+                                                        const PolicyFactory& make_policy,
                                                         const PolicyEvalOptions& options) {
   std::vector<std::unique_ptr<policy::ActingPolicy>> owned;
   std::vector<policy::ActingPolicy*> policies;

@@ -16,8 +16,8 @@
 #include <cstdint>
 #include <string>
 
-#include "common/core/status.h"
 #include "common/config/train_config.h"
+#include "common/core/status.h"
 
 namespace law::actor {
 

@@ -560,6 +560,8 @@ const char* ModeName(int m) {
       return "packet8";
     case render::TraceMode::kPacket16:
       return "packet16";
+    case render::TraceMode::kAuto:
+      return "auto";
   }
   return "?";
 }

@@ -17,8 +17,7 @@ ActorRegistry::Seen ActorRegistry::OnStatus(const law_wire_ActorStatus& s, TimeP
   if (it == actors_.end()) {
     if (actors_.size() >= max_actors_) {
       if (!full_logged_)
-        log_->warn("{} actors known: status from actor {} and further new ones is ignored", actors_.size(),
-                   s.actor_id);
+        log_->warn("{} actors known: status from actor {} and further new ones is ignored", actors_.size(), s.actor_id);
       full_logged_ = true;
       return Seen::kIgnored;
     }

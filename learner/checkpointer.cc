@@ -74,7 +74,8 @@ core::Status CompleteTrainLog(const RunDir& run_dir, const store::Checkpoint& st
 }
 
 void RecordIteration(store::Checkpoint& state, int it, double beta, size_t trained, const TrainReport& report,
-                     const store::TrajectoryStore& store, const config::TrainConfig& config, const policy::Policy& policy) {
+                     const store::TrajectoryStore& store, const config::TrainConfig& config,
+                     const policy::Policy& policy) {
   state.iteration = static_cast<uint64_t>(it + 1);
   state.beta = beta;
   state.dataset_episodes = store.size();

@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "common/config/train_config.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory_store.h"
 #include "learner/run_dir.h"
-#include "common/config/train_config.h"
 #include "learner/trainer.h"
 
 namespace law::learner {
@@ -47,6 +47,7 @@ core::Status CompleteTrainLog(const RunDir& run_dir, const store::Checkpoint& st
 // `store`: the counters, the next weights version and the store size it is
 // published at, the configs, and the weights and optimizer to save.
 void RecordIteration(store::Checkpoint& state, int it, double beta, size_t trained, const TrainReport& report,
-                     const store::TrajectoryStore& store, const config::TrainConfig& config, const policy::Policy& policy);
+                     const store::TrajectoryStore& store, const config::TrainConfig& config,
+                     const policy::Policy& policy);
 
 }  // namespace law::learner

@@ -161,8 +161,7 @@ Status DaggerDriver::RunIteration(int it, IterationHooks& hooks) {
       "iteration {}: trained on {} trajectories ({} excluded as stale, {} left out as unusable), loss {:.4f}, "
       "accuracy {:.3f}, {:.0f} samples/s, {:.1f} s; checkpoint {}",
       it, log.train.records, log.train.excluded, log.train.skipped_records, log.train.loss, log.train.accuracy,
-      static_cast<double>(log.train.samples) / std::max(1e-6, log.train_seconds), log.train_seconds,
-      state_.iteration);
+      static_cast<double>(log.train.samples) / std::max(1e-6, log.train_seconds), log.train_seconds, state_.iteration);
   accuracy_.push_back(log.train.accuracy);
   if (auto st = run_dir_.PlotTraining(state_.iteration_loss, accuracy_); !st.ok())
     logger->warn("training plot not written: {}", st.ToString());

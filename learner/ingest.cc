@@ -66,8 +66,7 @@ std::optional<Refused> Text(std::string_view what, std::string_view s, size_t ma
 
 bool InRange(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
-std::optional<Refused> Number(std::string_view what, double v, double lo, double hi,
-                              Refusal kind = Refusal::kNumber) {
+std::optional<Refused> Number(std::string_view what, double v, double lo, double hi, Refusal kind = Refusal::kNumber) {
   if (InRange(v, lo, hi)) return std::nullopt;
   return Refused{kind, fmt::format("{} {} is not in [{}, {}]", what, v, lo, hi)};
 }
@@ -108,8 +107,8 @@ Refusal FromRecordFault(store::RecordFault f) {
 std::optional<Refused> CheckRecord(const store::TrajectorySummary& s, const RecordContract& c) {
   const store::TrajectoryRecord& r = s.header;
   if (s.steps < 1 || s.steps > static_cast<size_t>(c.max_steps) + 1)
-    return Refused{Refusal::kSteps, fmt::format("{} steps, a record holds 1 to collect.max_steps + 1 = {}", s.steps,
-                                                c.max_steps + 1)};
+    return Refused{Refusal::kSteps,
+                   fmt::format("{} steps, a record holds 1 to collect.max_steps + 1 = {}", s.steps, c.max_steps + 1)};
   if (r.instruction_tokens.size() > kMaxTokens)
     return Refused{Refusal::kTokens,
                    fmt::format("{} instruction tokens, more than {}", r.instruction_tokens.size(), kMaxTokens)};
@@ -123,29 +122,28 @@ std::optional<Refused> CheckRecord(const store::TrajectorySummary& s, const Reco
   if (r.depth_size != c.depth_size || r.rgb_size != c.rgb_size)
     return Refused{Refusal::kSensors, fmt::format("depth {} rgb {}, the policy takes depth {} rgb {}", r.depth_size,
                                                   r.rgb_size, c.depth_size, c.rgb_size)};
-  return First([&] { return Text("episode id", r.episode_id, kMaxIdBytes); },
-               [&] { return Text("scene id", r.scene_id, kMaxIdBytes); },
-               [&] { return Text("oracle", r.oracle, kMaxNameBytes); },
-               [&] { return Number("beta", r.beta, 0, 1); },
-               // Geodesic metres; infinite when the goal is unreachable from where the episode ended.
-               [&]() -> std::optional<Refused> {
-                 if (std::isnan(r.distance_to_goal) || r.distance_to_goal < 0)
-                   return Refused{Refusal::kNumber,
-                                  fmt::format("distance to goal {} is not a distance", r.distance_to_goal)};
-                 return std::nullopt;
-               },
-               [&] { return Number("DAgger iteration", r.dagger_iteration, 0, 1e6); });
+  return First(
+      [&] { return Text("episode id", r.episode_id, kMaxIdBytes); },
+      [&] { return Text("scene id", r.scene_id, kMaxIdBytes); },
+      [&] { return Text("oracle", r.oracle, kMaxNameBytes); }, [&] { return Number("beta", r.beta, 0, 1); },
+      // Geodesic metres; infinite when the goal is unreachable from where the episode ended.
+      [&]() -> std::optional<Refused> {
+        if (std::isnan(r.distance_to_goal) || r.distance_to_goal < 0)
+          return Refused{Refusal::kNumber, fmt::format("distance to goal {} is not a distance", r.distance_to_goal)};
+        return std::nullopt;
+      },
+      [&] { return Number("DAgger iteration", r.dagger_iteration, 0, 1e6); });
 }
 
 std::optional<Refused> CheckSender(const wire::TrajectoryView& s, std::optional<uint32_t> writer_actor,
                                    uint64_t run_id) {
   if (writer_actor != s.actor_id)
-    return Refused{Refusal::kIdentity,
-                   fmt::format("the sample says actor {}, its writer publishes in {} (actor {}'s is 'actor-{}')",
-                               s.actor_id,
-                               writer_actor ? fmt::format("partition 'actor-{}'", *writer_actor)
-                                            : std::string("no single actor's partition"),
-                               s.actor_id, s.actor_id)};
+    return Refused{
+        Refusal::kIdentity,
+        fmt::format("the sample says actor {}, its writer publishes in {} (actor {}'s is 'actor-{}')", s.actor_id,
+                    writer_actor ? fmt::format("partition 'actor-{}'", *writer_actor)
+                                 : std::string("no single actor's partition"),
+                    s.actor_id, s.actor_id)};
   if (s.run_id != run_id)
     return Refused{Refusal::kRun, fmt::format("run id {:016x}, this run is {:016x}", s.run_id, run_id)};
   return std::nullopt;
@@ -171,13 +169,13 @@ Verdict CheckTrajectory(const wire::TrajectoryView& s, const TrajectoryContext& 
   if (c.episodes) {
     auto ep = c.episodes->find(rec.episode_id);
     if (ep == c.episodes->end() || ep->second != rec.scene_id)
-      return Refused{Refusal::kEpisode, fmt::format("episode '{}' in scene '{}' is not in {}", Printable(rec.episode_id),
-                                                    Printable(rec.scene_id), c.split)};
+      return Refused{Refusal::kEpisode, fmt::format("episode '{}' in scene '{}' is not in {}",
+                                                    Printable(rec.episode_id), Printable(rec.scene_id), c.split)};
   }
   if (auto r = CheckRecord(*checked, c.record)) return *r;
   if (rec.policy_version > c.learner_version)
-    return Refused{Refusal::kVersion, fmt::format("policy version {}, newer than the learner's {}",
-                                                  rec.policy_version, c.learner_version)};
+    return Refused{Refusal::kVersion, fmt::format("policy version {}, newer than the learner's {}", rec.policy_version,
+                                                  c.learner_version)};
   return Accepted{checked->steps, rec.policy_version, rec.success};
 }
 
@@ -207,21 +205,20 @@ std::optional<Refused> CheckActorStatus(const law_wire_ActorStatus& s, uint64_t 
 }
 
 std::optional<Refused> CheckLearnerStatus(const law_wire_LearnerStatus& s) {
-  return First([&] { return WireVersion("learner status", s.wire_version); },
-               [&]() -> std::optional<Refused> {
-                 if (wire::FromWire<wire::LearnerPhase>(s.phase)) return std::nullopt;
-                 return Refused{Refusal::kNumber, fmt::format("learner phase {} is not one of the 4", s.phase)};
-               },
-               [&] { return Number("beta", s.beta, 0, 1); },
-               [&] { return Number("ingest trajectories/s", s.ingest_trajectories_per_s, 0, 1e9); },
-               [&] { return Number("ingest steps/s", s.ingest_steps_per_s, 0, 1e12); },
-               [&] { return Number("ingest MB/s", s.ingest_mb_per_s, 0, 1e9); },
-               [&] { return Number("train samples/s", s.train_samples_per_s, 0, 1e12); },
-               [&] { return Number("loss", s.loss, 0, 1e9); },
-               [&] { return Number("lag min", s.lag_min, -1e12, 1e12); },
-               [&] { return Number("lag mean", s.lag_mean, -1e12, 1e12); },
-               [&] { return Number("lag max", s.lag_max, -1e12, 1e12); },
-               [&] { return Number("RSS MB", s.rss_mb, 0, 1e9); });
+  return First(
+      [&] { return WireVersion("learner status", s.wire_version); },
+      [&]() -> std::optional<Refused> {
+        if (wire::FromWire<wire::LearnerPhase>(s.phase)) return std::nullopt;
+        return Refused{Refusal::kNumber, fmt::format("learner phase {} is not one of the 4", s.phase)};
+      },
+      [&] { return Number("beta", s.beta, 0, 1); },
+      [&] { return Number("ingest trajectories/s", s.ingest_trajectories_per_s, 0, 1e9); },
+      [&] { return Number("ingest steps/s", s.ingest_steps_per_s, 0, 1e12); },
+      [&] { return Number("ingest MB/s", s.ingest_mb_per_s, 0, 1e9); },
+      [&] { return Number("train samples/s", s.train_samples_per_s, 0, 1e12); },
+      [&] { return Number("loss", s.loss, 0, 1e9); }, [&] { return Number("lag min", s.lag_min, -1e12, 1e12); },
+      [&] { return Number("lag mean", s.lag_mean, -1e12, 1e12); },
+      [&] { return Number("lag max", s.lag_max, -1e12, 1e12); }, [&] { return Number("RSS MB", s.rss_mb, 0, 1e9); });
 }
 
 std::optional<Refused> CheckControl(const law_wire_Control& s) {
@@ -231,8 +228,7 @@ std::optional<Refused> CheckControl(const law_wire_Control& s) {
                  if (wire::FromWire<wire::Command>(s.phase)) return std::nullopt;
                  return Refused{Refusal::kNumber, fmt::format("control phase {} is not one of the 3", s.phase)};
                },
-               [&] { return Number("beta", s.beta, 0, 1); },
-               [&] { return Text("supervision", sup, kMaxNameBytes); },
+               [&] { return Number("beta", s.beta, 0, 1); }, [&] { return Text("supervision", sup, kMaxNameBytes); },
                [&] { return Number("iteration", s.iteration, 0, 1e6); },
                [&] { return Number("iterations", s.iterations, 0, 1e6); });
 }

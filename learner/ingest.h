@@ -58,9 +58,9 @@ inline constexpr size_t kNumRefusals = static_cast<size_t>(Refusal::kInternal) +
 const char* Name(Refusal r);
 
 // Bounds on sender-chosen sizes.
-inline constexpr size_t kMaxTokens = 512;        // instruction tokens (VLN-CE pads R2R to 200; RxR needs more)
-inline constexpr size_t kMaxIdBytes = 256;       // episode and scene ids
-inline constexpr size_t kMaxNameBytes = 64;      // split, oracle and supervision names
+inline constexpr size_t kMaxTokens = 512;          // instruction tokens (VLN-CE pads R2R to 200; RxR needs more)
+inline constexpr size_t kMaxIdBytes = 256;         // episode and scene ids
+inline constexpr size_t kMaxNameBytes = 64;        // split, oracle and supervision names
 inline constexpr uint64_t kMaxSeqAhead = 1 << 20;  // seqs an actor may run ahead of its watermark
 
 struct Refused {

@@ -14,7 +14,12 @@ TimePoint Now() { return core::SteadyClock::now(); }
 
 IngestLoop::IngestLoop(Publisher& out, const RunDir& rd, const config::TrainConfig& cfg,
                        const store::TrajectoryStore& store, std::function<uint64_t()> version)
-    : out_(out), rd_(rd), cfg_(cfg), schedule_(cfg), store_(store), version_(std::move(version)),
+    : out_(out),
+      rd_(rd),
+      cfg_(cfg),
+      schedule_(cfg),
+      store_(store),
+      version_(std::move(version)),
       log_(core::Logger("learner")) {}
 
 Result<std::unique_ptr<IngestLoop>> IngestLoop::Start(wire::Participant& pp, Publisher& out, const RunDir& rd,
@@ -70,14 +75,14 @@ void IngestLoop::Once() {
   // In place (dds_takecdr): the records are validated and stored from DDS's
   // receive buffers, without a deserialised copy.
   // The handlers run inside the takes below, with mu_ held.
-  auto n = wire::TakeTrajectories(*traj_in_, [&](const std::vector<wire::TrajectoryView>& b,
-                                                 const std::vector<dds_instance_handle_t>& w,
-                                                 const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
-    for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
-    std::vector<std::optional<uint32_t>> who;
-    for (auto h : w) who.push_back(s.writers.ActorOf(*traj_in_, h));
-    for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
-  });
+  auto n = wire::TakeTrajectories(
+      *traj_in_, [&](const std::vector<wire::TrajectoryView>& b, const std::vector<dds_instance_handle_t>& w,
+                     const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
+        for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
+        std::vector<std::optional<uint32_t>> who;
+        for (auto h : w) who.push_back(s.writers.ActorOf(*traj_in_, h));
+        for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
+      });
   auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
     if (auto r = CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
     if (!s.writers.Speaks(*status_in_, info.writer, a.actor_id)) return;

@@ -48,7 +48,9 @@ class Ingestor {
   // A sample too broken to parse.
   void RefuseUnparsed(const std::string& error);
   // Counts and logs a refusal of another sample type (status, eval).
-  void Refuse(std::optional<uint32_t> sender, const Refused& r, std::string_view what) { refusals_.Refuse(sender, r, what); }
+  void Refuse(std::optional<uint32_t> sender, const Refused& r, std::string_view what) {
+    refusals_.Refuse(sender, r, what);
+  }
 
   const Ledger& ledger() const { return ledger_; }
   // Per stored record: learner version at arrival - record version.

@@ -5,13 +5,14 @@
 
 namespace law::learner {
 
-core::Result<OpenedRun> OpenRun(const config::TrainConfig& cfg, const std::string& run_dir, bool resume,
-                                bool direct_io, const std::string& device) {
+core::Result<OpenedRun> OpenRun(const config::TrainConfig& cfg, const std::string& run_dir, bool resume, bool direct_io,
+                                const std::string& device) {
   auto log = core::Logger("learner");
   OpenedRun r;
   LAW_ASSIGN_OR_RETURN(RunDir rd, RunDir::Open(run_dir, resume));
   r.dir = std::make_unique<RunDir>(std::move(rd));
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st, store::TrajectoryStore::Open(r.dir->store_path(), &r.keys, direct_io));
+  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore st,
+                       store::TrajectoryStore::Open(r.dir->store_path(), &r.keys, direct_io));
   r.store = std::make_unique<store::TrajectoryStore>(std::move(st));
   if (auto what = r.store->scan().Describe(); !what.empty()) log->warn("{}: {}", r.dir->store_path(), what);
   LAW_ASSIGN_OR_RETURN(r.policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init"), device));

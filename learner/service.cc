@@ -159,9 +159,10 @@ Result<CollectReport> Learner::Collect(const IterationStart& it, bool* stopped) 
     if (!drained)
       loop_->Locked([&](LearnerState& s) {
         const auto late = s.registry.NotDrained(i, Now());
-        log_->warn("training without the last episodes of {}: not paused with an empty outbox within "
-                   "service.drain_seconds = {} s; they are stored when they arrive",
-                   late.empty() ? "actors that left" : s.registry.Describe(late), cfg_.drain_seconds);
+        log_->warn(
+            "training without the last episodes of {}: not paused with an empty outbox within "
+            "service.drain_seconds = {} s; they are stored when they arrive",
+            late.empty() ? "actors that left" : s.registry.Describe(late), cfg_.drain_seconds);
       });
   }
   rep.collected = run_.store->size() - trained;

@@ -8,8 +8,8 @@
 
 #include <string>
 
-#include "common/core/status.h"
 #include "common/config/train_config.h"
+#include "common/core/status.h"
 
 namespace law::learner {
 

@@ -34,8 +34,7 @@ void LearnerNumbers::SetIngest(const IngestInterval& iv, double seconds) {
   ingest_trajectories_per_s = static_cast<double>(iv.trajectories) / dt;
   ingest_steps_per_s = static_cast<double>(iv.steps) / dt;
   ingest_mb_per_s = static_cast<double>(iv.bytes) / dt / 1e6;
-  ingest_records_per_append =
-      iv.appends ? static_cast<double>(iv.trajectories) / static_cast<double>(iv.appends) : 0.0;
+  ingest_records_per_append = iv.appends ? static_cast<double>(iv.trajectories) / static_cast<double>(iv.appends) : 0.0;
   lag_min = iv.lag.Min();
   lag_mean = iv.lag.Mean();
   lag_max = iv.lag.Max();
@@ -52,9 +51,9 @@ nlohmann::json ToJson(const LearnerNumbers& n) {
   for (size_t k = 0; k < kNumRefusals; ++k) refused[Name(static_cast<Refusal>(k))] = n.refused[k];
   nlohmann::json actors = nlohmann::json::object();
   for (const auto& a : n.actors)
-    actors[std::to_string(a.id)] = {{"steps_per_s", a.steps_per_s},       {"trajectories_per_s", a.trajectories_per_s},
-                                    {"lag_mean", a.lag_mean},             {"outbox", a.outbox},
-                                    {"policy_version", a.policy_version}, {"eval", a.eval}};
+    actors[std::to_string(a.id)] = {
+        {"steps_per_s", a.steps_per_s}, {"trajectories_per_s", a.trajectories_per_s}, {"lag_mean", a.lag_mean},
+        {"outbox", a.outbox},           {"policy_version", a.policy_version},         {"eval", a.eval}};
   return {{"process", "learner"},
           {"iteration", n.iteration},
           {"iterations", n.iterations},
@@ -86,12 +85,18 @@ nlohmann::json ToJson(const LearnerNumbers& n) {
 }
 
 std::string EvalLine(const law_wire_EvalResult& r, double t) {
-  return nlohmann::json{{"t", t},           {"policy_version", r.policy_version},
-                        {"iteration", r.iteration}, {"split", r.split ? r.split : ""},
-                        {"episodes", r.episodes},   {"tl", r.tl},
-                        {"ne", r.ne},               {"os", r.os},
-                        {"sr", r.sr},               {"spl", r.spl},
-                        {"ndtw", r.ndtw},           {"sdtw", r.sdtw},
+  return nlohmann::json{{"t", t},
+                        {"policy_version", r.policy_version},
+                        {"iteration", r.iteration},
+                        {"split", r.split ? r.split : ""},
+                        {"episodes", r.episodes},
+                        {"tl", r.tl},
+                        {"ne", r.ne},
+                        {"os", r.os},
+                        {"sr", r.sr},
+                        {"spl", r.spl},
+                        {"ndtw", r.ndtw},
+                        {"sdtw", r.sdtw},
                         {"wa", r.wa}}
       .dump();
 }

@@ -78,8 +78,8 @@ struct TrainPoint {
 // (processes starting, the store and checkpoint opened, the actors joining).
 struct TimeSplit {
   double collect = 0, wait = 0, train = 0, checkpoint = 0;  // collect_seconds, drain_seconds, ...
-  double eval = NAN;                                          // eval_wall_s (law eval, after training)
-  bool logged = false;                                        // a train log with those keys
+  double eval = NAN;                                        // eval_wall_s (law eval, after training)
+  bool logged = false;                                      // a train log with those keys
 };
 
 struct Run {
@@ -89,7 +89,7 @@ struct Run {
   int seed = 0;
   std::string run_dir;
   double wall_s = NAN;
-  std::vector<Eval> evals;        // as listed
+  std::vector<Eval> evals;  // as listed
   // Checkpoint selection: every checkpoint on the first `selection_episodes` of
   // `selection_split`; the reported checkpoint is `selected_iteration` (-1: none
   // chosen, the highest iteration evaluated is the run's).

@@ -420,7 +420,8 @@ Result<std::string> ExamplesSection(ReportContext& ctx) {
           continue;
         }
         LAW_RETURN_IF_ERROR(DrawExample(**world, *e, (*split)->Gt(e->episode_id), agents, ctx.ImagePath(file)));
-        facts = {{"instruction", e->instruction_text}, {"sub_instructions", nlohmann::json::array()},
+        facts = {{"instruction", e->instruction_text},
+                 {"sub_instructions", nlohmann::json::array()},
                  {"followed", nlohmann::json::object()}};
         for (const auto& si : e->sub_instructions)
           facts["sub_instructions"].push_back({si.start_waypoint, si.end_waypoint, si.text});

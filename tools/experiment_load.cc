@@ -367,9 +367,9 @@ Result<Run> LoadRunEntry(const json& r, const At& at, const std::string& base) {
     LAW_ASSIGN_OR_RETURN(const json* sevals, GetArray(*sel, sat, "evals", true));
     LAW_ASSIGN_OR_RETURN(run.selection, LoadEvals(*sevals, sat.Field("evals"), base, run.name, run.selection_split));
     LAW_ASSIGN_OR_RETURN(run.selected_iteration, GetInt(*sel, sat, "selected_iteration", false, -1));
-    if (run.selected_iteration >= 0 &&
-        std::none_of(run.evals.begin(), run.evals.end(),
-                     [&](const Eval& e) { return e.iteration == run.selected_iteration; }))
+    if (run.selected_iteration >= 0 && std::none_of(run.evals.begin(), run.evals.end(), [&](const Eval& e) {
+          return e.iteration == run.selected_iteration;
+        }))
       return Status::InvalidArgument("{}: {}.selected_iteration: run '{}' has no eval of iteration {}", at.file,
                                      sat.path, run.name, run.selected_iteration);
   }

@@ -141,15 +141,18 @@ std::string ReadingSection(const ReportContext& ctx) {
     primary_ds = f.dataset;
     const auto& d = f.Interval();
     const double paper = PaperDifference(f.split, f.c.metric);
-    const char* verdict = d.lo > 0 ? "LAW pano beats goal" : d.hi < 0 ? "goal beats LAW pano" : "no difference resolved";
-    primary.push_back(fmt::format("{}: {} ({}, 95% interval over seeds, houses and episodes {} to {}, p {:.3g}; the "
-                                  "paper's gap {})",
-                                  Label(f.c.metric), verdict, FormatSigned(d.mean), FormatSigned(d.lo),
-                                  FormatSigned(d.hi), d.p, FormatSigned(paper)));
+    const char* verdict = d.lo > 0   ? "LAW pano beats goal"
+                          : d.hi < 0 ? "goal beats LAW pano"
+                                     : "no difference resolved";
+    primary.push_back(
+        fmt::format("{}: {} ({}, 95% interval over seeds, houses and episodes {} to {}, p {:.3g}; the "
+                    "paper's gap {})",
+                    Label(f.c.metric), verdict, FormatSigned(d.mean), FormatSigned(d.lo), FormatSigned(d.hi), d.p,
+                    FormatSigned(paper)));
   }
   if (!primary.empty())
-    md += fmt::format("**Primary comparisons** ({} {}, LAW pano − goal): {}.\n\n", primary_ds,
-                      kPrimarySplit, Join(primary, "; "));
+    md += fmt::format("**Primary comparisons** ({} {}, LAW pano − goal): {}.\n\n", primary_ds, kPrimarySplit,
+                      Join(primary, "; "));
   std::map<std::pair<std::string, std::string>, std::vector<const Finding*>> by_split;
   for (const auto& f : ctx.findings) by_split[{f.dataset, f.split}].push_back(&f);
   int outside = 0, agree = 0, paper_inside = 0;

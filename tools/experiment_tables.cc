@@ -442,7 +442,9 @@ Result<std::string> PairedSection(ReportContext& ctx) {
     if (b.split.empty()) {
       const bool g = RunsOf(x, b.d->name, kGoal).empty(), p = RunsOf(x, b.d->name, kLawPano).empty();
       md += fmt::format("### {}\n\nNo comparison: {} has no {} runs.\n\n", b.d->name, b.d->name,
-                        g && p ? "goal or LAW pano" : g ? "goal" : "LAW pano");
+                        g && p ? "goal or LAW pano"
+                        : g    ? "goal"
+                               : "LAW pano");
       continue;
     }
     md += fmt::format("### {}, {}\n\n", b.d->name, b.split);
@@ -451,14 +453,13 @@ Result<std::string> PairedSection(ReportContext& ctx) {
                         b.split, b.p.seeds.size());
       continue;
     }
-    md += fmt::format("Seeds paired: {}; {}{} in {} houses{}.\n\n", fmt::join(b.p.seeds, ", "),
-                      Episodes(b.p.episodes.size()),
-                      b.p.dropped ? fmt::format(" ({} episode runs with an error left out)", b.p.dropped) : "",
-                      b.houses,
-                      b.left_out ? fmt::format(" ({} not in every seed or of no known house: not in the cluster "
-                                               "bootstrap)",
-                                               b.left_out)
-                                 : "");
+    md += fmt::format(
+        "Seeds paired: {}; {}{} in {} houses{}.\n\n", fmt::join(b.p.seeds, ", "), Episodes(b.p.episodes.size()),
+        b.p.dropped ? fmt::format(" ({} episode runs with an error left out)", b.p.dropped) : "", b.houses,
+        b.left_out ? fmt::format(" ({} not in every seed or of no known house: not in the cluster "
+                                 "bootstrap)",
+                                 b.left_out)
+                   : "");
     md +=
         "| metric | goal | LAW pano | LAW pano − goal | 95% interval (seeds, houses, episodes) | p | p (Holm) | "
         "t interval over seeds | episode bootstrap | reading |\n"
@@ -468,13 +469,12 @@ Result<std::string> PairedSection(ReportContext& ctx) {
       const auto& iv = f.Interval();
       const bool outside = iv.lo > 0 || iv.hi < 0;
       const Metric m = f.c.metric;
-      md += fmt::format(
-          "| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", Label(m), f.primary ? " (primary)" : "",
-          FormatValue(f.c.mean_a, m), FormatValue(f.c.mean_b, m), FormatSigned(f.c.difference.mean), Bracket(iv),
-          PValue(iv), f.primary ? "—" : PValue(f.p_holm, iv.resamples), TBracket(f.seeds),
-          Bracket(f.c.difference),
-          outside ? (iv.mean > 0 ? "LAW pano higher, outside noise" : "LAW pano lower, outside noise")
-                  : "within noise (interval contains 0)");
+      md += fmt::format("| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", Label(m),
+                        f.primary ? " (primary)" : "", FormatValue(f.c.mean_a, m), FormatValue(f.c.mean_b, m),
+                        FormatSigned(f.c.difference.mean), Bracket(iv), PValue(iv),
+                        f.primary ? "—" : PValue(f.p_holm, iv.resamples), TBracket(f.seeds), Bracket(f.c.difference),
+                        outside ? (iv.mean > 0 ? "LAW pano higher, outside noise" : "LAW pano lower, outside noise")
+                                : "within noise (interval contains 0)");
     }
     md +=
         "\n| sign test | LAW pano better | goal better | ties | p (exact) |\n"

@@ -26,8 +26,7 @@ class LocalCollection : public learner::IterationHooks {
  public:
   LocalCollection(actor::Collector& collector, store::TrajectoryStore& store,
                   std::map<int, std::set<uint64_t>> stored_draws,
-                  std::function<void(const learner::IterationLog&)> on_iteration,
-                  const learner::DaggerDriver* driver)
+                  std::function<void(const learner::IterationLog&)> on_iteration, const learner::DaggerDriver* driver)
       : collector_(collector),
         store_(store),
         stored_draws_(std::move(stored_draws)),

@@ -37,7 +37,7 @@ struct PretrainArgs {
   uint64_t seed = 0;
 };
 
-constexpr int kLabelSize = 32;  // the label render: 8x8 pixels per target cell
+constexpr int kLabelSize = 32;                                          // the label render: 8x8 pixels per target cell
 const int kCategories = static_cast<int>(scene::Category::kCount) + 1;  // + nothing
 const int kRooms = static_cast<int>(scene::RoomType::kCount) + 1;       // + no room
 
@@ -89,8 +89,8 @@ Result<policy::EncoderFrames> SampleFrames(const config::TrainConfig& cfg, const
     f.rgb.resize(at_rgb + R * R * 3);
     LAW_RETURN_IF_ERROR(world->renderer().Render(pose, dcam, depth.data(), nullptr));
     LAW_RETURN_IF_ERROR(world->renderer().Render(pose, rcam, nullptr, f.rgb.data() + at_rgb));
-    LAW_RETURN_IF_ERROR(world->renderer().Render(pose, lcam, nullptr, nullptr, category.data(),
-                                                 render::TraceMode::kAuto, room.data()));
+    LAW_RETURN_IF_ERROR(
+        world->renderer().Render(pose, lcam, nullptr, nullptr, category.data(), render::TraceMode::kAuto, room.data()));
     for (float v : depth) f.depth.push_back(store::QuantizeDepth(v));
     for (auto& r : room)  // room id -> room type
       r = sem && r >= 0 && static_cast<size_t>(r) < sem->rooms.size() ? static_cast<int32_t>(sem->rooms[r].type) : -1;

@@ -1,18 +1,18 @@
 // `law store stats` and `law store list`: what a run's trajectory store holds,
 // read-only (a torn tail or damaged records are reported, not cut).
-#include <cstdio>
-#include <filesystem>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <map>
-#include <numeric>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <optional>
 #include <set>
 
 #include "common/config/train_config.h"
-#include "common/eval/evaluator.h"
 #include "common/core/text.h"
+#include "common/eval/evaluator.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
 #include "learner/prefetch.h"
@@ -139,8 +139,8 @@ Status RunList(const StoreArgs& a) {
               a.labels ? " labels (S stop, F forward, L left, R right; lower case: the action taken differs)" : "");
   std::optional<store::TrajectoryStore> s;
   if (a.labels) {
-    LAW_ASSIGN_OR_RETURN(auto opened,
-                         store::TrajectoryStore::OpenReadOnly((std::filesystem::path(a.run_dir) / "trajectories.log").string()));
+    LAW_ASSIGN_OR_RETURN(auto opened, store::TrajectoryStore::OpenReadOnly(
+                                          (std::filesystem::path(a.run_dir) / "trajectories.log").string()));
     s.emplace(std::move(opened));
   }
   for (size_t i = 0; i < keys.size(); ++i) {
@@ -231,8 +231,8 @@ Status RunLabels(const LabelArgs& a) {
     std::printf("%s\n", j.dump().c_str());
     return Status::Ok();
   }
-  std::printf("%-18s %8s %8s %10s %8s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep",
-              "stops/ep", "no-stop", "stopped", "success", "stop->goal", "p90");
+  std::printf("%-18s %8s %8s %10s %8s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep", "stops/ep",
+              "no-stop", "stopped", "success", "stop->goal", "p90");
   for (auto it = j.begin(); it != j.end(); ++it) {
     const auto& v = it.value();
     std::printf("%-18s %8llu %8.1f %10.2f %8.2f %8llu %8.3f %8.3f %10.2f %10.2f\n", it.key().c_str(),
@@ -260,7 +260,8 @@ void RegisterStoreCommands(CLI::App& app) {
   list->add_flag("--labels", la->labels, "each record's oracle labels (one letter a step)");
   list->callback([la] { Finish(RunList(*la)); });
   auto lb = std::make_shared<LabelArgs>();
-  auto* labels = store->add_subcommand("labels", "per supervision: steps, inflections, STOP labels and where they fall");
+  auto* labels =
+      store->add_subcommand("labels", "per supervision: steps, inflections, STOP labels and where they fall");
   labels->add_option("--run-dir", lb->run_dir, "run directory")->required();
   labels->add_option("--dataset", lb->dataset, "the run's dataset: measure the goal distance at each first STOP label");
   labels->add_option("--split", lb->split, "its split (default train)");

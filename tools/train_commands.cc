@@ -4,7 +4,6 @@
 #include <mutex>
 #include <thread>
 
-#include "tools/local_dagger.h"
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
 #include "common/eval/evaluator.h"
@@ -12,6 +11,7 @@
 #include "common/store/checkpoint.h"
 #include "common/viz/topdown_map.h"
 #include "tools/commands.h"
+#include "tools/local_dagger.h"
 
 namespace law::tools {
 namespace {

@@ -32,7 +32,7 @@ struct TrainConfig {
   // and epochs (-1: epochs).
   int tf_episodes = 0;
   int tf_epochs = -1;
-  int batch_size = 5;      // episodes
+  int batch_size = 5;  // episodes
   double lr = 2.5e-4;
   double p = 0.75;                       // beta = p^i
   std::string supervision = "law-pano";  // or "goal->law-pano", "goal->goal+law-pano", "goal->goal|law-pano"

@@ -1,7 +1,6 @@
 #include "common/core/text.h"
 
 #include <fmt/format.h>
-
 #include <utf8.h>
 
 namespace law::core {

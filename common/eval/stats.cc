@@ -135,10 +135,8 @@ BootstrapInterval BootstrapMean(const std::vector<double>& values, int resamples
   return r;
 }
 
-
 BootstrapInterval ClusteredBootstrapMean(const std::vector<std::vector<double>>& values,
-                                         const std::vector<int>& cluster, int resamples, uint64_t seed,
-                                         double level) {
+                                         const std::vector<int>& cluster, int resamples, uint64_t seed, double level) {
   BootstrapInterval r;
   r.resamples = std::max(1, resamples);
   r.mean = r.lo = r.hi = kNan;

@@ -101,7 +101,8 @@ Status LoadEncoders(const std::string& bytes, const PolicyConfig& config, CnnEnc
   LAW_ASSIGN_OR_RETURN(std::string_view params, r.Bytes("parameters"));
   LAW_RETURN_IF_ERROR(r.ExpectEnd());
   if (arch != EncoderArchitecture(config))
-    return Status::InvalidArgument("pretrained encoders are '{}', the policy's '{}'", arch, EncoderArchitecture(config));
+    return Status::InvalidArgument("pretrained encoders are '{}', the policy's '{}'", arch,
+                                   EncoderArchitecture(config));
   try {
     Encoders holder(depth, rgb);
     std::istringstream in{std::string(params)};

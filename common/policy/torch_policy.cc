@@ -465,7 +465,8 @@ Result<std::unique_ptr<Policy>> Policy::Create(const PolicyConfig& cfg, uint64_t
         return Status::InvalidArgument("policy config: pretrained encoders ({}) with a TorchScript encoder",
                                        cfg.encoders_path);
       LAW_ASSIGN_OR_RETURN(std::string bytes, core::ReadFile(cfg.encoders_path));
-      LAW_RETURN_IF_ERROR(LoadEncoders(bytes, cfg, net->depth_enc->cnn, net->rgb_enc->cnn).WithContext(cfg.encoders_path));
+      LAW_RETURN_IF_ERROR(
+          LoadEncoders(bytes, cfg, net->depth_enc->cnn, net->rgb_enc->cnn).WithContext(cfg.encoders_path));
     }
     if (cfg.freeze_encoders)
       for (VisualEncoder* e : {&net->depth_enc, &net->rgb_enc})

@@ -11,9 +11,8 @@
 #include <set>
 #include <tuple>
 
-#include "common/core/log.h"
-
 #include "common/agent/agent.h"
+#include "common/core/log.h"
 #include "law_records.pb.h"
 
 namespace law::store {
@@ -127,8 +126,8 @@ bool SplitFields(std::string_view bytes, int a, int b, std::string* rest, F&& on
 // numbers) without copying its images: the header goes to *t (steps left
 // empty), each step to on_step(index, step without images, depth, rgb).
 template <class F>
-core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, TrajectoryRecord* t,
-                             RecordFault* fault, F&& on_step) {
+core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, TrajectoryRecord* t, RecordFault* fault,
+                             F&& on_step) {
   using T = records::Trajectory;
   RecordFault ignored;
   RecordFault& why = fault ? *fault : ignored;
@@ -204,8 +203,7 @@ core::Status ParseTrajectory(std::string_view bytes, const std::string& origin, 
 
 }  // namespace
 
-core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin,
-                                                RecordFault* fault) {
+core::Result<TrajectoryRecord> DecodeTrajectory(std::string_view bytes, const std::string& origin, RecordFault* fault) {
   TrajectoryRecord t;
   LAW_RETURN_IF_ERROR(ParseTrajectory(
       bytes, origin, &t, fault, [&](size_t, const records::Step& q, std::string_view depth, std::string_view rgb) {
@@ -285,8 +283,7 @@ core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const st
       records::Outcome o;
       ok = WireFormatLite::ReadBytes(&in, &outcome) && o.ParseFromString(outcome);
       k.success = ok && o.success();
-    }
-    else
+    } else
       ok = WireFormatLite::SkipField(&in, tag);
     if (!ok) return NotARecord(bytes, origin);
   }

@@ -131,8 +131,8 @@ void WriterIdentities::Misattributed(dds_instance_handle_t w, const std::string&
   auto it = ids_.find(w);
   if (it == ids_.end() || it->second.warned) return;
   it->second.warned = true;
-  log_->warn("ignoring samples on {} that say actor {} from a writer in partition {} (logged once per writer)",
-             topic, actor, partitions);
+  log_->warn("ignoring samples on {} that say actor {} from a writer in partition {} (logged once per writer)", topic,
+             actor, partitions);
 }
 
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }

@@ -83,7 +83,7 @@ TEST(Outbox, SendsOnceThenAgainAfterResendSecondsOrToANewLearner) {
   EXPECT_EQ(sent[2].first, 5u);
   EXPECT_EQ(sent[3].first, 6u);
   ASSERT_TRUE(box.Resend(2, 10.0, t0 + std::chrono::seconds(12), send).ok());
-  EXPECT_EQ(sent.size(), 6u);  // a restarted learner (incarnation 2) gets everything at once
+  EXPECT_EQ(sent.size(), 6u);                   // a restarted learner (incarnation 2) gets everything at once
   EXPECT_FALSE(box.Send(9, 2, t0, send).ok());  // not in the box
 }
 
@@ -201,7 +201,9 @@ TEST_F(CollectorTest, StepsUntilThePlanIsDoneAndKeysEveryDraw) {
     EXPECT_EQ(r.steps[0].rgb.size(), 768u);
     for (size_t t = 0; t < r.steps.size(); ++t) {
       EXPECT_EQ(r.steps[t].taken_action, r.steps[t].oracle_action);  // beta 1: the expert acts
-      if (t > 0) EXPECT_EQ(r.steps[t].prev_action, r.steps[t - 1].taken_action);
+      if (t > 0) {
+        EXPECT_EQ(r.steps[t].prev_action, r.steps[t - 1].taken_action);
+      }
     }
   }
   for (uint64_t j = 7; j < 14; ++j) EXPECT_TRUE(seqs.count(j)) << j;  // plan 1 of 7: draws 7..13
@@ -342,9 +344,11 @@ TEST_F(CollectorTest, BatchedEvaluationWithOneSlotIsThePerEpisodePath) {
   eo.max_steps = 40;
   eo.progress = false;
   auto per_episode = eval::RunSplit(
-      split, [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
+      split,
+      [pool](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) {
         return pool->MakeAgent(ep);
-      }, eo);
+      },
+      eo);
   ASSERT_TRUE(per_episode.ok());
   ASSERT_EQ(batched->size(), per_episode->size());
   for (size_t i = 0; i < batched->size(); ++i) {
@@ -405,8 +409,7 @@ TEST_F(CollectorTest, BatchedEvaluationRunsEachChosenEpisodeOnce) {
   }
   // An index outside the split is refused by value.
   o.episodes = {9};
-  EXPECT_NE(EvaluatePolicy(split, *p, o).status().message().find("episode index 9 of a split of 5"),
-            std::string::npos);
+  EXPECT_NE(EvaluatePolicy(split, *p, o).status().message().find("episode index 9 of a split of 5"), std::string::npos);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
-#include "common/config/train_config.h"
-
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+
+#include "common/config/train_config.h"
 
 namespace law::config {
 namespace {
@@ -66,8 +66,7 @@ TEST(TrainConfig, TrainingSafetyKeys) {
   EXPECT_NE(TrainConfig::FromYaml("dagger: {grad_clip: .inf}\n").status().message().find("grad_clip"),
             std::string::npos);
   // A learning rate LibTorch cannot even represent as a float is refused here, not at the first step.
-  EXPECT_NE(TrainConfig::FromYaml("dagger: {lr: 1.0e39}\n").status().message().find("0 < lr <= 1"),
-            std::string::npos);
+  EXPECT_NE(TrainConfig::FromYaml("dagger: {lr: 1.0e39}\n").status().message().find("0 < lr <= 1"), std::string::npos);
 }
 
 TEST(TrainConfig, ServiceDeviceIsRead) {

@@ -236,7 +236,9 @@ TEST(Text, Utf8ChecksAndPrintableEscapes) {
   EXPECT_TRUE(IsValidUtf8("plain and \xc3\xa9"));
   EXPECT_FALSE(IsValidUtf8("bad \xff"));
   EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));  // a UTF-16 surrogate encoded
-  EXPECT_EQ(Printable("a\xff" "b\nc"), "a\\xffb\\x0ac");
+  EXPECT_EQ(Printable("a\xff"
+                      "b\nc"),
+            "a\\xffb\\x0ac");
   EXPECT_EQ(Printable("abcdef", 3), "abc...");
   EXPECT_TRUE(IsValidUtf8(Printable(std::string("\xe2\x82\xac\xe2\x82", 5), 4)));  // a cut character escaped
   EXPECT_EQ(CheckText("name", "ok", 8), "");

@@ -310,8 +310,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path out = argv[1];
-  for (const char* t :
-       {"trajectory", "store", "dataset", "scene", "trajectory_sample", "actor_status", "eval_result", "learner_status"})
+  for (const char* t : {"trajectory", "store", "dataset", "scene", "trajectory_sample", "actor_status", "eval_result",
+                        "learner_status"})
     fs::create_directories(out / t);
   WriteTrajectorySeeds(out / "trajectory");
   WriteStoreSeeds(out / "store");

@@ -122,13 +122,31 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
   // The keys both law train and law-learner write (docs/ARCHITECTURE.md, "train_log.jsonl").
   std::vector<std::string> keys;
   for (auto it = log[0].begin(); it != log[0].end(); ++it) keys.push_back(it.key());
-  EXPECT_EQ(keys, (std::vector<std::string>{"accuracy", "beta", "checkpoint_attempts", "checkpoint_seconds",
-                                            "clipped_updates", "collect_seconds", "collected", "collected_success",
-                                            "dataset", "drain_seconds", "excluded_stale", "grad_norm_max",
-                                            "grad_norm_mean", "grad_norm_p99",
-                                            "iteration", "loss", "policy_version", "skipped_records",
-                                            "skipped_updates", "supervision", "train_samples", "train_seconds",
-                                            "train_threads", "trained_records", "weights_restored"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"accuracy",
+                                            "beta",
+                                            "checkpoint_attempts",
+                                            "checkpoint_seconds",
+                                            "clipped_updates",
+                                            "collect_seconds",
+                                            "collected",
+                                            "collected_success",
+                                            "dataset",
+                                            "drain_seconds",
+                                            "excluded_stale",
+                                            "grad_norm_max",
+                                            "grad_norm_mean",
+                                            "grad_norm_p99",
+                                            "iteration",
+                                            "loss",
+                                            "policy_version",
+                                            "skipped_records",
+                                            "skipped_updates",
+                                            "supervision",
+                                            "train_samples",
+                                            "train_seconds",
+                                            "train_threads",
+                                            "trained_records",
+                                            "weights_restored"}));
   // Resumed, the schedule is done: nothing more is collected.
   auto again = std::move(OpenRun(cfg, dir, true, false)).value();
   EXPECT_EQ(again.state.iteration, 3u);

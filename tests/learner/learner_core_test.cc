@@ -447,8 +447,8 @@ TEST(Ingestor, StoresAcceptedSamplesOnceAndAcksTheirSenders) {
   for (size_t i = 0; i < batch.size(); ++i) batch[i].record = bytes[i];
   auto acks = in.Ingest(batch, {4, 4, 4, 6, 6}, /*learner_version=*/1);
   EXPECT_EQ(acks, (std::set<uint32_t>{4, 6}));
-  EXPECT_EQ(store.size(), 3u);         // (4, 1), (4, 0), (6, 0)
-  EXPECT_EQ(in.duplicates(), 1u);      // (4, 1) twice in one batch
+  EXPECT_EQ(store.size(), 3u);     // (4, 1), (4, 0), (6, 0)
+  EXPECT_EQ(in.duplicates(), 1u);  // (4, 1) twice in one batch
   EXPECT_EQ(in.refusals().count(Refusal::kSteps), 1u);
   EXPECT_EQ(in.ledger().Of(4).watermark, 2u);
   EXPECT_EQ(in.ledger().Of(6).watermark, 1u);
@@ -510,7 +510,7 @@ TEST(ActorRegistry, JoinsSilenceAndWhatTheScheduleWaitsFor) {
   EXPECT_EQ(reg.OnStatus(s, t0 + 10s), ActorRegistry::Seen::kBack);
   s.state = wire::ToWire(wire::ActorState::kStopped);
   reg.OnStatus(s, t0 + 11s);
-  EXPECT_TRUE(reg.Flushed(t0 + 11s));  // stopped: done
+  EXPECT_TRUE(reg.Flushed(t0 + 11s));        // stopped: done
   EXPECT_TRUE(reg.Sweep(t0 + 30s).empty());  // a stopped actor is never reported silent
   // Evaluation actors: not collecting, but waited for at the end.
   auto e = GoodStatus();

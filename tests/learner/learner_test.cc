@@ -5,10 +5,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/config/train_config.h"
 #include "learner/batch.h"
 #include "learner/run_dir.h"
 #include "learner/schedule.h"
-#include "common/config/train_config.h"
 
 namespace law::learner {
 namespace {
@@ -110,7 +110,7 @@ TEST(DaggerSchedule, SupervisionSwitchesAndCompletion) {
   EXPECT_EQ(s.FirstDraw(2), 14u);
   EXPECT_FALSE(s.Finished(2));
   EXPECT_TRUE(s.Finished(3));
-  EXPECT_DOUBLE_EQ(s.Beta(0), 1.0);  // teacher forcing
+  EXPECT_DOUBLE_EQ(s.Beta(0), 1.0);          // teacher forcing
   EXPECT_DOUBLE_EQ(s.Beta(2), 0.75 * 0.75);  // VLN-CE's p = 0.75
 }
 

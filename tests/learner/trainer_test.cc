@@ -6,9 +6,9 @@
 
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <thread>
 
 #include "common/core/process.h"

@@ -6,8 +6,8 @@
 
 #include "common/core/fileio.h"
 #include "common/core/process.h"
-#include "common/policy/encoder_pretrain.h"
 #include "common/core/rng.h"
+#include "common/policy/encoder_pretrain.h"
 #include "tests/testing/fixtures.h"
 #include "tests/testing/policy_fixtures.h"
 
@@ -261,8 +261,13 @@ EncoderFrames ColourFrames(int size, size_t n, uint64_t seed) {
     for (int y = 0; y < size; ++y)
       for (int x = 0; x < size; ++x) {
         const bool top = y < size / 2;
-        f.rgb.insert(f.rgb.end(), {uint8_t(top && red ? 220 : top ? 20 : 128), uint8_t(top ? 20 : 128),
-                                   uint8_t(top && !red ? 220 : top ? 20 : 128)});
+        f.rgb.insert(f.rgb.end(), {uint8_t(top && red ? 220
+                                           : top      ? 20
+                                                      : 128),
+                                   uint8_t(top ? 20 : 128),
+                                   uint8_t(top && !red ? 220
+                                           : top       ? 20
+                                                       : 128)});
         f.depth.push_back(static_cast<uint16_t>(top ? (red ? 60000 : 20000) : 40000));
       }
     for (int cell = 0; cell < 16; ++cell) {

@@ -278,7 +278,7 @@ TEST_P(StoreModes, AFailedWriteOrSyncLeavesNothingBeyondTheEnd) {
     ASSERT_FALSE(failed.ok());
     EXPECT_EQ(failed.code(), core::StatusCode::kIoError);
     EXPECT_EQ(s->size(), 1u);
-    EXPECT_EQ(fs::file_size(path), size);  // cut back
+    EXPECT_EQ(fs::file_size(path), size);     // cut back
     ASSERT_TRUE(s->Append(Payload(3)).ok());  // the store goes on
     auto reopened = TrajectoryStore::Open(path, nullptr, direct());
     ASSERT_EQ(reopened->size(), 2u);

@@ -179,7 +179,9 @@ int main(int argc, char** argv) {
   bcast->add_option("--hold", hold, "seconds to keep the last sample available");
   auto* forge = app.add_subcommand("forge", "try to publish a forged ack, weights or control sample");
   std::string what;
-  forge->add_option("--what", what, "acks|weights|control")->required()->check(CLI::IsMember({"acks", "weights", "control"}));
+  forge->add_option("--what", what, "acks|weights|control")
+      ->required()
+      ->check(CLI::IsMember({"acks", "weights", "control"}));
   forge->add_option("--actor-id", actor, "the actor a forged ack is for");
   forge->add_option("--run-id", run_id, "run id (hex) the sample claims")->transform(hex_to_decimal);
   forge->add_option("--timeout", timeout, "seconds to wait for a matched reader");

@@ -63,7 +63,9 @@ TEST(Wire, QosProfilesAreWhatTheTableSays) {
     int32_t depth;
     ASSERT_TRUE(dds_qget_history(q.get(), &hist, &depth));
     EXPECT_EQ(hist, w.hist);
-    if (w.depth > 0) EXPECT_EQ(depth, w.depth);
+    if (w.depth > 0) {
+      EXPECT_EQ(depth, w.depth);
+    }
     if (w.dur == DDS_DURABILITY_TRANSIENT_LOCAL) {
       // A late joiner is served from the durability service's history: it must match.
       dds_duration_t cleanup;
