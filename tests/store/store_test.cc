@@ -215,7 +215,9 @@ TEST_P(StoreModes, AppendReopenAndCutATornTail) {
     ASSERT_TRUE(s.ok());
     for (int i = 0; i < 3; ++i) ASSERT_TRUE(s->Append("record " + std::to_string(i)).ok());
     EXPECT_EQ(s->size(), 3u);
-    if (!direct()) EXPECT_FALSE(s->direct_io());
+    if (!direct()) {
+      EXPECT_FALSE(s->direct_io());
+    }
   }
   // Each append ends padded to a 4 KiB block, which is not a torn tail.
   EXPECT_EQ(fs::file_size(path), 3u * 4096);
