@@ -18,7 +18,11 @@
 #   4. memory: actor RSS, learner RSS at N and 10N stored records;
 #   5. secure: ingest,
 #      weights (wire and real path) and a late joiner's first weights with DDS
-#      Security, each beside the same measurement with the plain XML.
+#      Security, each beside the same measurement with the plain XML;
+#   6. old (only with BENCH_OLD=DIR, a built checkout of an earlier commit:
+#      DIR/build/bin, DIR/configs): ingest, collection with 2 actors and the
+#      real weights path of this build, each beside the same measurement with
+#      DIR's binaries and config, in interleaved rounds (medians).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
@@ -28,7 +32,8 @@ D=${BENCH_DOMAIN:-81}
 N=${BENCH_INGEST_N:-1000}            # flood records per ingest measurement (~0.8 GB)
 ENVS=${BENCH_ACTOR_ENVS:-4}          # envs per actor in the collection runs
 COLLECT_S=${BENCH_COLLECT_SECONDS:-20}
-SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights secure}  # a subset re-runs only those
+OLD=${BENCH_OLD:-}                    # a built checkout to compare against (section 6)
+SECTIONS=${BENCH_SERVICE_SECTIONS:-ingest collect weights secure${OLD:+ old}}  # a subset re-runs only those
 W=$SRC/build/bench-service
 export CYCLONEDDS_URI="file://$SRC/deploy/cyclonedds/loopback.xml"
 rm -rf "$W" /dev/shm/law-bench-service.$$
@@ -206,23 +211,23 @@ fi
 
 # ---------------------------------------------------------------- 2. collection
 SCENE=$(ls "$DATA"/scenes/procedural/*/*.glb | head -1)
-want collect && for K in 1 2 4; do
-  TOTAL=$((K * ENVS))
-  log "2. collection: $K actor(s) x $ENVS envs"
-  R="$W/collect$K"
+# collect_run TAG K: K actors of ENVS envs and a learner that only collects, for
+# COLLECT_S s; prints "learner_steps_per_s actor_steps_per_s actor_rss_mb" (steady state).
+collect_run() {
+  local tag=$1 K=$2 R="$W/$1"
   for a in $(seq 0 $((K - 1))); do
-    start actor$a-c$K "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
-      --run "bench_collect$K"
+    start actor$a-$tag "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
+      --run "bench_$tag"
   done
-  start learner-c$K "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$R" --domain $D \
-    --run "bench_collect$K"
-  wait_for "$W/learner-c$K.log" "published weights version 0" 120 learner-c$K
+  start learner-$tag "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$R" --domain $D \
+    --run "bench_$tag"
+  wait_for "$W/learner-$tag.log" "published weights version 0" 120 learner-$tag
   sleep $((COLLECT_S + 6))
-  stop learner-c$K $(for a in $(seq 0 $((K - 1))); do echo actor$a-c$K; done)
+  stop learner-$tag $(for a in $(seq 0 $((K - 1))); do echo actor$a-$tag; done)
   # Steady state: the learner's lines from 5 s after the first stored record on.
-  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(python3 - "$R" "$K" <<'EOF'
+  python3 - "$R" <<'EOF'
 import json, sys, glob
-r, k = sys.argv[1], int(sys.argv[2])
+r = sys.argv[1]
 L = [json.loads(x) for x in open(f"{r}/metrics/learner.jsonl")]
 first = next(x["t"] for x in L if x["stored"] > 0)
 w = [x for x in L if x["t"] >= first + 5]
@@ -235,7 +240,11 @@ for f in glob.glob(f"{r}/metrics/actor-*.jsonl"):
     rss += [x["rss_mb"] for x in a]
 print(sps, asps, max(rss) if rss else 0)
 EOF
-  )
+}
+want collect && for K in 1 2 4; do
+  TOTAL=$((K * ENVS))
+  log "2. collection: $K actor(s) x $ENVS envs"
+  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(collect_run collect$K $K)
   "$BIN/law" sim run --scene "$SCENE" --envs $TOTAL --steps $((TOTAL * 1500)) --width 64 --height 64 > "$W/sim$K.log" 2>&1
   SIM_SPS=$(sed -n 's/.*RGB-D: \([0-9.]*\) steps\/s.*/\1/p' "$W/sim$K.log")
   emit service_collect_${K}actor_steps_per_s "$LEARNER_SPS" steps/s "$SIM_SPS"
@@ -395,6 +404,45 @@ emit service_secure_weights_paper_received_all4_ms "${S_PAPER4[secure]}" ms "${S
 emit service_secure_weights_cpu_default_applied_ms "${S_REAL[secure]}" ms "${S_REAL[plain]}"
 emit service_secure_weights_cpu_default_applied_all4_ms "${S_REAL4[secure]}" ms "${S_REAL4[plain]}"
 emit service_secure_late_joiner_weights_s "${S_LATE[secure]}" s "${S_LATE[plain]}"
+fi
+
+# ---------------------------------------------------------------- 6. old
+# This build against an earlier one (BENCH_OLD): the same ingest flood, the same
+# 2-actor collection and the same real weights path, each run with either build's
+# binaries and config in turn, REPS rounds interleaved; medians, this build's
+# figure as the value and the old one's as the baseline.
+if want old; then
+[ -x "$OLD/build/bin/law-learner" ] || { log "6. old: BENCH_OLD=$OLD has no build/bin/law-learner"; exit 1; }
+NEW_BIN=$BIN NEW_CPU=("${CPU[@]}")
+build_of() {  # build_of new|old
+  if [ "$1" = old ]; then BIN=$OLD/build/bin CPU=(--config "$OLD/configs/cpu_default.yaml" --set "dataset.dir=$DATA")
+  else BIN=$NEW_BIN CPU=("${NEW_CPU[@]}"); fi
+}
+REPS=${BENCH_OLD_REPS:-3}
+declare -A O_ING O_COL O_W
+for r in $(seq 1 "$REPS"); do
+  for b in new old; do
+    build_of $b
+    start_learner learner-o$b$r "$W/old-ingest-$b$r"
+    flood flood-o$b$r bench_learner_o$b$r "$W/old-ingest-$b$r" 1 "$N" --pre-encode
+    stop learner-o$b$r
+    rm -f "$W/old-ingest-$b$r/trajectories.log"
+    O_ING[$b]+=" $(acked flood-o$b$r)"
+    read -r sps _ _ < <(collect_run ocollect$b$r 2)
+    O_COL[$b]+=" $sps"
+    weights_real ow$b$r "${CPU[1]}" 2
+    read -r lat _ _ _ < <(latency ow$b$r)
+    O_W[$b]+=" $lat"
+    log "6. old, round $r of $REPS ($b): ingest $(acked flood-o$b$r) MB/s, collection $sps steps/s, weights applied $lat ms"
+  done
+done
+build_of new
+# shellcheck disable=SC2086 # the lists are space-separated numbers
+emit service_vs_old_ingest_mb_per_s "$(stat med ${O_ING[new]})" MB/s "$(stat med ${O_ING[old]})"
+# shellcheck disable=SC2086
+emit service_vs_old_collect_2actor_steps_per_s "$(stat med ${O_COL[new]})" steps/s "$(stat med ${O_COL[old]})"
+# shellcheck disable=SC2086
+emit service_vs_old_weights_cpu_default_applied_ms "$(stat med ${O_W[new]})" ms "$(stat med ${O_W[old]})"
 fi
 
 python3 -c "
