@@ -2,7 +2,8 @@
 # experiment trains with this config; only seed and dagger.supervision differ,
 # and the script loads the dataset's pretrained encoders (law pretrain-encoders,
 # frozen). The small CMA (hidden 64, 32x32 RGB-D, frozen GloVe) of the hour
-# preset; the recipe (chosen on a separate dev dataset, docs/RESULTS.md "Recipe"):
+# preset; the recipe (chosen on a separate dev dataset, docs/RECIPE.md, which
+# also lists what differs from the paper):
 # a teacher-forcing phase of 3000 episodes, 4 epochs (VLN-CE trains on
 # teacher-forced episodes first), then 3 DAgger iterations of 1000 episodes with
 # beta = 0.5^i (0.5, 0.25, 0.125), each training one epoch over the aggregate;
