@@ -409,8 +409,9 @@ fi
 # ---------------------------------------------------------------- 6. old
 # This build against an earlier one (BENCH_OLD): the same ingest flood, the same
 # 2-actor collection and the same real weights path, each run with either build's
-# binaries and config in turn, REPS rounds interleaved; medians, this build's
-# figure as the value and the old one's as the baseline.
+# binaries and config in turn, BENCH_OLD_REPS rounds (4) interleaved, either
+# build first in alternate rounds; medians, this build's figure as the value and
+# the old one's as the baseline.
 if want old; then
 [ -x "$OLD/build/bin/law-learner" ] || { log "6. old: BENCH_OLD=$OLD has no build/bin/law-learner"; exit 1; }
 NEW_BIN=$BIN NEW_CPU=("${CPU[@]}")
@@ -418,10 +419,12 @@ build_of() {  # build_of new|old
   if [ "$1" = old ]; then BIN=$OLD/build/bin CPU=(--config "$OLD/configs/cpu_default.yaml" --set "dataset.dir=$DATA")
   else BIN=$NEW_BIN CPU=("${NEW_CPU[@]}"); fi
 }
-REPS=${BENCH_OLD_REPS:-3}
+REPS=${BENCH_OLD_REPS:-4}
 declare -A O_ING O_COL O_W
 for r in $(seq 1 "$REPS"); do
-  for b in new old; do
+  order="new old"
+  [ $((r % 2)) = 0 ] && order="old new"  # either build first in turn: no order bias
+  for b in $order; do
     build_of $b
     start_learner learner-o$b$r "$W/old-ingest-$b$r"
     flood flood-o$b$r bench_learner_o$b$r "$W/old-ingest-$b$r" 1 "$N" --pre-encode
