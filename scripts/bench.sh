@@ -6,7 +6,8 @@
 # Then batched evaluation against the per-episode path (scripts/bench-eval.sh;
 # BENCH_EVAL=0 skips it), and the service benchmarks (scripts/bench-service.sh: DDS ingest, collection,
 # weight broadcast, memory; a few minutes), merged into the same file;
-# BENCH_SERVICE=0 skips them.
+# BENCH_SERVICE=0 skips them; BENCH_OLD=DIR (a built checkout of an earlier
+# commit) adds their comparison with DIR's binaries, side by side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh > /dev/null
