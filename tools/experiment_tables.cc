@@ -321,7 +321,9 @@ std::string MainTableSection(const ReportContext& ctx) {
   const Experiment& x = ctx.x();
   std::string md =
       "## 3. Goal vs LAW pano (the paper's Table 1)\n\n"
-      "Each run at its final checkpoint (highest iteration evaluated on the split); mean over seeds ± the 95% "
+      "Each run at its reported checkpoint (the one chosen on val_seen's first episodes, its `selection` in "
+      "summary.json, never on val_unseen; without a selection, the highest iteration evaluated on the split); "
+      "\"iteration\" is its range over the seeds. Mean over seeds ± the 95% "
       "Student t interval (n − 1 degrees of freedom; none with one seed). \"episodes\" is the number scored per seed "
       "(episodes with an error are left out); \"paper\" is Table 1 (SR SPL nDTW SDTW WA) with TL NE OS from the "
       "supplement's full table, on R2R.\n\n";
@@ -500,7 +502,7 @@ Result<std::string> AblationSection(ReportContext& ctx) {
   for (const auto& s : sups)
     if (s != kGoal && s != kLawPano) extra.push_back(s);
   md += fmt::format(
-      "On {}, every supervision run there, each at its final checkpoint; mean over seeds ± 95% t "
+      "On {}, every supervision run there, each at its reported checkpoint; mean over seeds ± 95% t "
       "interval. ",
       d->name);
   if (extra.empty())

@@ -223,9 +223,11 @@ Status RunLabels(const LabelArgs& a) {
                  {"episodes_without_a_stop_label", m.no_stop},
                  {"stopped", m.stopped / n},
                  {"success", m.success / n},
-                 {"stop_to_goal_mean", d.empty() ? 0.0 : std::accumulate(d.begin(), d.end(), 0.0) / d.size()},
-                 {"stop_to_goal_p90", d.empty() ? 0.0 : d[d.size() * 9 / 10]},
                  {"stop_to_goal_measured", d.size()}};
+    // Not measured (no --dataset, or no episode with a STOP label): null, not 0.
+    j[oracle]["stop_to_goal_mean"] =
+        d.empty() ? nlohmann::json() : nlohmann::json(std::accumulate(d.begin(), d.end(), 0.0) / d.size());
+    j[oracle]["stop_to_goal_p90"] = d.empty() ? nlohmann::json() : nlohmann::json(d[d.size() * 9 / 10]);
   }
   if (a.json) {
     std::printf("%s\n", j.dump().c_str());
@@ -233,14 +235,19 @@ Status RunLabels(const LabelArgs& a) {
   }
   std::printf("%-18s %8s %8s %10s %8s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep", "stops/ep",
               "no-stop", "stopped", "success", "stop->goal", "p90");
+  auto metres = [](const nlohmann::json& v) {
+    return v.is_null() ? std::string("-") : fmt::format("{:.2f}", v.get<double>());
+  };
   for (auto it = j.begin(); it != j.end(); ++it) {
     const auto& v = it.value();
-    std::printf("%-18s %8llu %8.1f %10.2f %8.2f %8llu %8.3f %8.3f %10.2f %10.2f\n", it.key().c_str(),
+    std::printf("%-18s %8llu %8.1f %10.2f %8.2f %8llu %8.3f %8.3f %10s %10s\n", it.key().c_str(),
                 v["episodes"].get<unsigned long long>(), v["steps_per_episode"].get<double>(),
                 v["inflections_per_episode"].get<double>(), v["stop_labels_per_episode"].get<double>(),
                 v["episodes_without_a_stop_label"].get<unsigned long long>(), v["stopped"].get<double>(),
-                v["success"].get<double>(), v["stop_to_goal_mean"].get<double>(), v["stop_to_goal_p90"].get<double>());
+                v["success"].get<double>(), metres(v["stop_to_goal_mean"]).c_str(),
+                metres(v["stop_to_goal_p90"]).c_str());
   }
+  if (a.dataset.empty()) std::printf("(stop->goal: where the first STOP label falls, with --dataset)\n");
   return Status::Ok();
 }
 

@@ -26,6 +26,19 @@ check "the run logs each iteration and plots its curves" "[ \$(wc -l < $DIR/clea
 episodes "$DIR/clean" > "$DIR/clean.ids"
 check "the clean run stored 6 episodes in each of 4 iterations" "[ \$(awk '{print \$1}' $DIR/clean.ids | uniq -c | awk '\$1 == 6' | wc -l) -eq 4 ]"
 
+# law store labels: per supervision, from the store; with --dataset, where each
+# episode's first STOP label falls. The LAW-pano oracle says STOP only within
+# 0.5 m (geodesic) of its final waypoint, the goal, so no measured distance exceeds it.
+"$LAW" store labels --run-dir "$DIR/clean" --json > "$DIR/labels.json"
+check "store labels counts the 24 episodes, no STOP distances without a dataset" \
+  "python3 -c \"import json; v = json.load(open('$DIR/labels.json'))['law-pano']; assert v['episodes'] == 24 and v['stop_to_goal_measured'] == 0 and v['stop_to_goal_mean'] is None, v\""
+"$LAW" store labels --run-dir "$DIR/clean" --dataset "$DIR/ds" --json > "$DIR/labels-ds.json"
+check "store labels with the dataset: every STOP label within 0.5 m of the goal" \
+  "python3 -c \"import json; v = json.load(open('$DIR/labels-ds.json'))['law-pano']; n = v['stop_to_goal_measured']; assert n == 24 - v['episodes_without_a_stop_label'] and n > 0 and 0 <= v['stop_to_goal_mean'] <= v['stop_to_goal_p90'] <= 0.5 + 1e-3, v\""
+"$LAW" store labels --run-dir "$DIR/clean" --by-iteration --json > "$DIR/labels-it.json"
+check "store labels --by-iteration: 6 episodes in each of 4 iterations" \
+  "python3 -c \"import json; v = json.load(open('$DIR/labels-it.json')); assert sorted(v) == ['law-pano it %d' % i for i in range(4)] and all(x['episodes'] == 6 for x in v.values()), v\""
+
 # Each crash point: killed there, then resumed.
 for point in collect.appended:9 store.append.torn:14 trainer.step:6 checkpoint.saved:2; do
   name=${point//[:.]/_}
