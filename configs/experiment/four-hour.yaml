@@ -8,8 +8,8 @@
 # teacher-forced episodes first), then 3 DAgger iterations of 1000 episodes with
 # beta = 0.5^i (0.5, 0.25, 0.125), each training one epoch over the aggregate;
 # batch 16 at lr 2e-3. 21 runs (3 seeds x goal, LAW pano, step, #2, #4 on the
-# benchmark dataset, goal and LAW pano on the R2R-like one) take about four
-# hours on 2 cores.
+# benchmark dataset, goal and LAW pano on the R2R-like one) fit in four hours
+# on 2 cores (measured: 6-7 min a run, evaluation included; ~2.5 h in all).
 seed: 1
 dataset: {dir: set-by-the-script}
 policy: {hidden: 64, text_hidden: 32, depth_size: 32, rgb_size: 32, depth_channels: 16, rgb_channels: 16, spatial_embed: 8, depth_out: 16, rgb_out: 16, glove: ../shared/data/r2r_vlnce_v1-3/embeddings.json.gz}
