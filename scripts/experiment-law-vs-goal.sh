@@ -14,7 +14,7 @@
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
 #            four-hour (default): 3 seeds of goal, LAW pano, the ablation and the
-#            R2R-like pair (21 runs) within four hours on 2 cores (6-7 min a run)
+#            R2R-like pair (21 runs): 6-7 min a run, 2.5 h, 2 cores
 #            (configs/experiment/four-hour.yaml: a teacher-forcing phase, then DAgger).
 #            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
