@@ -146,7 +146,9 @@ Status Collector::StartNext(int k) {
   s.record.dagger_iteration = plan_.iteration;
   s.prev_action = -1;
   s.active = true;
-  if (policy_) LAW_RETURN_IF_ERROR(policy_->StartEpisode(k, s.ep->instruction_tokens));
+  // At beta 1 the expert takes every action: the policy never acts in this episode,
+  // so its instruction is not encoded (a tenth of an actor's time in teacher forcing).
+  if (policy_ && s.beta < 1.0) LAW_RETURN_IF_ERROR(policy_->StartEpisode(k, s.ep->instruction_tokens));
   return Status::Ok();
 }
 
@@ -186,22 +188,26 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
   }
   for (int k : envs)
     if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
-  // One batched forward pass for the policy's actions.
+  // One batched forward pass for the policy's actions, over the slots whose episode
+  // may take one (beta < 1; a slot still finishing a beta-1 episode of the previous
+  // plan has no episode started in the policy).
   std::vector<int> policy_action(K, -1);
-  const bool any_policy =
-      policy_ && std::any_of(envs.begin(), envs.end(), [&](int k) { return slots_[k]->beta < 1.0; });
-  if (any_policy) {
+  std::vector<int> acting;
+  if (policy_)
+    for (int k : envs)
+      if (slots_[k]->beta < 1.0) acting.push_back(k);
+  if (!acting.empty()) {
     Timer t(&times_.inference);
     std::vector<const float*> d;
     std::vector<const uint8_t*> c;
     std::vector<int> prev;
-    for (int k : envs) {
+    for (int k : acting) {
       d.push_back(env_.depth(k));
       c.push_back(env_.rgb(k));
       prev.push_back(slots_[k]->prev_action);
     }
-    LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(envs, d, c, prev, /*sample=*/true, &sample_rng_));
-    for (size_t i = 0; i < envs.size(); ++i) policy_action[envs[i]] = acts[i];
+    LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
+    for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
   }
   // Mix and record.
   std::vector<sim::Action> taken(K, sim::Action::kStop);

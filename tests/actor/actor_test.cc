@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -313,6 +314,100 @@ TEST_F(CollectorTest, NewWeightsBetweenStepsReachTheEpisodesStartedAfter) {
   // beta 0: the (untrained) policy acts, so its actions differ from the oracle's somewhere.
   EXPECT_GT(policy_actions, 0);
   EXPECT_GT(steps, 0);
+}
+
+// A policy that counts what the collector asks of it, acting through a real one.
+class CountingPolicy : public policy::ActingPolicy {
+ public:
+  explicit CountingPolicy(policy::ActingPolicy* p) : p_(p) {}
+  const policy::PolicyConfig& config() const override { return p_->config(); }
+  int64_t num_parameters() const override { return p_->num_parameters(); }
+  int64_t num_trained_parameters() const override { return p_->num_trained_parameters(); }
+  void ResetStates(int n) override { p_->ResetStates(n); }
+  core::Status StartEpisode(int env, const std::vector<int>& tokens) override {
+    ++starts;
+    return p_->StartEpisode(env, tokens);
+  }
+  core::Result<std::vector<int>> Act(const std::vector<int>& envs, const std::vector<const float*>& depth,
+                                     const std::vector<const uint8_t*>& rgb, const std::vector<int>& prev, bool sample,
+                                     core::Rng* rng) override {
+    ++acts;
+    return p_->Act(envs, depth, rgb, prev, sample, rng);
+  }
+  core::Status ImportWeights(const std::string& bytes) override { return p_->ImportWeights(bytes); }
+  int starts = 0, acts = 0;
+
+ private:
+  policy::ActingPolicy* p_;
+};
+
+TEST_F(CollectorTest, AtBetaOneThePolicyIsNeverAskedAndTheRecordsAreTheSame) {
+  // Teacher forcing: the expert takes every action, so neither the instruction
+  // encoder nor the forward pass runs, and the records are those of a collector
+  // that has no policy at all.
+  auto split = Split();
+  auto real = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
+  CountingPolicy counting(real.get());
+  CollectorOptions o;
+  o.envs = 3;
+  o.threads = 1;
+  o.max_steps = 40;
+  o.seed = 8;
+  Collector with(split, &counting, 16, 16, o), without(split, nullptr, 16, 16, o);
+  ASSERT_TRUE(with.Begin(Plan(0, 5)).ok());
+  ASSERT_TRUE(without.Begin(Plan(0, 5)).ok());
+  auto a = RunToIdle(with), b = RunToIdle(without);
+  EXPECT_EQ(counting.starts, 0);
+  EXPECT_EQ(counting.acts, 0);
+  EXPECT_EQ(with.times().inference, 0);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.size(), 5u);
+  auto by_seq = [](std::vector<store::TrajectoryRecord>& v) {
+    std::sort(v.begin(), v.end(), [](const auto& x, const auto& y) { return x.seq < y.seq; });
+  };
+  by_seq(a);
+  by_seq(b);
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].steps.size(), b[i].steps.size()) << a[i].seq;
+    for (size_t t = 0; t < a[i].steps.size(); ++t) EXPECT_EQ(a[i].steps[t].taken_action, b[i].steps[t].taken_action);
+  }
+}
+
+TEST_F(CollectorTest, APlanBelowBetaOneActsOnlyForItsOwnEpisodes) {
+  // Async mode: a plan at beta 0 begins while beta-1 episodes of the previous plan
+  // still run. The forward pass takes only the slots of beta-0 episodes, each of
+  // which was started in the policy; the beta-1 episodes finish under the expert.
+  auto split = Split();
+  auto real = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
+  CountingPolicy counting(real.get());
+  CollectorOptions o;
+  o.envs = 3;
+  o.threads = 1;
+  o.max_steps = 40;
+  o.seed = 9;
+  Collector c(split, &counting, 16, 16, o);
+  ASSERT_TRUE(c.Begin(Plan(0, 3)).ok());  // beta 1: three episodes, one per slot
+  std::vector<store::TrajectoryRecord> out;
+  ASSERT_TRUE(c.Step(&out).ok());
+  ASSERT_TRUE(c.Begin(Plan(1, 4, /*beta=*/0.0)).ok());
+  auto rest = RunToIdle(c);
+  out.insert(out.end(), rest.begin(), rest.end());
+  ASSERT_EQ(out.size(), 7u);
+  int expert_only = 0, policy_acted = 0;
+  for (const auto& r : out) {
+    bool all_expert = true;
+    for (const auto& s : r.steps) all_expert &= s.taken_action == s.oracle_action;
+    if (r.dagger_iteration == 0) {
+      EXPECT_TRUE(all_expert) << r.seq;  // beta 1
+      ++expert_only;
+    } else {
+      policy_acted += !all_expert;
+    }
+  }
+  EXPECT_EQ(expert_only, 3);
+  EXPECT_GT(policy_acted, 0);     // beta 0: the untrained policy took some actions
+  EXPECT_EQ(counting.starts, 4);  // the four beta-0 episodes only
+  EXPECT_GT(counting.acts, 0);    // and none failed: the real policy refuses an env with no episode started
 }
 
 TEST_F(CollectorTest, BetaBelowOneWithoutAPolicyIsRefused) {
