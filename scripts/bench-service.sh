@@ -240,6 +240,7 @@ for f in glob.glob(f"{r}/metrics/actor-*.jsonl"):
     rss += [x["rss_mb"] for x in a]
 print(sps, asps, max(rss) if rss else 0)
 EOF
+  rm -f "$R/trajectories.log"  # GBs of scratch records (20 s at 7k steps/s: ~3 GB)
 }
 want collect && for K in 1 2 4; do
   TOTAL=$((K * ENVS))
