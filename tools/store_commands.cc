@@ -30,29 +30,25 @@ struct StoreArgs {
   bool labels = false;  // list: each record's oracle labels too
 };
 
-// Every record's key, in store order.
-core::Result<std::vector<store::TrajectoryKey>> ReadKeys(const std::string& run_dir, uint64_t* bytes,
-                                                         store::StoreScan* scan) {
+// The run's store, read-only; with `keys`, every record's key in store order.
+core::Result<store::TrajectoryStore> OpenStore(const std::string& run_dir,
+                                               std::vector<store::TrajectoryKey>* keys = nullptr) {
   const std::string path = (std::filesystem::path(run_dir) / "trajectories.log").string();
   if (!std::filesystem::exists(path))
     return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
-  std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path, &keys));
-  *bytes = s.bytes();
-  *scan = s.scan();
-  return keys;
+  return store::TrajectoryStore::OpenReadOnly(path, keys);
 }
 
 // The records training cannot use (learner/ingest.h CheckRecord against the
 // run's RUN/config.yaml): their indices with why, in store order. nullopt
 // without a config.yaml to check against.
-core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusable(const std::string& run_dir) {
+core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusable(const std::string& run_dir,
+                                                                                  const store::TrajectoryStore& s) {
   const auto dir = std::filesystem::path(run_dir);
   using Found = std::optional<std::vector<std::pair<size_t, std::string>>>;
   if (!std::filesystem::exists(dir / "config.yaml")) return Found();
   LAW_ASSIGN_OR_RETURN(auto cfg, config::TrainConfig::FromFile((dir / "config.yaml").string()));
   const learner::RecordContract contract = learner::TrainingContract(cfg);
-  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly((dir / "trajectories.log").string()));
   std::vector<std::pair<size_t, std::string>> out;
   for (size_t i = 0; i < s.size(); ++i) {
     learner::SkippedRecord why;
@@ -63,10 +59,11 @@ core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusabl
 }
 
 Status RunStats(const StoreArgs& a) {
-  uint64_t bytes = 0;
-  store::StoreScan scan;
-  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
-  LAW_ASSIGN_OR_RETURN(auto unusable, Unusable(a.run_dir));
+  std::vector<store::TrajectoryKey> keys;
+  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir, &keys));
+  const uint64_t bytes = s.bytes();
+  const store::StoreScan scan = s.scan();
+  LAW_ASSIGN_OR_RETURN(auto unusable, Unusable(a.run_dir, s));
   std::set<store::TrajectoryKey> distinct(keys.begin(), keys.end());
   std::map<uint32_t, int> per_actor;
   std::map<uint64_t, int> per_version;
@@ -132,22 +129,15 @@ Status RunStats(const StoreArgs& a) {
 }
 
 Status RunList(const StoreArgs& a) {
-  uint64_t bytes = 0;
-  store::StoreScan scan;
-  LAW_ASSIGN_OR_RETURN(auto keys, ReadKeys(a.run_dir, &bytes, &scan));
+  std::vector<store::TrajectoryKey> keys;
+  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir, &keys));
   std::printf("# index iteration actor run seq policy_version episode_id%s\n",
               a.labels ? " labels (S stop, F forward, L left, R right; lower case: the action taken differs)" : "");
-  std::optional<store::TrajectoryStore> s;
-  if (a.labels) {
-    LAW_ASSIGN_OR_RETURN(auto opened, store::TrajectoryStore::OpenReadOnly(
-                                          (std::filesystem::path(a.run_dir) / "trajectories.log").string()));
-    s.emplace(std::move(opened));
-  }
   for (size_t i = 0; i < keys.size(); ++i) {
     const auto& k = keys[i];
     std::string labels;
-    if (s) {
-      LAW_ASSIGN_OR_RETURN(std::string bytes, s->Read(i));
+    if (a.labels) {
+      LAW_ASSIGN_OR_RETURN(std::string bytes, s.Read(i));
       LAW_ASSIGN_OR_RETURN(auto r, store::DecodeTrajectory(bytes, fmt::format("record {}", i)));
       labels = " ";
       for (const auto& st : r.steps) {
@@ -171,8 +161,7 @@ struct LabelArgs {
 // With --dataset, where each episode's first STOP label falls: the geodesic
 // distance from that step's pose to the episode's goal.
 Status RunLabels(const LabelArgs& a) {
-  const auto path = (std::filesystem::path(a.run_dir) / "trajectories.log").string();
-  LAW_ASSIGN_OR_RETURN(auto s, store::TrajectoryStore::OpenReadOnly(path));
+  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir));
   std::optional<eval::SplitWorlds> split;
   std::map<std::string, const episodes::Episode*> by_id;
   if (!a.dataset.empty()) {
@@ -187,7 +176,8 @@ Status RunLabels(const LabelArgs& a) {
   std::map<std::string, Sums> per;
   for (size_t i = 0; i < s.size(); ++i) {
     LAW_ASSIGN_OR_RETURN(std::string bytes, s.Read(i));
-    LAW_ASSIGN_OR_RETURN(auto r, store::DecodeTrajectory(bytes, fmt::format("{}: record {}", path, i)));
+    LAW_ASSIGN_OR_RETURN(auto r,
+                         store::DecodeTrajectory(bytes, fmt::format("{}/trajectories.log: record {}", a.run_dir, i)));
     Sums& m = per[a.by_iteration ? fmt::format("{} it {}", r.oracle, r.dagger_iteration) : r.oracle];
     ++m.episodes;
     m.steps += r.steps.size();
