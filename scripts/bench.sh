@@ -12,29 +12,27 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh > /dev/null
 build/bin/law_bench --benchmark_color=false --results=build/bench-results.json "$@"
-if [ "${BENCH_EVAL:-1}" != 0 ]; then
-  echo
-  echo "== evaluation: batched against per-episode (scripts/bench-eval.sh)"
-  scripts/bench-eval.sh build/bench-eval.json
-  python3 - build/bench-results.json build/bench-eval.json <<'PY'
+# merge FILE: FILE's figures into build/bench-results.json (replacing those of the same name).
+merge() {
+  python3 - build/bench-results.json "$1" <<'PY'
 import json, sys
 main, extra = (json.load(open(p)) for p in sys.argv[1:])
 names = {e["name"] for e in extra}
 json.dump([e for e in main if e["name"] not in names] + extra, open(sys.argv[1], "w"), indent=2)
 open(sys.argv[1], "a").write("\n")
 PY
+}
+if [ "${BENCH_EVAL:-1}" != 0 ]; then
+  echo
+  echo "== evaluation: batched against per-episode (scripts/bench-eval.sh)"
+  scripts/bench-eval.sh build/bench-eval.json
+  merge build/bench-eval.json
 fi
 if [ "${BENCH_SERVICE:-1}" != 0 ]; then
   echo
   echo "== service benchmarks (scripts/bench-service.sh)"
   scripts/bench-service.sh build/bench-service.json
-  python3 - build/bench-results.json build/bench-service.json <<'PY'
-import json, sys
-main, service = (json.load(open(p)) for p in sys.argv[1:])
-names = {e["name"] for e in service}
-json.dump([e for e in main if e["name"] not in names] + service, open(sys.argv[1], "w"), indent=2)
-open(sys.argv[1], "a").write("\n")
-PY
+  merge build/bench-service.json
 fi
 echo
 echo "== build/bench-results.json"
