@@ -316,6 +316,16 @@ TEST_F(CollectorTest, NewWeightsBetweenStepsReachTheEpisodesStartedAfter) {
   EXPECT_GT(steps, 0);
 }
 
+// Three environments on one thread, episodes of at most 40 steps.
+CollectorOptions ThreeEnvs(uint64_t seed) {
+  CollectorOptions o;
+  o.envs = 3;
+  o.threads = 1;
+  o.max_steps = 40;
+  o.seed = seed;
+  return o;
+}
+
 // A policy that counts what the collector asks of it, acting through a real one.
 class CountingPolicy : public policy::ActingPolicy {
  public:
@@ -348,11 +358,7 @@ TEST_F(CollectorTest, AtBetaOneThePolicyIsNeverAskedAndTheRecordsAreTheSame) {
   auto split = Split();
   auto real = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
   CountingPolicy counting(real.get());
-  CollectorOptions o;
-  o.envs = 3;
-  o.threads = 1;
-  o.max_steps = 40;
-  o.seed = 8;
+  const CollectorOptions o = ThreeEnvs(8);
   Collector with(split, &counting, 16, 16, o), without(split, nullptr, 16, 16, o);
   ASSERT_TRUE(with.Begin(Plan(0, 5)).ok());
   ASSERT_TRUE(without.Begin(Plan(0, 5)).ok());
@@ -380,12 +386,7 @@ TEST_F(CollectorTest, APlanBelowBetaOneActsOnlyForItsOwnEpisodes) {
   auto split = Split();
   auto real = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
   CountingPolicy counting(real.get());
-  CollectorOptions o;
-  o.envs = 3;
-  o.threads = 1;
-  o.max_steps = 40;
-  o.seed = 9;
-  Collector c(split, &counting, 16, 16, o);
+  Collector c(split, &counting, 16, 16, ThreeEnvs(9));
   ASSERT_TRUE(c.Begin(Plan(0, 3)).ok());  // beta 1: three episodes, one per slot
   std::vector<store::TrajectoryRecord> out;
   ASSERT_TRUE(c.Step(&out).ok());
