@@ -122,6 +122,10 @@ fi
 ITERATIONS=$(sed -n 's/.*iterations: *\([0-9]*\).*/\1/p' "$OUT/config.yaml" | head -n 1)
 [ -n "$ITERATIONS" ] || { echo "experiment: $OUT/config.yaml names no dagger iterations" >&2; exit 1; }
 T0=$(date +%s)
+# The wall time of every call so far: OUT/wall_s is rewritten after each run, so a call
+# that is killed (between or during runs) still counts up to its last finished run.
+WALL_BEFORE=$(cat "$OUT/wall_s" 2> /dev/null || echo 0)
+save_wall() { echo $((WALL_BEFORE + $(date +%s) - T0)) > "$OUT/wall_s"; }
 [ -s "$OUT/started" ] || date -u +%Y-%m-%dT%H:%M:%SZ > "$OUT/started"  # the first call's start
 STARTED=$(cat "$OUT/started")
 log() { printf '[experiment %s, %s] %s\n' "$PRESET" "$(date -u -d @$(($(date +%s) - T0)) +%H:%M:%S)" "$*"; }
@@ -246,9 +250,10 @@ for i in "${!RUNS[@]}"; do
   eta=""
   [ $worked -gt 0 ] && eta=", ETA $((worked_s * (n - i - 1) / worked)) s"
   log "run $((i + 1))/$n $ds $sup seed $seed: $took s; elapsed $(($(date +%s) - T0)) s$eta"
+  save_wall
 done
-WALL=$(($(date +%s) - T0 + $(cat "$OUT/wall_s" 2> /dev/null || echo 0)))
-echo "$WALL" > "$OUT/wall_s"
+save_wall
+WALL=$(cat "$OUT/wall_s")
 
 # ---- summary.json: what was run and where every file is
 COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
