@@ -209,17 +209,19 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
     for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
   }
-  // Mix and record.
+  // Mix and record, every running slot in parallel (each writes only its own slot:
+  // its coin flips, its record, its entry of `taken`).
   std::vector<sim::Action> taken(K, sim::Action::kStop);
   std::vector<bool> active(K, false);
+  for (int k : envs) active[k] = true;
   {
     Timer t(&times_.record);
-    for (int k : envs) {
+    env_.ForEach([&](int k) {
+      if (!active[k]) return;
       Slot& s = *slots_[k];
       const bool expert = policy_action[k] < 0 || s.mix_rng.Uniform() < s.beta;
       const int a = expert ? s.label : policy_action[k];
       taken[k] = static_cast<sim::Action>(a);
-      active[k] = true;
       store::StepRecord step;
       step.depth.resize(env_.depth_pixels());
       const float* depth = env_.depth(k);
@@ -234,7 +236,7 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
       step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
       s.record.steps.push_back(std::move(step));
       s.prev_action = a;
-    }
+    });
   }
   {
     Timer t(&times_.render_step);

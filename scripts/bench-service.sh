@@ -11,7 +11,10 @@
 #      the same sample size (REPS interleaved rounds, medians) and vs
 #      the disk's own direct-write rate for the same bytes (dd);
 #   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
-#      `law sim run` at the same total envs and image size;
+#      `law sim replay` of the same run's stored trajectories at the same total
+#      envs (the actors' own views, houses and paths, rendered with nothing
+#      else: the fair baseline), and vs `law sim run` (a random agent in one
+#      house) at the same envs and image size;
 #   3. weights: publish-to-received to 4 readers (law-wire-check bcast) at the
 #      CPU-default and paper sizes, and the real path (learner "published" to
 #      actor "applied", ImportWeights included) at both sizes;
@@ -211,10 +214,11 @@ fi
 
 # ---------------------------------------------------------------- 2. collection
 SCENE=$(ls "$DATA"/scenes/procedural/*/*.glb | head -1)
-# collect_run TAG K: K actors of ENVS envs and a learner that only collects, for
+# collect_run TAG K [keep]: K actors of ENVS envs and a learner that only collects, for
 # COLLECT_S s; prints "learner_steps_per_s actor_steps_per_s actor_rss_mb" (steady state).
+# The store is removed unless "keep" is given.
 collect_run() {
-  local tag=$1 K=$2 R="$W/$1"
+  local tag=$1 K=$2 R="$W/$1" keep=${3:-}
   for a in $(seq 0 $((K - 1))); do
     start actor$a-$tag "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
       --run "bench_$tag"
@@ -240,15 +244,22 @@ for f in glob.glob(f"{r}/metrics/actor-*.jsonl"):
     rss += [x["rss_mb"] for x in a]
 print(sps, asps, max(rss) if rss else 0)
 EOF
-  rm -f "$R/trajectories.log"  # GBs of scratch records (20 s at 7k steps/s: ~3 GB)
+  [ -n "$keep" ] || rm -f "$R/trajectories.log"  # GBs of scratch records (20 s at 7k steps/s: ~3 GB)
 }
 want collect && for K in 1 2 4; do
   TOTAL=$((K * ENVS))
   log "2. collection: $K actor(s) x $ENVS envs"
-  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(collect_run collect$K $K)
+  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(collect_run collect$K $K keep)
+  # The same trajectories again, rendered only (the first 1,000 records: ~55k steps).
+  "$BIN/law" sim replay --run-dir "$W/collect$K" --dataset "$DATA" --split train --envs $TOTAL --records 1000 \
+    > "$W/replay$K.log" 2>&1
+  rm -f "$W/collect$K/trajectories.log"
+  REPLAY_SPS=$(sed -n 's/.*RGB: \([0-9.]*\) steps\/s.*/\1/p' "$W/replay$K.log")
+  grep -q "; 0 of [0-9]* poses differ" "$W/replay$K.log" || { log "replay $K: poses differ from the store's or it failed ($W/replay$K.log)"; exit 1; }
   "$BIN/law" sim run --scene "$SCENE" --envs $TOTAL --steps $((TOTAL * 1500)) --width 64 --height 64 > "$W/sim$K.log" 2>&1
   SIM_SPS=$(sed -n 's/.*RGB-D: \([0-9.]*\) steps\/s.*/\1/p' "$W/sim$K.log")
   emit service_collect_${K}actor_steps_per_s "$LEARNER_SPS" steps/s "$SIM_SPS"
+  emit service_collect_${K}actor_vs_replay_steps_per_s "$LEARNER_SPS" steps/s "$REPLAY_SPS"
   emit service_collect_${K}actor_actor_metric_steps_per_s "$ACTOR_SPS" steps/s
   emit service_actor_rss_${K}actor_mb "$ACTOR_RSS" MiB
 done

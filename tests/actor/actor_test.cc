@@ -411,6 +411,31 @@ TEST_F(CollectorTest, APlanBelowBetaOneActsOnlyForItsOwnEpisodes) {
   EXPECT_GT(counting.acts, 0);    // and none failed: the real policy refuses an env with no episode started
 }
 
+TEST_F(CollectorTest, TheRecordsDoNotDependOnTheThreadCount) {
+  // Labelling and recording run on the collector's pool, each slot writing only its
+  // own state: one thread and three give byte-identical records, the beta coin flips
+  // and the policy's sampled actions included.
+  auto split = Split();
+  auto p1 = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
+  auto p3 = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
+  CollectorOptions o1 = ThreeEnvs(10), o3 = ThreeEnvs(10);
+  o3.threads = 3;
+  Collector one(split, p1.get(), 16, 16, o1), three(split, p3.get(), 16, 16, o3);
+  ASSERT_TRUE(one.Begin(Plan(1, 6, /*beta=*/0.5)).ok());
+  ASSERT_TRUE(three.Begin(Plan(1, 6, /*beta=*/0.5)).ok());
+  auto a = RunToIdle(one), b = RunToIdle(three);
+  ASSERT_EQ(a.size(), 6u);
+  ASSERT_EQ(b.size(), 6u);
+  int mixed = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(store::EncodeTrajectory(a[i]), store::EncodeTrajectory(b[i])) << "record " << i << ", seq " << a[i].seq;
+    bool expert = false, policy = false;
+    for (const auto& s : a[i].steps) (s.taken_action == s.oracle_action ? expert : policy) = true;
+    mixed += expert && policy;
+  }
+  EXPECT_GT(mixed, 0);  // beta 0.5: some episode had both the expert's and the policy's actions
+}
+
 TEST_F(CollectorTest, BetaBelowOneWithoutAPolicyIsRefused) {
   auto split = Split();
   Collector c(split, nullptr, 16, 16, CollectorOptions{});

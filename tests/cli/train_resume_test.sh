@@ -39,6 +39,22 @@ check "store labels with the dataset: every STOP label within 0.5 m of the goal"
 check "store labels --by-iteration: 6 episodes in each of 4 iterations" \
   "python3 -c \"import json; v = json.load(open('$DIR/labels-it.json')); assert sorted(v) == ['law-pano it %d' % i for i in range(4)] and all(x['episodes'] == 6 for x in v.values()), v\""
 
+# law sim replay: the stored trajectories (teacher-forced and DAgger iterations, the
+# policy's sampled actions among them) stepped again from their episodes' starts
+# reproduce every stored pose; another dataset with the same episode ids does not,
+# and is refused; a split without the episodes is refused, naming the episode.
+STEPS=$("$LAW" store list --run-dir "$DIR/clean" --labels | awk '!/^#/ {n += length($8)} END {print n}')
+"$LAW" sim replay --run-dir "$DIR/clean" --dataset "$DIR/ds" --envs 2 > "$DIR/replay.txt" 2> "$DIR/replay.err"
+check "sim replay steps all 24 episodes and reproduces each of the $STEPS stored poses" \
+  "grep -q 'replay: $STEPS steps of 24 episodes over 2 envs.*; 0 of $STEPS poses differ' $DIR/replay.txt"
+"$LAW" dataset gen --out "$DIR/ds5" --houses 2 --val-unseen-houses 0 --episodes-per-house 8 --val-episodes-per-house 2 --seed 5 --two-floor-every 0 > /dev/null 2>&1
+"$LAW" sim replay --run-dir "$DIR/clean" --dataset "$DIR/ds5" > /dev/null 2> "$DIR/replay5.err"; rc=$?
+check "sim replay against another dataset fails and says the poses differ" \
+  "[ $rc -ne 0 ] && grep -q 'replayed poses differ from the stored ones: is $DIR/ds5 the dataset' $DIR/replay5.err"
+"$LAW" sim replay --run-dir "$DIR/clean" --dataset "$DIR/ds" --split val_seen > /dev/null 2> "$DIR/replay-vs.err"; rc=$?
+check "sim replay refuses a split without the stored episodes, naming one" \
+  "[ $rc -ne 0 ] && grep -q \"record 0: episode '.*' is not in $DIR/ds/val_seen\" $DIR/replay-vs.err"
+
 # Each crash point: killed there, then resumed.
 for point in collect.appended:9 store.append.torn:14 trainer.step:6 checkpoint.saved:2; do
   name=${point//[:.]/_}
