@@ -120,7 +120,7 @@ SeedSummary SummariseFinal(const std::vector<const Run*>& runs, const std::strin
 }
 
 Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<const Run*>& b,
-                           const std::string& split) {
+                           const std::string& split, double scale_a) {
   struct Sums {
     int n = 0;
     MetricValues a{}, b{};
@@ -164,7 +164,7 @@ Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<c
         for (int k = 0; k < kNumMetrics; ++k) {
           s.a[k] += Value(oa.m, kMetrics[k]);
           s.b[k] += Value(ob->m, kMetrics[k]);
-          d[k] = Value(ob->m, kMetrics[k]) - Value(oa.m, kMetrics[k]);
+          d[k] = Value(ob->m, kMetrics[k]) - scale_a * Value(oa.m, kMetrics[k]);
         }
       }
     }

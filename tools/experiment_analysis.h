@@ -66,9 +66,11 @@ struct Pairing {
   std::vector<std::map<std::string, MetricValues>> per_seed;
 };
 // An error when a seed's two results files hold different episodes (naming
-// both files, their sizes and an episode only one has).
+// both files, their sizes and an episode only one has). With `scale_a` the
+// per-seed differences are b - scale_a * a (a contrast such as "b against 80% of
+// a"); the per-episode means are unscaled.
 core::Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<const Run*>& b,
-                                 const std::string& split);
+                                 const std::string& split, double scale_a = 1.0);
 
 struct Comparison {
   Metric metric = Metric::kSr;

@@ -577,6 +577,37 @@ Result<std::string> AblationSection(ReportContext& ctx) {
     if (std::find(sups.begin(), sups.end(), std::string(r.supervision)) == sups.end())
       missing.push_back(std::string(r.label));
   if (!missing.empty()) md += fmt::format("Not run here (in the paper): {}.\n", fmt::join(missing, ", "));
+  // The densest supervision against the paper's: LAW step's SR as a share of LAW
+  // pano's (the paper has them on a par, 0.37 / 0.40 and 0.32 / 0.35), tested
+  // against 80% by the contrast step - 0.8 pano with every source of noise resampled.
+  const auto pano = RunsOf(x, d->name, kLawPano), step = RunsOf(x, d->name, "law-step");
+  if (!pano.empty() && !step.empty()) {
+    constexpr double kShare = 0.8;
+    LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(pano, step, kPrimarySplit, kShare));
+    if (!p.episodes.empty()) {
+      const ReportOptions& o = ctx.options();
+      const ClusteredDifference cd =
+          CompareClustered(p, Metric::kSr, SceneOf(ctx, *d, kPrimarySplit), o.resamples, o.seed);
+      double sa = 0, sb = 0;
+      for (const auto& e : p.episodes) {
+        sa += e.a[static_cast<int>(Metric::kSr)];
+        sb += e.b[static_cast<int>(Metric::kSr)];
+      }
+      const auto& iv = cd.clustered;
+      md += fmt::format(
+          "\n**LAW step against LAW pano** ({} {}, seeds {}, {} in {} houses): SR {} against {}, a ratio of {:.2f}. "
+          "The contrast step − {:.1f} × pano is {} (95% interval over seeds, houses and episodes {}; t interval over "
+          "seeds {}): {}.\n",
+          d->name, kPrimarySplit, fmt::join(p.seeds, ", "), Episodes(p.episodes.size()), cd.houses,
+          FormatValue(sb / p.episodes.size(), Metric::kSr), FormatValue(sa / p.episodes.size(), Metric::kSr),
+          sa > 0 ? sb / sa : NAN, kShare, FormatSigned(iv.mean), Bracket(iv), TBracket(cd.seeds),
+          iv.lo > 0   ? fmt::format("LAW step reaches {:.0f}% of LAW pano's SR, outside noise", 100 * kShare)
+          : iv.hi < 0 ? fmt::format("LAW step is below {:.0f}% of LAW pano's SR, outside noise", 100 * kShare)
+                      : fmt::format("these seeds cannot tell LAW step's SR from {:.0f}% of LAW pano's (the interval "
+                                    "contains 0)",
+                                    100 * kShare));
+    }
+  }
   return md;
 }
 

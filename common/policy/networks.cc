@@ -109,6 +109,16 @@ NetImpl::NetImpl(const PolicyConfig& c, const Tensor& glove) : cfg(c), cma(c.mod
   torch::NoGradGuard ng;
   nn::init::orthogonal_(action_head->weight, 0.01);
   nn::init::zeros_(action_head->bias);
+  if (c.rnn_orthogonal_init)
+    for (auto* gru : {&gru1, &gru2}) {
+      if (!*gru) continue;
+      for (auto& p : (*gru)->named_parameters()) {
+        if (p.key().find("weight") != std::string::npos)
+          nn::init::orthogonal_(p.value());
+        else
+          nn::init::zeros_(p.value());
+      }
+    }
 }
 
 Instruction NetImpl::EncodeInstruction(const Tensor& tokens) {

@@ -33,6 +33,9 @@ struct PolicyConfig {
   int depth_out = 32;       // depth feature after its linear (paper 128)
   int rgb_out = 64;         // RGB feature after its linear (paper 256)
   int action_embed = 32;    // previous action (5 entries: none + 4)
+  // The two GRUs' initial weights: orthogonal with zero biases (habitat's
+  // RNNStateEncoder.layer_init, which VLN-CE's CMA uses), or LibTorch's uniform default.
+  bool rnn_orthogonal_init = false;
   bool freeze_embeddings = true;
   std::string glove_path;          // embeddings.json.gz; empty = learned embeddings
   std::string depth_encoder_path;  // optional TorchScript encoders: [N,1,D,D] -> [N,C,4,4]
@@ -60,6 +63,7 @@ struct PolicyConfig {
     f("depth_out", c.depth_out);
     f("rgb_out", c.rgb_out);
     f("action_embed", c.action_embed);
+    f("rnn_orthogonal_init", c.rnn_orthogonal_init);
     f("freeze_embeddings", c.freeze_embeddings);
     f("glove", c.glove_path);
     f("depth_encoder", c.depth_encoder_path);

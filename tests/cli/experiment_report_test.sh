@@ -183,6 +183,29 @@ check "no R2R-like dataset: said" "grep -q 'No dataset of this experiment is R2R
 check "no ablation runs: said" "grep -q 'There are no ablation runs' $E/ONE.md"
 check "bins merged to hold 20 episodes: one bin" "grep -qE '^\| \[0.00, 1.00\] \| 3 \|' $E/ONE.md"
 
+# With a LAW step run (seed 1: LAW #2's oracle results stand in), LAW step against
+# 80% of LAW pano (seed 1: the law-pano oracle) on val_unseen, from the same files.
+summary "$E/step.json" "${RUNS[@]}" "$(run step/1 law-step 1 law4/1 "$(ev law-2 2 val_unseen)")"
+"$LAW" experiment-report --summary "$E/step.json" --out "$E/STEP.md" --images "$E/img7" --resamples 500 > /dev/null 2>&1
+check "a LAW step run: the report is written" "[ $? -eq 0 ] && [ -f $E/STEP.md ]"
+python3 - "$E/res" "$E/STEP.md" > "$DIR/py-step.txt" 2>&1 <<'PY'
+import json, sys
+res, report = sys.argv[1], open(sys.argv[2]).read()
+sr = lambda n: [float(e["metrics"]["success"]) for e in json.load(open(f"{res}/{n}.json"))["episodes"]]
+step, pano = sr("law-2-val_unseen"), sr("law-pano-val_unseen")
+s, p = sum(step) / len(step), sum(pano) / len(pano)
+c = sum(a - 0.8 * b for a, b in zip(step, pano)) / len(step)
+want = (f"**LAW step against LAW pano** (benchmark val_unseen, seeds 1, {len(step)} episodes in 1 houses): "
+        f"SR {s:.3f} against {p:.3f}, a ratio of {s / p:.2f}. The contrast step − 0.8 × pano is {c:+.3f}")
+line = next((l for l in report.splitlines() if l.startswith("**LAW step against")), "")
+print(line)
+assert line.startswith(want), want
+if c > 0 and min(step) == max(step) and min(pano) == max(pano):  # every resample gives c: the reading is fixed
+    assert line.endswith("LAW step reaches 80% of LAW pano's SR, outside noise."), line
+PY
+check "LAW step against 80% of LAW pano: SRs, ratio and contrast as python3 computes them" "[ $? -eq 0 ]"
+cat "$DIR/py-step.txt"
+
 # A dataset whose scenes are not here (as real R2R without Matterport3D): no figure, no maps, no failure.
 mkdir -p "$E/Dn"
 cp -r "$E/D/val_seen" "$E/D/val_unseen" "$E/Dn/"

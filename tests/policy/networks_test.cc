@@ -153,5 +153,28 @@ TEST(ArchiveToCpu, KeepsWeightsAndOptimizerState) {
   EXPECT_TRUE(same(a, b));
 }
 
+
+TEST(Net, OrthogonalRnnInitGivesOrthonormalGruWeightsAndZeroBiases) {
+  // habitat's RNNStateEncoder.layer_init (VLN-CE's CMA): every GRU weight matrix
+  // orthogonal, every bias 0. Without the option LibTorch's uniform init leaves
+  // nonzero biases and weights far from orthonormal.
+  PolicyConfig c = Small("cma");
+  c.rnn_orthogonal_init = true;
+  torch::manual_seed(3);
+  Net net(c, Tensor());
+  auto gap = [](const Tensor& w) {  // |W^T W - I| (columns: W is [3H, in] with 3H >= in)
+    return (torch::mm(w.t(), w) - torch::eye(w.size(1))).abs().max().item<float>();
+  };
+  for (auto* gru : {&net->gru1, &net->gru2}) {
+    EXPECT_LT(gap((*gru)->weight_ih), 1e-4f);
+    EXPECT_LT(gap((*gru)->weight_hh), 1e-4f);
+    EXPECT_EQ((*gru)->bias_ih.abs().max().item<float>(), 0.0f);
+    EXPECT_EQ((*gru)->bias_hh.abs().max().item<float>(), 0.0f);
+  }
+  c.rnn_orthogonal_init = false;
+  Net plain(c, Tensor());
+  EXPECT_GT(plain->gru1->bias_ih.abs().max().item<float>(), 0.0f);
+  EXPECT_GT(gap(plain->gru1->weight_hh), 0.1f);
+}
 }  // namespace
 }  // namespace law::policy
