@@ -1,8 +1,11 @@
 #include "actor/collector.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+
+#include "common/core/clock.h"
 
 namespace law::actor {
 
@@ -64,6 +67,10 @@ struct Collector::Slot {
   float start_geodesic = 1;
   Status status;
   bool active = false;
+  // This step's timing on the pool: seconds from t0 to the end of its label,
+  // record and step (0: that part did not run).
+  core::SteadyClock::time_point t0;
+  std::array<double, 3> split_time{};
 };
 
 Collector::Collector(const eval::SplitWorlds& split, policy::ActingPolicy* policy, int depth_size, int rgb_size,
@@ -167,80 +174,104 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
   for (int k = 0; k < K; ++k)
     if (slots_[k]->active) envs.push_back(k);
   if (envs.empty()) return Status::Ok();
-  {
-    // Label every running slot's state in parallel (its view is already rendered).
-    Timer t(&times_.label);
-    env_.ForEach([&](int k) {
-      Slot& s = *slots_[k];
-      if (!s.active) return;
-      const auto& pose = env_.sim(k).pose();
-      auto a = s.oracle->Label(pose);
-      s.status = a.ok() ? Status::Ok() : a.status();
-      if (!a.ok()) return;
-      s.label = static_cast<int>(*a);
-      s.label2 = -1;
-      if (s.oracle2) {
-        auto b = s.oracle2->Label(pose);
-        s.status = b.ok() ? Status::Ok() : b.status();
-        if (b.ok()) s.label2 = static_cast<int>(*b);
-      }
-    });
-  }
-  for (int k : envs)
-    if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
-  // One batched forward pass for the policy's actions, over the slots whose episode
-  // may take one (beta < 1; a slot still finishing a beta-1 episode of the previous
-  // plan has no episode started in the policy).
-  std::vector<int> policy_action(K, -1);
+  // The slots whose episode may take the policy's action (beta < 1; a slot still
+  // finishing a beta-1 episode of the previous plan has no episode started in it).
   std::vector<int> acting;
   if (policy_)
     for (int k : envs)
       if (slots_[k]->beta < 1.0) acting.push_back(k);
-  if (!acting.empty()) {
-    Timer t(&times_.inference);
-    std::vector<const float*> d;
-    std::vector<const uint8_t*> c;
-    std::vector<int> prev;
-    for (int k : acting) {
-      d.push_back(env_.depth(k));
-      c.push_back(env_.rgb(k));
-      prev.push_back(slots_[k]->prev_action);
+  std::vector<int> policy_action(K, -1);
+  // Per slot, each part of its step on the pool (each worker writes only its own
+  // slots): the oracle's label of the state (its view is already rendered); the
+  // mix and the record; the simulator's step and the new view. Without a policy
+  // to ask, all three run in one pass over the pool; otherwise the batched forward
+  // pass comes between the labels and the rest.
+  auto label = [&](int k) {
+    Slot& s = *slots_[k];
+    const auto& pose = env_.sim(k).pose();
+    auto a = s.oracle->Label(pose);
+    s.status = a.ok() ? Status::Ok() : a.status();
+    if (!a.ok()) return false;
+    s.label = static_cast<int>(*a);
+    s.label2 = -1;
+    if (s.oracle2) {
+      auto b = s.oracle2->Label(pose);
+      s.status = b.ok() ? Status::Ok() : b.status();
+      if (b.ok()) s.label2 = static_cast<int>(*b);
     }
-    LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
-    for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
-  }
-  // Mix and record, every running slot in parallel (each writes only its own slot:
-  // its coin flips, its record, its entry of `taken`).
-  std::vector<sim::Action> taken(K, sim::Action::kStop);
-  std::vector<bool> active(K, false);
-  for (int k : envs) active[k] = true;
-  {
-    Timer t(&times_.record);
-    env_.ForEach([&](int k) {
-      if (!active[k]) return;
-      Slot& s = *slots_[k];
-      const bool expert = policy_action[k] < 0 || s.mix_rng.Uniform() < s.beta;
-      const int a = expert ? s.label : policy_action[k];
-      taken[k] = static_cast<sim::Action>(a);
-      store::StepRecord step;
-      step.depth.resize(env_.depth_pixels());
-      const float* depth = env_.depth(k);
-      for (size_t i = 0; i < step.depth.size(); ++i) step.depth[i] = store::QuantizeDepth(depth[i]);
-      step.rgb.assign(env_.rgb(k), env_.rgb(k) + env_.rgb_pixels() * 3);
-      step.prev_action = s.prev_action;
-      step.oracle_action = s.label;
-      step.oracle_action_2 = s.label2;
-      step.taken_action = a;
-      step.pose = env_.sim(k).pose();
-      float g = s.world->navmesh().GeodesicDistance(step.pose.position, s.ep->goal());
-      step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
-      s.record.steps.push_back(std::move(step));
-      s.prev_action = a;
-    });
-  }
-  {
-    Timer t(&times_.render_step);
-    LAW_RETURN_IF_ERROR(env_.Step(taken, active));
+    return s.status.ok();
+  };
+  auto record_and_step = [&](int k) {
+    Slot& s = *slots_[k];
+    const bool expert = policy_action[k] < 0 || s.mix_rng.Uniform() < s.beta;
+    const int a = expert ? s.label : policy_action[k];
+    store::StepRecord step;
+    step.depth.resize(env_.depth_pixels());
+    const float* depth = env_.depth(k);
+    for (size_t i = 0; i < step.depth.size(); ++i) step.depth[i] = store::QuantizeDepth(depth[i]);
+    step.rgb.assign(env_.rgb(k), env_.rgb(k) + env_.rgb_pixels() * 3);
+    step.prev_action = s.prev_action;
+    step.oracle_action = s.label;
+    step.oracle_action_2 = s.label2;
+    step.taken_action = a;
+    step.pose = env_.sim(k).pose();
+    float g = s.world->navmesh().GeodesicDistance(step.pose.position, s.ep->goal());
+    step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
+    s.record.steps.push_back(std::move(step));
+    s.prev_action = a;
+    s.split_time[1] = core::SecondsSince(s.t0);
+    s.status = env_.StepOne(k, static_cast<sim::Action>(a));
+  };
+  auto timed = [&](int k, bool with_label, bool with_rest) {
+    Slot& s = *slots_[k];
+    s.split_time = {0, 0, 0};
+    if (!s.active) return;
+    s.t0 = core::SteadyClock::now();
+    if (with_label && !label(k)) return;
+    s.split_time[0] = core::SecondsSince(s.t0);
+    if (!with_rest) return;
+    record_and_step(k);
+    s.split_time[2] = core::SecondsSince(s.t0);
+  };
+  // A pass's wall time, shared between label, record and render_step in the
+  // proportion of the time its slots spent on each.
+  auto pass = [&](bool with_label, bool with_rest) -> Status {
+    const auto t0 = core::SteadyClock::now();
+    env_.ForEach([&](int k) { timed(k, with_label, with_rest); });
+    const double wall = core::SecondsSince(t0);
+    double parts[3] = {0, 0, 0};
+    for (int k : envs) {
+      const auto& t = slots_[k]->split_time;
+      parts[0] += t[0];
+      if (t[1] > 0) parts[1] += t[1] - t[0];
+      if (t[2] > 0) parts[2] += t[2] - t[1];
+    }
+    const double sum = parts[0] + parts[1] + parts[2];
+    if (sum > 0) {
+      times_.label += wall * parts[0] / sum;
+      times_.record += wall * parts[1] / sum;
+      times_.render_step += wall * parts[2] / sum;
+    }
+    for (int k : envs)
+      if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
+    return Status::Ok();
+  };
+  LAW_RETURN_IF_ERROR(pass(/*with_label=*/true, /*with_rest=*/acting.empty()));
+  if (!acting.empty()) {
+    {
+      Timer t(&times_.inference);
+      std::vector<const float*> d;
+      std::vector<const uint8_t*> c;
+      std::vector<int> prev;
+      for (int k : acting) {
+        d.push_back(env_.depth(k));
+        c.push_back(env_.rgb(k));
+        prev.push_back(slots_[k]->prev_action);
+      }
+      LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
+      for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
+    }
+    LAW_RETURN_IF_ERROR(pass(/*with_label=*/false, /*with_rest=*/true));
   }
   for (int k : envs) {
     Slot& s = *slots_[k];

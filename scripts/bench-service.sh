@@ -13,8 +13,8 @@
 #   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
 #      `law sim replay` of the same run's stored trajectories at the same total
 #      envs (the actors' own views, houses and paths, rendered with nothing
-#      else: the fair baseline), and vs `law sim run` (a random agent in one
-#      house) at the same envs and image size;
+#      else: the fair baseline; COLLECT_REPS alternating rounds, medians), and
+#      vs `law sim run` (a random agent in one house) at the same envs and size;
 #   3. weights: publish-to-received to 4 readers (law-wire-check bcast) at the
 #      CPU-default and paper sizes, and the real path (learner "published" to
 #      actor "applied", ImportWeights included) at both sizes;
@@ -246,22 +246,33 @@ print(sps, asps, max(rss) if rss else 0)
 EOF
   [ -n "$keep" ] || rm -f "$R/trajectories.log"  # GBs of scratch records (20 s at 7k steps/s: ~3 GB)
 }
+# The baselines move by 10-20% from one minute to the next on this VM, so the
+# collection and its replay run COLLECT_REPS times, alternating, K by K; figures
+# are medians, each ratio the median collection over the median replay.
+COLLECT_REPS=${BENCH_COLLECT_REPS:-3}
 want collect && for K in 1 2 4; do
   TOTAL=$((K * ENVS))
-  log "2. collection: $K actor(s) x $ENVS envs"
-  read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(collect_run collect$K $K keep)
-  # The same trajectories again, rendered only (the first 1,000 records: ~55k steps).
-  "$BIN/law" sim replay --run-dir "$W/collect$K" --dataset "$DATA" --split train --envs $TOTAL --records 1000 \
-    > "$W/replay$K.log" 2>&1
-  rm -f "$W/collect$K/trajectories.log"
-  REPLAY_SPS=$(sed -n 's/.*RGB: \([0-9.]*\) steps\/s.*/\1/p' "$W/replay$K.log")
-  grep -q "; 0 of [0-9]* poses differ" "$W/replay$K.log" || { log "replay $K: poses differ from the store's or it failed ($W/replay$K.log)"; exit 1; }
+  LS=() AS=() RS=() RP=()
+  for r in $(seq 1 "$COLLECT_REPS"); do
+    log "2. collection: $K actor(s) x $ENVS envs, round $r of $COLLECT_REPS"
+    tag=collect${K}r$r
+    read -r LEARNER_SPS ACTOR_SPS ACTOR_RSS < <(collect_run $tag $K keep)
+    # The same trajectories again, rendered only (the first 1,000 records: ~55k steps).
+    "$BIN/law" sim replay --run-dir "$W/$tag" --dataset "$DATA" --split train --envs $TOTAL --records 1000 \
+      > "$W/replay-$tag.log" 2>&1 || true
+    rm -f "$W/$tag/trajectories.log"
+    grep -q "; 0 of [0-9]* poses differ" "$W/replay-$tag.log" ||
+      { log "replay $tag: poses differ from the store's or it failed ($W/replay-$tag.log)"; exit 1; }
+    LS+=("$LEARNER_SPS") AS+=("$ACTOR_SPS") RS+=("$ACTOR_RSS")
+    RP+=("$(sed -n 's/.*RGB: \([0-9.]*\) steps\/s.*/\1/p' "$W/replay-$tag.log")")
+  done
   "$BIN/law" sim run --scene "$SCENE" --envs $TOTAL --steps $((TOTAL * 1500)) --width 64 --height 64 > "$W/sim$K.log" 2>&1
   SIM_SPS=$(sed -n 's/.*RGB-D: \([0-9.]*\) steps\/s.*/\1/p' "$W/sim$K.log")
-  emit service_collect_${K}actor_steps_per_s "$LEARNER_SPS" steps/s "$SIM_SPS"
-  emit service_collect_${K}actor_vs_replay_steps_per_s "$LEARNER_SPS" steps/s "$REPLAY_SPS"
-  emit service_collect_${K}actor_actor_metric_steps_per_s "$ACTOR_SPS" steps/s
-  emit service_actor_rss_${K}actor_mb "$ACTOR_RSS" MiB
+  log "2. collection: $K actor(s): ${LS[*]} labelled steps/s; replay ${RP[*]}; law sim run $SIM_SPS"
+  emit service_collect_${K}actor_steps_per_s "$(stat med "${LS[@]}")" steps/s "$SIM_SPS"
+  emit service_collect_${K}actor_vs_replay_steps_per_s "$(stat med "${LS[@]}")" steps/s "$(stat med "${RP[@]}")"
+  emit service_collect_${K}actor_actor_metric_steps_per_s "$(stat med "${AS[@]}")" steps/s
+  emit service_actor_rss_${K}actor_mb "$(stat max "${RS[@]}")" MiB
 done
 
 # ---------------------------------------------------------------- 3. weights

@@ -119,8 +119,8 @@ SeedSummary SummariseFinal(const std::vector<const Run*>& runs, const std::strin
   return s;
 }
 
-Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<const Run*>& b,
-                           const std::string& split, double scale_a) {
+Result<Pairing> PairBySeed(const std::vector<const Run*>& a, const std::vector<const Run*>& b, const std::string& split,
+                           double scale_a) {
   struct Sums {
     int n = 0;
     MetricValues a{}, b{};

@@ -1,6 +1,6 @@
 #include <cstdio>
-#include <deque>
 #include <filesystem>
+#include <map>
 
 #include "common/core/progress.h"
 #include "common/eval/evaluator.h"
@@ -172,8 +172,8 @@ core::Status RunReplay(const ReplayArgs& a) {
   std::printf(
       "replay: %llu steps of %llu episodes over %d envs on %d threads at %d/%d depth/RGB: %.0f steps/s; "
       "%llu of %llu poses differ from the record's\n",
-      static_cast<unsigned long long>(progress.done()), static_cast<unsigned long long>(episodes), K,
-      env.num_threads(), depth_size, rgb_size, progress.Rate(), static_cast<unsigned long long>(mismatched),
+      static_cast<unsigned long long>(progress.done()), static_cast<unsigned long long>(episodes), K, env.num_threads(),
+      depth_size, rgb_size, progress.Rate(), static_cast<unsigned long long>(mismatched),
       static_cast<unsigned long long>(total_steps));
   if (mismatched > 0)
     return core::Status::InvalidArgument(
@@ -199,7 +199,8 @@ void RegisterSimCommands(CLI::App& app) {
   r->callback([args] { Finish(RunSim(*args)); });
   auto ra = std::make_shared<ReplayArgs>();
   auto* rp = sim_cmd->add_subcommand(
-      "replay", "step K environments through a run's stored trajectories (the actors' views, no labelling) and report steps/s");
+      "replay",
+      "step K environments through a run's stored trajectories (the actors' views, no labelling) and report steps/s");
   rp->add_option("--run-dir", ra->run_dir, "run directory (its trajectories.log)")->required();
   rp->add_option("--dataset", ra->dataset, "the dataset the run collected from")->required();
   rp->add_option("--split", ra->split, "its split");

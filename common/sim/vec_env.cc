@@ -39,16 +39,20 @@ core::Status VecEnv::Reset(int env, std::shared_ptr<const World> world, const ge
   return Reset(env, start);
 }
 
+core::Status VecEnv::StepOne(int env, Action action) {
+  if (env < 0 || env >= num_envs())
+    return core::Status::InvalidArgument("env {} out of range [0, {})", env, num_envs());
+  if (!sims_[env]) return core::Status::InvalidArgument("env {} has no world yet", env);
+  auto r = sims_[env]->Step(action, View(env));
+  return r.ok() ? core::Status::Ok() : r.status().WithContext("env " + std::to_string(env));
+}
+
 core::Status VecEnv::Step(const std::vector<Action>& actions, const std::vector<bool>& active) {
   if (static_cast<int>(actions.size()) != num_envs())
     return core::Status::InvalidArgument("got {} actions for {} environments", actions.size(), num_envs());
   pool_.ParallelFor(num_envs(), [&](int k) {
-    if ((!active.empty() && !active[k]) || !sims_[k]) {
-      status_[k] = core::Status::Ok();
-      return;
-    }
-    auto r = sims_[k]->Step(actions[k], View(k));
-    status_[k] = r.ok() ? core::Status::Ok() : r.status().WithContext("env " + std::to_string(k));
+    const bool skip = (!active.empty() && !active[k]) || !sims_[k];
+    status_[k] = skip ? core::Status::Ok() : StepOne(k, actions[k]);
   });
   for (const auto& s : status_)
     if (!s.ok()) return s;

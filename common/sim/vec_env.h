@@ -33,6 +33,10 @@ class VecEnv {
   // Steps every environment whose entry in `active` is true (all if empty) and
   // renders the new views; returns the first error. Outcomes are in outcome(k).
   core::Status Step(const std::vector<Action>& actions, const std::vector<bool>& active = {});
+  // Steps environment k alone and renders its view. Safe from ForEach's workers
+  // for distinct k (it touches only k's simulator and its slice of the buffers), so
+  // per-environment work and the step can share one pass over the pool.
+  core::Status StepOne(int env, Action action);
   // Runs fn(k) for k in [0, num_envs) on the pool (e.g. labelling every slot).
   void ForEach(const std::function<void(int)>& fn) { pool_.ParallelFor(num_envs(), fn); }
 

@@ -50,8 +50,6 @@ core::Status NotARecord(std::string_view bytes, const std::string& origin) {
 
 }  // namespace
 
-uint16_t QuantizeDepth(float d) { return static_cast<uint16_t>(std::lround(std::clamp(d, 0.0f, 1.0f) * 65535.0f)); }
-
 std::string EncodeTrajectory(const TrajectoryRecord& t) {
   records::Trajectory p;
   p.set_episode_id(t.episode_id);

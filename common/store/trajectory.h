@@ -88,6 +88,12 @@ TrajectorySummary Summarize(const TrajectoryRecord& t);
 // The key fields only (skips the steps without copying them).
 core::Result<TrajectoryKey> DecodeTrajectoryKey(std::string_view bytes, const std::string& origin);
 
-uint16_t QuantizeDepth(float d);  // [0,1] -> [0, 65535]
+// [0,1] -> [0, 65535], to the nearest (std::lround's value on [0, 1]); below 0 and
+// NaN -> 0, above 1 -> 65535. Inline and branch-free so a row of pixels vectorises
+// (the actor quantises every depth pixel it records).
+inline uint16_t QuantizeDepth(float d) {
+  const float c = d > 0.0f ? (d < 1.0f ? d : 1.0f) : 0.0f;
+  return static_cast<uint16_t>(c * 65535.0f + 0.5f);
+}
 
 }  // namespace law::store

@@ -415,25 +415,41 @@ TEST_F(CollectorTest, TheRecordsDoNotDependOnTheThreadCount) {
   // Labelling and recording run on the collector's pool, each slot writing only its
   // own state: one thread and three give byte-identical records, the beta coin flips
   // and the policy's sampled actions included.
+  // At beta 1 the whole step is one pass over the pool; below it the forward pass
+  // splits it in two, and each part's time is accounted either way.
   auto split = Split();
   auto p1 = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
   auto p3 = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
   CollectorOptions o1 = ThreeEnvs(10), o3 = ThreeEnvs(10);
   o3.threads = 3;
   Collector one(split, p1.get(), 16, 16, o1), three(split, p3.get(), 16, 16, o3);
-  ASSERT_TRUE(one.Begin(Plan(1, 6, /*beta=*/0.5)).ok());
-  ASSERT_TRUE(three.Begin(Plan(1, 6, /*beta=*/0.5)).ok());
-  auto a = RunToIdle(one), b = RunToIdle(three);
-  ASSERT_EQ(a.size(), 6u);
-  ASSERT_EQ(b.size(), 6u);
-  int mixed = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(store::EncodeTrajectory(a[i]), store::EncodeTrajectory(b[i])) << "record " << i << ", seq " << a[i].seq;
-    bool expert = false, policy = false;
-    for (const auto& s : a[i].steps) (s.taken_action == s.oracle_action ? expert : policy) = true;
-    mixed += expert && policy;
+  for (double beta : {1.0, 0.5}) {
+    const int it = beta == 1.0 ? 0 : 1;
+    ASSERT_TRUE(one.Begin(Plan(it, 6, beta)).ok());
+    ASSERT_TRUE(three.Begin(Plan(it, 6, beta)).ok());
+    auto a = RunToIdle(one), b = RunToIdle(three);
+    ASSERT_EQ(a.size(), 6u);
+    ASSERT_EQ(b.size(), 6u);
+    int mixed = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(store::EncodeTrajectory(a[i]), store::EncodeTrajectory(b[i]))
+          << "beta " << beta << ", record " << i << ", seq " << a[i].seq;
+      bool expert = false, policy = false;
+      for (const auto& s : a[i].steps) (s.taken_action == s.oracle_action ? expert : policy) = true;
+      mixed += expert && policy;
+    }
+    if (beta < 1.0) {
+      EXPECT_GT(mixed, 0);  // some episode had both the expert's and the policy's actions
+    } else {
+      EXPECT_EQ(mixed, 0);
+    }
+    for (const Collector* c : {&one, &three}) {
+      EXPECT_GT(c->times().label, 0);
+      EXPECT_GT(c->times().record, 0);
+      EXPECT_GT(c->times().render_step, 0);
+      EXPECT_EQ(c->times().inference > 0, beta < 1.0);
+    }
   }
-  EXPECT_GT(mixed, 0);  // beta 0.5: some episode had both the expert's and the policy's actions
 }
 
 TEST_F(CollectorTest, BetaBelowOneWithoutAPolicyIsRefused) {

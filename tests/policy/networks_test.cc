@@ -153,7 +153,6 @@ TEST(ArchiveToCpu, KeepsWeightsAndOptimizerState) {
   EXPECT_TRUE(same(a, b));
 }
 
-
 TEST(Net, OrthogonalRnnInitGivesOrthonormalGruWeightsAndZeroBiases) {
   // habitat's RNNStateEncoder.layer_init (VLN-CE's CMA): every GRU weight matrix
   // orthogonal, every bias 0. Without the option LibTorch's uniform init leaves

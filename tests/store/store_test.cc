@@ -2,8 +2,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <thread>
 
@@ -80,6 +82,20 @@ TEST(Trajectory, RoundTripKeepsEveryField) {
   EXPECT_EQ(back->oracle, "law-pano");
   EXPECT_EQ(QuantizeDepth(1.0f), 65535);
   EXPECT_EQ(QuantizeDepth(-0.5f), 0);
+}
+
+TEST(Trajectory, QuantizeDepthRoundsToTheNearestLevelAndClampsTheRest) {
+  // The branch-free form against std::lround over every level and the floats
+  // around each rounding boundary (k + 0.5) / 65535.
+  for (int k = 0; k < 65535; ++k) {
+    const float mid = (static_cast<float>(k) + 0.5f) / 65535.0f;
+    for (float d : {static_cast<float>(k) / 65535.0f, std::nextafter(mid, 0.0f), mid, std::nextafter(mid, 2.0f)})
+      ASSERT_EQ(QuantizeDepth(d), std::lround(d * 65535.0f)) << "depth " << d << " (level " << k << ")";
+  }
+  EXPECT_EQ(QuantizeDepth(1.5f), 65535);
+  EXPECT_EQ(QuantizeDepth(std::numeric_limits<float>::infinity()), 65535);
+  EXPECT_EQ(QuantizeDepth(-std::numeric_limits<float>::infinity()), 0);
+  EXPECT_EQ(QuantizeDepth(std::numeric_limits<float>::quiet_NaN()), 0);
 }
 
 TEST(Trajectory, KeyIsReadWithoutTheSteps) {
