@@ -89,7 +89,7 @@ TEST(TrainConfig, PolicyKeysComeFromThePolicyConfigFieldList) {
   TrainConfig c;
   std::string yaml = c.ToYaml();
   auto json = nlohmann::json::parse(c.policy.ToJson());
-  EXPECT_EQ(json.size(), 19u);
+  EXPECT_EQ(json.size(), 20u);
   for (auto it = json.begin(); it != json.end(); ++it) {
     auto set = TrainConfig::FromYaml(
         "", {"policy." + it.key() + "=" +
