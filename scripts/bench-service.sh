@@ -219,6 +219,10 @@ SCENE=$(ls "$DATA"/scenes/procedural/*/*.glb | head -1)
 # The store is removed unless "keep" is given.
 collect_run() {
   local tag=$1 K=$2 R="$W/$1" keep=${3:-}
+  # Called as < <(collect_run ...): a subshell, which does not inherit the EXIT trap, so
+  # it kills what it started itself when it exits early (a learner that never came up).
+  local -A PIDS=()
+  trap 'for p in "${PIDS[@]}"; do kill -9 "$p" 2> /dev/null; done' EXIT
   for a in $(seq 0 $((K - 1))); do
     start actor$a-$tag "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
       --run "bench_$tag"
