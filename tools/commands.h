@@ -2,8 +2,11 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 #include "common/core/status.h"
+#include "common/store/trajectory_store.h"
 
 namespace law::tools {
 
@@ -16,6 +19,11 @@ void RegisterPlotCommands(CLI::App& app);
 void RegisterTopCommand(CLI::App& app);
 void RegisterExperimentCommands(CLI::App& app);
 void RegisterPretrainCommands(CLI::App& app);
+
+// RUN_DIR/trajectories.log, read-only (an error naming the path when the directory
+// holds no store); with `keys`, every record's key in store order.
+core::Result<store::TrajectoryStore> OpenRunStore(const std::string& run_dir,
+                                                  std::vector<store::TrajectoryKey>* keys = nullptr);
 
 // Records the outcome of the command that ran (printed to stderr if an error).
 void Finish(const core::Status& status);

@@ -1,11 +1,9 @@
 #include <cstdio>
-#include <filesystem>
 #include <map>
 
 #include "common/core/progress.h"
 #include "common/eval/evaluator.h"
 #include "common/sim/vec_env.h"
-#include "common/store/trajectory_store.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -89,10 +87,8 @@ bool SamePose(const geometry::Pose& a, const geometry::Pose& b) {
 // recording or sending. The simulator's own cost of the actors' work: the fair
 // baseline of a collecting actor. Checks every pose against the record's.
 core::Status RunReplay(const ReplayArgs& a) {
-  const std::string path = (std::filesystem::path(a.run_dir) / "trajectories.log").string();
-  if (!std::filesystem::exists(path))
-    return core::Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, a.run_dir);
-  LAW_ASSIGN_OR_RETURN(auto store, store::TrajectoryStore::OpenReadOnly(path));
+  LAW_ASSIGN_OR_RETURN(auto store, OpenRunStore(a.run_dir));
+  const std::string& path = store.path();
   LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes));
   std::map<std::string, const episodes::Episode*> by_id;
   for (const auto& e : split.split.data.episodes) by_id[e.episode_id] = &e;

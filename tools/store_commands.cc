@@ -20,6 +20,13 @@
 #include "tools/commands.h"
 
 namespace law::tools {
+
+core::Result<store::TrajectoryStore> OpenRunStore(const std::string& run_dir, std::vector<store::TrajectoryKey>* keys) {
+  const std::string path = (std::filesystem::path(run_dir) / "trajectories.log").string();
+  if (!std::filesystem::exists(path))
+    return core::Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
+  return store::TrajectoryStore::OpenReadOnly(path, keys);
+}
 namespace {
 
 using core::Status;
@@ -29,15 +36,6 @@ struct StoreArgs {
   bool json = false;
   bool labels = false;  // list: each record's oracle labels too
 };
-
-// The run's store, read-only; with `keys`, every record's key in store order.
-core::Result<store::TrajectoryStore> OpenStore(const std::string& run_dir,
-                                               std::vector<store::TrajectoryKey>* keys = nullptr) {
-  const std::string path = (std::filesystem::path(run_dir) / "trajectories.log").string();
-  if (!std::filesystem::exists(path))
-    return Status::NotFound("{}: no trajectory store (is '{}' a run directory?)", path, run_dir);
-  return store::TrajectoryStore::OpenReadOnly(path, keys);
-}
 
 // The records training cannot use (learner/ingest.h CheckRecord against the
 // run's RUN/config.yaml): their indices with why, in store order. nullopt
@@ -60,7 +58,7 @@ core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusabl
 
 Status RunStats(const StoreArgs& a) {
   std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir, &keys));
+  LAW_ASSIGN_OR_RETURN(auto s, OpenRunStore(a.run_dir, &keys));
   const uint64_t bytes = s.bytes();
   const store::StoreScan scan = s.scan();
   LAW_ASSIGN_OR_RETURN(auto unusable, Unusable(a.run_dir, s));
@@ -130,7 +128,7 @@ Status RunStats(const StoreArgs& a) {
 
 Status RunList(const StoreArgs& a) {
   std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir, &keys));
+  LAW_ASSIGN_OR_RETURN(auto s, OpenRunStore(a.run_dir, &keys));
   std::printf("# index iteration actor run seq policy_version episode_id%s\n",
               a.labels ? " labels (S stop, F forward, L left, R right; lower case: the action taken differs)" : "");
   for (size_t i = 0; i < keys.size(); ++i) {
@@ -161,7 +159,7 @@ struct LabelArgs {
 // With --dataset, where each episode's first STOP label falls: the geodesic
 // distance from that step's pose to the episode's goal.
 Status RunLabels(const LabelArgs& a) {
-  LAW_ASSIGN_OR_RETURN(auto s, OpenStore(a.run_dir));
+  LAW_ASSIGN_OR_RETURN(auto s, OpenRunStore(a.run_dir));
   std::optional<eval::SplitWorlds> split;
   std::map<std::string, const episodes::Episode*> by_id;
   if (!a.dataset.empty()) {
