@@ -67,10 +67,8 @@ struct Collector::Slot {
   float start_geodesic = 1;
   Status status;
   bool active = false;
-  // This step's timing on the pool: seconds from t0 to the end of its label,
-  // record and step (0: that part did not run).
-  core::SteadyClock::time_point t0;
-  std::array<double, 3> split_time{};
+  // This step's seconds on the pool in its label, record and step (0: not run).
+  std::array<double, 3> part_seconds{};
 };
 
 Collector::Collector(const eval::SplitWorlds& split, policy::ActingPolicy* policy, int depth_size, int rgb_size,
@@ -201,7 +199,8 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     }
     return s.status.ok();
   };
-  auto record_and_step = [&](int k) {
+  // Records slot k's step; returns the action it takes.
+  auto record = [&](int k) {
     Slot& s = *slots_[k];
     const bool expert = policy_action[k] < 0 || s.mix_rng.Uniform() < s.beta;
     const int a = expert ? s.label : policy_action[k];
@@ -219,19 +218,28 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
     s.record.steps.push_back(std::move(step));
     s.prev_action = a;
-    s.split_time[1] = core::SecondsSince(s.t0);
-    s.status = env_.StepOne(k, static_cast<sim::Action>(a));
+    return static_cast<sim::Action>(a);
   };
   auto timed = [&](int k, bool with_label, bool with_rest) {
     Slot& s = *slots_[k];
-    s.split_time = {0, 0, 0};
+    s.part_seconds = {0, 0, 0};
     if (!s.active) return;
-    s.t0 = core::SteadyClock::now();
-    if (with_label && !label(k)) return;
-    s.split_time[0] = core::SecondsSince(s.t0);
+    auto t = core::SteadyClock::now();
+    auto lap = [&](int part) {
+      const auto now = core::SteadyClock::now();
+      s.part_seconds[part] = std::chrono::duration<double>(now - t).count();
+      t = now;
+    };
+    if (with_label) {
+      const bool ok = label(k);
+      lap(0);
+      if (!ok) return;
+    }
     if (!with_rest) return;
-    record_and_step(k);
-    s.split_time[2] = core::SecondsSince(s.t0);
+    const sim::Action a = record(k);
+    lap(1);
+    s.status = env_.StepOne(k, a);
+    lap(2);
   };
   // A pass's wall time, shared between label, record and render_step in the
   // proportion of the time its slots spent on each.
@@ -239,13 +247,9 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     const auto t0 = core::SteadyClock::now();
     env_.ForEach([&](int k) { timed(k, with_label, with_rest); });
     const double wall = core::SecondsSince(t0);
-    double parts[3] = {0, 0, 0};
-    for (int k : envs) {
-      const auto& t = slots_[k]->split_time;
-      parts[0] += t[0];
-      if (t[1] > 0) parts[1] += t[1] - t[0];
-      if (t[2] > 0) parts[2] += t[2] - t[1];
-    }
+    std::array<double, 3> parts{};
+    for (int k : envs)
+      for (int i = 0; i < 3; ++i) parts[i] += slots_[k]->part_seconds[i];
     const double sum = parts[0] + parts[1] + parts[2];
     if (sum > 0) {
       times_.label += wall * parts[0] / sum;
