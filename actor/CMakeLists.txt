@@ -1,8 +1,9 @@
 # The acting side: the collector (a stepper over the VecEnv), the outbox of
-# unacked trajectories, the batched policy evaluation (and the per-episode
+# unacked trajectories and the thread that encodes and writes them (the writer
+# is given: no DDS here), the batched policy evaluation (and the per-episode
 # agents it replaced, kept as the benchmark's baseline). law-actor and `law`
 # link it; it links no trainer or checkpointer (checked in the top CMakeLists.txt).
-add_library(law_actor_lib collector.cc outbox.cc policy_eval.cc policy_agent.cc)
+add_library(law_actor_lib collector.cc outbox.cc sender.cc policy_eval.cc policy_agent.cc)
 target_include_directories(law_actor_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_policy law_store law_core)
 

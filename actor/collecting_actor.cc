@@ -13,7 +13,24 @@ using wire::ActorState;
 CollectingActor::CollectingActor(const config::TrainConfig& config, const ActorOptions& options,
                                  std::unique_ptr<LearnerLink> link, eval::SplitWorlds split,
                                  std::shared_ptr<spdlog::logger> log)
-    : cfg_(config), opt_(options), link_(std::move(link)), split_(std::move(split)), log_(std::move(log)) {}
+    : cfg_(config),
+      opt_(options),
+      link_(std::move(link)),
+      split_(std::move(split)),
+      log_(std::move(log)),
+      sender_([l = link_.get()](uint64_t run_id, uint64_t seq, const Outbox::Entry& e) {
+        return l->WriteTrajectory(run_id, seq, e);
+      }) {}
+
+Status CollectingActor::TakeSent() {
+  std::vector<Sender::Done> done;
+  Status st = sender_.Take(&done);
+  for (auto& d : done) {
+    if (d.blocked) outbox_.Block(core::SteadyClock::now());
+    outbox_.Add(d.seq, std::move(d.entry));
+  }
+  return st;
+}
 
 Status CollectingActor::ApplyWeights() {
   auto w = link_->TakePendingWeights();
@@ -109,7 +126,7 @@ Status CollectingActor::Collect() {
       Wait(0.1);
       return Status::Ok();
     }
-  } else if (outbox_.Over(cfg_.outbox_bytes)) {
+  } else if (outbox_.bytes() + sender_.queued_bytes() > cfg_.outbox_bytes) {
     state_ = ActorState::kWaitLearner;  // back-pressure: nothing more until the learner catches up
     Wait(0.1);
     return Status::Ok();
@@ -118,25 +135,20 @@ Status CollectingActor::Collect() {
   return StepAndSend();
 }
 
-// One step of every running environment; the episodes it finished go into the
-// outbox and onto the wire.
+// One step of every running environment; the episodes it finished go to the
+// sending thread (onto the wire, then into the outbox).
 Status CollectingActor::StepAndSend() {
   core::DelayPoint("actor.step");  // LAW_DELAY_AT=actor.step:MS: a slow actor, for tests
   std::vector<store::TrajectoryRecord> finished;
   const int labelled = collector_->running();  // environment steps this Step() records
   LAW_RETURN_IF_ERROR(collector_->Step(&finished));
   steps_ += static_cast<uint64_t>(labelled);
+  const Control& control = *link_->control();
   for (auto& r : finished) {
     ++episodes_;
-    Outbox::Entry e;
-    e.bytes = store::EncodeTrajectory(r);
-    e.iteration = static_cast<uint32_t>(r.dagger_iteration);
-    e.policy_version = r.policy_version;
-    outbox_.Add(r.seq, std::move(e));
-    LAW_RETURN_IF_ERROR(link_->Send(outbox_, r.seq));
-    core::CrashPoint("actor.sent");
+    sender_.Submit(std::move(r), control.run_id, control.incarnation);
   }
-  return Status::Ok();
+  return TakeSent();
 }
 
 // Running episodes finish and are sent; then every trajectory is acked (or 60 s pass).
@@ -151,7 +163,8 @@ Status CollectingActor::Flush() {
     }
   }
   const auto t0 = core::SteadyClock::now();
-  while (!outbox_.empty() && core::SecondsSince(t0) < 60) {
+  while ((!outbox_.empty() || !sender_.idle()) && core::SecondsSince(t0) < 60) {
+    LAW_RETURN_IF_ERROR(TakeSent());
     LAW_RETURN_IF_ERROR(link_->Poll(&outbox_));
     LAW_RETURN_IF_ERROR(link_->Resend(outbox_, cfg_.resend_seconds));
     Tick();
@@ -196,6 +209,7 @@ Status CollectingActor::Run() {
       log_->info("the learner stopped the run: flushing");
       return Flush();
     }
+    LAW_RETURN_IF_ERROR(TakeSent());
     LAW_RETURN_IF_ERROR(link_->Resend(outbox_, cfg_.resend_seconds));
     LAW_RETURN_IF_ERROR(ApplyWeights());  // between steps, never mid-batch
     if (!have_weights_) {

@@ -1,7 +1,7 @@
 // The collecting actor: waits for the learner's run control and weights,
 // steps its Collector (K simulators over a VecEnv) with the iteration's beta
-// and supervision, and sends every finished trajectory through its Outbox
-// until the learner acks it. New weights are swapped in between steps. Sync
+// and supervision, and sends every finished trajectory (encoded and written on
+// its Sender's thread) and keeps it in its Outbox until the learner acks it. New weights are swapped in between steps. Sync
 // mode: on pause it finishes its running episodes, sends them, and reports
 // paused; async: it goes on with the weights it has. SIGTERM or the learner's
 // stop: running episodes finish, the outbox is flushed, it returns Ok.
@@ -12,6 +12,7 @@
 #include "actor/collector.h"
 #include "actor/learner_link.h"
 #include "actor/outbox.h"
+#include "actor/sender.h"
 #include "common/config/train_config.h"
 
 namespace law::actor {
@@ -27,6 +28,7 @@ class CollectingActor {
   core::Status Collect();
   core::Status StepAndSend();
   core::Status Flush();
+  core::Status TakeSent();  // the sender's finished writes into the outbox
   void Tick(bool now = false);
   void Wait(double seconds) { waiting_ += link_->Wait(seconds); }
 
@@ -37,6 +39,7 @@ class CollectingActor {
   std::shared_ptr<spdlog::logger> log_;
 
   Outbox outbox_;
+  Sender sender_;
   std::unique_ptr<policy::ActingPolicy> policy_;
   std::unique_ptr<Collector> collector_;
   Weights applied_;

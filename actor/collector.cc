@@ -67,6 +67,12 @@ struct Collector::Slot {
   float start_geodesic = 1;
   Status status;
   bool active = false;
+  // Drawn but not yet started: its oracles are made and its simulator reset at the
+  // start of the slot's next step on the pool (not serially on the driving thread).
+  bool starting = false;
+  oracle::OracleSpec spec;
+  std::optional<oracle::OracleSpec> spec2;  // "A+B": both label every state
+  const episodes::GroundTruth* gt = nullptr;
   // This step's seconds on the pool in its label, record and step (0: not run).
   std::array<double, 3> part_seconds{};
 };
@@ -111,9 +117,11 @@ const episodes::Episode& Collector::DrawEpisode(uint64_t draw) {
   return eps[order_[draw % eps.size()]];
 }
 
+// Draws slot k's next episode (serial: the draw order, the episode's metadata and
+// the policy's instruction encoding); Prepare(k) starts it on the pool.
 Status Collector::StartNext(int k) {
   Slot& s = *slots_[k];
-  s.active = false;
+  s.active = s.starting = false;
   while (plan_.skip.count(plan_.first_draw + next_draw_)) ++next_draw_;
   if (draining_ || (plan_.episodes >= 0 && next_draw_ >= static_cast<uint64_t>(plan_.episodes))) return Status::Ok();
   const uint64_t draw = plan_.first_draw + next_draw_++;
@@ -122,20 +130,13 @@ Status Collector::StartNext(int k) {
   s.mix_rng = core::Rng(core::DeriveSeed(opt_.seed, "beta-mix", {opt_.actor_id, draw}));
   s.beta = plan_.beta;
   LAW_ASSIGN_OR_RETURN(s.world, split_.worlds->Get(s.ep->scene_id));
-  const episodes::GroundTruth* gt = split_.split.Gt(s.ep->episode_id);
-  oracle::OracleSpec spec = sup.first;
-  if (sup.mix == Supervision::Mix::kEither && s.mix_rng.Bernoulli(0.5)) spec = *sup.second;
-  LAW_ASSIGN_OR_RETURN(s.oracle, oracle::MakeOracle(spec, s.world->navmesh(), *s.ep, gt));
+  s.gt = split_.split.Gt(s.ep->episode_id);
+  s.spec = sup.first;
+  if (sup.mix == Supervision::Mix::kEither && s.mix_rng.Bernoulli(0.5)) s.spec = *sup.second;
+  s.spec2.reset();
+  if (sup.mix == Supervision::Mix::kBoth) s.spec2 = *sup.second;
+  s.oracle.reset();
   s.oracle2.reset();
-  if (sup.mix == Supervision::Mix::kBoth) {
-    LAW_ASSIGN_OR_RETURN(s.oracle2, oracle::MakeOracle(*sup.second, s.world->navmesh(), *s.ep, gt));
-  }
-  {
-    Timer t(&times_.render_step);
-    LAW_RETURN_IF_ERROR(
-        env_.Reset(k, s.world, {s.ep->start_position, s.ep->StartQuat()}).WithContext("episode " + s.ep->episode_id));
-  }
-  s.start_geodesic = std::max(1e-3f, s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal()));
   s.record = store::TrajectoryRecord{};
   s.record.episode_id = s.ep->episode_id;
   s.record.scene_id = s.ep->scene_id;
@@ -147,13 +148,32 @@ Status Collector::StartNext(int k) {
   s.record.actor_id = opt_.actor_id;
   s.record.run_id = opt_.run_id;
   s.record.seq = draw;
-  s.record.oracle = spec.Name() + (s.oracle2 ? "+" + sup.second->Name() : "");
+  s.record.oracle = s.spec.Name() + (s.spec2 ? "+" + s.spec2->Name() : "");
   s.record.dagger_iteration = plan_.iteration;
   s.prev_action = -1;
-  s.active = true;
+  s.active = s.starting = true;
   // At beta 1 the expert takes every action: the policy never acts in this episode,
   // so its instruction is not encoded (a tenth of an actor's time in teacher forcing).
   if (policy_ && s.beta < 1.0) LAW_RETURN_IF_ERROR(policy_->StartEpisode(k, s.ep->instruction_tokens));
+  return Status::Ok();
+}
+
+// Starting slot k's drawn episode, on the pool (each touches only slot k): its
+// oracles; its simulator at the start pose, with the first view rendered.
+Status Collector::MakeOracles(int k) {
+  Slot& s = *slots_[k];
+  LAW_ASSIGN_OR_RETURN(s.oracle, oracle::MakeOracle(s.spec, s.world->navmesh(), *s.ep, s.gt));
+  if (s.spec2) {
+    LAW_ASSIGN_OR_RETURN(s.oracle2, oracle::MakeOracle(*s.spec2, s.world->navmesh(), *s.ep, s.gt));
+  }
+  return Status::Ok();
+}
+
+Status Collector::ResetSlot(int k) {
+  Slot& s = *slots_[k];
+  s.starting = false;
+  LAW_RETURN_IF_ERROR(env_.Reset(k, s.world, {s.ep->start_position, s.ep->StartQuat()}));
+  s.start_geodesic = std::max(1e-3f, s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal()));
   return Status::Ok();
 }
 
@@ -227,9 +247,16 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     auto t = core::SteadyClock::now();
     auto lap = [&](int part) {
       const auto now = core::SteadyClock::now();
-      s.part_seconds[part] = std::chrono::duration<double>(now - t).count();
+      s.part_seconds[part] += std::chrono::duration<double>(now - t).count();
       t = now;
     };
+    if (s.starting) {  // drawn at the end of the last step (or by Begin): start it here
+      s.status = MakeOracles(k);
+      lap(0);
+      if (s.status.ok()) s.status = ResetSlot(k);
+      lap(2);
+      if (!s.status.ok()) return;
+    }
     if (with_label) {
       const bool ok = label(k);
       lap(0);

@@ -1,7 +1,10 @@
 // Collects DAgger trajectories as a stepper that the actor's loop drives: each
 // Step() advances all K environments of one VecEnv once (render, label every
 // state with the oracle, one batched policy forward, beta-mix per step) and
-// hands back the episodes that finished. Between two steps the owner may load
+// hands back the episodes that finished. A slot whose episode finished draws its
+// next one at once (serially, so the draw order does not depend on threads), and
+// starts it (oracles, reset, first view) in its part of the next step's pass over
+// the pool, beside the other slots' steps. Between two steps the owner may load
 // new weights into the policy and call SetPolicyVersion: episodes running then
 // go on with the new weights.
 //
@@ -98,6 +101,8 @@ class Collector {
  private:
   struct Slot;
   core::Status StartNext(int k);
+  core::Status MakeOracles(int k);
+  core::Status ResetSlot(int k);
   const episodes::Episode& DrawEpisode(uint64_t draw);
 
   const eval::SplitWorlds& split_;

@@ -103,22 +103,19 @@ std::optional<Weights> LearnerLink::TakePendingWeights() {
   return w;
 }
 
-Outbox::SendFn LearnerLink::Writer() {
-  return [this](uint64_t seq, const Outbox::Entry& e) {
-    law_wire_Trajectory t{};
-    t.actor_id = opt_.actor_id;
-    t.run_id = control_->run_id;
-    t.seq = seq;
-    t.policy_version = e.policy_version;
-    t.iteration = e.iteration;
-    t.record = wire::BorrowBytes(e.bytes);
-    return traj_out_->Write(t);
-  };
+Status LearnerLink::WriteTrajectory(uint64_t run_id, uint64_t seq, const Outbox::Entry& e) const {
+  law_wire_Trajectory t{};
+  t.actor_id = opt_.actor_id;
+  t.run_id = run_id;
+  t.seq = seq;
+  t.policy_version = e.policy_version;
+  t.iteration = e.iteration;
+  t.record = wire::BorrowBytes(e.bytes);
+  return traj_out_->Write(t);
 }
 
-Status LearnerLink::Send(Outbox& outbox, uint64_t seq) {
-  if (!control_) return Status::Ok();
-  return outbox.Send(seq, control_->incarnation, core::SteadyClock::now(), Writer());
+Outbox::SendFn LearnerLink::Writer() {
+  return [this](uint64_t seq, const Outbox::Entry& e) { return WriteTrajectory(control_->run_id, seq, e); };
 }
 
 Status LearnerLink::Resend(Outbox& outbox, double resend_seconds) {

@@ -8,8 +8,8 @@
 // another wire version, or one that breaks the contract, is refused with one
 // warning and ignored; weights whose CRC does not match are ignored.
 //
-// Thread safety: one actor thread; the metrics file's thread reads the last
-// status through its own lock.
+// Thread safety: one actor thread, except WriteTrajectory (the sending
+// thread's); the metrics file's thread reads the last status through its own lock.
 #pragma once
 
 #include <cstdint>
@@ -80,9 +80,11 @@ class LearnerLink {
   void AppliedVersion(uint64_t version) { applied_ = version; }
   const AckState& ack() const { return ack_; }
 
-  // Sends `seq` from `outbox` (or everything due again) to the current learner.
-  core::Status Send(Outbox& outbox, uint64_t seq);
+  // Sends everything in `outbox` that is due again to the current learner.
   core::Status Resend(Outbox& outbox, double resend_seconds);
+  // Writes `e` as trajectory `seq` of run `run_id`. Thread-safe (it reads only
+  // what is fixed at Open), for the sending thread.
+  core::Status WriteTrajectory(uint64_t run_id, uint64_t seq, const Outbox::Entry& e) const;
   bool LearnerMatched() const { return traj_out_->Matched() > 0; }
   core::Status PublishEval(const law_wire_EvalResult& e) { return eval_out_->Write(e); }
   // Publishes `r` (with the outbox's size) on the status topic and as the

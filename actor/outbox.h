@@ -7,7 +7,8 @@
 // After a write times out (a reader that does not keep up), nothing more is
 // written for a second (Blocked), and the entries wait in the box.
 //
-// Thread safety: none; one actor thread owns it. No DDS: the sender is given.
+// Thread safety: none; one actor thread owns it (the sending thread's entries
+// reach it through that thread). No DDS: the writer is given.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +36,8 @@ class Outbox {
   // Writes one entry (the DDS writer). Unavailable = the write timed out.
   using SendFn = std::function<core::Status(uint64_t seq, const Entry& e)>;
 
+  // Keeps `e` until acked; an entry the last ack already covers (it was acked
+  // while it came from the sending thread) is dropped instead.
   void Add(uint64_t seq, Entry e);
   // The learner holds every seq < watermark and each of above[0, n): drops them.
   // Returns how many entries were dropped.
@@ -47,6 +50,11 @@ class Outbox {
   // `resend_seconds` before `now`, in seq order, until the wire blocks.
   core::Status Resend(uint64_t incarnation, double resend_seconds, TimePoint now, const SendFn& send);
 
+  // A write timed out at `now` (on the sending thread): nothing is written for a second.
+  void Block(TimePoint now) {
+    blocked_ = true;
+    blocked_at_ = now;
+  }
   bool Blocked(TimePoint now) const { return blocked_ && now - blocked_at_ < std::chrono::seconds(1); }
   bool Over(uint64_t limit) const { return bytes_ > limit; }
   bool empty() const { return entries_.empty(); }
@@ -57,6 +65,8 @@ class Outbox {
  private:
   std::map<uint64_t, Entry> entries_;
   uint64_t bytes_ = 0;
+  uint64_t acked_watermark_ = 0;       // the last ack: every seq below is durable,
+  std::vector<uint64_t> acked_above_;  // and each of these (sorted)
   bool blocked_ = false;
   TimePoint blocked_at_{};
 };

@@ -31,6 +31,8 @@ std::string IterationLog::ToJson() const {
       {"weights_restored", weights_restored},
       {"loss", finite(train.loss)},
       {"accuracy", finite(train.accuracy)},
+      {"last_epoch_loss", finite(train.last_epoch_loss)},
+      {"last_epoch_accuracy", finite(train.last_epoch_accuracy)},
       {"grad_norm_mean", finite(train.grad_norm_mean)},
       {"grad_norm_p99", finite(train.grad_norm_p99)},
       {"grad_norm_max", finite(train.grad_norm_max)},

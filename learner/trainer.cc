@@ -47,6 +47,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;
   for (int epoch = 0; epoch < epochs; ++epoch) {
+    double epoch_loss = 0, epoch_acc = 0;
+    int epoch_batches = 0;
     core::Rng rng(
         core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order = included;
@@ -73,6 +75,9 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       } else {
         loss_sum += st.loss;
         acc_sum += st.accuracy;
+        epoch_loss += st.loss;
+        epoch_acc += st.accuracy;
+        ++epoch_batches;
         norm_sum += st.grad_norm;
         norms.push_back(st.grad_norm);
         rep.clipped += cfg_.grad_clip > 0 && st.grad_norm > cfg_.grad_clip;
@@ -83,6 +88,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       progress.Add();
     }
     rep.input_wait_seconds += loader.wait_seconds();
+    rep.last_epoch_loss = epoch_batches ? epoch_loss / epoch_batches : 0;
+    rep.last_epoch_accuracy = epoch_batches ? epoch_acc / epoch_batches : 0;
   }
   progress.Finish();
   if (rep.skipped_updates > 0)

@@ -25,6 +25,9 @@ namespace law::learner {
 struct TrainReport {
   double loss = 0;  // mean over the batches that updated
   double accuracy = 0;
+  // The same over the last epoch's updates only (where the iteration ends; with
+  // many epochs the means above are dominated by the early ones).
+  double last_epoch_loss = 0, last_epoch_accuracy = 0;
   int batches = 0;                // that updated the weights
   size_t records = 0;             // trained on (each `epochs` times)
   size_t excluded = 0;            // skipped by the caller's filter

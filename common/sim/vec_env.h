@@ -27,7 +27,8 @@ class VecEnv {
   int num_envs() const { return static_cast<int>(sims_.size()); }
   int num_threads() const { return pool_.size(); }
   const SimConfig& config() const { return config_; }
-  // Starts an episode in the slot's current World / in `world`, and renders its first view.
+  // Starts an episode in the slot's current World / in `world`, and renders its
+  // first view. Like StepOne, safe from ForEach's workers for distinct k.
   core::Status Reset(int env, const geometry::Pose& start);
   core::Status Reset(int env, std::shared_ptr<const World> world, const geometry::Pose& start);
   // Steps every environment whose entry in `active` is true (all if empty) and

@@ -2,14 +2,19 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
+#include <thread>
+#include <tuple>
 
 #include "actor/collector.h"
 #include "actor/outbox.h"
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
+#include "actor/sender.h"
 #include "common/core/process.h"
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
@@ -110,6 +115,135 @@ TEST(Outbox, AWriteThatTimesOutHoldsTheWireForASecond) {
   box.Add(4, Bytes(1));
   EXPECT_EQ(box.Send(4, 1, t0 + std::chrono::seconds(2), send).code(), core::StatusCode::kInternal);
   EXPECT_TRUE(box.Has(4));  // an error is returned, the entry kept
+}
+
+TEST(Outbox, AnEntryAlreadyAckedWhenItArrivesIsDropped) {
+  // The sending thread writes, the learner acks, and only then does the entry
+  // reach the box: the ack must not leave it there to be resent forever.
+  Outbox box;
+  const uint64_t above[] = {9};
+  EXPECT_EQ(box.OnAck(5, above, 1), 0u);
+  box.Add(4, Bytes(3));  // below the watermark
+  box.Add(9, Bytes(3));  // in the ack's list
+  EXPECT_TRUE(box.empty());
+  EXPECT_EQ(box.bytes(), 0u);
+  box.Add(5, Bytes(3));  // not covered
+  box.Add(8, Bytes(2));
+  EXPECT_EQ(box.size(), 2u);
+  EXPECT_EQ(box.bytes(), 5u);
+  EXPECT_EQ(box.OnAck(6, nullptr, 0), 1u);  // a later ack drops 5 and forgets 9's listing
+  box.Add(9, Bytes(1));
+  EXPECT_TRUE(box.Has(9));
+}
+
+store::TrajectoryRecord SmallRecord(uint64_t seq, int steps) {
+  store::TrajectoryRecord r;
+  r.episode_id = "ep" + std::to_string(seq);
+  r.scene_id = "house";
+  r.seq = seq;
+  r.depth_size = r.rgb_size = 2;
+  r.dagger_iteration = 3;
+  r.policy_version = 7;
+  r.oracle = "law-pano";
+  for (int i = 0; i < steps; ++i) {
+    store::StepRecord st;
+    st.depth.assign(4, static_cast<uint16_t>(100 + i));
+    st.rgb.assign(12, static_cast<uint8_t>(i));
+    st.oracle_action = st.taken_action = 1;
+    r.steps.push_back(st);
+  }
+  return r;
+}
+
+// Takes from `s` until `n` entries came back (or 10 s pass).
+std::vector<Sender::Done> TakeN(Sender& s, size_t n, core::Status* st) {
+  std::vector<Sender::Done> done;
+  const auto t0 = core::SteadyClock::now();
+  while (done.size() < n && core::SecondsSince(t0) < 10) {
+    *st = s.Take(&done);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return done;
+}
+
+TEST(Sender, EncodesAndWritesEachRecordInOrderOnItsThread) {
+  std::mutex mu;
+  std::vector<std::tuple<uint64_t, uint64_t, std::thread::id>> writes;  // (run, seq, thread)
+  Sender sender([&](uint64_t run_id, uint64_t seq, const Outbox::Entry&) {
+    std::lock_guard<std::mutex> lock(mu);
+    writes.emplace_back(run_id, seq, std::this_thread::get_id());
+    return core::Status::Ok();
+  });
+  EXPECT_TRUE(sender.idle());
+  const auto before = core::SteadyClock::now();
+  for (uint64_t seq : {3, 1, 2}) sender.Submit(SmallRecord(seq, 5), /*run_id=*/42, /*incarnation=*/8);
+  core::Status st;
+  auto done = TakeN(sender, 3, &st);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  ASSERT_EQ(done.size(), 3u);
+  EXPECT_TRUE(sender.idle());
+  EXPECT_EQ(sender.queued_bytes(), 0u);
+  std::vector<uint64_t> order;
+  for (const auto& d : done) {
+    order.push_back(d.seq);
+    EXPECT_FALSE(d.blocked);
+    EXPECT_EQ(d.entry.sent_to, 8u);  // written, to that learner
+    EXPECT_GE(d.entry.sent, before);
+    EXPECT_EQ(d.entry.iteration, 3u);
+    EXPECT_EQ(d.entry.policy_version, 7u);
+    auto back = store::DecodeTrajectory(d.entry.bytes, "test");
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(back->seq, d.seq);
+    ASSERT_EQ(back->steps.size(), 5u);
+    EXPECT_EQ(back->steps[4].depth[0], 104);
+    EXPECT_EQ(back->steps[4].rgb[11], 4);
+  }
+  EXPECT_EQ(order, (std::vector<uint64_t>{3, 1, 2}));  // submission order
+  ASSERT_EQ(writes.size(), 3u);
+  for (const auto& [run, seq, tid] : writes) {
+    EXPECT_EQ(run, 42u);
+    EXPECT_NE(tid, std::this_thread::get_id());  // not on the submitting thread
+  }
+}
+
+TEST(Sender, ATimeoutHoldsWritesForASecondAndAnErrorStopsThem) {
+  std::atomic<int> writes{0};
+  std::atomic<int> mode{1};  // 0 ok, 1 timeout, 2 error
+  Sender sender([&](uint64_t, uint64_t, const Outbox::Entry&) {
+    ++writes;
+    if (mode == 1) return core::Status::Unavailable("readers are behind");
+    if (mode == 2) return core::Status::Internal("broken");
+    return core::Status::Ok();
+  });
+  sender.Submit(SmallRecord(0, 2), 1, 1);
+  core::Status st;
+  auto done = TakeN(sender, 1, &st);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_TRUE(st.ok());  // a timeout is not an error: the outbox resends
+  EXPECT_TRUE(done[0].blocked);
+  EXPECT_EQ(done[0].entry.sent_to, 0u);  // not written
+  EXPECT_FALSE(done[0].entry.bytes.empty());
+  mode = 0;
+  sender.Submit(SmallRecord(1, 2), 1, 1);  // within the second: encoded, not written
+  done = TakeN(sender, 1, &st);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(writes, 1);
+  EXPECT_EQ(done[0].entry.sent_to, 0u);
+  EXPECT_FALSE(done[0].blocked);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  mode = 2;
+  sender.Submit(SmallRecord(2, 2), 1, 1);
+  done = TakeN(sender, 1, &st);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(writes, 2);
+  EXPECT_EQ(st.code(), core::StatusCode::kInternal);
+  EXPECT_NE(st.ToString().find("seq 2"), std::string::npos) << st.ToString();
+  mode = 0;
+  sender.Submit(SmallRecord(3, 2), 1, 1);  // after an error nothing more is written
+  done = TakeN(sender, 1, &st);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(writes, 2);
+  EXPECT_FALSE(st.ok());
 }
 
 // One small generated house shared by the collector tests.

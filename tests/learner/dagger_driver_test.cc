@@ -137,6 +137,8 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
                                             "grad_norm_mean",
                                             "grad_norm_p99",
                                             "iteration",
+                                            "last_epoch_accuracy",
+                                            "last_epoch_loss",
                                             "loss",
                                             "policy_version",
                                             "skipped_records",

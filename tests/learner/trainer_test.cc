@@ -210,6 +210,7 @@ TEST(Trainer, TrainsOnWhatTheSynchronousLoopTrainedOn) {
 
   b->SetLearningRate(cfg.lr);
   const size_t n = store.size();
+  std::vector<double> loss, acc;  // per update, in order
   for (int epoch = 0; epoch < cfg.epochs; ++epoch) {
     core::Rng rng(core::DeriveSeed(cfg.seed, "shuffle", {3, static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order(n);
@@ -220,10 +221,25 @@ TEST(Trainer, TrainsOnWhatTheSynchronousLoopTrainedOn) {
       for (size_t k = s; k < std::min(n, s + 2); ++k) data.push_back(**LoadEpisode(store, order[k], Contract()));
       std::vector<const policy::EpisodeData*> ptrs;
       for (const auto& d : data) ptrs.push_back(&d);
-      ASSERT_TRUE(b->TrainStep(ptrs, {cfg.inflection_coef, cfg.progress_alpha}).ok());
+      auto st = b->TrainStep(ptrs, {cfg.inflection_coef, cfg.progress_alpha});
+      ASSERT_TRUE(st.ok());
+      loss.push_back(st->loss);
+      acc.push_back(st->accuracy);
     }
   }
   EXPECT_TRUE(a->ExportWeights() == b->ExportWeights());
+  // The report: means over all 6 updates, and over the last epoch's 3.
+  ASSERT_EQ(loss.size(), 6u);
+  auto mean = [](const std::vector<double>& v, size_t from) {
+    double s = 0;
+    for (size_t i = from; i < v.size(); ++i) s += v[i];
+    return s / static_cast<double>(v.size() - from);
+  };
+  EXPECT_DOUBLE_EQ(rep->loss, mean(loss, 0));
+  EXPECT_DOUBLE_EQ(rep->accuracy, mean(acc, 0));
+  EXPECT_DOUBLE_EQ(rep->last_epoch_loss, mean(loss, 3));
+  EXPECT_DOUBLE_EQ(rep->last_epoch_accuracy, mean(acc, 3));
+  EXPECT_NE(rep->last_epoch_loss, rep->loss);
   // A different iteration shuffles differently, so the check above can tell orders apart.
   auto c = std::move(policy::Policy::Create(cfg.policy, 1)).value();
   Trainer other(*c, cfg);
