@@ -140,8 +140,8 @@ Status CollectingActor::Collect() {
 Status CollectingActor::StepAndSend() {
   core::DelayPoint("actor.step");  // LAW_DELAY_AT=actor.step:MS: a slow actor, for tests
   std::vector<store::TrajectoryRecord> finished;
-  const int labelled = collector_->running();  // environment steps this Step() records
-  LAW_RETURN_IF_ERROR(collector_->Step(&finished));
+  int labelled = 0;  // environment steps this Step() records
+  LAW_RETURN_IF_ERROR(collector_->Step(&finished, &labelled));
   steps_ += static_cast<uint64_t>(labelled);
   const Control& control = *link_->control();
   for (auto& r : finished) {

@@ -4,6 +4,8 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <mutex>
 
 #include "common/core/clock.h"
 
@@ -75,6 +77,7 @@ struct Collector::Slot {
   const episodes::GroundTruth* gt = nullptr;
   // This step's seconds on the pool in its label, record and step (0: not run).
   std::array<double, 3> part_seconds{};
+  int steps = 0;  // environment steps it took in this Step()
 };
 
 Collector::Collector(const eval::SplitWorlds& split, policy::ActingPolicy* policy, int depth_size, int rgb_size,
@@ -185,7 +188,7 @@ int Collector::running() const {
   return n;
 }
 
-Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
+Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* steps_taken) {
   if (!begun_) return Status::InvalidArgument("collector: Step before Begin");
   const int K = env_.num_envs();
   std::vector<int> envs;
@@ -240,10 +243,11 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
     s.prev_action = a;
     return static_cast<sim::Action>(a);
   };
-  auto timed = [&](int k, bool with_label, bool with_rest) {
+  // One step of slot k on the pool: the start of its episode if it was just drawn,
+  // then its label and/or the rest. Returns whether it may take another step in
+  // this pass (its episode goes on and nothing failed).
+  auto one = [&](int k, bool with_label, bool with_rest) {
     Slot& s = *slots_[k];
-    s.part_seconds = {0, 0, 0};
-    if (!s.active) return;
     auto t = core::SteadyClock::now();
     auto lap = [&](int part) {
       const auto now = core::SteadyClock::now();
@@ -255,24 +259,64 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
       lap(0);
       if (s.status.ok()) s.status = ResetSlot(k);
       lap(2);
-      if (!s.status.ok()) return;
+      if (!s.status.ok()) return false;
     }
     if (with_label) {
       const bool ok = label(k);
       lap(0);
-      if (!ok) return;
+      if (!ok) return false;
     }
-    if (!with_rest) return;
+    if (!with_rest) return false;
     const sim::Action a = record(k);
     lap(1);
     s.status = env_.StepOne(k, a);
     lap(2);
+    ++s.steps;
+    return s.status.ok() && !env_.outcome(k).done;
   };
-  // A pass's wall time, shared between label, record and render_step in the
-  // proportion of the time its slots spent on each.
-  auto pass = [&](bool with_label, bool with_rest) -> Status {
+  // A pass over the pool: one step of every running slot, or (`steps` > 1) up to
+  // `steps` steps of each, scheduled slot by slot from a queue so that no thread
+  // waits while a slot with steps left is free; a slot whose episode ends then
+  // hands its record over and draws its next episode at once (under the queue's
+  // lock), when the plan's beta is 1 (nothing for the policy to start). Which slot
+  // gets which draw then depends on the threads' timing, the records do not: at
+  // beta 1 a record is a function of its draw. Its wall time is shared between
+  // label, record and render_step in the proportion of the time the slots spent on each.
+  const bool draw_in_pass = plan_.beta >= 1.0 || !policy_;
+  auto pass = [&](bool with_label, bool with_rest, int steps) -> Status {
     const auto t0 = core::SteadyClock::now();
-    env_.ForEach([&](int k) { timed(k, with_label, with_rest); });
+    for (int k : envs) {
+      slots_[k]->part_seconds = {0, 0, 0};
+      slots_[k]->steps = 0;
+    }
+    if (steps <= 1) {
+      env_.ForEach([&](int k) {
+        if (slots_[k]->active) one(k, with_label, with_rest);
+      });
+    } else {
+      std::mutex mu;
+      std::deque<int> ready(envs.begin(), envs.end());
+      env_.ForEach([&](int) {
+        for (;;) {
+          int k;
+          {
+            std::lock_guard<std::mutex> lock(mu);
+            if (ready.empty()) return;  // every slot left is on another thread
+            k = ready.front();
+            ready.pop_front();
+          }
+          bool more = one(k, with_label, with_rest);
+          Slot& s = *slots_[k];
+          std::lock_guard<std::mutex> lock(mu);
+          if (!more && draw_in_pass && s.status.ok() && env_.outcome(k).done) {
+            Finish(k, finished);
+            s.status = StartNext(k);
+            more = s.status.ok() && s.active;
+          }
+          if (more && s.steps < steps) ready.push_back(k);
+        }
+      });
+    }
     const double wall = core::SecondsSince(t0);
     std::array<double, 3> parts{};
     for (int k : envs)
@@ -287,7 +331,7 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
       if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
     return Status::Ok();
   };
-  LAW_RETURN_IF_ERROR(pass(/*with_label=*/true, /*with_rest=*/acting.empty()));
+  LAW_RETURN_IF_ERROR(pass(/*with_label=*/true, /*with_rest=*/acting.empty(), acting.empty() ? opt_.steps_per_pass : 1));
   if (!acting.empty()) {
     {
       Timer t(&times_.inference);
@@ -302,18 +346,27 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished) {
       LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
       for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
     }
-    LAW_RETURN_IF_ERROR(pass(/*with_label=*/false, /*with_rest=*/true));
+    LAW_RETURN_IF_ERROR(pass(/*with_label=*/false, /*with_rest=*/true, 1));
+  }
+  if (steps_taken) {
+    *steps_taken = 0;
+    for (int k : envs) *steps_taken += slots_[k]->steps;
   }
   for (int k : envs) {
     Slot& s = *slots_[k];
-    if (!env_.outcome(k).done) continue;
-    s.record.stopped = env_.outcome(k).stopped;
-    s.record.distance_to_goal = s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal());
-    s.record.success = s.record.stopped && s.record.distance_to_goal < opt_.success_distance;
-    finished->push_back(std::move(s.record));
+    if (!s.active || s.starting || !env_.outcome(k).done) continue;  // running, or already drawn again
+    Finish(k, finished);
     LAW_RETURN_IF_ERROR(StartNext(k));
   }
   return Status::Ok();
+}
+
+void Collector::Finish(int k, std::vector<store::TrajectoryRecord>* finished) {
+  Slot& s = *slots_[k];
+  s.record.stopped = env_.outcome(k).stopped;
+  s.record.distance_to_goal = s.world->navmesh().GeodesicDistance(env_.sim(k).pose().position, s.ep->goal());
+  s.record.success = s.record.stopped && s.record.distance_to_goal < opt_.success_distance;
+  finished->push_back(std::move(s.record));
 }
 
 }  // namespace law::actor

@@ -2,8 +2,9 @@
 // Step() advances all K environments of one VecEnv once (render, label every
 // state with the oracle, one batched policy forward, beta-mix per step) and
 // hands back the episodes that finished. A slot whose episode finished draws its
-// next one at once (serially, so the draw order does not depend on threads), and
-// starts it (oracles, reset, first view) in its part of the next step's pass over
+// next one at once (below beta 1 serially after the pass, in slot order; at beta
+// 1 within the pass, where which slot gets which draw depends on the threads but
+// no record does) and starts it (oracles, reset, first view) in its next step on
 // the pool, beside the other slots' steps. Between two steps the owner may load
 // new weights into the policy and call SetPolicyVersion: episodes running then
 // go on with the new weights.
@@ -53,6 +54,13 @@ struct CollectorOptions {
   uint32_t actor_id = 0;
   uint64_t run_id = 0;
   float success_distance = metrics::MetricParams{}.success_distance;
+  // When no slot's episode lets the policy act (beta 1), each slot takes up to
+  // this many steps in one pass over the pool (its episode's end stops it), so
+  // the threads meet at a barrier once per this many steps instead of every step.
+  // The records do not depend on it (nor on the threads). 16 steps of 4 envs
+  // on 2 threads take ~6 ms at the CPU default's sizes: pause, stop and new
+  // weights are still seen within milliseconds.
+  int steps_per_pass = 16;
 };
 
 // What one iteration of collection does.
@@ -86,8 +94,11 @@ class Collector {
   // Starts an iteration: slots that are still running an episode of the previous
   // plan finish it under that plan (sync callers step until idle() first).
   core::Status Begin(IterationPlan plan);
-  // Advances every running environment one step; finished episodes are appended to `finished`.
-  core::Status Step(std::vector<store::TrajectoryRecord>* finished);
+  // Advances every running environment one step (at beta 1, up to
+  // options.steps_per_pass steps, and a slot whose episode ends starts its next
+  // draw within them); finished episodes are appended to `finished`, and the
+  // environment steps taken (each labelled and recorded) to `steps_taken`.
+  core::Status Step(std::vector<store::TrajectoryRecord>* finished, int* steps_taken = nullptr);
   // No episode running and none left to start in this plan.
   bool idle() const;
   // Stop starting new episodes (running ones finish).
@@ -101,6 +112,7 @@ class Collector {
  private:
   struct Slot;
   core::Status StartNext(int k);
+  void Finish(int k, std::vector<store::TrajectoryRecord>* finished);  // slot k's episode ended: its record out
   core::Status MakeOracles(int k);
   core::Status ResetSlot(int k);
   const episodes::Episode& DrawEpisode(uint64_t draw);

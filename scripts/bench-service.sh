@@ -10,7 +10,8 @@
 #      store (disk, and tmpfs where fdatasync is free) vs ddsperf pub/sub at
 #      the same sample size (REPS interleaved rounds, medians) and vs
 #      the disk's own direct-write rate for the same bytes (dd);
-#   2. collection: labelled steps/s with 1, 2, 4 actors (beta 1) vs
+#   2. collection: labelled steps/s with 1, 2, 4 actors (BENCH_COLLECT_ACTORS;
+#      beta 1; each actor's pool given nproc/K threads, at least 1) vs
 #      `law sim replay` of the same run's stored trajectories at the same total
 #      envs (the actors' own views, houses and paths, rendered with nothing
 #      else: the fair baseline; COLLECT_REPS alternating rounds, medians), and
@@ -223,9 +224,13 @@ collect_run() {
   # it kills what it started itself when it exits early (a learner that never came up).
   local -A PIDS=()
   trap 'for p in "${PIDS[@]}"; do kill -9 "$p" 2> /dev/null; done' EXIT
+  # Each actor gets its share of the cores for its simulators (as deploy/run-local.sh
+  # gives each of its actors one thread on two cores): K actors' pools never hold
+  # more compute threads than there are cores.
+  local threads=$(( $(nproc) / K > 0 ? $(nproc) / K : 1 ))
   for a in $(seq 0 $((K - 1))); do
-    start actor$a-$tag "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --run-dir "$R" --actor-id $a --domain $D \
-      --run "bench_$tag"
+    start actor$a-$tag "$BIN/law-actor" "${CPU[@]}" --set collect.envs=$ENVS --set collect.threads=$threads \
+      --run-dir "$R" --actor-id $a --domain $D --run "bench_$tag"
   done
   start learner-$tag "$BIN/law-learner" "${CPU[@]}" --set dagger.update_size=1000000 --run-dir "$R" --domain $D \
     --run "bench_$tag"
@@ -254,7 +259,7 @@ EOF
 # collection and its replay run COLLECT_REPS times, alternating, K by K; figures
 # are medians, each ratio the median collection over the median replay.
 COLLECT_REPS=${BENCH_COLLECT_REPS:-3}
-want collect && for K in 1 2 4; do
+want collect && for K in ${BENCH_COLLECT_ACTORS:-1 2 4}; do
   TOTAL=$((K * ENVS))
   LS=() AS=() RS=() RP=()
   for r in $(seq 1 "$COLLECT_REPS"); do

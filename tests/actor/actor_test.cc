@@ -564,6 +564,10 @@ TEST_F(CollectorTest, TheRecordsDoNotDependOnTheThreadCount) {
     auto a = RunToIdle(one), b = RunToIdle(three);
     ASSERT_EQ(a.size(), 6u);
     ASSERT_EQ(b.size(), 6u);
+    // At beta 1 a slot draws again within a pass, so the order they finish in may
+    // differ; each draw's record may not.
+    for (auto* v : {&a, &b})
+      std::sort(v->begin(), v->end(), [](const auto& x, const auto& y) { return x.seq < y.seq; });
     int mixed = 0;
     for (size_t i = 0; i < a.size(); ++i) {
       EXPECT_EQ(store::EncodeTrajectory(a[i]), store::EncodeTrajectory(b[i]))
@@ -584,6 +588,43 @@ TEST_F(CollectorTest, TheRecordsDoNotDependOnTheThreadCount) {
       EXPECT_EQ(c->times().inference > 0, beta < 1.0);
     }
   }
+}
+
+TEST_F(CollectorTest, StepsPerPassChangesNeitherTheRecordsNorTheStepCount) {
+  // At beta 1 a pass may take several steps per slot; the records are the same
+  // bytes as one step per pass, and Step() counts every labelled step.
+  auto split = Split();
+  CollectorOptions o1 = ThreeEnvs(10), o8 = ThreeEnvs(10);
+  o1.steps_per_pass = 1;
+  o8.steps_per_pass = 8;
+  o8.threads = 2;  // and slots drawing again within a pass, in whatever order the threads finish
+  Collector one(split, nullptr, 16, 16, o1), eight(split, nullptr, 16, 16, o8);
+  auto run = [](Collector& c, int* steps, int* calls) {
+    std::vector<store::TrajectoryRecord> out;
+    while (!c.idle() && *calls < 10000) {
+      int n = -1;
+      EXPECT_TRUE(c.Step(&out, &n).ok());
+      EXPECT_GE(n, 0);
+      *steps += n;
+      ++*calls;
+    }
+    std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.seq < b.seq; });
+    return out;
+  };
+  ASSERT_TRUE(one.Begin(Plan(0, 7)).ok());
+  ASSERT_TRUE(eight.Begin(Plan(0, 7)).ok());
+  int steps1 = 0, calls1 = 0, steps8 = 0, calls8 = 0;
+  auto a = run(one, &steps1, &calls1), b = run(eight, &steps8, &calls8);
+  ASSERT_EQ(a.size(), 7u);
+  ASSERT_EQ(b.size(), 7u);
+  size_t recorded = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(store::EncodeTrajectory(a[i]), store::EncodeTrajectory(b[i])) << "seq " << a[i].seq;
+    recorded += a[i].steps.size();
+  }
+  EXPECT_EQ(steps1, static_cast<int>(recorded));
+  EXPECT_EQ(steps8, static_cast<int>(recorded));
+  EXPECT_LT(calls8 * 4, calls1);  // far fewer passes
 }
 
 TEST_F(CollectorTest, BetaBelowOneWithoutAPolicyIsRefused) {
