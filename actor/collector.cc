@@ -121,7 +121,7 @@ const episodes::Episode& Collector::DrawEpisode(uint64_t draw) {
 }
 
 // Draws slot k's next episode (serial: the draw order, the episode's metadata and
-// the policy's instruction encoding); Prepare(k) starts it on the pool.
+// the policy's instruction encoding); MakeOracles and ResetSlot start it on the pool.
 Status Collector::StartNext(int k) {
   Slot& s = *slots_[k];
   s.active = s.starting = false;
