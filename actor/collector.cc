@@ -331,7 +331,8 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* step
       if (!slots_[k]->status.ok()) return slots_[k]->status.WithContext("episode " + slots_[k]->ep->episode_id);
     return Status::Ok();
   };
-  LAW_RETURN_IF_ERROR(pass(/*with_label=*/true, /*with_rest=*/acting.empty(), acting.empty() ? opt_.steps_per_pass : 1));
+  LAW_RETURN_IF_ERROR(
+      pass(/*with_label=*/true, /*with_rest=*/acting.empty(), acting.empty() ? opt_.steps_per_pass : 1));
   if (!acting.empty()) {
     {
       Timer t(&times_.inference);

@@ -29,7 +29,7 @@ class Sender {
   using WriteFn = std::function<core::Status(uint64_t run_id, uint64_t seq, const Outbox::Entry& e)>;
   struct Done {
     uint64_t seq = 0;
-    Outbox::Entry entry;  // sent_to = 0: not written (the wire was blocked)
+    Outbox::Entry entry;   // sent_to = 0: not written (the wire was blocked)
     bool blocked = false;  // this write timed out: the owner blocks its outbox
   };
 
