@@ -1,9 +1,11 @@
 // The collecting actor: waits for the learner's run control and weights,
 // steps its Collector (K simulators over a VecEnv) with the iteration's beta
 // and supervision, and sends every finished trajectory (encoded and written on
-// its Sender's thread) and keeps it in its Outbox until the learner acks it. New weights are swapped in between steps.
-// Sync mode: on pause it finishes its running episodes, sends them, and reports paused; async: it goes on with the
-// weights it has. SIGTERM or the learner's stop: running episodes finish, the outbox is flushed, it returns Ok.
+// its Sender's thread), keeping it in its Outbox until the learner acks it. New
+// weights are swapped in between steps. Sync mode: on pause it finishes its
+// running episodes, sends them, and reports paused; async: it goes on with the
+// weights it has. SIGTERM or the learner's stop: running episodes finish, the
+// outbox is flushed, it returns Ok.
 #pragma once
 
 #include <memory>

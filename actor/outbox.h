@@ -3,7 +3,8 @@
 // when resend_seconds pass without an ack or a new learner incarnation
 // appears (a restarted learner has not seen it); an ack (watermark + above)
 // drops every entry it covers. Its bytes bound collection: the actor stops
-// starting episodes while the outbox holds more than service.outbox_bytes.
+// starting episodes while the outbox (and its sender's queue) hold more than
+// service.outbox_bytes.
 // After a write times out (a reader that does not keep up), nothing more is
 // written for a second (Blocked), and the entries wait in the box.
 //
@@ -56,7 +57,6 @@ class Outbox {
     blocked_at_ = now;
   }
   bool Blocked(TimePoint now) const { return blocked_ && now - blocked_at_ < std::chrono::seconds(1); }
-  bool Over(uint64_t limit) const { return bytes_ > limit; }
   bool empty() const { return entries_.empty(); }
   size_t size() const { return entries_.size(); }
   uint64_t bytes() const { return bytes_; }

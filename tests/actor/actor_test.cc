@@ -55,8 +55,6 @@ TEST(Outbox, KeepsEveryTrajectoryUntilAnAckCoversIt) {
   Outbox box;
   for (uint64_t seq : {0, 1, 2, 3}) box.Add(seq, Bytes(10));
   EXPECT_EQ(box.bytes(), 40u);
-  EXPECT_FALSE(box.Over(40));
-  EXPECT_TRUE(box.Over(39));
   const uint64_t above[] = {3};
   EXPECT_EQ(box.OnAck(1, above, 1), 2u);  // 0 (below the watermark) and 3
   EXPECT_TRUE(box.Has(1));
