@@ -282,7 +282,7 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* step
   // gets which draw then depends on the threads' timing, the records do not: at
   // beta 1 a record is a function of its draw. Its wall time is shared between
   // label, record and render_step in the proportion of the time the slots spent on each.
-  const bool draw_in_pass = plan_.beta >= 1.0 || !policy_;
+  const bool draw_in_pass = plan_.beta >= 1.0;  // (Begin refuses beta < 1 without a policy)
   auto pass = [&](bool with_label, bool with_rest, int steps) -> Status {
     const auto t0 = core::SteadyClock::now();
     for (int k : envs) {

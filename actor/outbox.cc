@@ -36,9 +36,8 @@ Status Outbox::Send(uint64_t seq, uint64_t incarnation, TimePoint now, const Sen
   if (it == entries_.end()) return Status::InvalidArgument("outbox: seq {} is not in the box", seq);
   if (Blocked(now)) return Status::Ok();
   Status st = send(seq, it->second);
-  blocked_ = st.code() == core::StatusCode::kUnavailable;
-  if (blocked_) {
-    blocked_at_ = now;
+  if (st.code() == core::StatusCode::kUnavailable) {
+    hold_.Block(now);
     return Status::Ok();
   }
   LAW_RETURN_IF_ERROR(st);

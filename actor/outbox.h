@@ -25,6 +25,21 @@ namespace law::actor {
 
 using TimePoint = core::SteadyClock::time_point;
 
+// The hold after a timed-out write: nothing more is written for a second. The
+// outbox keeps one; so does the sending thread, for its first writes.
+class WriteHold {
+ public:
+  void Block(TimePoint now) {
+    blocked_ = true;
+    blocked_at_ = now;
+  }
+  bool Blocked(TimePoint now) const { return blocked_ && now - blocked_at_ < std::chrono::seconds(1); }
+
+ private:
+  bool blocked_ = false;
+  TimePoint blocked_at_{};
+};
+
 class Outbox {
  public:
   struct Entry {
@@ -52,11 +67,8 @@ class Outbox {
   core::Status Resend(uint64_t incarnation, double resend_seconds, TimePoint now, const SendFn& send);
 
   // A write timed out at `now` (on the sending thread): nothing is written for a second.
-  void Block(TimePoint now) {
-    blocked_ = true;
-    blocked_at_ = now;
-  }
-  bool Blocked(TimePoint now) const { return blocked_ && now - blocked_at_ < std::chrono::seconds(1); }
+  void Block(TimePoint now) { hold_.Block(now); }
+  bool Blocked(TimePoint now) const { return hold_.Blocked(now); }
   bool empty() const { return entries_.empty(); }
   size_t size() const { return entries_.size(); }
   uint64_t bytes() const { return bytes_; }
@@ -67,8 +79,7 @@ class Outbox {
   uint64_t bytes_ = 0;
   uint64_t acked_watermark_ = 0;       // the last ack: every seq below is durable,
   std::vector<uint64_t> acked_above_;  // and each of these (sorted)
-  bool blocked_ = false;
-  TimePoint blocked_at_{};
+  WriteHold hold_;
 };
 
 }  // namespace law::actor

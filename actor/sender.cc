@@ -61,7 +61,7 @@ void Sender::Loop() {
     queue_.pop_front();
     queued_bytes_ -= job.bytes;
     busy_ = true;
-    const bool write = error_.ok() && !(blocked_ && core::SteadyClock::now() - blocked_at_ < std::chrono::seconds(1));
+    const bool write = error_.ok() && !hold_.Blocked(core::SteadyClock::now());
     lock.unlock();
 
     Done d;
@@ -81,8 +81,7 @@ void Sender::Loop() {
 
     lock.lock();
     if (d.blocked) {
-      blocked_ = true;
-      blocked_at_ = now;
+      hold_.Block(now);
     } else if (!st.ok() && error_.ok()) {
       error_ = st.WithContext(fmt::format("trajectory seq {}", d.seq));
     }

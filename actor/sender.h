@@ -63,8 +63,7 @@ class Sender {
   core::Status error_;
   uint64_t queued_bytes_ = 0;
   bool busy_ = false, stop_ = false;
-  TimePoint blocked_at_{};
-  bool blocked_ = false;
+  WriteHold hold_;
   std::thread thread_;  // last: starts after the members it uses
 };
 
