@@ -24,6 +24,7 @@ dagger:
   tf_episodes: 0       # iteration 0 (teacher forcing) as a phase of its own size (0: update_size)
   tf_epochs: -1        # and its epochs (-1: epochs)
   batch_size: 5
+  bucket_batches: 1    # >1: each window of this many batches is sorted by episode length (less padding); 1: off
   lr: 2.5e-4
   p: 0.75
   supervision: law-pano
@@ -31,6 +32,7 @@ dagger:
   progress_alpha: 1.0
   grad_clip: 10        # L2 norm; above every normal step measured, so it bites only on outliers (0: off)
   train_threads: 0     # compute threads while training (0: every core); acting uses one
+  feature_cache_mb: 4096  # frozen encoders: records trained on once are kept as features, up to this (0: off)
 collect:
   envs: 8
   max_steps: 500

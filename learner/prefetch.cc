@@ -29,12 +29,13 @@ core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::Trajec
 }
 
 BatchPrefetcher::BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                                 RecordContract contract, size_t depth)
+                                 RecordContract contract, size_t depth, std::vector<uint8_t> held)
     : store_(store),
       order_(std::move(order)),
       batch_size_(std::max<size_t>(1, batch_size)),
       contract_(contract),
       depth_(std::max<size_t>(1, depth)),
+      held_(std::move(held)),
       thread_([this] { Run(); }) {}
 
 BatchPrefetcher::~BatchPrefetcher() {
@@ -68,6 +69,10 @@ void BatchPrefetcher::Run() {
     Batch batch;
     core::Status failure;
     for (size_t k = b; k < std::min(order_.size(), b + batch_size_); ++k) {
+      if (order_[k] < held_.size() && held_[order_[k]]) {
+        batch.held.push_back(order_[k]);
+        continue;
+      }
       SkippedRecord skipped;
       // The thread's boundary: what decoding a record throws (no memory, say)
       // ends the stream as an error, never the process.

@@ -41,9 +41,10 @@ struct SkippedRecord {
 };
 
 struct Batch {
-  std::vector<size_t> records;  // store indices, in training order
-  std::vector<policy::EpisodeData> episodes;
-  std::vector<SkippedRecord> skipped;  // records of this batch's slots that training cannot use
+  std::vector<size_t> records;                // store indices read, in training order
+  std::vector<policy::EpisodeData> episodes;  // theirs
+  std::vector<size_t> held;                   // this batch's records the consumer holds (not read), in training order
+  std::vector<SkippedRecord> skipped;         // records of this batch's slots that training cannot use
 };
 
 // Reads, decodes (store::DecodeTrajectory), checks against `contract` and
@@ -59,9 +60,10 @@ class BatchPrefetcher {
   static constexpr size_t kDefaultDepth = 2;
 
   // Batches are `batch_size` consecutive entries of `order` (the last one may be
-  // shorter). Starts the thread.
+  // shorter). Record i with held[i] != 0 (i < held.size()) is not read: the
+  // consumer has it already (the trainer's feature cache). Starts the thread.
   BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                  RecordContract contract, size_t depth = kDefaultDepth);
+                  RecordContract contract, size_t depth = kDefaultDepth, std::vector<uint8_t> held = {});
   ~BatchPrefetcher();
   BatchPrefetcher(const BatchPrefetcher&) = delete;
   BatchPrefetcher& operator=(const BatchPrefetcher&) = delete;
@@ -82,6 +84,7 @@ class BatchPrefetcher {
   const size_t batch_size_;
   const RecordContract contract_;
   const size_t depth_;
+  const std::vector<uint8_t> held_;
 
   // State below is protected by mu_.
   std::mutex mu_;

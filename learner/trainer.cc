@@ -25,6 +25,54 @@ Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : po
   policy_.SetGradClip(cfg_.grad_clip);
 }
 
+void BucketByLength(std::vector<size_t>& order, const std::vector<uint64_t>& lengths, size_t batch_size,
+                    size_t window_batches, core::Rng& rng) {
+  const size_t window = batch_size * window_batches;
+  for (size_t w = 0; w < order.size(); w += window) {
+    const auto begin = order.begin() + static_cast<std::ptrdiff_t>(w);
+    const auto end = order.begin() + static_cast<std::ptrdiff_t>(std::min(order.size(), w + window));
+    std::stable_sort(begin, end, [&](size_t a, size_t b) { return lengths[a] < lengths[b]; });
+    // The window's batches in a random order (a short last batch stays last).
+    std::vector<std::vector<size_t>> batches;
+    for (auto it = begin; it < end; it += static_cast<std::ptrdiff_t>(std::min<size_t>(batch_size, end - it)))
+      batches.emplace_back(it, it + static_cast<std::ptrdiff_t>(std::min<size_t>(batch_size, end - it)));
+    const size_t full = batches.back().size() == batch_size ? batches.size() : batches.size() - 1;
+    for (size_t i = full; i > 1; --i)
+      std::swap(batches[i - 1], batches[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
+    auto out = begin;
+    for (const auto& b : batches) out = std::copy(b.begin(), b.end(), out);
+  }
+}
+
+void Trainer::PrepareCache(const store::TrajectoryStore& store) {
+  const bool stale = !cache_.empty() && (cache_store_ != store.path() || [&] {
+    for (const auto& e : cache_)
+      if (e) return !policy_.FeaturesCurrent(*e->features);  // all share one generation
+    return false;
+  }());
+  if (stale || !policy_.EncodersFixed() || cfg_.feature_cache_mb == 0) {
+    cache_.clear();
+    cache_records_ = cache_bytes_ = 0;
+  }
+  cache_store_ = store.path();
+  if (cache_.size() < store.size()) cache_.resize(store.size());
+}
+
+// Kept if it fits the budget: features and labels, the frames dropped.
+void Trainer::Keep(size_t index, policy::EpisodeData&& e) {
+  if (!e.features || index >= cache_.size() || cache_[index]) return;
+  const size_t bytes = policy_.FeatureBytes(*e.features) +
+                       sizeof(int) * (e.tokens.size() + e.prev_action.size() + e.oracle_action.size() +
+                                      e.oracle_action_2.size() + e.progress.size()) +
+                       sizeof(policy::EpisodeData);
+  if (cache_bytes_ + bytes > CacheBudget()) return;
+  std::vector<uint16_t>().swap(e.depth);
+  std::vector<uint8_t>().swap(e.rgb);
+  cache_[index] = std::make_shared<const policy::EpisodeData>(std::move(e));
+  cache_bytes_ += bytes;
+  ++cache_records_;
+}
+
 core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& store, int iteration,
                                                   const std::vector<uint8_t>* exclude, int epochs) {
   if (epochs < 0) epochs = cfg_.epochs;
@@ -46,6 +94,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   std::set<size_t> skipped;
   std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;
+  PrepareCache(store);
+  const bool caching = cfg_.feature_cache_mb > 0 && policy_.EncodersFixed();
   for (int epoch = 0; epoch < epochs; ++epoch) {
     double epoch_loss = 0, epoch_acc = 0;
     int epoch_batches = 0;
@@ -53,7 +103,11 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
         core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order = included;
     for (size_t i = m; i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
-    BatchPrefetcher loader(store, std::move(order), bs, contract);
+    if (cfg_.bucket_batches > 1)
+      BucketByLength(order, store.Spans(), bs, static_cast<size_t>(cfg_.bucket_batches), rng);
+    std::vector<uint8_t> held(n);
+    for (size_t i = 0; i < n; ++i) held[i] = cache_[i] != nullptr;
+    BatchPrefetcher loader(store, std::move(order), bs, contract, BatchPrefetcher::kDefaultDepth, std::move(held));
     for (;;) {
       LAW_ASSIGN_OR_RETURN(Batch batch, loader.Next());
       for (const auto& s : batch.skipped) {
@@ -61,14 +115,25 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
         if (warned_.insert(s.index).second)
           core::Logger("train")->warn("training leaves out record {}: {} (warned once per record)", s.index, s.why);
       }
-      if (batch.episodes.empty() && batch.skipped.empty()) break;
-      if (batch.episodes.empty()) {
+      if (batch.episodes.empty() && batch.held.empty() && batch.skipped.empty()) break;
+      if (batch.episodes.empty() && batch.held.empty()) {
         progress.Add();
         continue;
       }
       std::vector<const policy::EpisodeData*> ptrs;
       for (const auto& d : batch.episodes) ptrs.push_back(&d);
+      // Records read now get their features here (what TrainStep would compute),
+      // so that they can be kept after the step.
+      const bool encode = caching && !ptrs.empty() && cache_bytes_ < CacheBudget();
+      if (encode) {
+        LAW_ASSIGN_OR_RETURN(auto features, policy_.EncodeFixed(ptrs));
+        for (size_t k = 0; k < features.size(); ++k) batch.episodes[k].features = std::move(features[k]);
+      }
+      for (size_t i : batch.held) ptrs.push_back(cache_[i].get());
+      rep.cache_hits += batch.held.size();
       LAW_ASSIGN_OR_RETURN(auto st, policy_.TrainStep(ptrs, loss_params));
+      if (encode)
+        for (size_t k = 0; k < batch.episodes.size(); ++k) Keep(batch.records[k], std::move(batch.episodes[k]));
       core::CrashPoint("trainer.step");
       if (st.skipped) {
         ++rep.skipped_updates;
@@ -96,6 +161,8 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
     core::Logger("train")->warn("iteration {}: {} of {} updates skipped (loss or gradient not finite)", iteration,
                                 rep.skipped_updates, rep.skipped_updates + rep.batches);
   rep.skipped_records = skipped.size();
+  rep.cache_records = cache_records_;
+  rep.cache_bytes = cache_bytes_;
   rep.loss = rep.batches ? loss_sum / rep.batches : 0;
   rep.accuracy = rep.batches ? acc_sum / rep.batches : 0;
   rep.grad_norm_mean = rep.batches ? norm_sum / rep.batches : 0;

@@ -3,6 +3,16 @@
 // A BatchPrefetcher (prefetch.h) reads and decodes the next batches on its own
 // thread while a batch trains, so memory does not grow with the store.
 //
+// Feature cache: when the policy's visual encoders are fixed (EncodersFixed:
+// freeze_encoders), a record's frame features are computed once, when it is
+// first trained on, and the record is kept as features plus its labels (its
+// frames dropped), up to dagger.feature_cache_mb; later passes take it from
+// there, neither reading the store nor running the encoders. Records beyond the
+// budget are read and encoded every pass, as without the cache. Training is the
+// same either way up to float rounding (a batch's episodes are ordered read
+// first, then cached). The cache lives as long as the trainer, for one store
+// and one set of encoder weights (dropped when either changes).
+//
 // What it cannot use it leaves out, counted, and never fails for: a record
 // that does not decode or breaks the record contract (learner/ingest.h) is
 // skipped (named in one warning per record); a step whose loss or gradient is
@@ -12,10 +22,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "common/config/train_config.h"
+#include "common/core/rng.h"
 #include "common/policy/policy.h"
 #include "common/store/trajectory_store.h"
 #include "learner/ingest.h"
@@ -38,10 +51,20 @@ struct TrainReport {
   // Gradient L2 norms before clipping, over the batches that updated.
   double grad_norm_mean = 0, grad_norm_p99 = 0, grad_norm_max = 0;
   int clipped = 0;  // updates whose gradient was scaled down to dagger.grad_clip
+  // The feature cache: episodes trained from it (over all epochs), and what it
+  // holds at the end of the iteration.
+  uint64_t cache_hits = 0;
+  size_t cache_records = 0, cache_bytes = 0;
 };
 
 // The record contract training applies (the config's collection and policy sizes).
 RecordContract TrainingContract(const config::TrainConfig& config);
+
+// dagger.bucket_batches: each window of `window_batches` batches of `order` is
+// sorted by `lengths` (stable), cut into batches and their order in the window
+// shuffled with `rng`; a short last batch stays at the end.
+void BucketByLength(std::vector<size_t>& order, const std::vector<uint64_t>& lengths, size_t batch_size,
+                    size_t window_batches, core::Rng& rng);
 
 class Trainer {
  public:
@@ -61,6 +84,14 @@ class Trainer {
   config::TrainConfig cfg_;
   std::function<void(const policy::TrainStats&)> on_step_;
   std::set<size_t> warned_;  // records named in a warning already (once per trainer)
+
+  // The feature cache (see above): by record index, null when not cached.
+  void PrepareCache(const store::TrajectoryStore& store);
+  void Keep(size_t index, policy::EpisodeData&& episode);
+  size_t CacheBudget() const { return static_cast<size_t>(cfg_.feature_cache_mb * 1048576.0); }
+  std::string cache_store_;
+  std::vector<std::shared_ptr<const policy::EpisodeData>> cache_;
+  size_t cache_records_ = 0, cache_bytes_ = 0;
 };
 
 }  // namespace law::learner

@@ -57,6 +57,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"tf_episodes", Field(&c->tf_episodes)},
         {"tf_epochs", Field(&c->tf_epochs)},
         {"batch_size", Field(&c->batch_size)},
+        {"bucket_batches", Field(&c->bucket_batches)},
         {"lr", Field(&c->lr)},
         {"p", Field(&c->p)},
         {"supervision", Field(&c->supervision)},
@@ -64,7 +65,8 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"inflection_coef", Field(&c->inflection_coef)},
         {"progress_alpha", Field(&c->progress_alpha)},
         {"grad_clip", Field(&c->grad_clip)},
-        {"train_threads", Field(&c->train_threads)}}},
+        {"train_threads", Field(&c->train_threads)},
+        {"feature_cache_mb", Field(&c->feature_cache_mb)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
       {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}, {"retry_seconds", Field(&c->checkpoint_retry_seconds)}}},
       {"service",
@@ -145,6 +147,12 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (c.train_threads < 0 || c.train_threads > 1024)
     return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
                                    c.train_threads);
+  if (c.bucket_batches < 1 || c.bucket_batches > 1000000)
+    return Status::InvalidArgument("training config: dagger.bucket_batches {} is not 1 (off) to 1000000",
+                                   c.bucket_batches);
+  if (!(c.feature_cache_mb >= 0) || !std::isfinite(c.feature_cache_mb))
+    return Status::InvalidArgument("training config: dagger.feature_cache_mb {} is not a size >= 0 (0: off)",
+                                   c.feature_cache_mb);
   if (!(c.grad_clip >= 0) || !std::isfinite(c.grad_clip) || !(c.checkpoint_retry_seconds > 0))
     return Status::InvalidArgument(
         "training config: need dagger.grad_clip >= 0 (0: off) and checkpoints.retry_seconds > 0 (got {}, {})",

@@ -33,6 +33,11 @@ struct TrainConfig {
   int tf_episodes = 0;
   int tf_epochs = -1;
   int batch_size = 5;  // episodes
+  // Length buckets: each window of this many batches of the shuffled order is
+  // sorted by episode length before it is cut into batches, whose order in the
+  // window is then shuffled (torchtext's BucketIterator): less padding and fewer
+  // recurrent steps per batch, the same batches per epoch (1: off, VLN-CE's order).
+  int bucket_batches = 1;
   double lr = 2.5e-4;
   double p = 0.75;                       // beta = p^i
   std::string supervision = "law-pano";  // or "goal->law-pano", "goal->goal+law-pano", "goal->goal|law-pano"
@@ -45,6 +50,9 @@ struct TrainConfig {
   // it bites only on an outlier batch; VLN-CE does not clip.
   double grad_clip = 10;
   int train_threads = 0;  // LibTorch threads while training (0: every core; acting uses 1)
+  // Memory for the trainer's feature cache (learner/trainer.h): with frozen
+  // encoders, records trained on once are kept as features (0: off).
+  double feature_cache_mb = 4096;
   // collection
   int envs = 4;
   int threads = 0;

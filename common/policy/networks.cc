@@ -60,7 +60,7 @@ VisualEncoderImpl::VisualEncoderImpl(int in, int out, int spatial_dim, const std
   spatial = register_module("spatial", nn::Embedding(16, spatial_dim));
 }
 
-Tensor VisualEncoderImpl::forward(const Tensor& x) {
+Tensor VisualEncoderImpl::Features(const Tensor& x) {
   Tensor f;
   if (!cnn) {
     f = script->forward({x}).toTensor().detach();
@@ -70,7 +70,10 @@ Tensor VisualEncoderImpl::forward(const Tensor& x) {
   } else {
     f = cnn->forward(x);
   }
-  f = torch::adaptive_avg_pool2d(f, {4, 4}).flatten(2);
+  return torch::adaptive_avg_pool2d(f, {4, 4}).flatten(2);
+}
+
+Tensor VisualEncoderImpl::WithSpatial(const Tensor& f) {
   Tensor s = spatial->weight.t().unsqueeze(0).expand({f.size(0), -1, -1});
   return torch::cat({f, s}, 1);
 }
@@ -139,11 +142,7 @@ Instruction NetImpl::EncodeInstruction(const Tensor& tokens) {
   return ins;
 }
 
-Tensor NetImpl::EncodeDepth(const Tensor& depth) { return depth_enc->forward(depth); }
-
-Tensor NetImpl::EncodeRgb(const Tensor& rgb_nhwc) {
-  return rgb_enc->forward(rgb_nhwc.permute({0, 3, 1, 2}).to(torch::kFloat).div(255.0));
-}
+Tensor NetImpl::RgbInput(const Tensor& rgb_nhwc) { return rgb_nhwc.permute({0, 3, 1, 2}).to(torch::kFloat).div(255.0); }
 
 NetOut NetImpl::Forward(const Tensor& depth_sp, const Tensor& rgb_sp, const Tensor& prev_idx, const Tensor& h1,
                         const Tensor& h2, const Instruction& ins) {

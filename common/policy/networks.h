@@ -33,8 +33,14 @@ struct VisualEncoderImpl : torch::nn::Module {
   std::shared_ptr<torch::jit::script::Module> script;
   torch::nn::Embedding spatial{nullptr};  // one learned vector per 4x4 cell
   VisualEncoderImpl(int in, int out, int spatial_dim, const std::string& script_path);
-  // [N, in, S, S] -> [N, out + spatial, 16]
-  torch::Tensor forward(const torch::Tensor& x);
+  // Not trained: a frozen CNN or a TorchScript module.
+  bool fixed() const { return !cnn || frozen; }
+  // [N, in, S, S] -> [N, out + spatial, 16]: WithSpatial(Features(x)).
+  torch::Tensor forward(const torch::Tensor& x) { return WithSpatial(Features(x)); }
+  // The CNN's (or module's) pooled features: [N, in, S, S] -> [N, out, 16].
+  torch::Tensor Features(const torch::Tensor& x);
+  // The learned cell embeddings appended: [N, out, 16] -> [N, out + spatial, 16].
+  torch::Tensor WithSpatial(const torch::Tensor& f);
 };
 TORCH_MODULE(VisualEncoder);
 
@@ -77,8 +83,10 @@ struct NetImpl : torch::nn::Module {
   Instruction EncodeInstruction(const torch::Tensor& tokens);  // [B, L] long, 0 = padding
   // Spatial features of N frames: depth [N, 1, D, D] float in [0, 1] -> [N, Cd + S, 16];
   // RGB [N, R, R, 3] uint8 (as stored) -> [N, Cr + S, 16].
-  torch::Tensor EncodeDepth(const torch::Tensor& depth);
-  torch::Tensor EncodeRgb(const torch::Tensor& rgb_nhwc);
+  torch::Tensor EncodeDepth(const torch::Tensor& depth) { return depth_enc->forward(depth); }
+  torch::Tensor EncodeRgb(const torch::Tensor& rgb_nhwc) { return rgb_enc->forward(RgbInput(rgb_nhwc)); }
+  // RGB as the encoder takes it: [N, R, R, 3] uint8 -> [N, 3, R, R] float in [0, 1].
+  static torch::Tensor RgbInput(const torch::Tensor& rgb_nhwc);
 
   // T steps of B episodes: depth_sp / rgb_sp [T, B, C, 16], prev_idx [T, B] long
   // (previous action + 1, 0 = none), h1 / h2 [B, hidden] the states before step 0.
@@ -91,6 +99,14 @@ struct NetImpl : torch::nn::Module {
   void MoveTo(torch::Device device);
 };
 TORCH_MODULE(Net);
+
+// The fixed encoders' features of one episode's frames (Policy::EncodeFixed),
+// before the learned cell embeddings: depth [steps, Cd, 16], rgb [steps, Cr, 16],
+// on the policy's device, made from the encoder weights of `generation`.
+struct FixedFeatures {
+  torch::Tensor depth, rgb;
+  uint64_t generation = 0;
+};
 
 // A serialize::OutputArchive's bytes with every tensor on the CPU (through the
 // TorchScript loader, which places the tensors on the device it is given): what a

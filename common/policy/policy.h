@@ -91,6 +91,10 @@ using agent::kNumActions;
 void SetComputeThreads(int threads);
 int ComputeThreads();
 
+// What a policy's fixed visual encoders (frozen CNNs or TorchScript modules) make
+// of an episode's frames: opaque outside this module (Policy::EncodeFixed).
+struct FixedFeatures;
+
 // One recorded episode, ready for training: per step the observation, the
 // previous taken action (-1 at step 0), the oracle action and the progress target.
 struct EpisodeData {
@@ -103,6 +107,9 @@ struct EpisodeData {
   std::vector<int> oracle_action_2;  // empty, or steps: a second label (mixed G+L supervision);
                                      // the episode's action loss is then the mean of both
   std::vector<float> progress;       // steps, in [0, 1]
+  // The frames' features from Policy::EncodeFixed: when set, training uses them
+  // and depth / rgb may be empty (the trainer keeps features, not frames).
+  std::shared_ptr<const FixedFeatures> features;
 };
 
 struct LossParams {
@@ -180,6 +187,22 @@ class Policy : public ActingPolicy {
   virtual core::Status CheckFinite() const = 0;
   // Loss and accuracy without updating (no gradient).
   virtual core::Result<TrainStats> Evaluate(const std::vector<const EpisodeData*>& batch, const LossParams& p) = 0;
+
+  // --- features of fixed encoders ---
+  // True when neither visual encoder is trained (freeze_encoders, or TorchScript
+  // encoders): a frame's features then stay the same until ImportWeights, so a
+  // trainer may compute them once per record and train on them in every later
+  // pass, as VLN-CE's DAgger stores its frozen ResNets' features, not frames.
+  virtual bool EncodersFixed() const = 0;
+  // The features of each episode's frames (one batched pass), for EpisodeData::
+  // features; InvalidArgument unless EncodersFixed(). Features made before an
+  // ImportWeights are refused by training (they belong to other encoder weights).
+  virtual core::Result<std::vector<std::shared_ptr<const FixedFeatures>>> EncodeFixed(
+      const std::vector<const EpisodeData*>& episodes) = 0;
+  // Their size in memory, and whether this policy's encoder weights made them
+  // (training refuses features that are not current).
+  virtual size_t FeatureBytes(const FixedFeatures& f) const = 0;
+  virtual bool FeaturesCurrent(const FixedFeatures& f) const = 0;
 
   // --- weights (for the wire and checkpoints) ---
   // Bytes = magic, architecture text, parameters.

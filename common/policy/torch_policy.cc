@@ -1,6 +1,7 @@
 // The torch-backed Policy: batched acting with recurrent state per environment,
 // training on whole padded episodes, weights and optimizer bytes.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -24,6 +25,14 @@ using torch::Tensor;
 // Weights are one core frame: architecture text, config JSON, LibTorch archive.
 constexpr uint32_t kWeightsMagic = core::FourCC("LAWW");
 constexpr uint32_t kWeightsVersion = 1;
+
+// Encoder weights get a process-wide unique generation when a policy is made and
+// at every ImportWeights: features carry theirs, so a policy refuses features made
+// by another policy or before new weights.
+uint64_t NextGeneration() {
+  static std::atomic<uint64_t> next{1};
+  return next++;
+}
 
 // "cpu", "cuda" or "cuda:N"; CUDA only when this LibTorch has it and a GPU is visible.
 Result<torch::Device> ParseDevice(const std::string& name) {
@@ -143,12 +152,63 @@ class TorchPolicy : public Policy {
       std::istringstream in{std::string(params)};
       torch::serialize::InputArchive archive;
       archive.load_from(in, device_);  // CPU bytes (or any device's) onto this policy's device
+      const std::vector<Tensor> before = FixedEncoderParameters();
+      const uint64_t before_generation = generation_;
+      generation_ = NextGeneration();  // stays new if the load below fails half-way
       net_->load(archive);
+      // Features stay current when the fixed encoders' weights did not change (the
+      // learner restoring its weights after a poisoned update, say).
+      const std::vector<Tensor> after = FixedEncoderParameters();
+      bool same = before.size() == after.size();
+      for (size_t i = 0; same && i < before.size(); ++i) same = torch::equal(before[i], after[i]);
+      if (same) generation_ = before_generation;
     } catch (const std::exception& e) {
       return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
     }
     return Status::Ok();
   }
+
+  // Copies of the fixed (frozen CNN) encoders' parameters; TorchScript encoders
+  // are not part of the weights.
+  std::vector<Tensor> FixedEncoderParameters() const {
+    std::vector<Tensor> out;
+    for (const VisualEncoder* e : {&net_->depth_enc, &net_->rgb_enc})
+      if ((*e)->cnn && (*e)->frozen)
+        for (const auto& p : (*e)->cnn->parameters()) out.push_back(p.detach().clone());
+    return out;
+  }
+
+  bool EncodersFixed() const override { return net_->depth_enc->fixed() && net_->rgb_enc->fixed(); }
+
+  Result<std::vector<std::shared_ptr<const FixedFeatures>>> EncodeFixed(
+      const std::vector<const EpisodeData*>& episodes) override {
+    return Guard([&]() -> Result<std::vector<std::shared_ptr<const FixedFeatures>>> {
+      if (!EncodersFixed())
+        return Status::InvalidArgument("policy: the visual encoders are trained, their features change every step");
+      std::vector<std::shared_ptr<const FixedFeatures>> out;
+      if (episodes.empty()) return out;
+      for (const auto* e : episodes) LAW_RETURN_IF_ERROR(CheckFrames(*e));
+      torch::NoGradGuard ng;
+      Frames f = PackFrames(episodes);
+      Tensor d = net_->depth_enc->Features(f.depth.to(device_));
+      Tensor r = net_->rgb_enc->Features(NetImpl::RgbInput(f.rgb.to(device_)));
+      int64_t at = 0;
+      for (const auto* e : episodes) {
+        auto ff = std::make_shared<FixedFeatures>();
+        ff->depth = d.narrow(0, at, e->steps).clone();  // its own storage: the batch's is freed
+        ff->rgb = r.narrow(0, at, e->steps).clone();
+        ff->generation = generation_;
+        at += e->steps;
+        out.push_back(std::move(ff));
+      }
+      return out;
+    });
+  }
+
+  size_t FeatureBytes(const FixedFeatures& f) const override {
+    return static_cast<size_t>(f.depth.nbytes() + f.rgb.nbytes());
+  }
+  bool FeaturesCurrent(const FixedFeatures& f) const override { return f.generation == generation_; }
 
   std::string ExportOptimizer() const override {
     std::ostringstream s;
@@ -328,33 +388,66 @@ class TorchPolicy : public Policy {
     return out;
   }
 
+  Status CheckFrames(const EpisodeData& e) const {
+    const int D = cfg_.depth_size, R = cfg_.rgb_size;
+    if (e.steps <= 0 || e.depth.size() != static_cast<size_t>(e.steps) * D * D ||
+        e.rgb.size() != static_cast<size_t>(e.steps) * R * R * 3)
+      return Status::InvalidArgument(
+          "episode of {} steps has {} depth and {} RGB values, the policy takes {}x{} depth and {}x{} RGB frames",
+          e.steps, e.depth.size(), e.rgb.size(), D, D, R, R);
+    return Status::Ok();
+  }
+
+  // The episodes' frames packed one after another on the CPU: depth [frames, 1, D, D]
+  // float in [0, 1], RGB [frames, R, R, 3] uint8 (CheckFrames passed).
+  struct Frames {
+    Tensor depth, rgb;
+  };
+  Frames PackFrames(const std::vector<const EpisodeData*>& episodes) const {
+    const int D = cfg_.depth_size, R = cfg_.rgb_size;
+    int64_t frames = 0;
+    for (const auto* e : episodes) frames += e->steps;
+    Frames f{torch::empty({frames, 1, D, D}), torch::empty({frames, R, R, 3}, torch::kUInt8)};
+    float* depth_out = f.depth.data_ptr<float>();
+    uint8_t* rgb_out = f.rgb.data_ptr<uint8_t>();
+    for (const auto* e : episodes) {
+      for (size_t i = 0; i < e->depth.size(); ++i) depth_out[i] = e->depth[i] / 65535.0f;
+      depth_out += e->depth.size();
+      std::memcpy(rgb_out, e->rgb.data(), e->rgb.size());
+      rgb_out += e->rgb.size();
+    }
+    return f;
+  }
+
   Result<Forwarded> Forward(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
     if (batch.empty()) return Status::InvalidArgument("empty training batch");
     const int B = static_cast<int>(batch.size());
-    const int D = cfg_.depth_size, R = cfg_.rgb_size;
     int T = 0;
+    std::vector<const EpisodeData*> to_encode;  // episodes without features
     for (const auto* e : batch) {
       if (e->steps <= 0) return Status::InvalidArgument("episode with {} steps in the batch", e->steps);
-      if (e->depth.size() != static_cast<size_t>(e->steps) * D * D ||
-          e->rgb.size() != static_cast<size_t>(e->steps) * R * R * 3 ||
-          e->prev_action.size() != static_cast<size_t>(e->steps) ||
+      if (e->prev_action.size() != static_cast<size_t>(e->steps) ||
           e->oracle_action.size() != static_cast<size_t>(e->steps) ||
           e->progress.size() != static_cast<size_t>(e->steps))
-        return Status::InvalidArgument(
-            "episode data does not match the policy's {}x{} depth / {}x{} RGB or its step count {}", D, D, R, R,
-            e->steps);
+        return Status::InvalidArgument("episode data of {} steps has {} previous actions, {} labels, {} progress",
+                                       e->steps, e->prev_action.size(), e->oracle_action.size(), e->progress.size());
+      if (e->features) {
+        if (!FeaturesCurrent(*e->features))
+          return Status::InvalidArgument(
+              "episode features were made by other encoder weights (another policy, or before ImportWeights)");
+        if (e->features->depth.size(0) != e->steps || e->features->rgb.size(0) != e->steps)
+          return Status::InvalidArgument("episode of {} steps has features of {} / {} frames", e->steps,
+                                         e->features->depth.size(0), e->features->rgb.size(0));
+      } else {
+        LAW_RETURN_IF_ERROR(CheckFrames(*e));
+        to_encode.push_back(e);
+      }
       LAW_RETURN_IF_ERROR(CheckTokens(e->tokens));
       T = std::max(T, e->steps);
     }
-    // Observations of the valid steps only, packed by episode: the encoders, most of a
-    // step's cost, do not run on padding.
     int64_t frames = 0;
     for (const auto* e : batch) frames += e->steps;
-    Tensor depth = torch::empty({frames, 1, D, D});
-    Tensor rgb = torch::empty({frames, R, R, 3}, torch::kUInt8);
     Tensor where = torch::empty({frames}, torch::kLong);  // frame -> t * B + b
-    float* depth_out = depth.data_ptr<float>();
-    uint8_t* rgb_out = rgb.data_ptr<uint8_t>();
     int64_t* where_out = where.data_ptr<int64_t>();
     Tensor prev = torch::zeros({T, B}, torch::kLong), act = torch::zeros({T, B}, torch::kLong);
     Tensor mask = torch::zeros({T, B}), weights = torch::zeros({T, B}), progress = torch::zeros({T, B});
@@ -388,11 +481,6 @@ class TorchPolicy : public Policy {
             (e.prev_action[t] != -1 && !agent::IsValidAction(e.prev_action[t])))
           return Status::InvalidArgument("episode step {}: action {} or previous action {} out of range", t,
                                          e.oracle_action[t], e.prev_action[t]);
-        const uint16_t* src = e.depth.data() + static_cast<size_t>(t) * D * D;
-        for (int i = 0; i < D * D; ++i) depth_out[i] = src[i] / 65535.0f;
-        depth_out += D * D;
-        std::memcpy(rgb_out, e.rgb.data() + static_cast<size_t>(t) * R * R * 3, static_cast<size_t>(R) * R * 3);
-        rgb_out += static_cast<size_t>(R) * R * 3;
         *where_out++ = static_cast<int64_t>(t) * B + b;
         pa[t][b] = e.prev_action[t] + 1;
         aa[t][b] = e.oracle_action[t];
@@ -402,20 +490,43 @@ class TorchPolicy : public Policy {
       }
     }
     // Built on the CPU above; onto the device now (no-ops on the CPU).
-    for (Tensor* t : {&depth, &rgb, &where, &prev, &act, &mask, &weights, &progress, &act2, &weights2, &has2})
-      *t = t->to(device_);
-    // The whole batch at once: the encoders over all valid frames, their features
-    // placed at [t, b] (zeros at padding), then every step of every episode in one
-    // Net::Forward from zero states. Padding is at the end of each episode, so it does
-    // not change the valid steps' outputs; the loss masks it.
+    for (Tensor* t : {&where, &prev, &act, &mask, &weights, &progress, &act2, &weights2, &has2}) *t = t->to(device_);
+    // The whole batch at once: the encoders over all valid frames (only the valid
+    // steps, packed by episode: the encoders, most of a step's cost, do not run on
+    // padding) or the episodes' features, placed at [t, b] (zeros at padding), then
+    // every step of every episode in one Net::Forward from zero states. Padding is
+    // at the end of each episode, so it does not change the valid steps' outputs;
+    // the loss masks it.
     Instruction ins = net_->EncodeInstruction(TokensTensor(toks).to(device_));
+    Tensor depth_f, rgb_f;  // [frames, C, 16] in batch order
+    if (!to_encode.empty()) {
+      Frames f = PackFrames(to_encode);
+      depth_f = net_->depth_enc->Features(f.depth.to(device_));
+      rgb_f = net_->rgb_enc->Features(NetImpl::RgbInput(f.rgb.to(device_)));
+    }
+    if (to_encode.size() < batch.size()) {  // some come with features: in batch order
+      std::vector<Tensor> d, r;
+      int64_t at = 0;
+      for (const auto* e : batch) {
+        if (e->features) {
+          d.push_back(e->features->depth);
+          r.push_back(e->features->rgb);
+        } else {
+          d.push_back(depth_f.narrow(0, at, e->steps));
+          r.push_back(rgb_f.narrow(0, at, e->steps));
+          at += e->steps;
+        }
+      }
+      depth_f = torch::cat(d, 0);
+      rgb_f = torch::cat(r, 0);
+    }
     auto place = [&](const Tensor& f) {
       return torch::zeros({T * B, f.size(1), f.size(2)}, f.options())
           .index_copy(0, where, f)
           .view({T, B, f.size(1), f.size(2)});
     };
-    Tensor depth_sp = place(net_->EncodeDepth(depth));
-    Tensor rgb_sp = place(net_->EncodeRgb(rgb));
+    Tensor depth_sp = place(net_->depth_enc->WithSpatial(depth_f));
+    Tensor rgb_sp = place(net_->rgb_enc->WithSpatial(rgb_f));
     Tensor h0 = torch::zeros({B, cfg_.hidden}, OnDevice());
     NetOut o = net_->Forward(depth_sp, rgb_sp, prev, h0, h0, ins);
     Tensor L = o.logits, P = o.progress;
@@ -436,6 +547,7 @@ class TorchPolicy : public Policy {
   torch::Device device_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double grad_clip_ = 0;
+  uint64_t generation_ = NextGeneration();  // of the encoder weights (FixedFeatures)
   // Inference state per env slot.
   Tensor h1_, h2_;
   std::vector<Instruction> instructions_;

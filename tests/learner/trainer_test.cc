@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <thread>
 
 #include "common/core/process.h"
@@ -109,6 +111,24 @@ TEST(BatchPrefetcher, BatchesEqualTheSynchronousPath) {
     EXPECT_EQ(next, order.size());
     EXPECT_TRUE(loader.Next()->episodes.empty());  // the end repeats
   }
+}
+
+TEST(BatchPrefetcher, HeldRecordsAreListedNotRead) {
+  auto store = MakeStore(StorePath("held"), 6);
+  std::vector<uint8_t> held = {0, 1, 0, 1};  // records 1 and 3 (4 and 5 are past the list: read)
+  BatchPrefetcher loader(store, {3, 0, 1, 5, 4, 2}, 2, Contract(), 2, held);
+  std::vector<std::vector<size_t>> read, kept;
+  for (;;) {
+    auto batch = loader.Next();
+    ASSERT_TRUE(batch.ok()) << batch.status().ToString();
+    if (batch->episodes.empty() && batch->held.empty()) break;
+    ASSERT_EQ(batch->records.size(), batch->episodes.size());
+    for (size_t k = 0; k < batch->records.size(); ++k) EXPECT_EQ(batch->episodes[k].depth[0], 1000 * batch->records[k]);
+    read.push_back(batch->records);
+    kept.push_back(batch->held);
+  }
+  EXPECT_EQ(read, (std::vector<std::vector<size_t>>{{0}, {5}, {4, 2}}));
+  EXPECT_EQ(kept, (std::vector<std::vector<size_t>>{{3}, {1}, {}}));
 }
 
 TEST(BatchPrefetcher, RecordsTrainingCannotUseAreLeftOutByName) {
@@ -318,6 +338,111 @@ TEST(Trainer, GradientsAreClippedToTheConfiguredNorm) {
   ASSERT_TRUE(a->TrainStep({&d2}, {}).ok());
   ASSERT_TRUE(b->TrainStep({&d2}, {}).ok());
   EXPECT_FALSE(a->ExportWeights() == b->ExportWeights());
+}
+
+TEST(Trainer, FrozenEncodersTrainFromTheFeatureCache) {
+  // Records are encoded once, when first trained on, and later passes train
+  // from their features: the same losses as reading and encoding every pass.
+  auto store = MakeStore(StorePath("trainer_cache"), 9);
+  config::TrainConfig cfg = TinyTraining();
+  cfg.policy.freeze_encoders = true;
+  cfg.epochs = 3;
+  config::TrainConfig off = cfg;
+  off.feature_cache_mb = 0;
+  auto a = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  auto b = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  Trainer cached(*a, cfg), plain(*b, off);
+  auto ra = cached.TrainIteration(store, 0);
+  auto rb = plain.TrainIteration(store, 0);
+  ASSERT_TRUE(ra.ok() && rb.ok()) << ra.status().ToString() << rb.status().ToString();
+  EXPECT_EQ(ra->cache_hits, 18u);  // epochs 2 and 3 from the cache
+  EXPECT_EQ(ra->cache_records, 9u);
+  EXPECT_EQ(rb->cache_hits, 0u);
+  EXPECT_EQ(rb->cache_records, 0u);
+  EXPECT_EQ(ra->samples, rb->samples);
+  EXPECT_NEAR(ra->loss, rb->loss, 1e-5 * rb->loss);
+  EXPECT_NEAR(ra->last_epoch_loss, rb->last_epoch_loss, 1e-5 * rb->last_epoch_loss);
+  // Per frame (depth + RGB channels) x 16 floats, plus each record's labels.
+  const size_t frames = rb->samples / 3,
+               feature_bytes = frames * (cfg.policy.depth_channels + cfg.policy.rgb_channels) * 64;
+  EXPECT_GT(ra->cache_bytes, feature_bytes);
+  EXPECT_LT(ra->cache_bytes, feature_bytes + 9 * 1024);
+
+  // Appended records are read and encoded in the next iteration's first pass only.
+  for (int i = 9; i < 12; ++i) ASSERT_TRUE(store.Append(store::EncodeTrajectory(Record(i))).ok());
+  auto again = cached.TrainIteration(store, 1);
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(again->cache_hits, 9u + 2 * 12u);
+  EXPECT_EQ(again->cache_records, 12u);
+
+  // Other encoder weights make the cache stale: it is rebuilt, not trained on.
+  ASSERT_TRUE(a->ImportWeights(std::move(policy::Policy::Create(cfg.policy, 2)).value()->ExportWeights()).ok());
+  auto rebuilt = cached.TrainIteration(store, 2);
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
+  EXPECT_EQ(rebuilt->cache_hits, 2 * 12u);
+  EXPECT_EQ(rebuilt->cache_records, 12u);
+
+  // A budget that holds about 3 records' features keeps only what fits.
+  config::TrainConfig small = cfg;
+  small.feature_cache_mb = static_cast<double>(ra->cache_bytes) / 3 / 1048576.0;
+  auto c = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  Trainer budget(*c, small);
+  auto rc = budget.TrainIteration(store, 0);
+  ASSERT_TRUE(rc.ok()) << rc.status().ToString();
+  EXPECT_LE(rc->cache_bytes, ra->cache_bytes / 3);
+  EXPECT_GE(rc->cache_records, 1u);
+  EXPECT_LT(rc->cache_records, 6u);
+  EXPECT_EQ(rc->cache_hits, 2 * rc->cache_records);
+  // Trained encoders: nothing to cache.
+  auto d = std::move(policy::Policy::Create(TinyTraining().policy, 1)).value();
+  Trainer unfrozen(*d, TinyTraining());
+  auto rd = unfrozen.TrainIteration(store, 0);
+  ASSERT_TRUE(rd.ok());
+  EXPECT_EQ(rd->cache_records, 0u);
+  EXPECT_EQ(rd->cache_hits, 0u);
+}
+
+TEST(Trainer, LengthBucketsSortEachWindowAndShuffleItsBatches) {
+  // 14 records, batches of 2, windows of 3 batches: records 0-5, 6-11, 12-13.
+  std::vector<size_t> order(14);
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const std::vector<uint64_t> lengths = {50, 10, 40, 20, 60, 30, 5, 4, 3, 2, 1, 0, 9, 8};
+  core::Rng rng(3);
+  BucketByLength(order, lengths, 2, 3, rng);
+  std::vector<std::vector<size_t>> batches;
+  for (size_t b = 0; b < order.size(); b += 2) batches.push_back({order[b], order[b + 1]});
+  // Each batch is a neighbouring pair in its window's length order.
+  std::vector<std::vector<size_t>> first(batches.begin(), batches.begin() + 3),
+      second(batches.begin() + 3, batches.begin() + 6);
+  std::set<std::vector<size_t>> w1(first.begin(), first.end()), w2(second.begin(), second.end());
+  EXPECT_EQ(w1, (std::set<std::vector<size_t>>{{1, 3}, {5, 2}, {0, 4}}));
+  EXPECT_EQ(w2, (std::set<std::vector<size_t>>{{11, 10}, {9, 8}, {7, 6}}));
+  EXPECT_EQ(batches[6], (std::vector<size_t>{13, 12}));
+  // The windows' batches are shuffled: over seeds, the first window does not
+  // always come out in length order.
+  bool shuffled = false;
+  for (uint64_t seed = 0; seed < 20 && !shuffled; ++seed) {
+    std::vector<size_t> o(14);
+    for (size_t i = 0; i < o.size(); ++i) o[i] = i;
+    core::Rng r(seed);
+    BucketByLength(o, lengths, 2, 3, r);
+    shuffled = o[0] != 1;
+  }
+  EXPECT_TRUE(shuffled);
+
+  // The trainer with buckets: the same records and steps per epoch, less padding.
+  auto store = MakeStore(StorePath("trainer_buckets"), 10);
+  config::TrainConfig cfg = TinyTraining();
+  config::TrainConfig bucketed = cfg;
+  bucketed.bucket_batches = 5;
+  auto a = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  auto b = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  Trainer plain(*a, cfg), buckets(*b, bucketed);
+  auto ra = plain.TrainIteration(store, 0), rb = buckets.TrainIteration(store, 0);
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  EXPECT_EQ(ra->batches, rb->batches);
+  EXPECT_EQ(ra->samples, rb->samples);
+  EXPECT_FALSE(a->ExportWeights() == b->ExportWeights());  // other batches
 }
 
 }  // namespace

@@ -341,6 +341,65 @@ TEST(Policy, SecondLabelsAverageTheLoss) {
   EXPECT_FALSE(p->Evaluate({&eps[0]}, {}).ok());
 }
 
+TEST(Policy, FixedEncoderFeaturesTrainAsTheFrames) {
+  PolicyConfig c = Tiny();
+  c.freeze_encoders = true;  // the random CNNs, frozen: fixed like pretrained ones
+  auto with = std::move(Policy::Create(c, 6)).value();
+  auto without = std::move(Policy::Create(c, 6)).value();
+  ASSERT_TRUE(with->EncodersFixed());
+  auto eps = ToyEpisodes(c, 3, 5, 9);
+  auto shorter = ToyEpisodes(c, 1, 2, 10);
+  eps.push_back(shorter[0]);
+  std::vector<const EpisodeData*> all;
+  for (auto& e : eps) all.push_back(&e);
+  auto features = with->EncodeFixed(all);
+  ASSERT_TRUE(features.ok()) << features.status().ToString();
+  ASSERT_EQ(features->size(), 4u);
+  // Per frame (depth_channels + rgb_channels) x 16 floats.
+  EXPECT_EQ(with->FeatureBytes(*(*features)[3]), 2u * (c.depth_channels + c.rgb_channels) * 16 * sizeof(float));
+  // Episodes 0 and 3 come as features without frames, 1 and 2 as frames: a mixed
+  // batch trains as the frames alone do, step after step.
+  std::vector<EpisodeData> cached = eps;
+  for (int k : {0, 3}) {
+    cached[k].features = (*features)[k];
+    cached[k].depth.clear();
+    cached[k].rgb.clear();
+  }
+  std::vector<const EpisodeData*> mixed;
+  for (auto& e : cached) mixed.push_back(&e);
+  for (int step = 0; step < 5; ++step) {
+    auto a = with->TrainStep(mixed, {}), b = without->TrainStep(all, {});
+    ASSERT_TRUE(a.ok() && b.ok()) << a.status().ToString() << b.status().ToString();
+    EXPECT_NEAR(a->loss, b->loss, 1e-5 * std::fabs(b->loss)) << step;
+    EXPECT_EQ(a->steps, b->steps);
+  }
+  // Restoring the same weights keeps the features current; other encoder weights
+  // (another seed's CNNs) make them stale, and training refuses them by name.
+  const std::string weights = with->ExportWeights();
+  ASSERT_TRUE(with->ImportWeights(weights).ok());
+  EXPECT_TRUE(with->FeaturesCurrent(*cached[0].features));
+  EXPECT_TRUE(with->TrainStep(mixed, {}).ok());
+  EXPECT_FALSE(without->FeaturesCurrent(*cached[0].features));  // another policy's
+  ASSERT_TRUE(with->ImportWeights(std::move(Policy::Create(c, 7)).value()->ExportWeights()).ok());
+  EXPECT_FALSE(with->FeaturesCurrent(*cached[0].features));
+  auto stale = with->TrainStep(mixed, {});
+  ASSERT_FALSE(stale.ok());
+  EXPECT_NE(stale.status().message().find("other encoder weights"), std::string::npos) << stale.status().ToString();
+  // Features that do not match the episode's steps, or an episode with neither
+  // features nor frames, are one error each.
+  cached[1].features = (*features)[3];  // 2 frames for a 5-step episode
+  EXPECT_FALSE(without->TrainStep({&cached[1]}, {}).ok());
+  cached[3].features = nullptr;
+  auto none = without->TrainStep({&cached[3]}, {});
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("has 0 depth and 0 RGB values"), std::string::npos)
+      << none.status().ToString();
+  // Trained encoders have no fixed features.
+  auto trained = std::move(Policy::Create(Tiny(), 6)).value();
+  EXPECT_FALSE(trained->EncodersFixed());
+  EXPECT_FALSE(trained->EncodeFixed(all).ok());
+}
+
 // --- devices (Policy::Create's third argument) ---
 
 std::vector<double> TrainLosses(Policy& p, const PolicyConfig& c, int steps) {
