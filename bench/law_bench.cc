@@ -356,8 +356,8 @@ BENCHMARK(BM_TrainStepMixedLengths)->Unit(benchmark::kMillisecond)->MinTime(3.0)
 // The trainer reading from a store on disk: records of BM_TrainStep's shape (40
 // steps, 60 tokens, CPU-default observations; ToEpisodeData gives back the
 // synthetic episode), written with store::EncodeTrajectory one at a time.
-store::TrajectoryRecord SyntheticRecord(const policy::PolicyConfig& c, uint64_t seed) {
-  const policy::EpisodeData d = std::move(SyntheticEpisodes(c, 1, 40, seed)[0]);
+store::TrajectoryRecord SyntheticRecord(const policy::PolicyConfig& c, uint64_t seed, int steps = 40) {
+  const policy::EpisodeData d = std::move(SyntheticEpisodes(c, 1, steps, seed)[0]);
   const size_t depth = static_cast<size_t>(c.depth_size) * c.depth_size, rgb = depth * 3;
   store::TrajectoryRecord t;
   t.instruction_tokens = d.tokens;
@@ -448,6 +448,52 @@ void BM_TrainInMemory40(benchmark::State& state) {
   state.counters["samples_per_s"] = samples / seconds;
 }
 BENCHMARK(BM_TrainInMemory40)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The trainer's feature cache and length buckets (learner/trainer.h) at the
+// experiment's model (PresetPolicy, frozen encoders, batch 16, both cores) on
+// DAgger-like lengths: 64 records of 30-120 steps, every fourth at 250 (an agent
+// that never stopped). One pass per iteration after a first (untimed) one: with
+// the cache on, every record comes from it, as most of the aggregate does in a
+// DAgger iteration. Baseline: neither.
+void BM_TrainCacheBuckets(benchmark::State& state) {
+  config::TrainConfig cfg;
+  cfg.policy = PresetPolicy();
+  cfg.policy.freeze_encoders = true;
+  cfg.epochs = 1;
+  cfg.batch_size = 16;
+  cfg.max_steps = 250;
+  cfg.feature_cache_mb = state.range(0) ? 4096 : 0;
+  cfg.bucket_batches = static_cast<int>(state.range(1));
+  BenchStore s("train_cache.log");
+  for (uint64_t i = 0; i < 64; ++i) {
+    const int steps = i % 4 == 3 ? 250 : 30 + static_cast<int>(i * 37 % 91);
+    if (!s.store.Append(store::EncodeTrajectory(SyntheticRecord(cfg.policy, 100 + i, steps))).ok()) std::abort();
+  }
+  const int before = policy::ComputeThreads();
+  policy::SetComputeThreads(2);
+  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  learner::Trainer trainer(*p, cfg);
+  int iteration = 0;
+  if (!trainer.TrainIteration(s.store, iteration++).ok()) std::abort();
+  uint64_t samples = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    auto rep = trainer.TrainIteration(s.store, iteration++);
+    if (!rep.ok()) std::abort();
+    samples += rep->samples;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["samples_per_s"] = static_cast<double>(samples) / seconds;
+  policy::SetComputeThreads(before);
+}
+BENCHMARK(BM_TrainCacheBuckets)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 8})
+    ->Args({1, 8})
+    ->ArgNames({"cache", "buckets"})
+    ->Unit(benchmark::kSecond)
+    ->MinTime(10.0);
 
 // What the prefetcher hides: reading, decoding and converting one such record.
 void BM_LoadEpisode(benchmark::State& state) {
@@ -658,6 +704,14 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
     add("train_phase_on_store_batch" + std::to_string(batch) + "_2threads_samples_per_s",
         "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:2/iterations:1:samples_per_s", "samples/s",
         "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:1/iterations:1:samples_per_s");
+  // The feature cache and length buckets, each and both, against neither (baseline).
+  auto cache = [](int on, int buckets) {
+    return "BM_TrainCacheBuckets/cache:" + std::to_string(on) + "/buckets:" + std::to_string(buckets) +
+           "/min_time:10.000:samples_per_s";
+  };
+  add("train_feature_cache_samples_per_s", cache(1, 1), "samples/s", cache(0, 1));
+  add("train_length_buckets_samples_per_s", cache(0, 8), "samples/s", cache(0, 1));
+  add("train_cache_and_buckets_samples_per_s", cache(1, 8), "samples/s", cache(0, 1));
   // Label cost against one simulator step (baseline): the budget is 20% of a step.
   const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
   const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};

@@ -26,6 +26,7 @@ dagger:
   batch_size: 5
   bucket_batches: 1    # >1: each window of this many batches is sorted by episode length (less padding); 1: off
   lr: 2.5e-4
+  lr_decay: 1          # iteration i trains at lr * lr_decay^i (1: constant, as VLN-CE)
   p: 0.75
   supervision: law-pano
   inflection_coef: 3.2

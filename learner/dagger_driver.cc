@@ -29,6 +29,7 @@ std::string IterationLog::ToJson() const {
       {"skipped_records", train.skipped_records},
       {"skipped_updates", train.skipped_updates},
       {"weights_restored", weights_restored},
+      {"lr", train.lr},
       {"loss", finite(train.loss)},
       {"accuracy", finite(train.accuracy)},
       {"last_epoch_loss", finite(train.last_epoch_loss)},

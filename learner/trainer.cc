@@ -25,6 +25,8 @@ Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : po
   policy_.SetGradClip(cfg_.grad_clip);
 }
 
+double Trainer::LearningRate(int iteration) const { return cfg_.lr * std::pow(cfg_.lr_decay, std::max(0, iteration)); }
+
 void BucketByLength(std::vector<size_t>& order, const std::vector<uint64_t>& lengths, size_t batch_size,
                     size_t window_batches, core::Rng& rng) {
   const size_t window = batch_size * window_batches;
@@ -76,6 +78,7 @@ void Trainer::Keep(size_t index, policy::EpisodeData&& e) {
 core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& store, int iteration,
                                                   const std::vector<uint8_t>* exclude, int epochs) {
   if (epochs < 0) epochs = cfg_.epochs;
+  policy_.SetLearningRate(LearningRate(iteration));
   const policy::LossParams loss_params{cfg_.inflection_coef, cfg_.progress_alpha};
   const size_t n = store.size();
   if (exclude && exclude->size() > n)
@@ -88,6 +91,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   const size_t bs = static_cast<size_t>(cfg_.batch_size);
   core::Progress progress(fmt::format("train it {}", iteration), (m + bs - 1) / bs * epochs, "batches");
   TrainReport rep;
+  rep.lr = LearningRate(iteration);
   rep.records = m;
   rep.excluded = n - m;
   const RecordContract contract = TrainingContract(cfg_);

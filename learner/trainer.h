@@ -1,7 +1,8 @@
 // The trainer: `epochs` passes over the store's trajectories, in batches of
 // whole episodes, each pass in an order derived from (seed, iteration, epoch).
 // A BatchPrefetcher (prefetch.h) reads and decodes the next batches on its own
-// thread while a batch trains, so memory does not grow with the store.
+// thread while a batch trains, so memory does not grow with the store (beyond
+// the feature cache's budget, below).
 //
 // Feature cache: when the policy's visual encoders are fixed (EncodersFixed:
 // freeze_encoders), a record's frame features are computed once, when it is
@@ -36,6 +37,7 @@
 namespace law::learner {
 
 struct TrainReport {
+  double lr = 0;    // the learning rate it trained at
   double loss = 0;  // mean over the batches that updated
   double accuracy = 0;
   // The same over the last epoch's updates only (where the iteration ends; with
@@ -76,6 +78,8 @@ class Trainer {
   // records. `epochs` < 0: config.epochs. Errors only for a store that cannot be read.
   core::Result<TrainReport> TrainIteration(const store::TrajectoryStore& store, int iteration,
                                            const std::vector<uint8_t>* exclude = nullptr, int epochs = -1);
+  // What iteration `iteration` trains at: dagger.lr * dagger.lr_decay^iteration.
+  double LearningRate(int iteration) const;
   // Called after every step (a live view of training: the service's metrics).
   void OnStep(std::function<void(const policy::TrainStats&)> f) { on_step_ = std::move(f); }
 

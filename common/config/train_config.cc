@@ -59,6 +59,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"batch_size", Field(&c->batch_size)},
         {"bucket_batches", Field(&c->bucket_batches)},
         {"lr", Field(&c->lr)},
+        {"lr_decay", Field(&c->lr_decay)},
         {"p", Field(&c->p)},
         {"supervision", Field(&c->supervision)},
         {"switch_iteration", Field(&c->switch_iteration)},
@@ -147,6 +148,8 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (c.train_threads < 0 || c.train_threads > 1024)
     return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
                                    c.train_threads);
+  if (!(c.lr_decay > 0 && c.lr_decay <= 1))
+    return Status::InvalidArgument("training config: dagger.lr_decay {} is not in (0, 1]", c.lr_decay);
   if (c.bucket_batches < 1 || c.bucket_batches > 1000000)
     return Status::InvalidArgument("training config: dagger.bucket_batches {} is not 1 (off) to 1000000",
                                    c.bucket_batches);

@@ -143,6 +143,7 @@ TEST(DaggerDriver, RunsTheScheduleAndLogsEveryIteration) {
                                             "last_epoch_accuracy",
                                             "last_epoch_loss",
                                             "loss",
+                                            "lr",
                                             "policy_version",
                                             "skipped_records",
                                             "skipped_updates",
@@ -228,16 +229,16 @@ TEST(DaggerDriver, RetriesACheckpointThatCannotBeWritten) {
 
 TEST(DaggerDriver, WeightsThatAreNotFiniteAreNeverCheckpointedOrPublished) {
   // Every step's loss and gradient are finite, and yet an infinite learning
-  // rate (which the config refuses; set on the policy here) turns the weights
-  // into infinities and NaN at the first update. The driver must keep the
-  // weights from before the iteration.
+  // rate (which a config file cannot give; set in the driver's config here)
+  // turns the weights into infinities and NaN at the first update. The driver
+  // must keep the weights from before the iteration.
   auto cfg = Config();
   cfg.iterations = 1;
   const std::string dir = RunDirPath("poison");
   auto run = std::move(OpenRun(cfg, dir, false, false)).value();
   const std::string before = run.policy->ExportWeights();
+  cfg.lr = INFINITY;
   DaggerDriver driver(cfg, *run.dir, *run.store, *run.policy, *run.checkpointer, run.state);
-  run.policy->SetLearningRate(INFINITY);
   FakeCollection hooks(*run.store, 4);
   auto st = driver.Run(hooks);
   ASSERT_TRUE(st.ok()) << st.ToString();

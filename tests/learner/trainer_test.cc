@@ -445,5 +445,31 @@ TEST(Trainer, LengthBucketsSortEachWindowAndShuffleItsBatches) {
   EXPECT_FALSE(a->ExportWeights() == b->ExportWeights());  // other batches
 }
 
+TEST(Trainer, AnIterationTrainsAtTheDecayedLearningRate) {
+  // lr 1e-3 with decay 0.5 at iteration 2 trains as lr 2.5e-4 without decay.
+  auto store = MakeStore(StorePath("trainer_lr"), 4);
+  config::TrainConfig decayed = TinyTraining(), constant = TinyTraining();
+  decayed.lr = 1e-3;
+  decayed.lr_decay = 0.5;
+  constant.lr = 2.5e-4;
+  auto a = std::move(policy::Policy::Create(decayed.policy, 1)).value();
+  auto b = std::move(policy::Policy::Create(constant.policy, 1)).value();
+  Trainer ta(*a, decayed), tb(*b, constant);
+  EXPECT_DOUBLE_EQ(ta.LearningRate(0), 1e-3);
+  auto ra = ta.TrainIteration(store, 2), rb = tb.TrainIteration(store, 2);
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  EXPECT_DOUBLE_EQ(ra->lr, 2.5e-4);
+  EXPECT_DOUBLE_EQ(rb->lr, 2.5e-4);
+  EXPECT_TRUE(a->ExportWeights() == b->ExportWeights());
+  auto c = std::move(policy::Policy::Create(decayed.policy, 1)).value();
+  Trainer tc(*c, decayed);
+  ASSERT_TRUE(tc.TrainIteration(store, 2, nullptr).ok());
+  decayed.lr_decay = 0.6;
+  auto d = std::move(policy::Policy::Create(decayed.policy, 1)).value();
+  Trainer td(*d, decayed);
+  ASSERT_TRUE(td.TrainIteration(store, 2).ok());
+  EXPECT_FALSE(c->ExportWeights() == d->ExportWeights());  // another rate, other weights
+}
+
 }  // namespace
 }  // namespace law::learner
