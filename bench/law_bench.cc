@@ -449,13 +449,13 @@ void BM_TrainInMemory40(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainInMemory40)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
-// The trainer's feature cache and length buckets (learner/trainer.h) at the
+// The trainer's feature cache (learner/trainer.h) at the
 // experiment's model (PresetPolicy, frozen encoders, batch 16, both cores) on
 // DAgger-like lengths: 64 records of 30-120 steps, every fourth at 250 (an agent
 // that never stopped). One pass per iteration after a first (untimed) one: with
 // the cache on, every record comes from it, as most of the aggregate does in a
-// DAgger iteration. Baseline: neither.
-void BM_TrainCacheBuckets(benchmark::State& state) {
+// DAgger iteration. Baseline: the cache off.
+void BM_TrainFeatureCache(benchmark::State& state) {
   config::TrainConfig cfg;
   cfg.policy = PresetPolicy();
   cfg.policy.freeze_encoders = true;
@@ -463,7 +463,6 @@ void BM_TrainCacheBuckets(benchmark::State& state) {
   cfg.batch_size = 16;
   cfg.max_steps = 250;
   cfg.feature_cache_mb = state.range(0) ? 4096 : 0;
-  cfg.bucket_batches = static_cast<int>(state.range(1));
   BenchStore s("train_cache.log");
   for (uint64_t i = 0; i < 64; ++i) {
     const int steps = i % 4 == 3 ? 250 : 30 + static_cast<int>(i * 37 % 91);
@@ -486,12 +485,10 @@ void BM_TrainCacheBuckets(benchmark::State& state) {
   state.counters["samples_per_s"] = static_cast<double>(samples) / seconds;
   policy::SetComputeThreads(before);
 }
-BENCHMARK(BM_TrainCacheBuckets)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({0, 8})
-    ->Args({1, 8})
-    ->ArgNames({"cache", "buckets"})
+BENCHMARK(BM_TrainFeatureCache)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("cache")
     ->Unit(benchmark::kSecond)
     ->MinTime(10.0);
 
@@ -704,14 +701,9 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
     add("train_phase_on_store_batch" + std::to_string(batch) + "_2threads_samples_per_s",
         "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:2/iterations:1:samples_per_s", "samples/s",
         "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:1/iterations:1:samples_per_s");
-  // The feature cache and length buckets, each and both, against neither (baseline).
-  auto cache = [](int on, int buckets) {
-    return "BM_TrainCacheBuckets/cache:" + std::to_string(on) + "/buckets:" + std::to_string(buckets) +
-           "/min_time:10.000:samples_per_s";
-  };
-  add("train_feature_cache_samples_per_s", cache(1, 1), "samples/s", cache(0, 1));
-  add("train_length_buckets_samples_per_s", cache(0, 8), "samples/s", cache(0, 1));
-  add("train_cache_and_buckets_samples_per_s", cache(1, 8), "samples/s", cache(0, 1));
+  // The feature cache against the same passes without it (baseline).
+  add("train_feature_cache_samples_per_s", "BM_TrainFeatureCache/cache:1/min_time:10.000:samples_per_s", "samples/s",
+      "BM_TrainFeatureCache/cache:0/min_time:10.000:samples_per_s");
   // Label cost against one simulator step (baseline): the budget is 20% of a step.
   const std::string sim_us = "BM_SimStep/mode:1/min_time:1.000:us";
   const char* oracle_names[] = {"goal", "law_pano", "law_step", "law_4"};

@@ -24,7 +24,6 @@ dagger:
   tf_episodes: 0       # iteration 0 (teacher forcing) as a phase of its own size (0: update_size)
   tf_epochs: -1        # and its epochs (-1: epochs)
   batch_size: 5
-  bucket_batches: 1    # >1: each window of this many batches is sorted by episode length (less padding); 1: off
   lr: 2.5e-4
   lr_decay: 1          # iteration i trains at lr * lr_decay^i (1: constant, as VLN-CE)
   p: 0.75

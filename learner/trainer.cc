@@ -27,25 +27,6 @@ Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : po
 
 double Trainer::LearningRate(int iteration) const { return cfg_.lr * std::pow(cfg_.lr_decay, std::max(0, iteration)); }
 
-void BucketByLength(std::vector<size_t>& order, const std::vector<uint64_t>& lengths, size_t batch_size,
-                    size_t window_batches, core::Rng& rng) {
-  const size_t window = batch_size * window_batches;
-  for (size_t w = 0; w < order.size(); w += window) {
-    const auto begin = order.begin() + static_cast<std::ptrdiff_t>(w);
-    const auto end = order.begin() + static_cast<std::ptrdiff_t>(std::min(order.size(), w + window));
-    std::stable_sort(begin, end, [&](size_t a, size_t b) { return lengths[a] < lengths[b]; });
-    // The window's batches in a random order (a short last batch stays last).
-    std::vector<std::vector<size_t>> batches;
-    for (auto it = begin; it < end; it += static_cast<std::ptrdiff_t>(std::min<size_t>(batch_size, end - it)))
-      batches.emplace_back(it, it + static_cast<std::ptrdiff_t>(std::min<size_t>(batch_size, end - it)));
-    const size_t full = batches.back().size() == batch_size ? batches.size() : batches.size() - 1;
-    for (size_t i = full; i > 1; --i)
-      std::swap(batches[i - 1], batches[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
-    auto out = begin;
-    for (const auto& b : batches) out = std::copy(b.begin(), b.end(), out);
-  }
-}
-
 void Trainer::PrepareCache(const store::TrajectoryStore& store) {
   const bool stale = !cache_.empty() && (cache_store_ != store.path() || [&] {
     for (const auto& e : cache_)
@@ -107,8 +88,6 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
         core::DeriveSeed(cfg_.seed, "shuffle", {static_cast<uint64_t>(iteration), static_cast<uint64_t>(epoch)}));
     std::vector<size_t> order = included;
     for (size_t i = m; i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(0, static_cast<int64_t>(i) - 1)]);
-    if (cfg_.bucket_batches > 1)
-      BucketByLength(order, store.Spans(), bs, static_cast<size_t>(cfg_.bucket_batches), rng);
     std::vector<uint8_t> held(n);
     for (size_t i = 0; i < n; ++i) held[i] = cache_[i] != nullptr;
     BatchPrefetcher loader(store, std::move(order), bs, contract, BatchPrefetcher::kDefaultDepth, std::move(held));

@@ -29,7 +29,6 @@
 #include <vector>
 
 #include "common/config/train_config.h"
-#include "common/core/rng.h"
 #include "common/policy/policy.h"
 #include "common/store/trajectory_store.h"
 #include "learner/ingest.h"
@@ -61,12 +60,6 @@ struct TrainReport {
 
 // The record contract training applies (the config's collection and policy sizes).
 RecordContract TrainingContract(const config::TrainConfig& config);
-
-// dagger.bucket_batches: each window of `window_batches` batches of `order` is
-// sorted by `lengths` (stable), cut into batches and their order in the window
-// shuffled with `rng`; a short last batch stays at the end.
-void BucketByLength(std::vector<size_t>& order, const std::vector<uint64_t>& lengths, size_t batch_size,
-                    size_t window_batches, core::Rng& rng);
 
 class Trainer {
  public:

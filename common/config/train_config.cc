@@ -57,7 +57,6 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"tf_episodes", Field(&c->tf_episodes)},
         {"tf_epochs", Field(&c->tf_epochs)},
         {"batch_size", Field(&c->batch_size)},
-        {"bucket_batches", Field(&c->bucket_batches)},
         {"lr", Field(&c->lr)},
         {"lr_decay", Field(&c->lr_decay)},
         {"p", Field(&c->p)},
@@ -150,9 +149,6 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
                                    c.train_threads);
   if (!(c.lr_decay > 0 && c.lr_decay <= 1))
     return Status::InvalidArgument("training config: dagger.lr_decay {} is not in (0, 1]", c.lr_decay);
-  if (c.bucket_batches < 1 || c.bucket_batches > 1000000)
-    return Status::InvalidArgument("training config: dagger.bucket_batches {} is not 1 (off) to 1000000",
-                                   c.bucket_batches);
   if (!(c.feature_cache_mb >= 0) || !std::isfinite(c.feature_cache_mb))
     return Status::InvalidArgument("training config: dagger.feature_cache_mb {} is not a size >= 0 (0: off)",
                                    c.feature_cache_mb);

@@ -33,11 +33,6 @@ struct TrainConfig {
   int tf_episodes = 0;
   int tf_epochs = -1;
   int batch_size = 5;  // episodes
-  // Length buckets: each window of this many batches of the shuffled order is
-  // sorted by episode length before it is cut into batches, whose order in the
-  // window is then shuffled (torchtext's BucketIterator): less padding and fewer
-  // recurrent steps per batch, the same batches per epoch (1: off, VLN-CE's order).
-  int bucket_batches = 1;
   double lr = 2.5e-4;
   double lr_decay = 1;  // iteration i trains at lr * lr_decay^i (1: constant, as VLN-CE)
   double p = 0.75;                       // beta = p^i

@@ -150,14 +150,6 @@ size_t TrajectoryStore::size() const {
   return offsets_.size();
 }
 
-std::vector<uint64_t> TrajectoryStore::Spans() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  std::vector<uint64_t> spans(offsets_.size());
-  for (size_t i = 0; i < offsets_.size(); ++i)
-    spans[i] = (i + 1 < offsets_.size() ? offsets_[i + 1] : end_) - offsets_[i];
-  return spans;
-}
-
 uint64_t TrajectoryStore::bytes() const {
   std::lock_guard<std::mutex> lock(mu_);
   return end_;

@@ -70,10 +70,6 @@ class TrajectoryStore {
   core::Result<std::string> Read(size_t index) const;
   size_t size() const;
   uint64_t bytes() const;
-  // The records' spans in the file: from each record's start to the next one's
-  // (the last: to the end), so its frame plus any padding or damage after it. An
-  // order by length without reading a record (the trainer's length buckets).
-  std::vector<uint64_t> Spans() const;
   // Drops every record after the first `count` (resume from a checkpoint).
   core::Status TruncateTo(size_t count);
   const std::string& path() const { return path_; }

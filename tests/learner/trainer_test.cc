@@ -402,49 +402,6 @@ TEST(Trainer, FrozenEncodersTrainFromTheFeatureCache) {
   EXPECT_EQ(rd->cache_hits, 0u);
 }
 
-TEST(Trainer, LengthBucketsSortEachWindowAndShuffleItsBatches) {
-  // 14 records, batches of 2, windows of 3 batches: records 0-5, 6-11, 12-13.
-  std::vector<size_t> order(14);
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  const std::vector<uint64_t> lengths = {50, 10, 40, 20, 60, 30, 5, 4, 3, 2, 1, 0, 9, 8};
-  core::Rng rng(3);
-  BucketByLength(order, lengths, 2, 3, rng);
-  std::vector<std::vector<size_t>> batches;
-  for (size_t b = 0; b < order.size(); b += 2) batches.push_back({order[b], order[b + 1]});
-  // Each batch is a neighbouring pair in its window's length order.
-  std::vector<std::vector<size_t>> first(batches.begin(), batches.begin() + 3),
-      second(batches.begin() + 3, batches.begin() + 6);
-  std::set<std::vector<size_t>> w1(first.begin(), first.end()), w2(second.begin(), second.end());
-  EXPECT_EQ(w1, (std::set<std::vector<size_t>>{{1, 3}, {5, 2}, {0, 4}}));
-  EXPECT_EQ(w2, (std::set<std::vector<size_t>>{{11, 10}, {9, 8}, {7, 6}}));
-  EXPECT_EQ(batches[6], (std::vector<size_t>{13, 12}));
-  // The windows' batches are shuffled: over seeds, the first window does not
-  // always come out in length order.
-  bool shuffled = false;
-  for (uint64_t seed = 0; seed < 20 && !shuffled; ++seed) {
-    std::vector<size_t> o(14);
-    for (size_t i = 0; i < o.size(); ++i) o[i] = i;
-    core::Rng r(seed);
-    BucketByLength(o, lengths, 2, 3, r);
-    shuffled = o[0] != 1;
-  }
-  EXPECT_TRUE(shuffled);
-
-  // The trainer with buckets: the same records and steps per epoch, less padding.
-  auto store = MakeStore(StorePath("trainer_buckets"), 10);
-  config::TrainConfig cfg = TinyTraining();
-  config::TrainConfig bucketed = cfg;
-  bucketed.bucket_batches = 5;
-  auto a = std::move(policy::Policy::Create(cfg.policy, 1)).value();
-  auto b = std::move(policy::Policy::Create(cfg.policy, 1)).value();
-  Trainer plain(*a, cfg), buckets(*b, bucketed);
-  auto ra = plain.TrainIteration(store, 0), rb = buckets.TrainIteration(store, 0);
-  ASSERT_TRUE(ra.ok() && rb.ok());
-  EXPECT_EQ(ra->batches, rb->batches);
-  EXPECT_EQ(ra->samples, rb->samples);
-  EXPECT_FALSE(a->ExportWeights() == b->ExportWeights());  // other batches
-}
-
 TEST(Trainer, AnIterationTrainsAtTheDecayedLearningRate) {
   // lr 1e-3 with decay 0.5 at iteration 2 trains as lr 2.5e-4 without decay.
   auto store = MakeStore(StorePath("trainer_lr"), 4);

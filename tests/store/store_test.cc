@@ -305,18 +305,6 @@ TEST_P(StoreModes, AFailedWriteOrSyncLeavesNothingBeyondTheEnd) {
   }
 }
 
-TEST_P(StoreModes, SpansAreEachRecordsFramePlusThePaddingAfterIt) {
-  std::string path = (Dir(direct() ? "spans-d" : "spans-b") / "t.log").string();
-  auto s = TrajectoryStore::Open(path, nullptr, direct());
-  ASSERT_TRUE(s.ok());
-  const std::string a(100, 'a'), b(5000, 'b'), c(10, 'c');
-  ASSERT_TRUE(s->AppendBatch({a, b, c}).ok());  // back to back, padded to 8 KiB after c
-  ASSERT_TRUE(s->Append(a).ok());               // its own block
-  const uint64_t h = core::kFrameHeaderSize;
-  EXPECT_EQ(s->Spans(), (std::vector<uint64_t>{h + 100, h + 5000, 8192 - (2 * h + 5100), 4096}));
-  EXPECT_EQ(TrajectoryStore::OpenReadOnly(path)->Spans(), s->Spans());
-}
-
 // A file written before batches were padded (records back to back) reads the
 // same, and the first padded append lines up after it.
 TEST_P(StoreModes, RecordsWithoutPaddingStillRead) {
