@@ -15,6 +15,7 @@ option(LAW_BUILD_TESTS "Build the gtest suites" ON)
 option(LAW_BUILD_BENCH "Build the Google Benchmark binary" ON)
 # A separate build directory (scripts/fuzz.sh: build-fuzz/, clang only) with the libFuzzer
 # targets of tests/fuzz and only the LibTorch-free libraries they fuzz; nothing else.
+option(LAW_JEMALLOC "Link the programs that run the policy with jemalloc (common/core/allocator.h)" ON)
 option(LAW_FUZZ "Build only the libFuzzer targets (tests/fuzz) with clang, ASan and UBSan" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
@@ -38,6 +39,12 @@ find_package(PkgConfig REQUIRED)
 # ISA-L: zlib's CRC-32 (same polynomial and values) at ~10x zlib's speed, which the
 # learner's ingest needs (docs/BENCHMARKS.md "Service"). Debian: libisal-dev.
 pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)
+if(LAW_JEMALLOC AND (LAW_FUZZ OR CMAKE_CXX_FLAGS MATCHES "-fsanitize"))
+  set(LAW_JEMALLOC OFF)  # a sanitizer's runtime brings its own allocator
+endif()
+if(LAW_JEMALLOC)
+  pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)  # Debian: libjemalloc-dev
+endif()
 find_package(TinyGLTF REQUIRED)
 find_package(utf8cpp REQUIRED)  # UTF-8 checks of text peers send (Debian: libutfcpp-dev)
 find_package(Protobuf REQUIRED)

@@ -485,12 +485,7 @@ void BM_TrainFeatureCache(benchmark::State& state) {
   state.counters["samples_per_s"] = static_cast<double>(samples) / seconds;
   policy::SetComputeThreads(before);
 }
-BENCHMARK(BM_TrainFeatureCache)
-    ->Arg(0)
-    ->Arg(1)
-    ->ArgName("cache")
-    ->Unit(benchmark::kSecond)
-    ->MinTime(10.0);
+BENCHMARK(BM_TrainFeatureCache)->Arg(0)->Arg(1)->ArgName("cache")->Unit(benchmark::kSecond)->MinTime(10.0);
 
 // What the prefetcher hides: reading, decoding and converting one such record.
 void BM_LoadEpisode(benchmark::State& state) {

@@ -22,7 +22,7 @@ target_link_libraries(law_learner_lib PUBLIC law_learner_core law_config law_sto
 add_library(law_learner_service publisher.cc ingest_loop.cc service.cc)
 target_link_libraries(law_learner_service PUBLIC law_learner_lib law_learner_core law_wire PRIVATE law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-learner learner_main.cc)
-target_link_libraries(law-learner PRIVATE law_learner_service law_config CLI11::CLI11)
+target_link_libraries(law-learner PRIVATE law_allocator law_learner_service law_config CLI11::CLI11)
 # law-metrics-exporter: the learner's Prometheus endpoint, as its child process.
 add_executable(law-metrics-exporter metrics_exporter_main.cc)
 target_link_libraries(law-metrics-exporter PRIVATE law_monitor law_core CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -22,6 +22,30 @@ json.dump([e for e in main if e["name"] not in names] + extra, open(sys.argv[1],
 open(sys.argv[1], "a").write("\n")
 PY
 }
+# The allocator (common/core/allocator.h): the training benchmarks again with
+# jemalloc and its options as law, law-learner and law-actor link them (law_bench
+# keeps glibc's malloc, so that its memory benchmark can trim the heap), each
+# figure against glibc's from the run above.
+JEMALLOC="$(pkg-config --variable=libdir jemalloc 2>/dev/null)/libjemalloc.so.2"
+if [ -e "$JEMALLOC" ]; then
+  echo
+  echo "== training with jemalloc (LD_PRELOAD) against glibc malloc (above)"
+  MALLOC_CONF=dirty_decay_ms:-1,muzzy_decay_ms:-1 LD_PRELOAD="$JEMALLOC" build/bin/law_bench --benchmark_color=false \
+    --benchmark_filter='^BM_TrainPhase/batch:16/threads:2/frozen:1|^BM_TrainFeatureCache' \
+    --results=build/bench-jemalloc.json
+  python3 - build/bench-results.json build/bench-jemalloc.json <<'PY'
+import json, sys
+main, je = (json.load(open(p)) for p in sys.argv[1:])
+glibc = {e["name"]: e["value"] for e in main}
+out = []
+for e in je:
+    if e["name"] in glibc and glibc[e["name"]] > 0:
+        out.append({"name": e["name"] + "_jemalloc", "value": e["value"], "unit": e["unit"],
+                    "baseline": glibc[e["name"]], "ratio": e["value"] / glibc[e["name"]]})
+json.dump(out, open(sys.argv[2], "w"), indent=2)
+PY
+  merge build/bench-jemalloc.json
+fi
 if [ "${BENCH_EVAL:-1}" != 0 ]; then
   echo
   echo "== evaluation: batched against per-episode (scripts/bench-eval.sh)"

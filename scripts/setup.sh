@@ -9,7 +9,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   clang-14 libclang-rt-14-dev
   libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
-  zlib1g-dev libisal-dev libstb-dev libtinygltf-dev libutfcpp-dev fonts-dejavu-core
+  zlib1g-dev libisal-dev libjemalloc-dev libstb-dev libtinygltf-dev libutfcpp-dev fonts-dejavu-core
   libembree-dev librecast-dev
   libprotobuf-dev protobuf-compiler
   cyclonedds-dev cyclonedds-tools libddsc0debian openssl

@@ -6,6 +6,8 @@
 
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
+#include "common/core/allocator.h"
+#include "common/core/log.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
@@ -30,6 +32,7 @@ Status RunTrain(const TrainArgs& a) {
   LocalRunOptions opt;
   opt.run_dir = a.run_dir;
   opt.resume = a.resume;
+  core::Logger("train")->info("allocator: {}", core::AllocatorName());
   LAW_ASSIGN_OR_RETURN(auto sum, RunLocalDagger(cfg, opt));
   std::printf(
       "train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in "

@@ -34,7 +34,7 @@ struct TrainConfig {
   int tf_epochs = -1;
   int batch_size = 5;  // episodes
   double lr = 2.5e-4;
-  double lr_decay = 1;  // iteration i trains at lr * lr_decay^i (1: constant, as VLN-CE)
+  double lr_decay = 1;                   // iteration i trains at lr * lr_decay^i (1: constant, as VLN-CE)
   double p = 0.75;                       // beta = p^i
   std::string supervision = "law-pano";  // or "goal->law-pano", "goal->goal+law-pano", "goal->goal|law-pano"
   int switch_iteration = 1;              // first iteration of the part after "->"
