@@ -13,4 +13,4 @@ add_library(law_actor_service learner_link.cc collecting_actor.cc eval_actor.cc 
 target_link_libraries(law_actor_service PUBLIC law_actor_lib law_config law_wire
                       PRIVATE law_learner_core law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-actor actor_main.cc)
-target_link_libraries(law-actor PRIVATE law_allocator law_actor_service law_config CLI11::CLI11)
+target_link_libraries(law-actor PRIVATE law_actor_service law_config CLI11::CLI11)

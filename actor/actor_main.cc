@@ -3,8 +3,6 @@
 #include <cstdio>
 
 #include "actor/service.h"
-#include "common/core/allocator.h"
-#include "common/core/log.h"
 #include "common/core/process.h"
 
 int main(int argc, char** argv) {
@@ -26,7 +24,6 @@ int main(int argc, char** argv) {
   app.add_option("--eval-episodes", opt.eval_episodes, "with --eval: the split's first N episodes (0 = all)");
   CLI11_PARSE(app, argc, argv);
   law::core::InstallStopSignals();
-  law::core::Logger("actor")->info("allocator: {}", law::core::AllocatorName());
   auto cfg = law::config::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {
     std::fprintf(stderr, "law-actor: %s\n", cfg.status().ToString().c_str());

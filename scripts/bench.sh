@@ -23,7 +23,7 @@ open(sys.argv[1], "a").write("\n")
 PY
 }
 # The allocator (common/core/allocator.h): the training benchmarks again with
-# jemalloc and its options as law, law-learner and law-actor link them (law_bench
+# jemalloc and its options as law and law-learner link them (law_bench
 # keeps glibc's malloc, so that its memory benchmark can trim the heap), each
 # figure against glibc's from the run above.
 JEMALLOC="$(pkg-config --variable=libdir jemalloc 2>/dev/null)/libjemalloc.so.2"
