@@ -15,7 +15,7 @@ option(LAW_BUILD_TESTS "Build the gtest suites" ON)
 option(LAW_BUILD_BENCH "Build the Google Benchmark binary" ON)
 # A separate build directory (scripts/fuzz.sh: build-fuzz/, clang only) with the libFuzzer
 # targets of tests/fuzz and only the LibTorch-free libraries they fuzz; nothing else.
-option(LAW_JEMALLOC "Link the programs that train (law, law-learner) with jemalloc (common/core/allocator.h)" ON)
+option(LAW_JEMALLOC "Link the programs that train (law, law-learner) with jemalloc (common/allocator/allocator.h)" ON)
 option(LAW_FUZZ "Build only the libFuzzer targets (tests/fuzz) with clang, ASan and UBSan" OFF)
 
 find_program(CCACHE_PROGRAM ccache)

@@ -1,5 +1,6 @@
 # One folder = one namespace = one target. Heavy third-party headers stay PRIVATE.
 add_subdirectory(core)
+add_subdirectory(allocator)
 add_subdirectory(agent)
 add_subdirectory(geometry)
 add_subdirectory(image)

@@ -2,7 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
-#include "common/core/allocator.h"
+#include "common/allocator/allocator.h"
 #include "common/core/log.h"
 #include "common/core/process.h"
 #include "learner/service.h"
@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (metrics_port >= 0 && opt.metrics_bind.empty()) opt.metrics_bind = "0.0.0.0:" + std::to_string(metrics_port);
   law::core::InstallStopSignals();
-  law::core::Logger("learner")->info("allocator: {}", law::core::AllocatorName());
+  law::core::Logger("learner")->info("allocator: {}", law::allocator::Name());
   opt.self_exe = argv[0];
   auto cfg = law::config::TrainConfig::FromFile(config, overrides);
   if (!cfg.ok()) {

@@ -22,7 +22,7 @@ json.dump([e for e in main if e["name"] not in names] + extra, open(sys.argv[1],
 open(sys.argv[1], "a").write("\n")
 PY
 }
-# The allocator (common/core/allocator.h): the training benchmarks again with
+# The allocator (common/allocator/allocator.h): the training benchmarks again with
 # jemalloc and its options as law and law-learner link them (law_bench
 # keeps glibc's malloc, so that its memory benchmark can trim the heap), each
 # figure against glibc's from the run above.

@@ -24,7 +24,7 @@ function(law_add_test name)
 endfunction()
 
 law_add_test(core_test SOURCES core/core_test.cc LIBS law_core ZLIB::ZLIB)
-law_add_test(allocator_test SOURCES core/allocator_test.cc LIBS law_allocator)
+law_add_test(allocator_test SOURCES allocator/allocator_test.cc LIBS law_allocator)
 target_compile_definitions(allocator_test PRIVATE LAW_JEMALLOC=$<BOOL:${LAW_JEMALLOC}>)
 law_add_test(geometry_test SOURCES geometry/geometry_test.cc LIBS law_geometry)
 law_add_test(scene_test SOURCES scene/scene_test.cc LIBS law_scene)

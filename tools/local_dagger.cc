@@ -21,7 +21,12 @@ using core::Status;
 namespace {
 
 // Collection in this process: the draws of an iteration that the store does
-// not hold yet, appended one by one as they finish.
+// not hold yet, appended in draw order. The collector's threads finish episodes
+// in an order that depends on timing; the trainer shuffles by store index, so
+// appending as they finish would make two runs of one seed train on different
+// batches. A finished episode waits (in memory, not yet durable: a crash
+// re-collects it, as any draw the store lacks) until every earlier draw of the
+// iteration is appended.
 class LocalCollection : public learner::IterationHooks {
  public:
   LocalCollection(actor::Collector& collector, store::TrajectoryStore& store,
@@ -44,22 +49,36 @@ class LocalCollection : public learner::IterationHooks {
           collector_.Begin({it.iteration, it.beta, sup, it.policy_version, it.first_draw, it.episodes, done}));
       core::Progress progress(fmt::format("collect it {}", it.iteration), static_cast<uint64_t>(need), "episodes");
       std::vector<store::TrajectoryRecord> finished;
+      std::map<uint64_t, store::TrajectoryRecord> waiting;  // by draw (seq)
+      uint64_t next = it.first_draw;                         // the next draw to append
+      auto skip_stored = [&] {
+        while (done.count(next)) ++next;
+      };
+      skip_stored();
       while (!collector_.idle()) {
         if (core::StopRequested()) {
           *stopped = true;
           return rep;
         }
         LAW_RETURN_IF_ERROR(collector_.Step(&finished));
-        for (auto& r : finished) {
+        for (auto& r : finished) waiting.emplace(r.seq, std::move(r));
+        finished.clear();
+        for (auto w = waiting.find(next); w != waiting.end(); w = waiting.find(next)) {
+          const store::TrajectoryRecord& r = w->second;
           LAW_RETURN_IF_ERROR(store_.Append(store::EncodeTrajectory(r)));
           core::CrashPoint("collect.appended");
           ++rep.collected;
           rep.successes += r.success;
           rep.steps += r.steps.size();
           progress.Add();
+          waiting.erase(w);
+          ++next;
+          skip_stored();
         }
-        finished.clear();
       }
+      if (!waiting.empty())
+        return Status::Internal("collection of iteration {} ended with {} episodes waiting for draw {}", it.iteration,
+                                waiting.size(), next);
       progress.Finish();
     }
     rep.collect_seconds = core::SecondsSince(t0);

@@ -6,7 +6,7 @@
 
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
-#include "common/core/allocator.h"
+#include "common/allocator/allocator.h"
 #include "common/core/log.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
@@ -32,7 +32,7 @@ Status RunTrain(const TrainArgs& a) {
   LocalRunOptions opt;
   opt.run_dir = a.run_dir;
   opt.resume = a.resume;
-  core::Logger("train")->info("allocator: {}", core::AllocatorName());
+  core::Logger("train")->info("allocator: {}", allocator::Name());
   LAW_ASSIGN_OR_RETURN(auto sum, RunLocalDagger(cfg, opt));
   std::printf(
       "train: %d DAgger iterations done (this run started at %d), %zu episodes in the store; checkpoints in "

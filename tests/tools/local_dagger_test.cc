@@ -10,6 +10,7 @@
 #include "common/core/process.h"
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
+#include "common/store/trajectory_store.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::tools {
@@ -52,6 +53,12 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   ASSERT_TRUE(run.ok()) << run.status().ToString();
   EXPECT_EQ(run->iterations_done, 3);
   EXPECT_EQ(run->dataset, 180u);
+  // Appended in draw order (seq), whichever order the collector's threads finished
+  // them in, so that a seed trains on the same batches every time.
+  std::vector<store::TrajectoryKey> keys;
+  ASSERT_TRUE(store::TrajectoryStore::OpenReadOnly(opt.run_dir + "/trajectories.log", &keys).ok());
+  ASSERT_EQ(keys.size(), 180u);
+  for (size_t i = 0; i < keys.size(); ++i) EXPECT_EQ(keys[i].seq, i) << "record " << i;
 
   auto ckpt = store::LoadLatestCheckpoint(opt.run_dir + "/checkpoints");
   ASSERT_TRUE(ckpt.ok());

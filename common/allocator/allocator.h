@@ -7,17 +7,17 @@
 // stays on glibc: with jemalloc it collected 2-4% fewer labelled steps/s.
 // jemalloc runs with freed pages kept (dirty_decay_ms and muzzy_decay_ms -1),
 // as TuneProcessForPolicy keeps glibc's heap from being trimmed: with its default
-// decay, purging made training several times slower here.
+// decay (or 30 s) training ran several times slower here.
 #pragma once
 
 #include <string>
 
-namespace law::core {
+namespace law::allocator {
 
 // "jemalloc VERSION (dirty_decay_ms -1)" when this program allocates through
 // jemalloc with the options above, "glibc malloc" otherwise. law train and
 // law-learner log it when they start; linking law_allocator is what brings
 // jemalloc in.
-std::string AllocatorName();
+std::string Name();
 
-}  // namespace law::core
+}  // namespace law::allocator

@@ -3,16 +3,16 @@
 
 #include <string>
 
-#include "common/core/allocator.h"
+#include "common/allocator/allocator.h"
 
 // Read by jemalloc when it initialises (before main): see allocator.h.
 extern "C" {
 __attribute__((used)) const char* malloc_conf = "dirty_decay_ms:-1,muzzy_decay_ms:-1";
 }
 
-namespace law::core {
+namespace law::allocator {
 
-std::string AllocatorName() {
+std::string Name() {
   const char* version = nullptr;
   ssize_t decay = 0;
   size_t size = sizeof(version);
@@ -22,4 +22,4 @@ std::string AllocatorName() {
   return std::string("jemalloc ") + version + " (dirty_decay_ms " + std::to_string(decay) + ")";
 }
 
-}  // namespace law::core
+}  // namespace law::allocator

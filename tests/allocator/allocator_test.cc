@@ -1,5 +1,5 @@
-// The allocator of the programs that run the policy (common/core/allocator.h).
-#include "common/core/allocator.h"
+// The allocator of the programs that run the policy (common/allocator/allocator.h).
+#include "common/allocator/allocator.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <jemalloc/jemalloc.h>
 #endif
 
-namespace law::core {
+namespace law::allocator {
 namespace {
 
 #if LAW_JEMALLOC
@@ -23,7 +23,7 @@ uint64_t ThreadAllocated() {
 #endif
 
 TEST(Allocator, LinkingItReplacesMallocWithTheConfiguredOne) {
-  const std::string name = AllocatorName();
+  const std::string name = Name();
 #if LAW_JEMALLOC
   EXPECT_EQ(name.rfind("jemalloc 5.", 0), 0u) << name;
   EXPECT_NE(name.find("(dirty_decay_ms -1)"), std::string::npos) << name;  // the compiled-in options took
@@ -40,4 +40,4 @@ TEST(Allocator, LinkingItReplacesMallocWithTheConfiguredOne) {
 }
 
 }  // namespace
-}  // namespace law::core
+}  // namespace law::allocator
