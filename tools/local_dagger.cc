@@ -50,7 +50,7 @@ class LocalCollection : public learner::IterationHooks {
       core::Progress progress(fmt::format("collect it {}", it.iteration), static_cast<uint64_t>(need), "episodes");
       std::vector<store::TrajectoryRecord> finished;
       std::map<uint64_t, store::TrajectoryRecord> waiting;  // by draw (seq)
-      uint64_t next = it.first_draw;                         // the next draw to append
+      uint64_t next = it.first_draw;                        // the next draw to append
       auto skip_stored = [&] {
         while (done.count(next)) ++next;
       };
