@@ -26,7 +26,7 @@ PY
 # jemalloc and its options as law and law-learner link them (law_bench
 # keeps glibc's malloc, so that its memory benchmark can trim the heap), each
 # figure against glibc's from the run above.
-JEMALLOC="$(pkg-config --variable=libdir jemalloc 2>/dev/null)/libjemalloc.so.2"
+JEMALLOC="$(pkg-config --variable=libdir jemalloc 2>/dev/null || true)/libjemalloc.so.2"
 if [ -e "$JEMALLOC" ]; then
   echo
   echo "== training with jemalloc (LD_PRELOAD) against glibc malloc (above)"
