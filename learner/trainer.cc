@@ -21,8 +21,7 @@ RecordContract TrainingContract(const config::TrainConfig& c) {
 }
 
 Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : policy_(policy), cfg_(config) {
-  policy_.SetLearningRate(cfg_.lr);
-  policy_.SetGradClip(cfg_.grad_clip);
+  policy_.SetGradClip(cfg_.grad_clip);  // the learning rate is set per iteration (LearningRate)
 }
 
 double Trainer::LearningRate(int iteration) const { return cfg_.lr * std::pow(cfg_.lr_decay, std::max(0, iteration)); }
@@ -80,7 +79,6 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;
   PrepareCache(store);
-  const bool caching = cfg_.feature_cache_mb > 0 && policy_.EncodersFixed();
   for (int epoch = 0; epoch < epochs; ++epoch) {
     double epoch_loss = 0, epoch_acc = 0;
     int epoch_batches = 0;
@@ -107,7 +105,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
       for (const auto& d : batch.episodes) ptrs.push_back(&d);
       // Records read now get their features here (what TrainStep would compute),
       // so that they can be kept after the step.
-      const bool encode = caching && !ptrs.empty() && cache_bytes_ < CacheBudget();
+      const bool encode = policy_.EncodersFixed() && !ptrs.empty() && cache_bytes_ < CacheBudget();
       if (encode) {
         LAW_ASSIGN_OR_RETURN(auto features, policy_.EncodeFixed(ptrs));
         for (size_t k = 0; k < features.size(); ++k) batch.episodes[k].features = std::move(features[k]);

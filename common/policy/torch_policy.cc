@@ -189,14 +189,12 @@ class TorchPolicy : public Policy {
       if (episodes.empty()) return out;
       for (const auto* e : episodes) LAW_RETURN_IF_ERROR(CheckFrames(*e));
       torch::NoGradGuard ng;
-      Frames f = PackFrames(episodes);
-      Tensor d = net_->depth_enc->Features(f.depth.to(device_));
-      Tensor r = net_->rgb_enc->Features(NetImpl::RgbInput(f.rgb.to(device_)));
+      const Frames f = EncodeFrames(episodes);
       int64_t at = 0;
       for (const auto* e : episodes) {
         auto ff = std::make_shared<FixedFeatures>();
-        ff->depth = d.narrow(0, at, e->steps).clone();  // its own storage: the batch's is freed
-        ff->rgb = r.narrow(0, at, e->steps).clone();
+        ff->depth = f.depth.narrow(0, at, e->steps).clone();  // its own storage: the batch's is freed
+        ff->rgb = f.rgb.narrow(0, at, e->steps).clone();
         ff->generation = generation_;
         at += e->steps;
         out.push_back(std::move(ff));
@@ -399,10 +397,16 @@ class TorchPolicy : public Policy {
   }
 
   // The episodes' frames packed one after another on the CPU: depth [frames, 1, D, D]
-  // float in [0, 1], RGB [frames, R, R, 3] uint8 (CheckFrames passed).
+  // float in [0, 1], RGB [frames, R, R, 3] uint8 (CheckFrames passed); or, from
+  // EncodeFrames, their encoder features [frames, C, 16] on the device.
   struct Frames {
     Tensor depth, rgb;
   };
+  Frames EncodeFrames(const std::vector<const EpisodeData*>& episodes) {
+    const Frames f = PackFrames(episodes);
+    return {net_->depth_enc->Features(f.depth.to(device_)),
+            net_->rgb_enc->Features(NetImpl::RgbInput(f.rgb.to(device_)))};
+  }
   Frames PackFrames(const std::vector<const EpisodeData*>& episodes) const {
     const int D = cfg_.depth_size, R = cfg_.rgb_size;
     int64_t frames = 0;
@@ -500,9 +504,9 @@ class TorchPolicy : public Policy {
     Instruction ins = net_->EncodeInstruction(TokensTensor(toks).to(device_));
     Tensor depth_f, rgb_f;  // [frames, C, 16] in batch order
     if (!to_encode.empty()) {
-      Frames f = PackFrames(to_encode);
-      depth_f = net_->depth_enc->Features(f.depth.to(device_));
-      rgb_f = net_->rgb_enc->Features(NetImpl::RgbInput(f.rgb.to(device_)));
+      Frames f = EncodeFrames(to_encode);
+      depth_f = std::move(f.depth);
+      rgb_f = std::move(f.rgb);
     }
     if (to_encode.size() < batch.size()) {  // some come with features: in batch order
       std::vector<Tensor> d, r;
