@@ -9,13 +9,15 @@
 # the whole of val_seen and val_unseen (val_unseen never chooses anything).
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
-#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|paper] [--seeds N] [--parts LIST]
+#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|wide|paper] [--seeds N] [--parts LIST]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
 #            four-hour (default): 3 seeds of goal, LAW pano, the ablation and the
 #            R2R-like pair (21 runs): 6-7 min a run, 2.5 h, 2 cores
 #            (configs/experiment/four-hour.yaml: a teacher-forcing phase, then DAgger).
+#            wide: the four-hour preset's data with round 4's best model and length
+#            (configs/experiment/wide.yaml: GRUs of 128, 5 DAgger iterations), ~10 min a run.
 #            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
 #            10 iterations of 5,000 episodes) for bigger machines.
@@ -28,8 +30,9 @@
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
 # --out      the experiment directory (default runs/experiments/law-vs-goal-PRESET)
-# --report   where the report goes (default docs/RESULTS.md; smoke: OUT/RESULTS.md),
-#            pictures in --images (default beside it in images/results/)
+# --report   where the report goes (default docs/RESULTS.md; wide: docs/RESULTS-wide.md;
+#            smoke: OUT/RESULTS.md), pictures in --images (default beside it in
+#            images/ under the report's name: images/results/, images/results-wide/)
 #
 # Everything stays under OUT: the datasets, each run's directory (checkpoints,
 # metrics, logs), every evaluation's per-episode results, and summary.json that
@@ -79,6 +82,11 @@ case "$PRESET" in
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
     PRETRAIN=(--frames 20000 --epochs 8) SELECT=200
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal}" ;;
+  wide)
+    CONFIG=configs/experiment/wide.yaml
+    GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
+    PRETRAIN=(--frames 20000 --epochs 8) SELECT=200
+    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal-wide}" ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
     GEN=(--houses 10 --val-unseen-houses 8 --episodes-per-house 50 --val-episodes-per-house 20)
@@ -89,7 +97,7 @@ case "$PRESET" in
     GEN=(--houses 60 --val-unseen-houses 11 --episodes-per-house 180 --val-episodes-per-house 30)
     PRETRAIN=() SELECT=500
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  *) echo "experiment: --preset expects smoke, four-hour, hour or paper, got '$PRESET'" >&2; exit 2 ;;
+  *) echo "experiment: --preset expects smoke, four-hour, wide, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [[ "$SEEDS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --seeds needs a positive number, got '$SEEDS'" >&2; exit 2; }
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
@@ -99,9 +107,14 @@ done
 has_part() { [[ ",$PARTS," == *",$1,"* ]]; }
 OUT="${OUT:-runs/experiments/law-vs-goal-$PRESET}"
 if [ -z "$REPORT" ]; then
-  if [ "$PRESET" = smoke ]; then REPORT="$OUT/RESULTS.md"; else REPORT=docs/RESULTS.md; fi
+  case "$PRESET" in
+    smoke) REPORT="$OUT/RESULTS.md" ;;
+    wide) REPORT=docs/RESULTS-wide.md ;;
+    *) REPORT=docs/RESULTS.md ;;
+  esac
 fi
-IMAGES="${IMAGES:-$(dirname "$REPORT")/images/results}"
+# Pictures beside the report, named after it: RESULTS.md -> images/results/.
+IMAGES="${IMAGES:-$(dirname "$REPORT")/images/$(basename "$REPORT" .md | tr '[:upper:]' '[:lower:]')}"
 
 [ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
 export LAW_NO_SETUP=1
