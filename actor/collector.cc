@@ -67,6 +67,7 @@ struct Collector::Slot {
   int prev_action = -1;
   int label = 0, label2 = -1;
   float start_geodesic = 1;
+  float to_goal = 0;  // geodesic(pose, goal) at the labelled step: the oracles' and the progress target's
   Status status;
   bool active = false;
   // Drawn but not yet started: its oracles are made and its simulator reset at the
@@ -210,13 +211,14 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* step
   auto label = [&](int k) {
     Slot& s = *slots_[k];
     const auto& pose = env_.sim(k).pose();
-    auto a = s.oracle->Label(pose);
+    s.to_goal = s.world->navmesh().GeodesicDistance(pose.position, s.ep->goal());
+    auto a = s.oracle->Label(pose, s.to_goal);
     s.status = a.ok() ? Status::Ok() : a.status();
     if (!a.ok()) return false;
     s.label = static_cast<int>(*a);
     s.label2 = -1;
     if (s.oracle2) {
-      auto b = s.oracle2->Label(pose);
+      auto b = s.oracle2->Label(pose, s.to_goal);
       s.status = b.ok() ? Status::Ok() : b.status();
       if (b.ok()) s.label2 = static_cast<int>(*b);
     }
@@ -237,7 +239,7 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* step
     step.oracle_action_2 = s.label2;
     step.taken_action = a;
     step.pose = env_.sim(k).pose();
-    float g = s.world->navmesh().GeodesicDistance(step.pose.position, s.ep->goal());
+    const float g = s.to_goal;  // the pose has not moved since its label
     step.progress = std::isfinite(g) ? std::clamp(1.0f - g / s.start_geodesic, 0.0f, 1.0f) : 0.0f;
     s.record.steps.push_back(std::move(step));
     s.prev_action = a;

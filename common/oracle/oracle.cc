@@ -57,11 +57,16 @@ LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const
 }
 
 Result<int> LawOracle::TargetIndex(const Pose& pose) const {
+  return TargetIndex(pose, nav_.GeodesicDistance(pose.position, goal_));
+}
+
+Result<int> LawOracle::TargetIndex(const Pose& pose, float agent_to_goal) const {
   if (waypoints_.empty()) return Status::InvalidArgument("LAW oracle has no waypoints");
   const Vec3& p = pose.position;
   const int last = static_cast<int>(waypoints_.size()) - 1;
-  if (nav_.GeodesicDistance(p, waypoints_[last]) <= agent::kGoalRadius) return -1;
-  const float agent_to_goal = nav_.GeodesicDistance(p, goal_);
+  // Every waypoint set ends at the goal (PanoWaypoints' reference_path may end beside it).
+  const float to_last = waypoints_[last] == goal_ ? agent_to_goal : nav_.GeodesicDistance(p, waypoints_[last]);
+  if (to_last <= agent::kGoalRadius) return -1;
   if (!std::isfinite(agent_to_goal))
     return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})", goal_.x(),
                                goal_.y(), goal_.z(), p.x(), p.y(), p.z());
@@ -92,7 +97,11 @@ Result<Vec3> LawOracle::Target(const Pose& pose) const {
 }
 
 Result<agent::Action> LawOracle::Label(const Pose& pose) const {
-  LAW_ASSIGN_OR_RETURN(int i, TargetIndex(pose));
+  return Label(pose, nav_.GeodesicDistance(pose.position, goal_));
+}
+
+Result<agent::Action> LawOracle::Label(const Pose& pose, float to_goal) const {
+  LAW_ASSIGN_OR_RETURN(int i, TargetIndex(pose, to_goal));
   if (i < 0) return agent::Action::kStop;
   return follower_.NextAction(pose, waypoints_[i]);
 }

@@ -37,6 +37,13 @@ class Oracle {
   virtual ~Oracle() = default;
   // The expert action at `pose`; STOP once the oracle's final target is within 0.5 m.
   virtual core::Result<agent::Action> Label(const Pose& pose) const = 0;
+  // The same, given geodesic(pose, goal) that the caller has computed anyway (the
+  // collector does, for the progress target): the LAW oracle needs that distance
+  // and takes it instead of asking the navmesh again; the goal oracle ignores it.
+  virtual core::Result<agent::Action> Label(const Pose& pose, float to_goal) const {
+    (void)to_goal;
+    return Label(pose);
+  }
   // The point the oracle steers to from `pose` (for drawing and tests).
   virtual core::Result<Vec3> Target(const Pose& pose) const = 0;
 };
@@ -61,11 +68,13 @@ class LawOracle : public Oracle {
  public:
   LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal);
   core::Result<agent::Action> Label(const Pose& pose) const override;
+  core::Result<agent::Action> Label(const Pose& pose, float to_goal) const override;
   core::Result<Vec3> Target(const Pose& pose) const override;
   const std::vector<Vec3>& waypoints() const { return waypoints_; }
   // Index of the target waypoint from `pose`, or -1 when the agent is within 0.5 m
-  // of the last waypoint (STOP).
+  // of the last waypoint (STOP); `to_goal` is geodesic(pose, goal).
   core::Result<int> TargetIndex(const Pose& pose) const;
+  core::Result<int> TargetIndex(const Pose& pose, float to_goal) const;
 
  private:
   nav::ShortestPathFollower follower_;

@@ -381,6 +381,43 @@ TEST_F(CollectorTest, RecordedViewsAreTheViewsAtTheRecordedPoses) {
   }
 }
 
+TEST_F(CollectorTest, RecordedLabelsAndProgressAreTheOraclesAtTheRecordedPoses) {
+  // The collector asks the navmesh for geodesic(pose, goal) once a step and hands it
+  // to both oracles and to the progress target: each must equal its own query.
+  auto split = Split();
+  CollectorOptions o;
+  o.envs = 2;
+  o.max_steps = 40;
+  Collector c(split, nullptr, 8, 8, o);
+  IterationPlan plan = Plan(0, 4);
+  plan.supervision = *ParseSupervision("law-pano+law-2");
+  ASSERT_TRUE(c.Begin(plan).ok());
+  auto recs = RunToIdle(c);
+  ASSERT_EQ(recs.size(), 4u);
+  size_t steps = 0, progressed = 0;
+  for (const auto& r : recs) {
+    const auto& eps = split.split.data.episodes;
+    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
+    ASSERT_NE(ep, eps.end()) << r.episode_id;
+    auto world = *split.worlds->Get(r.scene_id);
+    const auto& nav = world->navmesh();
+    auto pano =
+        std::move(oracle::MakeOracle(*oracle::ParseOracle("law-pano"), nav, *ep, split.split.Gt(r.episode_id))).value();
+    auto two =
+        std::move(oracle::MakeOracle(*oracle::ParseOracle("law-2"), nav, *ep, split.split.Gt(r.episode_id))).value();
+    const float start = std::max(1e-3f, nav.GeodesicDistance(ep->start_position, ep->goal()));
+    for (const auto& st : r.steps) {
+      EXPECT_EQ(st.oracle_action, static_cast<int>(*pano->Label(st.pose)));
+      EXPECT_EQ(st.oracle_action_2, static_cast<int>(*two->Label(st.pose)));
+      const float want = std::clamp(1.0f - nav.GeodesicDistance(st.pose.position, ep->goal()) / start, 0.0f, 1.0f);
+      EXPECT_FLOAT_EQ(st.progress, want);
+      progressed += st.progress > 0;
+      ++steps;
+    }
+  }
+  EXPECT_GT(progressed, steps / 2);  // the expert heads for the goal: progress is not all zero
+}
+
 TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   auto split = Split();
   CollectorOptions o;

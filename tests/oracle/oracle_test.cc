@@ -86,6 +86,33 @@ TEST_F(OpenRoom, LawFallsBackToTheLastWaypoint) {
   EXPECT_EQ(*law.Label(At(3.3f, 0)), agent::Action::kStop);  // within 0.5 m of the last waypoint
 }
 
+TEST_F(OpenRoom, LawTakesTheCallersGoalDistance) {
+  const Vec3 goal = P(4, 0);
+  LawOracle ends_at_goal(*nav_, {P(-4, 0), P(-1, 1), P(2, -1), goal}, goal);
+  LawOracle ends_short(*nav_, {P(-4, 0), P(0, 0), P(3, 0)}, goal);
+  // Given the true geodesic(pose, goal), every label is the one the oracle finds by itself.
+  int compared = 0;
+  for (int i = 0; i < 16; ++i)
+    for (int j = 0; j < 11; ++j)
+      for (float heading : {0.f, 100.f, -135.f}) {
+        const float x = -5.25f + 0.7f * i, z = -3.5f + 0.7f * j;
+        const Pose pose = At(x, z, heading);
+        const float to_goal = nav_->GeodesicDistance(pose.position, goal);
+        for (const LawOracle* o : {&ends_at_goal, &ends_short}) {
+          ASSERT_EQ(*o->Label(pose, to_goal), *o->Label(pose)) << x << ", " << z << ", " << heading;
+          ASSERT_EQ(*o->TargetIndex(pose, to_goal), *o->TargetIndex(pose));
+          ++compared;
+        }
+      }
+  EXPECT_EQ(compared, 16 * 11 * 3 * 2);
+  // The given distance is what it uses: where the last waypoint is the goal it is also
+  // the distance to the last waypoint (STOP within 0.5 m) ...
+  EXPECT_EQ(*ends_at_goal.Label(At(-2, 0), 0.3f), agent::Action::kStop);
+  // ... and where it is not, that distance is the navmesh's (3 m to go: no STOP).
+  EXPECT_NE(*ends_short.Label(At(0, 0), 0.3f), agent::Action::kStop);
+  EXPECT_EQ(*ends_short.TargetIndex(At(0, 0), 0.3f), 2);  // no waypoint nearer the goal than 0.3 m: the last
+}
+
 TEST_F(OpenRoom, NWaypointsSplitTheStepPathEvenly) {
   episodes::Episode ep;
   ep.start_position = P(0, 0);
