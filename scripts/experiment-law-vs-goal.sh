@@ -17,7 +17,8 @@
 #            R2R-like pair (21 runs): 6-7 min a run, 2.5 h, 2 cores
 #            (configs/experiment/four-hour.yaml: a teacher-forcing phase, then DAgger).
 #            wide: the four-hour preset's data with round 4's best model and length
-#            (configs/experiment/wide.yaml: GRUs of 128, 5 DAgger iterations), ~10 min a run.
+#            (configs/experiment/wide.yaml: GRUs of 128, 5 DAgger iterations), checkpoints
+#            chosen on 800 val_seen episodes, ~11 min a run.
 #            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
 #            10 iterations of 5,000 episodes) for bigger machines.
@@ -85,7 +86,7 @@ case "$PRESET" in
   wide)
     CONFIG=configs/experiment/wide.yaml
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=(--frames 20000 --epochs 8) SELECT=200
+    PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal-wide}" ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
@@ -141,6 +142,13 @@ WALL_BEFORE=$(cat "$OUT/wall_s" 2> /dev/null || echo 0)
 save_wall() { echo $((WALL_BEFORE + $(date +%s) - T0)) > "$OUT/wall_s"; }
 [ -s "$OUT/started" ] || date -u +%Y-%m-%dT%H:%M:%SZ > "$OUT/started"  # the first call's start
 STARTED=$(cat "$OUT/started")
+# The commits that made the experiment's files, in order, each once (OUT/commits):
+# noted by every step that generates, trains or evaluates, so that the report names
+# the code its runs were made with, not what is checked out when it is written.
+CALL_COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
+note_commit() {
+  [ -s "$OUT/commits" ] && [ "$(tail -n 1 "$OUT/commits")" = "$CALL_COMMIT" ] || echo "$CALL_COMMIT" >> "$OUT/commits"
+}
 log() { printf '[experiment %s, %s] %s\n' "$PRESET" "$(date -u -d @$(($(date +%s) - T0)) +%H:%M:%S)" "$*"; }
 
 # ---- datasets: generated once, with their statistics and the oracles as agents
@@ -148,6 +156,7 @@ dataset() {  # dataset NAME PRESET
   local name="$1" preset="$2" dir="$OUT/datasets/$1"
   if [ ! -e "$dir/generation.json" ]; then
     log "dataset $name: law dataset gen --preset $preset ${GEN[*]}"
+    note_commit
     rm -rf "$dir"
     $BIN/law dataset gen --out "$dir" --preset "$preset" --seed 0 "${GEN[@]}"
   fi
@@ -194,6 +203,7 @@ eval_into() {
   shift 4
   [ -s "$f" ] && return 0
   mkdir -p "$(dirname "$f")"
+  note_commit
   t=$(date +%s.%N)
   $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split "$split" --out "$f.tmp" "$@" \
     > "${f%.json}.log" 2>&1 || {
@@ -215,6 +225,7 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     local resume=()
     [ -e "$dir/run.json" ] && resume=(--resume)
     mkdir -p "$dir"
+    note_commit
     local t=$(date +%s) enc=()
     [ ${#PRETRAIN[@]} -gt 0 ] && enc=(--set policy.encoders="$OUT_ABS/datasets/$ds/encoders.law" --set policy.freeze_encoders=true)
     DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --config "$OUT/config.yaml" --actors "$ACTORS" \
@@ -269,7 +280,8 @@ save_wall
 WALL=$(cat "$OUT/wall_s")
 
 # ---- summary.json: what was run and where every file is
-COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
+COMMIT="$(awk 'NR > 1 { printf ", then " } { printf "%s", $0 }' "$OUT/commits" 2> /dev/null)"
+[ -n "$COMMIT" ] || COMMIT="$CALL_COMMIT (checked out when the summary was written)"
 python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$ARGS" "${GEN[*]}" "$SELECT" "${RUNS[@]}" <<'PY'
 import json, os, sys, glob, platform
 out, preset, commit, started, wall, args, gen, select = sys.argv[1:9]

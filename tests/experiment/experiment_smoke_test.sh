@@ -54,6 +54,11 @@ for r in s['runs']:
     assert 'datasets/benchmark/encoders.law' in cfg and 'freeze_encoders: true' in cfg, r['name']
 assert s['datasets'][0]['name'] == 'benchmark' and s['wall_s'] > 0
 PY"
+# The code the files were made with: this checkout's commit, noted once, named by the summary.
+HEAD_COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
+summary_commit() { python3 -c "import json; print(json.load(open('$EXP/summary.json'))['commit'])"; }
+check "the commit is noted once and named by summary.json ($(summary_commit))" \
+  "[ \"\$(cat '$EXP/commits')\" = '$HEAD_COMMIT' ] && [ \"\$(summary_commit)\" = '$HEAD_COMMIT' ]"
 # The learners trained through the service: each run's store holds its episodes, once.
 for r in "$EXP"/runs/*/; do
   dup=$("$LAW" store stats --run-dir "$r" --json 2> /dev/null | python3 -c 'import json,sys; print(json.load(sys.stdin)["duplicates"])')
@@ -75,6 +80,7 @@ run --pack "$DIR/pack" --report "$DIR/packed/RESULTS.md"
 rc=$?
 check "a second call redoes nothing (exit $rc, $(($(date +%s) - t)) s)" \
   "[ $rc -eq 0 ] && [ \"\$(find '$EXP/runs' '$EXP/datasets' -name '*.law' -o -name 'val_*.json' -o -name 'ckpt-*.json' | xargs stat -c '%n %Y' | sort | md5sum)\" = '$stamp' ]"
+check "a call that redoes nothing notes no commit" "[ \$(wc -l < '$EXP/commits') -eq 1 ]"
 # The pack: gzipped per-episode results, small, and the report regenerates from it alone.
 check "the pack holds gzipped results and the derived file, under 2 MB" \
   "[ -s $DIR/pack/derived.json ] && [ \$(find $DIR/pack -name '*.json.gz' | wc -l) -ge 12 ] && [ \$(du -sk $DIR/pack | cut -f1) -lt 2048 ]"
@@ -87,11 +93,14 @@ mv "$EXP/datasets.away" "$EXP/datasets"
 # An unfinished run (its last checkpoint and evaluations gone) is resumed.
 R="$EXP/runs/benchmark-goal-s1"
 rm -rf "$R/checkpoints/ckpt-000002.law" "$R/eval" "$R/select/ckpt-000002.json"
+echo 0000000 >> "$EXP/commits"  # as if the last call had run another commit
 run
 rc=$?
 check "an unfinished run resumes from its checkpoint (exit $rc)" \
   "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/select/ckpt-000002.json' ] && \
    [ -s '$R/eval/ckpt-00000'\$(cat $R/selected_iteration)'/val_unseen.json' ]"
+check "the call that resumed it notes its commit after the other ($(summary_commit))" \
+  "[ \"\$(summary_commit)\" = '$HEAD_COMMIT, then 0000000, then $HEAD_COMMIT' ]"
 
 # Another config in the same directory is refused, in one line naming it.
 sed -i "s/epochs: 1/epochs: 2/" "$EXP/config.yaml"
