@@ -1,6 +1,7 @@
 #include "tools/experiment_analysis.h"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <set>
 
@@ -99,6 +100,33 @@ std::vector<std::string> Supervisions(const Experiment& x, const std::string& da
   std::vector<std::string> out(names.begin(), names.end());
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return DensityKey(a) < DensityKey(b); });
   return out;
+}
+
+Ends EndsOf(const Results& r, float near) {
+  Ends e;
+  double progress = 0;
+  int failures = 0;
+  for (const auto& o : r.episodes) {
+    if (o.error || !std::isfinite(o.m.route_distance)) continue;
+    ++e.n;
+    e.no_stop += !o.stopped;
+    if (o.m.success) {
+      ++e.success;
+      continue;
+    }
+    if (o.m.os)
+      ++e.passed;
+    else if (o.m.route_distance < near)
+      ++e.on_route;
+    else
+      ++e.off_route;
+    progress += o.m.route_progress;
+    ++failures;
+  }
+  if (e.n == 0) return e;
+  for (double* v : {&e.success, &e.passed, &e.on_route, &e.off_route, &e.no_stop}) *v /= e.n;
+  if (failures) e.failure_progress = progress / failures;
+  return e;
 }
 
 SeedSummary SummariseFinal(const std::vector<const Run*>& runs, const std::string& split) {

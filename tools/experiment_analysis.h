@@ -50,6 +50,19 @@ struct SeedSummary {
 };
 SeedSummary SummariseFinal(const std::vector<const Run*>& runs, const std::string& split);
 
+// How the episodes of one results file ended, as shares of those scored that
+// carry route_distance (results written before it have none: n = 0): a success;
+// else within `near` (the success distance) of the goal at some step ("passed
+// the goal"); else ending within `near` of the route ("short, on the route") or
+// farther ("off the route"). no_stop: of all of them, the share that never
+// called STOP; failure_progress: the mean route_progress of the failures.
+struct Ends {
+  int n = 0;
+  double success = 0, passed = 0, on_route = 0, off_route = 0, no_stop = 0;
+  double failure_progress = NAN;
+};
+Ends EndsOf(const Results& r, float near);
+
 // Supervision a against b on one split: seed k of a with seed k of b (final
 // checkpoints), each episode's metrics averaged over the seeds both have.
 struct PairedEpisode {

@@ -124,6 +124,14 @@ Result<Outcome> ParseOutcome(const json& e, const At& at, bool with_positions) {
   LAW_RETURN_IF_ERROR(number("ndtw", &o.m.ndtw, false));
   LAW_RETURN_IF_ERROR(number("sdtw", &o.m.sdtw, false));
   LAW_RETURN_IF_ERROR(number("wa", &o.m.wa, false));
+  // Where the episode ended against the route: in results written since they were
+  // added; absent or null reads as NaN (not measured).
+  for (auto [key, out] : {std::pair{"route_distance", &o.m.route_distance}, {"route_progress", &o.m.route_progress}}) {
+    auto it = m->find(key);
+    if (it == m->end() || it->is_null()) continue;
+    if (!it->is_number()) return WrongType(mat.Field(key), "a number", *it);
+    *out = it->get<float>();
+  }
   LAW_ASSIGN_OR_RETURN(o.m.os, GetFlag(*m, mat, "os"));
   LAW_ASSIGN_OR_RETURN(o.m.success, GetFlag(*m, mat, "success"));
   if (with_positions) {

@@ -317,6 +317,60 @@ Result<std::string> DatasetsSection(ReportContext& ctx) {
   return md;
 }
 
+// How the failures end, per dataset, split and supervision (each run's reported
+// checkpoint; shares of its episodes, mean over seeds ± t interval).
+std::string EndsTables(const Experiment& x) {
+  const float near = metrics::MetricParams{}.success_distance;
+  std::string md = fmt::format(
+      "### How the episodes end\n\n"
+      "Each episode once, by where it ended (shares of the episodes, mean over seeds ± 95% t interval): a "
+      "success; else **passed the goal**: within {0:g} m of it (geodesic) at some step, as OS counts, but ended "
+      "elsewhere; else **short, on the route**: ended within {0:g} m (Euclidean) of the dense reference path; else "
+      "**off the route**. **No STOP**: of all the episodes, those that ran out of steps (in any row). **Route "
+      "covered**: the share of the reference's length before the point of it nearest a failure's end (mean over "
+      "the failures).\n\n",
+      near);
+  auto cell = [](const std::vector<double>& v) {
+    const eval::MeanInterval m = eval::MeanWithInterval(v);
+    if (m.n == 0 || !std::isfinite(m.mean)) return std::string("—");
+    if (m.n < 2 || !std::isfinite(m.half_width)) return fmt::format("{:.3f}", m.mean);
+    return fmt::format("{:.3f} ± {:.3f}", m.mean, m.half_width);
+  };
+  bool any = false;
+  for (const auto& d : x.datasets) {
+    std::string rows;
+    for (const char* split : kSplits)
+      for (const auto& sup : Supervisions(x, d.name)) {
+        std::array<std::vector<double>, 6> v;
+        for (const Run* r : RunsOf(x, d.name, sup)) {
+          const Eval* e = FinalEval(*r, split);
+          if (!e) continue;
+          const Ends ends = EndsOf(e->results, near);
+          if (ends.n == 0) continue;
+          const double values[6] = {ends.success,   ends.passed,  ends.on_route,
+                                    ends.off_route, ends.no_stop, ends.failure_progress};
+          for (int k = 0; k < 6; ++k)
+            if (std::isfinite(values[k])) v[k].push_back(values[k]);
+        }
+        if (v[0].empty()) continue;
+        rows += fmt::format("| {} | {} | {} |", split, SupervisionLabel(sup), v[0].size());
+        for (const auto& values : v) rows += fmt::format(" {} |", cell(values));
+        rows += "\n";
+      }
+    if (rows.empty()) continue;
+    any = true;
+    md += fmt::format(
+        "**{}**\n\n| split | supervision | seeds | SR | passed the goal | short, on the route | off the route | no "
+        "STOP | route covered (failures) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n{}\n",
+        d.name, rows);
+  }
+  if (!any)
+    md +=
+        "Not measured: the results files have no `route_distance` (they were written before `law eval` "
+        "recorded it).\n";
+  return md;
+}
+
 std::string MainTableSection(const ReportContext& ctx) {
   const Experiment& x = ctx.x();
   std::string md =
@@ -346,7 +400,7 @@ std::string MainTableSection(const ReportContext& ctx) {
       md += "\n";
     }
   }
-  return md;
+  return md + EndsTables(x);
 }
 
 namespace {

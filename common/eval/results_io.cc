@@ -35,7 +35,9 @@ core::Status WriteResults(const std::string& path, const std::vector<EpisodeResu
                 {"spl", m.spl},
                 {"ndtw", m.ndtw},
                 {"sdtw", m.sdtw},
-                {"wa", m.wa}}}};
+                {"wa", m.wa},
+                {"route_distance", Finite(m.route_distance)},
+                {"route_progress", Finite(m.route_progress)}}}};
     if (!r.status.ok()) e["error"] = r.status.ToString();
     eps.push_back(e);
   }

@@ -30,6 +30,27 @@ double Ndtw(const std::vector<Vec3>& positions, const std::vector<Vec3>& referen
   return std::exp(-Dtw(p, reference) / (static_cast<double>(reference.size()) * success_distance));
 }
 
+RoutePoint NearestOnPath(const std::vector<Vec3>& path, const Vec3& p) {
+  RoutePoint out;
+  if (path.empty()) return out;
+  const Eigen::Vector3d q = p.cast<double>();
+  double best = (q - path[0].cast<double>()).norm(), best_at = 0, length = 0;
+  for (size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d a = path[i - 1].cast<double>(), ab = path[i].cast<double>() - a;
+    const double len = ab.norm();
+    const double t = len > 0 ? std::clamp((q - a).dot(ab) / (len * len), 0.0, 1.0) : 0.0;
+    const double d = (q - (a + t * ab)).norm();
+    if (d < best) {
+      best = d;
+      best_at = length + t * len;
+    }
+    length += len;
+  }
+  out.distance = static_cast<float>(best);
+  out.progress = length > 0 ? static_cast<float>(best_at / length) : 1.0f;
+  return out;
+}
+
 EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, const MetricParams& params) {
   EpisodeMetrics m;
   if (in.positions.empty()) return m;
@@ -58,6 +79,9 @@ EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, cons
     }
     m.wa = static_cast<float>(hit) / static_cast<float>(in.waypoints.size());
   }
+  const RoutePoint end = NearestOnPath(in.reference_dense, in.positions.back());
+  m.route_distance = end.distance;
+  m.route_progress = end.progress;
   return m;
 }
 

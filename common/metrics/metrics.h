@@ -1,8 +1,10 @@
 // VLN metrics, per episode and aggregated: TL, NE, OS, SR, SPL, nDTW, SDTW, WA.
 // Definitions follow VLN-CE and the LAW paper (../shared/DESIGN.md section 4),
-// except that DTW is exact (VLN-CE uses fastdtw, an approximation).
+// except that DTW is exact (VLN-CE uses fastdtw, an approximation). Per episode
+// also where it ended relative to the described route (not aggregated).
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <map>
 #include <string>
@@ -30,6 +32,11 @@ struct EpisodeMetrics {
   float ndtw = 0;
   float sdtw = 0;
   float wa = 0;  // fraction of reference_path waypoints visited
+  // Where the episode ended against the dense reference (a polyline through its
+  // points): the Euclidean distance from the final position to its nearest point,
+  // and the share of the reference's length before that point (NaN without one).
+  float route_distance = NAN;
+  float route_progress = NAN;
 };
 
 struct EpisodeInput {
@@ -47,6 +54,14 @@ double Dtw(const std::vector<Vec3>& a, const std::vector<Vec3>& b);
 double Ndtw(const std::vector<Vec3>& positions, const std::vector<Vec3>& reference, float success_distance = 3.0f);
 
 EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, const MetricParams& params = {});
+
+// The point of the polyline `path` nearest `p`: its Euclidean distance and the
+// share of the path's length before it (1 for a path of one point or of length 0).
+struct RoutePoint {
+  float distance = NAN;
+  float progress = NAN;
+};
+RoutePoint NearestOnPath(const std::vector<Vec3>& path, const Vec3& p);
 
 // Means over episodes; keys "tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa", "episodes".
 std::map<std::string, double> Aggregate(const std::vector<EpisodeMetrics>& m);

@@ -22,6 +22,17 @@ for o in goal law-2 law-pano law-step law-4; do
   done
 done
 check "oracle results" "[ \$(ls $E/res | wc -l) -eq 10 ]"
+# The LAW #4 run's episodes end three ways: a success, one that passed the goal, one off the route without STOP.
+python3 - "$E/res/law-4-val_unseen.json" <<'EOF'
+import json, sys
+r = json.load(open(sys.argv[1]))
+e = r["episodes"]
+assert len(e) == 3 and all(x["metrics"]["route_distance"] is not None for x in e)
+e[1]["metrics"].update(success=False, os=True)
+e[2]["metrics"].update(success=False, os=False, route_distance=4.0, route_progress=0.25)
+e[2]["stopped"] = False
+json.dump(r, open(sys.argv[1], "w"))
+EOF
 "$LAW" dataset stats --episodes "$E/D/val_unseen/val_unseen.json.gz" --gt "$E/D/val_unseen/val_unseen_gt.json.gz" \
   --scenes "$E/D/scenes" --json > "$E/stats-val_unseen.json" 2> /dev/null
 check "dataset stats" "grep -q ndtw_below_0_8 $E/stats-val_unseen.json"
@@ -147,6 +158,22 @@ for oracle, split, file in (("law-pano", "val_seen", "law-pano-val_seen"), ("law
     strays = sum(1 for e in eps if not e["metrics"]["success"] or e["metrics"]["ndtw"] < 0.85)
     text = f"{oracle} on {split}: {strays} of {len(eps)} episodes"
     expect(f"strays of {oracle} ({strays})", text in report, True)
+# How the episodes end: the shares of each run's final eval; mean over seeds ± t for two.
+def ends(name):
+    eps = load(name)
+    fails = [e for e in eps if not e["metrics"]["success"]]
+    off = lambda e: not e["metrics"]["os"] and e["metrics"]["route_distance"] >= 3.0
+    c = [sum(e["metrics"]["success"] for e in eps), sum(e["metrics"]["os"] for e in fails),
+         sum(not e["metrics"]["os"] and not off(e) for e in fails), sum(off(e) for e in fails),
+         sum(not e["stopped"] for e in eps)]
+    return [x / len(eps) for x in c] + [sum(e["metrics"]["route_progress"] for e in fails) / len(fails) if fails else None]
+ends_md = section("How the episodes end")
+expect("LAW #4 val_unseen: how its episodes end", row(ends_md, "| val_unseen | LAW #4 |")[2:],
+       ["1"] + [f"{v:.3f}" if v is not None else "—" for v in ends("law-4-val_unseen")])
+a, b = ends("goal-val_unseen"), ends("law-2-val_unseen")
+t2 = lambda i: f"{(a[i] + b[i]) / 2:.3f} ± {12.706204736174696 * abs(a[i] - b[i]) / 2:.3f}"
+goal = row(ends_md, "| val_unseen | goal |")
+expect("goal val_unseen: seeds, SR and no STOP over two seeds", [goal[2], goal[3], goal[7]], ["2", t2(0), t2(4)])
 # Dataset sizes and the share below 0.8 from the stats file.
 st = json.load(open(f"{res}/../stats-val_unseen.json"))
 k, n = st["ndtw_below_0_8"], sum(st["ndtw_shortest_step_histogram"])

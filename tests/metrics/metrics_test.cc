@@ -109,6 +109,42 @@ TEST(Metrics, UnreachableGoalAndSuccessBoundary) {
   EXPECT_FALSE(edge.os);  // 4 m and 3 m from the goal: never strictly within 3
 }
 
+TEST(Metrics, WhereTheEpisodeEndedAgainstTheRoute) {
+  // An L-shaped reference: 4 m along +x, then 3 m along +z (7 m in all).
+  const std::vector<Vec3> route = {{0, 0, 0}, {2, 0, 0}, {4, 0, 0}, {4, 0, 3}};
+  // Beside the first leg, 1.5 m off it at x = 1: 1 m of 7 before the nearest point.
+  auto a = NearestOnPath(route, {1, 0, -1.5f});
+  EXPECT_FLOAT_EQ(a.distance, 1.5f);
+  EXPECT_NEAR(a.progress, 1.0 / 7.0, 1e-6);
+  // Inside the corner, nearer the second leg (0.5 m) than the first (1 m): 4 + 1 of 7.
+  auto b = NearestOnPath(route, {3.5f, 0, 1});
+  EXPECT_FLOAT_EQ(b.distance, 0.5f);
+  EXPECT_NEAR(b.progress, 5.0 / 7.0, 1e-6);
+  // Past the end, and before the start: the end points.
+  auto c = NearestOnPath(route, {4, 0, 7});
+  EXPECT_FLOAT_EQ(c.distance, 4);
+  EXPECT_FLOAT_EQ(c.progress, 1);
+  auto d = NearestOnPath(route, {-3, 0, -4});
+  EXPECT_FLOAT_EQ(d.distance, 5);
+  EXPECT_FLOAT_EQ(d.progress, 0);
+  // One point (or none): its distance, all of it covered (or nothing measured).
+  EXPECT_FLOAT_EQ(NearestOnPath({{1, 0, 1}}, {1, 0, 3}).distance, 2);
+  EXPECT_FLOAT_EQ(NearestOnPath({{1, 0, 1}}, {1, 0, 3}).progress, 1);
+  EXPECT_TRUE(std::isnan(NearestOnPath({}, {0, 0, 0}).distance));
+  // Evaluate reports it for the final position against the dense reference.
+  EpisodeInput in;
+  in.positions = {{0, 0, 0}, {2, 0, 0}, {3.5f, 0, 1}};
+  in.stopped = true;
+  in.goal = {4, 0, 3};
+  in.start_goal_geodesic = 7;
+  in.reference_dense = route;
+  auto m = Evaluate(in, Euclid);
+  EXPECT_FLOAT_EQ(m.route_distance, 0.5f);
+  EXPECT_NEAR(m.route_progress, 5.0 / 7.0, 1e-6);
+  in.reference_dense.clear();
+  EXPECT_TRUE(std::isnan(Evaluate(in, Euclid).route_progress));
+}
+
 TEST(Metrics, AggregateIsTheMean) {
   EpisodeMetrics a, b;
   a.tl = 2;
