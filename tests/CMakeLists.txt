@@ -61,6 +61,10 @@ set_tests_properties(experiment_report_test PROPERTIES TIMEOUT 180)
 # docs/RESULTS.md from the committed pack alone (docs/results/law-vs-goal), byte for byte.
 add_test(NAME results_regen_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law> ${CMAKE_SOURCE_DIR})
 set_tests_properties(results_regen_test PROPERTIES TIMEOUT 300)
+# docs/RESULTS-wide.md (the wide preset) from its pack (docs/results/law-vs-goal-wide).
+add_test(NAME results_regen_wide_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
+         ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide docs/RESULTS-wide.md images/results-wide)
+set_tests_properties(results_regen_wide_test PROPERTIES TIMEOUT 300)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
