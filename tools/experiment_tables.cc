@@ -317,7 +317,7 @@ Result<std::string> DatasetsSection(ReportContext& ctx) {
   return md;
 }
 
-// How the failures end, per dataset, split and supervision (each run's reported
+// How the episodes end, per dataset, split and supervision (each run's reported
 // checkpoint; shares of its episodes, mean over seeds ± t interval).
 std::string EndsTables(const Experiment& x) {
   const float near = metrics::MetricParams{}.success_distance;
