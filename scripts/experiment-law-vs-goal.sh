@@ -78,16 +78,18 @@ case "$PRESET" in
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
     PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour)
-    CONFIG=configs/experiment/four-hour.yaml
+  four-hour | wide)  # one dataset and encoders; wide: its own model and length, chosen on 800
+    CONFIG=configs/experiment/$PRESET.yaml
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=(--frames 20000 --epochs 8) SELECT=200
-    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal}" ;;
-  wide)
-    CONFIG=configs/experiment/wide.yaml
-    GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
-    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" "${PACK:=docs/results/law-vs-goal-wide}" ;;
+    PRETRAIN=(--frames 20000 --epochs 8)
+    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}"
+    if [ "$PRESET" = wide ]; then
+      SELECT=800
+      : "${PACK:=docs/results/law-vs-goal-wide}"
+    else
+      SELECT=200
+      : "${PACK:=docs/results/law-vs-goal}"
+    fi ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
     GEN=(--houses 10 --val-unseen-houses 8 --episodes-per-house 50 --val-episodes-per-house 20)
