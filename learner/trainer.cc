@@ -59,7 +59,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
                                                   const std::vector<uint8_t>* exclude, int epochs) {
   if (epochs < 0) epochs = cfg_.epochs;
   policy_.SetLearningRate(LearningRate(iteration));
-  const policy::LossParams loss_params{cfg_.inflection_coef, cfg_.progress_alpha};
+  const policy::LossParams loss_params{cfg_.inflection_coef, cfg_.progress_alpha, cfg_.stop_weight};
   const size_t n = store.size();
   if (exclude && exclude->size() > n)
     return core::Status::InvalidArgument("{}: exclusion list of {} records for a store of {}", store.path(),

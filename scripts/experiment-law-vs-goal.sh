@@ -10,7 +10,7 @@
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
 #   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|wide|paper] [--seeds N] [--parts LIST]
-#                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR]
+#                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
 #            four-hour (default): 3 seeds of goal, LAW pano, the ablation and the
@@ -24,9 +24,13 @@
 #            10 iterations of 5,000 episodes) for bigger machines.
 # --seeds    seeds of every supervision on every dataset
 # --pack     also write the compact per-episode results and everything the report
-#            reads into DIR (default for four-hour: docs/results/law-vs-goal), so that
+#            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide), so that
 #            `law experiment-report --summary DIR/summary.json` regenerates the report
 #            without the runs or the datasets
+# --merge    with --pack: keep what DIR holds of the same preset and config from other
+#            calls (other --parts, run in another --out or on another machine), so
+#            that one pack and report cover parts run separately; this call's runs
+#            replace the pack's runs of the same name
 # --parts    comma-separated: main (goal, LAW pano x seeds), ablation (law-step, law-2,
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
@@ -51,6 +55,7 @@ SEEDS=""
 PARTS=""
 OUT=""
 ACTORS=2
+MERGE=0
 REPORT=""
 IMAGES=""
 while [ $# -gt 0 ]; do
@@ -63,7 +68,8 @@ while [ $# -gt 0 ]; do
     --report) REPORT="$2"; shift 2 ;;
     --images) IMAGES="$2"; shift 2 ;;
     --pack) PACK="$2"; shift 2 ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    --merge) MERGE=1; shift ;;
+    -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
     *) echo "experiment: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -102,6 +108,7 @@ case "$PRESET" in
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
   *) echo "experiment: --preset expects smoke, four-hour, wide, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
+[ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
 [[ "$SEEDS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --seeds needs a positive number, got '$SEEDS'" >&2; exit 2; }
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
 for p in ${PARTS//,/ }; do
@@ -334,65 +341,14 @@ log "wrote $OUT/summary.json ($n runs, ${WALL} s)"
 SUMMARY="$OUT/summary.json"
 REPORT_ARGS=()
 if [ -n "$PACK" ]; then
-  # The compact copy the repository keeps: per-episode results gzipped without
-  # positions (except the agents the examples draw), train logs, the learner's
-  # collect-phase throughput, the datasets' statistics; the report is written
-  # from it, and what it computes from the datasets (the splits and scenes,
-  # which stay outside) goes to PACK/derived.json, read in their place when
-  # they are not there.
-  python3 - "$OUT" "$PACK" <<'PY'
-import gzip, json, os, shutil, sys
-out, pack = sys.argv[1], sys.argv[2]
-s = json.load(open(os.path.join(out, "summary.json")))
-shutil.rmtree(pack, ignore_errors=True)
-os.makedirs(pack)
-def put(rel, text):
-    path = os.path.join(pack, rel)
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    if rel.endswith(".gz"):
-        with gzip.GzipFile(path, "wb", mtime=0) as f:
-            f.write(text.encode())
-    else:
-        open(path, "w").write(text)
-def results(rel, keep_positions):
-    r = json.load(open(os.path.join(out, rel)))
-    for e in r["episodes"]:
-        e["metrics"] = {k: (round(v, 5) if isinstance(v, float) else v) for k, v in e["metrics"].items()}
-        if keep_positions and "positions" in e:
-            e["positions"] = [[round(c, 2) for c in p] for p in e["positions"]]
-        else:
-            e.pop("positions", None)
-    put(rel + ".gz", json.dumps(r, separators=(",", ":")))
-    return rel + ".gz"
-shutil.copy(os.path.join(out, s["config"]), os.path.join(pack, "config.yaml"))
-for d in s["datasets"]:
-    d["data_dir"] = os.path.abspath(os.path.join(out, d["dir"]))
-    os.makedirs(os.path.join(pack, d["dir"]), exist_ok=True)
-    for f in [d["generation"]] + list(d["stats"].values()):
-        shutil.copy(os.path.join(out, f), os.path.join(pack, f))
-    for o in d["oracles"]:
-        o["results"] = results(o["results"], False)
-for r in s["runs"]:
-    rd = r["run_dir"]
-    os.makedirs(os.path.join(pack, rd), exist_ok=True)
-    tl = os.path.join(out, rd, "train_log.jsonl")
-    if os.path.exists(tl):
-        shutil.copy(tl, os.path.join(pack, rd, "train_log.jsonl"))
-    keys = ("t", "phase", "stored", "ingest_trajectories_per_s", "ingest_steps_per_s")
-    m = os.path.join(out, rd, "metrics", "learner.jsonl")
-    if os.path.exists(m):
-        lines = [json.loads(l) for l in open(m) if l.strip()]
-        put(os.path.join(rd, "metrics", "learner.jsonl.gz"),
-            "".join(json.dumps({k: l[k] for k in keys if k in l}, separators=(",", ":")) + "\n" for l in lines))
-        r["metrics"] = os.path.join(rd, "metrics", "learner.jsonl.gz")
-    draw = r["seed"] == 1 and r["supervision"] in ("goal", "law-pano")
-    for e in r["evals"]:
-        e["results"] = results(e["results"], draw and e["split"] == "val_unseen")
-    for e in r["selection"]["evals"]:
-        e["results"] = results(e["results"], False)
-s["derived"] = "derived.json"
-json.dump(s, open(os.path.join(pack, "summary.json"), "w"), indent=1)
-PY
+  # The compact copy the repository keeps (scripts/experiment-pack.py): per-episode
+  # results gzipped, train logs, throughput, the datasets' statistics; the report
+  # is written from it, and what it computes from the datasets goes to
+  # PACK/derived.json. --merge keeps the pack's runs of other calls.
+  python3 scripts/experiment-pack.py "$OUT" "$PACK" $([ "$MERGE" = 1 ] && echo --merge) || {
+    echo "experiment: packing $OUT into $PACK failed" >&2
+    exit 1
+  }
   SUMMARY="$PACK/summary.json"
   REPORT_ARGS=(--write-derived "$PACK/derived.json")
   log "packed the results into $PACK ($(du -sh "$PACK" | cut -f1))"

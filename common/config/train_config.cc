@@ -64,6 +64,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"switch_iteration", Field(&c->switch_iteration)},
         {"inflection_coef", Field(&c->inflection_coef)},
         {"progress_alpha", Field(&c->progress_alpha)},
+        {"stop_weight", Field(&c->stop_weight)},
         {"grad_clip", Field(&c->grad_clip)},
         {"train_threads", Field(&c->train_threads)},
         {"feature_cache_mb", Field(&c->feature_cache_mb)}}},
@@ -147,6 +148,9 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (c.train_threads < 0 || c.train_threads > 1024)
     return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
                                    c.train_threads);
+  if (!(c.stop_weight > 0) || !std::isfinite(c.stop_weight))
+    return Status::InvalidArgument("training config: dagger.stop_weight {} is not a weight > 0 (1: VLN-CE's loss)",
+                                   c.stop_weight);
   if (!(c.lr_decay > 0 && c.lr_decay <= 1))
     return Status::InvalidArgument("training config: dagger.lr_decay {} is not in (0, 1]", c.lr_decay);
   if (!(c.feature_cache_mb >= 0) || !std::isfinite(c.feature_cache_mb))

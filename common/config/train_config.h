@@ -40,6 +40,9 @@ struct TrainConfig {
   int switch_iteration = 1;              // first iteration of the part after "->"
   float inflection_coef = 3.2f;
   float progress_alpha = 1.0f;
+  // The loss weight of steps labelled STOP, on top of the inflection weight (1:
+  // VLN-CE's loss). The oracles say STOP once an episode, within 0.5 m of the goal.
+  float stop_weight = 1.0f;
   // Gradients above this L2 norm are scaled down to it (0: no clipping). 10 is
   // above every step of normal training measured (docs/RELIABILITY.md, "Training
   // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so

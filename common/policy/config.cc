@@ -108,4 +108,11 @@ std::vector<float> InflectionWeights(const std::vector<int>& actions, float coef
   return w;
 }
 
+std::vector<float> StepWeights(const std::vector<int>& actions, const LossParams& params) {
+  auto w = InflectionWeights(actions, params.inflection_coef);
+  for (size_t t = 0; t < actions.size(); ++t)
+    if (actions[t] == static_cast<int>(agent::Action::kStop)) w[t] *= params.stop_weight;
+  return w;
+}
+
 }  // namespace law::policy

@@ -42,7 +42,7 @@ double LossFromLogits(const std::vector<std::vector<std::vector<float>>>& logits
   Tensor L = torch::zeros({T, B, kNumActions}), A = torch::zeros({T, B}, torch::kLong);
   Tensor M = torch::zeros({T, B}), W = torch::zeros({T, B}), PH = torch::zeros({T, B}), P = torch::zeros({T, B});
   for (int b = 0; b < B; ++b) {
-    auto w = InflectionWeights(actions[b], params.inflection_coef);
+    auto w = StepWeights(actions[b], params);
     for (size_t t = 0; t < logits[b].size(); ++t) {
       for (int k = 0; k < kNumActions; ++k) L[t][b][k] = logits[b][t][k];
       A[t][b] = actions[b][t];

@@ -115,6 +115,7 @@ struct EpisodeData {
 struct LossParams {
   float inflection_coef = 3.2f;  // weight of steps whose oracle action differs from the previous one
   float progress_alpha = 1.0f;   // weight of the progress-monitor MSE
+  float stop_weight = 1.0f;      // extra factor on steps labelled STOP (1: VLN-CE's loss)
 };
 
 struct TrainStats {
@@ -129,6 +130,8 @@ struct TrainStats {
 
 // Inflection weights: coef where the action differs from the previous step's (step 0 counts), else 1.
 std::vector<float> InflectionWeights(const std::vector<int>& actions, float coef);
+// A step's loss weight: its inflection weight, times stop_weight where the label is STOP.
+std::vector<float> StepWeights(const std::vector<int>& actions, const LossParams& params);
 
 // The VLN-CE loss from given logits (for tests and tools): per episode b,
 // sum_t w_t CE_t / sum_t w_t, averaged over episodes, plus alpha * the masked MSE of

@@ -465,14 +465,14 @@ class TorchPolicy : public Policy {
     for (int b = 0; b < B; ++b) {
       const EpisodeData& e = *batch[b];
       toks.push_back(&e.tokens);
-      auto w = InflectionWeights(e.oracle_action, p.inflection_coef);
+      auto w = StepWeights(e.oracle_action, p);
       const bool second = e.oracle_action_2.size() == static_cast<size_t>(e.steps);
       if (!e.oracle_action_2.empty() && !second)
         return Status::InvalidArgument("episode has {} second labels for {} steps", e.oracle_action_2.size(), e.steps);
       if (second) {
         any2 = true;
         has2[b] = 1.0f;
-        auto w2 = InflectionWeights(e.oracle_action_2, p.inflection_coef);
+        auto w2 = StepWeights(e.oracle_action_2, p);
         for (int t = 0; t < e.steps; ++t) {
           if (!agent::IsValidAction(e.oracle_action_2[t]))
             return Status::InvalidArgument("episode step {}: second label {} out of range", t, e.oracle_action_2[t]);

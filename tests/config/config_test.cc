@@ -69,6 +69,19 @@ TEST(TrainConfig, TrainingSafetyKeys) {
   EXPECT_NE(TrainConfig::FromYaml("dagger: {lr: 1.0e39}\n").status().message().find("0 < lr <= 1"), std::string::npos);
 }
 
+TEST(TrainConfig, StopWeightIsAPositiveFiniteWeight) {
+  EXPECT_FLOAT_EQ(TrainConfig().stop_weight, 1.0f);
+  auto c = TrainConfig::FromYaml("dagger: {stop_weight: 4}\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FLOAT_EQ(c->stop_weight, 4.0f);
+  EXPECT_NE(c->ToYaml().find("stop_weight: 4"), std::string::npos) << c->ToYaml();
+  for (const char* bad : {"0", "-2", ".nan", ".inf"}) {
+    auto r = TrainConfig::FromYaml(std::string("dagger: {stop_weight: ") + bad + "}\n");
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("dagger.stop_weight"), std::string::npos) << r.status().ToString();
+  }
+}
+
 TEST(TrainConfig, ServiceDeviceIsRead) {
   EXPECT_EQ(TrainConfig().device, "cpu");
   auto from_yaml = TrainConfig::FromYaml("service:\n  device: cuda:1\n");

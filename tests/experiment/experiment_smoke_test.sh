@@ -5,8 +5,9 @@
 # episodes and the best of them on both whole validation splits, summary.json
 # naming every file, the report and its pictures; a second call with the same
 # arguments redoes nothing and packs the results, from which the report comes
-# out the same without the datasets; an unfinished run is resumed from its
-# checkpoint, and another config in the same directory is refused.
+# out the same without the datasets; the ablation run by another call in
+# another directory merges into the same pack; an unfinished run is resumed
+# from its checkpoint, and another config in the same directory is refused.
 # Usage: experiment_smoke_test.sh PATH/TO/law SRC
 source "$(dirname "$0")/../cli/lib.sh"
 SRC="$2"
@@ -89,6 +90,47 @@ mv "$EXP/datasets" "$EXP/datasets.away"
   --image-prefix images/results > "$DIR/again.log" 2>&1)
 check "without the datasets, the report from the pack is the same" "cmp -s $DIR/packed/RESULTS.md $DIR/again.md"
 mv "$EXP/datasets.away" "$EXP/datasets"
+
+# The ablation run by another call in another directory, merged into the same pack:
+# one summary and report over both calls' runs.
+EXP2="$DIR/exp2"
+timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP2" --parts ablation --seeds 1 \
+  --pack "$DIR/pack" --merge --report "$DIR/merged/RESULTS.md" > "$DIR/merge.log" 2>&1
+rc=$?
+check "the ablation in another directory merges into the pack (exit $rc)" "[ $rc -eq 0 ]"
+[ $rc -eq 0 ] || tail -n 30 "$DIR/merge.log"
+check "the merged pack names both calls' 7 runs in order, their files, and both calls' wall time" "python3 - '$DIR/pack' '$EXP' '$EXP2' <<'PY'
+import json, os, sys
+pack, exp, exp2 = sys.argv[1:]
+s = json.load(open(f'{pack}/summary.json'))
+got = [(r['supervision'], r['seed']) for r in s['runs']]
+assert got == [('goal', 1), ('law-pano', 1), ('law-step', 1), ('law-2', 1), ('law-4', 1), ('goal', 2), ('law-pano', 2)], got
+for r in s['runs']:
+    for e in r['evals'] + r['selection']['evals']:
+        assert os.path.getsize(os.path.join(pack, e['results'])) > 0, e['results']
+calls = [json.load(open(f'{d}/summary.json')) for d in (exp, exp2)]
+assert [c['started'] for c in s['calls']] == sorted(c['started'] for c in calls), s['calls']
+assert abs(s['wall_s'] - sum(c['wall_s'] for c in calls)) < 1e-6, (s['wall_s'], [c['wall_s'] for c in calls])
+assert len(s['commands']) == 2 and '--merge' in s['commands'][1], s['commands']
+assert {r['made_by'] for r in s['runs'] if r['supervision'].startswith('law-') and r['supervision'] != 'law-pano'} == {calls[1]['started']}
+PY"
+check "the merged report has the ablation's waypoint-density section" "grep -q 'LAW step' '$DIR/merged/RESULTS.md'"
+mv "$EXP/datasets" "$EXP/datasets.away"
+mv "$EXP2/datasets" "$EXP2/datasets.away"
+(cd "$SRC" && "$LAW" experiment-report --summary "$DIR/pack/summary.json" --out "$DIR/merged-again.md" \
+  --images "$DIR/merged-again-img" --image-prefix images/results > "$DIR/merged-again.log" 2>&1)
+check "without either call's datasets, the merged report comes out the same" "cmp -s $DIR/merged/RESULTS.md $DIR/merged-again.md"
+mv "$EXP/datasets.away" "$EXP/datasets"
+mv "$EXP2/datasets.away" "$EXP2/datasets"
+# Another config is refused and leaves the pack as it was.
+before=$(find "$DIR/pack" -type f | sort | xargs md5sum | md5sum)
+cp -r "$EXP2" "$DIR/exp3"
+sed -i "s/epochs: 1/epochs: 2/" "$DIR/exp3/config.yaml"
+python3 scripts/experiment-pack.py "$DIR/exp3" "$DIR/pack" --merge > "$DIR/refused.log" 2>&1
+rc=$?
+check "merging another config is refused, naming it (exit $rc), and the pack is unchanged" \
+  "[ $rc -ne 0 ] && grep -q 'config.yaml differs' '$DIR/refused.log' && \
+   [ \"\$(find '$DIR/pack' -type f | sort | xargs md5sum | md5sum)\" = '$before' ] && [ ! -e '$DIR/pack.new' ]"
 
 # An unfinished run (its last checkpoint and evaluations gone) is resumed.
 R="$EXP/runs/benchmark-goal-s1"

@@ -48,6 +48,18 @@ TEST(Loss, InflectionWeights) {
   EXPECT_TRUE(InflectionWeights({}, 3.2f).empty());
 }
 
+TEST(Loss, StopWeightScalesOnlyTheStepsLabelledStop) {
+  // Labels 1, 1, 0 (STOP), 0: inflections at steps 0 and 2; STOP at 2 and 3.
+  EXPECT_EQ(StepWeights({1, 1, 0, 0}, {3.2f, 1.0f, 5.0f}), (std::vector<float>{3.2f, 1, 16.0f, 5.0f}));
+  EXPECT_EQ(StepWeights({1, 1, 0, 0}, {}), InflectionWeights({1, 1, 0, 0}, 3.2f));
+  // One episode labelled 1 then STOP: step 0 uniform logits (CE ln 4, weight 3.2),
+  // step 1 logits (ln 3, 0, 0, 0): p(STOP) = 3 / 6, CE ln 2, weight 3.2 x 5.
+  std::vector<std::vector<std::vector<float>>> logits = {{{0, 0, 0, 0}, {std::log(3.0f), 0, 0, 0}}};
+  std::vector<std::vector<float>> progress = {{0.0f, 0.0f}};
+  const double expected = (3.2 * std::log(4.0) + 16.0 * std::log(2.0)) / 19.2;
+  EXPECT_NEAR(LossFromLogits(logits, {{1, 0}}, progress, progress, {3.2f, 0.0f, 5.0f}), expected, 1e-5);
+}
+
 // Random episodes with a learnable rule: the label is a function of the step and the instruction.
 std::vector<EpisodeData> ToyEpisodes(const PolicyConfig& c, int n, int steps, uint64_t seed) {
   core::Rng rng(seed);
