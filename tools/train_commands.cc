@@ -7,6 +7,7 @@
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
 #include "common/allocator/allocator.h"
+#include "common/core/fileio.h"
 #include "common/core/log.h"
 #include "common/eval/evaluator.h"
 #include "common/policy/policy.h"
@@ -132,6 +133,29 @@ Status RunEval(const EvalArgs& a) {
   return Status::Ok();
 }
 
+struct AverageArgs {
+  std::vector<std::string> checkpoints;
+  std::string out;
+};
+
+// The checkpoints' weights averaged (policy::AverageWeights) into a checkpoint that
+// is otherwise the last one given (its iteration, config and optimizer state).
+Status RunAverage(const AverageArgs& a) {
+  std::vector<std::string> models;
+  store::Checkpoint last;
+  for (const auto& path : a.checkpoints) {
+    LAW_ASSIGN_OR_RETURN(last, store::LoadCheckpoint(path));
+    models.push_back(std::move(last.model));
+  }
+  auto avg = policy::AverageWeights(models);  // "weights i" = the i-th checkpoint given
+  if (!avg.ok()) return avg.status().WithContext(fmt::format("averaging {} checkpoints", a.checkpoints.size()));
+  last.model = std::move(*avg);
+  LAW_RETURN_IF_ERROR(core::WriteFileAtomic(a.out, store::EncodeCheckpoint(last)));
+  std::printf("wrote %s: the mean of %zu checkpoints' weights (iteration %llu's state otherwise)\n", a.out.c_str(),
+              a.checkpoints.size(), static_cast<unsigned long long>(last.iteration));
+  return Status::Ok();
+}
+
 }  // namespace
 
 void RegisterTrainCommands(CLI::App& app) {
@@ -159,6 +183,15 @@ void RegisterTrainCommands(CLI::App& app) {
   e->add_option("--render", ea->render, "top-down PNGs of the first N episodes");
   e->add_option("--render-dir", ea->render_dir, "where --render writes");
   e->callback([ea] { Finish(RunEval(*ea)); });
+
+  auto aa = std::make_shared<AverageArgs>();
+  auto* av = app.add_subcommand("average-checkpoints",
+                                "one checkpoint whose weights are the mean of several (of one architecture)");
+  av->add_option("checkpoints", aa->checkpoints, "checkpoint files, oldest first (the last gives the rest)")
+      ->required()
+      ->expected(1, -1);
+  av->add_option("--out", aa->out, "checkpoint file to write")->required();
+  av->callback([aa] { Finish(RunAverage(*aa)); });
 }
 
 }  // namespace law::tools

@@ -214,4 +214,15 @@ class Policy : public ActingPolicy {
   virtual core::Status ImportOptimizer(const std::string& bytes) = 0;
 };
 
+// The element-wise mean of weights (ExportWeights bytes) of one architecture, as
+// weights: checkpoint averaging (Polyak; SWA's average of the checkpoints along one
+// run). Every floating-point parameter and buffer is averaged (a tensor equal in all,
+// such as frozen encoders, stays exactly as it is); others (counters) are the last
+// one's. An empty list, unreadable bytes or another architecture is an error naming
+// which weights (0-based) and what differs.
+core::Result<std::string> AverageWeights(const std::vector<std::string>& weights);
+
+// The named tensors of weights (ExportWeights bytes), flattened, for tools and tests.
+core::Result<std::vector<std::pair<std::string, std::vector<float>>>> WeightTensors(const std::string& weights);
+
 }  // namespace law::policy

@@ -168,6 +168,14 @@ class TorchPolicy : public Policy {
     return Status::Ok();
   }
 
+  // Parameters and buffers by name (what ExportWeights saves).
+  std::vector<std::pair<std::string, Tensor>> NamedTensors() const {
+    std::vector<std::pair<std::string, Tensor>> out;
+    for (const auto& p : net_->named_parameters()) out.emplace_back(p.key(), p.value());
+    for (const auto& b : net_->named_buffers()) out.emplace_back(b.key(), b.value());
+    return out;
+  }
+
   // Copies of the fixed (frozen CNN) encoders' parameters; TorchScript encoders
   // are not part of the weights.
   std::vector<Tensor> FixedEncoderParameters() const {
@@ -558,6 +566,74 @@ class TorchPolicy : public Policy {
 };
 
 }  // namespace
+
+namespace {
+
+// A CPU policy holding `weights` (its config read from them: no files).
+Result<std::unique_ptr<Policy>> PolicyOf(const std::string& weights, const std::string& what) {
+  LAW_ASSIGN_OR_RETURN(core::FrameView frame, core::DecodeFrame(weights, kWeightsMagic, kWeightsVersion, what));
+  core::ByteReader r(frame.payload, what);
+  LAW_ASSIGN_OR_RETURN(std::string_view arch, r.Bytes("architecture"));
+  (void)arch;
+  LAW_ASSIGN_OR_RETURN(std::string_view json, r.Bytes("config"));
+  auto cfg = PolicyConfig::FromJson(std::string(json));
+  if (!cfg.ok()) return cfg.status().WithContext(what);
+  LAW_ASSIGN_OR_RETURN(auto p, Policy::Create(cfg->ForImport(), 0));
+  LAW_RETURN_IF_ERROR(p->ImportWeights(weights).WithContext(what));
+  return p;
+}
+
+}  // namespace
+
+Result<std::string> AverageWeights(const std::vector<std::string>& weights) {
+  if (weights.empty()) return Status::InvalidArgument("no weights to average");
+  torch::NoGradGuard no_grad;
+  LAW_ASSIGN_OR_RETURN(auto first, PolicyOf(weights[0], "weights 0"));
+  auto& sum = static_cast<TorchPolicy&>(*first);
+  const auto named = sum.NamedTensors();
+  std::vector<Tensor> base, total;
+  for (const auto& [name, t] : named) {
+    base.push_back(t.detach().clone());
+    total.push_back(torch::zeros_like(t));
+  }
+  const double n = static_cast<double>(weights.size());
+  for (size_t i = 0; i < weights.size(); ++i) {
+    const std::string what = fmt::format("weights {}", i);
+    std::unique_ptr<Policy> other;
+    if (i > 0) {
+      LAW_ASSIGN_OR_RETURN(other, PolicyOf(weights[i], what));
+      if (other->config().Architecture() != first->config().Architecture())
+        return Status::InvalidArgument("{} are for another architecture than weights 0: {}", what,
+                                       first->config().Diff(other->config()));
+    }
+    const auto these = i == 0 ? named : static_cast<TorchPolicy&>(*other).NamedTensors();
+    for (size_t k = 0; k < named.size(); ++k) {
+      if (these[k].first != named[k].first)
+        return Status::InvalidArgument("{}: tensor {} is '{}', weights 0 have '{}'", what, k, these[k].first,
+                                       named[k].first);
+      if (!base[k].is_floating_point()) {
+        named[k].second.copy_(these[k].second);  // counters: the last one's
+        continue;
+      }
+      // The mean as base + mean(x_i - base): exact where every x_i equals the base.
+      total[k].add_(these[k].second - base[k]);
+    }
+  }
+  for (size_t k = 0; k < named.size(); ++k)
+    if (base[k].is_floating_point()) named[k].second.copy_(base[k] + total[k] / n);
+  LAW_RETURN_IF_ERROR(sum.CheckFinite().WithContext("the average"));
+  return sum.ExportWeights();
+}
+
+Result<std::vector<std::pair<std::string, std::vector<float>>>> WeightTensors(const std::string& weights) {
+  LAW_ASSIGN_OR_RETURN(auto p, PolicyOf(weights, "policy weights"));
+  std::vector<std::pair<std::string, std::vector<float>>> out;
+  for (const auto& [name, t] : static_cast<TorchPolicy&>(*p).NamedTensors()) {
+    Tensor f = t.detach().to(torch::kFloat).contiguous().reshape({-1});
+    out.emplace_back(name, std::vector<float>(f.data_ptr<float>(), f.data_ptr<float>() + f.numel()));
+  }
+  return out;
+}
 
 void SetComputeThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
 int ComputeThreads() { return torch::get_num_threads(); }

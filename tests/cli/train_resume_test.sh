@@ -85,4 +85,20 @@ head -c 200 "$DIR/clean/checkpoints/ckpt-000004.law" > "$DIR/trunc.law"
 "$LAW" eval --checkpoint "$DIR/trunc.law" --dataset "$DIR/ds" --split val_seen 2> "$DIR/err.txt"; rc=$?
 check "a truncated checkpoint is refused" "[ $rc -ne 0 ] && grep -q 'trunc.law' $DIR/err.txt"
 
+# Checkpoint averaging: the mean of a checkpoint with itself acts exactly as it does;
+# the mean of two loads and evaluates; a damaged input is refused, naming it.
+C4="$DIR/clean/checkpoints/ckpt-000004.law"
+"$LAW" average-checkpoints "$C4" "$C4" --out "$DIR/self.law" > /dev/null 2>&1
+"$LAW" eval --checkpoint "$DIR/self.law" --dataset "$DIR/ds" --split val_seen --out "$DIR/self.json" > /dev/null 2>&1
+check "the mean of a checkpoint with itself has its results, episode for episode" \
+  "python3 -c \"import json,sys; a,b=(json.load(open(f))['episodes'] for f in sys.argv[1:]); sys.exit(a != b)\" $DIR/res.json $DIR/self.json"
+PREV=$(ls "$DIR/clean/checkpoints"/ckpt-*.law | tail -2 | head -1)
+"$LAW" average-checkpoints "$PREV" "$C4" --out "$DIR/avg.law" > "$DIR/avg.txt" 2>&1
+"$LAW" eval --checkpoint "$DIR/avg.law" --dataset "$DIR/ds" --split val_seen > "$DIR/avg-eval.txt" 2>/dev/null
+check "the mean of two checkpoints is written and evaluates" \
+  "grep -q 'the mean of 2 checkpoints' $DIR/avg.txt && grep -q 'TL .*SR' $DIR/avg-eval.txt"
+"$LAW" average-checkpoints "$C4" "$DIR/trunc.law" --out "$DIR/bad.law" 2> "$DIR/avg-err.txt"; rc=$?
+check "averaging with a damaged checkpoint is refused, naming it" \
+  "[ $rc -ne 0 ] && grep -q 'trunc.law' $DIR/avg-err.txt && [ ! -e $DIR/bad.law ]"
+
 finish train_resume_test

@@ -60,6 +60,53 @@ TEST(Loss, StopWeightScalesOnlyTheStepsLabelledStop) {
   EXPECT_NEAR(LossFromLogits(logits, {{1, 0}}, progress, progress, {3.2f, 0.0f, 5.0f}), expected, 1e-5);
 }
 
+TEST(Weights, TheAverageIsTheElementwiseMean) {
+  const PolicyConfig cfg = Tiny();
+  auto a = Policy::Create(cfg, 1), b = Policy::Create(cfg, 2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const std::string wa = (*a)->ExportWeights(), wb = (*b)->ExportWeights();
+  auto avg = AverageWeights({wa, wb});
+  ASSERT_TRUE(avg.ok()) << avg.status().ToString();
+  auto ta = WeightTensors(wa), tb = WeightTensors(wb), tm = WeightTensors(*avg);
+  ASSERT_TRUE(ta.ok() && tb.ok() && tm.ok());
+  ASSERT_EQ(tm->size(), ta->size());
+  size_t differing = 0;
+  for (size_t k = 0; k < ta->size(); ++k) {
+    const auto& [name, x] = (*ta)[k];
+    const auto& y = (*tb)[k].second;
+    const auto& m = (*tm)[k].second;
+    ASSERT_EQ((*tm)[k].first, name);
+    ASSERT_EQ(m.size(), x.size()) << name;
+    for (size_t i = 0; i < x.size(); ++i) {
+      differing += x[i] != y[i];
+      ASSERT_NEAR(m[i], (x[i] + y[i]) / 2, 1e-6 * (1 + std::abs(x[i]) + std::abs(y[i]))) << name << "[" << i << "]";
+    }
+  }
+  EXPECT_GT(differing, 100u);  // two seeds' weights differ, so the mean is not either of them
+  // The mean of copies is the weights themselves, bit for bit; it loads as weights.
+  auto same = AverageWeights({wa, wa, wa});
+  ASSERT_TRUE(same.ok());
+  auto ts = WeightTensors(*same);
+  ASSERT_TRUE(ts.ok());
+  for (size_t k = 0; k < ta->size(); ++k) EXPECT_EQ((*ts)[k].second, (*ta)[k].second) << (*ta)[k].first;
+  EXPECT_TRUE((*b)->ImportWeights(*avg).ok());
+}
+
+TEST(Weights, AveragingRefusesNothingOtherArchitecturesAndBadBytes) {
+  PolicyConfig cfg = Tiny(), wider = Tiny();
+  wider.hidden = cfg.hidden * 2;
+  auto a = Policy::Create(cfg, 1), w = Policy::Create(wider, 1);
+  ASSERT_TRUE(a.ok() && w.ok());
+  EXPECT_FALSE(AverageWeights({}).ok());
+  auto other = AverageWeights({(*a)->ExportWeights(), (*w)->ExportWeights()});
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.status().message().find("weights 1"), std::string::npos) << other.status().ToString();
+  EXPECT_NE(other.status().message().find("hidden"), std::string::npos) << other.status().ToString();
+  auto bad = AverageWeights({(*a)->ExportWeights(), "not weights"});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().ToString().find("weights 1"), std::string::npos) << bad.status().ToString();
+}
+
 // Random episodes with a learnable rule: the label is a function of the step and the instruction.
 std::vector<EpisodeData> ToyEpisodes(const PolicyConfig& c, int n, int steps, uint64_t seed) {
   core::Rng rng(seed);
