@@ -14,7 +14,8 @@ and config) that OUT does not: its runs and datasets, its derived file, its
 commits, wall time and commands. So the parts of one experiment can be run in
 separate calls, even on separate machines (each with its own OUT), into one
 pack: OUT's runs replace the pack's runs of the same name. Without --merge the
-pack is written anew.
+pack is written anew, unless that would drop runs it holds of the same preset and
+config (then it refuses: pass --merge, or remove the pack).
 """
 import gzip
 import json
@@ -44,14 +45,25 @@ def main(argv):
 
     final = pack.rstrip("/")
     old_runs, old_datasets, old = [], [], None
-    if merge and os.path.exists(os.path.join(final, "summary.json")):
+    if os.path.exists(os.path.join(final, "summary.json")):
         old = json.load(open(os.path.join(final, "summary.json")))
-        if old.get("experiment") != s["experiment"] or old.get("preset") != s["preset"]:
+        same_preset = (old.get("experiment"), old.get("preset")) == (s["experiment"], s["preset"])
+        same_config = os.path.exists(os.path.join(final, "config.yaml")) and settings(
+            os.path.join(final, "config.yaml")) == settings(os.path.join(out, s["config"]))
+        if not merge:
+            dropped = sorted({r["name"] for r in old.get("runs", [])} - {r["name"] for r in s["runs"]})
+            if same_preset and same_config and dropped:
+                sys.exit(f"experiment-pack: {final} holds {len(dropped)} run(s) of this preset and config that {out} "
+                         f"does not ({', '.join(dropped[:3])}{', ...' if len(dropped) > 3 else ''}); pass --merge to "
+                         "keep them, or remove the pack")
+            old = None
+        elif not same_preset:
             sys.exit(f"experiment-pack: {final} holds the {old.get('preset')} preset's results, not {s['preset']}'s; "
                      "pack into another directory")
-        if settings(os.path.join(final, "config.yaml")) != settings(os.path.join(out, s["config"])):
+        elif not same_config:
             sys.exit(f"experiment-pack: {final}/config.yaml differs from {out}/{s['config']}: the runs of one pack "
                      "share one config; pack into another directory")
+    if old is not None:
         names = {r["name"] for r in s["runs"]}
         old_runs = [r for r in old["runs"] if r["name"] not in names]
         ds_names = {d["name"] for d in s["datasets"]}
@@ -150,4 +162,10 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    try:
+        main(sys.argv)
+    except Exception:
+        # The half-written DIR.new goes; the pack itself was not touched.
+        if len(sys.argv) > 2:
+            shutil.rmtree(sys.argv[2].rstrip("/") + ".new", ignore_errors=True)
+        raise

@@ -131,6 +131,12 @@ rc=$?
 check "merging another config is refused, naming it (exit $rc), and the pack is unchanged" \
   "[ $rc -ne 0 ] && grep -q 'config.yaml differs' '$DIR/refused.log' && \
    [ \"\$(find '$DIR/pack' -type f | sort | xargs md5sum | md5sum)\" = '$before' ] && [ ! -e '$DIR/pack.new' ]"
+# Packing one call's runs without --merge over a pack holding others of the experiment is refused.
+python3 scripts/experiment-pack.py "$EXP" "$DIR/pack" > "$DIR/refused2.log" 2>&1
+rc=$?
+check "packing over the merged pack without --merge is refused (exit $rc), naming the runs it would drop" \
+  "[ $rc -ne 0 ] && grep -q '3 run(s) of this preset and config' '$DIR/refused2.log' && grep -q 'law-step' '$DIR/refused2.log' && \
+   [ \"\$(find '$DIR/pack' -type f | sort | xargs md5sum | md5sum)\" = '$before' ]"
 
 # An unfinished run (its last checkpoint and evaluations gone) is resumed.
 R="$EXP/runs/benchmark-goal-s1"
