@@ -565,16 +565,11 @@ class TorchPolicy : public Policy {
   std::vector<Instruction> instructions_;
 };
 
-}  // namespace
-
-namespace {
-
 // A CPU policy holding `weights` (its config read from them: no files).
 Result<std::unique_ptr<Policy>> PolicyOf(const std::string& weights, const std::string& what) {
   LAW_ASSIGN_OR_RETURN(core::FrameView frame, core::DecodeFrame(weights, kWeightsMagic, kWeightsVersion, what));
   core::ByteReader r(frame.payload, what);
-  LAW_ASSIGN_OR_RETURN(std::string_view arch, r.Bytes("architecture"));
-  (void)arch;
+  LAW_RETURN_IF_ERROR(r.Bytes("architecture").status());
   LAW_ASSIGN_OR_RETURN(std::string_view json, r.Bytes("config"));
   auto cfg = PolicyConfig::FromJson(std::string(json));
   if (!cfg.ok()) return cfg.status().WithContext(what);
