@@ -65,6 +65,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"inflection_coef", Field(&c->inflection_coef)},
         {"progress_alpha", Field(&c->progress_alpha)},
         {"stop_weight", Field(&c->stop_weight)},
+        {"stop_radius", Field(&c->stop_radius)},
         {"grad_clip", Field(&c->grad_clip)},
         {"train_threads", Field(&c->train_threads)},
         {"feature_cache_mb", Field(&c->feature_cache_mb)}}},
@@ -151,6 +152,12 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (!(c.stop_weight > 0) || !std::isfinite(c.stop_weight))
     return Status::InvalidArgument("training config: dagger.stop_weight {} is not a weight > 0 (1: VLN-CE's loss)",
                                    c.stop_weight);
+  // Below one forward step the follower could circle the goal without STOP; at or
+  // above the 3 m of success, STOP labels would fall where an episode fails.
+  if (!(c.stop_radius >= agent::kForwardStep && c.stop_radius < 3.0f))
+    return Status::InvalidArgument(
+        "training config: dagger.stop_radius {} m is not in [{}, 3) (0.5: VLN-CE's goal radius)", c.stop_radius,
+        agent::kForwardStep);
   if (!(c.lr_decay > 0 && c.lr_decay <= 1))
     return Status::InvalidArgument("training config: dagger.lr_decay {} is not in (0, 1]", c.lr_decay);
   if (!(c.feature_cache_mb >= 0) || !std::isfinite(c.feature_cache_mb))

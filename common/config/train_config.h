@@ -43,6 +43,10 @@ struct TrainConfig {
   // The loss weight of steps labelled STOP, on top of the inflection weight (1:
   // VLN-CE's loss). The oracles say STOP once an episode, within 0.5 m of the goal.
   float stop_weight = 1.0f;
+  // The oracles STOP within this geodesic distance of their final target (VLN-CE's
+  // goal radius 0.5 m, DESIGN.md); larger values teach stopping nearer the 3 m of
+  // success. A training choice: evaluation and its metrics do not change.
+  float stop_radius = 0.5f;
   // Gradients above this L2 norm are scaled down to it (0: no clipping). 10 is
   // above every step of normal training measured (docs/RELIABILITY.md, "Training
   // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so

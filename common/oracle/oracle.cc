@@ -46,12 +46,13 @@ Result<OracleSpec> ParseOracle(const std::string& name) {
   return s;
 }
 
-GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal) : follower_(nav), goal_(goal) {}
+GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal, float stop_radius)
+    : follower_(nav, stop_radius), goal_(goal) {}
 
 Result<agent::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
 
-LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal)
-    : follower_(nav), nav_(nav), waypoints_(std::move(waypoints)), goal_(goal) {
+LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal, float stop_radius)
+    : follower_(nav), nav_(nav), waypoints_(std::move(waypoints)), goal_(goal), stop_radius_(stop_radius) {
   waypoint_to_goal_.reserve(waypoints_.size());
   for (const auto& w : waypoints_) waypoint_to_goal_.push_back(nav_.GeodesicDistance(w, goal_));
 }
@@ -66,7 +67,7 @@ Result<int> LawOracle::TargetIndex(const Pose& pose, float agent_to_goal) const 
   const int last = static_cast<int>(waypoints_.size()) - 1;
   // Every waypoint set ends at the goal (PanoWaypoints' reference_path may end beside it).
   const float to_last = waypoints_[last] == goal_ ? agent_to_goal : nav_.GeodesicDistance(p, waypoints_[last]);
-  if (to_last <= agent::kGoalRadius) return -1;
+  if (to_last <= stop_radius_) return -1;
   if (!std::isfinite(agent_to_goal))
     return Status::Unavailable("goal ({:.2f}, {:.2f}, {:.2f}) is unreachable from ({:.2f}, {:.2f}, {:.2f})", goal_.x(),
                                goal_.y(), goal_.z(), p.x(), p.y(), p.z());
@@ -145,17 +146,17 @@ Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::Na
   };
   switch (spec.kind) {
     case OracleKind::kGoal:
-      return std::unique_ptr<Oracle>(new GoalOracle(nav, goal));
+      return std::unique_ptr<Oracle>(new GoalOracle(nav, goal, spec.stop_radius));
     case OracleKind::kLawPano:
       if (ep.reference_path.empty())
         return Status::NotFound("episode {}: no reference_path for law-pano", ep.episode_id);
-      return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal, spec.stop_radius));
     case OracleKind::kLawStep:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal, spec.stop_radius));
     case OracleKind::kLawN:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal, spec.stop_radius));
   }
   return Status::Internal("unhandled oracle kind");
 }

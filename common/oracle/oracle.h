@@ -26,7 +26,11 @@ enum class OracleKind { kGoal, kLawPano, kLawStep, kLawN };
 
 struct OracleSpec {
   OracleKind kind = OracleKind::kGoal;
-  int n = 4;                 // for kLawN: N interior waypoints
+  int n = 4;  // for kLawN: N interior waypoints
+  // STOP once the final target (the goal, or the LAW oracle's last waypoint) is
+  // within this geodesic distance: VLN-CE's goal radius, 0.5 m (DESIGN.md); a
+  // training choice when set otherwise (dagger.stop_radius). Not in Name().
+  float stop_radius = agent::kGoalRadius;
   std::string Name() const;  // "goal", "law-pano", "law-step", "law-4"
 };
 // Parses "goal", "law-pano", "law-step", "law-N" (N >= 1).
@@ -35,7 +39,8 @@ core::Result<OracleSpec> ParseOracle(const std::string& name);
 class Oracle {
  public:
   virtual ~Oracle() = default;
-  // The expert action at `pose`; STOP once the oracle's final target is within 0.5 m.
+  // The expert action at `pose`; STOP once the oracle's final target is within its
+  // stop radius (0.5 m unless set otherwise).
   virtual core::Result<agent::Action> Label(const Pose& pose) const = 0;
   // The same, given geodesic(pose, goal) that the caller has computed anyway (the
   // collector does, for the progress target): the LAW oracle needs that distance
@@ -48,10 +53,10 @@ class Oracle {
   virtual core::Result<Vec3> Target(const Pose& pose) const = 0;
 };
 
-// Follower towards the goal; STOP within 0.5 m of it.
+// Follower towards the goal; STOP within stop_radius (0.5 m) of it.
 class GoalOracle : public Oracle {
  public:
-  GoalOracle(const nav::NavMesh& nav, const Vec3& goal);
+  GoalOracle(const nav::NavMesh& nav, const Vec3& goal, float stop_radius = agent::kGoalRadius);
   core::Result<agent::Action> Label(const Pose& pose) const override;
   core::Result<Vec3> Target(const Pose&) const override { return goal_; }
 
@@ -63,16 +68,18 @@ class GoalOracle : public Oracle {
 // LAW: candidates are the waypoints w with geodesic(agent, w) > 0.5 m and
 // geodesic(agent, goal) > geodesic(w, goal); the target is the candidate nearest
 // the agent (geodesic; ties go to the higher index), or the last waypoint when
-// there is none. STOP within 0.5 m of the last waypoint.
+// there is none. STOP within stop_radius (0.5 m) of the last waypoint; the
+// candidates' 0.5 m stays whatever the stop radius.
 class LawOracle : public Oracle {
  public:
-  LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal);
+  LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal,
+            float stop_radius = agent::kGoalRadius);
   core::Result<agent::Action> Label(const Pose& pose) const override;
   core::Result<agent::Action> Label(const Pose& pose, float to_goal) const override;
   core::Result<Vec3> Target(const Pose& pose) const override;
   const std::vector<Vec3>& waypoints() const { return waypoints_; }
-  // Index of the target waypoint from `pose`, or -1 when the agent is within 0.5 m
-  // of the last waypoint (STOP); `to_goal` is geodesic(pose, goal).
+  // Index of the target waypoint from `pose`, or -1 when the agent is within the stop
+  // radius of the last waypoint (STOP); `to_goal` is geodesic(pose, goal).
   core::Result<int> TargetIndex(const Pose& pose) const;
   core::Result<int> TargetIndex(const Pose& pose, float to_goal) const;
 
@@ -82,6 +89,7 @@ class LawOracle : public Oracle {
   std::vector<Vec3> waypoints_;
   Vec3 goal_;
   std::vector<float> waypoint_to_goal_;  // geodesic(w, goal), fixed per episode
+  float stop_radius_;
 };
 
 // Waypoint sets, each ending at the goal. pano: the reference_path (which ends

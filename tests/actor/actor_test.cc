@@ -418,6 +418,47 @@ TEST_F(CollectorTest, RecordedLabelsAndProgressAreTheOraclesAtTheRecordedPoses) 
   EXPECT_GT(progressed, steps / 2);  // the expert heads for the goal: progress is not all zero
 }
 
+TEST_F(CollectorTest, TheStopRadiusReachesTheOracles) {
+  // dagger.stop_radius 1.5: teacher-forced episodes end with STOP within 1.5 m of the
+  // goal, earlier than at 0.5 m, and every label is that of a 1.5 m oracle.
+  auto split = Split();
+  auto collect = [&](float radius) {
+    CollectorOptions o;
+    o.envs = 2;
+    o.max_steps = agent::kMaxSteps;  // the expert ends every episode with STOP
+    o.stop_radius = radius;
+    Collector c(split, nullptr, 8, 8, o);
+    IterationPlan plan = Plan(0, 4);
+    plan.supervision = *ParseSupervision("law-pano");
+    EXPECT_TRUE(c.Begin(plan).ok());
+    return RunToIdle(c);
+  };
+  auto near = collect(agent::kGoalRadius), wide = collect(1.5f);
+  ASSERT_EQ(near.size(), 4u);
+  ASSERT_EQ(wide.size(), 4u);
+  std::map<std::string, size_t> near_steps;  // the records come in the order they finished
+  for (const auto& r : near) near_steps[r.episode_id] = r.steps.size();
+  int beyond_half_a_metre = 0;
+  for (const auto& r : wide) {
+    ASSERT_EQ(near_steps.count(r.episode_id), 1u) << r.episode_id;
+    const auto& eps = split.split.data.episodes;
+    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
+    ASSERT_NE(ep, eps.end());
+    const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
+    oracle::OracleSpec spec = *oracle::ParseOracle("law-pano");
+    spec.stop_radius = 1.5f;
+    auto o15 = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    for (const auto& st : r.steps) EXPECT_EQ(st.oracle_action, static_cast<int>(*o15->Label(st.pose)));
+    ASSERT_FALSE(r.steps.empty());
+    ASSERT_EQ(r.steps.back().oracle_action, static_cast<int>(agent::Action::kStop)) << r.episode_id;
+    const float end = nav.GeodesicDistance(r.steps.back().pose.position, ep->goal());
+    EXPECT_LE(end, 1.5f + 1e-4f);
+    beyond_half_a_metre += end > agent::kGoalRadius;
+    EXPECT_LT(r.steps.size(), near_steps[r.episode_id]) << r.episode_id;  // it stops sooner
+  }
+  EXPECT_GT(beyond_half_a_metre, 0);
+}
+
 TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   auto split = Split();
   CollectorOptions o;

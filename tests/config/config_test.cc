@@ -69,6 +69,19 @@ TEST(TrainConfig, TrainingSafetyKeys) {
   EXPECT_NE(TrainConfig::FromYaml("dagger: {lr: 1.0e39}\n").status().message().find("0 < lr <= 1"), std::string::npos);
 }
 
+TEST(TrainConfig, StopRadiusIsBetweenAStepAndTheSuccessDistance) {
+  EXPECT_FLOAT_EQ(TrainConfig().stop_radius, 0.5f);
+  auto c = TrainConfig::FromYaml("dagger: {stop_radius: 1.5}\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FLOAT_EQ(c->stop_radius, 1.5f);
+  EXPECT_NE(c->ToYaml().find("stop_radius: 1.5"), std::string::npos) << c->ToYaml();
+  for (const char* bad : {"0.1", "3", "-1", ".nan"}) {
+    auto r = TrainConfig::FromYaml(std::string("dagger: {stop_radius: ") + bad + "}\n");
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("dagger.stop_radius"), std::string::npos) << r.status().ToString();
+  }
+}
+
 TEST(TrainConfig, StopWeightIsAPositiveFiniteWeight) {
   EXPECT_FLOAT_EQ(TrainConfig().stop_weight, 1.0f);
   auto c = TrainConfig::FromYaml("dagger: {stop_weight: 4}\n");

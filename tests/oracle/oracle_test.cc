@@ -49,6 +49,39 @@ TEST_F(OpenRoom, GoalOracleStopsWithinHalfAMetre) {
   EXPECT_EQ(*g.Label(At(3.4f, 0, -90)), agent::Action::kMoveForward);  // heading -90 looks along +x
 }
 
+TEST_F(OpenRoom, TheStopRadiusMovesWhereTheOraclesStop) {
+  // 1.2 m short of the goal (and of the LAW oracle's last waypoint), facing it:
+  // forward at VLN-CE's 0.5 m, STOP at a stop radius of 1.5 m; 1.7 m short: forward at both.
+  const Vec3 goal = P(4, 0);
+  std::vector<Vec3> w = {P(-4, 0), P(0, 0), goal};
+  GoalOracle g(*nav_, goal), g15(*nav_, goal, 1.5f);
+  LawOracle law(*nav_, w, goal), law15(*nav_, w, goal, 1.5f);
+  EXPECT_EQ(*g.Label(At(2.8f, 0, -90)), agent::Action::kMoveForward);
+  EXPECT_EQ(*law.Label(At(2.8f, 0, -90)), agent::Action::kMoveForward);
+  EXPECT_EQ(*g15.Label(At(2.8f, 0, -90)), agent::Action::kStop);
+  EXPECT_EQ(*law15.Label(At(2.8f, 0, -90)), agent::Action::kStop);
+  EXPECT_EQ(*law15.TargetIndex(At(2.8f, 0)), -1);
+  EXPECT_EQ(*g15.Label(At(2.3f, 0, -90)), agent::Action::kMoveForward);
+  EXPECT_EQ(*law15.Label(At(2.3f, 0, -90)), agent::Action::kMoveForward);
+  // The candidates keep their 0.5 m: 0.8 m before w1, w1 is still the target.
+  EXPECT_EQ(*law15.TargetIndex(At(-0.8f, 0)), 1);
+  // MakeOracle passes the spec's radius on.
+  episodes::Episode ep;
+  ep.episode_id = "r";
+  ep.start_position = P(-4, 0);
+  ep.goals.push_back({goal, 3.0f});
+  ep.reference_path = w;
+  for (OracleKind kind : {OracleKind::kGoal, OracleKind::kLawPano}) {
+    OracleSpec spec{kind};
+    spec.stop_radius = 1.5f;
+    auto o = MakeOracle(spec, *nav_, ep, nullptr);
+    ASSERT_TRUE(o.ok()) << o.status().ToString();
+    EXPECT_EQ(*(*o)->Label(At(2.8f, 0, -90)), agent::Action::kStop) << spec.Name();
+    spec.stop_radius = agent::kGoalRadius;
+    EXPECT_EQ(*(*MakeOracle(spec, *nav_, ep, nullptr))->Label(At(2.8f, 0, -90)), agent::Action::kMoveForward);
+  }
+}
+
 TEST_F(OpenRoom, LawTargetsTheNearestCandidateNearerTheGoal) {
   std::vector<Vec3> w = {P(-4, 0), P(-2, 0), P(0, 0), P(2, 0), P(4, 0)};
   LawOracle law(*nav_, w, w.back());
