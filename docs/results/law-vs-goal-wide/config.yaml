@@ -2,8 +2,10 @@
 # encoders and schedule with round 4's best model and length (docs/RECIPE.md,
 # rounds 4-5, chosen on the dev split): GRUs of 128 (instruction encoder 64)
 # and 5 DAgger iterations after the teacher-forcing phase (beta = 0.5^i down to
-# 0.031), each one epoch over the aggregate; batch 16 at lr 2e-3. About 10 min
-# a run on 2 cores (twice the four-hour preset's), so the 21 runs take ~3.5-4 h.
+# 0.031), each one epoch over the aggregate; batch 16 at lr 2e-3. Each run's
+# checkpoint is chosen on val_seen's first 800 episodes (the four-hour preset's
+# 200 give SR within +-0.06, more than its checkpoints differ). About 11 min a
+# run on 2 cores (twice the four-hour preset's), so the 21 runs take ~4 h.
 seed: 1
 dataset: {dir: set-by-the-script}
 policy: {hidden: 128, text_hidden: 64, depth_size: 32, rgb_size: 32, depth_channels: 16, rgb_channels: 16, spatial_embed: 8, depth_out: 16, rgb_out: 16, glove: ../shared/data/r2r_vlnce_v1-3/embeddings.json.gz}
