@@ -84,16 +84,17 @@ case "$PRESET" in
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
     PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour | wide)  # one dataset and encoders; wide: its own model and length, chosen on 800
+  four-hour | wide)  # one dataset and encoders; wide: its own model and length
+    # Checkpoints chosen on 800 val_seen episodes (200 resolve SR to +-0.06, more
+    # than a run's checkpoints differ; docs/RECIPE.md round 6). The committed
+    # four-hour results chose on 200 (their summary.json says so).
     CONFIG=configs/experiment/$PRESET.yaml
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=(--frames 20000 --epochs 8)
+    PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}"
     if [ "$PRESET" = wide ]; then
-      SELECT=800
       : "${PACK:=docs/results/law-vs-goal-wide}"
     else
-      SELECT=200
       : "${PACK:=docs/results/law-vs-goal}"
     fi ;;
   hour)
