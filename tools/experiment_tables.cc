@@ -330,12 +330,6 @@ std::string EndsTables(const Experiment& x) {
       "covered**: the share of the reference's length before the point of it nearest a failure's end (mean over "
       "the failures).\n\n",
       near);
-  auto cell = [](const std::vector<double>& v) {
-    const eval::MeanInterval m = eval::MeanWithInterval(v);
-    if (m.n == 0 || !std::isfinite(m.mean)) return std::string("—");
-    if (m.n < 2 || !std::isfinite(m.half_width)) return fmt::format("{:.3f}", m.mean);
-    return fmt::format("{:.3f} ± {:.3f}", m.mean, m.half_width);
-  };
   bool any = false;
   for (const auto& d : x.datasets) {
     std::string rows;
@@ -354,7 +348,9 @@ std::string EndsTables(const Experiment& x) {
         }
         if (v[0].empty()) continue;
         rows += fmt::format("| {} | {} | {} |", split, SupervisionLabel(sup), v[0].size());
-        for (const auto& values : v) rows += fmt::format(" {} |", cell(values));
+        // Shares, formatted as SR is.
+        for (const auto& values : v)
+          rows += fmt::format(" {} |", FormatMean(eval::MeanWithInterval(values), Metric::kSr));
         rows += "\n";
       }
     if (rows.empty()) continue;

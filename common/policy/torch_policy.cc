@@ -591,17 +591,14 @@ Result<std::string> AverageWeights(const std::vector<std::string>& weights) {
     base.push_back(t.detach().clone());
     total.push_back(torch::zeros_like(t));
   }
-  const double n = static_cast<double>(weights.size());
-  for (size_t i = 0; i < weights.size(); ++i) {
+  // Weights 0 are the base: their differences from it are zero, so the sum starts at 1.
+  for (size_t i = 1; i < weights.size(); ++i) {
     const std::string what = fmt::format("weights {}", i);
-    std::unique_ptr<Policy> other;
-    if (i > 0) {
-      LAW_ASSIGN_OR_RETURN(other, PolicyOf(weights[i], what));
-      if (other->config().Architecture() != first->config().Architecture())
-        return Status::InvalidArgument("{} are for another architecture than weights 0: {}", what,
-                                       first->config().Diff(other->config()));
-    }
-    const auto these = i == 0 ? named : static_cast<TorchPolicy&>(*other).NamedTensors();
+    LAW_ASSIGN_OR_RETURN(auto other, PolicyOf(weights[i], what));
+    if (other->config().Architecture() != first->config().Architecture())
+      return Status::InvalidArgument("{} are for another architecture than weights 0: {}", what,
+                                     first->config().Diff(other->config()));
+    const auto these = static_cast<TorchPolicy&>(*other).NamedTensors();
     for (size_t k = 0; k < named.size(); ++k) {
       if (these[k].first != named[k].first)
         return Status::InvalidArgument("{}: tensor {} is '{}', weights 0 have '{}'", what, k, these[k].first,
@@ -614,6 +611,7 @@ Result<std::string> AverageWeights(const std::vector<std::string>& weights) {
       total[k].add_(these[k].second - base[k]);
     }
   }
+  const double n = static_cast<double>(weights.size());
   for (size_t k = 0; k < named.size(); ++k)
     if (base[k].is_floating_point()) named[k].second.copy_(base[k] + total[k] / n);
   LAW_RETURN_IF_ERROR(sum.CheckFinite().WithContext("the average"));
