@@ -9,7 +9,7 @@
 # the whole of val_seen and val_unseen (val_unseen never chooses anything).
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
-#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|wide|paper] [--seeds N] [--parts LIST]
+#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|wide|wide-stop|paper] [--seeds N] [--parts LIST]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
@@ -19,12 +19,14 @@
 #            wide: the four-hour preset's data with round 4's best model and length
 #            (configs/experiment/wide.yaml: GRUs of 128, 5 DAgger iterations), checkpoints
 #            chosen on 800 val_seen episodes, ~11 min a run.
+#            wide-stop: wide with the oracles' STOP radius at 1.5 m instead of 0.5 m
+#            (configs/experiment/wide-stop.yaml; docs/RECIPE.md round 7).
 #            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
 #            10 iterations of 5,000 episodes) for bigger machines.
 # --seeds    seeds of every supervision on every dataset
 # --pack     also write the compact per-episode results and everything the report
-#            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide), so that
+#            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide, -wide-stop), so that
 #            `law experiment-report --summary DIR/summary.json` regenerates the report
 #            without the runs or the datasets
 # --merge    with --pack: keep what DIR holds of the same preset and config from other
@@ -35,9 +37,9 @@
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
 # --out      the experiment directory (default runs/experiments/law-vs-goal-PRESET)
-# --report   where the report goes (default docs/RESULTS.md; wide: docs/RESULTS-wide.md;
-#            smoke: OUT/RESULTS.md), pictures in --images (default beside it in
-#            images/ under the report's name: images/results/, images/results-wide/)
+# --report   where the report goes (default docs/RESULTS.md; wide, wide-stop:
+#            docs/RESULTS-PRESET.md; smoke: OUT/RESULTS.md), pictures in --images (default
+#            beside it in images/ under the report's name: images/results/, images/results-wide/)
 #
 # Everything stays under OUT: the datasets, each run's directory (checkpoints,
 # metrics, logs), every evaluation's per-episode results, and summary.json that
@@ -69,7 +71,7 @@ while [ $# -gt 0 ]; do
     --images) IMAGES="$2"; shift 2 ;;
     --pack) PACK="$2"; shift 2 ;;
     --merge) MERGE=1; shift ;;
-    -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/{/^#/p}' "$0"; exit 0 ;;
     *) echo "experiment: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -84,7 +86,7 @@ case "$PRESET" in
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
     PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour | wide)  # one dataset and encoders; wide: its own model and length
+  four-hour | wide | wide-stop)  # one dataset and encoders; wide: its own model and length
     # Checkpoints chosen on 800 val_seen episodes (200 resolve SR to +-0.06, more
     # than a run's checkpoints differ; docs/RECIPE.md round 6). The committed
     # four-hour results chose on 200 (their summary.json says so).
@@ -92,10 +94,10 @@ case "$PRESET" in
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
     PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}"
-    if [ "$PRESET" = wide ]; then
-      : "${PACK:=docs/results/law-vs-goal-wide}"
-    else
+    if [ "$PRESET" = four-hour ]; then
       : "${PACK:=docs/results/law-vs-goal}"
+    else
+      : "${PACK:=docs/results/law-vs-goal-$PRESET}"
     fi ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
@@ -107,7 +109,7 @@ case "$PRESET" in
     GEN=(--houses 60 --val-unseen-houses 11 --episodes-per-house 180 --val-episodes-per-house 30)
     PRETRAIN=() SELECT=500
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  *) echo "experiment: --preset expects smoke, four-hour, wide, hour or paper, got '$PRESET'" >&2; exit 2 ;;
+  *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
 [[ "$SEEDS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --seeds needs a positive number, got '$SEEDS'" >&2; exit 2; }
@@ -120,7 +122,7 @@ OUT="${OUT:-runs/experiments/law-vs-goal-$PRESET}"
 if [ -z "$REPORT" ]; then
   case "$PRESET" in
     smoke) REPORT="$OUT/RESULTS.md" ;;
-    wide) REPORT=docs/RESULTS-wide.md ;;
+    wide | wide-stop) REPORT="docs/RESULTS-$PRESET.md" ;;
     *) REPORT=docs/RESULTS.md ;;
   esac
 fi
