@@ -82,16 +82,26 @@ std::vector<std::string> SplitLines(const std::string& s) {
 
 }  // namespace
 
+std::vector<double> AxisTicks(double lo, double hi, bool integers) {
+  std::vector<double> ticks;
+  if (integers) {
+    const double step = std::max(1.0, std::ceil((hi - lo) / 10));
+    for (double x = std::ceil(lo); x <= hi + 1e-9; x += step) ticks.push_back(x);
+  } else {
+    for (int k = 0; k <= 4; ++k) ticks.push_back(lo + (hi - lo) * k / 4);
+  }
+  return ticks;
+}
+
 core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
                               int width, int height) {
   Range xr, left_y, right_y;
-  bool has_x = false, has_right = false;
+  bool has_right = false, whole_x = true;
   for (const auto& s : series) {
     for (const auto& [v, what] : {std::pair{&s.x, "x"}, std::pair{&s.lo, "lo"}, std::pair{&s.hi, "hi"}})
       if (!v->empty() && v->size() != s.y.size())
         return core::Status::InvalidArgument("plot '{}': series '{}' has {} {} values for {} y values", title, s.name,
                                              v->size(), what, s.y.size());
-    has_x |= !s.x.empty();
     has_right |= s.right_axis;
     bool any = false;
     Range& yr = s.right_axis ? right_y : left_y;
@@ -101,6 +111,7 @@ core::Result<Image> DrawLines(const std::string& title, const std::string& x_lab
         if (!s.lo.empty()) yr.Add(s.lo[i]);
         if (!s.hi.empty()) yr.Add(s.hi[i]);
         if (!s.x.empty()) xr.Add(s.x[i]);
+        whole_x &= s.x.empty() || s.x[i] == std::floor(s.x[i]);
         any = true;
       }
     if (any && s.x.empty()) {  // an index series spans 0 .. size - 1
@@ -137,16 +148,9 @@ core::Result<Image> DrawLines(const std::string& title, const std::string& x_lab
       c.Text({left + w + 8, y - 7}, fmt::format("{:.3g}", v), 12, kBlack);
     }
   }
-  if (has_x) {
-    for (int k = 0; k <= 4; ++k) {
-      const double x = xr.lo + (xr.hi - xr.lo) * k / 4;
-      const std::string label = fmt::format("{:.3g}", x);
-      c.Text({px(x, left_y.lo, left_y).x - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, kBlack);
-      if (centred) break;
-    }
-  } else {
-    for (double i = 0; i <= xr.hi; ++i)
-      c.Text({px(i, left_y.lo, left_y).x - 4, top + h + 6}, std::to_string(static_cast<int>(i)), 12, kBlack);
+  for (double x : centred ? std::vector<double>{xr.lo} : AxisTicks(xr.lo, xr.hi, whole_x)) {
+    const std::string label = fmt::format("{:.3g}", x);
+    c.Text({px(x, left_y.lo, left_y).x - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, kBlack);
   }
   for (const auto& s : series) {
     const Range& yr = s.right_axis ? right_y : left_y;

@@ -26,6 +26,11 @@ struct Series {
   bool in_legend = true;  // false: drawn but not listed (e.g. per-seed lines under their mean)
 };
 
+// Where an axis from lo to hi puts its labelled ticks: with `integers` (every x
+// a whole number, as iterations are) the whole numbers from lo to hi, every
+// ceil((hi - lo) / 10)-th one; otherwise five ticks, lo to hi evenly.
+std::vector<double> AxisTicks(double lo, double hi, bool integers);
+
 // Non-finite values are not drawn. An error when no series has a finite value,
 // when a series' x, lo or hi and y differ in length, or when the PNG cannot be written.
 core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,

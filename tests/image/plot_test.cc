@@ -145,6 +145,19 @@ TEST(PlotLines, ErrorBarsAndThinUnlistedLines) {
   EXPECT_GT(legend_blue, 0);
 }
 
+TEST(PlotLines, WholeNumberAxesAreLabelledAtWholeNumbers) {
+  // Checkpoint iterations 1..6: every one labelled, not 1, 2.25, 3.5, ...
+  EXPECT_EQ(AxisTicks(1, 6, true), (std::vector<double>{1, 2, 3, 4, 5, 6}));
+  // 0..40 in steps of ceil(40 / 10) = 4: eleven labels; a range not starting at a whole number starts at the next.
+  const auto forty = AxisTicks(0, 40, true);
+  ASSERT_EQ(forty.size(), 11u);
+  EXPECT_EQ(forty[1], 4);
+  EXPECT_EQ(forty.back(), 40);
+  EXPECT_EQ(AxisTicks(0.5, 3, true), (std::vector<double>{1, 2, 3}));
+  // Anything else: five ticks from lo to hi.
+  EXPECT_EQ(AxisTicks(0, 1, false), (std::vector<double>{0, 0.25, 0.5, 0.75, 1}));
+}
+
 TEST(PlotLines, IntervalsOfAnotherLengthAreErrors) {
   Series s{"SR", {0.2, 0.4}, kRed};
   s.hi = {0.3};
