@@ -273,8 +273,10 @@ PY
   done
 }
 
-dataset benchmark benchmark
-has_part r2r-like && dataset r2r-like r2r-like
+# Only the datasets this call's parts train on (a pack merged from other calls
+# keeps theirs).
+if has_part main || has_part ablation; then dataset benchmark benchmark; fi
+if has_part r2r-like; then dataset r2r-like r2r-like; fi
 n=${#RUNS[@]}
 worked=0 worked_s=0  # runs this call trained or evaluated, and their time (for the ETA)
 for i in "${!RUNS[@]}"; do

@@ -5,8 +5,9 @@
 # episodes and the best of them on both whole validation splits, summary.json
 # naming every file, the report and its pictures; a second call with the same
 # arguments redoes nothing and packs the results, from which the report comes
-# out the same without the datasets; the ablation run by another call in
-# another directory merges into the same pack; an unfinished run is resumed
+# out the same without the datasets; the ablation and then the R2R-like pair,
+# each run by another call in another directory, merge into the same pack
+# (the R2R-like call making only its own dataset); an unfinished run is resumed
 # from its checkpoint, and another config in the same directory is refused.
 # Usage: experiment_smoke_test.sh PATH/TO/law SRC
 source "$(dirname "$0")/../cli/lib.sh"
@@ -122,6 +123,25 @@ mv "$EXP2/datasets" "$EXP2/datasets.away"
 check "without either call's datasets, the merged report comes out the same" "cmp -s $DIR/merged/RESULTS.md $DIR/merged-again.md"
 mv "$EXP/datasets.away" "$EXP/datasets"
 mv "$EXP2/datasets.away" "$EXP2/datasets"
+# The R2R-like pair alone, in a third directory: it makes only its own dataset, and
+# the pack keeps the benchmark dataset of the calls before.
+EXP4="$DIR/exp4"
+timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP4" --parts r2r-like --seeds 1 \
+  --pack "$DIR/pack" --merge --report "$DIR/merged4/RESULTS.md" > "$DIR/merge4.log" 2>&1
+rc=$?
+check "the R2R-like pair alone merges into the pack (exit $rc), making only the R2R-like dataset" \
+  "[ $rc -eq 0 ] && [ \"\$(ls '$EXP4/datasets')\" = r2r-like ]"
+[ $rc -eq 0 ] || tail -n 30 "$DIR/merge4.log"
+check "the pack then names both datasets and 9 runs" "python3 - '$DIR/pack' <<'PY'
+import json, os, sys
+s = json.load(open(f'{sys.argv[1]}/summary.json'))
+assert [d['name'] for d in s['datasets']] == ['benchmark', 'r2r-like'], s['datasets']
+assert all(os.path.isfile(os.path.join(sys.argv[1], d['stats']['val_unseen'])) for d in s['datasets'])
+r2r = sorted(r['supervision'] for r in s['runs'] if r['dataset'] == 'r2r-like')
+assert r2r == ['goal', 'law-pano'], r2r
+assert len(s['runs']) == 9 and len(s['commands']) == 3, (len(s['runs']), s['commands'])
+PY"
+check "the report merged from the three calls has the R2R-like tables" "grep -q '### r2r-like, val_unseen' '$DIR/merged4/RESULTS.md'"
 # Another config is refused and leaves the pack as it was.
 before=$(find "$DIR/pack" -type f | sort | xargs md5sum | md5sum)
 cp -r "$EXP2" "$DIR/exp3"
@@ -135,7 +155,7 @@ check "merging another config is refused, naming it (exit $rc), and the pack is 
 python3 scripts/experiment-pack.py "$EXP" "$DIR/pack" > "$DIR/refused2.log" 2>&1
 rc=$?
 check "packing over the merged pack without --merge is refused (exit $rc), naming the runs it would drop" \
-  "[ $rc -ne 0 ] && grep -q '3 run(s) of this preset and config' '$DIR/refused2.log' && grep -q 'law-step' '$DIR/refused2.log' && \
+  "[ $rc -ne 0 ] && grep -q '5 run(s) of this preset and config' '$DIR/refused2.log' && grep -q 'law-step' '$DIR/refused2.log' && \
    [ \"\$(find '$DIR/pack' -type f | sort | xargs md5sum | md5sum)\" = '$before' ]"
 
 # An unfinished run (its last checkpoint and evaluations gone) is resumed.
