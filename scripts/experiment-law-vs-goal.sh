@@ -86,7 +86,7 @@ case "$PRESET" in
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
     PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour | wide | wide-stop)  # one dataset and encoders; wide: its own model and length
+  four-hour | wide | wide-stop)  # one dataset and encoders; wide and wide-stop: their own model and length
     # Checkpoints chosen on 800 val_seen episodes (200 resolve SR to +-0.06, more
     # than a run's checkpoints differ; docs/RECIPE.md round 6). The committed
     # four-hour results chose on 200 (their summary.json says so).
