@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A slow actor (alive and reporting, but each step takes 0.25 s: LAW_DELAY_AT
+# A slow actor (alive and reporting, but each step takes 0.5 s: LAW_DELAY_AT
 # seam) does not hang a sync iteration: when the learner pauses collection, the
 # slow actor is still finishing its running episodes; the learner waits
 # service.drain_seconds for it, names it in one line and trains without those
@@ -7,6 +7,9 @@
 # so the next one trains on them), and the run ends with every episode stored
 # exactly once: at the end the learner waits (service.flush_seconds) until the
 # slow actor has finished, sent and stopped. It is never taken for a silent one.
+# The step delay keeps the slow actor's running episodes seconds beyond
+# drain_seconds (an episode here is ~12 steps): at 0.25 s they sometimes ended
+# just past it, so the warning came with nothing left to arrive late.
 # Usage: service_slow_actor_test.sh BIN SRC
 source "$(dirname "$0")/lib.sh"
 make_dataset
@@ -14,7 +17,7 @@ D=67
 CFG_ITERATIONS=3 CFG_UPDATE_SIZE=12 make_config "$DIR/cfg.yaml" "service: {resend_seconds: 2, drain_seconds: 2}"
 start L "$BIN/law-learner" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --domain $D --run slow
 start A0 "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" --actor-id 0 --domain $D --run slow
-start A1 env LAW_DELAY_AT=actor.step:250 "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" \
+start A1 env LAW_DELAY_AT=actor.step:500 "$BIN/law-actor" --config "$DIR/cfg.yaml" --run-dir "$DIR/run" \
   --actor-id 1 --domain $D --run slow
 check "the learner trains without the slow actor's last episodes and names it" \
   "wait_for $DIR/L.log 'training without the last episodes of actor 1 ' 240"
