@@ -9,22 +9,23 @@
 # the whole of val_seen and val_unseen (val_unseen never chooses anything).
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
-#   scripts/experiment-law-vs-goal.sh [--preset smoke|hour|four-hour|wide|wide-stop|paper] [--seeds N] [--parts LIST]
+#   scripts/experiment-law-vs-goal.sh [--preset wide-stop|wide|four-hour|hour|paper|smoke] [--seeds N|A-B] [--parts LIST]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
-#            four-hour (default): 3 seeds of goal, LAW pano, the ablation and the
-#            R2R-like pair (21 runs): 6-7 min a run, 2.5 h, 2 cores
-#            (configs/experiment/four-hour.yaml: a teacher-forcing phase, then DAgger).
-#            wide: the four-hour preset's data with round 4's best model and length
-#            (configs/experiment/wide.yaml: GRUs of 128, 5 DAgger iterations), checkpoints
-#            chosen on 800 val_seen episodes, ~11 min a run.
-#            wide-stop: wide with the oracles' STOP radius at 1.5 m instead of 0.5 m
-#            (configs/experiment/wide-stop.yaml; docs/RECIPE.md round 7).
+#            wide-stop (default): 3 seeds of goal, LAW pano, the ablation and the
+#            R2R-like pair (21 runs) on 80 + 20 houses, ~4 h on 2 cores: a
+#            teacher-forcing phase, 5 DAgger iterations, GRUs of 128, the oracles'
+#            STOP radius at 1.5 m instead of 0.5 m (configs/experiment/wide-stop.yaml;
+#            docs/RECIPE.md rounds 4-7); checkpoints chosen on 800 val_seen episodes.
+#            wide: wide-stop at the 0.5 m radius (configs/experiment/wide.yaml).
+#            four-hour: the same data with GRUs of 64 and 3 DAgger iterations
+#            (configs/experiment/four-hour.yaml), 6-7 min a run, 2.7 h for the 21.
 #            hour: the earlier, smaller recipe (10 houses; 3 DAgger iterations of 150).
 #            paper: the paper's model sizes and VLN-CE's schedule (configs/paper.yaml,
 #            10 iterations of 5,000 episodes) for bigger machines.
-# --seeds    seeds of every supervision on every dataset
+# --seeds    N: seeds 1..N of every supervision on every dataset; A-B: seeds A..B
+#            (more seeds in a later call, into its own --out, merged with --merge)
 # --pack     also write the compact per-episode results and everything the report
 #            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide, -wide-stop), so that
 #            `law experiment-report --summary DIR/summary.json` regenerates the report
@@ -50,7 +51,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 ARGS="$*"
-PRESET=four-hour
+PRESET=wide-stop
 PACK=""
 
 SEEDS=""
@@ -112,7 +113,13 @@ case "$PRESET" in
   *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
-[[ "$SEEDS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --seeds needs a positive number, got '$SEEDS'" >&2; exit 2; }
+[[ "$SEEDS" =~ ^([1-9][0-9]*-)?[1-9][0-9]*$ ]] || {
+  echo "experiment: --seeds needs a positive number N or a range A-B, got '$SEEDS'" >&2
+  exit 2
+}
+SEED_FROM=1 SEED_TO=$SEEDS
+[[ "$SEEDS" == *-* ]] && SEED_FROM=${SEEDS%-*} SEED_TO=${SEEDS#*-}
+[ "$SEED_FROM" -le "$SEED_TO" ] || { echo "experiment: --seeds $SEEDS: the range ends before it starts" >&2; exit 2; }
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
 for p in ${PARTS//,/ }; do
   case "$p" in main|ablation|r2r-like) ;; *) echo "experiment: unknown part '$p' in --parts (main, ablation, r2r-like)" >&2; exit 2 ;; esac
@@ -203,7 +210,7 @@ dataset() {  # dataset NAME PRESET
 # ---- runs: the service (learner + actors), then every checkpoint evaluated
 # Seed by seed, so that an experiment cut short still holds every part's first seeds.
 RUNS=()
-for s in $(seq 1 "$SEEDS"); do
+for s in $(seq "$SEED_FROM" "$SEED_TO"); do
   has_part main && RUNS+=("benchmark goal $s" "benchmark law-pano $s")
   has_part ablation && RUNS+=("benchmark law-step $s" "benchmark law-2 $s" "benchmark law-4 $s")
   has_part r2r-like && RUNS+=("r2r-like goal $s" "r2r-like law-pano $s")

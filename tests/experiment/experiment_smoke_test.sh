@@ -123,22 +123,22 @@ mv "$EXP2/datasets" "$EXP2/datasets.away"
 check "without either call's datasets, the merged report comes out the same" "cmp -s $DIR/merged/RESULTS.md $DIR/merged-again.md"
 mv "$EXP/datasets.away" "$EXP/datasets"
 mv "$EXP2/datasets.away" "$EXP2/datasets"
-# The R2R-like pair alone, in a third directory: it makes only its own dataset, and
-# the pack keeps the benchmark dataset of the calls before.
+# The R2R-like pair alone, in a third directory, at seed 2 only (a seed range): it
+# makes only its own dataset, and the pack keeps the benchmark dataset of the calls before.
 EXP4="$DIR/exp4"
-timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP4" --parts r2r-like --seeds 1 \
+timeout 900 scripts/experiment-law-vs-goal.sh --preset smoke --out "$EXP4" --parts r2r-like --seeds 2-2 \
   --pack "$DIR/pack" --merge --report "$DIR/merged4/RESULTS.md" > "$DIR/merge4.log" 2>&1
 rc=$?
 check "the R2R-like pair alone merges into the pack (exit $rc), making only the R2R-like dataset" \
   "[ $rc -eq 0 ] && [ \"\$(ls '$EXP4/datasets')\" = r2r-like ]"
 [ $rc -eq 0 ] || tail -n 30 "$DIR/merge4.log"
-check "the pack then names both datasets and 9 runs" "python3 - '$DIR/pack' <<'PY'
+check "the pack then names both datasets and 9 runs (the R2R-like pair at seed 2)" "python3 - '$DIR/pack' <<'PY'
 import json, os, sys
 s = json.load(open(f'{sys.argv[1]}/summary.json'))
 assert [d['name'] for d in s['datasets']] == ['benchmark', 'r2r-like'], s['datasets']
 assert all(os.path.isfile(os.path.join(sys.argv[1], d['stats']['val_unseen'])) for d in s['datasets'])
-r2r = sorted(r['supervision'] for r in s['runs'] if r['dataset'] == 'r2r-like')
-assert r2r == ['goal', 'law-pano'], r2r
+r2r = sorted((r['supervision'], r['seed']) for r in s['runs'] if r['dataset'] == 'r2r-like')
+assert r2r == [('goal', 2), ('law-pano', 2)], r2r
 assert len(s['runs']) == 9 and len(s['commands']) == 3, (len(s['runs']), s['commands'])
 PY"
 check "the report merged from the three calls has the R2R-like tables" "grep -q '### r2r-like, val_unseen' '$DIR/merged4/RESULTS.md'"
