@@ -37,6 +37,17 @@ def run_order(r):
     return (r["seed"], order.index(key) if key in order else len(order), r["name"])
 
 
+def example_seeds(runs):
+    """Per dataset, the seed whose goal and LAW pano agents the report's examples draw
+    (tools/experiment_figures.cc: seed 1 when both have it, else the lowest both have)."""
+    have = {}
+    for r in runs:
+        if r["supervision"] in ("goal", "law-pano") and any(e["split"] == "val_unseen" for e in r["evals"]):
+            have.setdefault((r["dataset"], r["supervision"]), set()).add(r["seed"])
+    common = {ds: ss & have.get((ds, "law-pano"), set()) for (ds, sup), ss in have.items() if sup == "goal"}
+    return {ds: 1 if 1 in c else min(c) for ds, c in common.items() if c}
+
+
 def main(argv):
     if len(argv) not in (3, 4) or (len(argv) == 4 and argv[3] != "--merge"):
         sys.exit("usage: experiment-pack.py OUT PACK [--merge]")
@@ -109,6 +120,8 @@ def main(argv):
             shutil.copy(os.path.join(out, f), os.path.join(pack, f))
         for o in d["oracles"]:
             o["results"] = results(o["results"], False)
+    # Positions only for the agents the report's examples draw, chosen over the merged runs.
+    drawn = example_seeds(old_runs + s["runs"])
     for r in s["runs"]:
         rd = r["run_dir"]
         os.makedirs(os.path.join(pack, rd), exist_ok=True)
@@ -122,7 +135,7 @@ def main(argv):
             put(os.path.join(rd, "metrics", "learner.jsonl.gz"),
                 "".join(json.dumps({k: l[k] for k in keys if k in l}, separators=(",", ":")) + "\n" for l in lines))
             r["metrics"] = os.path.join(rd, "metrics", "learner.jsonl.gz")
-        draw = r["seed"] == 1 and r["supervision"] in ("goal", "law-pano")
+        draw = r["supervision"] in ("goal", "law-pano") and drawn.get(r["dataset"]) == r["seed"]
         for e in r["evals"]:
             e["results"] = results(e["results"], draw and e["split"] == "val_unseen")
         for e in r["selection"]["evals"]:
