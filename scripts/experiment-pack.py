@@ -37,15 +37,16 @@ def run_order(r):
     return (r["seed"], order.index(key) if key in order else len(order), r["name"])
 
 
-def example_seeds(runs):
-    """Per dataset, the seed whose goal and LAW pano agents the report's examples draw
-    (tools/experiment_figures.cc: seed 1 when both have it, else the lowest both have)."""
+def example_agents(runs):
+    """The (dataset, supervision, seed) of the agents the report's examples draw: per dataset
+    the goal and LAW pano agents of one seed (tools/experiment_figures.cc: seed 1 when both
+    have its val_unseen eval, else the lowest seed both have)."""
     have = {}
     for r in runs:
         if r["supervision"] in ("goal", "law-pano") and any(e["split"] == "val_unseen" for e in r["evals"]):
             have.setdefault((r["dataset"], r["supervision"]), set()).add(r["seed"])
     common = {ds: ss & have.get((ds, "law-pano"), set()) for (ds, sup), ss in have.items() if sup == "goal"}
-    return {ds: 1 if 1 in c else min(c) for ds, c in common.items() if c}
+    return {(ds, sup, 1 if 1 in c else min(c)) for ds, c in common.items() if c for sup in ("goal", "law-pano")}
 
 
 def main(argv):
@@ -121,7 +122,7 @@ def main(argv):
         for o in d["oracles"]:
             o["results"] = results(o["results"], False)
     # Positions only for the agents the report's examples draw, chosen over the merged runs.
-    drawn = example_seeds(old_runs + s["runs"])
+    drawn = example_agents(old_runs + s["runs"])
     for r in s["runs"]:
         rd = r["run_dir"]
         os.makedirs(os.path.join(pack, rd), exist_ok=True)
@@ -135,7 +136,7 @@ def main(argv):
             put(os.path.join(rd, "metrics", "learner.jsonl.gz"),
                 "".join(json.dumps({k: l[k] for k in keys if k in l}, separators=(",", ":")) + "\n" for l in lines))
             r["metrics"] = os.path.join(rd, "metrics", "learner.jsonl.gz")
-        draw = r["supervision"] in ("goal", "law-pano") and drawn.get(r["dataset"]) == r["seed"]
+        draw = (r["dataset"], r["supervision"], r["seed"]) in drawn
         for e in r["evals"]:
             e["results"] = results(e["results"], draw and e["split"] == "val_unseen")
         for e in r["selection"]["evals"]:
