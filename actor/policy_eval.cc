@@ -47,6 +47,7 @@ Status RunWorker(Shared& sh, policy::ActingPolicy& policy, int K) {
     size_t result = 0;  // index into results
     std::shared_ptr<const sim::World> world;
     std::vector<geometry::Vec3> positions;
+    std::vector<int> actions;
     int prev = -1;
     bool active = false;
   };
@@ -81,6 +82,7 @@ Status RunWorker(Shared& sh, policy::ActingPolicy& policy, int K) {
       s.result = r;
       s.world = *w;
       s.positions = {env.sim(k).pose().position};
+      s.actions.clear();
       s.prev = -1;
       s.active = true;
       return Status::Ok();
@@ -114,10 +116,13 @@ Status RunWorker(Shared& sh, policy::ActingPolicy& policy, int K) {
     for (int k : running) {
       Slot& s = slots[k];
       s.positions.push_back(env.sim(k).pose().position);
+      s.actions.push_back(s.prev);
       if (!env.outcome(k).done) continue;
       const auto& ep = eps[sh.order[s.result]];
-      sh.results[s.result] = eval::ScoreEpisode(*s.world, ep, sh.split.split.Gt(ep.episode_id), std::move(s.positions),
-                                                env.outcome(k).stopped, sh.opt.metric_params);
+      auto& r = sh.results[s.result];
+      r = eval::ScoreEpisode(*s.world, ep, sh.split.split.Gt(ep.episode_id), std::move(s.positions),
+                             env.outcome(k).stopped, sh.opt.metric_params);
+      r.actions = std::move(s.actions);
       sh.Done();
       LAW_RETURN_IF_ERROR(start(k));
     }

@@ -46,8 +46,12 @@ EpisodeResult RunEpisode(std::shared_ptr<const sim::World> world, const episodes
     auto o = sim.Step(*a);
     if (!o.ok()) return fail(o.status());
     r.positions.push_back(sim.pose().position);
+    r.actions.push_back(static_cast<int>(*a));
   }
-  return ScoreEpisode(*world, ep, gt, std::move(r.positions), sim.last().stopped, opt.metric_params);
+  auto actions = std::move(r.actions);
+  r = ScoreEpisode(*world, ep, gt, std::move(r.positions), sim.last().stopped, opt.metric_params);
+  r.actions = std::move(actions);
+  return r;
 }
 
 EpisodeResult ScoreEpisode(const sim::World& world, const episodes::Episode& ep, const episodes::GroundTruth* gt,

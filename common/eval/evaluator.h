@@ -20,6 +20,7 @@ namespace law::eval {
 struct EpisodeResult {
   std::string episode_id;
   std::vector<geometry::Vec3> positions;  // start, then one per step
+  std::vector<int> actions;               // one per step (sim::Action: 0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT)
   bool stopped = false;
   metrics::EpisodeMetrics metrics;
   core::Status status;  // not OK if the episode could not be run (e.g. unreachable goal)
@@ -72,7 +73,7 @@ std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results)
 std::string MetricsTable(const std::map<std::string, double>& summary);
 
 // results.json: {"summary": {metric: value}, "episodes": [{"episode_id", "positions",
-// "stopped", "metrics": {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"}}]}
+// "actions", "stopped", "metrics": {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"}}]}
 core::Status WriteResults(const std::string& path, const std::vector<EpisodeResult>& results,
                           const std::map<std::string, double>& extra_summary = {});
 

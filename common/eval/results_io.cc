@@ -26,6 +26,7 @@ core::Status WriteResults(const std::string& path, const std::vector<EpisodeResu
     const auto& m = r.metrics;
     json e = {{"episode_id", r.episode_id},
               {"positions", pos},
+              {"actions", r.actions},
               {"stopped", r.stopped},
               {"metrics",
                {{"tl", m.tl},

@@ -747,7 +747,11 @@ TEST_F(CollectorTest, BatchedEvaluationWithOneSlotIsThePerEpisodePath) {
     ASSERT_EQ(a.positions.size(), b.positions.size());
     for (size_t t = 0; t < a.positions.size(); ++t) EXPECT_LT((a.positions[t] - b.positions[t]).norm(), 1e-5f);
     EXPECT_EQ(a.stopped, b.stopped);
-    EXPECT_DOUBLE_EQ(a.metrics.ndtw, b.metrics.ndtw);
+    // One action a step, the same on both paths; STOP only as the last one, and there iff stopped.
+    EXPECT_EQ(a.actions, b.actions);
+    ASSERT_EQ(a.actions.size() + 1, a.positions.size());
+    for (size_t t = 0; t + 1 < a.actions.size(); ++t) EXPECT_NE(a.actions[t], 0) << t;
+    EXPECT_EQ(a.actions.back() == 0, a.stopped);
     EXPECT_DOUBLE_EQ(a.metrics.ne, b.metrics.ne);
   }
 }

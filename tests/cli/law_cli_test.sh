@@ -45,6 +45,14 @@ check "episode show writes a PNG" "[ -s $DIR/ep.png ]"
 "$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-pano --out "$DIR/res.json" > "$DIR/eval.txt" 2> /dev/null
 check "eval-oracle prints the metrics table" "grep -q 'TL .*NE .*OS .*SR .*SPL .*nDTW .*SDTW .*WA' $DIR/eval.txt"
 check "results.json has summary and episodes with positions" "grep -q '\"summary\"' $DIR/res.json && grep -q '\"positions\"' $DIR/res.json"
+# One action a step (1 FORWARD, 2 LEFT, 3 RIGHT), each successful oracle episode ending with its STOP (0).
+check "results.json has an action per step, STOP last" "python3 -c \"
+import json, sys
+for e in json.load(open('$DIR/res.json'))['episodes']:
+    a = e['actions']
+    assert len(a) == len(e['positions']) - 1 and 0 not in a[:-1] and set(a) <= {0, 1, 2, 3}, e['episode_id']
+    assert (a[-1] == 0) == e['stopped'] and (not e['metrics']['success'] or e['stopped']), e['episode_id']
+\""
 "$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-x 2> "$DIR/err4.txt"; rc=$?
 check "unknown oracle is refused by name" "[ $rc -ne 0 ] && grep -q \"unknown oracle 'law-x'\" $DIR/err4.txt"
 head -c 300 "$DIR/ds/train/train.json.gz" > "$DIR/trunc.json.gz"
