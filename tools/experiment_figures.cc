@@ -176,7 +176,8 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
       "## 7. Training curves\n\n"
       "Per supervision the mean over seeds (thick) and each seed (thin): the training loss of each DAgger iteration "
       "(`train_log.jsonl`), and SR and nDTW of every checkpoint on the episodes that choose the run's checkpoint "
-      "(the selection split's first episodes), or on val_unseen when the runs chose none.\n\n";
+      "(the selection split's first episodes), or on val_unseen when the runs chose none. **No STOP**: the share "
+      "of those episodes that ran out of steps without calling STOP.\n\n";
   for (const auto& d : x.datasets) {
     md += fmt::format("### {}\n\n", d.name);
     const auto sups = Supervisions(x, d.name);
@@ -197,12 +198,12 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
     };
     std::string table = fmt::format(
         "| supervision | seeds | iterations logged | final loss | {} SR by checkpoint iteration (mean over "
-        "seeds) | checkpoints chosen |\n|---|---:|---:|---:|---|---|\n",
+        "seeds) | no STOP by checkpoint iteration | checkpoints chosen |\n|---|---:|---:|---:|---|---|---|\n",
         curve_split);
     for (const auto& s : sups) {
       const auto runs = RunsOf(x, d.name, s);
       const image::Rgb colour = ColourOf(s, sups);
-      std::map<int64_t, std::vector<double>> loss_by_it, sr_by_it, ndtw_by_it;
+      std::map<int64_t, std::vector<double>> loss_by_it, sr_by_it, ndtw_by_it, no_stop_by_it;
       auto thin = [&](std::vector<image::Series>& out, const std::string& name, std::vector<double> xs,
                       std::vector<double> ys) {
         if (ys.empty()) return;
@@ -226,6 +227,8 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
           endtw.push_back(m[static_cast<int>(Metric::kNdtw)]);
           sr_by_it[e->iteration].push_back(esr.back());
           ndtw_by_it[e->iteration].push_back(endtw.back());
+          if (const Ends ends = EndsOf(e->results, metrics::MetricParams{}.success_distance); ends.n)
+            no_stop_by_it[e->iteration].push_back(ends.no_stop);
         }
         if (runs.size() > 1) {
           const std::string name = fmt::format("{} seed {}", s, r->seed);
@@ -245,11 +248,14 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
       mean_series(loss, loss_by_it);
       mean_series(sr, sr_by_it);
       mean_series(ndtw, ndtw_by_it);
-      std::vector<std::string> sr_text;
-      for (const auto& [it, v] : sr_by_it)
-        sr_text.push_back(
-            fmt::format("{}: {:.3f}{}", it, eval::MeanWithInterval(v).mean,
-                        v.size() == runs.size() ? "" : fmt::format(" ({} of {} seeds)", v.size(), runs.size())));
+      auto by_it_text = [&](const std::map<int64_t, std::vector<double>>& by_it) {
+        std::vector<std::string> text;
+        for (const auto& [it, v] : by_it)
+          text.push_back(
+              fmt::format("{}: {:.3f}{}", it, eval::MeanWithInterval(v).mean,
+                          v.size() == runs.size() ? "" : fmt::format(" ({} of {} seeds)", v.size(), runs.size())));
+        return text.empty() ? std::string("no evals") : fmt::format("{}", fmt::join(text, ", "));
+      };
       size_t logged = 0;
       bool any_log = false;
       std::vector<double> final_losses;
@@ -261,9 +267,10 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
         if (r->selected_iteration >= 0) chosen.push_back(fmt::format("seed {}: {}", r->seed, r->selected_iteration));
       }
       table += fmt::format(
-          "| {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(), any_log ? std::to_string(logged) : "—",
+          "| {} | {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(),
+          any_log ? std::to_string(logged) : "—",
           final_losses.empty() ? "—" : fmt::format("{:.4f}", eval::MeanWithInterval(final_losses).mean),
-          sr_text.empty() ? "no evals" : fmt::format("{}", fmt::join(sr_text, ", ")),
+          by_it_text(sr_by_it), by_it_text(no_stop_by_it),
           chosen.empty() ? "the last" : fmt::format("{}", fmt::join(chosen, ", ")));
     }
     const std::string base = "curves-" + SafeFileName(d.name);

@@ -174,6 +174,13 @@ a, b = ends("goal-val_unseen"), ends("law-2-val_unseen")
 t2 = lambda i: f"{(a[i] + b[i]) / 2:.3f} ± {12.706204736174696 * abs(a[i] - b[i]) / 2:.3f}"
 goal = row(ends_md, "| val_unseen | goal |")
 expect("goal val_unseen: seeds, SR and no STOP over two seeds", [goal[2], goal[3], goal[7]], ["2", t2(0), t2(4)])
+# Training curves, no STOP by checkpoint iteration (val_unseen: these runs chose none): goal's
+# iteration 1 is seed 1's alone (the doctored LAW #4 results), iteration 2 the mean of both seeds.
+no_stop = lambda name: sum(not e["stopped"] for e in load(name)) / len(load(name))
+curves = report.split("## 7. Training curves", 1)[1].split("\n### ", 2)[1]
+expect("goal's no STOP by checkpoint iteration", row(curves, "| goal |")[5],
+       f"1: {no_stop('law-4-val_unseen'):.3f} (1 of 2 seeds), "
+       f"2: {(no_stop('goal-val_unseen') + no_stop('law-2-val_unseen')) / 2:.3f}")
 # Dataset sizes and the share below 0.8 from the stats file.
 st = json.load(open(f"{res}/../stats-val_unseen.json"))
 k, n = st["ndtw_below_0_8"], sum(st["ndtw_shortest_step_histogram"])
