@@ -1,5 +1,6 @@
 // `law dataset gen|stats`, `law episode show`, `law eval-oracle`.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -8,6 +9,7 @@
 
 #include "common/core/fileio.h"
 #include "common/core/progress.h"
+#include "common/core/rng.h"
 #include "common/datagen/generator.h"
 #include "common/eval/evaluator.h"
 #include "common/image/canvas.h"
@@ -20,6 +22,7 @@ namespace law::tools {
 namespace {
 
 namespace fs = std::filesystem;
+using core::Result;
 using core::Status;
 
 std::string DefaultVocabPath() {
@@ -261,7 +264,40 @@ Status RunShow(const ShowArgs& a) {
 struct EvalArgs {
   std::string dataset, split, oracle, out, scenes;
   int threads = 0;
+  float label_shift = 0;   // > 0: count the labels a sideways shift of this many metres changes
+  float action_noise = 0;  // share of steps that take a random move instead of the label
+  uint64_t seed = 0;
 };
+
+// The oracle as the agent, optionally taking a random move (forward, left or
+// right; never STOP) at a share of its steps, so that it also visits states off
+// its own path as a learning agent does; with a label shift, it counts at every
+// state whether the label changes when the agent stands that far to its side.
+struct ShiftCounts {
+  std::atomic<int64_t> states{0}, changed{0};
+};
+eval::AgentFactory NoisyOracleFactory(const oracle::OracleSpec& spec, const EvalArgs& a,
+                                      std::shared_ptr<ShiftCounts> counts) {
+  return [spec, a, counts](const sim::World& w, const episodes::Episode& ep,
+                           const episodes::GroundTruth* gt) -> Result<eval::AgentFn> {
+    LAW_ASSIGN_OR_RETURN(auto made, oracle::MakeOracle(spec, w.navmesh(), ep, gt));
+    std::shared_ptr<const oracle::Oracle> o(std::move(made));
+    auto rng = std::make_shared<core::Rng>(
+        core::DeriveSeed(a.seed, "eval-oracle-noise", {std::hash<std::string>{}(ep.episode_id)}));
+    const nav::NavMesh* nav = &w.navmesh();
+    return eval::AgentFn([o, rng, nav, counts, a](const sim::Simulator& s) -> Result<sim::Action> {
+      LAW_ASSIGN_OR_RETURN(sim::Action label, o->Label(s.pose()));
+      if (a.label_shift > 0)
+        if (auto changed = oracle::LabelChangesSideways(*o, *nav, s.pose(), label, a.label_shift)) {
+          ++counts->states;
+          counts->changed += *changed;
+        }
+      if (label != sim::Action::kStop && a.action_noise > 0 && rng->Uniform() < a.action_noise)
+        return static_cast<sim::Action>(rng->UniformInt(1, 3));
+      return label;
+    });
+  };
+}
 
 Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto spec, oracle::ParseOracle(a.oracle));
@@ -269,14 +305,34 @@ Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes, need_gt));
   eval::EvalOptions opt;
   opt.threads = a.threads;
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split, eval::OracleAgentFactory(spec), opt));
+  auto counts = std::make_shared<ShiftCounts>();
+  const bool plain = a.label_shift == 0 && a.action_noise == 0;
+  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split,
+                                                    plain ? eval::OracleAgentFactory(spec)
+                                                          : NoisyOracleFactory(spec, a, counts),
+                                                    opt));
   auto summary = eval::Summary(results);
-  std::printf("%s on %s/%s: %zu episodes (%d errors)\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
-              results.size(), static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
+  std::printf("%s on %s/%s: %zu episodes (%d errors)%s\n%s", spec.Name().c_str(), a.dataset.c_str(),
+              a.split.c_str(), results.size(), static_cast<int>(summary["errors"]),
+              a.action_noise > 0 ? fmt::format(", a random move at {:g}% of the steps", 100 * a.action_noise).c_str()
+                                 : "",
+              eval::MetricsTable(summary).c_str());
+  if (a.label_shift > 0) {
+    const int64_t n = counts->states, k = counts->changed;
+    std::printf("labels that a %.2f m shift to the left or right changes: %lld of %lld states (%.1f%%)\n",
+                a.label_shift, static_cast<long long>(k), static_cast<long long>(n), n ? 100.0 * k / n : 0.0);
+    summary["label_shift_m"] = a.label_shift;
+    summary["label_shift_states"] = static_cast<double>(n);
+    summary["label_shift_changed"] = n ? static_cast<double>(k) / n : NAN;
+  }
   for (const auto& r : results)
     if (!r.status.ok()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.status.ToString().c_str());
   if (!a.out.empty()) {
-    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results));
+    std::map<std::string, double> extra;
+    for (const char* k : {"label_shift_m", "label_shift_states", "label_shift_changed"})
+      if (summary.count(k)) extra[k] = summary[k];
+    if (a.action_noise > 0) extra["action_noise"] = a.action_noise;
+    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results, extra));
     std::printf("wrote %s\n", a.out.c_str());
   }
   return Status::Ok();
@@ -342,6 +398,15 @@ void RegisterDatasetCommands(CLI::App& app) {
   e->add_option("--out", ev->out, "results.json");
   e->add_option("--scenes", ev->scenes, "scene directory (default DATASET/scenes)");
   e->add_option("--threads", ev->threads, "threads (0 = all cores)");
+  e->add_option("--label-shift", ev->label_shift,
+                "metres: at every state, whether the label changes with the agent that far to its left or right "
+                "(how much the labels hang on where exactly the agent stands)")
+      ->check(CLI::Range(0.0f, 5.0f));
+  e->add_option("--action-noise", ev->action_noise,
+                "share of steps that take a random move instead of the label (states off the oracle's path, as a "
+                "learning agent visits)")
+      ->check(CLI::Range(0.0f, 1.0f));
+  e->add_option("--seed", ev->seed, "seed of the random moves");
   e->callback([ev] { Finish(RunEvalOracle(*ev)); });
 }
 

@@ -132,6 +132,24 @@ std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& e
   return out;
 }
 
+std::optional<bool> LabelChangesSideways(const Oracle& oracle, const nav::NavMesh& nav, const Pose& pose,
+                                                 agent::Action label, float shift) {
+  Vec3 right = geometry::ForwardVector(pose.rotation).cross(Vec3::UnitY());
+  right.y() = 0;
+  if (right.norm() < 1e-6f) return std::nullopt;
+  right.normalize();
+  std::optional<bool> changed;
+  for (float side : {-shift, shift}) {
+    const Vec3 want = pose.position + side * right;
+    auto on = nav.Snap(want, 0.5f);
+    if (!on.ok() || ((*on - want).cwiseProduct(Vec3(1, 0, 1))).norm() > 0.05f) continue;
+    auto there = oracle.Label(Pose{*on, pose.rotation});
+    if (!there.ok()) continue;  // e.g. a patch of navmesh the goal cannot be reached from
+    changed = changed.value_or(false) || *there != label;
+  }
+  return changed;
+}
+
 Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav, const episodes::Episode& ep,
                                            const episodes::GroundTruth* gt) {
   if (ep.goals.empty()) return Status::InvalidArgument("episode {} has no goal", ep.episode_id);

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,14 @@ std::vector<Vec3> PanoWaypoints(const episodes::Episode& ep);
 std::vector<Vec3> StepWaypoints(const episodes::Episode& ep, const episodes::GroundTruth& gt);
 std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& ep, const episodes::GroundTruth& gt,
                              int n);
+
+// How much a label hangs on where exactly the agent stands: whether the oracle's
+// label at the pose moved `shift` metres to the agent's left, or to its right
+// (same heading), differs from `label`, its label at `pose`. Only shifted points
+// on the navmesh (snapped within 5 cm) from which the oracle can label count;
+// nullopt when neither does.
+std::optional<bool> LabelChangesSideways(const Oracle& oracle, const nav::NavMesh& nav, const Pose& pose,
+                                         agent::Action label, float shift);
 
 // The oracle `spec` for an episode (gt needed for law-step and law-N).
 core::Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::NavMesh& nav,

@@ -205,6 +205,30 @@ TEST_F(OpenRoom, StepWaypointsEndAtTheGoal) {
   EXPECT_EQ(StepWaypoints(ep, gt).size(), 12u);
 }
 
+TEST_F(OpenRoom, ANearTargetMakesTheLabelHangOnSmallSidewaysShifts) {
+  // Facing -z at the origin. A LAW target 0.6 m ahead: 0.2 m to either side it lies
+  // atan(0.2 / 0.6) = 18.4 deg off the heading, beyond one turn (15 deg), so the
+  // label turns; the goal 3.5 m ahead is 3.3 deg off there: forward all the same.
+  const Vec3 goal = P(0, -3.5f);
+  LawOracle near(*nav_, {P(0, -0.6f), goal}, goal);
+  GoalOracle far(*nav_, goal);
+  const Pose pose = At(0, 0);
+  ASSERT_EQ(*near.Label(pose), agent::Action::kMoveForward);
+  ASSERT_EQ(*far.Label(pose), agent::Action::kMoveForward);
+  EXPECT_EQ(*near.Label(At(0.2f, 0)), agent::Action::kTurnLeft);
+  EXPECT_EQ(LabelChangesSideways(near, *nav_, pose, agent::Action::kMoveForward, 0.2f), std::optional<bool>(true));
+  EXPECT_EQ(LabelChangesSideways(far, *nav_, pose, agent::Action::kMoveForward, 0.2f), std::optional<bool>(false));
+  // At 0.1 m the near target is 9.5 deg off: forward too.
+  EXPECT_EQ(LabelChangesSideways(near, *nav_, pose, agent::Action::kMoveForward, 0.1f), std::optional<bool>(false));
+  // Against the +x wall (inner face at x = 6, the navmesh 0.1 m inside it), a 0.5 m
+  // shift to the right leaves the navmesh: only the left one counts.
+  const Pose wall = At(5.85f, 0);
+  GoalOracle along(*nav_, P(5.85f, -3.5f));
+  EXPECT_EQ(LabelChangesSideways(along, *nav_, wall, agent::Action::kMoveForward, 0.5f), std::optional<bool>(false));
+  // 20 m to either side is outside the 12 m room: nothing to compare.
+  EXPECT_EQ(LabelChangesSideways(along, *nav_, pose, agent::Action::kMoveForward, 20.0f), std::nullopt);
+}
+
 TEST(Oracle, ParseNames) {
   EXPECT_EQ(ParseOracle("goal")->kind, OracleKind::kGoal);
   EXPECT_EQ(ParseOracle("law-pano")->kind, OracleKind::kLawPano);
