@@ -34,7 +34,7 @@ law_add_test(sim_test SOURCES sim/simulator_test.cc sim/thirdparty_scenes_test.c
 law_add_test(image_test SOURCES image/plot_test.cc LIBS law_image)
 law_add_test(viz_test SOURCES viz/topdown_map_test.cc LIBS law_viz)
 law_add_test(metrics_test SOURCES metrics/metrics_test.cc LIBS law_metrics)
-law_add_test(eval_test SOURCES eval/stats_test.cc LIBS law_eval)
+law_add_test(eval_test SOURCES eval/stats_test.cc eval/no_stop_test.cc LIBS law_eval)
 law_add_test(episodes_test SOURCES episodes/episodes_test.cc LIBS law_episodes nlohmann_json::nlohmann_json)
 law_add_test(oracle_test SOURCES oracle/oracle_test.cc LIBS law_oracle)
 law_add_test(datagen_test SOURCES datagen/datagen_test.cc LIBS law_datagen law_eval nlohmann_json::nlohmann_json)

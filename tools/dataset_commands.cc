@@ -327,8 +327,10 @@ Status RunEvalOracle(const EvalArgs& a) {
   }
   for (const auto& r : results)
     if (!r.status.ok()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.status.ToString().c_str());
+  const auto ends = eval::CountNoStopEnds(results);
+  std::printf("%s\n", eval::NoStopLine(ends).c_str());
   if (!a.out.empty()) {
-    std::map<std::string, double> extra;
+    std::map<std::string, double> extra = eval::NoStopSummary(ends);
     for (const char* k : {"label_shift_m", "label_shift_states", "label_shift_changed"})
       if (summary.count(k)) extra[k] = summary[k];
     if (a.action_noise > 0) extra["action_noise"] = a.action_noise;

@@ -121,8 +121,10 @@ Status RunEval(const EvalArgs& a) {
   std::printf("%s (iteration %llu) on %s/%s: %zu episodes (%d errors)\n%s", a.checkpoint.c_str(),
               static_cast<unsigned long long>(ckpt.iteration), a.dataset.c_str(), a.split.c_str(), results.size(),
               static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
+  const auto ends = eval::CountNoStopEnds(results);
+  std::printf("%s\n", eval::NoStopLine(ends).c_str());
   if (!a.out.empty()) {
-    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results));
+    LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results, eval::NoStopSummary(ends)));
     std::printf("wrote %s\n", a.out.c_str());
   }
   if (a.render > 0) {

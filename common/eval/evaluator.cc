@@ -129,6 +129,38 @@ std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results)
   return s;
 }
 
+NoStopEnds CountNoStopEnds(const std::vector<EpisodeResult>& results, int stuck_steps) {
+  NoStopEnds e;
+  for (const auto& r : results) {
+    if (!r.status.ok() || r.actions.size() + 1 != r.positions.size()) continue;
+    ++e.episodes;
+    if (r.stopped) continue;
+    ++e.no_stop;
+    size_t still = r.actions.size();  // the first step of the run of steps that did not move the agent
+    while (still > 0 && (r.positions[still] - r.positions[still - 1]).norm() <= 0.01f) --still;
+    if (r.actions.size() - still < static_cast<size_t>(std::max(1, stuck_steps))) {
+      ++e.moving;
+      continue;
+    }
+    bool turns = false, forward = false;
+    for (size_t t = still; t < r.actions.size(); ++t) (r.actions[t] == 1 ? forward : turns) = true;
+    ++(turns && forward ? e.both : turns ? e.turning : e.pressing_forward);
+  }
+  return e;
+}
+
+std::string NoStopLine(const NoStopEnds& e, int stuck_steps) {
+  return fmt::format(
+      "no STOP: {} of {} episodes; stuck {}+ steps turning in place {}, pressing forward {}, both {}; moving {}",
+      e.no_stop, e.episodes, stuck_steps, e.turning, e.pressing_forward, e.both, e.moving);
+}
+
+std::map<std::string, double> NoStopSummary(const NoStopEnds& e) {
+  if (e.episodes == 0) return {};
+  const double n = e.episodes;
+  return {{"no_stop", e.no_stop / n}, {"no_stop_turning", e.turning / n}, {"no_stop_pressing_forward", e.pressing_forward / n}};
+}
+
 std::string MetricsTable(const std::map<std::string, double>& s) {
   auto get = [&](const char* k) {
     auto it = s.find(k);

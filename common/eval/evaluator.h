@@ -69,6 +69,19 @@ core::Result<std::vector<EpisodeResult>> RunSplit(const SplitWorlds& split, cons
                                                   const EvalOptions& options);
 
 std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results);
+
+// The episodes that ran out of steps (no STOP), by what the agent did after it
+// last moved: stuck when no step of its last `stuck_steps` moved it (1 cm), and
+// then only turning in place, only pressing forward into something, or both;
+// else still moving. Episodes with an error or without actions are left out.
+struct NoStopEnds {
+  int episodes = 0, no_stop = 0, turning = 0, pressing_forward = 0, both = 0, moving = 0;
+};
+NoStopEnds CountNoStopEnds(const std::vector<EpisodeResult>& results, int stuck_steps = 50);
+// "no STOP: 40 of 400 episodes; stuck 50+ steps turning in place 27, pressing forward 13, both 0; moving 0".
+std::string NoStopLine(const NoStopEnds& e, int stuck_steps = 50);
+// The same as summary entries: no_stop, no_stop_turning, no_stop_pressing_forward (shares of the episodes).
+std::map<std::string, double> NoStopSummary(const NoStopEnds& e);
 // "TL NE OS SR SPL nDTW SDTW WA" header and one row of values.
 std::string MetricsTable(const std::map<std::string, double>& summary);
 
