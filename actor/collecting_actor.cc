@@ -44,6 +44,7 @@ Status CollectingActor::ApplyWeights() {
     co.threads = cfg_.threads;
     co.max_steps = cfg_.max_steps;
     co.stop_radius = cfg_.stop_radius;
+    co.law_lookahead = cfg_.law_lookahead;
     co.seed = cfg_.seed;
     co.actor_id = opt_.actor_id;
     co.run_id = link_->control()->run_id;

@@ -139,8 +139,11 @@ Status Collector::StartNext(int k) {
   if (sup.mix == Supervision::Mix::kEither && s.mix_rng.Bernoulli(0.5)) s.spec = *sup.second;
   s.spec2.reset();
   if (sup.mix == Supervision::Mix::kBoth) s.spec2 = *sup.second;
-  s.spec.stop_radius = opt_.stop_radius;
-  if (s.spec2) s.spec2->stop_radius = opt_.stop_radius;
+  for (oracle::OracleSpec* spec : {&s.spec, s.spec2 ? &*s.spec2 : nullptr})
+    if (spec) {
+      spec->stop_radius = opt_.stop_radius;
+      spec->lookahead = opt_.law_lookahead;
+    }
   s.oracle.reset();
   s.oracle2.reset();
   s.record = store::TrajectoryRecord{};

@@ -266,6 +266,7 @@ struct EvalArgs {
   int threads = 0;
   float label_shift = 0;   // > 0: count the labels a sideways shift of this many metres changes
   float action_noise = 0;  // share of steps that take a random move instead of the label
+  float lookahead = 0.5f;  // LAW's candidates: waypoints farther than this
   uint64_t seed = 0;
 };
 
@@ -301,6 +302,7 @@ eval::AgentFactory NoisyOracleFactory(const oracle::OracleSpec& spec, const Eval
 
 Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto spec, oracle::ParseOracle(a.oracle));
+  spec.lookahead = a.lookahead;
   const bool need_gt = spec.kind == oracle::OracleKind::kLawStep || spec.kind == oracle::OracleKind::kLawN;
   LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes, need_gt));
   eval::EvalOptions opt;
@@ -409,6 +411,9 @@ void RegisterDatasetCommands(CLI::App& app) {
                 "learning agent visits)")
       ->check(CLI::Range(0.0f, 1.0f));
   e->add_option("--seed", ev->seed, "seed of the random moves");
+  e->add_option("--lookahead", ev->lookahead,
+                "LAW oracles: candidates are the waypoints farther than this (m; LAW's rule: 0.5)")
+      ->check(CLI::Range(0.25f, 3.0f));
   e->callback([ev] { Finish(RunEvalOracle(*ev)); });
 }
 

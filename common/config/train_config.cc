@@ -66,6 +66,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"progress_alpha", Field(&c->progress_alpha)},
         {"stop_weight", Field(&c->stop_weight)},
         {"stop_radius", Field(&c->stop_radius)},
+        {"law_lookahead", Field(&c->law_lookahead)},
         {"grad_clip", Field(&c->grad_clip)},
         {"train_threads", Field(&c->train_threads)},
         {"feature_cache_mb", Field(&c->feature_cache_mb)}}},
@@ -157,6 +158,10 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
   if (!(c.stop_radius >= agent::kForwardStep && c.stop_radius < 3.0f))
     return Status::InvalidArgument(
         "training config: dagger.stop_radius {} m is not in [{}, 3) (0.5: VLN-CE's goal radius)", c.stop_radius,
+        agent::kForwardStep);
+  if (!(c.law_lookahead >= agent::kForwardStep && c.law_lookahead < 3.0f))
+    return Status::InvalidArgument(
+        "training config: dagger.law_lookahead {} m is not in [{}, 3) (0.5: LAW's candidate rule)", c.law_lookahead,
         agent::kForwardStep);
   if (!(c.lr_decay > 0 && c.lr_decay <= 1))
     return Status::InvalidArgument("training config: dagger.lr_decay {} is not in (0, 1]", c.lr_decay);

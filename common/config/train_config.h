@@ -47,6 +47,11 @@ struct TrainConfig {
   // goal radius 0.5 m, DESIGN.md); larger values teach stopping nearer the 3 m of
   // success. A training choice: evaluation and its metrics do not change.
   float stop_radius = 0.5f;
+  // LAW's candidates are the waypoints farther than this from the agent (0.5 m in
+  // LAW's rule, DESIGN.md). Larger values make LAW step aim farther along its dense
+  // path, so its labels hang less on where exactly the agent stands (docs/RECIPE.md,
+  // "Why LAW step's agents stop less"). A training choice, as stop_radius.
+  float law_lookahead = 0.5f;
   // Gradients above this L2 norm are scaled down to it (0: no clipping). 10 is
   // above every step of normal training measured (docs/RELIABILITY.md, "Training
   // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so

@@ -51,8 +51,14 @@ GoalOracle::GoalOracle(const nav::NavMesh& nav, const Vec3& goal, float stop_rad
 
 Result<agent::Action> GoalOracle::Label(const Pose& pose) const { return follower_.NextAction(pose, goal_); }
 
-LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal, float stop_radius)
-    : follower_(nav), nav_(nav), waypoints_(std::move(waypoints)), goal_(goal), stop_radius_(stop_radius) {
+LawOracle::LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal, float stop_radius,
+                     float lookahead)
+    : follower_(nav),
+      nav_(nav),
+      waypoints_(std::move(waypoints)),
+      goal_(goal),
+      stop_radius_(stop_radius),
+      lookahead_(lookahead) {
   waypoint_to_goal_.reserve(waypoints_.size());
   for (const auto& w : waypoints_) waypoint_to_goal_.push_back(nav_.GeodesicDistance(w, goal_));
 }
@@ -83,7 +89,7 @@ Result<int> LawOracle::TargetIndex(const Pose& pose, float agent_to_goal) const 
   for (const auto& [euclid, i] : order) {
     if (euclid > best + 1e-5f) break;
     float g = nav_.GeodesicDistance(p, waypoints_[i]);
-    if (g <= agent::kGoalRadius || !std::isfinite(g)) continue;
+    if (g <= lookahead_ || !std::isfinite(g)) continue;
     if (g < best - 1e-5f || (std::fabs(g - best) <= 1e-5f && i > best_i)) {
       best = g;
       best_i = i;
@@ -168,13 +174,13 @@ Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::Na
     case OracleKind::kLawPano:
       if (ep.reference_path.empty())
         return Status::NotFound("episode {}: no reference_path for law-pano", ep.episode_id);
-      return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal, spec.stop_radius));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal, spec.stop_radius, spec.lookahead));
     case OracleKind::kLawStep:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal, spec.stop_radius));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal, spec.stop_radius, spec.lookahead));
     case OracleKind::kLawN:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal, spec.stop_radius));
+      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal, spec.stop_radius, spec.lookahead));
   }
   return Status::Internal("unhandled oracle kind");
 }

@@ -32,6 +32,10 @@ struct OracleSpec {
   // within this geodesic distance: VLN-CE's goal radius, 0.5 m (DESIGN.md); a
   // training choice when set otherwise (dagger.stop_radius). Not in Name().
   float stop_radius = agent::kGoalRadius;
+  // LAW's candidates: waypoints farther from the agent than this (geodesic): 0.5 m
+  // in LAW's rule (DESIGN.md); a training choice when set otherwise
+  // (dagger.law_lookahead). The goal oracle has none. Not in Name().
+  float lookahead = agent::kGoalRadius;
   std::string Name() const;  // "goal", "law-pano", "law-step", "law-4"
 };
 // Parses "goal", "law-pano", "law-step", "law-N" (N >= 1).
@@ -66,15 +70,14 @@ class GoalOracle : public Oracle {
   Vec3 goal_;
 };
 
-// LAW: candidates are the waypoints w with geodesic(agent, w) > 0.5 m and
-// geodesic(agent, goal) > geodesic(w, goal); the target is the candidate nearest
-// the agent (geodesic; ties go to the higher index), or the last waypoint when
-// there is none. STOP within stop_radius (0.5 m) of the last waypoint; the
-// candidates' 0.5 m stays whatever the stop radius.
+// LAW: candidates are the waypoints w with geodesic(agent, w) > lookahead (0.5 m)
+// and geodesic(agent, goal) > geodesic(w, goal); the target is the candidate
+// nearest the agent (geodesic; ties go to the higher index), or the last waypoint
+// when there is none. STOP within stop_radius (0.5 m) of the last waypoint.
 class LawOracle : public Oracle {
  public:
   LawOracle(const nav::NavMesh& nav, std::vector<Vec3> waypoints, const Vec3& goal,
-            float stop_radius = agent::kGoalRadius);
+            float stop_radius = agent::kGoalRadius, float lookahead = agent::kGoalRadius);
   core::Result<agent::Action> Label(const Pose& pose) const override;
   core::Result<agent::Action> Label(const Pose& pose, float to_goal) const override;
   core::Result<Vec3> Target(const Pose& pose) const override;
@@ -91,6 +94,7 @@ class LawOracle : public Oracle {
   Vec3 goal_;
   std::vector<float> waypoint_to_goal_;  // geodesic(w, goal), fixed per episode
   float stop_radius_;
+  float lookahead_;
 };
 
 // Waypoint sets, each ending at the goal. pano: the reference_path (which ends
