@@ -459,6 +459,40 @@ TEST_F(CollectorTest, TheStopRadiusReachesTheOracles) {
   EXPECT_GT(beyond_half_a_metre, 0);
 }
 
+TEST_F(CollectorTest, TheLawLookaheadReachesTheOracles) {
+  // dagger.law_lookahead 1.0: every label of a teacher-forced law-step episode is
+  // that of a 1.0 m look-ahead oracle at its pose, and some differ from LAW's 0.5 m rule.
+  auto split = Split();
+  CollectorOptions o;
+  o.envs = 2;
+  o.max_steps = agent::kMaxSteps;
+  o.law_lookahead = 1.0f;
+  Collector c(split, nullptr, 8, 8, o);
+  IterationPlan plan = Plan(0, 4);
+  plan.supervision = *ParseSupervision("law-step");
+  ASSERT_TRUE(c.Begin(plan).ok());
+  auto records = RunToIdle(c);
+  ASSERT_EQ(records.size(), 4u);
+  int labels = 0, unlike_the_rule = 0;
+  for (const auto& r : records) {
+    const auto& eps = split.split.data.episodes;
+    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
+    ASSERT_NE(ep, eps.end());
+    const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
+    oracle::OracleSpec spec = *oracle::ParseOracle("law-step");
+    auto rule = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    spec.lookahead = 1.0f;
+    auto far = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    for (const auto& st : r.steps) {
+      EXPECT_EQ(st.oracle_action, static_cast<int>(*far->Label(st.pose)));
+      unlike_the_rule += st.oracle_action != static_cast<int>(*rule->Label(st.pose));
+      ++labels;
+    }
+  }
+  EXPECT_GT(labels, 0);
+  EXPECT_GT(unlike_the_rule, 0);
+}
+
 TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   auto split = Split();
   CollectorOptions o;

@@ -82,6 +82,19 @@ TEST(TrainConfig, StopRadiusIsBetweenAStepAndTheSuccessDistance) {
   }
 }
 
+TEST(TrainConfig, LawLookaheadIsBetweenAStepAndTheSuccessDistance) {
+  EXPECT_FLOAT_EQ(TrainConfig().law_lookahead, 0.5f);
+  auto c = TrainConfig::FromYaml("dagger: {law_lookahead: 1.0}\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FLOAT_EQ(c->law_lookahead, 1.0f);
+  EXPECT_NE(c->ToYaml().find("law_lookahead: 1"), std::string::npos) << c->ToYaml();
+  for (const char* bad : {"0.1", "3", "-1", ".nan"}) {
+    auto r = TrainConfig::FromYaml(std::string("dagger: {law_lookahead: ") + bad + "}\n");
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("dagger.law_lookahead"), std::string::npos) << r.status().ToString();
+  }
+}
+
 TEST(TrainConfig, StopWeightIsAPositiveFiniteWeight) {
   EXPECT_FLOAT_EQ(TrainConfig().stop_weight, 1.0f);
   auto c = TrainConfig::FromYaml("dagger: {stop_weight: 4}\n");

@@ -99,6 +99,33 @@ TEST_F(OpenRoom, LawTargetsTheNearestCandidateNearerTheGoal) {
   EXPECT_EQ(*law.Label(At(-2.2f, 0, -90)), agent::Action::kMoveForward);
 }
 
+TEST_F(OpenRoom, TheLookaheadSetsHowFarTheCandidatesMustBe) {
+  // Step-like waypoints 0.25 m apart along +x. From (-0.1, 0) the nearest candidate
+  // beyond 0.5 m is the one at x = 0.5 (index 2, 0.6 m away); beyond 1.0 m, the one
+  // at x = 1.0 (index 4, 1.1 m).
+  std::vector<Vec3> w;
+  for (int i = 0; i <= 16; ++i) w.push_back(P(0.25f * i, 0));
+  LawOracle rule(*nav_, w, w.back()), far(*nav_, w, w.back(), agent::kGoalRadius, 1.0f);
+  EXPECT_EQ(*rule.TargetIndex(At(-0.1f, 0)), 2);
+  EXPECT_EQ(*far.TargetIndex(At(-0.1f, 0)), 4);
+  // 0.2 m beside the path, facing along it (+x: heading -90, so -z is on the left):
+  // the 0.5 m rule aims at (0.5, 0), atan(0.2 / 0.6) = 18.4 deg off, beyond one turn;
+  // the 1.0 m look-ahead at (1.0, 0), atan(0.2 / 1.1) = 10.3 deg off: forward.
+  EXPECT_EQ(*rule.Label(At(-0.1f, 0.2f, -90)), agent::Action::kTurnLeft);
+  EXPECT_EQ(*far.Label(At(-0.1f, 0.2f, -90)), agent::Action::kMoveForward);
+  // The spec carries it to MakeOracle's LAW oracles.
+  episodes::Episode ep;
+  ep.episode_id = "1";
+  ep.start_position = w.front();
+  ep.goals = {{w.back(), 0.5f}};
+  ep.reference_path = w;
+  OracleSpec spec = *ParseOracle("law-pano");
+  spec.lookahead = 1.0f;
+  auto o = MakeOracle(spec, *nav_, ep, nullptr);
+  ASSERT_TRUE(o.ok()) << o.status().ToString();
+  EXPECT_EQ(*dynamic_cast<LawOracle&>(**o).TargetIndex(At(-0.1f, 0)), 4);
+}
+
 TEST_F(OpenRoom, LawTiesGoToTheHigherIndex) {
   const Vec3 goal = P(4, 0);
   // From (-1, 0) both side waypoints are sqrt(5) away and nearer the goal than the agent.
