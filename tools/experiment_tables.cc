@@ -656,6 +656,20 @@ Result<std::string> AblationSection(ReportContext& ctx) {
                       : fmt::format("these seeds cannot tell LAW step's SR from {:.0f}% of LAW pano's (the interval "
                                     "contains 0)",
                                     100 * kShare));
+      // Ending without a STOP (running out of steps) is where LAW step's agents have
+      // differed most from LAW pano's (docs/RECIPE.md); section 7 has it per checkpoint.
+      auto no_stop = [&](const std::vector<const Run*>& runs) {
+        std::vector<double> v;
+        for (const Run* r : runs)
+          if (const Eval* e = FinalEval(*r, kPrimarySplit))
+            if (const Ends ends = EndsOf(e->results, metrics::MetricParams{}.success_distance); ends.n)
+              v.push_back(ends.no_stop);
+        return v.empty() ? std::string("—") : fmt::format("{:.3f}", eval::MeanWithInterval(v).mean);
+      };
+      if (const std::string a = no_stop(step), b = no_stop(pano); a != "—" || b != "—")
+        md += fmt::format("Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over "
+                          "seeds).\n",
+                          a, b);
     }
   }
   return md;
