@@ -169,6 +169,7 @@ Status RunLabels(const LabelArgs& a) {
   }
   struct Sums {
     uint64_t episodes = 0, steps = 0, inflections = 0, stop_labels = 0, stopped = 0, success = 0, no_stop = 0;
+    uint64_t turn_backs = 0;  // labels that turn back the way the step before turned (LEFT after RIGHT, ...)
     std::vector<double> stop_to_goal;  // geodesic, metres, at the first STOP label
   };
   std::map<std::string, Sums> per;
@@ -185,6 +186,10 @@ Status RunLabels(const LabelArgs& a) {
     for (size_t t = 0; t < r.steps.size(); ++t) {
       const int l = r.steps[t].oracle_action;
       m.inflections += t == 0 || l != r.steps[t - 1].oracle_action;
+      if (t > 0) {
+        const int before = r.steps[t - 1].taken_action;
+        m.turn_backs += (before == 2 && l == 3) || (before == 3 && l == 2);
+      }
       if (l == 0) {
         ++m.stop_labels;
         if (first_stop < 0) first_stop = static_cast<int>(t);
@@ -208,6 +213,7 @@ Status RunLabels(const LabelArgs& a) {
                  {"inflections_per_episode", m.inflections / n},
                  {"inflections_per_step", m.steps ? static_cast<double>(m.inflections) / m.steps : 0.0},
                  {"stop_labels_per_episode", m.stop_labels / n},
+                 {"turn_backs_per_episode", m.turn_backs / n},
                  {"episodes_without_a_stop_label", m.no_stop},
                  {"stopped", m.stopped / n},
                  {"success", m.success / n},
@@ -221,16 +227,17 @@ Status RunLabels(const LabelArgs& a) {
     std::printf("%s\n", j.dump().c_str());
     return Status::Ok();
   }
-  std::printf("%-18s %8s %8s %10s %8s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep", "stops/ep",
-              "no-stop", "stopped", "success", "stop->goal", "p90");
+  std::printf("%-18s %8s %8s %10s %8s %10s %8s %8s %8s %10s %10s\n", "oracle", "episodes", "steps", "inflect/ep",
+              "stops/ep", "turnback/ep", "no-stop", "stopped", "success", "stop->goal", "p90");
   auto metres = [](const nlohmann::json& v) {
     return v.is_null() ? std::string("-") : fmt::format("{:.2f}", v.get<double>());
   };
   for (auto it = j.begin(); it != j.end(); ++it) {
     const auto& v = it.value();
-    std::printf("%-18s %8llu %8.1f %10.2f %8.2f %8llu %8.3f %8.3f %10s %10s\n", it.key().c_str(),
+    std::printf("%-18s %8llu %8.1f %10.2f %8.2f %10.2f %8llu %8.3f %8.3f %10s %10s\n", it.key().c_str(),
                 v["episodes"].get<unsigned long long>(), v["steps_per_episode"].get<double>(),
                 v["inflections_per_episode"].get<double>(), v["stop_labels_per_episode"].get<double>(),
+                v["turn_backs_per_episode"].get<double>(),
                 v["episodes_without_a_stop_label"].get<unsigned long long>(), v["stopped"].get<double>(),
                 v["success"].get<double>(), metres(v["stop_to_goal_mean"]).c_str(),
                 metres(v["stop_to_goal_p90"]).c_str());
