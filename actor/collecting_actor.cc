@@ -45,6 +45,7 @@ Status CollectingActor::ApplyWeights() {
     co.max_steps = cfg_.max_steps;
     co.stop_radius = cfg_.stop_radius;
     co.law_lookahead = cfg_.law_lookahead;
+    co.sample_actions = cfg_.sample_actions;
     co.seed = cfg_.seed;
     co.actor_id = opt_.actor_id;
     co.run_id = link_->control()->run_id;

@@ -351,7 +351,7 @@ Status Collector::Step(std::vector<store::TrajectoryRecord>* finished, int* step
         c.push_back(env_.rgb(k));
         prev.push_back(slots_[k]->prev_action);
       }
-      LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, /*sample=*/true, &sample_rng_));
+      LAW_ASSIGN_OR_RETURN(auto acts, policy_->Act(acting, d, c, prev, opt_.sample_actions, &sample_rng_));
       for (size_t i = 0; i < acting.size(); ++i) policy_action[acting[i]] = acts[i];
     }
     LAW_RETURN_IF_ERROR(pass(/*with_label=*/false, /*with_rest=*/true, 1));

@@ -56,6 +56,7 @@ struct CollectorOptions {
   float success_distance = metrics::MetricParams{}.success_distance;
   float stop_radius = agent::kGoalRadius;  // the oracles' (OracleSpec::stop_radius; dagger.stop_radius)
   float law_lookahead = agent::kGoalRadius;  // LAW's candidates (OracleSpec::lookahead; dagger.law_lookahead)
+  bool sample_actions = true;                // the policy's actions: sampled (VLN-CE) or greedy (dagger.sample_actions)
   // When no slot's episode lets the policy act (beta 1), each slot takes up to
   // this many steps in one pass over the pool (its episode's end stops it), so
   // the threads meet at a barrier once per this many steps instead of every step.

@@ -33,6 +33,7 @@ dagger:
   stop_weight: 1       # extra loss weight of the steps labelled STOP (1: VLN-CE; docs/RECIPE.md round 7)
   stop_radius: 0.5     # the oracles STOP within this of their last target (0.5: VLN-CE, DESIGN.md)
   law_lookahead: 0.5   # LAW's candidates: waypoints farther than this from the agent (0.5: LAW's rule, DESIGN.md)
+  sample_actions: true # where the policy acts it samples (VLN-CE); false: its most likely action, as in evaluation
   grad_clip: 10        # L2 norm; above every normal step measured, so it bites only on outliers (0: off)
   train_threads: 0     # compute threads while training (0: every core); acting uses one
   feature_cache_mb: 4096  # frozen encoders: records trained on once are kept as features, up to this (0: off)

@@ -124,6 +124,7 @@ Result<RunSummary> RunLocalDagger(const config::TrainConfig& cfg, const LocalRun
   copt.max_steps = cfg.max_steps;
   copt.stop_radius = cfg.stop_radius;
   copt.law_lookahead = cfg.law_lookahead;
+  copt.sample_actions = cfg.sample_actions;
   copt.seed = cfg.seed;
   copt.run_id = rd.run_id();
   actor::Collector collector(split, policy.get(), cfg.policy.depth_size, cfg.policy.rgb_size, copt);

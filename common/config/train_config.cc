@@ -67,6 +67,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"stop_weight", Field(&c->stop_weight)},
         {"stop_radius", Field(&c->stop_radius)},
         {"law_lookahead", Field(&c->law_lookahead)},
+        {"sample_actions", Field(&c->sample_actions)},
         {"grad_clip", Field(&c->grad_clip)},
         {"train_threads", Field(&c->train_threads)},
         {"feature_cache_mb", Field(&c->feature_cache_mb)}}},

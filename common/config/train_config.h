@@ -52,6 +52,9 @@ struct TrainConfig {
   // path, so its labels hang less on where exactly the agent stands (docs/RECIPE.md,
   // "Why LAW step's agents stop less"). A training choice, as stop_radius.
   float law_lookahead = 0.5f;
+  // Where the policy acts (probability 1 - beta), it samples its action (VLN-CE,
+  // DESIGN.md) or, false, takes the most likely one, as evaluation does.
+  bool sample_actions = true;
   // Gradients above this L2 norm are scaled down to it (0: no clipping). 10 is
   // above every step of normal training measured (docs/RELIABILITY.md, "Training
   // cannot publish poison": max 3.8, p99 1.9 at the experiment preset's size), so
