@@ -522,6 +522,44 @@ TEST_F(CollectorTest, SkippedDrawsAreNotCollectedAgainAndTheOrderIsDerived) {
   EXPECT_NE(collect({}, 1), all);  // another actor, another order
 }
 
+TEST_F(CollectorTest, GreedyCollectionWalksAsTheEvaluatorDoes) {
+  // dagger.sample_actions false at beta 0: the policy takes its most likely action at
+  // every step, so each collected episode is the greedy evaluator's walk of it, action
+  // for action; sampled (the default), the same policy walks otherwise.
+  auto split = Split();
+  auto policy = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();
+  auto collect = [&](bool sample) {
+    CollectorOptions o;
+    o.envs = 2;
+    o.threads = 1;
+    o.max_steps = 30;
+    o.seed = 3;
+    o.sample_actions = sample;
+    Collector c(split, policy.get(), 16, 16, o);
+    EXPECT_TRUE(c.Begin(Plan(0, 5, /*beta=*/0.0)).ok());
+    std::map<std::string, std::vector<int>> taken;
+    for (const auto& r : RunToIdle(c))
+      for (const auto& st : r.steps) taken[r.episode_id].push_back(st.taken_action);
+    return taken;
+  };
+  const auto greedy = collect(false), sampled = collect(true);
+  PolicyEvalOptions eo;
+  eo.envs = 1;
+  eo.max_steps = 30;
+  eo.progress = false;
+  auto evaluated = EvaluatePolicy(split, *policy, eo);
+  ASSERT_TRUE(evaluated.ok()) << evaluated.status().ToString();
+  int compared = 0;
+  for (const auto& r : *evaluated) {
+    auto it = greedy.find(r.episode_id);
+    if (it == greedy.end()) continue;
+    EXPECT_EQ(it->second, r.actions) << r.episode_id;
+    ++compared;
+  }
+  EXPECT_GT(compared, 0);
+  EXPECT_NE(sampled, greedy);
+}
+
 TEST_F(CollectorTest, NewWeightsBetweenStepsReachTheEpisodesStartedAfter) {
   auto split = Split();
   auto policy = std::move(policy::Policy::Create(SmallPolicy(), 1)).value();

@@ -95,6 +95,17 @@ TEST(TrainConfig, LawLookaheadIsBetweenAStepAndTheSuccessDistance) {
   }
 }
 
+TEST(TrainConfig, SampleActionsIsABoolean) {
+  EXPECT_TRUE(TrainConfig().sample_actions);  // VLN-CE samples
+  auto c = TrainConfig::FromYaml("dagger: {sample_actions: false}\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FALSE(c->sample_actions);
+  EXPECT_NE(c->ToYaml().find("sample_actions: false"), std::string::npos) << c->ToYaml();
+  auto bad = TrainConfig::FromYaml("dagger: {sample_actions: often}\n");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("sample_actions"), std::string::npos) << bad.status().ToString();
+}
+
 TEST(TrainConfig, StopWeightIsAPositiveFiniteWeight) {
   EXPECT_FLOAT_EQ(TrainConfig().stop_weight, 1.0f);
   auto c = TrainConfig::FromYaml("dagger: {stop_weight: 4}\n");
