@@ -38,6 +38,11 @@ check "store labels with the dataset: every STOP label within 0.5 m of the goal"
 "$LAW" store labels --run-dir "$DIR/clean" --by-iteration --json > "$DIR/labels-it.json"
 check "store labels --by-iteration: 6 episodes in each of 4 iterations" \
   "python3 -c \"import json; v = json.load(open('$DIR/labels-it.json')); assert sorted(v) == ['law-pano it %d' % i for i in range(4)] and all(x['episodes'] == 6 for x in v.values()), v\""
+# Turn-backs (a label turning back the way the step before turned): none while the
+# oracle drives (iteration 0, beta 1: it never turns back on itself); once the
+# policy's sampled moves are mixed in, it corrects some of them.
+check "store labels: no turn-backs at beta 1, some after" \
+  "python3 -c \"import json; v = json.load(open('$DIR/labels-it.json')); t = [v['law-pano it %d' % i]['turn_backs_per_episode'] for i in range(4)]; assert t[0] == 0 and max(t[1:]) > 0, t\""
 
 # law sim replay: the stored trajectories (teacher-forced and DAgger iterations, the
 # policy's sampled actions among them) stepped again from their episodes' starts
