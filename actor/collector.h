@@ -54,7 +54,7 @@ struct CollectorOptions {
   uint32_t actor_id = 0;
   uint64_t run_id = 0;
   float success_distance = metrics::MetricParams{}.success_distance;
-  float stop_radius = agent::kGoalRadius;  // the oracles' (OracleSpec::stop_radius; dagger.stop_radius)
+  float stop_radius = agent::kGoalRadius;    // the oracles' (OracleSpec::stop_radius; dagger.stop_radius)
   float law_lookahead = agent::kGoalRadius;  // LAW's candidates (OracleSpec::lookahead; dagger.law_lookahead)
   bool sample_actions = true;                // the policy's actions: sampled (VLN-CE) or greedy (dagger.sample_actions)
   // When no slot's episode lets the policy act (beta 1), each slot takes up to

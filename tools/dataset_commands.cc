@@ -309,16 +309,15 @@ Status RunEvalOracle(const EvalArgs& a) {
   opt.threads = a.threads;
   auto counts = std::make_shared<ShiftCounts>();
   const bool plain = a.label_shift == 0 && a.action_noise == 0;
-  LAW_ASSIGN_OR_RETURN(auto results, eval::RunSplit(split,
-                                                    plain ? eval::OracleAgentFactory(spec)
-                                                          : NoisyOracleFactory(spec, a, counts),
-                                                    opt));
+  LAW_ASSIGN_OR_RETURN(
+      auto results,
+      eval::RunSplit(split, plain ? eval::OracleAgentFactory(spec) : NoisyOracleFactory(spec, a, counts), opt));
   auto summary = eval::Summary(results);
-  std::printf("%s on %s/%s: %zu episodes (%d errors)%s\n%s", spec.Name().c_str(), a.dataset.c_str(),
-              a.split.c_str(), results.size(), static_cast<int>(summary["errors"]),
-              a.action_noise > 0 ? fmt::format(", a random move at {:g}% of the steps", 100 * a.action_noise).c_str()
-                                 : "",
-              eval::MetricsTable(summary).c_str());
+  std::printf(
+      "%s on %s/%s: %zu episodes (%d errors)%s\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
+      results.size(), static_cast<int>(summary["errors"]),
+      a.action_noise > 0 ? fmt::format(", a random move at {:g}% of the steps", 100 * a.action_noise).c_str() : "",
+      eval::MetricsTable(summary).c_str());
   if (a.label_shift > 0) {
     const int64_t n = counts->states, k = counts->changed;
     std::printf("labels that a %.2f m shift to the left or right changes: %lld of %lld states (%.1f%%)\n",

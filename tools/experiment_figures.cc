@@ -266,12 +266,12 @@ Result<std::string> CurvesSection(ReportContext& ctx) {
         if (!r->train.empty()) final_losses.push_back(r->train.back().loss);
         if (r->selected_iteration >= 0) chosen.push_back(fmt::format("seed {}: {}", r->seed, r->selected_iteration));
       }
-      table += fmt::format(
-          "| {} | {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(),
-          any_log ? std::to_string(logged) : "—",
-          final_losses.empty() ? "—" : fmt::format("{:.4f}", eval::MeanWithInterval(final_losses).mean),
-          by_it_text(sr_by_it), by_it_text(no_stop_by_it),
-          chosen.empty() ? "the last" : fmt::format("{}", fmt::join(chosen, ", ")));
+      table +=
+          fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(s), runs.size(),
+                      any_log ? std::to_string(logged) : "—",
+                      final_losses.empty() ? "—" : fmt::format("{:.4f}", eval::MeanWithInterval(final_losses).mean),
+                      by_it_text(sr_by_it), by_it_text(no_stop_by_it),
+                      chosen.empty() ? "the last" : fmt::format("{}", fmt::join(chosen, ", ")));
     }
     const std::string base = "curves-" + SafeFileName(d.name);
     struct Plot {

@@ -667,9 +667,10 @@ Result<std::string> AblationSection(ReportContext& ctx) {
         return v.empty() ? std::string("—") : fmt::format("{:.3f}", eval::MeanWithInterval(v).mean);
       };
       if (const std::string a = no_stop(step), b = no_stop(pano); a != "—" || b != "—")
-        md += fmt::format("Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over "
-                          "seeds).\n",
-                          a, b);
+        md += fmt::format(
+            "Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over "
+            "seeds).\n",
+            a, b);
     }
   }
   return md;

@@ -169,7 +169,7 @@ Status RunLabels(const LabelArgs& a) {
   }
   struct Sums {
     uint64_t episodes = 0, steps = 0, inflections = 0, stop_labels = 0, stopped = 0, success = 0, no_stop = 0;
-    uint64_t turn_backs = 0;  // labels that turn back the way the step before turned (LEFT after RIGHT, ...)
+    uint64_t turn_backs = 0;           // labels that turn back the way the step before turned (LEFT after RIGHT, ...)
     std::vector<double> stop_to_goal;  // geodesic, metres, at the first STOP label
   };
   std::map<std::string, Sums> per;
@@ -237,9 +237,8 @@ Status RunLabels(const LabelArgs& a) {
     std::printf("%-18s %8llu %8.1f %10.2f %8.2f %10.2f %8llu %8.3f %8.3f %10s %10s\n", it.key().c_str(),
                 v["episodes"].get<unsigned long long>(), v["steps_per_episode"].get<double>(),
                 v["inflections_per_episode"].get<double>(), v["stop_labels_per_episode"].get<double>(),
-                v["turn_backs_per_episode"].get<double>(),
-                v["episodes_without_a_stop_label"].get<unsigned long long>(), v["stopped"].get<double>(),
-                v["success"].get<double>(), metres(v["stop_to_goal_mean"]).c_str(),
+                v["turn_backs_per_episode"].get<double>(), v["episodes_without_a_stop_label"].get<unsigned long long>(),
+                v["stopped"].get<double>(), v["success"].get<double>(), metres(v["stop_to_goal_mean"]).c_str(),
                 metres(v["stop_to_goal_p90"]).c_str());
   }
   if (a.dataset.empty()) std::printf("(stop->goal: where the first STOP label falls, with --dataset)\n");

@@ -158,7 +158,9 @@ std::string NoStopLine(const NoStopEnds& e, int stuck_steps) {
 std::map<std::string, double> NoStopSummary(const NoStopEnds& e) {
   if (e.episodes == 0) return {};
   const double n = e.episodes;
-  return {{"no_stop", e.no_stop / n}, {"no_stop_turning", e.turning / n}, {"no_stop_pressing_forward", e.pressing_forward / n}};
+  return {{"no_stop", e.no_stop / n},
+          {"no_stop_turning", e.turning / n},
+          {"no_stop_pressing_forward", e.pressing_forward / n}};
 }
 
 std::string MetricsTable(const std::map<std::string, double>& s) {

@@ -139,7 +139,7 @@ std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& e
 }
 
 std::optional<bool> LabelChangesSideways(const Oracle& oracle, const nav::NavMesh& nav, const Pose& pose,
-                                                 agent::Action label, float shift) {
+                                         agent::Action label, float shift) {
   Vec3 right = geometry::ForwardVector(pose.rotation).cross(Vec3::UnitY());
   right.y() = 0;
   if (right.norm() < 1e-6f) return std::nullopt;
@@ -177,10 +177,12 @@ Result<std::unique_ptr<Oracle>> MakeOracle(const OracleSpec& spec, const nav::Na
       return std::unique_ptr<Oracle>(new LawOracle(nav, PanoWaypoints(ep), goal, spec.stop_radius, spec.lookahead));
     case OracleKind::kLawStep:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, StepWaypoints(ep, *gt), goal, spec.stop_radius, spec.lookahead));
+      return std::unique_ptr<Oracle>(
+          new LawOracle(nav, StepWaypoints(ep, *gt), goal, spec.stop_radius, spec.lookahead));
     case OracleKind::kLawN:
       LAW_RETURN_IF_ERROR(need_gt());
-      return std::unique_ptr<Oracle>(new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal, spec.stop_radius, spec.lookahead));
+      return std::unique_ptr<Oracle>(
+          new LawOracle(nav, NWaypoints(nav, ep, *gt, spec.n), goal, spec.stop_radius, spec.lookahead));
   }
   return Status::Internal("unhandled oracle kind");
 }
