@@ -318,23 +318,21 @@ Status RunEvalOracle(const EvalArgs& a) {
       results.size(), static_cast<int>(summary["errors"]),
       a.action_noise > 0 ? fmt::format(", a random move at {:g}% of the steps", 100 * a.action_noise).c_str() : "",
       eval::MetricsTable(summary).c_str());
+  const auto ends = eval::CountNoStopEnds(results);
+  std::map<std::string, double> extra = eval::NoStopSummary(ends);  // results.json's summary beside the metrics
+  if (a.action_noise > 0) extra["action_noise"] = a.action_noise;
   if (a.label_shift > 0) {
     const int64_t n = counts->states, k = counts->changed;
     std::printf("labels that a %.2f m shift to the left or right changes: %lld of %lld states (%.1f%%)\n",
                 a.label_shift, static_cast<long long>(k), static_cast<long long>(n), n ? 100.0 * k / n : 0.0);
-    summary["label_shift_m"] = a.label_shift;
-    summary["label_shift_states"] = static_cast<double>(n);
-    summary["label_shift_changed"] = n ? static_cast<double>(k) / n : NAN;
+    extra["label_shift_m"] = a.label_shift;
+    extra["label_shift_states"] = static_cast<double>(n);
+    extra["label_shift_changed"] = n ? static_cast<double>(k) / n : NAN;
   }
+  std::printf("%s\n", eval::NoStopLine(ends).c_str());
   for (const auto& r : results)
     if (!r.status.ok()) std::fprintf(stderr, "episode %s: %s\n", r.episode_id.c_str(), r.status.ToString().c_str());
-  const auto ends = eval::CountNoStopEnds(results);
-  std::printf("%s\n", eval::NoStopLine(ends).c_str());
   if (!a.out.empty()) {
-    std::map<std::string, double> extra = eval::NoStopSummary(ends);
-    for (const char* k : {"label_shift_m", "label_shift_states", "label_shift_changed"})
-      if (summary.count(k)) extra[k] = summary[k];
-    if (a.action_noise > 0) extra["action_noise"] = a.action_noise;
     LAW_RETURN_IF_ERROR(eval::WriteResults(a.out, results, extra));
     std::printf("wrote %s\n", a.out.c_str());
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 #include <set>
 
 #include "tools/experiment_report.h"
@@ -658,19 +659,21 @@ Result<std::string> AblationSection(ReportContext& ctx) {
                                     100 * kShare));
       // Ending without a STOP (running out of steps) is where LAW step's agents have
       // differed most from LAW pano's (docs/RECIPE.md); section 7 has it per checkpoint.
-      auto no_stop = [&](const std::vector<const Run*>& runs) {
+      auto no_stop = [&](const std::vector<const Run*>& runs) -> std::optional<double> {
         std::vector<double> v;
         for (const Run* r : runs)
           if (const Eval* e = FinalEval(*r, kPrimarySplit))
             if (const Ends ends = EndsOf(e->results, metrics::MetricParams{}.success_distance); ends.n)
               v.push_back(ends.no_stop);
-        return v.empty() ? std::string("—") : fmt::format("{:.3f}", eval::MeanWithInterval(v).mean);
+        if (v.empty()) return std::nullopt;
+        return eval::MeanWithInterval(v).mean;
       };
-      if (const std::string a = no_stop(step), b = no_stop(pano); a != "—" || b != "—")
+      const auto a = no_stop(step), b = no_stop(pano);
+      auto text = [](const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : std::string("—"); };
+      if (a || b)
         md += fmt::format(
-            "Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over "
-            "seeds).\n",
-            a, b);
+            "Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over seeds).\n",
+            text(a), text(b));
     }
   }
   return md;

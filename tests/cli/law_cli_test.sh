@@ -53,6 +53,22 @@ for e in json.load(open('$DIR/res.json'))['episodes']:
     assert len(a) == len(e['positions']) - 1 and 0 not in a[:-1] and set(a) <= {0, 1, 2, 3}, e['episode_id']
     assert (a[-1] == 0) == e['stopped'] and (not e['metrics']['success'] or e['stopped']), e['episode_id']
 \""
+# --label-shift: the share of states whose label a sideways shift changes, printed and in the summary;
+# --action-noise: random moves at a share of the steps, the same for the same seed, never STOP.
+"$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-step --label-shift 0.1 --action-noise 0.3 --seed 5 \
+  --out "$DIR/shift.json" > "$DIR/shift.txt" 2> /dev/null
+"$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-step --label-shift 0.1 --action-noise 0.3 --seed 5 \
+  --out "$DIR/shift2.json" > /dev/null 2>&1
+check "eval-oracle --label-shift counts the states a 0.1 m shift changes" "grep -qE '^labels that a 0.10 m shift to the left or right changes: [0-9]+ of [1-9][0-9]* states' $DIR/shift.txt && python3 -c \"
+import json
+s = json.load(open('$DIR/shift.json'))['summary']
+assert s['label_shift_m'] > 0.099 and s['label_shift_states'] > 0 and 0 < s['label_shift_changed'] < 1 and s['action_noise'] > 0.29, s
+\""
+check "--action-noise: the same walks for the same seed" "python3 -c \"
+import json
+a, b = (json.load(open(f))['episodes'] for f in ('$DIR/shift.json', '$DIR/shift2.json'))
+assert [e['actions'] for e in a] == [e['actions'] for e in b]
+\""
 "$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-x 2> "$DIR/err4.txt"; rc=$?
 check "unknown oracle is refused by name" "[ $rc -ne 0 ] && grep -q \"unknown oracle 'law-x'\" $DIR/err4.txt"
 head -c 300 "$DIR/ds/train/train.json.gz" > "$DIR/trunc.json.gz"
