@@ -9,7 +9,7 @@
 # the whole of val_seen and val_unseen (val_unseen never chooses anything).
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
-#   scripts/experiment-law-vs-goal.sh [--preset wide-stop|wide|four-hour|hour|paper|smoke] [--seeds N|A-B] [--parts LIST]
+#   scripts/experiment-law-vs-goal.sh [--preset wide-stop|wide-stop-la|wide|four-hour|hour|paper|smoke] [--seeds N|A-B] [--parts LIST]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
@@ -18,6 +18,9 @@
 #            teacher-forcing phase, 5 DAgger iterations, GRUs of 128, the oracles'
 #            STOP radius at 1.5 m instead of 0.5 m (configs/experiment/wide-stop.yaml;
 #            docs/RECIPE.md rounds 4-7); checkpoints chosen on 800 val_seen episodes.
+#            wide-stop-la: wide-stop with LAW's candidates beyond 1.0 m instead of
+#            LAW's 0.5 m (configs/experiment/wide-stop-la.yaml; docs/RECIPE.md, "Why LAW
+#            step's agents stop less").
 #            wide: wide-stop at the 0.5 m radius (configs/experiment/wide.yaml).
 #            four-hour: the same data with GRUs of 64 and 3 DAgger iterations
 #            (configs/experiment/four-hour.yaml), 6-7 min a run, 2.7 h for the 21.
@@ -38,7 +41,7 @@
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
 # --out      the experiment directory (default runs/experiments/law-vs-goal-PRESET)
-# --report   where the report goes (default docs/RESULTS.md; wide, wide-stop:
+# --report   where the report goes (default docs/RESULTS.md; wide, wide-stop, wide-stop-la:
 #            docs/RESULTS-PRESET.md; smoke: OUT/RESULTS.md), pictures in --images (default
 #            beside it in images/ under the report's name: images/results/, images/results-wide/)
 #
@@ -87,7 +90,7 @@ case "$PRESET" in
     GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
     PRETRAIN=(--frames 200 --epochs 1) SELECT=6
     : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour | wide | wide-stop)  # one dataset and encoders; wide and wide-stop: their own model and length
+  four-hour | wide | wide-stop | wide-stop-la)  # one dataset and encoders; wide*: their own model and length
     # Checkpoints chosen on 800 val_seen episodes (200 resolve SR to +-0.06, more
     # than a run's checkpoints differ; docs/RECIPE.md round 6). The committed
     # four-hour results chose on 200 (their summary.json says so).
@@ -110,7 +113,7 @@ case "$PRESET" in
     GEN=(--houses 60 --val-unseen-houses 11 --episodes-per-house 180 --val-episodes-per-house 30)
     PRETRAIN=() SELECT=500
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, hour or paper, got '$PRESET'" >&2; exit 2 ;;
+  *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, wide-stop-la, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
 [[ "$SEEDS" =~ ^([1-9][0-9]*-)?[1-9][0-9]*$ ]] || {
@@ -129,7 +132,7 @@ OUT="${OUT:-runs/experiments/law-vs-goal-$PRESET}"
 if [ -z "$REPORT" ]; then
   case "$PRESET" in
     smoke) REPORT="$OUT/RESULTS.md" ;;
-    wide | wide-stop) REPORT="docs/RESULTS-$PRESET.md" ;;
+    wide | wide-stop | wide-stop-la) REPORT="docs/RESULTS-$PRESET.md" ;;
     *) REPORT=docs/RESULTS.md ;;
   esac
 fi
