@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """experiment-pack.py OUT PACK [--merge]: the compact copy of an experiment the repository keeps.
 
-Per-episode results gzipped without positions (except the agents the report's
-examples draw), train logs, the learner's collect-phase throughput, the
+Per-episode results gzipped without actions, and without positions (except the
+agents the report's examples draw), train logs, the learner's collect-phase throughput, the
 datasets' statistics, and a summary.json naming them. `law experiment-report
 --summary PACK/summary.json --write-derived PACK/derived.json` writes the report
 from it, and what it computes from the datasets (their splits and scenes, which
@@ -105,6 +105,7 @@ def main(argv):
     def results(rel, keep_positions):
         r = json.load(open(os.path.join(out, rel)))
         for e in r["episodes"]:
+            e.pop("actions", None)  # the summary keeps how the episodes without a STOP ended
             e["metrics"] = {k: (round(v, 5) if isinstance(v, float) else v) for k, v in e["metrics"].items()}
             if keep_positions and "positions" in e:
                 e["positions"] = [[round(c, 2) for c in p] for p in e["positions"]]

@@ -86,6 +86,8 @@ check "a call that redoes nothing notes no commit" "[ \$(wc -l < '$EXP/commits')
 # The pack: gzipped per-episode results, small, and the report regenerates from it alone.
 check "the pack holds gzipped results and the derived file, under 2 MB" \
   "[ -s $DIR/pack/derived.json ] && [ \$(find $DIR/pack -name '*.json.gz' | wc -l) -ge 12 ] && [ \$(du -sk $DIR/pack | cut -f1) -lt 2048 ]"
+check "the packed episodes carry no actions (the runs' results do)" \
+  "grep -q '\"actions\"' \$(find '$EXP/runs' -name 'val_unseen.json' | head -1) && ! (find $DIR/pack -name '*.json.gz' -exec zcat {} + | grep -q '\"actions\"')"
 mv "$EXP/datasets" "$EXP/datasets.away"
 (cd "$SRC" && "$LAW" experiment-report --summary "$DIR/pack/summary.json" --out "$DIR/again.md" --images "$DIR/again-img" \
   --image-prefix images/results > "$DIR/again.log" 2>&1)
