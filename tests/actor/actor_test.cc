@@ -824,6 +824,7 @@ TEST_F(CollectorTest, BatchedEvaluationWithOneSlotIsThePerEpisodePath) {
     ASSERT_EQ(a.actions.size() + 1, a.positions.size());
     for (size_t t = 0; t + 1 < a.actions.size(); ++t) EXPECT_NE(a.actions[t], 0) << t;
     EXPECT_EQ(a.actions.back() == 0, a.stopped);
+    EXPECT_DOUBLE_EQ(a.metrics.ndtw, b.metrics.ndtw);
     EXPECT_DOUBLE_EQ(a.metrics.ne, b.metrics.ne);
   }
 }
