@@ -140,8 +140,7 @@ std::vector<Vec3> NWaypoints(const nav::NavMesh& nav, const episodes::Episode& e
 
 std::optional<bool> LabelChangesSideways(const Oracle& oracle, const nav::NavMesh& nav, const Pose& pose,
                                          agent::Action label, float shift) {
-  Vec3 right = geometry::ForwardVector(pose.rotation).cross(Vec3::UnitY());
-  right.y() = 0;
+  Vec3 right = geometry::ForwardVector(pose.rotation).cross(Vec3::UnitY());  // horizontal by construction
   if (right.norm() < 1e-6f) return std::nullopt;
   right.normalize();
   std::optional<bool> changed;

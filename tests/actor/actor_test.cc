@@ -289,6 +289,18 @@ class CollectorTest : public ::testing::Test {
     }
     return out;
   }
+  // The split's episode that record `r` ran (null when there is none).
+  static const episodes::Episode* EpisodeOf(const eval::SplitWorlds& split, const store::TrajectoryRecord& r) {
+    const auto& eps = split.split.data.episodes;
+    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
+    return ep == eps.end() ? nullptr : &*ep;
+  }
+  // The oracle `spec` for the episode of record `r`, on its scene's navmesh.
+  static std::unique_ptr<oracle::Oracle> OracleFor(const eval::SplitWorlds& split, const store::TrajectoryRecord& r,
+                                                   const oracle::OracleSpec& spec) {
+    const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
+    return std::move(oracle::MakeOracle(spec, nav, *EpisodeOf(split, r), split.split.Gt(r.episode_id))).value();
+  }
   static std::string* dir_;
   static core::Status* setup_;
 };
@@ -396,15 +408,11 @@ TEST_F(CollectorTest, RecordedLabelsAndProgressAreTheOraclesAtTheRecordedPoses) 
   ASSERT_EQ(recs.size(), 4u);
   size_t steps = 0, progressed = 0;
   for (const auto& r : recs) {
-    const auto& eps = split.split.data.episodes;
-    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
-    ASSERT_NE(ep, eps.end()) << r.episode_id;
-    auto world = *split.worlds->Get(r.scene_id);
-    const auto& nav = world->navmesh();
-    auto pano =
-        std::move(oracle::MakeOracle(*oracle::ParseOracle("law-pano"), nav, *ep, split.split.Gt(r.episode_id))).value();
-    auto two =
-        std::move(oracle::MakeOracle(*oracle::ParseOracle("law-2"), nav, *ep, split.split.Gt(r.episode_id))).value();
+    const episodes::Episode* ep = EpisodeOf(split, r);
+    ASSERT_NE(ep, nullptr) << r.episode_id;
+    const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
+    auto pano = OracleFor(split, r, *oracle::ParseOracle("law-pano"));
+    auto two = OracleFor(split, r, *oracle::ParseOracle("law-2"));
     const float start = std::max(1e-3f, nav.GeodesicDistance(ep->start_position, ep->goal()));
     for (const auto& st : r.steps) {
       EXPECT_EQ(st.oracle_action, static_cast<int>(*pano->Label(st.pose)));
@@ -441,13 +449,12 @@ TEST_F(CollectorTest, TheStopRadiusReachesTheOracles) {
   int beyond_half_a_metre = 0;
   for (const auto& r : wide) {
     ASSERT_EQ(near_steps.count(r.episode_id), 1u) << r.episode_id;
-    const auto& eps = split.split.data.episodes;
-    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
-    ASSERT_NE(ep, eps.end());
+    const episodes::Episode* ep = EpisodeOf(split, r);
+    ASSERT_NE(ep, nullptr);
     const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
     oracle::OracleSpec spec = *oracle::ParseOracle("law-pano");
     spec.stop_radius = 1.5f;
-    auto o15 = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    auto o15 = OracleFor(split, r, spec);
     for (const auto& st : r.steps) EXPECT_EQ(st.oracle_action, static_cast<int>(*o15->Label(st.pose)));
     ASSERT_FALSE(r.steps.empty());
     ASSERT_EQ(r.steps.back().oracle_action, static_cast<int>(agent::Action::kStop)) << r.episode_id;
@@ -475,14 +482,11 @@ TEST_F(CollectorTest, TheLawLookaheadReachesTheOracles) {
   ASSERT_EQ(records.size(), 4u);
   int labels = 0, unlike_the_rule = 0;
   for (const auto& r : records) {
-    const auto& eps = split.split.data.episodes;
-    auto ep = std::find_if(eps.begin(), eps.end(), [&](const auto& e) { return e.episode_id == r.episode_id; });
-    ASSERT_NE(ep, eps.end());
-    const auto& nav = (*split.worlds->Get(r.scene_id))->navmesh();
+    ASSERT_NE(EpisodeOf(split, r), nullptr) << r.episode_id;
     oracle::OracleSpec spec = *oracle::ParseOracle("law-step");
-    auto rule = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    auto rule = OracleFor(split, r, spec);
     spec.lookahead = 1.0f;
-    auto far = std::move(oracle::MakeOracle(spec, nav, *ep, split.split.Gt(r.episode_id))).value();
+    auto far = OracleFor(split, r, spec);
     for (const auto& st : r.steps) {
       EXPECT_EQ(st.oracle_action, static_cast<int>(*far->Label(st.pose)));
       unlike_the_rule += st.oracle_action != static_cast<int>(*rule->Label(st.pose));
