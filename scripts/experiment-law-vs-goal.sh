@@ -167,9 +167,13 @@ STARTED=$(cat "$OUT/started")
 # The commits that made the experiment's files, in order, each once (OUT/commits):
 # noted by every step that generates, trains or evaluates, so that the report names
 # the code its runs were made with, not what is checked out when it is written.
+# Likewise the command lines of the calls that made them (OUT/commands, each once):
+# an experiment run in several calls into one OUT names them all.
 CALL_COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
+CALL_COMMAND="$(echo "scripts/experiment-law-vs-goal.sh $ARGS" | sed 's/ *$//')"
 note_commit() {
   [ -s "$OUT/commits" ] && [ "$(tail -n 1 "$OUT/commits")" = "$CALL_COMMIT" ] || echo "$CALL_COMMIT" >> "$OUT/commits"
+  grep -qxF -- "$CALL_COMMAND" "$OUT/commands" 2> /dev/null || echo "$CALL_COMMAND" >> "$OUT/commands"
 }
 log() { printf '[experiment %s, %s] %s\n' "$PRESET" "$(date -u -d @$(($(date +%s) - T0)) +%H:%M:%S)" "$*"; }
 
@@ -306,17 +310,20 @@ WALL=$(cat "$OUT/wall_s")
 # ---- summary.json: what was run and where every file is
 COMMIT="$(awk 'NR > 1 { printf ", then " } { printf "%s", $0 }' "$OUT/commits" 2> /dev/null)"
 [ -n "$COMMIT" ] || COMMIT="$CALL_COMMIT (checked out when the summary was written)"
-python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$ARGS" "${GEN[*]}" "$SELECT" "${RUNS[@]}" <<'PY'
+python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$CALL_COMMAND" "${GEN[*]}" "$SELECT" "${RUNS[@]}" <<'PY'
 import json, os, sys, glob, platform
-out, preset, commit, started, wall, args, gen, select = sys.argv[1:9]
+out, preset, commit, started, wall, command, gen, select = sys.argv[1:9]
 runs = [r.split() for r in sys.argv[9:]]
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
 def number_in(path):
     return float(open(path).read()) if os.path.exists(path) else None
+# The calls that made the files (an OUT from before OUT/commands: this call's).
+commands_file = os.path.join(out, "commands")
+commands = [l.strip() for l in open(commands_file) if l.strip()] if os.path.exists(commands_file) else [command]
 summary = {
     "experiment": "law-vs-goal", "preset": preset, "commit": commit, "started": started, "wall_s": float(wall),
     "host": {"cores": os.cpu_count(), "cpu": cpu},
-    "commands": [("scripts/experiment-law-vs-goal.sh " + args).strip()],
+    "commands": commands,
     "config": "config.yaml", "datasets": [], "runs": []}
 for name in sorted({r[0] for r in runs}):
     d = f"datasets/{name}"

@@ -164,13 +164,19 @@ check "packing over the merged pack without --merge is refused (exit $rc), namin
 R="$EXP/runs/benchmark-goal-s1"
 rm -rf "$R/checkpoints/ckpt-000002.law" "$R/eval" "$R/select/ckpt-000002.json"
 echo 0000000 >> "$EXP/commits"  # as if the last call had run another commit
-run
+run --parts main  # what the first call did, in other words
 rc=$?
 check "an unfinished run resumes from its checkpoint (exit $rc)" \
   "[ $rc -eq 0 ] && grep -q 'resuming run' '$R/logs/learner.log' && [ -s '$R/select/ckpt-000002.json' ] && \
    [ -s '$R/eval/ckpt-00000'\$(cat $R/selected_iteration)'/val_unseen.json' ]"
 check "the call that resumed it notes its commit after the other ($(summary_commit))" \
   "[ \"\$(summary_commit)\" = '$HEAD_COMMIT, then 0000000, then $HEAD_COMMIT' ]"
+check "summary.json names both calls' commands, in order, each once" "python3 - '$EXP' <<'PY'
+import json, sys
+c = json.load(open(f'{sys.argv[1]}/summary.json'))['commands']
+first = 'scripts/experiment-law-vs-goal.sh --preset smoke --out ' + sys.argv[1]
+assert c == [first, first + ' --parts main'], c
+PY"
 
 # Another config in the same directory is refused, in one line naming it.
 sed -i "s/epochs: 1/epochs: 2/" "$EXP/config.yaml"
