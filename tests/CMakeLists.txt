@@ -69,6 +69,10 @@ set_tests_properties(results_regen_wide_test PROPERTIES TIMEOUT 300)
 add_test(NAME results_regen_wide_stop_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
          ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide-stop docs/RESULTS-wide-stop.md images/results-wide-stop)
 set_tests_properties(results_regen_wide_stop_test PROPERTIES TIMEOUT 300)
+# docs/RESULTS-wide-stop-la.md (the wide-stop-la preset) from its pack (docs/results/law-vs-goal-wide-stop-la).
+add_test(NAME results_regen_wide_stop_la_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
+         ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide-stop-la docs/RESULTS-wide-stop-la.md images/results-wide-stop-la)
+set_tests_properties(results_regen_wide_stop_la_test PROPERTIES TIMEOUT 300)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
