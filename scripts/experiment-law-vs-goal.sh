@@ -171,7 +171,7 @@ STARTED=$(cat "$OUT/started")
 # an experiment run in several calls into one OUT names them all.
 CALL_COMMIT="$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD 2> /dev/null || echo ' (with local changes)')"
 CALL_COMMAND="$(echo "scripts/experiment-law-vs-goal.sh $ARGS" | sed 's/ *$//')"
-note_commit() {
+note_call() {
   [ -s "$OUT/commits" ] && [ "$(tail -n 1 "$OUT/commits")" = "$CALL_COMMIT" ] || echo "$CALL_COMMIT" >> "$OUT/commits"
   grep -qxF -- "$CALL_COMMAND" "$OUT/commands" 2> /dev/null || echo "$CALL_COMMAND" >> "$OUT/commands"
 }
@@ -182,7 +182,7 @@ dataset() {  # dataset NAME PRESET
   local name="$1" preset="$2" dir="$OUT/datasets/$1"
   if [ ! -e "$dir/generation.json" ]; then
     log "dataset $name: law dataset gen --preset $preset ${GEN[*]}"
-    note_commit
+    note_call
     rm -rf "$dir"
     $BIN/law dataset gen --out "$dir" --preset "$preset" --seed 0 "${GEN[@]}"
   fi
@@ -229,7 +229,7 @@ eval_into() {
   shift 4
   [ -s "$f" ] && return 0
   mkdir -p "$(dirname "$f")"
-  note_commit
+  note_call
   t=$(date +%s.%N)
   $BIN/law eval --checkpoint "$ckpt" --dataset "$OUT/datasets/$ds" --split "$split" --out "$f.tmp" "$@" \
     > "${f%.json}.log" 2>&1 || {
@@ -251,7 +251,7 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     local resume=()
     [ -e "$dir/run.json" ] && resume=(--resume)
     mkdir -p "$dir"
-    note_commit
+    note_call
     local t=$(date +%s) enc=()
     [ ${#PRETRAIN[@]} -gt 0 ] && enc=(--set policy.encoders="$OUT_ABS/datasets/$ds/encoders.law" --set policy.freeze_encoders=true)
     DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --config "$OUT/config.yaml" --actors "$ACTORS" \
