@@ -63,6 +63,9 @@ find_package(Stb REQUIRED)         # cmake/FindStb.cmake (image write, truetype)
 # (README, "GPU"); a CUDA LibTorch's config also needs the CUDA toolkit it was built for.
 set(LAW_REQUESTED_TORCH_DIR "${Torch_DIR}")
 find_package(Torch REQUIRED)
+# The BLAS LibTorch calls (Debian: libblas-dev for the link, OpenBLAS at run time through
+# the libblas.so.3 alternative): the policy's fused kernels call its sgemm directly.
+find_package(BLAS REQUIRED)
 # A Torch_DIR without a TorchConfig.cmake makes find_package search elsewhere and silently
 # take Debian's CPU LibTorch: refuse that instead.
 if(LAW_REQUESTED_TORCH_DIR)

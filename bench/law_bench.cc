@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "common/core/fileio.h"
 #include "common/core/process.h"
@@ -301,46 +302,6 @@ BENCHMARK(BM_TrainPhase)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0);
 
-// The trainer over a real store (LAW_BENCH_STORE=RUN/trajectories.log of the
-// preset's size; skipped without it): one pass over its first 200 records in
-// batches of `batch`, on `threads` compute threads, through the prefetcher.
-void BM_TrainPhaseOnStore(benchmark::State& state) {
-  const char* path = std::getenv("LAW_BENCH_STORE");
-  if (!path) return state.SkipWithError("set LAW_BENCH_STORE to a store of the preset's size");
-  auto st = store::TrajectoryStore::OpenReadOnly(path);
-  if (!st.ok()) return state.SkipWithError(st.status().ToString().c_str());
-  config::TrainConfig cfg;
-  cfg.policy = PresetPolicy();
-  cfg.epochs = 1;
-  cfg.batch_size = static_cast<int>(state.range(0));
-  cfg.max_steps = 500;
-  const int before = policy::ComputeThreads();
-  policy::SetComputeThreads(static_cast<int>(state.range(1)));
-  auto p = std::move(policy::Policy::Create(cfg.policy, 1)).value();
-  learner::Trainer trainer(*p, cfg);
-  std::vector<uint8_t> exclude(st->size(), 1);
-  for (size_t i = 0; i < std::min<size_t>(200, exclude.size()); ++i) exclude[i] = 0;
-  uint64_t samples = 0;
-  int it = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (auto _ : state) {
-    auto rep = trainer.TrainIteration(*st, it++, &exclude);
-    if (!rep.ok()) std::abort();
-    samples += rep->samples;
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  state.counters["samples_per_s"] = static_cast<double>(samples) / seconds;
-  policy::SetComputeThreads(before);
-}
-BENCHMARK(BM_TrainPhaseOnStore)
-    ->Args({5, 1})
-    ->Args({5, 2})
-    ->Args({16, 1})
-    ->Args({16, 2})
-    ->ArgNames({"batch", "threads"})
-    ->Unit(benchmark::kSecond)
-    ->Iterations(1);
-
 // Five 40-step episodes (200 samples).
 void BM_TrainStep(benchmark::State& state) {
   TrainBench(state, state.range(0) ? policy::PolicyConfig::Paper() : policy::PolicyConfig{}, {40, 40, 40, 40, 40});
@@ -486,6 +447,163 @@ void BM_TrainFeatureCache(benchmark::State& state) {
   policy::SetComputeThreads(before);
 }
 BENCHMARK(BM_TrainFeatureCache)->Arg(0)->Arg(1)->ArgName("cache")->Unit(benchmark::kSecond)->MinTime(10.0);
+
+// ---- The learner's training phase at the default preset
+// (configs/experiment/wide-stop.yaml: its model, batch and threads, its encoders
+// frozen as the experiment runs load them, the feature cache), over a store of
+// the size and episode lengths of a default-preset run's last iteration: 8,053
+// records, the newest 1,008 of them read from the store and encoded during the
+// pass, the rest from the cache that earlier iterations filled, as in the
+// learner. The lengths are the percentiles of the final store of a wide-stop goal
+// run (seed 1, commit 74d4ee0, `law store list --labels`): mean 64, median 50, 1.5%
+// at the 250-step limit; instruction words the deciles of the benchmark dataset's
+// training episodes (mean 30). Frames are arbitrary: no cost depends on them.
+constexpr int kPresetLengthPercentiles[101] = {
+    1,  19, 22, 23, 25, 26, 26, 27, 28, 29,  29,  30,  31,  31,  32,  32,  33,  34,  34,  35,  35,  36,  36, 36, 37, 37,
+    38, 38, 39, 39, 40, 40, 41, 41, 42, 42,  43,  43,  44,  44,  45,  45,  46,  46,  47,  47,  48,  48,  49, 50, 50, 51,
+    51, 52, 52, 53, 54, 54, 55, 56, 57, 57,  58,  59,  60,  61,  62,  62,  63,  64,  65,  66,  67,  68,  70, 71, 72, 74,
+    75, 77, 79, 81, 84, 86, 89, 93, 96, 101, 106, 113, 120, 128, 135, 145, 155, 167, 181, 198, 228, 250, 250};
+constexpr int kPresetWordDeciles[11] = {8, 19, 23, 25, 27, 30, 32, 34, 37, 42, 67};
+constexpr size_t kPresetRecords = 8053, kPresetNewest = 1008;
+
+int FromQuantiles(const int* table, int n, double u) {
+  const double x = u * (n - 1);
+  const int i = std::min(n - 2, static_cast<int>(x));
+  return static_cast<int>(std::lround(table[i] + (table[i + 1] - table[i]) * (x - i)));
+}
+
+struct PresetStore {
+  config::TrainConfig cfg;
+  std::unique_ptr<BenchStore> s;
+  std::string error;  // why there is none
+};
+
+const PresetStore& DefaultPresetStore() {
+  static PresetStore p = [] {
+    PresetStore out;
+    auto cfg = config::TrainConfig::FromFile("configs/experiment/wide-stop.yaml");
+    if (!cfg.ok()) {
+      out.error = "configs/experiment/wide-stop.yaml (run from the checkout): " + cfg.status().ToString();
+      return out;
+    }
+    out.cfg = *cfg;
+    out.cfg.policy.freeze_encoders = true;
+    out.cfg.epochs = 1;
+    const policy::PolicyConfig& c = out.cfg.policy;
+    const size_t depth = static_cast<size_t>(c.depth_size) * c.depth_size, rgb = depth * 3;
+    core::Rng rng(5);
+    std::vector<uint16_t> depth_pool(64 * depth);
+    std::vector<uint8_t> rgb_pool(64 * rgb);
+    for (auto& v : depth_pool) v = static_cast<uint16_t>(rng.UniformInt(0, 65535));
+    for (auto& v : rgb_pool) v = static_cast<uint8_t>(rng.UniformInt(0, 255));
+    out.s = std::make_unique<BenchStore>("preset.log");
+    std::fprintf(stderr, "bench: writing a store of %zu records of the default preset's lengths\n", kPresetRecords);
+    std::vector<std::string> batch;
+    for (size_t i = 0; i < kPresetRecords; ++i) {
+      store::TrajectoryRecord t;
+      const int words = FromQuantiles(kPresetWordDeciles, 11, rng.Uniform());
+      t.instruction_tokens.assign(200, 0);
+      for (int w = 0; w < words; ++w) t.instruction_tokens[w] = static_cast<int>(rng.UniformInt(2, c.vocab_size - 1));
+      t.depth_size = c.depth_size;
+      t.rgb_size = c.rgb_size;
+      const int steps = std::max(1, FromQuantiles(kPresetLengthPercentiles, 101, rng.Uniform()));
+      for (int k = 0; k < steps; ++k) {
+        const size_t f = static_cast<size_t>(rng.UniformInt(0, 63));
+        store::StepRecord r;
+        r.depth.assign(depth_pool.begin() + f * depth, depth_pool.begin() + (f + 1) * depth);
+        r.rgb.assign(rgb_pool.begin() + f * rgb, rgb_pool.begin() + (f + 1) * rgb);
+        r.prev_action = k == 0 ? -1 : 1;
+        r.oracle_action = r.taken_action = k == steps - 1 ? 0 : 1 + static_cast<int>(rng.UniformInt(0, 2));
+        r.progress = static_cast<float>(k) / steps;
+        t.steps.push_back(std::move(r));
+      }
+      t.seq = i;
+      batch.push_back(store::EncodeTrajectory(t));
+      if (batch.size() == 256 || i + 1 == kPresetRecords) {
+        if (!out.s->store.AppendBatch({batch.begin(), batch.end()}).ok()) std::abort();
+        batch.clear();
+      }
+    }
+    return out;
+  }();
+  return p;
+}
+
+// One pass as the learner's last iteration makes it, on the eager modules
+// (kernels:0, the reference and the path before the fused kernels) or the fused
+// kernels (kernels:1), on every core. The cache is filled first by a pass over the
+// older records (untimed); then the pass over all of them is timed, and a second
+// pass over 640 cached records runs under the OpProfiler: operators per step, the
+// FLOPs performed (achieved GFLOP/s = FLOPs per sample x samples/s), padding.
+void BM_LearnerTrainPhase(benchmark::State& state) {
+  const PresetStore& p = DefaultPresetStore();
+  if (!p.error.empty()) return state.SkipWithError(p.error.c_str());
+  config::TrainConfig cfg = p.cfg;
+  cfg.train_kernels = state.range(0) ? "fused" : "eager";
+  const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int before = policy::ComputeThreads();
+  policy::SetComputeThreads(threads);
+  auto policy = std::move(policy::Policy::Create(cfg.policy, 1)).value();
+  learner::Trainer trainer(*policy, cfg);
+  const size_t n = p.s->store.size();
+  std::vector<uint8_t> older(n, 0);
+  for (size_t i = n - kPresetNewest; i < n; ++i) older[i] = 1;
+  if (!trainer.TrainIteration(p.s->store, 0, &older).ok()) std::abort();
+  uint64_t samples = 0, computed = 0;
+  trainer.OnStep([&](const policy::TrainStats& st) { computed += st.computed_steps; });
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    auto rep = trainer.TrainIteration(p.s->store, 1);
+    if (!rep.ok()) std::abort();
+    samples += rep->samples;
+    state.counters["input_wait_s"] = rep->input_wait_seconds;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rate = static_cast<double>(samples) / seconds;
+  state.counters["samples_per_s"] = rate;
+  state.counters["padding"] = samples ? 1.0 - static_cast<double>(samples) / static_cast<double>(computed) : 0;
+  std::vector<uint8_t> some(n, 1);
+  for (size_t i = 0; i < 640; ++i) some[i] = 0;
+  trainer.OnStep({});
+  policy::OpProfile prof;
+  uint64_t profiled_samples = 0;
+  {
+    policy::OpProfiler profiler;
+    auto rep = trainer.TrainIteration(p.s->store, 2, &some);
+    if (!rep.ok()) std::abort();
+    profiled_samples = rep->samples;
+    prof = profiler.Read();
+  }
+  const double per_step = 1.0 / std::max<int64_t>(1, prof.steps);
+  const double flops_per_sample = prof.flops() / std::max<uint64_t>(1, profiled_samples);
+  state.counters["gflops"] = flops_per_sample * rate / 1e9;
+  state.counters["mflop_per_sample"] = flops_per_sample / 1e6;
+  state.counters["ops_forward"] = static_cast<double>(prof.forward.ops) * per_step;
+  state.counters["ops_backward"] = static_cast<double>(prof.backward.ops) * per_step;
+  state.counters["ops_optimizer"] = static_cast<double>(prof.optimizer.ops) * per_step;
+  state.counters["dispatched_per_step"] =
+      static_cast<double>(prof.forward.dispatched + prof.backward.dispatched + prof.optimizer.dispatched) * per_step;
+  std::printf(
+      "\n%s kernels, %lld profiled steps of %.0f samples: operators per step (forward %.0f, backward %.0f, "
+      "optimizer %.0f; %.0f dispatched in all), %.2f MFLOP a sample, the costliest:\n",
+      state.range(0) ? "fused" : "eager", static_cast<long long>(prof.steps),
+      static_cast<double>(profiled_samples) * per_step, prof.forward.ops * per_step, prof.backward.ops * per_step,
+      prof.optimizer.ops * per_step,
+      (prof.forward.dispatched + prof.backward.dispatched + prof.optimizer.dispatched) * per_step,
+      flops_per_sample / 1e6);
+  std::printf("  %-58s %9s %9s %9s %9s\n", "operator", "calls", "ms", "us/call", "GFLOP/s");
+  for (size_t i = 0; i < std::min<size_t>(12, prof.ops.size()); ++i) {
+    const policy::OpTotals& o = prof.ops[i];
+    std::string name = o.name;
+    const std::string engine = "autograd::engine::evaluate_function: ";
+    if (name.rfind(engine, 0) == 0) name = "backward: " + name.substr(engine.size());
+    if (name.size() > 58) name = name.substr(0, 55) + "...";
+    std::printf("  %-58s %9.1f %9.3f %9.1f %9.1f\n", name.c_str(), o.calls * per_step, o.seconds * 1e3 * per_step,
+                o.seconds * 1e6 / std::max<int64_t>(1, o.calls), o.flops / std::max(1e-12, o.seconds) / 1e9);
+  }
+  policy::SetComputeThreads(before);
+}
+BENCHMARK(BM_LearnerTrainPhase)->Arg(0)->Arg(1)->ArgName("kernels")->Unit(benchmark::kSecond)->Iterations(1);
 
 // What the prefetcher hides: reading, decoding and converting one such record.
 void BM_LoadEpisode(benchmark::State& state) {
@@ -692,10 +810,24 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
     add(b + "_2threads_samples_per_s", phase(batch, 2, 0), "samples/s", phase(batch, 1, 0));
   }
   add("train_phase_recipe_samples_per_s", phase(16, 2, 1), "samples/s", phase(5, 1, 0));
-  for (int batch : {5, 16})
-    add("train_phase_on_store_batch" + std::to_string(batch) + "_2threads_samples_per_s",
-        "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:2/iterations:1:samples_per_s", "samples/s",
-        "BM_TrainPhaseOnStore/batch:" + std::to_string(batch) + "/threads:1/iterations:1:samples_per_s");
+  // The learner's training phase at the default preset: the fused kernels against
+  // the eager modules (baseline) in the same run; each one's achieved GFLOP/s
+  // against the sgemm peak on as many threads (ratio: the fraction of peak); the
+  // padding the eager path computes (fused: none).
+  const std::string learner = "BM_LearnerTrainPhase/kernels:";
+  const std::string peak = sgemm(2048, std::thread::hardware_concurrency() > 1 ? 2 : 1);  // BM_Sgemm runs 1 and 2
+  add("learner_train_phase_fused_samples_per_s", learner + "1/iterations:1:samples_per_s", "samples/s",
+      learner + "0/iterations:1:samples_per_s");
+  add("learner_train_phase_eager_samples_per_s", learner + "0/iterations:1:samples_per_s", "samples/s");
+  for (const char* k : {"fused", "eager"}) {
+    const std::string key = learner + (std::string(k) == "fused" ? "1" : "0") + "/iterations:1:";
+    add(std::string("learner_train_phase_") + k + "_gflops", key + "gflops", "GFLOP/s", peak);
+    add(std::string("learner_train_phase_") + k + "_mflop_per_sample", key + "mflop_per_sample", "MFLOP");
+    add(std::string("learner_train_phase_") + k + "_ops_per_step_forward", key + "ops_forward", "ops");
+    add(std::string("learner_train_phase_") + k + "_ops_per_step_backward", key + "ops_backward", "ops");
+    add(std::string("learner_train_phase_") + k + "_ops_per_step_optimizer", key + "ops_optimizer", "ops");
+    add(std::string("learner_train_phase_") + k + "_padding_share", key + "padding", "fraction");
+  }
   // The feature cache against the same passes without it (baseline).
   add("train_feature_cache_samples_per_s", "BM_TrainFeatureCache/cache:1/min_time:10.000:samples_per_s", "samples/s",
       "BM_TrainFeatureCache/cache:0/min_time:10.000:samples_per_s");

@@ -36,6 +36,7 @@ dagger:
   sample_actions: true # where the policy acts it samples (VLN-CE); false: its most likely action, as in evaluation
   grad_clip: 10        # L2 norm; above every normal step measured, so it bites only on outliers (0: off)
   train_threads: 0     # compute threads while training (0: every core); acting uses one
+  train_kernels: fused # fused: C++ loops over unpadded episodes (CPU); eager: LibTorch's modules (the reference)
   feature_cache_mb: 4096  # frozen encoders: records trained on once are kept as features, up to this (0: off)
 collect:
   envs: 8

@@ -22,6 +22,7 @@ RecordContract TrainingContract(const config::TrainConfig& c) {
 
 Trainer::Trainer(policy::Policy& policy, const config::TrainConfig& config) : policy_(policy), cfg_(config) {
   policy_.SetGradClip(cfg_.grad_clip);  // the learning rate is set per iteration (LearningRate)
+  policy_.SetTrainKernels(cfg_.train_kernels == "eager" ? policy::TrainKernels::kEager : policy::TrainKernels::kFused);
 }
 
 double Trainer::LearningRate(int iteration) const { return cfg_.lr * std::pow(cfg_.lr_decay, std::max(0, iteration)); }

@@ -14,7 +14,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   cyclonedds-dev cyclonedds-tools libddsc0debian openssl
   prometheus-cpp-dev prometheus curl python3 iproute2 openssh-client
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread libblas-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

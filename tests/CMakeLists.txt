@@ -38,7 +38,7 @@ law_add_test(eval_test SOURCES eval/stats_test.cc eval/no_stop_test.cc LIBS law_
 law_add_test(episodes_test SOURCES episodes/episodes_test.cc LIBS law_episodes nlohmann_json::nlohmann_json)
 law_add_test(oracle_test SOURCES oracle/oracle_test.cc LIBS law_oracle)
 law_add_test(datagen_test SOURCES datagen/datagen_test.cc LIBS law_datagen law_eval nlohmann_json::nlohmann_json)
-law_add_test(policy_test SOURCES policy/policy_test.cc policy/networks_test.cc LIBS law_policy law_policy_testing)
+law_add_test(policy_test SOURCES policy/policy_test.cc policy/networks_test.cc policy/fused_test.cc LIBS law_policy law_policy_testing)
 law_add_test(store_test SOURCES store/store_test.cc LIBS law_store)
 law_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS law_monitor)
 add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/prometheus_scrape_test.sh $<TARGET_FILE:law-metrics-exporter>)

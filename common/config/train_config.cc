@@ -70,6 +70,7 @@ std::map<std::string, std::map<std::string, Key>> Schema(TrainConfig* c) {
         {"sample_actions", Field(&c->sample_actions)},
         {"grad_clip", Field(&c->grad_clip)},
         {"train_threads", Field(&c->train_threads)},
+        {"train_kernels", Field(&c->train_kernels)},
         {"feature_cache_mb", Field(&c->feature_cache_mb)}}},
       {"collect", {{"envs", Field(&c->envs)}, {"threads", Field(&c->threads)}, {"max_steps", Field(&c->max_steps)}}},
       {"checkpoints", {{"keep", Field(&c->keep_checkpoints)}, {"retry_seconds", Field(&c->checkpoint_retry_seconds)}}},
@@ -148,6 +149,8 @@ core::Result<TrainConfig> TrainConfig::FromYaml(const std::string& yaml, const s
     return Status::InvalidArgument(
         "training config: need dagger.tf_episodes >= 0 (0: update_size) and tf_epochs >= -1 (-1: epochs), got {}, {}",
         c.tf_episodes, c.tf_epochs);
+  if (c.train_kernels != "fused" && c.train_kernels != "eager")
+    return Status::InvalidArgument("training config: dagger.train_kernels '{}' is not fused or eager", c.train_kernels);
   if (c.train_threads < 0 || c.train_threads > 1024)
     return Status::InvalidArgument("training config: dagger.train_threads {} is not 0 (every core) to 1024",
                                    c.train_threads);

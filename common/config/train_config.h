@@ -61,6 +61,10 @@ struct TrainConfig {
   // it bites only on an outlier batch; VLN-CE does not clip.
   double grad_clip = 10;
   int train_threads = 0;  // LibTorch threads while training (0: every core; acting uses 1)
+  // The training pass's kernels (policy::TrainKernels): "fused" (the recurrences and
+  // the text attention as C++ loops over unpadded episodes, CPU) or "eager" (LibTorch's
+  // modules over padded batches, the reference; a CUDA device always trains eager).
+  std::string train_kernels = "fused";
   // Memory for the trainer's feature cache (learner/trainer.h): with frozen
   // encoders, records trained on once are kept as features (0: off).
   double feature_cache_mb = 4096;

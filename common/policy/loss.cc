@@ -33,6 +33,18 @@ LossTerms ComputeLoss(const Tensor& logits, const Tensor& actions, const Tensor&
   return l;
 }
 
+LossTerms ComputePackedLoss(const Tensor& logits, const Tensor& actions, const Tensor& coef, const Tensor& progress_hat,
+                            const Tensor& progress, float alpha, int64_t batch_steps, const Tensor& actions2,
+                            const Tensor& coef2) {
+  Tensor logp = torch::log_softmax(logits, 1);
+  LossTerms l;
+  l.action = -(coef * logp.gather(1, actions.unsqueeze(1)).squeeze(1)).sum();
+  if (actions2.defined()) l.action = l.action - (coef2 * logp.gather(1, actions2.unsqueeze(1)).squeeze(1)).sum();
+  l.progress = (progress_hat - progress).pow(2).sum() / static_cast<double>(std::max<int64_t>(1, batch_steps));
+  l.total = l.action + alpha * l.progress;
+  return l;
+}
+
 double LossFromLogits(const std::vector<std::vector<std::vector<float>>>& logits,
                       const std::vector<std::vector<int>>& actions, const std::vector<std::vector<float>>& progress_hat,
                       const std::vector<std::vector<float>>& progress, const LossParams& params) {

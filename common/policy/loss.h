@@ -19,4 +19,14 @@ LossTerms ComputeLoss(const torch::Tensor& logits, const torch::Tensor& actions,
                       float alpha, const torch::Tensor& actions2 = {}, const torch::Tensor& weights2 = {},
                       const torch::Tensor& has2 = {});
 
+// The same loss on episodes packed one after another (no padding), or its share
+// from some of a batch's episodes (the shares add up to the batch's loss): logits
+// [rows, A], actions [rows] long, coef [rows] each step's share of the batch's action
+// loss (w_t / (B sum_t' w_t'), halved for an episode with second labels),
+// progress_hat / progress [rows], batch_steps the batch's steps (the progress MSE's
+// denominator); actions2 / coef2 the second labels' (undefined: none).
+LossTerms ComputePackedLoss(const torch::Tensor& logits, const torch::Tensor& actions, const torch::Tensor& coef,
+                            const torch::Tensor& progress_hat, const torch::Tensor& progress, float alpha,
+                            int64_t batch_steps, const torch::Tensor& actions2 = {}, const torch::Tensor& coef2 = {});
+
 }  // namespace law::policy

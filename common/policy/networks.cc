@@ -177,6 +177,95 @@ NetOut NetImpl::Forward(const Tensor& depth_sp, const Tensor& rgb_sp, const Tens
   return o;
 }
 
+namespace {
+
+Tensor Param(const nn::Module& m, const std::string& name) {
+  const auto params = m.named_parameters(/*recurse=*/false);
+  const Tensor* t = params.find(name);
+  if (!t) throw std::invalid_argument("no parameter '" + name + "'");
+  return *t;
+}
+
+// A 1x1 Conv1d's weights as a Linear's: [out, in, 1] -> [out, in].
+Tensor Matrix(const nn::Conv1d& c) { return c->weight.squeeze(2); }
+
+// Attention of one query per frame over that frame's 16 cells, by way of the
+// cells' features x [rows, C, 16] instead of the keys and values the 1x1
+// convolution `kv` makes of them: q . (W_k x_l + b_k) = (W_k^T q) . x_l + q . b_k,
+// and the second term is the same for every cell (the softmax drops it); the
+// weights sum to 1, so sum_l w_l (W_v x_l + b_v) = W_v (sum_l w_l x_l) + b_v.
+Tensor AttendCells(const Tensor& q, const nn::Conv1d& kv, const Tensor& x, int64_t keys) {
+  const Tensor w = Matrix(kv);
+  const Tensor qx = q.mm(w.narrow(0, 0, keys));  // [rows, C]
+  const Tensor weights = torch::softmax((qx.unsqueeze(2) * x).sum(1) / std::sqrt(static_cast<double>(keys)), 1);
+  const Tensor pooled = (weights.unsqueeze(1) * x).sum(2);  // [rows, C]
+  const int64_t values = w.size(0) - keys;
+  return torch::addmm(kv->bias.narrow(0, keys, values), pooled, w.narrow(0, keys, values).t());
+}
+
+// A GRUCell's layer over packed episodes from zero states.
+Tensor GruLayer(const nn::GRUCell& cell, const Tensor& x, const Packing& p) {
+  const Tensor gi = torch::addmm(cell->bias_ih, x, cell->weight_ih.t());
+  return GruRecurrence(gi, torch::zeros({p.episodes(), cell->weight_hh.size(1)}), cell->weight_hh, cell->bias_hh, p);
+}
+
+}  // namespace
+
+NetImpl::PackedOut NetImpl::ForwardPacked(const Tensor& depth_sp, const Tensor& rgb_sp, const Tensor& prev_idx,
+                                          const Packing& frames, const Tensor& tokens) {
+  // The instruction: each episode's first max(1, nonzero tokens) tokens, as EncodeInstruction.
+  const int64_t B = frames.episodes();
+  std::vector<int64_t> lengths(B);
+  const Tensor tok = tokens.contiguous();
+  for (int64_t b = 0; b < B; ++b) {
+    const int64_t* row = tok.data_ptr<int64_t>() + b * tok.size(1);
+    lengths[b] = std::max<int64_t>(1, std::count_if(row, row + tok.size(1), [](int64_t v) { return v != 0; }));
+  }
+  const Packing words(lengths);
+  Tensor ids = torch::empty({words.rows}, torch::kLong);
+  for (int64_t b = 0; b < B; ++b)
+    std::copy_n(tok.data_ptr<int64_t>() + b * tok.size(1), lengths[b], ids.data_ptr<int64_t>() + words.start[b]);
+  const Tensor e = embed->forward(ids);  // [words, embed]
+  auto direction = [&](const std::string& suffix, bool reverse) {
+    const Tensor gi = torch::addmm(Param(*lstm, "bias_ih_l0" + suffix), e, Param(*lstm, "weight_ih_l0" + suffix).t());
+    return LstmRecurrence(gi, Param(*lstm, "weight_hh_l0" + suffix), Param(*lstm, "bias_hh_l0" + suffix), words,
+                          reverse);
+  };
+  const Tensor forward = direction("", false), backward = direction("_reverse", true);
+  const Tensor seq = torch::cat({forward, backward}, 1);  // [words, 2 text_hidden]
+
+  Tensor depth_in = torch::relu(depth_linear->forward(depth_sp.flatten(1)));  // [rows, depth_out]
+  Tensor rgb_in = torch::relu(rgb_linear->forward(rgb_sp.mean(2)));           // [rows, rgb_out]
+  Tensor pa = action_embed->forward(prev_idx);                                // [rows, action_embed]
+  PackedOut o;
+  if (!cma) {
+    std::vector<int64_t> last(B), first(B);
+    for (int64_t b = 0; b < B; ++b) {
+      first[b] = words.start[b];
+      last[b] = words.start[b] + words.length[b] - 1;
+    }
+    // The BiLSTM's final states: the forward direction's at the last word, the backward's at the first.
+    const Tensor final =
+        torch::cat({forward.index_select(0, torch::tensor(last)), backward.index_select(0, torch::tensor(first))}, 1);
+    Tensor s1 =
+        GruLayer(gru1, torch::cat({final.index_select(0, frames.EpisodeOfRow()), rgb_in, depth_in, pa}, 1), frames);
+    o.logits = action_head->forward(s1);
+    o.progress = torch::tanh(progress_head->forward(s1)).squeeze(1);
+    return o;
+  }
+  const Tensor key = torch::addmm(text_k->bias, seq, Matrix(text_k).t());  // [words, 2 text_hidden]
+  Tensor s1 = GruLayer(gru1, torch::cat({rgb_in, depth_in, pa}, 1), frames);
+  Tensor text = EpisodeAttention(state_q->forward(s1), key, seq, frames, words);
+  Tensor tq = text_q->forward(text);
+  Tensor rgb_att = AttendCells(tq, rgb_kv, rgb_sp, cfg.hidden / 2);
+  Tensor depth_att = AttendCells(tq, depth_kv, depth_sp, cfg.hidden / 2);
+  Tensor x = torch::relu(compress->forward(torch::cat({s1, text, rgb_att, depth_att, pa}, 1)));
+  Tensor s2 = GruLayer(gru2, x, frames);
+  o.logits = action_head->forward(s2);
+  o.progress = torch::tanh(progress_head->forward(s2)).squeeze(1);
+  return o;
+}
+
 void NetImpl::MoveTo(torch::Device device) {
   to(device);
   for (VisualEncoder* enc : {&depth_enc, &rgb_enc})

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "common/policy/fused.h"
 #include "common/policy/policy.h"
 
 namespace law::policy {
@@ -94,6 +95,18 @@ struct NetImpl : torch::nn::Module {
   // shorter episodes does not change their valid outputs.
   NetOut Forward(const torch::Tensor& depth_sp, const torch::Tensor& rgb_sp, const torch::Tensor& prev_idx,
                  const torch::Tensor& h1, const torch::Tensor& h2, const Instruction& ins);
+
+  // Training's forward pass on the fused kernels (fused.h; CPU, float): the B
+  // episodes of `frames` packed one after another, depth_sp / rgb_sp [rows, C, 16]
+  // and prev_idx [rows] long, their instructions tokens [B, L] (0 = padding).
+  // The same function of the weights as EncodeInstruction then Forward from zero
+  // states, computed on the episodes' steps and tokens only (no padding).
+  struct PackedOut {
+    torch::Tensor logits;    // [rows, kNumActions]
+    torch::Tensor progress;  // [rows]
+  };
+  PackedOut ForwardPacked(const torch::Tensor& depth_sp, const torch::Tensor& rgb_sp, const torch::Tensor& prev_idx,
+                          const Packing& frames, const torch::Tensor& tokens);
 
   // Module::to plus the TorchScript encoders, which are not registered submodules.
   void MoveTo(torch::Device device);

@@ -95,6 +95,13 @@ int ComputeThreads();
 // of an episode's frames: opaque outside this module (Policy::EncodeFixed).
 struct FixedFeatures;
 
+// The kernels of the training pass (TrainStep, Evaluate): fused (fused.h: the
+// recurrences and the per-episode text attention as C++ loops over episodes packed
+// without padding; CPU only) or eager (LibTorch's modules over padded batches: the
+// reference the fused kernels are tested against, and what runs on a CUDA device).
+// Both compute the same function of the weights, up to float rounding.
+enum class TrainKernels { kFused, kEager };
+
 // One recorded episode, ready for training: per step the observation, the
 // previous taken action (-1 at step 0), the oracle action and the progress target.
 struct EpisodeData {
@@ -124,6 +131,9 @@ struct TrainStats {
   double progress_loss = 0;
   double accuracy = 0;  // greedy action == oracle action, over valid steps
   int steps = 0;
+  // Steps the network computed: `steps` on the fused kernels; on the eager modules
+  // the batch padded to its longest episode (T x B), the rest padding.
+  int computed_steps = 0;
   double grad_norm = 0;  // L2 norm of the gradient before clipping (NaN when skipped for the loss)
   bool skipped = false;  // a non-finite loss or gradient: no update was made
 };
@@ -182,6 +192,9 @@ class Policy : public ActingPolicy {
   // Gradients whose L2 norm exceeds `max_norm` are scaled down to it before the
   // step (0: no clipping).
   virtual void SetGradClip(double max_norm) = 0;
+  // Fused by default; train_kernels() is the kind in use (eager on a CUDA device).
+  virtual void SetTrainKernels(TrainKernels kernels) = 0;
+  virtual TrainKernels train_kernels() const = 0;
   // One Adam step on a batch of whole episodes (padded and masked, no
   // truncation). A loss or gradient that is not finite makes no update: the
   // step is reported with skipped = true and the weights stay as they were.

@@ -5,14 +5,17 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "common/core/fileio.h"
 #include "common/core/framing.h"
 #include "common/episodes/episode.h"
 #include "common/policy/loss.h"
 #include "common/policy/networks.h"
+#include "common/policy/perf_internal.h"
 #include "common/policy/policy.h"
 
 namespace law::policy {
@@ -63,10 +66,9 @@ class TorchPolicy : public Policy {
   TorchPolicy(const PolicyConfig& cfg, Net net, torch::Device device)
       : cfg_(cfg), net_(std::move(net)), device_(device) {
     if (!device_.is_cpu()) net_->MoveTo(device_);
-    std::vector<Tensor> params;
     for (auto& p : net_->parameters())
-      if (p.requires_grad()) params.push_back(p);
-    optimizer_ = std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(2.5e-4));
+      if (p.requires_grad()) trained_.push_back(p);
+    optimizer_ = std::make_unique<torch::optim::Adam>(trained_, torch::optim::AdamOptions(2.5e-4));
   }
 
   const PolicyConfig& config() const override { return cfg_; }
@@ -106,6 +108,8 @@ class TorchPolicy : public Policy {
     for (auto& g : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
   }
   void SetGradClip(double max_norm) override { grad_clip_ = max_norm; }
+  void SetTrainKernels(TrainKernels k) override { kernels_ = k; }
+  TrainKernels train_kernels() const override { return fused() ? TrainKernels::kFused : TrainKernels::kEager; }
 
   Status CheckFinite() const override {
     try {
@@ -237,6 +241,9 @@ class TorchPolicy : public Policy {
   }
 
  private:
+  // The fused kernels run on the CPU; on another device training takes the eager path.
+  bool fused() const { return kernels_ == TrainKernels::kFused && device_.is_cpu(); }
+
   // Tensors are built on the CPU from the caller's data and moved with .to(device_),
   // a no-op on the CPU; results read on the host come back with .to(torch::kCPU).
   torch::TensorOptions OnDevice() const { return torch::TensorOptions().device(device_); }
@@ -319,19 +326,31 @@ class TorchPolicy : public Policy {
   }
 
   Result<TrainStats> TrainStepImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    struct PhaseMarks {  // for OpProfiler (perf.h)
+      PhaseMarks() { NoteTrainStep(); }
+      ~PhaseMarks() { NoteTrainPhase(kPhaseNone); }
+    } marks;
+    const ThreadsRestorer restore;
     net_->train();
-    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p, /*gradients=*/true));
+    NoteTrainPhase(kPhaseOptimizer);
     optimizer_->zero_grad();
     if (!std::isfinite(fw.stats.loss)) {  // e.g. a huge progress target squared: nothing to learn from
       fw.stats.skipped = true;
       fw.stats.grad_norm = NAN;
       return fw.stats;
     }
-    fw.loss.total.backward();
+    if (fw.gradients.empty()) {  // the eager path: one graph for the whole batch
+      NoteTrainPhase(kPhaseBackward);
+      fw.loss.total.backward();
+      NoteTrainPhase(kPhaseOptimizer);
+    } else {  // the fused path's parts made their gradients: their sum, in part order
+      for (size_t i = 0; i < trained_.size(); ++i)  // a view (of a squeezed weight's gradient) owns its storage
+        if (const Tensor& g = fw.gradients[i]; g.defined()) trained_[i].mutable_grad() = g.is_view() ? g.clone() : g;
+    }
     std::vector<Tensor> params;
-    for (auto& g : optimizer_->param_groups())
-      for (auto& t : g.params())
-        if (t.grad().defined()) params.push_back(t);
+    for (auto& t : trained_)
+      if (t.grad().defined()) params.push_back(t);
     // The total norm before clipping (clip_grad_norm_ with an infinite bound only measures).
     const double bound = grad_clip_ > 0 ? grad_clip_ : std::numeric_limits<double>::infinity();
     fw.stats.grad_norm = torch::nn::utils::clip_grad_norm_(params, bound);
@@ -345,15 +364,29 @@ class TorchPolicy : public Policy {
   }
 
   Result<TrainStats> EvaluateImpl(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+    const ThreadsRestorer restore;
     torch::NoGradGuard ng;
     net_->eval();
-    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p));
+    LAW_ASSIGN_OR_RETURN(auto fw, Forward(batch, p, /*gradients=*/false));
     return fw.stats;
   }
 
+  // The compute threads at construction, set again at destruction (the fused path
+  // runs a step's last part on one).
+  struct ThreadsRestorer {
+    ThreadsRestorer() : threads(ComputeThreads()) {}
+    ~ThreadsRestorer() {
+      if (ComputeThreads() != threads) SetComputeThreads(threads);
+    }
+    int threads;
+  };
+
   struct Forwarded {
-    LossTerms loss;
+    LossTerms loss;  // of the whole batch (eager: differentiable; fused: values only)
     TrainStats stats;
+    // The fused path's gradients of the loss, one per trained_ parameter (undefined
+    // where the loss does not depend on it); empty on the eager path.
+    std::vector<Tensor> gradients;
   };
 
   Status CheckTokens(const std::vector<int>& tokens) const {
@@ -431,7 +464,7 @@ class TorchPolicy : public Policy {
     return f;
   }
 
-  Result<Forwarded> Forward(const std::vector<const EpisodeData*>& batch, const LossParams& p) {
+  Result<Forwarded> Forward(const std::vector<const EpisodeData*>& batch, const LossParams& p, bool gradients) {
     if (batch.empty()) return Status::InvalidArgument("empty training batch");
     const int B = static_cast<int>(batch.size());
     int T = 0;
@@ -459,33 +492,95 @@ class TorchPolicy : public Policy {
     }
     int64_t frames = 0;
     for (const auto* e : batch) frames += e->steps;
-    Tensor where = torch::empty({frames}, torch::kLong);  // frame -> t * B + b
-    int64_t* where_out = where.data_ptr<int64_t>();
-    Tensor prev = torch::zeros({T, B}, torch::kLong), act = torch::zeros({T, B}, torch::kLong);
-    Tensor mask = torch::zeros({T, B}), weights = torch::zeros({T, B}), progress = torch::zeros({T, B});
-    Tensor act2 = torch::zeros({T, B}, torch::kLong), weights2 = torch::zeros({T, B}), has2 = torch::zeros({B});
-    auto a2 = act2.accessor<int64_t, 2>();
-    auto w2a = weights2.accessor<float, 2>();
+    Forwarded f;
+    if (fused()) {
+      LAW_RETURN_IF_ERROR(ForwardFused(batch, frames, p, gradients, &f));
+    } else {
+      LAW_RETURN_IF_ERROR(ForwardEager(batch, T, p, &f));
+    }
+    f.stats.loss = f.loss.total.item<double>();
+    f.stats.action_loss = f.loss.action.item<double>();
+    f.stats.progress_loss = f.loss.progress.item<double>();
+    f.stats.steps = static_cast<int>(frames);
+    f.stats.computed_steps = fused() ? static_cast<int>(frames) : T * B;
+    return f;
+  }
+
+  // The episodes' frame features, one tensor each ([steps, C, 16]): theirs, or the
+  // encoders' over their frames (only the valid frames: the encoders, most of a
+  // step's cost when they are trained, do not run on padding), one pass for all.
+  void Features(const std::vector<const EpisodeData*>& episodes, std::vector<Tensor>* depth, std::vector<Tensor>* rgb) {
+    std::vector<const EpisodeData*> to_encode;
+    for (const auto* e : episodes)
+      if (!e->features) to_encode.push_back(e);
+    Frames f;
+    if (!to_encode.empty()) f = EncodeFrames(to_encode);
+    int64_t at = 0;
+    for (const auto* e : episodes) {
+      if (e->features) {
+        depth->push_back(e->features->depth);
+        rgb->push_back(e->features->rgb);
+      } else {
+        depth->push_back(f.depth.narrow(0, at, e->steps));
+        rgb->push_back(f.rgb.narrow(0, at, e->steps));
+        at += e->steps;
+      }
+    }
+  }
+
+  // Some of a batch's episodes packed one after another (the fused kernels' layout;
+  // the eager path places the whole batch's at [t, b]): per step the previous
+  // action + 1, the labels, their loss weights (StepWeights) and shares of the
+  // batch's action loss, the progress target; the frames' features; the tokens.
+  struct Packed {
+    std::vector<int64_t> lengths;
+    Tensor depth_sp, rgb_sp;                // [rows, C, 16]
+    Tensor prev, act, act2;                 // [rows] long
+    Tensor weights, weights2, coef, coef2;  // [rows]
+    Tensor progress;                        // [rows]
+    Tensor tokens;                          // [episodes, L] long
+    std::vector<float> has2;                // per episode: 1 with second labels
     bool any2 = false;
-    auto pa = prev.accessor<int64_t, 2>(), aa = act.accessor<int64_t, 2>();
-    auto ma = mask.accessor<float, 2>(), wa = weights.accessor<float, 2>(), pra = progress.accessor<float, 2>();
+  };
+  // `episodes` of a batch of `batch_size`: coef_t = w_t / (batch_size sum_t' w_t'),
+  // halved where an episode has second labels (ComputeLoss's mean over episodes as
+  // per-step weights, so that the parts of a batch add up to its loss).
+  Result<Packed> Pack(const std::vector<const EpisodeData*>& episodes, int batch_size, const LossParams& p) {
+    Packed k;
+    int64_t rows = 0;
+    for (const auto* e : episodes) {
+      k.lengths.push_back(e->steps);
+      rows += e->steps;
+    }
+    k.prev = torch::empty({rows}, torch::kLong);
+    k.act = torch::empty({rows}, torch::kLong);
+    k.act2 = torch::zeros({rows}, torch::kLong);
+    k.weights = torch::empty({rows});
+    k.weights2 = torch::zeros({rows});
+    k.coef = torch::empty({rows});
+    k.coef2 = torch::zeros({rows});
+    k.progress = torch::empty({rows});
+    int64_t *pa = k.prev.data_ptr<int64_t>(), *aa = k.act.data_ptr<int64_t>(), *a2 = k.act2.data_ptr<int64_t>();
+    float *wa = k.weights.data_ptr<float>(), *w2a = k.weights2.data_ptr<float>(), *c1 = k.coef.data_ptr<float>(),
+          *c2 = k.coef2.data_ptr<float>(), *pra = k.progress.data_ptr<float>();
     std::vector<const std::vector<int>*> toks;
-    for (int b = 0; b < B; ++b) {
-      const EpisodeData& e = *batch[b];
+    int64_t row = 0;
+    for (const auto* ep : episodes) {
+      const EpisodeData& e = *ep;
       toks.push_back(&e.tokens);
-      auto w = StepWeights(e.oracle_action, p);
+      const auto w = StepWeights(e.oracle_action, p);
       const bool second = e.oracle_action_2.size() == static_cast<size_t>(e.steps);
       if (!e.oracle_action_2.empty() && !second)
         return Status::InvalidArgument("episode has {} second labels for {} steps", e.oracle_action_2.size(), e.steps);
+      k.has2.push_back(second ? 1.0f : 0.0f);
+      k.any2 |= second;
       if (second) {
-        any2 = true;
-        has2[b] = 1.0f;
-        auto w2 = StepWeights(e.oracle_action_2, p);
+        const auto w2 = StepWeights(e.oracle_action_2, p);
         for (int t = 0; t < e.steps; ++t) {
           if (!agent::IsValidAction(e.oracle_action_2[t]))
             return Status::InvalidArgument("episode step {}: second label {} out of range", t, e.oracle_action_2[t]);
-          a2[t][b] = e.oracle_action_2[t];
-          w2a[t][b] = w2[t];
+          a2[row + t] = e.oracle_action_2[t];
+          w2a[row + t] = w2[t];
         }
       }
       for (int t = 0; t < e.steps; ++t) {
@@ -493,72 +588,155 @@ class TorchPolicy : public Policy {
             (e.prev_action[t] != -1 && !agent::IsValidAction(e.prev_action[t])))
           return Status::InvalidArgument("episode step {}: action {} or previous action {} out of range", t,
                                          e.oracle_action[t], e.prev_action[t]);
-        *where_out++ = static_cast<int64_t>(t) * B + b;
-        pa[t][b] = e.prev_action[t] + 1;
-        aa[t][b] = e.oracle_action[t];
-        ma[t][b] = 1;
-        wa[t][b] = w[t];
-        pra[t][b] = e.progress[t];
+        pa[row + t] = e.prev_action[t] + 1;
+        aa[row + t] = e.oracle_action[t];
+        wa[row + t] = w[t];
+        pra[row + t] = e.progress[t];
       }
-    }
-    // Built on the CPU above; onto the device now (no-ops on the CPU).
-    for (Tensor* t : {&where, &prev, &act, &mask, &weights, &progress, &act2, &weights2, &has2}) *t = t->to(device_);
-    // The whole batch at once: the encoders over all valid frames (only the valid
-    // steps, packed by episode: the encoders, most of a step's cost, do not run on
-    // padding) or the episodes' features, placed at [t, b] (zeros at padding), then
-    // every step of every episode in one Net::Forward from zero states. Padding is
-    // at the end of each episode, so it does not change the valid steps' outputs;
-    // the loss masks it.
-    Instruction ins = net_->EncodeInstruction(TokensTensor(toks).to(device_));
-    Tensor depth_f, rgb_f;  // [frames, C, 16] in batch order
-    if (!to_encode.empty()) {
-      Frames f = EncodeFrames(to_encode);
-      depth_f = std::move(f.depth);
-      rgb_f = std::move(f.rgb);
-    }
-    if (to_encode.size() < batch.size()) {  // some come with features: in batch order
-      std::vector<Tensor> d, r;
-      int64_t at = 0;
-      for (const auto* e : batch) {
-        if (e->features) {
-          d.push_back(e->features->depth);
-          r.push_back(e->features->rgb);
-        } else {
-          d.push_back(depth_f.narrow(0, at, e->steps));
-          r.push_back(rgb_f.narrow(0, at, e->steps));
-          at += e->steps;
-        }
+      const float share = 1.0f / (static_cast<float>(batch_size) * (1.0f + k.has2.back()));
+      const float sum1 = std::max(1e-8f, std::accumulate(wa + row, wa + row + e.steps, 0.0f));
+      const float sum2 = std::max(1e-8f, std::accumulate(w2a + row, w2a + row + e.steps, 0.0f));
+      for (int64_t i = row; i < row + e.steps; ++i) {
+        c1[i] = wa[i] / sum1 * share;
+        c2[i] = w2a[i] / sum2 * share;
       }
-      depth_f = torch::cat(d, 0);
-      rgb_f = torch::cat(r, 0);
+      row += e.steps;
     }
-    auto place = [&](const Tensor& f) {
-      return torch::zeros({T * B, f.size(1), f.size(2)}, f.options())
-          .index_copy(0, where, f)
-          .view({T, B, f.size(1), f.size(2)});
+    std::vector<Tensor> depth_f, rgb_f;
+    Features(episodes, &depth_f, &rgb_f);
+    k.depth_sp = net_->depth_enc->WithSpatial(torch::cat(depth_f, 0));
+    k.rgb_sp = net_->rgb_enc->WithSpatial(torch::cat(rgb_f, 0));
+    k.tokens = TokensTensor(toks);
+    return k;
+  }
+
+  // The eager modules over [T, B], padded at the end of the shorter episodes
+  // (padding does not change the valid steps' outputs; the loss masks it).
+  Status ForwardEager(const std::vector<const EpisodeData*>& batch, int T, const LossParams& p, Forwarded* f) {
+    const int B = static_cast<int>(batch.size());
+    LAW_ASSIGN_OR_RETURN(Packed k, Pack(batch, B, p));
+    Tensor where = torch::empty({k.prev.size(0)}, torch::kLong);  // packed row -> t * B + b
+    int64_t* where_out = where.data_ptr<int64_t>();
+    for (int b = 0; b < B; ++b)
+      for (int t = 0; t < batch[b]->steps; ++t) *where_out++ = static_cast<int64_t>(t) * B + b;
+    where = where.to(device_);
+    auto place = [&](const Tensor& x) {  // [rows, ...] -> [T, B, ...], zeros at padding
+      std::vector<int64_t> shape = x.sizes().vec();
+      shape[0] = static_cast<int64_t>(T) * B;
+      Tensor out = torch::zeros(shape, x.options()).index_copy(0, where, x);
+      shape.erase(shape.begin());
+      shape.insert(shape.begin(), {T, B});
+      return out.view(shape);
     };
-    Tensor depth_sp = place(net_->depth_enc->WithSpatial(depth_f));
-    Tensor rgb_sp = place(net_->rgb_enc->WithSpatial(rgb_f));
-    Tensor h0 = torch::zeros({B, cfg_.hidden}, OnDevice());
-    NetOut o = net_->Forward(depth_sp, rgb_sp, prev, h0, h0, ins);
-    Tensor L = o.logits, P = o.progress;
-    Forwarded f;
-    f.loss = any2 ? ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha, act2, weights2, has2)
-                  : ComputeLoss(L, act, mask, weights, P, progress, p.progress_alpha);
-    f.stats.loss = f.loss.total.item<double>();
-    f.stats.action_loss = f.loss.action.item<double>();
-    f.stats.progress_loss = f.loss.progress.item<double>();
-    f.stats.steps = static_cast<int>(mask.sum().item<float>());
-    f.stats.accuracy =
-        ((L.argmax(2) == act).to(torch::kFloat) * mask).sum().item<double>() / std::max(1, f.stats.steps);
-    return f;
+    const Tensor mask = place(torch::ones({k.prev.size(0)}, OnDevice()));
+    const Tensor act = place(k.act.to(device_));
+    const Tensor h0 = torch::zeros({B, cfg_.hidden}, OnDevice());
+    NetOut o = net_->Forward(place(k.depth_sp), place(k.rgb_sp), place(k.prev.to(device_)), h0, h0,
+                             net_->EncodeInstruction(k.tokens.to(device_)));
+    const Tensor weights = place(k.weights.to(device_)), progress = place(k.progress.to(device_));
+    f->loss = k.any2 ? ComputeLoss(o.logits, act, mask, weights, o.progress, progress, p.progress_alpha,
+                                   place(k.act2.to(device_)), place(k.weights2.to(device_)),
+                                   torch::tensor(k.has2).to(device_))
+                     : ComputeLoss(o.logits, act, mask, weights, o.progress, progress, p.progress_alpha);
+    f->stats.accuracy = ((o.logits.argmax(2) == act).to(torch::kFloat) * mask).sum().item<double>() /
+                        std::max<int64_t>(1, k.prev.size(0));
+    return Status::Ok();
+  }
+
+  // The fused kernels over packed episodes (no step computed for padding), the
+  // batch split into parts of about equal steps, one per compute thread, each part
+  // on its own thread with its own graph: its loss (its share of the batch's) and,
+  // with `gradients`, its own gradients, added up in part order (the same sum
+  // whichever thread finishes first). Each part runs its LibTorch operators on one
+  // thread, so the parts use the cores instead of the operators.
+  Status ForwardFused(const std::vector<const EpisodeData*>& batch, int64_t frames, const LossParams& p, bool gradients,
+                      Forwarded* f) {
+    const int B = static_cast<int>(batch.size());
+    const int n = std::max(1, std::min(ComputeThreads(), B));
+    // Longest first, each to the part with the fewest steps so far (ties: the lower).
+    std::vector<int> order(B);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return batch[a]->steps > batch[b]->steps; });
+    std::vector<std::vector<int>> members(n);
+    std::vector<int64_t> load(n, 0);
+    for (int b : order) {
+      const int k = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+      members[k].push_back(b);
+      load[k] += batch[b]->steps;
+    }
+    struct Part {
+      std::vector<const EpisodeData*> episodes;  // in batch order
+      LossTerms loss;
+      Tensor correct;
+      std::vector<Tensor> gradients;
+      Status status;
+    };
+    std::vector<Part> parts(n);
+    for (int k = 0; k < n; ++k) {
+      std::sort(members[k].begin(), members[k].end());
+      for (int b : members[k]) parts[k].episodes.push_back(batch[b]);
+    }
+    const bool grad_mode = torch::GradMode::is_enabled();
+    const int outer = CurrentTrainPhase();  // a training step's phases (OpProfiler), or none
+    auto run = [&](Part& part) {
+      NoteTrainPhase(outer);
+      part.status = Guard([&]() -> Status {
+        torch::AutoGradMode mode(grad_mode);
+        LAW_ASSIGN_OR_RETURN(Packed k, Pack(part.episodes, B, p));  // encodes what has no features: a graph per part
+        const Packing packing(k.lengths);
+        NetImpl::PackedOut o = net_->ForwardPacked(k.depth_sp, k.rgb_sp, k.prev, packing, k.tokens);
+        part.loss = k.any2
+                        ? ComputePackedLoss(o.logits, k.act, k.coef, o.progress, k.progress, p.progress_alpha, frames,
+                                            k.act2, k.coef2)
+                        : ComputePackedLoss(o.logits, k.act, k.coef, o.progress, k.progress, p.progress_alpha, frames);
+        part.correct = (o.logits.argmax(1) == k.act).sum();
+        if (gradients) {
+          if (outer != kPhaseNone) NoteTrainPhase(kPhaseBackward);
+          part.gradients = torch::autograd::grad({part.loss.total}, trained_, /*grad_outputs=*/{},
+                                                 /*retain_graph=*/false, /*create_graph=*/false, /*allow_unused=*/true);
+        }
+        part.loss = {part.loss.total.detach(), part.loss.action.detach(), part.loss.progress.detach()};
+        return Status::Ok();
+      });
+      NoteTrainPhase(outer);
+    };
+    // Each part's operators on its own thread, and the rest of the step (the sums,
+    // the optimizer's small tensors) on one: waking the others costs more than they
+    // save there. New threads take the setting up; the caller restores it.
+    SetComputeThreads(1);
+    std::vector<std::thread> workers;
+    for (int k = 1; k < n; ++k) workers.emplace_back(run, std::ref(parts[k]));
+    run(parts[0]);
+    for (auto& w : workers) w.join();
+    for (const Part& part : parts) LAW_RETURN_IF_ERROR(part.status);
+    f->loss = parts[0].loss;
+    Tensor correct = parts[0].correct;
+    for (int k = 1; k < n; ++k) {
+      f->loss.total = f->loss.total + parts[k].loss.total;
+      f->loss.action = f->loss.action + parts[k].loss.action;
+      f->loss.progress = f->loss.progress + parts[k].loss.progress;
+      correct = correct + parts[k].correct;
+    }
+    f->stats.accuracy = correct.item<double>() / std::max<int64_t>(1, frames);
+    if (gradients) {
+      f->gradients = std::move(parts[0].gradients);
+      for (int k = 1; k < n; ++k)
+        for (size_t i = 0; i < f->gradients.size(); ++i) {
+          const Tensor& g = parts[k].gradients[i];
+          if (!g.defined()) continue;
+          f->gradients[i] = f->gradients[i].defined() ? f->gradients[i] + g : g;
+        }
+    }
+    return Status::Ok();
   }
 
   PolicyConfig cfg_;
   Net net_;
   torch::Device device_;
+  std::vector<Tensor> trained_;  // the parameters training updates, in the optimizer's order
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double grad_clip_ = 0;
+  TrainKernels kernels_ = TrainKernels::kFused;
   uint64_t generation_ = NextGeneration();  // of the encoder weights (FixedFeatures)
   // Inference state per env slot.
   Tensor h1_, h2_;

@@ -27,7 +27,7 @@ printf '%s %s\n%s %s\n%s %s\n' "$(ns_name L)" "$(ns_addr L)" "$(ns_name A)" "$(n
   > "$DIR/hosts"
 RUN="$DIR/sec"
 start launch "$SRC/deploy/launch.sh" "$DIR/hosts" --config "$DIR/cfg.yaml" --domain $D --bin "$BIN" --run-dir "$RUN" \
-  --secure --set dagger.iterations=3 --set dagger.update_size=120
+  --secure --set dagger.iterations=5 --set dagger.update_size=120
 check "the secure run starts: identities made, each host sent its own" \
   "wait_for $DIR/launch.log 'each host has its own' 60 && grep -q 'DDS Security' $DIR/launch.log"
 check "the actors collect, under their own identities" "wait_for $RUN/logs/actor-1.log 'collecting from draw' 120"
@@ -66,7 +66,7 @@ done
 check "the attempts ran while the learner was up" "[ $live -eq 1 ]"
 wait_exit launch 300
 rc=$?
-check "the secure run completes its 3 iterations" "[ $rc -eq 0 ] && [ -e $RUN/checkpoints/ckpt-000003.law ]"
+check "the secure run completes its 5 iterations" "[ $rc -eq 0 ] && [ -e $RUN/checkpoints/ckpt-000005.law ]"
 check "no actor applied the forged weights version 999" "! grep -q 'weights version 999' $RUN/logs/actor-0.log $RUN/logs/actor-1.log"
 stats=$(cat "$RUN/store-stats.json" 2> /dev/null)
 n=$(echo "$stats" | json_get "['trajectories']" 2> /dev/null)

@@ -520,6 +520,9 @@ TEST(PolicyDevice, CudaTrainsAndItsBytesLoadOnTheCpu) {
   if (!gpu_or.ok()) GTEST_SKIP() << gpu_or.status().ToString();
   auto gpu = std::move(gpu_or).value();
   auto cpu = std::move(Policy::Create(c, 6)).value();
+  // The fused kernels are CPU code: a CUDA policy asked for them trains eager.
+  EXPECT_EQ(gpu->train_kernels(), TrainKernels::kEager);
+  EXPECT_EQ(cpu->train_kernels(), TrainKernels::kFused);
   EXPECT_EQ(gpu->ExportWeights(), cpu->ExportWeights());  // the same initial weights, exported as CPU tensors
   auto lg = TrainLosses(*gpu, c, 4), lc = TrainLosses(*cpu, c, 4);
   ASSERT_EQ(lg.size(), lc.size());

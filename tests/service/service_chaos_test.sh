@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Chaos over one run (reproducible: bash's RANDOM is seeded): 3 actors, one of
-# them SIGKILLed at random every 3-6 s and restarted; meanwhile the learner is
+# them SIGKILLed at random every 2-4 s and restarted; meanwhile the learner is
 # SIGKILLed four times at random moments through the fault-injection seam
 # (mid-ingest, right after a checkpoint, mid-training, mid-checkpoint-write)
 # and twice more right after a checkpoint, resumed each time; before the last
@@ -55,7 +55,7 @@ learner "" "${plans[0]}"
 for a in 0 1 2; do actor $a 0; done
 t_start=$(date +%s)
 learner_kills=0 actor_kills=0 damaged=() resumed_ok=0 unexpected=""
-next_kill=$((t_start + 8))
+next_kill=$((t_start + 4))
 last_iteration=0
 while true; do
   now=$(date +%s)
@@ -93,7 +93,7 @@ while true; do
     unset "PIDS[${CUR[$a]}]"
     actor_kills=$((actor_kills + 1))
     actor $a $actor_kills
-    next_kill=$((now + 3 + RANDOM % 4))
+    next_kill=$((now + 2 + RANDOM % 3))
   fi
   sleep 0.5
 done
