@@ -10,6 +10,7 @@
 # Then `law experiment-report` writes the report and its pictures from the files.
 #
 #   scripts/experiment-law-vs-goal.sh [--preset wide-stop|wide-stop-la|wide|four-hour|hour|paper|smoke] [--seeds N|A-B] [--parts LIST]
+#                                     [--ablation-seeds N|A-B] [--preregistration FILE]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
 # --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
@@ -29,6 +30,14 @@
 #            10 iterations of 5,000 episodes) for bigger machines.
 # --seeds    N: seeds 1..N of every supervision on every dataset; A-B: seeds A..B
 #            (more seeds in a later call, into its own --out, merged with --merge)
+# --ablation-seeds  the ablation's seeds (default: --seeds)
+# --preregistration FILE: a pre-registered experiment (docs/PREREGISTRATION.md): the
+#            benchmark dataset gets the test split FILE names (law dataset gen
+#            --test-only), and every run's checkpoint chosen on val_seen is
+#            evaluated on it too. FILE must be committed, unchanged, and name this
+#            config and these seeds; the script refuses otherwise. Every test-split
+#            evaluation is a look, appended to OUT/test_looks.jsonl before it runs
+#            (which run, checkpoint, when, why, commit), packed and counted by the report.
 # --pack     also write the compact per-episode results and everything the report
 #            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide, -wide-stop), so that
 #            `law experiment-report --summary DIR/summary.json` regenerates the report
@@ -58,6 +67,8 @@ PRESET=wide-stop
 PACK=""
 
 SEEDS=""
+ABLATION_SEEDS=""
+PREREG=""
 PARTS=""
 OUT=""
 ACTORS=2
@@ -68,6 +79,8 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --preset) PRESET="$2"; shift 2 ;;
     --seeds) SEEDS="$2"; shift 2 ;;
+    --ablation-seeds) ABLATION_SEEDS="$2"; shift 2 ;;
+    --preregistration) PREREG="$2"; shift 2 ;;
     --parts) PARTS="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
     --actors) ACTORS="$2"; shift 2 ;;
@@ -116,18 +129,33 @@ case "$PRESET" in
   *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, wide-stop-la, hour or paper, got '$PRESET'" >&2; exit 2 ;;
 esac
 [ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
-[[ "$SEEDS" =~ ^([1-9][0-9]*-)?[1-9][0-9]*$ ]] || {
-  echo "experiment: --seeds needs a positive number N or a range A-B, got '$SEEDS'" >&2
-  exit 2
+# check_seeds OPTION VALUE: N or A-B with A <= B; then SEEDS_FROM/SEEDS_TO of it.
+check_seeds() {
+  [[ "$2" =~ ^([1-9][0-9]*-)?[1-9][0-9]*$ ]] || {
+    echo "experiment: $1 needs a positive number N or a range A-B, got '$2'" >&2
+    exit 2
+  }
+  SEEDS_FROM=1 SEEDS_TO=$2
+  [[ "$2" == *-* ]] && SEEDS_FROM=${2%-*} SEEDS_TO=${2#*-}
+  [ "$SEEDS_FROM" -le "$SEEDS_TO" ] || { echo "experiment: $1 $2: the range ends before it starts" >&2; exit 2; }
 }
-SEED_FROM=1 SEED_TO=$SEEDS
-[[ "$SEEDS" == *-* ]] && SEED_FROM=${SEEDS%-*} SEED_TO=${SEEDS#*-}
-[ "$SEED_FROM" -le "$SEED_TO" ] || { echo "experiment: --seeds $SEEDS: the range ends before it starts" >&2; exit 2; }
+check_seeds --seeds "$SEEDS"
+SEED_FROM=$SEEDS_FROM SEED_TO=$SEEDS_TO
+check_seeds --ablation-seeds "${ABLATION_SEEDS:-$SEEDS}"
+ABL_FROM=$SEEDS_FROM ABL_TO=$SEEDS_TO
 [[ "$ACTORS" =~ ^[1-9][0-9]*$ ]] || { echo "experiment: --actors needs a positive number, got '$ACTORS'" >&2; exit 2; }
 for p in ${PARTS//,/ }; do
   case "$p" in main|ablation|r2r-like) ;; *) echo "experiment: unknown part '$p' in --parts (main, ablation, r2r-like)" >&2; exit 2 ;; esac
 done
 has_part() { [[ ",$PARTS," == *",$1,"* ]]; }
+# The runs, seed by seed, so that an experiment cut short still holds every part's first seeds.
+RUNS=()
+for s in $(seq "$(( SEED_FROM < ABL_FROM ? SEED_FROM : ABL_FROM ))" "$(( SEED_TO > ABL_TO ? SEED_TO : ABL_TO ))"); do
+  in_main=$(( s >= SEED_FROM && s <= SEED_TO )) in_abl=$(( s >= ABL_FROM && s <= ABL_TO ))
+  [ $in_main = 1 ] && has_part main && RUNS+=("benchmark goal $s" "benchmark law-pano $s")
+  [ $in_abl = 1 ] && has_part ablation && RUNS+=("benchmark law-step $s" "benchmark law-2 $s" "benchmark law-4 $s")
+  [ $in_main = 1 ] && has_part r2r-like && RUNS+=("r2r-like goal $s" "r2r-like law-pano $s")
+done
 OUT="${OUT:-runs/experiments/law-vs-goal-$PRESET}"
 if [ -z "$REPORT" ]; then
   case "$PRESET" in
@@ -157,6 +185,37 @@ else
 fi
 ITERATIONS=$(sed -n 's/.*iterations: *\([0-9]*\).*/\1/p' "$OUT/config.yaml" | head -n 1)
 [ -n "$ITERATIONS" ] || { echo "experiment: $OUT/config.yaml names no dagger iterations" >&2; exit 1; }
+# The oracles' settings the runs train with (dagger.stop_radius, dagger.law_lookahead; 0.5 m unless set).
+config_number() { sed -n "s/.*[{ ,]$1: *\([0-9.]*\).*/\1/p" "$OUT/config.yaml" | head -n 1; }
+ORACLE_STOP_RADIUS=$(config_number stop_radius)
+ORACLE_STOP_RADIUS=${ORACLE_STOP_RADIUS:-0.5}
+ORACLE_LOOKAHEAD=$(config_number law_lookahead)
+ORACLE_LOOKAHEAD=${ORACLE_LOOKAHEAD:-0.5}
+# A pre-registered experiment: the file must be committed and unchanged, and
+# register this preset, config and every run of this call (law preregistration
+# check); it fixes the test split and the checkpoint selection.
+if [ -n "$PREREG" ]; then
+  git ls-files --error-unmatch "$PREREG" > /dev/null 2>&1 && git diff --quiet HEAD -- "$PREREG" || {
+    echo "experiment: $PREREG is not committed as it is: a pre-registration is committed before the test split is used" >&2
+    exit 1
+  }
+  run_args=()
+  for r in "${RUNS[@]}"; do
+    read -r ds sup seed <<< "$r"
+    run_args+=(--run "$ds/$sup/seed$seed")
+  done
+  REG=$($BIN/law preregistration check --file "$PREREG" --preset "$PRESET" --config "$OUT/config.yaml" \
+    "${run_args[@]}") || exit 1
+  eval "$REG"  # REG_COMMIT, TEST_DATASET, TEST_HOUSES, TEST_EPISODES, TEST_SEED, SELECT_SPLIT, SELECT_EPISODES
+  [ "$SELECT_SPLIT" = val_seen ] && [ "$SELECT_EPISODES" = "$SELECT" ] || {
+    echo "experiment: $PREREG selects on $SELECT_EPISODES of $SELECT_SPLIT, the $PRESET preset on $SELECT of val_seen" >&2
+    exit 1
+  }
+  # Whether the code is the registered commit's (documents aside).
+  CODE_AS_REGISTERED=false
+  git diff --quiet "$REG_COMMIT" HEAD -- . ':(exclude)docs' ':(exclude)*.md' 2> /dev/null && CODE_AS_REGISTERED=true
+  cp "$PREREG" "$OUT/preregistration.json"
+fi
 T0=$(date +%s)
 # The wall time of every call so far: OUT/wall_s is rewritten after each run, so a call
 # that is killed (between or during runs) still counts up to its last finished run.
@@ -192,12 +251,35 @@ dataset() {  # dataset NAME PRESET
       --scenes "$dir/scenes" --json 2> /dev/null > "$dir/stats-$split.json.tmp"
     mv "$dir/stats-$split.json.tmp" "$dir/stats-$split.json"
   done
+  # The oracles as agents, with the STOP radius and look-ahead the runs train with
+  # (OUT/config.yaml); files made with other settings (oracle-settings) are made again.
+  local settings="stop_radius $ORACLE_STOP_RADIUS lookahead $ORACLE_LOOKAHEAD"
+  if [ "$(cat "$dir/oracle-settings" 2> /dev/null || echo 'stop_radius 0.5 lookahead 0.5')" != "$settings" ]; then
+    rm -f "$dir"/oracle-*-*.json
+  fi
   for oracle in goal law-pano law-step; do
     for split in val_seen val_unseen; do
       local f="$dir/oracle-$oracle-$split.json"
-      [ -s "$f" ] || $BIN/law eval-oracle --dataset "$dir" --split $split --oracle $oracle --out "$f" > /dev/null
+      [ -s "$f" ] || $BIN/law eval-oracle --dataset "$dir" --split $split --oracle $oracle --out "$f" \
+        --stop-radius "$ORACLE_STOP_RADIUS" --lookahead "$ORACLE_LOOKAHEAD" > /dev/null
     done
   done
+  echo "$settings" > "$dir/oracle-settings"
+  # A pre-registered experiment's test split, added to the dataset it names (its
+  # houses are none of the other splits'; law dataset gen --test-only).
+  if [ -n "$PREREG" ] && [ "$name" = "$TEST_DATASET" ]; then
+    if [ ! -s "$dir/test/test.json.gz" ]; then
+      log "dataset $name: law dataset gen --test-only --test-houses $TEST_HOUSES --test-episodes-per-house $TEST_EPISODES --test-seed $TEST_SEED"
+      note_call
+      $BIN/law dataset gen --out "$dir" --preset "$preset" --test-only --test-houses "$TEST_HOUSES" \
+        --test-episodes-per-house "$TEST_EPISODES" --test-seed "$TEST_SEED"
+    fi
+    [ -s "$dir/stats-test.json" ] || {
+      $BIN/law dataset stats --episodes "$dir/test/test.json.gz" --gt "$dir/test/test_gt.json.gz" \
+        --scenes "$dir/scenes" --json 2> /dev/null > "$dir/stats-test.json.tmp"
+      mv "$dir/stats-test.json.tmp" "$dir/stats-test.json"
+    }
+  fi
   # The dataset's encoders, pretrained on its training split's views (no
   # instruction, action or oracle): every run on it starts from them, frozen.
   if [ ${#PRETRAIN[@]} -gt 0 ] && [ ! -s "$dir/encoders.law" ]; then
@@ -215,13 +297,6 @@ dataset() {  # dataset NAME PRESET
 }
 
 # ---- runs: the service (learner + actors), then every checkpoint evaluated
-# Seed by seed, so that an experiment cut short still holds every part's first seeds.
-RUNS=()
-for s in $(seq "$SEED_FROM" "$SEED_TO"); do
-  has_part main && RUNS+=("benchmark goal $s" "benchmark law-pano $s")
-  has_part ablation && RUNS+=("benchmark law-step $s" "benchmark law-2 $s" "benchmark law-4 $s")
-  has_part r2r-like && RUNS+=("r2r-like goal $s" "r2r-like law-pano $s")
-done
 
 # eval_into CKPT DS SPLIT FILE [ARGS...]: law eval, its time added to the run's eval_wall_s.
 eval_into() {
@@ -285,6 +360,17 @@ PY
   for split in val_seen val_unseen; do
     eval_into "$dir/checkpoints/$chosen.law" "$ds" $split "$dir/eval/$chosen/$split.json"
   done
+  # The pre-registered evaluation on the test split: a look, noted before it runs
+  # (an evaluation that fails or is cut short still counts; running it again is another).
+  if [ -n "$PREREG" ] && [ "$ds" = "$TEST_DATASET" ] && [ ! -s "$dir/eval/$chosen/test.json" ]; then
+    local looks="$OUT/test_looks.jsonl" n
+    n=1
+    [ -e "$looks" ] && n=$(($(wc -l < "$looks") + 1))
+    printf '{"look": %d, "run": "%s/%s/seed%s", "checkpoint": "runs/%s/checkpoints/%s.law", "iteration": %d, "split": "test", "started": "%s", "why": "pre-registered: the checkpoint chosen on val_seen", "commit": "%s", "registered_commit": "%s", "code_as_registered": %s}\n' \
+      "$n" "$ds" "$sup" "$seed" "$name" "$chosen" "$((10#${chosen#ckpt-}))" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
+      "$CALL_COMMIT" "$REG_COMMIT" "$CODE_AS_REGISTERED" >> "$looks"
+    eval_into "$dir/checkpoints/$chosen.law" "$ds" test "$dir/eval/$chosen/test.json"
+  fi
 }
 
 # Only the datasets this call's parts train on (a pack merged from other calls
@@ -317,6 +403,11 @@ runs = [r.split() for r in sys.argv[9:]]
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
 def number_in(path):
     return float(open(path).read()) if os.path.exists(path) else None
+def oracle_settings(path):  # "stop_radius R lookahead L" (none: made at 0.5 m, before the file existed)
+    if not os.path.exists(path):
+        return None
+    w = open(path).read().split()
+    return {k: float(v) for k, v in zip(w[::2], w[1::2])}
 # The calls that made the files (an OUT from before OUT/commands: this call's).
 commands_file = os.path.join(out, "commands")
 commands = [l.strip() for l in open(commands_file) if l.strip()] if os.path.exists(commands_file) else [command]
@@ -325,6 +416,10 @@ summary = {
     "host": {"cores": os.cpu_count(), "cpu": cpu},
     "commands": commands,
     "config": "config.yaml", "datasets": [], "runs": []}
+if os.path.exists(os.path.join(out, "preregistration.json")):
+    summary["preregistration"] = "preregistration.json"
+if os.path.exists(os.path.join(out, "test_looks.jsonl")):
+    summary["test_looks"] = "test_looks.jsonl"
 for name in sorted({r[0] for r in runs}):
     d = f"datasets/{name}"
     gen_json = json.load(open(os.path.join(out, d, "generation.json")))
@@ -334,7 +429,9 @@ for name in sorted({r[0] for r in runs}):
         "description": gen_json["preset"] + " preset (" + json.dumps(gen_json["generator"]) + ")",
         "generation": f"{d}/generation.json",
         "pretrain_wall_s": number_in(os.path.join(out, d, "pretrain_wall_s")),
-        "stats": {s: f"{d}/stats-{s}.json" for s in ("train", "val_seen", "val_unseen")},
+        "stats": {s: f"{d}/stats-{s}.json" for s in ("train", "val_seen", "val_unseen", "test")
+                  if os.path.exists(os.path.join(out, d, f"stats-{s}.json"))},
+        "oracle_settings": oracle_settings(os.path.join(out, d, "oracle-settings")),
         "oracles": [{"oracle": o, "split": s, "results": f"{d}/oracle-{o}-{s}.json"}
                     for o in ("goal", "law-pano", "law-step") for s in ("val_seen", "val_unseen")]})
 for ds, sup, seed in runs:

@@ -1,9 +1,13 @@
 #!/usr/bin/env python3
 """experiment-pack.py OUT PACK [--merge]: the compact copy of an experiment the repository keeps.
 
-Per-episode results gzipped without actions, and without positions (except the
-agents the report's examples draw), train logs, the learner's collect-phase throughput, the
-datasets' statistics, and a summary.json naming them. `law experiment-report
+Per-episode results gzipped without actions, each episode's positions as the
+path its nDTW was computed on ("path_mm": the positions with every repeat of the
+one before left out, as the metric leaves them out, at 1 mm, the first point
+then each point's difference from the one before, x y z in turn), train logs,
+the learner's collect-phase throughput, the datasets' statistics, a
+pre-registered experiment's registration and test-split looks, and a
+summary.json naming them. `law experiment-report
 --summary PACK/summary.json --write-derived PACK/derived.json` writes the report
 from it, and what it computes from the datasets (their splits and scenes, which
 stay outside) goes to PACK/derived.json, read in their place when they are not
@@ -35,18 +39,6 @@ def run_order(r):
              ("benchmark", "law-4"), ("r2r-like", "goal"), ("r2r-like", "law-pano")]
     key = (r["dataset"], r["supervision"])
     return (r["seed"], order.index(key) if key in order else len(order), r["name"])
-
-
-def example_agents(runs):
-    """The (dataset, supervision, seed) of the agents the report's examples draw: per dataset
-    the goal and LAW pano agents of one seed (tools/experiment_figures.cc: seed 1 when both
-    have its val_unseen eval, else the lowest seed both have)."""
-    have = {}
-    for r in runs:
-        if r["supervision"] in ("goal", "law-pano") and any(e["split"] == "val_unseen" for e in r["evals"]):
-            have.setdefault((r["dataset"], r["supervision"]), set()).add(r["seed"])
-    common = {ds: ss & have.get((ds, "law-pano"), set()) for (ds, sup), ss in have.items() if sup == "goal"}
-    return {(ds, sup, 1 if 1 in c else min(c)) for ds, c in common.items() if c for sup in ("goal", "law-pano")}
 
 
 def main(argv):
@@ -102,15 +94,19 @@ def main(argv):
         else:
             open(path, "w").write(text)
 
-    def results(rel, keep_positions):
+    def results(rel):
         r = json.load(open(os.path.join(out, rel)))
         for e in r["episodes"]:
             e.pop("actions", None)  # the summary keeps how the episodes without a STOP ended
             e["metrics"] = {k: (round(v, 5) if isinstance(v, float) else v) for k, v in e["metrics"].items()}
-            if keep_positions and "positions" in e:
-                e["positions"] = [[round(c, 2) for c in p] for p in e["positions"]]
-            else:
-                e.pop("positions", None)
+            positions = e.pop("positions", None)
+            if positions:
+                path, last = [], None
+                for p in positions:  # as nDTW appends a position: only when it changed
+                    if p != last:
+                        path.append([round(c * 1000) for c in p])
+                    last = p
+                e["path_mm"] = path[0] + [c - b for q, prev in zip(path[1:], path) for c, b in zip(q, prev)]
         put(rel + ".gz", json.dumps(r, separators=(",", ":")))
         return rel + ".gz"
 
@@ -121,9 +117,7 @@ def main(argv):
         for f in [d["generation"]] + list(d["stats"].values()):
             shutil.copy(os.path.join(out, f), os.path.join(pack, f))
         for o in d["oracles"]:
-            o["results"] = results(o["results"], False)
-    # Positions only for the agents the report's examples draw, chosen over the merged runs.
-    drawn = example_agents(old_runs + s["runs"])
+            o["results"] = results(o["results"])
     for r in s["runs"]:
         rd = r["run_dir"]
         os.makedirs(os.path.join(pack, rd), exist_ok=True)
@@ -137,11 +131,25 @@ def main(argv):
             put(os.path.join(rd, "metrics", "learner.jsonl.gz"),
                 "".join(json.dumps({k: l[k] for k in keys if k in l}, separators=(",", ":")) + "\n" for l in lines))
             r["metrics"] = os.path.join(rd, "metrics", "learner.jsonl.gz")
-        draw = (r["dataset"], r["supervision"], r["seed"]) in drawn
         for e in r["evals"]:
-            e["results"] = results(e["results"], draw and e["split"] == "val_unseen")
+            e["results"] = results(e["results"])
         for e in r["selection"]["evals"]:
-            e["results"] = results(e["results"], False)
+            e["results"] = results(e["results"])
+    s["positions"] = "path_mm"  # every results file's episodes carry the path their nDTW was computed on
+
+    # A pre-registered experiment: its registration, and every look at the test split
+    # (this call's and, merged, the pack's earlier ones; each once, in order).
+    if "preregistration" in s:
+        shutil.copy(os.path.join(out, s["preregistration"]), os.path.join(pack, "preregistration.json"))
+        s["preregistration"] = "preregistration.json"
+    looks = []
+    if old is not None and old.get("test_looks"):
+        looks += [l for l in open(os.path.join(final, old["test_looks"])) if l.strip()]
+    if s.get("test_looks"):
+        looks += [l for l in open(os.path.join(out, s["test_looks"])) if l.strip() and l not in looks]
+    if looks:
+        open(os.path.join(pack, "test_looks.jsonl"), "w").write("".join(looks))
+        s["test_looks"] = "test_looks.jsonl"
 
     # Which call of the experiment (an OUT, named by its first call's start) made each run.
     this_call = {k: s[k] for k in ("started", "wall_s", "commit", "commands")}

@@ -107,6 +107,8 @@ set_tests_properties(service_chaos_test PROPERTIES TIMEOUT 900)
 # scripts/experiment-law-vs-goal.sh --preset smoke: runs, evaluations, summary, report, resume (domain 66).
 add_test(NAME experiment_smoke_test COMMAND ${CMAKE_SOURCE_DIR}/tests/experiment/experiment_smoke_test.sh $<TARGET_FILE:law> ${CMAKE_SOURCE_DIR})
 set_tests_properties(experiment_smoke_test PROPERTIES TIMEOUT 1200)
+add_test(NAME experiment_prereg_test COMMAND ${CMAKE_SOURCE_DIR}/tests/experiment/experiment_prereg_test.sh $<TARGET_FILE:law> ${CMAKE_SOURCE_DIR})
+set_tests_properties(experiment_prereg_test PROPERTIES TIMEOUT 1200)
 # DDS Security (deploy/security/make-identities.sh): a secure run and attacks on it,
 # secure runs that must not mix, and what a capture of the wire shows (domains 70-73).
 foreach(t secure_service_test secure_isolation_test secure_wire_test)

@@ -55,17 +55,34 @@ Status RunDatasetGen(GenArgs a) {
       return Status::InvalidArgument("--min-progress: expected metres or 'off', got '{}'", a.min_progress);
     a.o.generator.min_progress = v;
   }
-  const int total = a.o.houses + a.o.val_unseen_houses;
+  const std::string gen_path = a.o.out_dir + "/generation.json";
+  nlohmann::json before;  // --test-only: the dataset's own generation record, which the test split joins
+  if (a.o.test_only) {
+    LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(gen_path));
+    before = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (!before.is_object() || !before.contains("preset") || !before.contains("houses"))
+      return Status::Corruption("{}: not a dataset's generation record (law dataset gen writes one)", gen_path);
+    if (before.value("preset", "") != a.preset)
+      return Status::InvalidArgument("--test-only: {} is a '{}' dataset, the test split would be '{}' (--preset)",
+                                     a.o.out_dir, before.value("preset", ""), a.preset);
+    // The other splits' sizes (their episode ids come first) and the val_unseen settings the test split takes.
+    a.o.houses = before.value("houses", 0);
+    a.o.val_unseen_houses = before.value("val_unseen_houses", 0);
+    a.o.episodes_per_house = before.value("episodes_per_house", 0);
+    a.o.val_episodes_per_house = before.value("val_episodes_per_house", 0);
+    a.o.two_floor_every = before.value("two_floor_every", a.o.two_floor_every);
+  }
+  const int total = (a.o.test_only ? 0 : a.o.houses + a.o.val_unseen_houses) + a.o.test_houses;
   core::Progress progress("dataset gen", static_cast<uint64_t>(total), "houses");
   LAW_ASSIGN_OR_RETURN(auto sum, datagen::GenerateDataset(a.o, [&](int, int) { progress.Add(); }));
   progress.Finish();
-  const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2];
+  const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2] + sum.episodes[3];
   const auto& g = a.o.generator;
   std::printf(
-      "wrote %s (%s): train %d, val_seen %d, val_unseen %d episodes; %d detours; %.1f%% with nDTW(shortest, step) < "
-      "0.8; %d unknown tokens\n",
-      a.o.out_dir.c_str(), a.preset.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.detours,
-      n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
+      "wrote %s (%s): train %d, val_seen %d, val_unseen %d, test %d episodes; %d detours; %.1f%% with "
+      "nDTW(shortest, step) < 0.8; %d unknown tokens\n",
+      a.o.out_dir.c_str(), a.preset.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.episodes[3],
+      sum.detours, n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
   if (!g.validate_law)
     std::printf("LAW oracles as agents stray (no success, or nDTW < %.2f) on: pano %d (%.1f%%), step %d (%.1f%%)\n",
                 g.validate_min_ndtw, sum.pano_strays, n ? 100.0 * sum.pano_strays / n : 0.0, sum.step_strays,
@@ -89,12 +106,28 @@ Status RunDatasetGen(GenArgs a) {
         {"law_filter", g.validate_law},
         {"law_min_ndtw", num(g.validate_min_ndtw)}}},
       {"episodes", {{"train", sum.episodes[0]}, {"val_seen", sum.episodes[1]}, {"val_unseen", sum.episodes[2]}}},
-      {"detours", sum.detours},
-      {"ndtw_shortest_below_0_8", sum.below_08},
-      {"ndtw_shortest_below_0_8_share", n ? static_cast<double>(sum.below_08) / n : 0.0},
+      {"detours", sum.detours - sum.test_detours},
+      {"ndtw_shortest_below_0_8", sum.below_08 - sum.test_below_08},
+      {"ndtw_shortest_below_0_8_share",
+       n > sum.episodes[3] ? static_cast<double>(sum.below_08 - sum.test_below_08) / (n - sum.episodes[3]) : 0.0},
       {"unknown_tokens", sum.unknown_tokens}};
   if (!g.validate_law) j["law_strays"] = {{"pano", sum.pano_strays}, {"step", sum.step_strays}};
-  return core::WriteFileAtomic(a.o.out_dir + "/generation.json", j.dump(1) + "\n");
+  if (a.o.test_houses > 0) {
+    // The test split's own record: house k of it from seed 2^63 + test_seed * 1000 + k.
+    const uint64_t first = a.o.test_seed * datagen::kHousesPerSeed, last = first + a.o.test_houses - 1;
+    const nlohmann::json test = {{"houses", a.o.test_houses},
+                                 {"episodes_per_house", sum.episodes[3] / a.o.test_houses},
+                                 {"test_seed", a.o.test_seed},
+                                 {"house_seeds", fmt::format("2^63 + {} to 2^63 + {}", first, last)},
+                                 {"scenes", fmt::format("test_house_{} to test_house_{}", first, last)},
+                                 {"episodes", sum.episodes[3]},
+                                 {"detours", sum.test_detours},
+                                 {"ndtw_shortest_below_0_8", sum.test_below_08},
+                                 {"generator", j["generator"]}};
+    if (a.o.test_only) j = before;  // the other splits' record as it was
+    j["test"] = test;
+  }
+  return core::WriteFileAtomic(gen_path, j.dump(1) + "\n");
 }
 
 // ---- dataset stats -----------------------------------------------------------
@@ -264,9 +297,10 @@ Status RunShow(const ShowArgs& a) {
 struct EvalArgs {
   std::string dataset, split, oracle, out, scenes;
   int threads = 0;
-  float label_shift = 0;   // > 0: count the labels a sideways shift of this many metres changes
-  float action_noise = 0;  // share of steps that take a random move instead of the label
-  float lookahead = 0.5f;  // LAW's candidates: waypoints farther than this
+  float label_shift = 0;     // > 0: count the labels a sideways shift of this many metres changes
+  float action_noise = 0;    // share of steps that take a random move instead of the label
+  float lookahead = 0.5f;    // LAW's candidates: waypoints farther than this
+  float stop_radius = 0.5f;  // STOP within this of the final target
   uint64_t seed = 0;
 };
 
@@ -303,6 +337,7 @@ eval::AgentFactory NoisyOracleFactory(const oracle::OracleSpec& spec, const Eval
 Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(auto spec, oracle::ParseOracle(a.oracle));
   spec.lookahead = a.lookahead;
+  spec.stop_radius = a.stop_radius;
   const bool need_gt = spec.kind == oracle::OracleKind::kLawStep || spec.kind == oracle::OracleKind::kLawN;
   LAW_ASSIGN_OR_RETURN(auto split, eval::OpenSplit(a.dataset, a.split, a.scenes, need_gt));
   eval::EvalOptions opt;
@@ -354,7 +389,18 @@ void RegisterDatasetCommands(CLI::App& app) {
       ->check(CLI::Range(1, 100000));
   g->add_option("--val-episodes-per-house", gen->o.val_episodes_per_house, "val_seen / val_unseen episodes per house")
       ->check(CLI::Range(0, 100000));
-  g->add_option("--seed", gen->o.seed, "dataset seed");
+  g->add_option("--seed", gen->o.seed, "dataset seed")->check(CLI::Range(uint64_t{0}, datagen::kMaxDatasetSeed));
+  g->add_option("--test-houses", gen->o.test_houses,
+                "a test split of this many houses of its own (seeds no other split of any dataset uses)")
+      ->check(CLI::Range(0, 1000));
+  g->add_option("--test-episodes-per-house", gen->o.test_episodes_per_house,
+                "test episodes per house (default: --val-episodes-per-house)")
+      ->check(CLI::Range(1, 100000));
+  g->add_option("--test-seed", gen->o.test_seed, "the test split's seed (its houses and episodes)")
+      ->check(CLI::Range(uint64_t{0}, datagen::kMaxDatasetSeed));
+  g->add_flag("--test-only", gen->o.test_only,
+              "write only the test split, into the dataset at --out (its generation.json gives the other splits' "
+              "sizes and the preset, which must match)");
   g->add_option("--preset", gen->preset,
                 "benchmark (routes the LAW oracles follow cleanly, 35% detours) or r2r-like (R2R's share of "
                 "detours, no oracle filter: strays counted)")
@@ -410,6 +456,10 @@ void RegisterDatasetCommands(CLI::App& app) {
   e->add_option("--seed", ev->seed, "seed of the random moves");
   e->add_option("--lookahead", ev->lookahead,
                 "LAW oracles: candidates are the waypoints farther than this (m; LAW's rule: 0.5)")
+      ->check(CLI::Range(0.25f, 3.0f));
+  e->add_option("--stop-radius", ev->stop_radius,
+                "STOP once the final target is this near (m; VLN-CE: 0.5; dagger.stop_radius of the agents trained "
+                "with the oracle)")
       ->check(CLI::Range(0.25f, 3.0f));
   e->callback([ev] { Finish(RunEvalOracle(*ev)); });
 }

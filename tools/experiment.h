@@ -29,6 +29,9 @@ struct Outcome {
   bool stopped = false;
   bool error = false;                     // the episode could not be run ("error" in the file)
   std::vector<geometry::Vec3> positions;  // only when read with positions
+  // The positions are a pack's path_mm: the path nDTW was computed on (each repeat
+  // of a position left out), at 1 mm; else every step's position, as law eval wrote it.
+  bool path = false;
 };
 
 struct Results {

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 
+#include "common/core/fileio.h"
 #include "common/core/thread_pool.h"
 #include "common/datagen/generator.h"
 
@@ -258,6 +260,65 @@ ClusteredDifference CompareClustered(const Pairing& p, Metric m, const std::map<
   r.clustered = eval::ClusteredBootstrapMean(values, cluster, resamples, seed);
   r.seeds = eval::MeanWithInterval(seed_means);
   return r;
+}
+
+std::map<std::string, std::string> HousesOf(const Experiment& x, const Dataset& d, const std::string& split) {
+  std::map<std::string, std::string> out;
+  if (auto s = episodes::LoadSplit(d.data_dir, split); s.ok()) {
+    for (const auto& e : s->data.episodes) out[e.episode_id] = e.scene_id;
+    return out;
+  }
+  if (x.derived_path.empty()) return out;
+  auto text = core::ReadMaybeGzip(x.derived_path);
+  if (!text.ok()) return out;
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains(d.name) || !j[d.name].is_object()) return out;
+  const auto it = j[d.name].find("scene_of/" + split);
+  if (it == j[d.name].end() || !it->is_object()) return out;
+  for (const auto& [id, v] : it->items())
+    if (v.is_string()) out[id] = v.get<std::string>();
+  return out;
+}
+
+PowerEstimate EstimatePower(const Pairing& pilot, Metric m, const std::map<std::string, std::string>& house_of,
+                            const PowerDesign& design, int resamples, uint64_t seed) {
+  PowerEstimate e;
+  e.metric = m;
+  const int k = static_cast<int>(m);
+  std::vector<std::string> ids;
+  for (const auto& ep : pilot.episodes) {
+    bool everywhere = house_of.count(ep.episode_id) > 0;
+    for (const auto& s : pilot.per_seed) everywhere = everywhere && s.count(ep.episode_id) > 0;
+    if (everywhere) ids.push_back(ep.episode_id);
+  }
+  std::map<std::string, int> house_index;
+  std::vector<int> cluster;
+  for (const auto& id : ids)
+    cluster.push_back(house_index.emplace(house_of.at(id), static_cast<int>(house_index.size())).first->second);
+  std::vector<std::vector<double>> values;
+  for (const auto& s : pilot.per_seed) {
+    auto& v = values.emplace_back();
+    for (const auto& id : ids) v.push_back(s.at(id)[k]);
+  }
+  e.components = eval::EstimateVarianceComponents(values, cluster);
+  e.pilot_difference = e.components.mean;
+  e.pilot_houses = static_cast<double>(house_index.size());
+  e.pilot_per_house = e.pilot_houses > 0 ? static_cast<double>(ids.size()) / e.pilot_houses : 0;
+  if (!std::isfinite(e.components.residual)) return e;
+  e.se_pilot = std::sqrt(e.components.MeanVariance(e.components.seeds, e.components.clusters, e.pilot_per_house));
+  const eval::BootstrapInterval b = eval::ClusteredBootstrapMean(values, cluster, resamples, seed);
+  e.se_pilot_bootstrap = (b.hi - b.lo) / (2 * eval::NormalQuantile(0.975));
+  e.se_design = std::sqrt(e.components.MeanVariance(design.seeds, design.houses, design.episodes_per_house));
+  const int per_house = static_cast<int>(std::lround(design.episodes_per_house));
+  const int draws = 4, sim_resamples = std::min(resamples, 2000);
+  e.se_pilot_simulated =
+      eval::SimulatedClusteredBootstrapSe(e.components, e.components.seeds, e.components.clusters,
+                                          static_cast<int>(std::lround(e.pilot_per_house)), sim_resamples, draws, seed);
+  e.se_design_bootstrap = eval::SimulatedClusteredBootstrapSe(e.components, design.seeds, design.houses, per_house,
+                                                              sim_resamples, draws, seed);
+  e.mde = eval::MinimumDetectableDifference(e.se_design_bootstrap, design.alpha, design.power);
+  e.mde_holm = eval::MinimumDetectableDifference(e.se_design_bootstrap, design.alpha / design.tests, design.power);
+  return e;
 }
 
 eval::SignTest SignTestOf(const Pairing& p, Metric m) {

@@ -105,6 +105,41 @@ struct ClusteredDifference {
 };
 ClusteredDifference CompareClustered(const Pairing& p, Metric m, const std::map<std::string, std::string>& house_of,
                                      int resamples, uint64_t seed);
+// The houses (scene ids) of a split's episodes: from the dataset's split when it
+// is there, else from the derived file's "scene_of/SPLIT" (what `law
+// experiment-report --write-derived` kept of it). Empty when neither has them.
+std::map<std::string, std::string> HousesOf(const Experiment& x, const Dataset& d, const std::string& split);
+
+// What a pilot experiment says of a larger one's power: the variance
+// components of b - a (eval::EstimateVarianceComponents) on the pilot's paired
+// seeds x episodes (those every seed has, of a known house), the standard error
+// of the mean difference they give at the pilot's own design beside the
+// clustered bootstrap's there (the check that the components describe it), and
+// at the planned design; the minimum detectable difference at `alpha` (one
+// test) and at alpha / tests (Holm's first step over `tests` of them).
+struct PowerDesign {
+  int seeds = 8, houses = 100;
+  double episodes_per_house = 20;
+  double alpha = 0.05, power = 0.8;
+  int tests = 3;
+};
+struct PowerEstimate {
+  Metric metric = Metric::kSr;
+  eval::VarianceComponents components;
+  double pilot_houses = 0, pilot_per_house = 0;
+  // The components' standard errors of the mean difference, at the pilot's design
+  // and the planned one; the clustered bootstrap's (the pre-registered analysis)
+  // on the pilot, simulated at the pilot's design (their agreement checks the
+  // simulation) and at the planned one. The minimum detectable differences are
+  // the analysis's: from se_design_bootstrap.
+  double se_pilot = NAN, se_design = NAN;
+  double se_pilot_bootstrap = NAN, se_pilot_simulated = NAN, se_design_bootstrap = NAN;
+  double mde = NAN, mde_holm = NAN;
+  double pilot_difference = NAN;
+};
+PowerEstimate EstimatePower(const Pairing& pilot, Metric m, const std::map<std::string, std::string>& house_of,
+                            const PowerDesign& design, int resamples, uint64_t seed);
+
 // Sign test on the per-episode b - a of a metric (ties dropped).
 eval::SignTest SignTestOf(const Pairing& p, Metric m);
 

@@ -2,8 +2,11 @@
 // with PNGs (tools/experiment_report.h).
 #include <cstdio>
 
+#include "common/core/fileio.h"
 #include "tools/commands.h"
+#include "tools/experiment_analysis.h"
 #include "tools/experiment_report.h"
+#include "tools/preregistration.h"
 
 namespace law::tools {
 namespace {
@@ -25,9 +28,127 @@ core::Status RunExperimentReport(const ReportArgs& a) {
   return core::Status::Ok();
 }
 
+// ---- law preregistration check
+struct PreregArgs {
+  std::string file, preset, config;
+  std::vector<std::string> runs;  // dataset/supervision/seed
+};
+
+core::Status RunPreregistrationCheck(const PreregArgs& a) {
+  LAW_ASSIGN_OR_RETURN(auto p, experiment::LoadPreregistration(a.file));
+  experiment::CallOfExperiment call;
+  call.preset = a.preset;
+  LAW_ASSIGN_OR_RETURN(call.config_text, core::ReadFile(a.config));
+  for (const auto& r : a.runs) {
+    const size_t s1 = r.find('/'), s2 = r.rfind('/');
+    if (s1 == std::string::npos || s2 == s1 || r.compare(s2 + 1, 4, "seed") != 0)
+      return core::Status::InvalidArgument("--run '{}': expected DATASET/SUPERVISION/seedN", r);
+    int seed = 0;
+    try {
+      seed = std::stoi(r.substr(s2 + 5));
+    } catch (const std::exception&) {
+      return core::Status::InvalidArgument("--run '{}': expected DATASET/SUPERVISION/seedN", r);
+    }
+    call.runs.push_back({r.substr(0, s1), r.substr(s1 + 1, s2 - s1 - 1), seed});
+  }
+  const auto diffs = experiment::DifferencesFrom(p, call);
+  if (!diffs.empty()) {
+    std::string all;
+    for (const auto& d : diffs) all += "\n  " + d;
+    return core::Status::InvalidArgument("{} does not register this call of the experiment:{}", a.file, all);
+  }
+  // For the experiment script: what the registration fixes.
+  std::printf(
+      "REG_COMMIT=%s\nTEST_DATASET=%s\nTEST_HOUSES=%d\nTEST_EPISODES=%d\nTEST_SEED=%llu\nSELECT_SPLIT=%s\n"
+      "SELECT_EPISODES=%d\n",
+      p.commit.c_str(), p.test.dataset.c_str(), p.test.houses, p.test.episodes_per_house,
+      static_cast<unsigned long long>(p.test.seed), p.selection.split.c_str(), p.selection.episodes);
+  return core::Status::Ok();
+}
+
+// ---- law experiment-power
+struct PowerArgs {
+  std::string summary, dataset = "benchmark", split = "val_unseen", a = "goal", b = "law-pano";
+  experiment::PowerDesign design;
+  int resamples = 10000;
+  uint64_t seed = 1;
+};
+
+core::Status RunExperimentPower(const PowerArgs& a) {
+  LAW_ASSIGN_OR_RETURN(experiment::Experiment x, experiment::LoadExperiment(a.summary));
+  const experiment::Dataset* d = x.FindDataset(a.dataset);
+  if (!d) return core::Status::InvalidArgument("{}: no dataset '{}'", a.summary, a.dataset);
+  LAW_ASSIGN_OR_RETURN(auto pairing, experiment::PairBySeed(experiment::RunsOf(x, a.dataset, a.a),
+                                                            experiment::RunsOf(x, a.dataset, a.b), a.split));
+  if (pairing.seeds.size() < 2)
+    return core::Status::InvalidArgument("{}: {} and {} share {} seed(s) on {} {}: a pilot needs 2 or more", a.summary,
+                                         a.a, a.b, pairing.seeds.size(), a.dataset, a.split);
+  const auto houses = experiment::HousesOf(x, *d, a.split);
+  if (houses.empty())
+    return core::Status::NotFound("{}: the houses of {} {} (neither the split nor the derived file has them)",
+                                  a.summary, a.dataset, a.split);
+  const auto& g = a.design;
+  std::printf(
+      "pilot: %s, %s %s, %s - %s, %zu seeds; design: %d seeds x %d houses x %g episodes; two-sided, "
+      "alpha %g (and alpha / %d, Holm's first step), power %g\n",
+      a.summary.c_str(), a.dataset.c_str(), a.split.c_str(), a.b.c_str(), a.a.c_str(), pairing.seeds.size(), g.seeds,
+      g.houses, g.episodes_per_house, g.alpha, g.tests, g.power);
+  std::printf("%-5s %8s %9s %9s %9s %9s | %9s %9s %9s | %9s %9s | %8s %9s\n", "", "pilot", "var seed", "var house",
+              "var ep", "var resid", "SE pilot", "bootstrap", "simulated", "SE design", "bootstrap", "MDE", "MDE Holm");
+  for (experiment::Metric m : {experiment::Metric::kSr, experiment::Metric::kNdtw, experiment::Metric::kWa}) {
+    const auto e = experiment::EstimatePower(pairing, m, houses, g, a.resamples, a.seed);
+    const auto& c = e.components;
+    std::printf("%-5s %+8.3f %9.5f %9.5f %9.5f %9.5f | %9.4f %9.4f %9.4f | %9.4f %9.4f | %8.3f %9.3f\n",
+                experiment::Label(m), e.pilot_difference, c.seed, c.cluster, c.episode, c.residual, e.se_pilot,
+                e.se_pilot_bootstrap, e.se_pilot_simulated, e.se_design, e.se_design_bootstrap, e.mde, e.mde_holm);
+  }
+  std::printf(
+      "SE: of the mean difference; pilot/design: from the variance components; bootstrap: the clustered "
+      "bootstrap's (the analysis) on the pilot, simulated from the components at the pilot's and the design's "
+      "size; MDE: the smallest true difference the analysis detects with the power given, at alpha and at "
+      "alpha / tests\n");
+  return core::Status::Ok();
+}
+
 }  // namespace
 
 void RegisterExperimentCommands(CLI::App& app) {
+  auto pr = std::make_shared<PreregArgs>();
+  auto* prc = app.add_subcommand("preregistration", "check a call of the experiment against its pre-registration");
+  prc->require_subcommand(1);
+  auto* chk = prc->add_subcommand("check",
+                                  "exit 0 and print what the file fixes (test split, selection, commit) when it "
+                                  "registers the preset, config and runs; else name every difference");
+  chk->add_option("--file", pr->file, "the pre-registration (docs/preregistration.json)")->required();
+  chk->add_option("--preset", pr->preset, "the experiment script's --preset")->required();
+  chk->add_option("--config", pr->config, "the config the runs train with (OUT/config.yaml)")->required();
+  chk->add_option("--run", pr->runs, "a run to be evaluated on the test split: DATASET/SUPERVISION/seedN");
+  chk->callback([pr] { Finish(RunPreregistrationCheck(*pr)); });
+
+  auto pw = std::make_shared<PowerArgs>();
+  auto* pc = app.add_subcommand("experiment-power",
+                                "the smallest difference a planned design detects, from a pilot experiment's "
+                                "variance components (seeds, houses, episodes)");
+  pc->add_option("--summary", pw->summary, "the pilot's summary.json (a committed pack)")->required();
+  pc->add_option("--dataset", pw->dataset, "dataset")->capture_default_str();
+  pc->add_option("--split", pw->split, "the pilot's split")->capture_default_str();
+  pc->add_option("--a", pw->a, "the baseline supervision")->capture_default_str();
+  pc->add_option("--b", pw->b, "the supervision compared with it (b - a)")->capture_default_str();
+  pc->add_option("--seeds", pw->design.seeds, "the design's seeds")->check(CLI::Range(1, 1000))->capture_default_str();
+  pc->add_option("--houses", pw->design.houses, "its houses")->check(CLI::Range(1, 100000))->capture_default_str();
+  pc->add_option("--episodes-per-house", pw->design.episodes_per_house, "its episodes per house")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  pc->add_option("--alpha", pw->design.alpha, "two-sided level")->check(CLI::Range(1e-6, 0.5))->capture_default_str();
+  pc->add_option("--tests", pw->design.tests, "tests in the Holm family")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  pc->add_option("--power", pw->design.power, "power")->check(CLI::Range(0.5, 0.999))->capture_default_str();
+  pc->add_option("--resamples", pw->resamples, "bootstrap resamples (the pilot's own interval)")
+      ->check(CLI::Range(100, 1000000))
+      ->capture_default_str();
+  pc->callback([pw] { Finish(RunExperimentPower(*pw)); });
+
   auto a = std::make_shared<ReportArgs>();
   auto* c = app.add_subcommand("experiment-report",
                                "Markdown report and PNGs of an experiment from its summary.json (every number from "

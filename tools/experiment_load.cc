@@ -9,6 +9,7 @@
 #include "common/core/fileio.h"
 #include "common/monitor/metrics_log.h"
 #include "tools/experiment.h"
+#include "tools/json_fields.h"
 
 namespace law::tools::experiment {
 namespace {
@@ -17,72 +18,6 @@ namespace fs = std::filesystem;
 using core::Result;
 using core::Status;
 using json = nlohmann::json;
-
-// Where a value sits: the file and the path of fields inside it.
-struct At {
-  std::string file;
-  std::string path;
-  At Field(const std::string& key) const { return {file, path.empty() ? key : path + "." + key}; }
-  At Index(size_t i) const { return {file, fmt::format("{}[{}]", path, i)}; }
-};
-
-std::string Shown(const json& v) {
-  std::string s = v.dump();
-  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-}
-
-Status WrongType(const At& at, const char* expected, const json& v) {
-  return Status::InvalidArgument("{}: {}: expected {}, got {}", at.file, at.path, expected, Shown(v));
-}
-
-// The field, or null when it is absent (or JSON null) and not required.
-Result<const json*> Get(const json& obj, const At& at, const std::string& key, bool required) {
-  auto it = obj.find(key);
-  if (it == obj.end() || it->is_null()) {
-    if (required)
-      return Status::InvalidArgument("{}: {}missing field '{}'", at.file, at.path.empty() ? "" : at.path + ": ", key);
-    return static_cast<const json*>(nullptr);
-  }
-  return &*it;
-}
-
-Result<std::string> GetString(const json& obj, const At& at, const std::string& key, bool required) {
-  LAW_ASSIGN_OR_RETURN(const json* v, Get(obj, at, key, required));
-  if (!v) return std::string();
-  if (!v->is_string()) return WrongType(at.Field(key), "a string", *v);
-  return v->get<std::string>();
-}
-
-Result<int64_t> GetInt(const json& obj, const At& at, const std::string& key, bool required, int64_t dflt = 0) {
-  LAW_ASSIGN_OR_RETURN(const json* v, Get(obj, at, key, required));
-  if (!v) return dflt;
-  if (!v->is_number_integer()) return WrongType(at.Field(key), "an integer", *v);
-  return v->get<int64_t>();
-}
-
-Result<double> GetNumber(const json& obj, const At& at, const std::string& key, bool required) {
-  LAW_ASSIGN_OR_RETURN(const json* v, Get(obj, at, key, required));
-  if (!v) return NAN;
-  if (!v->is_number()) return WrongType(at.Field(key), "a number", *v);
-  return v->get<double>();
-}
-
-Result<const json*> GetArray(const json& obj, const At& at, const std::string& key, bool required) {
-  LAW_ASSIGN_OR_RETURN(const json* v, Get(obj, at, key, required));
-  if (v && !v->is_array()) return WrongType(at.Field(key), "an array", *v);
-  return v;
-}
-
-Result<json> ParseJsonFile(const std::string& path, const std::string& named_by) {
-  if (!fs::is_regular_file(path))
-    return named_by.empty() ? Status::NotFound("{}: no such file", path)
-                            : Status::NotFound("{}: no such file (named by {})", path, named_by);
-  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadMaybeGzip(path));
-  json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return Status::Corruption("{}: not valid JSON", path);
-  if (!j.is_object()) return Status::Corruption("{}: expected a JSON object, got {}", path, Shown(j));
-  return j;
-}
 
 // A bool written as true/false or 0/1.
 Result<bool> GetFlag(const json& obj, const At& at, const std::string& key) {
@@ -134,7 +69,21 @@ Result<Outcome> ParseOutcome(const json& e, const At& at, bool with_positions) {
   }
   LAW_ASSIGN_OR_RETURN(o.m.os, GetFlag(*m, mat, "os"));
   LAW_ASSIGN_OR_RETURN(o.m.success, GetFlag(*m, mat, "success"));
-  if (with_positions) {
+  if (with_positions && e.contains("path_mm")) {
+    // A pack's path: the first point, then each point's difference from the one before, in mm.
+    LAW_ASSIGN_OR_RETURN(const json* path, GetArray(e, at, "path_mm", true));
+    if (path->size() % 3 != 0 || path->empty())
+      return Status::InvalidArgument("{}: {}: {} numbers, not a non-empty list of x y z", at.file,
+                                     at.Field("path_mm").path, path->size());
+    int64_t c[3] = {0, 0, 0};
+    for (size_t i = 0; i < path->size(); ++i) {
+      const json& v = (*path)[i];
+      if (!v.is_number_integer()) return WrongType(at.Field("path_mm").Index(i), "an integer (mm)", v);
+      c[i % 3] += v.get<int64_t>();
+      if (i % 3 == 2) o.positions.emplace_back(c[0] / 1000.0f, c[1] / 1000.0f, c[2] / 1000.0f);
+    }
+    o.path = true;
+  } else if (with_positions) {
     LAW_ASSIGN_OR_RETURN(const json* pos, GetArray(e, at, "positions", true));
     for (size_t i = 0; i < pos->size(); ++i) {
       const json& p = (*pos)[i];

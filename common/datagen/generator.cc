@@ -221,12 +221,6 @@ Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<const sim
   return out;
 }
 
-namespace {
-
-const char* kSplits[3] = {"train", "val_seen", "val_unseen"};
-
-}  // namespace
-
 Status ApplyPreset(const std::string& name, GeneratorOptions* o) {
   if (name == "benchmark") {
     *o = GeneratorOptions{};
@@ -244,25 +238,46 @@ Status ApplyPreset(const std::string& name, GeneratorOptions* o) {
 
 Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::function<void(int, int)>& progress) {
   namespace fs = std::filesystem;
-  if (o.houses < 1 || o.val_unseen_houses < 0 || o.episodes_per_house < 1 || o.val_episodes_per_house < 0)
+  if (!o.test_only &&
+      (o.houses < 1 || o.val_unseen_houses < 0 || o.episodes_per_house < 1 || o.val_episodes_per_house < 0))
     return Status::InvalidArgument("need at least 1 house and 1 episode per house (houses {}, episodes {})", o.houses,
                                    o.episodes_per_house);
+  const int test_episodes = o.test_episodes_per_house < 0 ? o.val_episodes_per_house : o.test_episodes_per_house;
+  if (o.test_houses < 0 || (o.test_houses > 0 && test_episodes < 1) || (o.test_only && o.test_houses < 1))
+    return Status::InvalidArgument(
+        "a test split needs at least 1 house and 1 episode per house (test houses {}, "
+        "episodes {})",
+        o.test_houses, test_episodes);
+  const uint64_t main_houses = o.test_only ? 0 : static_cast<uint64_t>(o.houses + o.val_unseen_houses);
+  if (main_houses > kHousesPerSeed || static_cast<uint64_t>(o.test_houses) > kHousesPerSeed)
+    return Status::InvalidArgument("at most {} houses per split family (houses + val_unseen houses {}, test houses {})",
+                                   kHousesPerSeed, main_houses, o.test_houses);
+  if (o.seed > kMaxDatasetSeed || o.test_seed > kMaxDatasetSeed)
+    return Status::InvalidArgument("dataset seed {} / test seed {}: at most {}", o.seed, o.test_seed, kMaxDatasetSeed);
   LAW_ASSIGN_OR_RETURN(Dataset vocab_src, LoadDataset(o.vocab_path));
   if (vocab_src.vocab.size() == 0) return Status::NotFound("{}: has no instruction_vocab", o.vocab_path);
-  Dataset splits[3];
-  GroundTruthMap gts[3];
-  for (auto& s : splits) {
-    s.vocab = vocab_src.vocab;
-  }
+  Dataset splits[kNumSplits];
+  GroundTruthMap gts[kNumSplits];
+  for (auto& s : splits) s.vocab = vocab_src.vocab;
   DatasetSummary sum;
-  const int total_houses = o.houses + o.val_unseen_houses;
+  // The houses in order: train/val_seen, val_unseen, test. Episode ids run on over
+  // them, so the test split's come after every other split's.
+  const int total_houses = static_cast<int>(main_houses) + o.test_houses;
   int64_t next_id = 1;
+  if (o.test_only) {  // the ids the other splits take
+    next_id += static_cast<int64_t>(o.houses) * (o.episodes_per_house + o.val_episodes_per_house) +
+               static_cast<int64_t>(o.val_unseen_houses) * o.val_episodes_per_house;
+  }
   for (int h = 0; h < total_houses; ++h) {
+    const bool test = h >= static_cast<int>(main_houses);
+    const int k = test ? h - static_cast<int>(main_houses) : h;  // the house's index in its family
     scene::HouseOptions ho;
-    ho.seed = o.seed * 1000 + static_cast<uint64_t>(h);
-    ho.floors = (o.two_floor_every > 0 && h % o.two_floor_every == o.two_floor_every - 1) ? 2 : 1;
+    ho.seed = test ? kTestHouseSeeds + o.test_seed * kHousesPerSeed + static_cast<uint64_t>(k)
+                   : o.seed * kHousesPerSeed + static_cast<uint64_t>(k);
+    ho.floors = (o.two_floor_every > 0 && k % o.two_floor_every == o.two_floor_every - 1) ? 2 : 1;
     LAW_ASSIGN_OR_RETURN(scene::Scene house, scene::GenerateHouse(ho));
-    const std::string name = "house_" + std::to_string(ho.seed);
+    const std::string name =
+        test ? "test_house_" + std::to_string(ho.seed - kTestHouseSeeds) : "house_" + std::to_string(ho.seed);
     const std::string scene_id = "procedural/" + name + "/" + name + ".glb";
     const fs::path scene_path = fs::path(o.out_dir) / "scenes" / scene_id;
     std::error_code ec;
@@ -271,10 +286,10 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
     LAW_RETURN_IF_ERROR(scene::WriteScene(house, scene_path.string()));
     LAW_ASSIGN_OR_RETURN(auto world, sim::World::Load(scene_path.string()));
     NavGraph graph = NavGraph::Build(*world->scene().semantics, world->navmesh());
-    const bool unseen = h >= o.houses;
-    for (int part = 0; part < (unseen ? 1 : 2); ++part) {
-      const int split = unseen ? 2 : part;
-      const int count = split == 0 ? o.episodes_per_house : o.val_episodes_per_house;
+    const bool unseen = !test && h >= o.houses;
+    for (int part = 0; part < (unseen || test ? 1 : 2); ++part) {
+      const int split = test ? 3 : unseen ? 2 : part;
+      const int count = split == 0 ? o.episodes_per_house : split == 3 ? test_episodes : o.val_episodes_per_house;
       if (count == 0) continue;
       auto eps = GenerateEpisodes(world, scene_id, graph, vocab_src.vocab, o.generator, count,
                                   ho.seed * 7919 + 13 * static_cast<uint64_t>(split) + 1, next_id, &sum.unknown_tokens);
@@ -283,6 +298,10 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
       for (auto& ge : *eps) {
         sum.detours += ge.detour;
         sum.below_08 += ge.ndtw_shortest < 0.8f;
+        if (test) {
+          sum.test_detours += ge.detour;
+          sum.test_below_08 += ge.ndtw_shortest < 0.8f;
+        }
         sum.pano_strays += ge.pano_strays;
         sum.step_strays += ge.step_strays;
         gts[split][ge.episode.episode_id] = std::move(ge.gt);
@@ -292,14 +311,14 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
     }
     if (progress) progress(h + 1, total_houses);
   }
-  for (int s = 0; s < 3; ++s) {
+  for (int s = 0; s < kNumSplits; ++s) {
     if (splits[s].episodes.empty()) continue;
     std::error_code ec;
-    const fs::path split_dir = fs::path(o.out_dir) / kSplits[s];
+    const fs::path split_dir = fs::path(o.out_dir) / kSplitNames[s];
     fs::create_directories(split_dir, ec);
     if (ec) return Status::IoError("cannot create '{}': {}", split_dir.string(), ec.message());
-    LAW_RETURN_IF_ERROR(SaveDataset(splits[s], SplitPath(o.out_dir, kSplits[s])));
-    LAW_RETURN_IF_ERROR(SaveGroundTruth(gts[s], GroundTruthPath(o.out_dir, kSplits[s])));
+    LAW_RETURN_IF_ERROR(SaveDataset(splits[s], SplitPath(o.out_dir, kSplitNames[s])));
+    LAW_RETURN_IF_ERROR(SaveGroundTruth(gts[s], GroundTruthPath(o.out_dir, kSplitNames[s])));
   }
   return sum;
 }

@@ -77,6 +77,20 @@ core::Result<std::vector<GeneratedEpisode>> GenerateEpisodes(std::shared_ptr<con
                                                              const GeneratorOptions& options, int count, uint64_t seed,
                                                              int64_t first_id, int* unknown = nullptr);
 
+// The splits a generated dataset can hold, in the order GenerateDataset makes them.
+inline constexpr int kNumSplits = 4;
+inline constexpr const char* kSplitNames[kNumSplits] = {"train", "val_seen", "val_unseen", "test"};
+
+// House k of a dataset of seed s is generated from seed s * kHousesPerSeed + k
+// (scene "house_<that>"), k < kHousesPerSeed, so two datasets of different seeds
+// share no house. A test split's houses come from seeds at kTestHouseSeeds and
+// above (scene "test_house_<seed - kTestHouseSeeds>"), which no other split's
+// formula reaches: disjoint by construction from every train, val_seen,
+// val_unseen (and dev) house any `law dataset gen` makes.
+inline constexpr uint64_t kHousesPerSeed = 1000;
+inline constexpr uint64_t kTestHouseSeeds = uint64_t{1} << 63;
+inline constexpr uint64_t kMaxDatasetSeed = (kTestHouseSeeds - 1) / kHousesPerSeed - 1;
+
 struct DatasetOptions {
   std::string out_dir;
   int houses = 10;  // train houses (train and val_seen)
@@ -84,21 +98,33 @@ struct DatasetOptions {
   int episodes_per_house = 50;  // train
   int val_episodes_per_house = 10;
   uint64_t seed = 0;
+  // A test split of its own houses, generated as val_unseen is (the same
+  // generator settings, two-floor rule and episodes per house unless given):
+  // house k from seed kTestHouseSeeds + test_seed * kHousesPerSeed + k.
+  int test_houses = 0;
+  int test_episodes_per_house = -1;  // -1: val_episodes_per_house
+  uint64_t test_seed = 0;
+  // Only the test split (into a dataset whose other splits exist already, or not).
+  bool test_only = false;
   std::string vocab_path;   // a VLN-CE split file whose instruction_vocab is used
   int two_floor_every = 4;  // every k-th house gets a second floor (0: never)
   GeneratorOptions generator;
 };
 
 struct DatasetSummary {
-  int episodes[3] = {0, 0, 0};  // train, val_seen, val_unseen
+  int episodes[kNumSplits] = {0, 0, 0, 0};  // train, val_seen, val_unseen, test
   int detours = 0;
-  int below_08 = 0;                      // episodes with nDTW(shortest, step) < 0.8
-  int pano_strays = 0, step_strays = 0;  // episodes the LAW oracles stray on (counted when not filtered)
+  int below_08 = 0;                         // episodes with nDTW(shortest, step) < 0.8
+  int test_detours = 0, test_below_08 = 0;  // of them, in the test split
+  int pano_strays = 0, step_strays = 0;     // episodes the LAW oracles stray on (counted when not filtered)
   int unknown_tokens = 0;
 };
 
 // Writes OUT/scenes/procedural/house_K/house_K.glb (+ sidecar, navmesh) and
-// OUT/{train,val_seen,val_unseen}/{split}.json.gz and {split}_gt.json.gz.
+// OUT/{train,val_seen,val_unseen}/{split}.json.gz and {split}_gt.json.gz; with
+// test houses also OUT/scenes/procedural/test_house_K/ and OUT/test/. The test
+// split changes nothing in the others (they are the same bytes with it or
+// without it, and test_only writes only it).
 core::Result<DatasetSummary> GenerateDataset(const DatasetOptions& options,
                                              const std::function<void(int done, int total)>& progress = {});
 

@@ -177,6 +177,127 @@ BootstrapInterval ClusteredBootstrapMean(const std::vector<std::vector<double>>&
   return r;
 }
 
+double VarianceComponents::MeanVariance(int s, int h, double e) const {
+  return seed / s + cluster / h + episode / (h * e) + residual / (s * h * e);
+}
+
+VarianceComponents EstimateVarianceComponents(const std::vector<std::vector<double>>& values,
+                                              const std::vector<int>& cluster) {
+  VarianceComponents v;
+  v.mean = v.seed = v.cluster = v.episode = v.residual = kNan;
+  const size_t S = values.size(), N = cluster.size();
+  v.seeds = static_cast<int>(S);
+  v.episodes = static_cast<int>(N);
+  for (const auto& row : values)
+    if (row.size() != N) return v;
+  std::map<int, std::vector<size_t>> by_cluster;
+  for (size_t e = 0; e < N; ++e) by_cluster[cluster[e]].push_back(e);
+  v.clusters = static_cast<int>(by_cluster.size());
+  bool pair = false;
+  for (const auto& [_, m] : by_cluster) pair |= m.size() >= 2;
+  if (S < 2 || by_cluster.size() < 2 || !pair) return v;
+  // Two-way layout: seed means, episode means, the grand mean.
+  std::vector<double> seed_mean(S, 0.0), episode_mean(N, 0.0);
+  double grand = 0;
+  for (size_t s = 0; s < S; ++s)
+    for (size_t e = 0; e < N; ++e) {
+      seed_mean[s] += values[s][e] / static_cast<double>(N);
+      episode_mean[e] += values[s][e] / static_cast<double>(S);
+      grand += values[s][e];
+    }
+  grand /= static_cast<double>(S * N);
+  double ss_resid = 0, ss_seed = 0;
+  for (size_t s = 0; s < S; ++s) {
+    ss_seed += (seed_mean[s] - grand) * (seed_mean[s] - grand);
+    for (size_t e = 0; e < N; ++e) {
+      const double r = values[s][e] - seed_mean[s] - episode_mean[e] + grand;
+      ss_resid += r * r;
+    }
+  }
+  const double ms_resid = ss_resid / static_cast<double>((S - 1) * (N - 1));
+  const double ms_seed = static_cast<double>(N) * ss_seed / static_cast<double>(S - 1);
+  // The episode means one-way by cluster: within (episodes) and between (clusters).
+  double ss_within = 0, ss_between = 0, sum_n2 = 0;
+  for (const auto& [_, members] : by_cluster) {
+    double m = 0;
+    for (size_t e : members) m += episode_mean[e];
+    m /= static_cast<double>(members.size());
+    for (size_t e : members) ss_within += (episode_mean[e] - m) * (episode_mean[e] - m);
+    ss_between += static_cast<double>(members.size()) * (m - grand) * (m - grand);
+    sum_n2 += static_cast<double>(members.size() * members.size());
+  }
+  const double H = static_cast<double>(by_cluster.size()), n = static_cast<double>(N);
+  const double ms_within = ss_within / (n - H), ms_between = ss_between / (H - 1);
+  const double n0 = (n - sum_n2 / n) / (H - 1);  // the effective cluster size of an unbalanced layout
+  v.mean = grand;
+  v.residual = ms_resid;
+  v.seed = std::max(0.0, (ms_seed - ms_resid) / n);
+  v.episode = std::max(0.0, ms_within - ms_resid / static_cast<double>(S));
+  v.cluster = std::max(0.0, (ms_between - ms_within) / n0);
+  return v;
+}
+
+double SimulatedClusteredBootstrapSe(const VarianceComponents& v, int seeds, int clusters, int per_cluster,
+                                     int resamples, int draws, uint64_t seed) {
+  if (seeds < 1 || clusters < 1 || per_cluster < 1 || draws < 1) return kNan;
+  core::Rng rng(seed);
+  auto normal = [&rng](double var) {  // Box-Muller
+    const double u = std::max(rng.Uniform(), 1e-300), w = rng.Uniform();
+    return std::sqrt(std::max(0.0, var)) * std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * w);
+  };
+  const size_t n = static_cast<size_t>(clusters) * static_cast<size_t>(per_cluster);
+  std::vector<int> cluster(n);
+  for (size_t e = 0; e < n; ++e) cluster[e] = static_cast<int>(e / static_cast<size_t>(per_cluster));
+  double total = 0;
+  for (int d = 0; d < draws; ++d) {
+    std::vector<double> a(static_cast<size_t>(seeds)), b(static_cast<size_t>(clusters)), w(n);
+    for (double& x : a) x = normal(v.seed);
+    for (double& x : b) x = normal(v.cluster);
+    for (double& x : w) x = normal(v.episode);
+    std::vector<std::vector<double>> values(static_cast<size_t>(seeds), std::vector<double>(n));
+    for (size_t s = 0; s < values.size(); ++s)
+      for (size_t e = 0; e < n; ++e)
+        values[s][e] = a[s] + b[static_cast<size_t>(cluster[e])] + w[e] + normal(v.residual);
+    const BootstrapInterval bi = ClusteredBootstrapMean(values, cluster, resamples, rng.NextU64());
+    total += (bi.hi - bi.lo) / (2 * NormalQuantile(0.975));
+  }
+  return total / draws;
+}
+
+double NormalQuantile(double p) {
+  if (!(p > 0 && p < 1)) return kNan;
+  // Acklam's rational approximation, then one Newton step on erfc (|error| < 1e-12).
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
+  static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                             6.680131188771972e+01, -1.328068155288572e+01};
+  static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
+  static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+                             3.754408661907416e+00};
+  double x;
+  if (p < 0.02425) {
+    const double q = std::sqrt(-2 * std::log(p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else if (p > 1 - 0.02425) {
+    const double q = std::sqrt(-2 * std::log(1 - p));
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else {
+    const double q = p - 0.5, r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+  const double u = e * std::sqrt(2 * M_PI) * std::exp(x * x / 2);
+  return x - u / (1 + x * u / 2);
+}
+
+double MinimumDetectableDifference(double se, double alpha, double power) {
+  return (NormalQuantile(1 - alpha / 2) + NormalQuantile(power)) * se;
+}
+
 std::vector<double> HolmAdjust(const std::vector<double>& p) {
   const size_t m = p.size();
   std::vector<size_t> order(m);

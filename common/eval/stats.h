@@ -57,6 +57,40 @@ BootstrapInterval ClusteredBootstrapMean(const std::vector<std::vector<double>>&
                                          const std::vector<int>& cluster, int resamples, uint64_t seed,
                                          double level = 0.95);
 
+// The variance components of a complete seeds x episodes matrix (values[s][e],
+// as ClusteredBootstrapMean takes it) under d[s][e] = mu + a_s + b_h(e) + w_e + r_se:
+// seeds (a), clusters of episodes (b: houses), episodes within a cluster (w) and
+// what is left (r: the seed x episode interaction and the per-run noise),
+// estimated by the method of moments on the two-way layout (seeds x episodes,
+// then the episodes' means one-way by cluster); an estimate below 0 is 0.
+// NaN when there are fewer than 2 seeds, 2 clusters or a cluster of 2 episodes.
+struct VarianceComponents {
+  double mean = 0;
+  double seed = 0, cluster = 0, episode = 0, residual = 0;
+  int seeds = 0, clusters = 0, episodes = 0;  // of the matrix they were estimated from
+  // The variance of the grand mean of such a matrix of `seeds` seeds and
+  // `clusters` clusters of `per_cluster` episodes each.
+  double MeanVariance(int seeds, int clusters, double per_cluster) const;
+};
+VarianceComponents EstimateVarianceComponents(const std::vector<std::vector<double>>& values,
+                                              const std::vector<int>& cluster);
+
+// The standard error ClusteredBootstrapMean reports (its 95% interval's width / 3.92)
+// for a seeds x (clusters x per_cluster) matrix drawn from the components with
+// Gaussian effects, averaged over `draws` such matrices: the analysis's own
+// spread at a planned design. (Resampling seeds, then clusters, then episodes
+// within them counts the episodes' variance at two stages, so it is wider than
+// the components' MeanVariance says: conservative, and what a test on it sees.)
+double SimulatedClusteredBootstrapSe(const VarianceComponents& v, int seeds, int clusters, int per_cluster,
+                                     int resamples, int draws, uint64_t seed);
+
+// The standard normal quantile: z with P(Z <= z) = p, p in (0, 1) (NaN otherwise).
+double NormalQuantile(double p);
+// The smallest true difference a two-sided test at level `alpha` detects with
+// probability `power`, for an estimate with standard error `se`:
+// (z_{1 - alpha/2} + z_{power}) se.
+double MinimumDetectableDifference(double se, double alpha, double power);
+
 // Holm's step-down adjustment of p-values for a family of tests (the adjusted
 // p of the i-th smallest is max over j <= i of min(1, (m - j + 1) p_(j))), in
 // the order given.

@@ -126,6 +126,77 @@ TEST_F(GeneratedDataset, SameSeedSameBytes) {
   fs::remove_all(again);
 }
 
+// A test split: houses of their own (scenes test_house_*, from seeds no other
+// split's formula reaches), generated as val_unseen is; the other splits are the
+// same bytes with it or without it, and --test-only writes the same test split
+// into a dataset made without one.
+TEST_F(GeneratedDataset, ATestSplitHasHousesOfItsOwnAndChangesNoOtherSplit) {
+  const std::string with = *dir_ + "_test", only = *dir_ + "_only";
+  fs::remove_all(with);
+  fs::remove_all(only);
+  DatasetOptions o = Options(with);
+  o.test_houses = 3;
+  o.test_episodes_per_house = 2;
+  o.test_seed = 4;
+  auto s = GenerateDataset(o);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->episodes[3], 6);
+  EXPECT_EQ(s->episodes[0], summary_->episodes[0]);
+  for (const char* f : {"train/train.json.gz", "train/train_gt.json.gz", "val_seen/val_seen.json.gz",
+                        "val_unseen/val_unseen.json.gz", "val_unseen/val_unseen_gt.json.gz"}) {
+    auto a = core::ReadFile(*dir_ + "/" + f), b = core::ReadFile(with + "/" + f);
+    ASSERT_TRUE(a.ok() && b.ok()) << f;
+    EXPECT_EQ(*a, *b) << f << " changed with a test split";
+  }
+  std::set<std::string> other_scenes, ids;
+  for (const char* split : {"train", "val_seen", "val_unseen"}) {
+    auto d = LoadDataset(SplitPath(with, split));
+    ASSERT_TRUE(d.ok()) << d.status().ToString();
+    for (const auto& e : d->episodes) {
+      other_scenes.insert(e.scene_id);
+      ids.insert(e.episode_id);
+    }
+  }
+  auto test = LoadDataset(SplitPath(with, "test"));
+  ASSERT_TRUE(test.ok()) << test.status().ToString();
+  ASSERT_EQ(test->episodes.size(), 6u);
+  std::set<std::string> test_scenes;
+  for (const auto& e : test->episodes) {
+    test_scenes.insert(e.scene_id);
+    EXPECT_TRUE(ids.insert(e.episode_id).second) << "episode id " << e.episode_id << " also in another split";
+    EXPECT_FALSE(other_scenes.count(e.scene_id)) << e.scene_id;
+    EXPECT_TRUE(fs::exists(fs::path(with) / "scenes" / e.scene_id)) << e.scene_id;
+  }
+  EXPECT_EQ(test_scenes, (std::set<std::string>{"procedural/test_house_4000/test_house_4000.glb",
+                                                "procedural/test_house_4001/test_house_4001.glb",
+                                                "procedural/test_house_4002/test_house_4002.glb"}));
+  // The same test split into the dataset made without one.
+  fs::copy(*dir_, only, fs::copy_options::recursive);
+  DatasetOptions t = Options(only);
+  t.test_only = true;
+  t.test_houses = 3;
+  t.test_episodes_per_house = 2;
+  t.test_seed = 4;
+  auto st = GenerateDataset(t);
+  ASSERT_TRUE(st.ok()) << st.status().ToString();
+  EXPECT_EQ(st->episodes[0], 0);
+  for (const char* f : {"test/test.json.gz", "test/test_gt.json.gz", "train/train.json.gz"}) {
+    auto a = core::ReadFile(with + "/" + f), b = core::ReadFile(only + "/" + f);
+    ASSERT_TRUE(a.ok() && b.ok()) << f;
+    EXPECT_EQ(*a, *b) << f;
+  }
+  // Out of range: more than 1000 houses in a family, a seed whose houses would reach the test seeds.
+  DatasetOptions bad = Options(*dir_ + "_bad");
+  bad.test_houses = 1001;
+  EXPECT_EQ(GenerateDataset(bad).status().code(), core::StatusCode::kInvalidArgument);
+  bad = Options(*dir_ + "_bad");
+  bad.seed = kMaxDatasetSeed + 1;
+  EXPECT_EQ(GenerateDataset(bad).status().code(), core::StatusCode::kInvalidArgument);
+  EXPECT_LT(kMaxDatasetSeed * kHousesPerSeed + kHousesPerSeed - 1, kTestHouseSeeds);  // disjoint by construction
+  fs::remove_all(with);
+  fs::remove_all(only);
+}
+
 std::map<std::string, double> EvalOracle(const std::string& dir, const std::string& name, bool detours_only,
                                          const DatasetSummary&) {
   auto split = std::move(eval::OpenSplit(dir, "train", "", /*require_gt=*/true)).value();

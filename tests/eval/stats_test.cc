@@ -160,6 +160,55 @@ TEST(ClusteredBootstrap, HousesWidenTheIntervalAnEpisodeBootstrapUnderstates) {
   EXPECT_TRUE(std::isnan(ClusteredBootstrapMean({{1, 2}, {1}}, {0, 0}, 10, 1).mean));
 }
 
+// Each component alone, in a matrix of 2 seeds x 4 episodes in 2 houses of 2,
+// with the answer worked out by hand (the sample variance of the effects).
+TEST(VarianceComponents, EachComponentAloneIsFoundAndTheOthersAreZero) {
+  const std::vector<int> houses = {0, 0, 1, 1};
+  // Seeds only: 0 and 1 (sample variance 0.5).
+  auto v = EstimateVarianceComponents({{0, 0, 0, 0}, {1, 1, 1, 1}}, houses);
+  EXPECT_DOUBLE_EQ(v.mean, 0.5);
+  EXPECT_DOUBLE_EQ(v.seed, 0.5);
+  EXPECT_DOUBLE_EQ(v.cluster, 0);
+  EXPECT_DOUBLE_EQ(v.episode, 0);
+  EXPECT_DOUBLE_EQ(v.residual, 0);
+  // Houses only: 0 and 2 (sample variance 2).
+  v = EstimateVarianceComponents({{0, 0, 2, 2}, {0, 0, 2, 2}}, houses);
+  EXPECT_DOUBLE_EQ(v.seed, 0);
+  EXPECT_DOUBLE_EQ(v.cluster, 2);
+  EXPECT_DOUBLE_EQ(v.episode, 0);
+  EXPECT_DOUBLE_EQ(v.residual, 0);
+  // Episodes within a house only: 0 and 2 in each (within-house variance 2).
+  v = EstimateVarianceComponents({{0, 2, 0, 2}, {0, 2, 0, 2}}, houses);
+  EXPECT_DOUBLE_EQ(v.cluster, 0);
+  EXPECT_DOUBLE_EQ(v.episode, 2);
+  EXPECT_DOUBLE_EQ(v.residual, 0);
+  // Interaction only: +1/-1 flipping with the seed; the mean square 8 / (1 x 3), and
+  // the other estimates, negative by it, are 0.
+  v = EstimateVarianceComponents({{1, -1, 1, -1}, {-1, 1, -1, 1}}, houses);
+  EXPECT_DOUBLE_EQ(v.residual, 8.0 / 3.0);
+  EXPECT_DOUBLE_EQ(v.seed, 0);
+  EXPECT_DOUBLE_EQ(v.episode, 0);
+  EXPECT_DOUBLE_EQ(v.cluster, 0);
+  // The grand mean's variance of another design: seed/S + house/H + episode/(H E) + residual/(S H E).
+  VarianceComponents c;
+  c.seed = 0.08, c.cluster = 0.02, c.episode = 0.2, c.residual = 0.4;
+  EXPECT_DOUBLE_EQ(c.MeanVariance(8, 100, 20), 0.08 / 8 + 0.02 / 100 + 0.2 / 2000 + 0.4 / 16000);
+  // Too little to estimate from: one seed, one house.
+  EXPECT_TRUE(std::isnan(EstimateVarianceComponents({{0, 1, 0, 1}}, houses).seed));
+  EXPECT_TRUE(std::isnan(EstimateVarianceComponents({{0, 1}, {1, 0}}, {0, 0}).cluster));
+}
+
+TEST(Power, NormalQuantilesAndTheMinimumDetectableDifference) {
+  EXPECT_NEAR(NormalQuantile(0.975), 1.959963984540054, 1e-12);
+  EXPECT_NEAR(NormalQuantile(0.8), 0.8416212335729143, 1e-12);
+  EXPECT_NEAR(NormalQuantile(0.001), -3.090232306167813, 1e-11);
+  EXPECT_EQ(NormalQuantile(0.5), 0);
+  EXPECT_TRUE(std::isnan(NormalQuantile(1.0)));
+  EXPECT_NEAR(MinimumDetectableDifference(0.01, 0.05, 0.8), 0.028015852, 1e-9);
+  // Holm's first step over three tests is a test at alpha / 3.
+  EXPECT_NEAR(MinimumDetectableDifference(0.01, 0.05 / 3, 0.8), (2.393979 + 0.841621) * 0.01, 1e-6);
+}
+
 TEST(Holm, StepDownAdjustment) {
   // Sorted 0.01, 0.02, 0.04, 0.30: x4, x3, x2, x1 = 0.04, 0.06, 0.08, 0.30 (monotone).
   auto a = HolmAdjust({0.04, 0.30, 0.01, 0.02});

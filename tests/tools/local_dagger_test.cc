@@ -11,6 +11,8 @@
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory_store.h"
+#include "learner/prefetch.h"
+#include "learner/trainer.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::tools {
@@ -94,6 +96,43 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   EXPECT_GE(trained["success"], forward["success"] + 0.1);
   EXPECT_GE(trained["success"], random["success"] + 0.1);
   EXPECT_GT(trained["ndtw"], forward["ndtw"]);
+
+  // The run's recorded episodes (the oracle's and the policy's, of every
+  // iteration) train step for step alike on the fused kernels and on the eager
+  // modules (the reference), from the same weights: loss, accuracy and gradient
+  // norm of every step, and the loss of the weights they end with.
+  auto st = std::move(store::TrajectoryStore::OpenReadOnly(opt.run_dir + "/trajectories.log")).value();
+  std::vector<policy::EpisodeData> recorded;
+  for (size_t i = 0; i < st.size() && recorded.size() < 40; i += 4) {
+    auto e = learner::LoadEpisode(st, i, learner::TrainingContract(*cfg));
+    ASSERT_TRUE(e.ok() && e->has_value()) << i;
+    recorded.push_back(std::move(**e));
+  }
+  std::unique_ptr<policy::Policy> kernels[2];
+  for (int k = 0; k < 2; ++k) {
+    kernels[k] = std::move(policy::Policy::Create(cfg->policy, 3)).value();
+    kernels[k]->SetTrainKernels(k == 0 ? policy::TrainKernels::kFused : policy::TrainKernels::kEager);
+    kernels[k]->SetLearningRate(cfg->lr);
+  }
+  const policy::LossParams lp{cfg->inflection_coef, cfg->progress_alpha, cfg->stop_weight};
+  std::vector<const policy::EpisodeData*> all;
+  for (const auto& e : recorded) all.push_back(&e);
+  int padded = 0;
+  for (size_t b = 0; b + 5 <= recorded.size(); b += 5) {
+    const std::vector<const policy::EpisodeData*> batch(all.begin() + b, all.begin() + b + 5);
+    auto fused = kernels[0]->TrainStep(batch, lp), eager = kernels[1]->TrainStep(batch, lp);
+    ASSERT_TRUE(fused.ok() && eager.ok());
+    EXPECT_NEAR(fused->loss, eager->loss, 1e-4 * std::max(1.0, eager->loss)) << "batch " << b / 5;
+    EXPECT_NEAR(fused->accuracy, eager->accuracy, 1e-9) << "batch " << b / 5;
+    EXPECT_NEAR(fused->grad_norm, eager->grad_norm, 1e-3 * eager->grad_norm) << "batch " << b / 5;
+    EXPECT_EQ(fused->steps, eager->steps);
+    EXPECT_EQ(fused->computed_steps, fused->steps);  // no padding computed
+    padded += eager->computed_steps - eager->steps;
+  }
+  EXPECT_GT(padded, 0);  // the eager path computes padding
+  auto fused_end = kernels[0]->Evaluate(all, lp), eager_end = kernels[1]->Evaluate(all, lp);
+  ASSERT_TRUE(fused_end.ok() && eager_end.ok());
+  EXPECT_NEAR(fused_end->loss, eager_end->loss, 1e-4 * std::max(1.0, eager_end->loss));
   fs::remove_all(dir);
 }
 
