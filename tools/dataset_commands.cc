@@ -114,12 +114,16 @@ Status RunDatasetGen(GenArgs a) {
   if (!g.validate_law) j["law_strays"] = {{"pano", sum.pano_strays}, {"step", sum.step_strays}};
   if (a.o.test_houses > 0) {
     // The test split's own record: house k of it from seed 2^63 + test_seed * 1000 + k.
-    const uint64_t first = a.o.test_seed * datagen::kHousesPerSeed, last = first + a.o.test_houses - 1;
+    const uint64_t first = a.o.test_seed * datagen::kHousesPerSeed,
+                   last = first + a.o.test_houses + sum.test_skipped.size() - 1;
+    std::vector<uint64_t> skipped;  // too small for the routes: no scene, no episode
+    for (int k : sum.test_skipped) skipped.push_back(first + static_cast<uint64_t>(k));
     const nlohmann::json test = {{"houses", a.o.test_houses},
                                  {"episodes_per_house", sum.episodes[3] / a.o.test_houses},
                                  {"test_seed", a.o.test_seed},
                                  {"house_seeds", fmt::format("2^63 + {} to 2^63 + {}", first, last)},
                                  {"scenes", fmt::format("test_house_{} to test_house_{}", first, last)},
+                                 {"skipped", skipped},
                                  {"episodes", sum.episodes[3]},
                                  {"detours", sum.test_detours},
                                  {"ndtw_shortest_below_0_8", sum.test_below_08},

@@ -268,14 +268,16 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
     next_id += static_cast<int64_t>(o.houses) * (o.episodes_per_house + o.val_episodes_per_house) +
                static_cast<int64_t>(o.val_unseen_houses) * o.val_episodes_per_house;
   }
-  for (int h = 0; h < total_houses; ++h) {
-    const bool test = h >= static_cast<int>(main_houses);
-    const int k = test ? h - static_cast<int>(main_houses) : h;  // the house's index in its family
+  // One house and its episodes. A test house that cannot hold its episodes
+  // (Unavailable: too small for the routes) is skipped, its scene removed, and the
+  // next one taken in its place; in the other splits that is an error, as before.
+  int done = 0;
+  auto house = [&](bool test, int k) -> Result<bool> {
     scene::HouseOptions ho;
     ho.seed = test ? kTestHouseSeeds + o.test_seed * kHousesPerSeed + static_cast<uint64_t>(k)
                    : o.seed * kHousesPerSeed + static_cast<uint64_t>(k);
     ho.floors = (o.two_floor_every > 0 && k % o.two_floor_every == o.two_floor_every - 1) ? 2 : 1;
-    LAW_ASSIGN_OR_RETURN(scene::Scene house, scene::GenerateHouse(ho));
+    LAW_ASSIGN_OR_RETURN(scene::Scene built, scene::GenerateHouse(ho));
     const std::string name =
         test ? "test_house_" + std::to_string(ho.seed - kTestHouseSeeds) : "house_" + std::to_string(ho.seed);
     const std::string scene_id = "procedural/" + name + "/" + name + ".glb";
@@ -283,33 +285,47 @@ Result<DatasetSummary> GenerateDataset(const DatasetOptions& o, const std::funct
     std::error_code ec;
     fs::create_directories(scene_path.parent_path(), ec);
     if (ec) return Status::IoError("cannot create '{}': {}", scene_path.parent_path().string(), ec.message());
-    LAW_RETURN_IF_ERROR(scene::WriteScene(house, scene_path.string()));
+    LAW_RETURN_IF_ERROR(scene::WriteScene(built, scene_path.string()));
     LAW_ASSIGN_OR_RETURN(auto world, sim::World::Load(scene_path.string()));
     NavGraph graph = NavGraph::Build(*world->scene().semantics, world->navmesh());
-    const bool unseen = !test && h >= o.houses;
+    const bool unseen = !test && k >= o.houses;
     for (int part = 0; part < (unseen || test ? 1 : 2); ++part) {
       const int split = test ? 3 : unseen ? 2 : part;
       const int count = split == 0 ? o.episodes_per_house : split == 3 ? test_episodes : o.val_episodes_per_house;
       if (count == 0) continue;
       auto eps = GenerateEpisodes(world, scene_id, graph, vocab_src.vocab, o.generator, count,
                                   ho.seed * 7919 + 13 * static_cast<uint64_t>(split) + 1, next_id, &sum.unknown_tokens);
+      if (!eps.ok() && test && eps.status().code() == core::StatusCode::kUnavailable) {
+        fs::remove_all(scene_path.parent_path(), ec);
+        sum.test_skipped.push_back(k);
+        return false;
+      }
       if (!eps.ok()) return eps.status();
       next_id += count;
       for (auto& ge : *eps) {
         sum.detours += ge.detour;
         sum.below_08 += ge.ndtw_shortest < 0.8f;
+        sum.pano_strays += ge.pano_strays;
+        sum.step_strays += ge.step_strays;
         if (test) {
           sum.test_detours += ge.detour;
           sum.test_below_08 += ge.ndtw_shortest < 0.8f;
         }
-        sum.pano_strays += ge.pano_strays;
-        sum.step_strays += ge.step_strays;
         gts[split][ge.episode.episode_id] = std::move(ge.gt);
         splits[split].episodes.push_back(std::move(ge.episode));
       }
       sum.episodes[split] += count;
     }
-    if (progress) progress(h + 1, total_houses);
+    if (progress) progress(++done, total_houses);
+    return true;
+  };
+  for (int h = 0; h < static_cast<int>(main_houses); ++h) LAW_RETURN_IF_ERROR(house(false, h).status());
+  for (int k = 0, made = 0; made < o.test_houses; ++k) {
+    if (k >= static_cast<int>(kHousesPerSeed))
+      return Status::Unavailable("test split: only {} of {} houses hold {} episodes among the first {}", made,
+                                 o.test_houses, test_episodes, kHousesPerSeed);
+    LAW_ASSIGN_OR_RETURN(bool kept, house(true, k));
+    made += kept;
   }
   for (int s = 0; s < kNumSplits; ++s) {
     if (splits[s].episodes.empty()) continue;

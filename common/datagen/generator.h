@@ -100,7 +100,9 @@ struct DatasetOptions {
   uint64_t seed = 0;
   // A test split of its own houses, generated as val_unseen is (the same
   // generator settings, two-floor rule and episodes per house unless given):
-  // house k from seed kTestHouseSeeds + test_seed * kHousesPerSeed + k.
+  // house k from seed kTestHouseSeeds + test_seed * kHousesPerSeed + k, k = 0, 1, ...
+  // until test_houses of them hold their episodes (a house too small for its
+  // routes is skipped and named in DatasetSummary::test_skipped).
   int test_houses = 0;
   int test_episodes_per_house = -1;  // -1: val_episodes_per_house
   uint64_t test_seed = 0;
@@ -116,6 +118,7 @@ struct DatasetSummary {
   int detours = 0;
   int below_08 = 0;                         // episodes with nDTW(shortest, step) < 0.8
   int test_detours = 0, test_below_08 = 0;  // of them, in the test split
+  std::vector<int> test_skipped;            // test houses (k) too small for their episodes, taken over by the next
   int pano_strays = 0, step_strays = 0;     // episodes the LAW oracles stray on (counted when not filtered)
   int unknown_tokens = 0;
 };

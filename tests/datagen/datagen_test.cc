@@ -185,6 +185,28 @@ TEST_F(GeneratedDataset, ATestSplitHasHousesOfItsOwnAndChangesNoOtherSplit) {
     ASSERT_TRUE(a.ok() && b.ok()) << f;
     EXPECT_EQ(*a, *b) << f;
   }
+  // A test house too small for its routes is skipped (no scene left behind) and the
+  // next one taken: with routes of at least 14 m, some of these houses cannot hold one.
+  DatasetOptions far = Options(*dir_ + "_far");
+  far.test_only = true;
+  far.test_houses = 3;
+  far.test_episodes_per_house = 2;
+  far.generator.min_geodesic = 14.0f;
+  auto sf = GenerateDataset(far);
+  ASSERT_TRUE(sf.ok()) << sf.status().ToString();
+  EXPECT_EQ(sf->episodes[3], 6);
+  EXPECT_FALSE(sf->test_skipped.empty());
+  std::set<std::string> far_scenes;
+  auto far_test = LoadDataset(SplitPath(far.out_dir, "test"));
+  ASSERT_TRUE(far_test.ok()) << far_test.status().ToString();
+  for (const auto& e : far_test->episodes) far_scenes.insert(e.scene_id);
+  EXPECT_EQ(far_scenes.size(), 3u);
+  for (int k : sf->test_skipped) {
+    const std::string name = "test_house_" + std::to_string(k);
+    EXPECT_FALSE(fs::exists(fs::path(far.out_dir) / "scenes" / "procedural" / name)) << name;
+    EXPECT_FALSE(far_scenes.count("procedural/" + name + "/" + name + ".glb")) << name;
+  }
+  fs::remove_all(far.out_dir);
   // Out of range: more than 1000 houses in a family, a seed whose houses would reach the test seeds.
   DatasetOptions bad = Options(*dir_ + "_bad");
   bad.test_houses = 1001;
