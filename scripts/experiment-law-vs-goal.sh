@@ -39,7 +39,8 @@
 #            evaluation is a look, appended to OUT/test_looks.jsonl before it runs
 #            (which run, checkpoint, when, why, commit), packed and counted by the report.
 # --pack     also write the compact per-episode results and everything the report
-#            reads into DIR (the committed ones: docs/results/law-vs-goal, -wide, -wide-stop), so that
+#            reads into DIR (default docs/results/PRESET, and docs/results/preregistered for a
+#            pre-registered experiment; the committed ones are there), so that
 #            `law experiment-report --summary DIR/summary.json` regenerates the report
 #            without the runs or the datasets
 # --merge    with --pack: keep what DIR holds of the same preset and config from other
@@ -50,9 +51,10 @@
 #            law-4 on the benchmark dataset), r2r-like (goal and LAW pano on the R2R-like
 #            dataset); default main,ablation,r2r-like (smoke: main)
 # --out      the experiment directory (default runs/experiments/law-vs-goal-PRESET)
-# --report   where the report goes (default docs/RESULTS.md; wide, wide-stop, wide-stop-la:
-#            docs/RESULTS-PRESET.md; smoke: OUT/RESULTS.md), pictures in --images (default
-#            beside it in images/ under the report's name: images/results/, images/results-wide/)
+# --report   where the report goes (default: the pack's RESULTS.md, docs/results/PRESET/RESULTS.md,
+#            a history report; a pre-registered experiment's is docs/RESULTS.md, the
+#            project's result; smoke: OUT/RESULTS.md), pictures in --images (default
+#            images/ beside the report; docs/images/results for docs/RESULTS.md)
 #
 # Everything stays under OUT: the datasets, each run's directory (checkpoints,
 # metrics, logs), every evaluation's per-episode results, and summary.json that
@@ -111,10 +113,10 @@ case "$PRESET" in
     GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
     PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
     : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}"
-    if [ "$PRESET" = four-hour ]; then
-      : "${PACK:=docs/results/law-vs-goal}"
+    if [ -n "$PREREG" ]; then
+      : "${PACK:=docs/results/preregistered}"
     else
-      : "${PACK:=docs/results/law-vs-goal-$PRESET}"
+      : "${PACK:=docs/results/$PRESET}"
     fi ;;
   hour)
     CONFIG=configs/experiment/hour.yaml
@@ -158,14 +160,19 @@ for s in $(seq "$(( SEED_FROM < ABL_FROM ? SEED_FROM : ABL_FROM ))" "$(( SEED_TO
 done
 OUT="${OUT:-runs/experiments/law-vs-goal-$PRESET}"
 if [ -z "$REPORT" ]; then
-  case "$PRESET" in
-    smoke) REPORT="$OUT/RESULTS.md" ;;
-    wide | wide-stop | wide-stop-la) REPORT="docs/RESULTS-$PRESET.md" ;;
-    *) REPORT=docs/RESULTS.md ;;
-  esac
+  if [ "$PRESET" = smoke ]; then
+    REPORT="$OUT/RESULTS.md"
+  elif [ -n "$PREREG" ]; then
+    REPORT=docs/RESULTS.md
+  else
+    REPORT="${PACK:-docs/results/$PRESET}/RESULTS.md"
+  fi
 fi
-# Pictures beside the report, named after it: RESULTS.md -> images/results/.
-IMAGES="${IMAGES:-$(dirname "$REPORT")/images/$(basename "$REPORT" .md | tr '[:upper:]' '[:lower:]')}"
+# Pictures beside the report: images/ (docs/images/results for docs/RESULTS.md).
+if [ -z "$IMAGES" ]; then
+  IMAGES="$(dirname "$REPORT")/images"
+  [ "$REPORT" = docs/RESULTS.md ] && IMAGES=docs/images/results
+fi
 
 [ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
 export LAW_NO_SETUP=1

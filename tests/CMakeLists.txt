@@ -58,21 +58,17 @@ add_test(NAME architecture_selftest COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/archit
 add_test(NAME plot_run_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/plot_run_test.sh $<TARGET_FILE:law>)
 add_test(NAME experiment_report_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/experiment_report_test.sh $<TARGET_FILE:law>)
 set_tests_properties(experiment_report_test PROPERTIES TIMEOUT 180)
-# docs/RESULTS.md from the committed pack alone (docs/results/law-vs-goal), byte for byte.
-add_test(NAME results_regen_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law> ${CMAKE_SOURCE_DIR})
-set_tests_properties(results_regen_test PROPERTIES TIMEOUT 300)
-# docs/RESULTS-wide.md (the wide preset) from its pack (docs/results/law-vs-goal-wide).
-add_test(NAME results_regen_wide_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
-         ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide docs/RESULTS-wide.md images/results-wide)
-set_tests_properties(results_regen_wide_test PROPERTIES TIMEOUT 300)
-# docs/RESULTS-wide-stop.md (the wide-stop preset) from its pack (docs/results/law-vs-goal-wide-stop).
-add_test(NAME results_regen_wide_stop_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
-         ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide-stop docs/RESULTS-wide-stop.md images/results-wide-stop)
-set_tests_properties(results_regen_wide_stop_test PROPERTIES TIMEOUT 300)
-# docs/RESULTS-wide-stop-la.md (the wide-stop-la preset) from its pack (docs/results/law-vs-goal-wide-stop-la).
-add_test(NAME results_regen_wide_stop_la_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
-         ${CMAKE_SOURCE_DIR} docs/results/law-vs-goal-wide-stop-la docs/RESULTS-wide-stop-la.md images/results-wide-stop-la)
-set_tests_properties(results_regen_wide_stop_la_test PROPERTIES TIMEOUT 300)
+# Every committed experiment report regenerates from its pack alone, byte for byte:
+# the pre-registered experiment's (docs/RESULTS.md) and the earlier presets' (history).
+function(law_regen_test name pack report images)
+  add_test(NAME ${name} COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/results_regen_test.sh $<TARGET_FILE:law>
+           ${CMAKE_SOURCE_DIR} ${pack} ${report} ${images})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+endfunction()
+law_regen_test(results_regen_four_hour_test docs/results/four-hour docs/results/four-hour/RESULTS.md images)
+law_regen_test(results_regen_wide_test docs/results/wide docs/results/wide/RESULTS.md images)
+law_regen_test(results_regen_wide_stop_test docs/results/wide-stop docs/results/wide-stop/RESULTS.md images)
+law_regen_test(results_regen_wide_stop_la_test docs/results/wide-stop-la docs/results/wide-stop-la/RESULTS.md images)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the

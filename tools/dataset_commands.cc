@@ -78,10 +78,11 @@ Status RunDatasetGen(GenArgs a) {
   progress.Finish();
   const int n = sum.episodes[0] + sum.episodes[1] + sum.episodes[2] + sum.episodes[3];
   const auto& g = a.o.generator;
+  const std::string test = sum.episodes[3] ? fmt::format(", test {}", sum.episodes[3]) : "";
   std::printf(
-      "wrote %s (%s): train %d, val_seen %d, val_unseen %d, test %d episodes; %d detours; %.1f%% with "
-      "nDTW(shortest, step) < 0.8; %d unknown tokens\n",
-      a.o.out_dir.c_str(), a.preset.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], sum.episodes[3],
+      "wrote %s (%s): train %d, val_seen %d, val_unseen %d%s episodes; %d detours; %.1f%% with nDTW(shortest, step) "
+      "< 0.8; %d unknown tokens\n",
+      a.o.out_dir.c_str(), a.preset.c_str(), sum.episodes[0], sum.episodes[1], sum.episodes[2], test.c_str(),
       sum.detours, n ? 100.0 * sum.below_08 / n : 0.0, sum.unknown_tokens);
   if (!g.validate_law)
     std::printf("LAW oracles as agents stray (no success, or nDTW < %.2f) on: pano %d (%.1f%%), step %d (%.1f%%)\n",

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "common/core/status.h"
 #include "common/geometry/geometry.h"
 #include "common/metrics/metrics.h"
+#include "tools/preregistration.h"
 
 namespace law::tools::experiment {
 
@@ -126,6 +128,18 @@ struct Dataset {
   bool r2r_like = false;
   std::map<std::string, SplitStats> stats;  // by split
   std::vector<OracleResults> oracles;
+  // The oracles' STOP radius and look-ahead (m) their results were made with
+  // ("oracle_settings"; NaN: not recorded, which means VLN-CE's 0.5 and LAW's 0.5).
+  double oracle_stop_radius = NAN, oracle_lookahead = NAN;
+};
+
+// One evaluation on a pre-registered experiment's test split (a line of
+// OUT/test_looks.jsonl, written before it ran).
+struct Look {
+  int look = 0;
+  std::string run, checkpoint, split, started, why, commit, registered_commit;
+  int64_t iteration = 0;
+  bool code_as_registered = false;
 };
 
 struct Experiment {
@@ -142,6 +156,14 @@ struct Experiment {
   // What the report computed from the datasets' splits and scenes, to read in
   // their place when they are not there ("derived" in summary.json; empty: none).
   std::string derived_path;
+  // A pre-registered experiment: its registration ("preregistration") and every
+  // look at its test split ("test_looks"); empty otherwise.
+  std::optional<Preregistration> preregistration;
+  std::vector<Look> looks;
+  // "path_mm" when every results file's episodes carry the path their nDTW was
+  // computed on (a pack since the pre-registered experiment); empty for older packs,
+  // which keep positions for a few agents at 1 cm, or none.
+  std::string positions;
 
   const Dataset* FindDataset(const std::string& name) const;
 };

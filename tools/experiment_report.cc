@@ -8,6 +8,18 @@
 #include "tools/paper_results.h"
 
 namespace law::tools::experiment {
+
+std::vector<std::string> ReportSplits(const Experiment& x) {
+  std::vector<std::string> out = {"val_seen", "val_unseen"};
+  bool test = false;
+  for (const auto& r : x.runs)
+    for (const auto& e : r.evals) test |= e.split == "test";
+  if (test) out.push_back("test");
+  return out;
+}
+
+std::string PrimarySplit(const Experiment& x) { return x.preregistration ? "test" : kPrimarySplit; }
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -19,7 +31,7 @@ double PaperDifference(const std::string& split, Metric m) {
   const PaperRow *g = PaperRowOf(kGoal), *p = PaperRowOf(kLawPano);
   const int k = static_cast<int>(m);
   if (split == "val_seen") return p->val_seen[k] - g->val_seen[k];
-  if (split == "val_unseen") return p->val_unseen[k] - g->val_unseen[k];
+  if (split == "val_unseen" || split == "test") return p->val_unseen[k] - g->val_unseen[k];  // the paper has no test
   return NAN;
 }
 
@@ -141,17 +153,17 @@ std::string ReadingSection(const ReportContext& ctx) {
     primary_ds = f.dataset;
     const auto& d = f.Interval();
     const double paper = PaperDifference(f.split, f.c.metric);
-    const char* verdict = d.lo > 0   ? "LAW pano beats goal"
-                          : d.hi < 0 ? "goal beats LAW pano"
-                                     : "no difference resolved";
+    const char* verdict = f.p_holm >= 0.05 ? "no difference resolved"
+                          : d.mean > 0     ? "LAW pano beats goal"
+                                           : "goal beats LAW pano";
     primary.push_back(
-        fmt::format("{}: {} ({}, 95% interval over seeds, houses and episodes {} to {}, p {:.3g}; the "
-                    "paper's gap {})",
+        fmt::format("{}: {} ({}, 95% interval over seeds, houses and episodes {} to {}, p {:.3g}, Holm-adjusted "
+                    "{:.3g}; the paper's gap {})",
                     Label(f.c.metric), verdict, FormatSigned(d.mean), FormatSigned(d.lo), FormatSigned(d.hi), d.p,
-                    FormatSigned(paper)));
+                    f.p_holm, FormatSigned(paper)));
   }
   if (!primary.empty())
-    md += fmt::format("**Primary comparisons** ({} {}, LAW pano − goal): {}.\n\n", primary_ds, kPrimarySplit,
+    md += fmt::format("**Primary comparisons** ({} {}, LAW pano − goal): {}.\n\n", primary_ds, PrimarySplit(ctx.x()),
                       Join(primary, "; "));
   std::map<std::pair<std::string, std::string>, std::vector<const Finding*>> by_split;
   for (const auto& f : ctx.findings) by_split[{f.dataset, f.split}].push_back(&f);
@@ -169,9 +181,9 @@ std::string ReadingSection(const ReportContext& ctx) {
         covers.push_back(Label(f->c.metric));
       }
       const std::string what =
-          fmt::format("{} {} (95% CI {} to {}; paper {})", Label(f->c.metric), FormatSigned(d.mean), FormatSigned(d.lo),
-                      FormatSigned(d.hi), FormatSigned(paper));
-      if (d.lo > 0 || d.hi < 0) {
+          fmt::format("{} {} (95% CI {} to {}, Holm-adjusted p {:.3g}; paper {})", Label(f->c.metric),
+                      FormatSigned(d.mean), FormatSigned(d.lo), FormatSigned(d.hi), f->p_holm, FormatSigned(paper));
+      if (f->p_holm < 0.05) {
         ++outside;
         agree += (d.mean > 0) == (paper > 0);
         (d.mean > 0 ? up : down).push_back(what);
@@ -185,7 +197,7 @@ std::string ReadingSection(const ReportContext& ctx) {
     if (!up.empty()) parts.push_back("LAW pano is higher than goal, outside noise, in " + Join(up));
     if (!down.empty()) parts.push_back("LAW pano is lower than goal, outside noise, in " + Join(down));
     if (!noise.empty())
-      parts.push_back(fmt::format("the difference{} in {} {} within noise (the 95% interval contains 0)",
+      parts.push_back(fmt::format("the difference{} in {} {} within noise (Holm-adjusted p ≥ 0.05)",
                                   noise.size() > 1 ? "s" : "", Join(noise), noise.size() > 1 ? "are" : "is"));
     parts.push_back(fmt::format("the paper's difference lies inside our interval for {} of {} metrics{}", covers.size(),
                                 fs.size(), covers.empty() ? "" : " (" + Join(covers) + ")"));
@@ -246,7 +258,8 @@ Status WriteReport(const Experiment& x, const ReportOptions& options) {
       "(../shared/seed/law-paper.tex, tools/paper_results.h), shown beside ours as \"paper\" (R2R in VLN-CE, "
       "not these datasets).\n\n",
       x.summary_path);
-  md += RunsSection(ctx) + "\n";
+  LAW_ASSIGN_OR_RETURN(std::string preregistered, PreregisteredSection(ctx));
+  md += preregistered + "\n" + RunsSection(ctx) + "\n";
   LAW_ASSIGN_OR_RETURN(std::string datasets, DatasetsSection(ctx));
   md += datasets + "\n" + MainTableSection(ctx) + "\n";
   LAW_ASSIGN_OR_RETURN(std::string paired, PairedSection(ctx));

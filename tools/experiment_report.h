@@ -43,6 +43,11 @@ inline constexpr Metric kCompared[] = {Metric::kSr, Metric::kSpl, Metric::kNdtw,
 // secondary and Holm-corrected as one family.
 inline constexpr Metric kPrimary[] = {Metric::kSr, Metric::kNdtw, Metric::kWa};
 inline constexpr const char* kPrimarySplit = "val_unseen";
+// The splits the report's tables cover: val_seen, val_unseen, and the test split
+// when any run has an eval of it.
+std::vector<std::string> ReportSplits(const Experiment& x);
+// Where the primary comparisons are: a pre-registered experiment's test split, else val_unseen.
+std::string PrimarySplit(const Experiment& x);
 
 // One paired comparison of LAW pano against goal, for the Reading paragraph:
 // `c` over episodes averaged across seeds; `clustered` resamples seeds, houses
@@ -54,7 +59,7 @@ struct Finding {
   eval::BootstrapInterval clustered;
   eval::MeanInterval seeds;
   bool primary = false;
-  double p_holm = NAN;  // secondary comparisons: Holm-adjusted clustered p
+  double p_holm = NAN;  // the clustered p, Holm-adjusted within its family (the primaries, or the secondaries)
   // The interval the reading uses: the clustered one when there is one.
   const eval::BootstrapInterval& Interval() const { return clustered.n > 0 ? clustered : c.difference; }
 };
@@ -103,6 +108,13 @@ class ReportContext {
   std::map<std::string, std::unique_ptr<sim::WorldCache>> worlds_;
   nlohmann::json derived_in_ = nlohmann::json::object(), derived_out_ = nlohmann::json::object();
 };
+
+// A pre-registered experiment's result on its test split, checked against the
+// registration (before section 1); for an experiment without one, the line that
+// says so.
+core::Result<std::string> PreregisteredSection(ReportContext& ctx);
+// Episode -> its house (scene id) on a dataset's split: the split's, or the derived file's.
+std::map<std::string, std::string> SceneOf(ReportContext& ctx, const Dataset& d, const std::string& split);
 
 std::string RunsSection(const ReportContext& ctx);              // 1
 core::Result<std::string> DatasetsSection(ReportContext& ctx);  // 2

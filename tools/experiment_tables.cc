@@ -6,6 +6,7 @@
 #include <optional>
 #include <set>
 
+#include "common/metrics/metrics.h"
 #include "tools/experiment_report.h"
 #include "tools/paper_results.h"
 
@@ -241,6 +242,70 @@ std::string RunsSection(const ReportContext& ctx) {
   return md + "\n" + TimeSplitTable(x);
 }
 
+// Whether every episode's nDTW recomputes from what the pack keeps of its path
+// (path_mm: the positions nDTW used, at 1 mm), against the dataset's dense
+// reference; cached in the derived file ("ndtw_recompute") for the report
+// written without the datasets.
+Result<std::string> PathsParagraph(ReportContext& ctx) {
+  const Experiment& x = ctx.x();
+  if (x.positions != "path_mm")
+    return std::string(
+        "**Paths:** this pack keeps agents' positions only for the example maps, rounded to 1 cm, or none: the "
+        "episodes' nDTW cannot be recomputed from it (older packs; the pre-registered experiment's pack keeps every "
+        "episode's path).\n\n");
+  int64_t episodes = 0, over = 0, missing = 0;
+  double worst = 0;
+  for (const Dataset& d : x.datasets) {
+    if (const nlohmann::json* c = ctx.Cached(d, "ndtw_recompute");
+        c && c->is_object() && !ctx.Split(d, "val_seen").ok()) {
+      episodes += c->value("episodes", int64_t{0});
+      over += c->value("over_1e-3", int64_t{0});
+      missing += c->value("no_reference", int64_t{0});
+      worst = std::max(worst, c->value("max_abs_difference", 0.0));
+      ctx.Derived(d)["ndtw_recompute"] = *c;
+      continue;
+    }
+    int64_t n = 0, n_over = 0, n_missing = 0;
+    double d_worst = 0;
+    for (const Run& r : x.runs) {
+      if (r.dataset != d.name) continue;
+      std::vector<const Eval*> evals;
+      for (const Eval& e : r.evals) evals.push_back(&e);
+      for (const Eval& e : r.selection) evals.push_back(&e);
+      for (const Eval* e : evals) {
+        auto split = ctx.Split(d, e->split);
+        if (!split.ok()) return split.status();
+        LAW_ASSIGN_OR_RETURN(Results withp, LoadResults(e->results.path, /*with_positions=*/true));
+        for (const Outcome& o : withp.episodes) {
+          if (o.error) continue;
+          const episodes::GroundTruth* gt = (*split)->Gt(o.episode_id);
+          if (!gt || gt->locations.empty() || o.positions.empty()) {
+            ++n_missing;
+            continue;
+          }
+          const double ndtw =
+              std::exp(-metrics::Dtw(o.positions, gt->locations) / (static_cast<double>(gt->locations.size()) * 3.0));
+          const double diff = std::abs(ndtw - o.m.ndtw);
+          d_worst = std::max(d_worst, diff);
+          n_over += diff > 1e-3;
+          ++n;
+        }
+      }
+    }
+    ctx.Derived(d)["ndtw_recompute"] = {
+        {"episodes", n}, {"over_1e-3", n_over}, {"no_reference", n_missing}, {"max_abs_difference", d_worst}};
+    episodes += n;
+    over += n_over;
+    missing += n_missing;
+    worst = std::max(worst, d_worst);
+  }
+  return fmt::format(
+      "**Paths:** every packed results file keeps each episode's path as its nDTW used it (`path_mm`: the positions "
+      "with repeats left out, at 1 mm). Recomputed from them against the datasets' dense references: {} episodes, "
+      "{} of them more than 0.001 from the nDTW the evaluation reported (largest difference {:.2g}){}.\n\n",
+      episodes, over, worst, missing ? fmt::format("; {} without a reference or a path", missing) : "");
+}
+
 Result<std::string> DatasetsSection(ReportContext& ctx) {
   const Experiment& x = ctx.x();
   std::string md = "## 2. Datasets\n\n";
@@ -275,8 +340,13 @@ Result<std::string> DatasetsSection(ReportContext& ctx) {
       continue;
     }
     md += fmt::format(
-        "Oracles as agents (`law eval-oracle`). A LAW oracle *strays* on an episode it does not succeed on or "
+        "Oracles as agents (`law eval-oracle`), {}. A LAW oracle *strays* on an episode it does not succeed on or "
         "follows with nDTW < {}.\n\n",
+        std::isfinite(d.oracle_stop_radius)
+            ? fmt::format("with the STOP radius ({:g} m) and look-ahead ({:g} m) the runs train with",
+                          d.oracle_stop_radius, d.oracle_lookahead)
+            : "at VLN-CE's 0.5 m STOP radius and LAW's 0.5 m look-ahead, whatever the runs trained with (the "
+              "settings were not recorded then; see the config)",
         kStrayNdtw);
     md += MetricHeader({"oracle", "split", "episodes", "errors"}, {"strays"});
     for (const auto& o : d.oracles) {
@@ -293,6 +363,8 @@ Result<std::string> DatasetsSection(ReportContext& ctx) {
     }
     md += "\n";
   }
+  LAW_ASSIGN_OR_RETURN(std::string paths, PathsParagraph(ctx));
+  md += paths;
   std::vector<const Dataset*> r2r;
   for (const auto& d : x.datasets)
     if (d.r2r_like) r2r.push_back(&d);
@@ -334,7 +406,7 @@ std::string EndsTables(const Experiment& x) {
   bool any = false;
   for (const auto& d : x.datasets) {
     std::string rows;
-    for (const char* split : kSplits)
+    for (const std::string& split : ReportSplits(x))
       for (const auto& sup : Supervisions(x, d.name)) {
         std::array<std::vector<double>, 6> v;
         for (const Run* r : RunsOf(x, d.name, sup)) {
@@ -379,7 +451,7 @@ std::string MainTableSection(const ReportContext& ctx) {
       "(episodes with an error are left out); \"paper\" is Table 1 (SR SPL nDTW SDTW WA) with TL NE OS from the "
       "supplement's full table, on R2R.\n\n";
   for (const auto& d : x.datasets) {
-    for (const char* split : kSplits) {
+    for (const std::string& split : ReportSplits(x)) {
       md += fmt::format("### {}, {}\n\n", d.name, split);
       md += MetricHeader({"supervision", "source", "seeds", "episodes", "iteration"});
       for (const char* sup : {kGoal, kLawPano}) {
@@ -400,8 +472,6 @@ std::string MainTableSection(const ReportContext& ctx) {
   return md + EndsTables(x);
 }
 
-namespace {
-
 // Episode -> scene (its house) of a dataset's split: from the split when it is
 // there, else from the derived file; empty when neither has it.
 std::map<std::string, std::string> SceneOf(ReportContext& ctx, const Dataset& d, const std::string& split) {
@@ -416,6 +486,8 @@ std::map<std::string, std::string> SceneOf(ReportContext& ctx, const Dataset& d,
   if (!out.empty()) ctx.Derived(d)[key] = out;
   return out;
 }
+
+namespace {
 
 std::string Bracket(const eval::BootstrapInterval& b) {
   return b.n == 0 || !std::isfinite(b.lo) ? "—" : fmt::format("[{}, {}]", FormatSigned(b.lo), FormatSigned(b.hi));
@@ -440,10 +512,11 @@ Result<std::string> PairedSection(ReportContext& ctx) {
       "episode matrix, `eval::ClusteredBootstrapMean`), and its p is the two-sided bootstrap p for \"no difference\"; "
       "beside it the Student t interval over the seeds' mean differences, and the episode-only bootstrap (episodes "
       "averaged over seeds) that earlier reports used. **Primary** comparisons are {} on {} of {} (the paper's claim); "
-      "every other row is secondary, and its p is Holm-adjusted over all secondary rows of this section (the column "
-      "\"p (Holm)\"). The sign tests are exact binomial tests on the sign of each episode's seed-averaged difference "
+      "every other row is secondary; each p is Holm-adjusted within its family, the primaries' or all secondary rows "
+      "of this section (the column \"p (Holm)\"), and a reading of \"outside noise\" is an adjusted p below 0.05. "
+      "The sign tests are exact binomial tests on the sign of each episode's seed-averaged difference "
       "(ties dropped): for success these are the discordant episodes.\n\n",
-      o.resamples, o.seed, "SR, nDTW and WA", kPrimarySplit, primary_ds ? primary_ds->name : "the benchmark dataset");
+      o.resamples, o.seed, "SR, nDTW and WA", PrimarySplit(x), primary_ds ? primary_ds->name : "the benchmark dataset");
   struct Block {
     const Dataset* d;
     std::string split;
@@ -459,7 +532,7 @@ Result<std::string> PairedSection(ReportContext& ctx) {
       blocks.push_back({&d, "", {}, 0, 0, 0, 0});
       continue;
     }
-    for (const char* split : kSplits) {
+    for (const std::string& split : ReportSplits(x)) {
       LAW_ASSIGN_OR_RETURN(Pairing p, PairBySeed(goal, pano, split));
       Block b{&d, split, std::move(p), ctx.findings.size(), 0, 0, 0};
       if (!b.p.episodes.empty()) {
@@ -471,7 +544,7 @@ Result<std::string> PairedSection(ReportContext& ctx) {
           f.seeds = cd.seeds;
           b.houses = cd.houses;
           b.left_out = cd.left_out;
-          f.primary = &d == primary_ds && b.split == kPrimarySplit &&
+          f.primary = &d == primary_ds && b.split == PrimarySplit(x) &&
                       std::find(std::begin(kPrimary), std::end(kPrimary), m) != std::end(kPrimary);
           ctx.findings.push_back(f);
           ++b.findings;
@@ -480,16 +553,18 @@ Result<std::string> PairedSection(ReportContext& ctx) {
       blocks.push_back(std::move(b));
     }
   }
-  // Holm over the secondary comparisons.
-  std::vector<size_t> secondary;
-  std::vector<double> ps;
-  for (size_t i = 0; i < ctx.findings.size(); ++i)
-    if (!ctx.findings[i].primary) {
-      secondary.push_back(i);
-      ps.push_back(ctx.findings[i].Interval().p);
-    }
-  const std::vector<double> holm = eval::HolmAdjust(ps);
-  for (size_t j = 0; j < secondary.size(); ++j) ctx.findings[secondary[j]].p_holm = holm[j];
+  // Holm within each family: the primary comparisons, and the secondary ones.
+  for (bool primary : {true, false}) {
+    std::vector<size_t> family;
+    std::vector<double> ps;
+    for (size_t i = 0; i < ctx.findings.size(); ++i)
+      if (ctx.findings[i].primary == primary) {
+        family.push_back(i);
+        ps.push_back(ctx.findings[i].Interval().p);
+      }
+    const std::vector<double> holm = eval::HolmAdjust(ps);
+    for (size_t j = 0; j < family.size(); ++j) ctx.findings[family[j]].p_holm = holm[j];
+  }
 
   for (const Block& b : blocks) {
     if (b.split.empty()) {
@@ -520,14 +595,14 @@ Result<std::string> PairedSection(ReportContext& ctx) {
     for (size_t i = b.first_finding; i < b.first_finding + b.findings; ++i) {
       const Finding& f = ctx.findings[i];
       const auto& iv = f.Interval();
-      const bool outside = iv.lo > 0 || iv.hi < 0;
+      const bool outside = f.p_holm < 0.05;
       const Metric m = f.c.metric;
       md += fmt::format("| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", Label(m),
                         f.primary ? " (primary)" : "", FormatValue(f.c.mean_a, m), FormatValue(f.c.mean_b, m),
-                        FormatSigned(f.c.difference.mean), Bracket(iv), PValue(iv),
-                        f.primary ? "—" : PValue(f.p_holm, iv.resamples), TBracket(f.seeds), Bracket(f.c.difference),
+                        FormatSigned(f.c.difference.mean), Bracket(iv), PValue(iv), PValue(f.p_holm, iv.resamples),
+                        TBracket(f.seeds), Bracket(f.c.difference),
                         outside ? (iv.mean > 0 ? "LAW pano higher, outside noise" : "LAW pano lower, outside noise")
-                                : "within noise (interval contains 0)");
+                                : "within noise (adjusted p ≥ 0.05)");
     }
     md +=
         "\n| sign test | LAW pano better | goal better | ties | p (exact) |\n"
@@ -606,7 +681,7 @@ Result<std::string> AblationSection(ReportContext& ctx) {
   else
     md += fmt::format("Our distance between waypoints is not measured ({}). ", val.status().ToString());
   md += "The paper's numbers are its supplement's full table (Table 2 has no TL, NE, OS or WA).\n\n";
-  for (const char* split : kSplits) {
+  for (const std::string& split : ReportSplits(x)) {
     md += fmt::format("### {}, {}\n\n", d->name, split);
     md += MetricHeader({"LAW", "source", "distance between waypoints", "seeds", "episodes"});
     for (const auto& s : sups) {
@@ -675,6 +750,160 @@ Result<std::string> AblationSection(ReportContext& ctx) {
             "Episodes that ran out of steps without a STOP there: LAW step {}, LAW pano {} (mean over seeds).\n",
             text(a), text(b));
     }
+  }
+  return md;
+}
+
+namespace {
+
+Metric MetricOfKey(const std::string& key) {
+  if (key == "success") return Metric::kSr;
+  if (key == "ndtw") return Metric::kNdtw;
+  if (key == "waypoint_accuracy") return Metric::kWa;
+  if (key == "spl") return Metric::kSpl;
+  return Metric::kSdtw;  // the registration's keys are checked on load
+}
+
+std::string SeedList(const std::vector<int>& seeds) {
+  if (seeds.empty()) return "none";
+  std::string out;
+  for (size_t i = 0; i < seeds.size();) {
+    size_t j = i;
+    while (j + 1 < seeds.size() && seeds[j + 1] == seeds[j] + 1) ++j;
+    out += (out.empty() ? "" : ", ") + (j > i ? fmt::format("{}-{}", seeds[i], seeds[j]) : std::to_string(seeds[i]));
+    i = j + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<std::string> PreregisteredSection(ReportContext& ctx) {
+  const Experiment& x = ctx.x();
+  if (!x.preregistration)
+    return std::string(
+        "**Not pre-registered.** This experiment's recipe and analysis were not fixed before its numbers were "
+        "seen, and its val_unseen informed decisions (docs/RECIPE.md, \"Where val_unseen informed decisions\"): "
+        "read it as history. The project's result is the pre-registered experiment, docs/RESULTS.md.\n");
+  const Preregistration& p = *x.preregistration;
+  std::string md = fmt::format(
+      "## 0. The pre-registered result: {} − {} on the test split\n\n"
+      "Registered {} (`{}`, the code at commit `{}`) before the test split existed. This section is checked against "
+      "it; everything below it is secondary.\n\n",
+      SupervisionLabel(p.b), SupervisionLabel(p.a), p.registered, "docs/PREREGISTRATION.md", p.commit);
+  // What ran against what was registered.
+  std::vector<std::string> checks;
+  checks.push_back(x.preset == p.preset ? fmt::format("preset {} as registered", p.preset)
+                                        : fmt::format("**preset {}, registered {}**", x.preset, p.preset));
+  const auto settings = ConfigSettings(x.config_text);
+  checks.push_back(settings == p.config_settings
+                       ? fmt::format("the config's {} settings as registered", settings.size())
+                       : "**the config differs from the registered one**");
+  const Dataset* d = x.FindDataset(p.test.dataset);
+  std::vector<std::string> missing, extra;
+  for (const auto& [part, seeds] : p.seeds)
+    for (int seed : seeds)
+      for (const char* sup : part == "main"       ? std::vector<const char*>{"goal", "law-pano"}
+                             : part == "ablation" ? std::vector<const char*>{"law-step", "law-2", "law-4"}
+                                                  : std::vector<const char*>{"goal", "law-pano"}) {
+        const std::string ds = part == "r2r-like" ? "r2r-like" : p.test.dataset;
+        bool found = false;
+        for (const Run* r : RunsOf(x, ds, sup))
+          if (r->seed == seed && (ds != p.test.dataset || FinalEval(*r, "test"))) found = true;
+        if (!found) missing.push_back(fmt::format("{}/{}/seed{}", ds, sup, seed));
+      }
+  for (const auto& r : x.runs)
+    if (!p.Registers(r.dataset, r.supervision, r.seed)) extra.push_back(r.name);
+  checks.push_back(missing.empty() ? "every registered run evaluated on the test split"
+                                   : fmt::format("**missing: {}**", fmt::join(missing, ", ")));
+  if (!extra.empty()) checks.push_back(fmt::format("**runs not registered: {}**", fmt::join(extra, ", ")));
+  int other_code = 0;
+  for (const Look& l : x.looks) other_code += !l.code_as_registered;
+  checks.push_back(other_code == 0
+                       ? "every look ran the registered commit's code"
+                       : fmt::format("**{} look(s) ran other code than the registered commit's**", other_code));
+  md += "**Against the registration:** " + fmt::format("{}", fmt::join(checks, "; ")) + ".\n\n";
+  // Every look.
+  md += fmt::format(
+      "**The test split has had {} look{}** (each evaluation on it, noted before it ran; `test_looks.jsonl`):\n\n",
+      x.looks.size(), x.looks.size() == 1 ? "" : "s");
+  if (!x.looks.empty()) {
+    md +=
+        "| look | run | checkpoint | started (UTC) | why | commit | registered code "
+        "|\n|---:|---|---:|---|---|---|---|\n";
+    for (const Look& l : x.looks)
+      md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", l.look, Cell(l.run), l.iteration, l.started,
+                        Cell(l.why), Cell(l.commit), l.code_as_registered ? "yes" : "**no**");
+    md += "\n";
+  }
+  if (!d) return md + fmt::format("No dataset '{}' in the experiment: nothing to compare.\n", p.test.dataset);
+  // The primary comparison, as registered.
+  LAW_ASSIGN_OR_RETURN(Pairing pairing, PairBySeed(RunsOf(x, d->name, p.a), RunsOf(x, d->name, p.b), "test"));
+  if (pairing.episodes.empty()) return md + "No episode of the test split is evaluated for both: no result yet.\n";
+  const auto house_of = SceneOf(ctx, *d, "test");
+  std::vector<ClusteredDifference> diffs;
+  std::vector<Comparison> comps;
+  std::vector<double> ps;
+  for (const auto& key : p.primary_metrics) {
+    const Metric m = MetricOfKey(key);
+    comps.push_back(Compare(pairing, m, p.resamples, p.bootstrap_seed));
+    diffs.push_back(CompareClustered(pairing, m, house_of, p.resamples, p.bootstrap_seed));
+    ps.push_back(diffs.back().clustered.p);
+  }
+  const std::vector<double> holm = eval::HolmAdjust(ps);
+  md += fmt::format(
+      "Seeds paired: {} ({} of them); {} in {} houses{}. The 95% interval resamples seeds, houses and episodes within "
+      "a house ({} resamples, seed {}), p is its two-sided p for no difference, Holm-adjusted over the {} primary "
+      "metrics; the verdict is the registered rule at α = {}.\n\n",
+      SeedList(pairing.seeds), pairing.seeds.size(), Episodes(pairing.episodes.size()), diffs.front().houses,
+      diffs.front().left_out ? fmt::format(" ({} left out: not in every seed)", diffs.front().left_out) : "",
+      p.resamples, p.bootstrap_seed, p.primary_metrics.size(), p.alpha);
+  md += fmt::format(
+      "| metric | {} | {} | difference | 95% interval (seeds, houses, episodes) | p | p (Holm) | verdict | paper's "
+      "gap (R2R val_unseen) |\n|---|---:|---:|---:|---:|---:|---:|---|---:|\n",
+      SupervisionLabel(p.a), SupervisionLabel(p.b));
+  int b_wins = 0, a_wins = 0;
+  std::vector<std::string> verdicts;
+  for (size_t i = 0; i < p.primary_metrics.size(); ++i) {
+    const Metric m = MetricOfKey(p.primary_metrics[i]);
+    const auto& iv = diffs[i].clustered;
+    std::string verdict = "not told apart";
+    if (holm[i] < p.alpha && iv.mean > 0) {
+      verdict = SupervisionLabel(p.b) + " beats " + SupervisionLabel(p.a);
+      ++b_wins;
+    } else if (holm[i] < p.alpha && iv.mean < 0) {
+      verdict = SupervisionLabel(p.a) + " beats " + SupervisionLabel(p.b);
+      ++a_wins;
+    }
+    verdicts.push_back(fmt::format("{} {}", Label(m), verdict));
+    const PaperRow *pa = PaperRowOf(p.a), *pb = PaperRowOf(p.b);
+    const int k = static_cast<int>(m);
+    const double paper = pa && pb ? pb->val_unseen[k] - pa->val_unseen[k] : NAN;
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | **{}** | {} |\n", Label(m), FormatValue(comps[i].mean_a, m),
+                      FormatValue(comps[i].mean_b, m), FormatSigned(iv.mean), Bracket(iv), PValue(iv),
+                      PValue(holm[i], iv.resamples), verdict, FormatSigned(paper));
+  }
+  const bool beats = b_wins > 0 && a_wins == 0;
+  md += fmt::format(
+      "\n**Result, by the registered rule** ({0} beats {1} when it beats {1} on at least one primary metric and {1} "
+      "beats it on none): **{0} {2} {1}** on the test split ({3}). The design detects an SR difference of {4:.3f} "
+      "with 80% power at Holm's strictest step (the registration's power analysis).\n\n",
+      SupervisionLabel(p.b), SupervisionLabel(p.a), beats ? "beats" : "does not beat", fmt::join(verdicts, "; "),
+      p.power_sr_difference);
+  // Every supervision on the test split (the ablation beside the main comparison).
+  md += fmt::format(
+      "**Every supervision on the test split** (each run's checkpoint chosen on {}; mean over seeds ± "
+      "95% t interval):\n\n| supervision | seeds | episodes | SR | nDTW | WA | SPL |\n"
+      "|---|---|---:|---:|---:|---:|---:|\n",
+      p.selection.split);
+  for (const auto& sup : Supervisions(x, d->name)) {
+    const SeedSummary s = SummariseFinal(RunsOf(x, d->name, sup), "test");
+    if (s.seeds.empty()) continue;
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", SupervisionLabel(sup), SeedList(s.seeds),
+                      Range(s.episodes), FormatMean(s.metrics[static_cast<int>(Metric::kSr)], Metric::kSr),
+                      FormatMean(s.metrics[static_cast<int>(Metric::kNdtw)], Metric::kNdtw),
+                      FormatMean(s.metrics[static_cast<int>(Metric::kWa)], Metric::kWa),
+                      FormatMean(s.metrics[static_cast<int>(Metric::kSpl)], Metric::kSpl));
   }
   return md;
 }

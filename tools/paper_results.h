@@ -55,10 +55,6 @@ inline constexpr PaperRow kPaperRows[] = {
 };
 
 // The paper's row for a supervision, or null.
-inline const PaperRow* PaperRowOf(std::string_view supervision) {
-  for (const auto& r : kPaperRows)
-    if (r.supervision == supervision) return &r;
-  return nullptr;
-}
+const PaperRow* PaperRowOf(std::string_view supervision);
 
 }  // namespace law::tools

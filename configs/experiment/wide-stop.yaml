@@ -4,7 +4,7 @@
 # with the oracles saying STOP within 1.5 m of the goal (or of LAW's last
 # waypoint) instead of VLN-CE's 0.5 m: docs/RECIPE.md round 7, chosen on the dev
 # split among 0.5, 1.0, 1.5 and 2.0. Success is still a STOP within 3 m. About
-# 11 min a run on 2 cores; the 21 runs took 3 h 55 min (docs/RESULTS-wide-stop.md).
+# 11 min a run on 2 cores; the 21 runs took 3 h 55 min (docs/results/wide-stop/RESULTS.md).
 seed: 1
 dataset: {dir: set-by-the-script}
 policy: {hidden: 128, text_hidden: 64, depth_size: 32, rgb_size: 32, depth_channels: 16, rgb_channels: 16, spatial_embed: 8, depth_out: 16, rgb_out: 16, glove: ../shared/data/r2r_vlnce_v1-3/embeddings.json.gz}

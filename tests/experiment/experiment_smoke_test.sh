@@ -90,7 +90,7 @@ check "the packed episodes carry no actions (the runs' results do)" \
   "grep -q '\"actions\"' \$(find '$EXP/runs' -name 'val_unseen.json' | head -1) && ! (find $DIR/pack -name '*.json.gz' -exec zcat {} + | grep -q '\"actions\"')"
 mv "$EXP/datasets" "$EXP/datasets.away"
 (cd "$SRC" && "$LAW" experiment-report --summary "$DIR/pack/summary.json" --out "$DIR/again.md" --images "$DIR/again-img" \
-  --image-prefix images/results > "$DIR/again.log" 2>&1)
+  --image-prefix images > "$DIR/again.log" 2>&1)
 check "without the datasets, the report from the pack is the same" "cmp -s $DIR/packed/RESULTS.md $DIR/again.md"
 mv "$EXP/datasets.away" "$EXP/datasets"
 
@@ -121,7 +121,7 @@ check "the merged report has the ablation's waypoint-density section" "grep -q '
 mv "$EXP/datasets" "$EXP/datasets.away"
 mv "$EXP2/datasets" "$EXP2/datasets.away"
 (cd "$SRC" && "$LAW" experiment-report --summary "$DIR/pack/summary.json" --out "$DIR/merged-again.md" \
-  --images "$DIR/merged-again-img" --image-prefix images/results > "$DIR/merged-again.log" 2>&1)
+  --images "$DIR/merged-again-img" --image-prefix images > "$DIR/merged-again.log" 2>&1)
 check "without either call's datasets, the merged report comes out the same" "cmp -s $DIR/merged/RESULTS.md $DIR/merged-again.md"
 mv "$EXP/datasets.away" "$EXP/datasets"
 mv "$EXP2/datasets.away" "$EXP2/datasets"

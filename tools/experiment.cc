@@ -1,14 +1,16 @@
 // Reading and validating an experiment (tools/experiment.h).
+#include "tools/experiment.h"
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "common/core/fileio.h"
 #include "common/monitor/metrics_log.h"
-#include "tools/experiment.h"
 #include "tools/json_fields.h"
 
 namespace law::tools::experiment {
@@ -227,6 +229,12 @@ Result<Dataset> LoadDatasetEntry(const json& d, const At& at, const std::string&
   LAW_ASSIGN_OR_RETURN(ds.pretrain_wall_s, GetNumber(d, at, "pretrain_wall_s", false));
   LAW_ASSIGN_OR_RETURN(ds.gen_command, GetString(d, at, "gen_command", false));
   LAW_ASSIGN_OR_RETURN(ds.description, GetString(d, at, "description", false));
+  LAW_ASSIGN_OR_RETURN(const json* oracle, Get(d, at, "oracle_settings", false));
+  if (oracle) {
+    if (!oracle->is_object()) return WrongType(at.Field("oracle_settings"), "an object", *oracle);
+    LAW_ASSIGN_OR_RETURN(ds.oracle_stop_radius, GetNumber(*oracle, at.Field("oracle_settings"), "stop_radius", true));
+    LAW_ASSIGN_OR_RETURN(ds.oracle_lookahead, GetNumber(*oracle, at.Field("oracle_settings"), "lookahead", true));
+  }
   std::string lower = ds.name;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
   ds.r2r_like = lower.find("r2r") != std::string::npos;
@@ -404,6 +412,39 @@ Result<Experiment> LoadExperiment(const std::string& summary_path) {
 
   LAW_ASSIGN_OR_RETURN(std::string derived, GetString(j, at, "derived", false));
   if (!derived.empty()) x.derived_path = Resolve(x.base_dir, derived);
+  LAW_ASSIGN_OR_RETURN(x.positions, GetString(j, at, "positions", false));
+  LAW_ASSIGN_OR_RETURN(std::string prereg, GetString(j, at, "preregistration", false));
+  if (!prereg.empty()) {
+    LAW_ASSIGN_OR_RETURN(auto p, LoadPreregistration(Resolve(x.base_dir, prereg)));
+    x.preregistration = std::move(p);
+  }
+  LAW_ASSIGN_OR_RETURN(std::string looks, GetString(j, at, "test_looks", false));
+  if (!looks.empty()) {
+    const std::string path = Resolve(x.base_dir, looks);
+    LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path));
+    std::istringstream in(text);
+    size_t line_no = 0;
+    for (std::string line; std::getline(in, line);) {
+      ++line_no;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      const json l = json::parse(line, nullptr, /*allow_exceptions=*/false);
+      const At la{path, fmt::format("line {}", line_no)};
+      if (!l.is_object()) return Status::Corruption("{}: line {}: not a JSON object", path, line_no);
+      Look k;
+      LAW_ASSIGN_OR_RETURN(int64_t n, GetInt(l, la, "look", true));
+      k.look = static_cast<int>(n);
+      LAW_ASSIGN_OR_RETURN(k.run, GetString(l, la, "run", true));
+      LAW_ASSIGN_OR_RETURN(k.checkpoint, GetString(l, la, "checkpoint", true));
+      LAW_ASSIGN_OR_RETURN(k.iteration, GetInt(l, la, "iteration", true));
+      LAW_ASSIGN_OR_RETURN(k.split, GetString(l, la, "split", true));
+      LAW_ASSIGN_OR_RETURN(k.started, GetString(l, la, "started", true));
+      LAW_ASSIGN_OR_RETURN(k.why, GetString(l, la, "why", true));
+      LAW_ASSIGN_OR_RETURN(k.commit, GetString(l, la, "commit", true));
+      LAW_ASSIGN_OR_RETURN(k.registered_commit, GetString(l, la, "registered_commit", true));
+      LAW_ASSIGN_OR_RETURN(k.code_as_registered, GetFlag(l, la, "code_as_registered"));
+      x.looks.push_back(std::move(k));
+    }
+  }
   LAW_ASSIGN_OR_RETURN(const json* datasets, GetArray(j, at, "datasets", true));
   if (datasets->empty()) return Status::InvalidArgument("{}: datasets: the experiment lists no dataset", summary_path);
   for (size_t i = 0; i < datasets->size(); ++i) {
