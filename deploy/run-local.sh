@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
 # The main job: the distributed DAgger service on this machine. One law-learner
 # and N law-actors talk over Cyclone DDS on loopback (deploy/cyclonedds/
-# loopback.xml unless CYCLONEDDS_URI is set). It generates the default
-# procedural dataset if missing, trains CMA with LAW-pano supervision at the CPU
-# default size for two DAgger iterations, restarts an actor that dies, stops
-# everything cleanly on Ctrl-C (resume with --resume), then evaluates the last
-# checkpoint on val_unseen and plots the run.
+# loopback.xml unless CYCLONEDDS_URI is set). By default it trains, through the
+# service, an agent that navigates: the default preset's recipe
+# (configs/experiment/wide-stop.yaml; docs/RECIPE.md) on the benchmark dataset
+# (generated if missing) with its visual encoders pretrained once and frozen,
+# LAW-pano supervision, teacher forcing then 5 DAgger iterations (~4 min on 2
+# cores), then chooses the checkpoint on val_seen's first 800 episodes and
+# evaluates it on val_unseen. It restarts an actor that dies, stops everything
+# cleanly on Ctrl-C (resume with --resume), and plots the run.
 #
-#   deploy/run-local.sh [--actors N] [--run-dir DIR] [--config FILE] [--resume] [--eval-actor] [--secure]
-#                       [--no-eval] [--set key=value ...]
+#   deploy/run-local.sh [--quick] [--actors N] [--run-dir DIR] [--config FILE] [--resume] [--eval-actor]
+#                       [--secure] [--no-eval] [--set key=value ...]
 #
-# --config: the training config (default configs/cpu_default.yaml with a
-# schedule for a few minutes: ITERATIONS, UPDATE_SIZE, EPOCHS, ENVS override it);
-# a given config is used as it is, with only --set on top. --no-eval: skip the
-# final evaluation. LAW_NO_SETUP=1 skips scripts/setup.sh (already built);
-# LAW_DOMAIN=N puts the run on DDS domain N (default 0).
+# --quick: the pipeline check instead (~1 min): the CPU default config on a small
+# generated dataset for two tiny iterations (ITERATIONS, UPDATE_SIZE, EPOCHS, ENVS
+# override them), the last checkpoint evaluated; it does not train a useful agent.
+# --config: another training config, used as it is with --set on top (DATASET
+# names its dataset). --no-eval: skip the final evaluation. LAW_NO_SETUP=1 skips
+# scripts/setup.sh (already built); LAW_DOMAIN=N puts the run on DDS domain N.
 #
 # --secure: DDS Security (authentication, access control, encryption): creates the
 # run's CA and identities in DIR/security/ if missing (deploy/security/
@@ -31,10 +35,12 @@ RESUME=()
 EVAL_ACTOR=0
 SECURE=0
 CONFIG=""
+QUICK=0
 FINAL_EVAL=1
 SETS=()
 while [ $# -gt 0 ]; do
   case "$1" in
+    --quick) QUICK=1; shift ;;
     --actors) ACTORS="$2"; shift 2 ;;
     --run-dir) RUN_DIR="$2"; shift 2 ;;
     --resume) RESUME=(--resume); shift ;;
@@ -43,7 +49,7 @@ while [ $# -gt 0 ]; do
     --config) CONFIG="$2"; shift 2 ;;
     --no-eval) FINAL_EVAL=0; shift ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
     *) echo "run-local: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -52,9 +58,27 @@ done
 [ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
 BIN=build/bin
 export CYCLONEDDS_URI="${CYCLONEDDS_URI:-file://$PWD/deploy/cyclonedds/loopback.xml}"
-DATASET="${DATASET:-runs/local/dataset}"
-if [ ! -e "$DATASET/train/train.json.gz" ]; then
-  $BIN/law dataset gen --out "$DATASET" --seed "${SEED:-0}"
+RECIPE=0
+[ -z "$CONFIG" ] && [ $QUICK -eq 0 ] && RECIPE=1
+# Steps: the dataset, the run, the evaluation; the recipe adds the encoders and the checkpoint's choice.
+STEPS=$((2 + FINAL_EVAL + RECIPE * (1 + FINAL_EVAL)))
+step=0
+banner() { step=$((step + 1)); echo "run-local: [$step/$STEPS] $*"; }
+if [ $RECIPE -eq 1 ]; then
+  # The default preset's dataset and encoders, as scripts/experiment-law-vs-goal.sh makes them.
+  DATASET="${DATASET:-runs/local/benchmark}"
+  banner "dataset $DATASET"
+  [ -e "$DATASET/train/train.json.gz" ] || $BIN/law dataset gen --out "$DATASET" --preset benchmark --seed 0 \
+    --houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20
+  banner "visual encoders, pretrained on the training views and frozen ($DATASET/encoders.law)"
+  [ -s "$DATASET/encoders.law" ] || {
+    $BIN/law pretrain-encoders --config configs/experiment/wide-stop.yaml --set dataset.dir="$DATASET" \
+      --frames 20000 --epochs 8 --out "$DATASET/encoders.law.tmp" && mv "$DATASET/encoders.law.tmp" "$DATASET/encoders.law"
+  }
+else
+  DATASET="${DATASET:-runs/local/dataset}"
+  banner "dataset $DATASET"
+  [ -e "$DATASET/train/train.json.gz" ] || $BIN/law dataset gen --out "$DATASET" --seed "${SEED:-0}"
 fi
 if [ ${#RESUME[@]} -eq 0 ] && [ -e "$RUN_DIR/run.json" ]; then
   echo "run-local: $RUN_DIR already holds a run: continue it with --resume, or remove it" >&2
@@ -77,8 +101,12 @@ if [ $SECURE -eq 1 ]; then
   export CYCLONEDDS_URI="file://$SEC/cyclonedds.xml"
   TOP="CYCLONEDDS_URI=$CYCLONEDDS_URI LAW_DDS_IDENTITY=monitor $TOP"
 fi
-if [ -z "$CONFIG" ]; then
-  # The CPU default with a schedule sized for a few minutes on two cores: each
+if [ $RECIPE -eq 1 ]; then
+  CONFIG=configs/experiment/wide-stop.yaml
+  COMMON=(--set dataset.dir="$DATASET" --set policy.encoders="$(cd "$DATASET" && pwd)/encoders.law"
+          --set policy.freeze_encoders=true "${SETS[@]}")
+elif [ -z "$CONFIG" ]; then
+  # The CPU default with a schedule sized for a minute on two cores: each
   # actor runs 4 simulators on one thread; 60 new episodes per iteration.
   CONFIG=configs/cpu_default.yaml
   COMMON=(--set dataset.dir="$DATASET" --set dagger.iterations="${ITERATIONS:-2}"
@@ -106,7 +134,7 @@ start_actor() {
   PID[actor$1]=$!
 }
 
-echo "run-local: run '$RUN_NAME' in $RUN_DIR: 1 learner, $ACTORS actors$([ $SECURE -eq 1 ] && echo ", DDS Security") (logs in $LOGS/; watch: $TOP)"
+banner "training: run '$RUN_NAME' in $RUN_DIR: 1 learner, $ACTORS actors$([ $SECURE -eq 1 ] && echo ", DDS Security") (logs in $LOGS/; watch: $TOP)"
 # Each process's DDS identity (read by the secure XML only).
 LAW_DDS_IDENTITY=learner $BIN/law-learner --config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" "${RESUME[@]}" "${COMMON[@]}" \
   > >(tee -a "$LOGS/learner.log") 2>&1 &
@@ -147,8 +175,15 @@ fi
 $BIN/law store stats --run-dir "$RUN_DIR"
 scripts/plot-run "$RUN_DIR"
 if [ $FINAL_EVAL -eq 1 ]; then
-  LAST=$(ls "$RUN_DIR/checkpoints"/ckpt-*.law | tail -1)
-  $BIN/law eval --checkpoint "$LAST" --dataset "$DATASET" --split val_unseen --out "$RUN_DIR/results_val_unseen.json" \
+  CKPT=$(ls "$RUN_DIR/checkpoints"/ckpt-*.law | tail -1)
+  if [ $RECIPE -eq 1 ]; then
+    banner "the checkpoint, chosen on val_seen's first 800 episodes (never on val_unseen)"
+    $BIN/law select-checkpoint --run-dir "$RUN_DIR" --dataset "$DATASET" --split val_seen --first 800 \
+      --selected "$RUN_DIR/selected_iteration" 2> /dev/null
+    CKPT=$(printf '%s/checkpoints/ckpt-%06d.law' "$RUN_DIR" "$(cat "$RUN_DIR/selected_iteration")")
+  fi
+  banner "evaluating $(basename "$CKPT") on val_unseen"
+  $BIN/law eval --checkpoint "$CKPT" --dataset "$DATASET" --split val_unseen --out "$RUN_DIR/results_val_unseen.json" \
     --render 3 --render-dir "$RUN_DIR/eval_maps"
   echo "run-local: done; metrics in $RUN_DIR/metrics/, plots in $RUN_DIR/plots/, evaluation in $RUN_DIR/results_val_unseen.json"
 else

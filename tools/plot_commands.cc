@@ -76,14 +76,14 @@ image::Series Column(const Lines& lines, const std::string& x_field, const std::
 
 // Writes `name` from the series that hold values, or says why it is skipped.
 Status Plot(const fs::path& plots, const std::string& name, const std::string& title, const std::string& x_label,
-            std::vector<image::Series> series, const std::string& wanted) {
+            std::vector<image::Series> series, const std::string& wanted, const std::vector<image::XMark>& marks = {}) {
   std::erase_if(series, [](const image::Series& s) { return s.y.empty(); });
   if (series.empty()) {
     std::fprintf(stderr, "plot-run: skipped %s: no %s values\n", name.c_str(), wanted.c_str());
     return Status::Ok();
   }
   const std::string path = (plots / name).string();
-  LAW_RETURN_IF_ERROR(image::PlotLines(path, title, x_label, series, kWidth, kHeight));
+  LAW_RETURN_IF_ERROR(image::PlotLines(path, title, x_label, series, kWidth, kHeight, marks));
   std::printf("wrote %s\n", path.c_str());
   return Status::Ok();
 }
@@ -133,14 +133,53 @@ Status RunPlotRun(const std::string& dir) {
   LAW_RETURN_IF_ERROR(Plot(plots, "throughput.png", "throughput (steps/s; train samples/s on the right)", time.label,
                            std::move(throughput), "steps_per_s, ingest_steps_per_s or train_samples_per_s"));
 
-  LAW_RETURN_IF_ERROR(Plot(plots, "loss.png", "training loss", time.label,
-                           {over_time(learner, "loss", "loss", Colour(1))}, "learner loss"));
+  // Where each DAgger iteration begins: the first line of the learner's with it.
+  std::vector<image::XMark> iterations;
+  {
+    const image::Series it = over_time(learner, "iteration", "iteration", Colour(0));
+    for (size_t i = 0; i < it.y.size(); ++i)
+      if (i == 0 || it.y[i] != it.y[i - 1]) iterations.push_back({it.x[i], fmt::format("it {:.0f}", it.y[i])});
+  }
+  // The loss: the learner's raw values faint (in its training phases, from the
+  // first step; before it the field is 0), their exponential moving average over
+  // about 20 lines on top, and each iteration's training accuracy (RUN/train_log.jsonl) at its end.
+  Lines training;  // the lines of the training phases (between them the field keeps the last step's loss)
+  for (const auto& j : learner)
+    if (auto ph = j.find("phase"); ph == j.end() || !ph->is_string() || ph->get<std::string>() == "train")
+      training.push_back(j);
+  image::Series raw = over_time(training, "loss", "loss", {235, 170, 160});
+  size_t first = 0;
+  while (first < raw.y.size() && !(raw.y[first] > 0)) ++first;
+  raw.x.erase(raw.x.begin(), raw.x.begin() + static_cast<std::ptrdiff_t>(first));
+  raw.y.erase(raw.y.begin(), raw.y.begin() + static_cast<std::ptrdiff_t>(first));
+  raw.thickness = 1;
+  raw.markers = false;
+  raw.in_legend = false;
+  image::Series smooth{"loss (moving average)", {}, Colour(1), raw.x};
+  smooth.markers = false;
+  double ema = NAN;
+  for (double v : raw.y) smooth.y.push_back(ema = std::isnan(ema) ? v : ema + (v - ema) / 20);
+  LAW_ASSIGN_OR_RETURN(Lines train_log, ReadIfPresent(fs::path(dir) / "train_log.jsonl"));
+  image::Series accuracy{"training accuracy per iteration", {}, Colour(0)};
+  accuracy.right_axis = true;
+  for (const auto& j : train_log) {
+    auto it = j.find("iteration"), acc = j.find("accuracy");
+    if (it == j.end() || acc == j.end() || !it->is_number() || !acc->is_number()) continue;
+    // Its end: where the next iteration begins (the iteration field moves on when it is published).
+    for (const auto& m : iterations)
+      if (m.label == fmt::format("it {}", it->get<int64_t>() + 1)) {
+        accuracy.x.push_back(m.x);
+        accuracy.y.push_back(acc->get<double>());
+      }
+  }
+  LAW_RETURN_IF_ERROR(Plot(plots, "loss.png", "training loss (accuracy on the right)", time.label,
+                           {std::move(raw), std::move(smooth), std::move(accuracy)}, "learner loss", iterations));
 
   image::Series beta = over_time(learner, "beta", "beta", Colour(1));
   beta.right_axis = true;
   LAW_RETURN_IF_ERROR(Plot(plots, "iteration.png", "DAgger iteration and beta", time.label,
                            {over_time(learner, "iteration", "iteration", Colour(0)), std::move(beta)},
-                           "learner iteration or beta"));
+                           "learner iteration or beta", iterations));
 
   std::map<std::string, Lines> by_split;
   for (const auto& j : eval) {

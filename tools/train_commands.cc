@@ -1,8 +1,12 @@
 // `law train` (DAgger in one process) and `law eval` (a checkpoint over a split).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
+#include <tuple>
 
 #include "actor/policy_agent.h"
 #include "actor/policy_eval.h"
@@ -135,6 +139,65 @@ Status RunEval(const EvalArgs& a) {
   return Status::Ok();
 }
 
+// ---- law select-checkpoint: every checkpoint of a run on a split's first
+// episodes (the ones already evaluated read back), the best by SR, then nDTW,
+// then the later iteration: the experiment's checkpoint rule.
+struct SelectArgs {
+  std::string run_dir, dataset, split = "val_seen", out_dir, selected;
+  int first = 800;
+  int threads = 0;
+};
+
+Status RunSelect(const SelectArgs& a) {
+  const std::string out_dir = a.out_dir.empty() ? a.run_dir + "/select" : a.out_dir;
+  std::vector<std::string> ckpts;
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(a.run_dir + "/checkpoints", ec)) {
+    const std::string name = f.path().filename().string();
+    if (name.rfind("ckpt-", 0) == 0 && f.path().extension() == ".law") ckpts.push_back(f.path().string());
+  }
+  if (ec) return Status::NotFound("{}/checkpoints: {}", a.run_dir, ec.message());
+  if (ckpts.empty()) return Status::NotFound("{}/checkpoints: no checkpoint", a.run_dir);
+  std::sort(ckpts.begin(), ckpts.end());
+  fs::create_directories(out_dir, ec);
+  if (ec) return Status::IoError("cannot create '{}': {}", out_dir, ec.message());
+  struct Score {
+    int64_t sr = 0, ndtw = 0;  // in 1e-9
+    int iteration = 0;
+    bool operator<(const Score& o) const { return std::tie(sr, ndtw, iteration) < std::tie(o.sr, o.ndtw, o.iteration); }
+  };
+  std::optional<Score> best;
+  std::string table;
+  for (const auto& ckpt : ckpts) {
+    const std::string stem = fs::path(ckpt).stem().string();  // ckpt-NNNNNN
+    const std::string out = out_dir + "/" + stem + ".json";
+    if (!fs::exists(out)) {
+      EvalArgs e;
+      e.checkpoint = ckpt;
+      e.dataset = a.dataset;
+      e.split = a.split;
+      e.out = out + ".tmp";
+      e.first = a.first;
+      e.threads = a.threads;
+      LAW_RETURN_IF_ERROR(RunEval(e));
+      fs::rename(e.out, out, ec);
+      if (ec) return Status::IoError("cannot rename '{}': {}", e.out, ec.message());
+    }
+    LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(out));
+    const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object() || !j.contains("summary") || !j["summary"].contains("success") || !j["summary"].contains("ndtw"))
+      return Status::Corruption("{}: no summary with success and ndtw (a law eval --out file)", out);
+    const double sr = j["summary"]["success"].get<double>(), nd = j["summary"]["ndtw"].get<double>();
+    const Score sc{std::llround(sr * 1e9), std::llround(nd * 1e9), std::stoi(stem.substr(5))};
+    if (!best || *best < sc) best = sc;
+    table += fmt::format("  {}  SR {:.3f}  nDTW {:.3f}\n", stem, sr, nd);
+  }
+  std::printf("%s on the first %d episodes of %s/%s:\n%schosen: ckpt-%06d (SR, then nDTW, then the later)\n",
+              a.run_dir.c_str(), a.first, a.dataset.c_str(), a.split.c_str(), table.c_str(), best->iteration);
+  if (!a.selected.empty()) LAW_RETURN_IF_ERROR(core::WriteFileAtomic(a.selected, fmt::format("{}\n", best->iteration)));
+  return Status::Ok();
+}
+
 struct AverageArgs {
   std::vector<std::string> checkpoints;
   std::string out;
@@ -185,6 +248,19 @@ void RegisterTrainCommands(CLI::App& app) {
   e->add_option("--render", ea->render, "top-down PNGs of the first N episodes");
   e->add_option("--render-dir", ea->render_dir, "where --render writes");
   e->callback([ea] { Finish(RunEval(*ea)); });
+
+  auto sa = std::make_shared<SelectArgs>();
+  auto* sc = app.add_subcommand("select-checkpoint",
+                                "a run's checkpoint: every one on a split's first episodes, the best by SR, then "
+                                "nDTW, then the later (results kept in --out-dir; those there are read, not rerun)");
+  sc->add_option("--run-dir", sa->run_dir, "run directory (its checkpoints/)")->required();
+  sc->add_option("--dataset", sa->dataset, "dataset directory")->required();
+  sc->add_option("--split", sa->split, "the split that chooses (never the one reported)")->capture_default_str();
+  sc->add_option("--first", sa->first, "its first N episodes")->check(CLI::Range(1, 10000000))->capture_default_str();
+  sc->add_option("--out-dir", sa->out_dir, "where each checkpoint's results go (default RUN/select)");
+  sc->add_option("--selected", sa->selected, "write the chosen iteration to this file");
+  sc->add_option("--threads", sa->threads, "workers (0 = all cores)");
+  sc->callback([sa] { Finish(RunSelect(*sa)); });
 
   auto aa = std::make_shared<AverageArgs>();
   auto* av = app.add_subcommand("average-checkpoints",

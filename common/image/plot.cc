@@ -52,14 +52,14 @@ int DrawLegend(Canvas& c, const std::vector<LegendEntry>& entries, float left, f
   return rows;
 }
 
-// Left y axis: the line, five ticks and their labels.
-void DrawYAxis(Canvas& c, const Range& yr, float left, float top, float h) {
-  c.Line({left, top}, {left, top + h}, 1.5f, kBlack);
-  for (int k = 0; k <= 4; ++k) {
-    const double v = yr.lo + (yr.hi - yr.lo) * k / 4;
+// A y axis (left, or right at x = `at`): the line, round ticks and their labels.
+void DrawYAxis(Canvas& c, const Range& yr, float at, float top, float h, bool right = false) {
+  c.Line({at, top}, {at, top + h}, 1.5f, kBlack);
+  const std::vector<double> ticks = AxisTicks(yr.lo, yr.hi, false);
+  for (double v : ticks) {
     const float y = top + static_cast<float>((yr.hi - v) / (yr.hi - yr.lo)) * h;
-    c.Line({left - 4, y}, {left, y}, 1, kBlack);
-    c.Text({4, y - 7}, fmt::format("{:.3g}", v), 12, kBlack);
+    c.Line({right ? at : at - 4, y}, {right ? at + 4 : at, y}, 1, kBlack);
+    c.Text({right ? at + 8 : 4, y - 7}, TickLabel(v, ticks), 12, kBlack);
   }
 }
 
@@ -82,19 +82,46 @@ std::vector<std::string> SplitLines(const std::string& s) {
 
 }  // namespace
 
+namespace {
+
+// The round step for about `target` intervals over `span`: 1, 2, 2.5 or 5 x 10^k.
+double RoundStep(double span, double target) {
+  const double raw = span / target, mag = std::pow(10.0, std::floor(std::log10(raw))), r = raw / mag;
+  return (r <= 1 ? 1 : r <= 2 ? 2 : r <= 2.5 ? 2.5 : r <= 5 ? 5 : 10) * mag;
+}
+
+}  // namespace
+
 std::vector<double> AxisTicks(double lo, double hi, bool integers) {
   std::vector<double> ticks;
   if (integers) {
     const double step = std::max(1.0, std::ceil((hi - lo) / 10));
     for (double x = std::ceil(lo); x <= hi + 1e-9; x += step) ticks.push_back(x);
-  } else {
-    for (int k = 0; k <= 4; ++k) ticks.push_back(lo + (hi - lo) * k / 4);
+    return ticks;
+  }
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) return {lo};
+  for (double target : {5.0, 10.0}) {  // at least two ticks in the range
+    const double step = RoundStep(hi - lo, target);
+    ticks.clear();
+    for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * step; k += 1)
+      ticks.push_back(std::abs(k) < 1e-12 ? 0.0 : k * step);
+    if (ticks.size() >= 2) break;
   }
   return ticks;
 }
 
+std::string TickLabel(double v, const std::vector<double>& ticks) {
+  const double step = ticks.size() >= 2 ? ticks[1] - ticks[0] : std::abs(v);
+  int decimals = 0;
+  if (step > 0 && step < 1) {
+    decimals = static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
+    if (std::abs(std::round(step * std::pow(10.0, decimals)) - step * std::pow(10.0, decimals)) > 1e-6) ++decimals;
+  }
+  return fmt::format("{:.{}f}", v, decimals);
+}
+
 core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
-                              int width, int height) {
+                              int width, int height, const std::vector<XMark>& marks) {
   Range xr, left_y, right_y;
   bool has_right = false, whole_x = true;
   for (const auto& s : series) {
@@ -137,20 +164,21 @@ core::Result<Image> DrawLines(const std::string& title, const std::string& x_lab
     return Point2{left + static_cast<float>(centred ? 0.5 : (x - xr.lo) / (xr.hi - xr.lo)) * w,
                   top + static_cast<float>((yr.hi - v) / (yr.hi - yr.lo)) * h};
   };
+  for (const XMark& m : marks) {  // behind the lines
+    if (!std::isfinite(m.x) || m.x < xr.lo || m.x > xr.hi) continue;
+    const float x = px(m.x, left_y.lo, left_y).x;
+    c.Line({x, top}, {x, top + h}, 1, {190, 190, 190});
+    c.Text({x + 3, top + 2}, m.label, 11, {120, 120, 120});
+  }
   c.Line({left, top + h}, {left + w, top + h}, 1.5f, kBlack);
   DrawYAxis(c, left_y, left, top, h);
-  if (has_right) {
-    c.Line({left + w, top}, {left + w, top + h}, 1.5f, kBlack);
-    for (int k = 0; k <= 4; ++k) {
-      const double v = right_y.lo + (right_y.hi - right_y.lo) * k / 4;
-      const float y = px(xr.lo, v, right_y).y;
-      c.Line({left + w, y}, {left + w + 4, y}, 1, kBlack);
-      c.Text({left + w + 8, y - 7}, fmt::format("{:.3g}", v), 12, kBlack);
-    }
-  }
-  for (double x : centred ? std::vector<double>{xr.lo} : AxisTicks(xr.lo, xr.hi, whole_x)) {
-    const std::string label = fmt::format("{:.3g}", x);
-    c.Text({px(x, left_y.lo, left_y).x - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, kBlack);
+  if (has_right) DrawYAxis(c, right_y, left + w, top, h, /*right=*/true);
+  const std::vector<double> xticks = centred ? std::vector<double>{xr.lo} : AxisTicks(xr.lo, xr.hi, whole_x);
+  for (double x : xticks) {
+    const std::string label = whole_x ? fmt::format("{:.0f}", x) : TickLabel(x, xticks);
+    const float at = px(x, left_y.lo, left_y).x;
+    c.Line({at, top + h}, {at, top + h + 4}, 1, kBlack);
+    c.Text({at - c.TextWidth(label, 12) / 2, top + h + 6}, label, 12, kBlack);
   }
   for (const auto& s : series) {
     const Range& yr = s.right_axis ? right_y : left_y;
@@ -172,8 +200,8 @@ core::Result<Image> DrawLines(const std::string& title, const std::string& x_lab
 }
 
 core::Status PlotLines(const std::string& path, const std::string& title, const std::string& x_label,
-                       const std::vector<Series>& series, int width, int height) {
-  LAW_ASSIGN_OR_RETURN(Image img, DrawLines(title, x_label, series, width, height));
+                       const std::vector<Series>& series, int width, int height, const std::vector<XMark>& marks) {
+  LAW_ASSIGN_OR_RETURN(Image img, DrawLines(title, x_label, series, width, height, marks));
   return WritePng(path, img);
 }
 

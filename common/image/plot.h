@@ -28,15 +28,27 @@ struct Series {
 
 // Where an axis from lo to hi puts its labelled ticks: with `integers` (every x
 // a whole number, as iterations are) the whole numbers from lo to hi, every
-// ceil((hi - lo) / 10)-th one; otherwise five ticks, lo to hi evenly.
+// ceil((hi - lo) / 10)-th one; otherwise round values: the multiples in [lo, hi]
+// of a step of 1, 2, 2.5 or 5 times a power of ten, about five of them (0.2,
+// 0.4, ... rather than 0.0312, 0.273, ...).
 std::vector<double> AxisTicks(double lo, double hi, bool integers);
+// A tick's label: as many decimals as the step between ticks needs.
+std::string TickLabel(double v, const std::vector<double>& ticks);
+
+// A vertical line across the plot at x (faint grey), its label at the top: e.g.
+// where each DAgger iteration begins.
+struct XMark {
+  double x = 0;
+  std::string label;
+};
 
 // Non-finite values are not drawn. An error when no series has a finite value,
 // when a series' x, lo or hi and y differ in length, or when the PNG cannot be written.
 core::Result<Image> DrawLines(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
-                              int width = 640, int height = 400);
+                              int width = 640, int height = 400, const std::vector<XMark>& marks = {});
 core::Status PlotLines(const std::string& path, const std::string& title, const std::string& x_label,
-                       const std::vector<Series>& series, int width = 640, int height = 400);
+                       const std::vector<Series>& series, int width = 640, int height = 400,
+                       const std::vector<XMark>& marks = {});
 
 struct BarSeries {
   std::string name;

@@ -154,8 +154,27 @@ TEST(PlotLines, WholeNumberAxesAreLabelledAtWholeNumbers) {
   EXPECT_EQ(forty[1], 4);
   EXPECT_EQ(forty.back(), 40);
   EXPECT_EQ(AxisTicks(0.5, 3, true), (std::vector<double>{1, 2, 3}));
-  // Anything else: five ticks from lo to hi.
-  EXPECT_EQ(AxisTicks(0, 1, false), (std::vector<double>{0, 0.25, 0.5, 0.75, 1}));
+  // Anything else: round values inside the range, about five of them (a step of 1,
+  // 2, 2.5 or 5 x 10^k): 0..1 in 0.2, a run's 0.164..406 s in 100, beta's
+  // 0.0312..1 in 0.2, a loss's 0.55..1.45 in 0.2.
+  const auto unit = AxisTicks(0, 1, false);
+  ASSERT_EQ(unit.size(), 6u);
+  for (size_t i = 0; i < unit.size(); ++i) EXPECT_NEAR(unit[i], 0.2 * static_cast<double>(i), 1e-12);
+  EXPECT_EQ(AxisTicks(0.164, 406, false), (std::vector<double>{100, 200, 300, 400}));
+  const auto beta = AxisTicks(0.0312, 1, false);
+  ASSERT_EQ(beta.size(), 5u);
+  EXPECT_NEAR(beta.front(), 0.2, 1e-12);
+  EXPECT_NEAR(beta.back(), 1.0, 1e-12);
+  const auto loss = AxisTicks(0.55, 1.45, false);
+  ASSERT_EQ(loss.size(), 5u);
+  EXPECT_NEAR(loss.front(), 0.6, 1e-12);
+  EXPECT_NEAR(loss.back(), 1.4, 1e-12);
+  // A narrow range still gets two: 0.5..0.52 in 0.005 steps.
+  EXPECT_GE(AxisTicks(0.5, 0.52, false).size(), 2u);
+  // Labels with the decimals the step needs.
+  EXPECT_EQ(TickLabel(0.4, loss), "0.4");
+  EXPECT_EQ(TickLabel(200, AxisTicks(0.164, 406, false)), "200");
+  EXPECT_EQ(TickLabel(0.25, {0, 0.25, 0.5}), "0.25");
 }
 
 TEST(PlotLines, IntervalsOfAnotherLengthAreErrors) {

@@ -1,0 +1,150 @@
+// The experiment engine (law_experiment) without an experiment on disk: the
+// pre-registration's reading, checking and refusals, and the power estimate
+// from a pilot's pairing.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "common/core/fileio.h"
+#include "tools/experiment_analysis.h"
+#include "tools/preregistration.h"
+
+namespace law::tools::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json Registration() {
+  return {{"experiment", "law-vs-goal"},
+          {"registered", "2026-12-24"},
+          {"commit", "abc1234"},
+          {"preset", "wide-stop"},
+          {"config", "configs/experiment/wide-stop.yaml"},
+          {"config_settings", {"seed: 1", "dagger: {iterations: 6}"}},
+          {"seeds", {{"main", {1, 2, 3}}, {"ablation", {1}}}},
+          {"test_split", {{"dataset", "benchmark"}, {"houses", 100}, {"episodes_per_house", 20}, {"test_seed", 0}}},
+          {"selection", {{"split", "val_seen"}, {"episodes", 800}}},
+          {"analysis",
+           {{"a", "goal"},
+            {"b", "law-pano"},
+            {"primary_metrics", {"success", "ndtw", "waypoint_accuracy"}},
+            {"alpha", 0.05},
+            {"resamples", 10000},
+            {"bootstrap_seed", 1}}},
+          {"power", {{"sr_difference", 0.04}}}};
+}
+
+class PreregistrationFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (fs::temp_directory_path() / ("law_prereg_" + std::to_string(::getpid()) + ".json")).string();
+  }
+  void TearDown() override { fs::remove(path_); }
+  core::Result<Preregistration> Load(const nlohmann::json& j) {
+    EXPECT_TRUE(core::WriteFileAtomic(path_, j.dump()).ok());
+    return LoadPreregistration(path_);
+  }
+  std::string path_;
+};
+
+TEST_F(PreregistrationFile, ReadsEveryField) {
+  auto p = Load(Registration());
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  EXPECT_EQ(p->commit, "abc1234");
+  EXPECT_EQ(p->seeds.at("main"), (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(p->test.houses, 100);
+  EXPECT_EQ(p->selection.episodes, 800);
+  EXPECT_EQ(p->primary_metrics.size(), 3u);
+  EXPECT_DOUBLE_EQ(p->power_sr_difference, 0.04);
+  EXPECT_TRUE(p->Registers("benchmark", "goal", 2));
+  EXPECT_TRUE(p->Registers("benchmark", "law-4", 1));
+  EXPECT_FALSE(p->Registers("benchmark", "law-step", 2));  // the ablation registers seed 1 only
+  EXPECT_FALSE(p->Registers("r2r-like", "goal", 1));        // no r2r-like part
+}
+
+TEST_F(PreregistrationFile, RefusesWhatIsMissingOrOutOfRangeNamingTheField) {
+  struct Case {
+    std::string what;
+    std::function<void(nlohmann::json&)> change;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"no commit", [](auto& j) { j.erase("commit"); }, "missing field 'commit'"},
+      {"seed 0", [](auto& j) { j["seeds"]["main"] = {0, 1}; }, "seeds.main[0]: expected a seed from 1 to 1000000"},
+      {"a seed twice", [](auto& j) { j["seeds"]["main"] = {2, 2}; }, "seed 2 twice"},
+      {"an unknown part", [](auto& j) { j["seeds"]["extra"] = {1}; }, "unknown part 'extra'"},
+      {"selection on the test split", [](auto& j) { j["selection"]["split"] = "test"; }, "not the test split"},
+      {"an unknown metric", [](auto& j) { j["analysis"]["primary_metrics"] = {"success", "speed"}; },
+       "unknown metric 'speed'"},
+      {"alpha 1", [](auto& j) { j["analysis"]["alpha"] = 1.0; }, "alpha 1 is not in (0, 1)"},
+      {"no houses", [](auto& j) { j["test_split"]["houses"] = 0; }, "test_split: 0 houses"},
+      {"settings not strings", [](auto& j) { j["config_settings"] = {1}; }, "config_settings[0]: expected a string"},
+  };
+  for (const auto& c : cases) {
+    nlohmann::json j = Registration();
+    c.change(j);
+    auto p = Load(j);
+    ASSERT_FALSE(p.ok()) << c.what;
+    EXPECT_NE(p.status().message().find(c.message), std::string::npos) << c.what << ": " << p.status().ToString();
+    EXPECT_NE(p.status().message().find(path_), std::string::npos) << c.what << ": the file is named";
+  }
+}
+
+TEST_F(PreregistrationFile, DifferencesNameThePresetTheConfigAndUnregisteredRuns) {
+  auto p = Load(Registration());
+  ASSERT_TRUE(p.ok());
+  CallOfExperiment call;
+  call.preset = "wide-stop";
+  call.config_text = "# a comment, not a setting\nseed: 1\n\n  # indented comment\ndagger: {iterations: 6}\n";
+  call.runs = {{"benchmark", "goal", 1}, {"benchmark", "law-pano", 3}, {"benchmark", "law-2", 1}};
+  EXPECT_TRUE(DifferencesFrom(*p, call).empty());
+  call.preset = "wide";
+  call.config_text = "seed: 2\ndagger: {iterations: 6}\n";
+  call.runs.push_back({"benchmark", "goal", 4});
+  const auto d = DifferencesFrom(*p, call);
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_EQ(d[0], "preset 'wide', registered 'wide-stop'");
+  EXPECT_EQ(d[1], "config setting 1: 'seed: 2', registered 'seed: 1'");
+  EXPECT_EQ(d[2], "run benchmark/goal/seed4 is not registered");
+  EXPECT_EQ(ConfigSettings("a: 1\n# b\n \nc: 2"), (std::vector<std::string>{"a: 1", "c: 2"}));
+}
+
+// The power estimate on a pilot whose differences are known: 2 seeds x 4 houses x
+// 2 episodes, differences a pure house effect (+1 in two houses, 0 in the others).
+TEST(Power, APilotsComponentsGiveTheDesignsStandardError) {
+  Pairing p;
+  p.seeds = {1, 2};
+  std::map<std::string, std::string> house_of;
+  p.per_seed.resize(2);
+  for (int h = 0; h < 4; ++h)
+    for (int e = 0; e < 2; ++e) {
+      const std::string id = fmt::format("{}", h * 2 + e);
+      house_of[id] = fmt::format("house_{}", h);
+      PairedEpisode ep;
+      ep.episode_id = id;
+      p.episodes.push_back(ep);
+      for (auto& s : p.per_seed) {
+        MetricValues v{};
+        v[static_cast<int>(Metric::kSr)] = h < 2 ? 1.0 : 0.0;
+        s[id] = v;
+      }
+    }
+  PowerDesign design;
+  design.seeds = 10;
+  design.houses = 100;
+  design.episodes_per_house = 20;
+  const PowerEstimate e = EstimatePower(p, Metric::kSr, house_of, design, 500, 1);
+  EXPECT_DOUBLE_EQ(e.pilot_difference, 0.5);
+  EXPECT_DOUBLE_EQ(e.components.cluster, 1.0 / 3.0);  // the sample variance of 1, 1, 0, 0
+  EXPECT_DOUBLE_EQ(e.components.seed, 0);
+  EXPECT_DOUBLE_EQ(e.components.episode, 0);
+  EXPECT_DOUBLE_EQ(e.pilot_houses, 4);
+  EXPECT_DOUBLE_EQ(e.se_design, std::sqrt(1.0 / 3.0 / 100));
+  EXPECT_GT(e.se_design_bootstrap, 0);
+  EXPECT_GT(e.mde_holm, e.mde);  // a stricter level needs a larger difference
+}
+
+}  // namespace
+}  // namespace law::tools::experiment
