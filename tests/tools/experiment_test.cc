@@ -61,7 +61,7 @@ TEST_F(PreregistrationFile, ReadsEveryField) {
   EXPECT_TRUE(p->Registers("benchmark", "goal", 2));
   EXPECT_TRUE(p->Registers("benchmark", "law-4", 1));
   EXPECT_FALSE(p->Registers("benchmark", "law-step", 2));  // the ablation registers seed 1 only
-  EXPECT_FALSE(p->Registers("r2r-like", "goal", 1));        // no r2r-like part
+  EXPECT_FALSE(p->Registers("r2r-like", "goal", 1));       // no r2r-like part
 }
 
 TEST_F(PreregistrationFile, RefusesWhatIsMissingOrOutOfRangeNamingTheField) {
@@ -72,11 +72,22 @@ TEST_F(PreregistrationFile, RefusesWhatIsMissingOrOutOfRangeNamingTheField) {
   };
   const std::vector<Case> cases = {
       {"no commit", [](auto& j) { j.erase("commit"); }, "missing field 'commit'"},
-      {"seed 0", [](auto& j) { j["seeds"]["main"] = {0, 1}; }, "seeds.main[0]: expected a seed from 1 to 1000000"},
-      {"a seed twice", [](auto& j) { j["seeds"]["main"] = {2, 2}; }, "seed 2 twice"},
+      {"seed 0",
+       [](auto& j) {
+         j["seeds"]["main"] = {0, 1};
+       },
+       "seeds.main[0]: expected a seed from 1 to 1000000"},
+      {"a seed twice",
+       [](auto& j) {
+         j["seeds"]["main"] = {2, 2};
+       },
+       "seed 2 twice"},
       {"an unknown part", [](auto& j) { j["seeds"]["extra"] = {1}; }, "unknown part 'extra'"},
       {"selection on the test split", [](auto& j) { j["selection"]["split"] = "test"; }, "not the test split"},
-      {"an unknown metric", [](auto& j) { j["analysis"]["primary_metrics"] = {"success", "speed"}; },
+      {"an unknown metric",
+       [](auto& j) {
+         j["analysis"]["primary_metrics"] = {"success", "speed"};
+       },
        "unknown metric 'speed'"},
       {"alpha 1", [](auto& j) { j["analysis"]["alpha"] = 1.0; }, "alpha 1 is not in (0, 1)"},
       {"no houses", [](auto& j) { j["test_split"]["houses"] = 0; }, "test_split: 0 houses"},
