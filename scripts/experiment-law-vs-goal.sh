@@ -350,20 +350,12 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
   for ckpt in "$dir"/checkpoints/ckpt-*.law; do
     eval_into "$ckpt" "$ds" val_seen "$dir/select/$(basename "$ckpt" .law).json" --first "$SELECT"
   done
-  # The best on them (SR, then nDTW, then the later checkpoint) is the run's checkpoint.
+  # The best on them (SR, then nDTW, then the later checkpoint) is the run's checkpoint
+  # (law select-checkpoint reads the files evaluated above: it evaluates nothing again).
+  $BIN/law select-checkpoint --run-dir "$dir" --dataset "$OUT/datasets/$ds" --split val_seen --first "$SELECT" \
+    --out-dir "$dir/select" --selected "$dir/selected_iteration" > "$dir/select/chosen.log"
   local chosen
-  chosen=$(python3 - "$dir/select" <<'PY'
-import glob, json, os, sys
-best = None
-for f in glob.glob(os.path.join(sys.argv[1], "ckpt-*.json")):
-    s = json.load(open(f))["summary"]
-    it = int(os.path.basename(f)[5:11])
-    key = (round(s["success"], 9), round(s["ndtw"], 9), it)
-    best = max(best, key) if best else key
-print(f"ckpt-{best[2]:06d}")
-PY
-  )
-  echo "${chosen#ckpt-}" | sed 's/^0*//' > "$dir/selected_iteration"
+  chosen=$(printf 'ckpt-%06d' "$(cat "$dir/selected_iteration")")
   for split in val_seen val_unseen; do
     eval_into "$dir/checkpoints/$chosen.law" "$ds" $split "$dir/eval/$chosen/$split.json"
   done

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "common/core/fileio.h"
+#include "common/episodes/episode.h"
 #include "tools/commands.h"
 #include "tools/experiment_analysis.h"
 #include "tools/experiment_report.h"
@@ -110,9 +111,73 @@ core::Status RunExperimentPower(const PowerArgs& a) {
   return core::Status::Ok();
 }
 
+// ---- law compare-results: two sets of agents on one split, paired by position
+struct CompareArgs {
+  std::vector<std::string> a, b;
+  std::string dataset, split, a_label = "a", b_label = "b";
+  int resamples = 10000;
+  uint64_t seed = 1;
+};
+
+core::Status RunCompareResults(const CompareArgs& c) {
+  if (c.a.size() != c.b.size() || c.a.empty())
+    return core::Status::InvalidArgument("--a and --b pair results files by position: {} and {} given", c.a.size(),
+                                         c.b.size());
+  // Each pair as two runs of one seed (its position), each with that one eval.
+  std::vector<experiment::Run> runs_a(c.a.size()), runs_b(c.b.size());
+  for (size_t i = 0; i < c.a.size(); ++i)
+    for (auto [runs, files] : {std::pair{&runs_a, &c.a}, std::pair{&runs_b, &c.b}}) {
+      experiment::Run& r = (*runs)[i];
+      r.seed = static_cast<int>(i + 1);
+      experiment::Eval e;
+      e.split = c.split;
+      LAW_ASSIGN_OR_RETURN(e.results, experiment::LoadResults((*files)[i]));
+      r.evals.push_back(std::move(e));
+    }
+  std::vector<const experiment::Run*> pa, pb;
+  for (size_t i = 0; i < runs_a.size(); ++i) {
+    pa.push_back(&runs_a[i]);
+    pb.push_back(&runs_b[i]);
+  }
+  LAW_ASSIGN_OR_RETURN(auto pairing, experiment::PairBySeed(pa, pb, c.split));
+  LAW_ASSIGN_OR_RETURN(auto split, episodes::LoadSplit(c.dataset, c.split));
+  std::map<std::string, std::string> house_of;
+  for (const auto& e : split.data.episodes) house_of[e.episode_id] = e.scene_id;
+  const auto probe = experiment::CompareClustered(pairing, experiment::Metric::kSr, house_of, 100, c.seed);
+  std::printf(
+      "%s - %s on %s/%s: %zu pairs, %zu episodes in %d houses; 95%% interval over pairs, houses and episodes "
+      "(%d resamples, seed %llu)\n",
+      c.b_label.c_str(), c.a_label.c_str(), c.dataset.c_str(), c.split.c_str(), pairing.seeds.size(),
+      pairing.episodes.size(), probe.houses, c.resamples, static_cast<unsigned long long>(c.seed));
+  std::printf("%-5s %8s %8s %10s %22s %8s\n", "", c.a_label.c_str(), c.b_label.c_str(), "difference", "interval", "p");
+  for (experiment::Metric m :
+       {experiment::Metric::kSr, experiment::Metric::kSpl, experiment::Metric::kNdtw, experiment::Metric::kWa}) {
+    const auto comp = experiment::Compare(pairing, m, 100, c.seed);
+    const auto d = experiment::CompareClustered(pairing, m, house_of, c.resamples, c.seed).clustered;
+    std::printf("%-5s %8.3f %8.3f %+10.3f      [%+.3f, %+.3f] %8.4f\n", experiment::Label(m), comp.mean_a, comp.mean_b,
+                d.mean, d.lo, d.hi, d.p);
+  }
+  return core::Status::Ok();
+}
+
 }  // namespace
 
 void RegisterExperimentCommands(CLI::App& app) {
+  auto cr = std::make_shared<CompareArgs>();
+  auto* crc = app.add_subcommand("compare-results",
+                                 "two sets of agents' results on one split, the k-th of each paired: the difference "
+                                 "and its cluster interval over the pairs, houses and episodes");
+  crc->add_option("--a", cr->a, "results files (law eval --out) of the first set")->required()->expected(1, -1);
+  crc->add_option("--b", cr->b, "as many of the second, in the same order")->required()->expected(1, -1);
+  crc->add_option("--dataset", cr->dataset, "the dataset they were evaluated on (its houses)")->required();
+  crc->add_option("--split", cr->split, "the split")->required();
+  crc->add_option("--a-label", cr->a_label, "the first set's name")->capture_default_str();
+  crc->add_option("--b-label", cr->b_label, "the second's")->capture_default_str();
+  crc->add_option("--resamples", cr->resamples, "bootstrap resamples")
+      ->check(CLI::Range(100, 1000000))
+      ->capture_default_str();
+  crc->callback([cr] { Finish(RunCompareResults(*cr)); });
+
   auto pr = std::make_shared<PreregArgs>();
   auto* prc = app.add_subcommand("preregistration", "check a call of the experiment against its pre-registration");
   prc->require_subcommand(1);

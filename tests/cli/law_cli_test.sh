@@ -44,6 +44,22 @@ EP=$(zcat "$DIR/ds/train/train.json.gz" | grep -o '"episode_id":[0-9]*' | head -
 check "episode show writes a PNG" "[ -s $DIR/ep.png ]"
 "$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle law-pano --out "$DIR/res.json" > "$DIR/eval.txt" 2> /dev/null
 check "eval-oracle prints the metrics table" "grep -q 'TL .*NE .*OS .*SR .*SPL .*nDTW .*SDTW .*WA' $DIR/eval.txt"
+# Two sets of results paired by position: a set against itself differs by nothing; against the
+# goal oracle, the difference is the two summaries' (one pair).
+"$LAW" compare-results --a "$DIR/res.json" --b "$DIR/res.json" --dataset "$DIR/ds" --split train > "$DIR/cmp0.txt"
+check "compare-results of a set with itself: no difference" "grep -qE '^SR +[0-9.]+ +[0-9.]+ +\+0\.000 +\[\+0\.000, \+0\.000\]' $DIR/cmp0.txt"
+"$LAW" eval-oracle --dataset "$DIR/ds" --split train --oracle goal --out "$DIR/res_goal.json" > /dev/null 2>&1
+"$LAW" compare-results --a "$DIR/res_goal.json" --b "$DIR/res.json" --dataset "$DIR/ds" --split train --a-label goal \
+  --b-label pano > "$DIR/cmp1.txt"
+check "compare-results: the difference of the summaries' means" "python3 - '$DIR' <<'PY'
+import json, re, sys
+d = sys.argv[1]
+a, b = (json.load(open(f'{d}/{f}'))['summary']['ndtw'] for f in ('res_goal.json', 'res.json'))
+line = next(l for l in open(f'{d}/cmp1.txt') if l.startswith('nDTW'))
+assert abs(float(line.split()[3]) - (b - a)) < 1e-3, (line, a, b)
+PY"
+"$LAW" compare-results --a "$DIR/res.json" --b "$DIR/res.json" "$DIR/res.json" --dataset "$DIR/ds" --split train 2> "$DIR/cmp2.txt"
+check "compare-results refuses sets of different sizes" "grep -q 'pair results files by position: 1 and 2 given' $DIR/cmp2.txt"
 check "results.json has summary and episodes with positions" "grep -q '\"summary\"' $DIR/res.json && grep -q '\"positions\"' $DIR/res.json"
 # One action a step (1 FORWARD, 2 LEFT, 3 RIGHT), each successful oracle episode ending with its STOP (0).
 check "results.json has an action per step, STOP last" "python3 -c \"
