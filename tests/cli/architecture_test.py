@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The module graph, checked three ways against the source tree SRC:
+"""The module graph, checked four ways against the source tree SRC:
 
 1. docs/ARCHITECTURE.md's module table lists exactly the CMake targets of
    common/*, actor, learner, tools and bench, each with the project libraries
@@ -7,10 +7,17 @@
 2. every `#include "X/..."` of a project header in a target's sources (its
    .cc files and their headers) names a header of the target itself, of a
    target it links, or of one those pass on (PUBLIC/INTERFACE links): a file
-   cannot use a module its target does not link;
-3. there is something to check: no CMakeLists.txt of the layout is missing and
-   at least one target and one include were read (an empty or broken tree
-   fails instead of passing on nothing).
+   cannot use a module its target does not link; the generated headers
+   (GENERATED: the idlc types, the protobuf classes, the compiled-in DDS
+   configuration) belong to the target that generates them and are held to
+   the same rule;
+3. down only: docs/ARCHITECTURE.md's layer table gives every target a layer,
+   and a target links, and includes the headers of, targets of lower layers
+   only (its own headers aside): an upward or sideways dependency fails even
+   when the link that would make it compile is there;
+4. there is something to check: no CMakeLists.txt of the layout is missing and
+   at least one target, one include and one layer were read (an empty or
+   broken tree fails instead of passing on nothing).
 
 Usage: architecture_test.py SRC        (exit 0: ok; 1: each problem printed)
 """
@@ -20,6 +27,8 @@ import sys
 
 FOLDERS = ["actor", "learner", "tools", "bench"]
 KEYWORDS = {"PUBLIC", "PRIVATE", "INTERFACE"}
+# Headers made by the build, and the target that makes (and owns) each.
+GENERATED = {"law_wire.h": "law_wire", "law_records.pb.h": "law_store", "default_config.h": "law_wire"}
 
 
 def strip_comments(text):
@@ -141,8 +150,55 @@ def owners(src, targets):
     return own
 
 
-def check_includes(src, targets, problems):
+def read_layers(src, problems):
+    """{target: layer} from docs/ARCHITECTURE.md's layer table (rows `| N | `law_a`, `law_b` ... |`)."""
+    doc = os.path.join(src, "docs", "ARCHITECTURE.md")
+    layers = {}
+    if not os.path.isfile(doc):
+        return layers
+    inside = False
+    for line in open(doc):
+        if line.startswith("| layer | targets"):
+            inside = True
+            continue
+        if inside:
+            m = re.match(r"^\| (\d+) \|([^|]*)\|", line)
+            if not m:
+                if not line.startswith("|---"):
+                    inside = False
+                continue
+            for t in re.findall(r"`(law[a-z_-]*)`", m.group(2)):
+                if t in layers:
+                    problems.append(f"docs/ARCHITECTURE.md: layer table: {t} in two layers")
+                layers[t] = int(m.group(1))
+    return layers
+
+
+def check_layers(targets, layers, problems):
+    """Every target has a layer, and links only targets of lower layers."""
+    for t in sorted(targets):
+        if t not in layers:
+            problems.append(f"docs/ARCHITECTURE.md: layer table: no layer for target {t}")
+    for t in sorted(set(layers) - set(targets)):
+        problems.append(f"docs/ARCHITECTURE.md: layer table: {t} is no CMake target")
+    for t, info in sorted(targets.items()):
+        for kind in info["links"].values():
+            for d in kind:
+                if d in layers and t in layers and layers[d] >= layers[t]:
+                    way = "up" if layers[d] > layers[t] else "sideways"
+                    problems.append(f"{short_dir(info)}/CMakeLists.txt: {t} (layer {layers[t]}) links {d} (layer "
+                                    f"{layers[d]}): {way}, not down")
+
+
+def short_dir(info):
+    return os.path.basename(info["dir"]) if os.path.basename(os.path.dirname(info["dir"])) != "common" else \
+        "common/" + os.path.basename(info["dir"])
+
+
+def check_includes(src, targets, problems, layers=None):
+    layers = layers or {}
     own = owners(src, targets)
+    own.update(GENERATED)
     seen = 0
     for t, info in sorted(targets.items()):
         allowed = usable(targets, t)
@@ -153,13 +209,20 @@ def check_includes(src, targets, problems):
                 problems.append(f"{os.path.relpath(f, src)}: listed by target {t} but missing")
                 continue
             for n, line in enumerate(open(f, errors="replace"), 1):
-                m = re.match(r'\s*#\s*include\s+"((?:common/[a-z]+|actor|learner|tools)/[^"]+)"', line)
+                m = re.match(r'\s*#\s*include\s+"((?:common/[a-z]+|actor|learner|tools)/[^"]+|' +
+                             "|".join(re.escape(g) for g in GENERATED) + r')"', line)
                 if not m:
                     continue
                 seen += 1
                 header = m.group(1)
                 owner = own.get(header)
                 where = f"{os.path.relpath(f, src)}:{n}"
+                if owner is not None and owner != t and owner in layers and t in layers and \
+                        layers[owner] >= layers[t]:
+                    way = "up" if layers[owner] > layers[t] else "sideways"
+                    problems.append(f"{where}: target {t} (layer {layers[t]}) includes {header} of {owner} (layer "
+                                    f"{layers[owner]}): {way}, not down")
+                    continue
                 if owner is None:
                     if not os.path.isfile(os.path.join(src, header)):
                         problems.append(f"{where}: includes {header}, which does not exist")
@@ -180,17 +243,22 @@ def main():
     targets = read_targets(src, problems)
     if not targets:
         problems.append(f"{src}: no targets found (an empty or broken tree is not a passing one)")
-    includes = check_includes(src, targets, problems) if targets else 0
+    layers = read_layers(src, problems)
+    if targets and not layers:
+        problems.append(f"{src}/docs/ARCHITECTURE.md: no layer table (| layer | targets |) read")
+    includes = check_includes(src, targets, problems, layers) if targets else 0
     if targets and includes == 0:
         problems.append(f"{src}: no project #include read in any target's sources")
+    if targets and layers:
+        check_layers(targets, layers, problems)
     check_docs(src, targets, problems)
     if problems:
         print("FAILED: the module graph does not hold:")
         for p in problems:
             print("  " + p)
         return 1
-    print(f"ok: {len(targets)} targets, {includes} project includes, each of a target linked; the table in "
-          f"docs/ARCHITECTURE.md matches")
+    print(f"ok: {len(targets)} targets, {includes} project includes, each of a target linked and below; the tables "
+          f"in docs/ARCHITECTURE.md match")
     return 0
 
 
