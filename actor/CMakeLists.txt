@@ -5,7 +5,7 @@
 # link it; it links no trainer or checkpointer (checked in the top CMakeLists.txt).
 add_library(law_actor_lib collector.cc outbox.cc sender.cc policy_eval.cc policy_agent.cc)
 target_include_directories(law_actor_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_policy law_store law_core)
+target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_policy law_store law_config law_core)
 
 # law-actor: the service's collecting / evaluating process: its wire (learner
 # link), the collecting actor and the evaluation actor, and the wiring.

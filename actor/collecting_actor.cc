@@ -39,14 +39,7 @@ Status CollectingActor::ApplyWeights() {
     LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(w->config_json));
     LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg.ForImport(), 0));  // the weights follow
     policy_ = std::move(p);
-    CollectorOptions co;
-    co.envs = cfg_.envs;
-    co.threads = cfg_.threads;
-    co.max_steps = cfg_.max_steps;
-    co.stop_radius = cfg_.stop_radius;
-    co.law_lookahead = cfg_.law_lookahead;
-    co.sample_actions = cfg_.sample_actions;
-    co.seed = cfg_.seed;
+    CollectorOptions co = CollectorOptionsFrom(cfg_);
     co.actor_id = opt_.actor_id;
     co.run_id = link_->control()->run_id;
     collector_ = std::make_unique<Collector>(split_, policy_.get(), pcfg.depth_size, pcfg.rgb_size, co);

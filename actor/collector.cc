@@ -377,4 +377,16 @@ void Collector::Finish(int k, std::vector<store::TrajectoryRecord>* finished) {
   finished->push_back(std::move(s.record));
 }
 
+CollectorOptions CollectorOptionsFrom(const config::TrainConfig& c) {
+  CollectorOptions o;
+  o.envs = c.envs;
+  o.threads = c.threads;
+  o.max_steps = c.max_steps;
+  o.stop_radius = c.stop_radius;
+  o.law_lookahead = c.law_lookahead;
+  o.sample_actions = c.sample_actions;
+  o.seed = c.seed;
+  return o;
+}
+
 }  // namespace law::actor

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "common/config/train_config.h"
 #include "common/core/rng.h"
 #include "common/eval/evaluator.h"
 #include "common/oracle/oracle.h"
@@ -65,6 +66,11 @@ struct CollectorOptions {
   // weights are still seen within milliseconds.
   int steps_per_pass = 16;
 };
+
+// The collector's options a training config sets (collect.*, dagger.stop_radius,
+// law_lookahead, sample_actions, seed): one mapping for law-actor and `law train`;
+// the caller adds who it is (actor_id, run_id).
+CollectorOptions CollectorOptionsFrom(const config::TrainConfig& config);
 
 // What one iteration of collection does.
 struct IterationPlan {

@@ -11,6 +11,7 @@
 #include "common/core/progress.h"
 #include "common/store/trajectory_store.h"
 #include "learner/checkpointer.h"
+#include "learner/open_run.h"
 #include "learner/run_dir.h"
 
 namespace law::tools {
@@ -101,33 +102,25 @@ class LocalCollection : public learner::IterationHooks {
 }  // namespace
 
 Result<RunSummary> RunLocalDagger(const config::TrainConfig& cfg, const LocalRunOptions& opt) {
-  LAW_ASSIGN_OR_RETURN(learner::RunDir rd, learner::RunDir::Open(opt.run_dir, opt.resume));
+  // Where the run stands, as law-learner opens it (learner::OpenRun): the store
+  // (indexing which draws of which iteration it holds, with direct I/O as
+  // service.store_direct_io says), the policy on service.device, the newest valid
+  // checkpoint.
+  LAW_ASSIGN_OR_RETURN(learner::OpenedRun run,
+                       learner::OpenRun(cfg, opt.run_dir, opt.resume, cfg.store_direct_io, cfg.device));
   LAW_ASSIGN_OR_RETURN(eval::SplitWorlds split, eval::OpenSplit(cfg.dataset_dir, cfg.split, cfg.scenes_dir));
-
-  // Durable state: the store (indexing which draws of which iteration it holds)
-  // and the newest valid checkpoint.
-  std::vector<store::TrajectoryKey> keys;
-  LAW_ASSIGN_OR_RETURN(store::TrajectoryStore traj, store::TrajectoryStore::Open(rd.store_path(), &keys));
   std::map<int, std::set<uint64_t>> stored_draws;
-  for (const auto& k : keys)
-    if (k.run_id == rd.run_id()) stored_draws[k.dagger_iteration].insert(k.seq);
-  LAW_ASSIGN_OR_RETURN(auto policy, policy::Policy::Create(cfg.policy, core::DeriveSeed(cfg.seed, "policy-init")));
-  learner::Checkpointer checkpointer(rd.checkpoints_dir(), cfg.keep_checkpoints);
-  LAW_ASSIGN_OR_RETURN(store::Checkpoint state,
-                       learner::StartState(checkpointer, rd.run_id(), cfg.seed, opt.resume, *policy, traj));
-  if (auto st = learner::CompleteTrainLog(rd, state); !st.ok()) core::Logger("train")->warn("{}", st.ToString());
-  LAW_RETURN_IF_ERROR(rd.WriteConfig(cfg.ToYaml()));
+  for (const auto& k : run.keys)
+    if (k.run_id == run.dir->run_id()) stored_draws[k.dagger_iteration].insert(k.seq);
+  learner::RunDir& rd = *run.dir;
+  store::TrajectoryStore& traj = *run.store;
+  policy::Policy* policy = run.policy.get();
+  learner::Checkpointer& checkpointer = *run.checkpointer;
+  store::Checkpoint state = std::move(run.state);
 
-  actor::CollectorOptions copt;
-  copt.envs = cfg.envs;
-  copt.threads = cfg.threads;
-  copt.max_steps = cfg.max_steps;
-  copt.stop_radius = cfg.stop_radius;
-  copt.law_lookahead = cfg.law_lookahead;
-  copt.sample_actions = cfg.sample_actions;
-  copt.seed = cfg.seed;
+  actor::CollectorOptions copt = actor::CollectorOptionsFrom(cfg);
   copt.run_id = rd.run_id();
-  actor::Collector collector(split, policy.get(), cfg.policy.depth_size, cfg.policy.rgb_size, copt);
+  actor::Collector collector(split, policy, cfg.policy.depth_size, cfg.policy.rgb_size, copt);
 
   RunSummary summary;
   summary.start_iteration = static_cast<int>(state.iteration);
@@ -137,6 +130,7 @@ Result<RunSummary> RunLocalDagger(const config::TrainConfig& cfg, const LocalRun
   if (driver.stopped()) core::Logger("learner")->info("stopped by a signal; continue with --resume");
   summary.iterations_done = static_cast<int>(driver.state().iteration);
   summary.dataset = traj.size();
+  summary.direct_io = traj.direct_io();
   return summary;
 }
 

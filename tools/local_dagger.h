@@ -6,7 +6,9 @@
 // exactly as law-learner does (one loop, one train_log.jsonl schema). A run
 // resumes from its newest valid checkpoint and an interrupted iteration
 // collects only the draws it has not stored yet, so a killed-and-resumed run
-// stores the same episodes per iteration as one that was never killed.
+// stores the same episodes per iteration as one that was never killed. The run
+// opens as law-learner's does (learner::OpenRun): service.device and
+// service.store_direct_io apply.
 #pragma once
 
 #include <functional>
@@ -27,6 +29,7 @@ struct RunSummary {
   int iterations_done = 0;
   size_t dataset = 0;
   int start_iteration = 0;  // where this invocation began (after a resume)
+  bool direct_io = false;   // the store appended with O_DIRECT (service.store_direct_io, where the FS takes it)
 };
 
 core::Result<RunSummary> RunLocalDagger(const config::TrainConfig& config, const LocalRunOptions& options);

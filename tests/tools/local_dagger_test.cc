@@ -136,5 +136,54 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   fs::remove_all(dir);
 }
 
+// `law train` opens its run as law-learner does (learner::OpenRun): the store's
+// direct I/O and the policy's device come from the config's service section.
+TEST(Dagger, TheRunOpensWithTheServiceDeviceAndStoreSettings) {
+  const std::string dir = (fs::temp_directory_path() / ("law_open_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  datagen::DatasetOptions d;
+  d.out_dir = dir + "/data";
+  d.houses = 1;
+  d.val_unseen_houses = 0;
+  d.episodes_per_house = 4;
+  d.val_episodes_per_house = 0;
+  d.seed = 12;
+  d.two_floor_every = 0;
+  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
+  ASSERT_TRUE(datagen::GenerateDataset(d).ok());
+  auto config = [&](const std::string& device, bool direct) {
+    return *config::TrainConfig::FromYaml(
+        "policy: {hidden: 16, text_hidden: 8, depth_size: 16, rgb_size: 16, depth_channels: 4, rgb_channels: 4,"
+        " spatial_embed: 4, depth_out: 4, rgb_out: 4}\n"
+        "dagger: {iterations: 1, update_size: 2, epochs: 1, batch_size: 2}\n"
+        "collect: {envs: 2, max_steps: 40}\n",
+        {"dataset.dir=" + d.out_dir, "service.device=" + device,
+         std::string("service.store_direct_io=") + (direct ? "true" : "false")});
+  };
+  // What direct I/O this file system gives a store that asks for it.
+  bool fs_direct = false;
+  {
+    auto probe = store::TrajectoryStore::Open(dir + "/probe.log", nullptr, true);
+    ASSERT_TRUE(probe.ok());
+    fs_direct = probe->direct_io();
+  }
+  for (bool direct : {false, true}) {
+    LocalRunOptions opt;
+    opt.run_dir = dir + (direct ? "/direct" : "/buffered");
+    auto run = RunLocalDagger(config("cpu", direct), opt);
+    ASSERT_TRUE(run.ok()) << run.status().ToString();
+    EXPECT_EQ(run->iterations_done, 1);
+    EXPECT_EQ(run->direct_io, direct && fs_direct) << "store_direct_io " << direct;
+  }
+  // A device this LibTorch or machine does not have is refused by name, before anything is collected.
+  LocalRunOptions opt;
+  opt.run_dir = dir + "/cuda";
+  auto cuda = RunLocalDagger(config("cuda", true), opt);
+  if (cuda.ok()) GTEST_SKIP() << "a GPU is visible: the CUDA path is PolicyDevice.CudaTrainsAndItsBytesLoadOnTheCpu's";
+  EXPECT_EQ(cuda.status().code(), core::StatusCode::kUnavailable) << cuda.status().ToString();
+  EXPECT_NE(cuda.status().message().find("device 'cuda'"), std::string::npos) << cuda.status().ToString();
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace law::tools
