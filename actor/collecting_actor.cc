@@ -105,13 +105,13 @@ Status CollectingActor::Collect() {
     plan.beta = control.beta;
     plan.supervision = sup;
     plan.policy_version = applied_.version;
-    plan.first_draw = plan_iteration_ < 0 ? ack.watermark : collector_->next_draw();
+    plan.first_draw = plan_iteration_ < 0 ? ack.durable.watermark : collector_->next_draw();
     plan.episodes = -1;
-    for (uint64_t s : ack.above)
+    for (uint64_t s : ack.durable.above)
       if (s >= plan.first_draw) plan.skip.insert(s);
     LAW_RETURN_IF_ERROR(collector_->Begin(std::move(plan)));
     if (plan_iteration_ < 0)
-      log_->info("collecting from draw {} (iteration {}, beta {:.3f}, {}, weights {})", ack.watermark,
+      log_->info("collecting from draw {} (iteration {}, beta {:.3f}, {}, weights {})", ack.durable.watermark,
                  control.iteration, control.beta, control.supervision, applied_.version);
     plan_iteration_ = control.iteration;
   }

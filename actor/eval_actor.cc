@@ -35,7 +35,7 @@ Status EvaluationActor::Run() {
              split_.split.data.episodes.size(), cfg_.dataset_dir, opt_.eval_split,
              wire::TopicName(link_->run_name(), wire::Topic::kControl));
   // One version at a time, on a worker thread so that status keeps flowing.
-  std::future<Result<std::map<std::string, double>>> job;
+  std::future<Result<metrics::MetricMeans>> job;
   std::optional<Weights> current;  // the newest weights taken
   uint64_t job_version = 0, last_done = 0;
   bool any_done = false;
@@ -46,7 +46,7 @@ Status EvaluationActor::Run() {
     if (job.valid() && job.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       auto r = job.get();
       if (!r.ok()) return r.status().WithContext(fmt::format("evaluating weights {}", job_version));
-      auto m = *r;
+      const metrics::MetricMeans& m = *r;
       law_wire_EvalResult e{};
       e.actor_id = opt_.actor_id;
       e.policy_version = job_version;
@@ -54,15 +54,15 @@ Status EvaluationActor::Run() {
       e.iteration = static_cast<uint32_t>(job_version);
       const std::string split = opt_.eval_split;
       e.split = wire::BorrowString(split);
-      e.episodes = static_cast<uint32_t>(m["episodes"]);
-      e.tl = m["tl"];
-      e.ne = m["ne"];
-      e.os = m["os"];
-      e.sr = m["success"];
-      e.spl = m["spl"];
-      e.ndtw = m["ndtw"];
-      e.sdtw = m["sdtw"];
-      e.wa = m["wa"];
+      e.episodes = static_cast<uint32_t>(m.episodes);
+      e.tl = m.tl;
+      e.ne = m.ne;
+      e.os = m.os;
+      e.sr = m.success;
+      e.spl = m.spl;
+      e.ndtw = m.ndtw;
+      e.sdtw = m.sdtw;
+      e.wa = m.wa;
       LAW_RETURN_IF_ERROR(link_->PublishEval(e));
       log_->info("weights {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", job_version, split, e.episodes,
                  e.sr, e.spl, e.ndtw);
@@ -82,20 +82,20 @@ Status EvaluationActor::Run() {
       LAW_ASSIGN_OR_RETURN(std::unique_ptr<policy::ActingPolicy> p, policy::Policy::Create(pcfg, 0));
       LAW_RETURN_IF_ERROR(p->ImportWeights(current->state).WithContext(fmt::format("weights {}", current->version)));
       job_version = current->version;
-      job = std::async(
-          std::launch::async,
-          [this, p = std::shared_ptr<policy::ActingPolicy>(std::move(p))]() -> Result<std::map<std::string, double>> {
-            try {
-              PolicyEvalOptions eo;
-              eo.envs = cfg_.envs;
-              eo.max_steps = cfg_.max_steps;
-              eo.progress = false;
-              LAW_ASSIGN_OR_RETURN(auto results, EvaluatePolicy(split_, *p, eo));
-              return eval::Summary(results);
-            } catch (const std::exception& e) {
-              return Status::Internal("evaluation thread: {}", e.what());
-            }
-          });
+      job =
+          std::async(std::launch::async,
+                     [this, p = std::shared_ptr<policy::ActingPolicy>(std::move(p))]() -> Result<metrics::MetricMeans> {
+                       try {
+                         PolicyEvalOptions eo;
+                         eo.envs = cfg_.envs;
+                         eo.max_steps = cfg_.max_steps;
+                         eo.progress = false;
+                         LAW_ASSIGN_OR_RETURN(auto results, EvaluatePolicy(split_, *p, eo));
+                         return eval::Summarize(results).means;
+                       } catch (const std::exception& e) {
+                         return Status::Internal("evaluation thread: {}", e.what());
+                       }
+                     });
       continue;
     }
     if (!busy) {

@@ -87,10 +87,8 @@ Status LearnerLink::Poll(Outbox* outbox) {
   auto a = ack_in_->Take([&](const law_wire_Ack& s) {
     if (s.actor_id != opt_.actor_id || (control_ && s.run_id != control_->run_id)) return;
     ack_.incarnation = s.learner_incarnation;
-    ack_.watermark = s.watermark;
-    ack_.above.clear();
-    ack_.above.insert(s.above._buffer, s.above._buffer + s.above._length);
-    if (outbox) outbox->OnAck(s.watermark, s.above._buffer, s.above._length);
+    ack_.durable = store::DurableSeqs::From(s.watermark, s.above._buffer, s.above._length);
+    if (outbox) outbox->OnAck(ack_.durable);
   });
   for (auto* r : {&c, &w, &a})
     if (!r->ok()) return r->status();

@@ -25,6 +25,7 @@
 #include "common/core/log.h"
 #include "common/core/rng.h"
 #include "common/monitor/metrics_log.h"
+#include "common/store/durable_seqs.h"
 #include "common/wire/dds.h"
 #include "common/wire/protocol.h"
 
@@ -46,12 +47,10 @@ struct Weights {
   std::string config_json, state;
 };
 
-// Where the learner says this actor stands: every seq below the watermark is
-// durable, and each in `above`.
+// Where the learner says this actor stands.
 struct AckState {
   uint64_t incarnation = 0;  // 0: no ack from any learner yet
-  uint64_t watermark = 0;
-  std::set<uint64_t> above;
+  store::DurableSeqs durable;
 };
 
 // What the actor reports each second.

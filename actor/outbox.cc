@@ -7,20 +7,19 @@ namespace law::actor {
 using core::Status;
 
 void Outbox::Add(uint64_t seq, Entry e) {
-  if (seq < acked_watermark_ || std::binary_search(acked_above_.begin(), acked_above_.end(), seq)) return;
+  if (acked_.Has(seq)) return;
   if (auto it = entries_.find(seq); it != entries_.end()) bytes_ -= it->second.bytes.size();
   bytes_ += e.bytes.size();
   entries_[seq] = std::move(e);
 }
 
-size_t Outbox::OnAck(uint64_t watermark, const uint64_t* above, size_t n) {
-  std::vector<uint64_t> durable(above, above + n);
-  std::sort(durable.begin(), durable.end());
-  acked_watermark_ = std::max(acked_watermark_, watermark);
-  acked_above_ = durable;
+size_t Outbox::OnAck(const store::DurableSeqs& durable) {
+  const uint64_t watermark = std::max(acked_.watermark, durable.watermark);
+  acked_ = durable;
+  acked_.watermark = watermark;
   size_t dropped = 0;
   for (auto it = entries_.begin(); it != entries_.end();) {
-    if (it->first < watermark || std::binary_search(durable.begin(), durable.end(), it->first)) {
+    if (durable.Has(it->first)) {
       bytes_ -= it->second.bytes.size();
       it = entries_.erase(it);
       ++dropped;

@@ -20,6 +20,7 @@
 
 #include "common/core/clock.h"
 #include "common/core/status.h"
+#include "common/store/durable_seqs.h"
 
 namespace law::actor {
 
@@ -55,9 +56,8 @@ class Outbox {
   // Keeps `e` until acked; an entry the last ack already covers (it was acked
   // while it came from the sending thread) is dropped instead.
   void Add(uint64_t seq, Entry e);
-  // The learner holds every seq < watermark and each of above[0, n): drops them.
-  // Returns how many entries were dropped.
-  size_t OnAck(uint64_t watermark, const uint64_t* above, size_t n);
+  // The learner holds `durable`: drops those entries. Returns how many were dropped.
+  size_t OnAck(const store::DurableSeqs& durable);
 
   // Sends `seq` (which must be in the box) to learner `incarnation` at `now`,
   // unless the wire is blocked; a timeout blocks it for a second.
@@ -77,8 +77,7 @@ class Outbox {
  private:
   std::map<uint64_t, Entry> entries_;
   uint64_t bytes_ = 0;
-  uint64_t acked_watermark_ = 0;       // the last ack: every seq below is durable,
-  std::vector<uint64_t> acked_above_;  // and each of these (sorted)
+  store::DurableSeqs acked_;  // the last ack's, its watermark the highest yet acked
   WriteHold hold_;
 };
 

@@ -2,15 +2,6 @@
 
 namespace law::learner {
 
-void ActorLedger::Add(uint64_t seq) {
-  if (Has(seq)) return;
-  above.insert(seq);
-  while (!above.empty() && *above.begin() == watermark) {
-    above.erase(above.begin());
-    ++watermark;
-  }
-}
-
 Ledger Ledger::FromKeys(const std::vector<store::TrajectoryKey>& keys, uint64_t run_id) {
   Ledger l;
   for (const auto& k : keys)
@@ -25,8 +16,8 @@ bool Ledger::Has(uint32_t actor, uint64_t seq) const {
 
 void Ledger::Add(uint32_t actor, uint64_t seq) { actors_[actor].Add(seq); }
 
-const ActorLedger& Ledger::Of(uint32_t actor) const {
-  static const ActorLedger kEmpty;
+const store::DurableSeqs& Ledger::Of(uint32_t actor) const {
+  static const store::DurableSeqs kEmpty;
   auto it = actors_.find(actor);
   return it == actors_.end() ? kEmpty : it->second;
 }

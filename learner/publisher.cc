@@ -19,7 +19,7 @@ Result<std::unique_ptr<Publisher>> Publisher::Create(wire::Participant& pp, uint
   return p;
 }
 
-void Publisher::Ack(uint32_t actor, const ActorLedger& l) {
+void Publisher::Ack(uint32_t actor, const store::DurableSeqs& l) {
   std::vector<uint64_t> above(l.above.begin(), l.above.end());
   law_wire_Ack a{};
   a.actor_id = actor;

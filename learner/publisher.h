@@ -27,7 +27,7 @@ class Publisher {
                                                          const config::TrainConfig& config,
                                                          std::shared_ptr<spdlog::logger> log);
   // The actor's durable seqs (failures are logged: the next ack repeats them).
-  void Ack(uint32_t actor, const ActorLedger& l);
+  void Ack(uint32_t actor, const store::DurableSeqs& l);
   // `policy`'s weights as version state.policy_version. Retried (bounded)
   // while readers that are behind hold the write back.
   core::Status Weights(const policy::Policy& policy, const store::Checkpoint& state);

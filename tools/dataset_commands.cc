@@ -352,12 +352,12 @@ Status RunEvalOracle(const EvalArgs& a) {
   LAW_ASSIGN_OR_RETURN(
       auto results,
       eval::RunSplit(split, plain ? eval::OracleAgentFactory(spec) : NoisyOracleFactory(spec, a, counts), opt));
-  auto summary = eval::Summary(results);
+  const auto summary = eval::Summarize(results);
   std::printf(
       "%s on %s/%s: %zu episodes (%d errors)%s\n%s", spec.Name().c_str(), a.dataset.c_str(), a.split.c_str(),
-      results.size(), static_cast<int>(summary["errors"]),
+      results.size(), summary.errors,
       a.action_noise > 0 ? fmt::format(", a random move at {:g}% of the steps", 100 * a.action_noise).c_str() : "",
-      eval::MetricsTable(summary).c_str());
+      eval::MetricsTable(summary.means).c_str());
   const auto ends = eval::CountNoStopEnds(results);
   std::map<std::string, double> extra = eval::NoStopSummary(ends);  // results.json's summary beside the metrics
   if (a.action_noise > 0) extra["action_noise"] = a.action_noise;

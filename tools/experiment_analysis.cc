@@ -16,8 +16,6 @@ namespace {
 using core::Result;
 using core::Status;
 
-constexpr const char* kAggregateKeys[kNumMetrics] = {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"};
-
 // Sort key of a supervision name (see Supervisions()).
 std::pair<double, std::string> DensityKey(const std::string& s) {
   if (s == "goal") return {1, s};
@@ -69,8 +67,8 @@ MetricValues MeansOf(const Results& r) {
   MetricValues v;
   v.fill(NAN);
   if (ms.empty()) return v;
-  const auto agg = metrics::Aggregate(ms);
-  for (int k = 0; k < kNumMetrics; ++k) v[k] = agg.at(kAggregateKeys[k]);
+  const auto a = metrics::Aggregate(ms);
+  v = {a.tl, a.ne, a.os, a.success, a.spl, a.ndtw, a.sdtw, a.wa};  // in kMetrics' order
   return v;
 }
 

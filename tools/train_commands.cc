@@ -121,10 +121,10 @@ Status RunEval(const EvalArgs& a) {
     };
     LAW_ASSIGN_OR_RETURN(results, actor::EvaluatePolicy(split, make, opt));
   }
-  auto summary = eval::Summary(results);
+  const auto summary = eval::Summarize(results);
   std::printf("%s (iteration %llu) on %s/%s: %zu episodes (%d errors)\n%s", a.checkpoint.c_str(),
               static_cast<unsigned long long>(ckpt.iteration), a.dataset.c_str(), a.split.c_str(), results.size(),
-              static_cast<int>(summary["errors"]), eval::MetricsTable(summary).c_str());
+              summary.errors, eval::MetricsTable(summary.means).c_str());
   const auto ends = eval::CountNoStopEnds(results);
   std::printf("%s\n", eval::NoStopLine(ends).c_str());
   if (!a.out.empty()) {

@@ -115,18 +115,23 @@ AgentFactory OracleAgentFactory(const oracle::OracleSpec& spec) {
   };
 }
 
-std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results) {
+EvalSummary Summarize(const std::vector<EpisodeResult>& results) {
   std::vector<metrics::EpisodeMetrics> ms;
-  int errors = 0;
+  EvalSummary s;
   for (const auto& r : results) {
     if (!r.status.ok())
-      ++errors;
+      ++s.errors;
     else
       ms.push_back(r.metrics);
   }
-  auto s = metrics::Aggregate(ms);
-  s["errors"] = errors;
+  s.means = metrics::Aggregate(ms);
   return s;
+}
+
+std::map<std::string, double> EvalSummary::ToMap() const {
+  auto m = means.ToMap();
+  m["errors"] = errors;
+  return m;
 }
 
 NoStopEnds CountNoStopEnds(const std::vector<EpisodeResult>& results, int stuck_steps) {
@@ -163,16 +168,11 @@ std::map<std::string, double> NoStopSummary(const NoStopEnds& e) {
           {"no_stop_pressing_forward", e.pressing_forward / n}};
 }
 
-std::string MetricsTable(const std::map<std::string, double>& s) {
-  auto get = [&](const char* k) {
-    auto it = s.find(k);
-    return it == s.end() ? NAN : it->second;
-  };
+std::string MetricsTable(const metrics::MetricMeans& m) {
   return fmt::format(
       "{:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n{:7.2f} {:7.2f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} {:6.3f} "
       "{:6.3f}\n",
-      "TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "WA", get("tl"), get("ne"), get("os"), get("success"), get("spl"),
-      get("ndtw"), get("sdtw"), get("wa"));
+      "TL", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "WA", m.tl, m.ne, m.os, m.success, m.spl, m.ndtw, m.sdtw, m.wa);
 }
 
 }  // namespace law::eval

@@ -68,7 +68,14 @@ EpisodeResult ScoreEpisode(const sim::World& world, const episodes::Episode& ep,
 core::Result<std::vector<EpisodeResult>> RunSplit(const SplitWorlds& split, const AgentFactory& factory,
                                                   const EvalOptions& options);
 
-std::map<std::string, double> Summary(const std::vector<EpisodeResult>& results);
+// A split's metrics: the means over the episodes that ran, and how many failed.
+struct EvalSummary {
+  metrics::MetricMeans means;
+  int errors = 0;
+  // results.json's summary: the means' keys and "errors".
+  std::map<std::string, double> ToMap() const;
+};
+EvalSummary Summarize(const std::vector<EpisodeResult>& results);
 
 // The episodes that ran out of steps (no STOP), by what the agent did after it
 // last moved: stuck when no step of its last `stuck_steps` moved it (1 cm), and
@@ -83,7 +90,7 @@ std::string NoStopLine(const NoStopEnds& e, int stuck_steps = 50);
 // The same as summary entries: no_stop, no_stop_turning, no_stop_pressing_forward (shares of the episodes).
 std::map<std::string, double> NoStopSummary(const NoStopEnds& e);
 // "TL NE OS SR SPL nDTW SDTW WA" header and one row of values.
-std::string MetricsTable(const std::map<std::string, double>& summary);
+std::string MetricsTable(const metrics::MetricMeans& means);
 
 // results.json: {"summary": {metric: value}, "episodes": [{"episode_id", "positions",
 // "actions", "stopped", "metrics": {"tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa"}}]}

@@ -16,7 +16,7 @@ core::Status WriteResults(const std::string& path, const std::vector<EpisodeResu
                           const std::map<std::string, double>& extra) {
   json j;
   json summary = json::object();
-  for (const auto& [k, v] : Summary(results)) summary[k] = Finite(v);
+  for (const auto& [k, v] : Summarize(results).ToMap()) summary[k] = Finite(v);
   for (const auto& [k, v] : extra) summary[k] = Finite(v);
   j["summary"] = summary;
   json eps = json::array();

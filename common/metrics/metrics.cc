@@ -85,30 +85,40 @@ EpisodeMetrics Evaluate(const EpisodeInput& in, const GeodesicFn& geodesic, cons
   return m;
 }
 
-std::map<std::string, double> Aggregate(const std::vector<EpisodeMetrics>& ms) {
-  std::map<std::string, double> s = {{"tl", 0},  {"ne", 0},   {"os", 0},   {"success", 0},
-                                     {"spl", 0}, {"ndtw", 0}, {"sdtw", 0}, {"wa", 0}};
-  s["episodes"] = static_cast<double>(ms.size());
+MetricMeans Aggregate(const std::vector<EpisodeMetrics>& ms) {
+  MetricMeans s;
+  s.episodes = ms.size();
   if (ms.empty()) return s;
   int finite_ne = 0;
   for (const auto& m : ms) {
-    s["tl"] += m.tl;
+    s.tl += m.tl;
     if (std::isfinite(m.ne)) {
-      s["ne"] += m.ne;
+      s.ne += m.ne;
       ++finite_ne;
     }
-    s["os"] += m.os;
-    s["success"] += m.success;
-    s["spl"] += m.spl;
-    s["ndtw"] += m.ndtw;
-    s["sdtw"] += m.sdtw;
-    s["wa"] += m.wa;
+    s.os += m.os;
+    s.success += m.success;
+    s.spl += m.spl;
+    s.ndtw += m.ndtw;
+    s.sdtw += m.sdtw;
+    s.wa += m.wa;
   }
   const double n = static_cast<double>(ms.size());
-  for (auto& [k, v] : s)
-    if (k != "episodes" && k != "ne") v /= n;
-  s["ne"] = finite_ne ? s["ne"] / finite_ne : std::numeric_limits<double>::infinity();
+  for (double* v : {&s.tl, &s.os, &s.success, &s.spl, &s.ndtw, &s.sdtw, &s.wa}) *v /= n;
+  s.ne = finite_ne ? s.ne / finite_ne : std::numeric_limits<double>::infinity();
   return s;
+}
+
+std::map<std::string, double> MetricMeans::ToMap() const {
+  return {{"episodes", static_cast<double>(episodes)},
+          {"tl", tl},
+          {"ne", ne},
+          {"os", os},
+          {"success", success},
+          {"spl", spl},
+          {"ndtw", ndtw},
+          {"sdtw", sdtw},
+          {"wa", wa}};
 }
 
 }  // namespace law::metrics

@@ -63,7 +63,14 @@ struct RoutePoint {
 };
 RoutePoint NearestOnPath(const std::vector<Vec3>& path, const Vec3& p);
 
-// Means over episodes; keys "tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa", "episodes".
-std::map<std::string, double> Aggregate(const std::vector<EpisodeMetrics>& m);
+// Each metric's mean over episodes (NE over those with a finite NE; infinite
+// when none has one). Zeros for no episodes.
+struct MetricMeans {
+  size_t episodes = 0;
+  double tl = 0, ne = 0, os = 0, success = 0, spl = 0, ndtw = 0, sdtw = 0, wa = 0;
+  // Under results.json's keys: "episodes", "tl", "ne", "os", "success", "spl", "ndtw", "sdtw", "wa".
+  std::map<std::string, double> ToMap() const;
+};
+MetricMeans Aggregate(const std::vector<EpisodeMetrics>& m);
 
 }  // namespace law::metrics

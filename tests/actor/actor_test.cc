@@ -56,12 +56,12 @@ TEST(Outbox, KeepsEveryTrajectoryUntilAnAckCoversIt) {
   for (uint64_t seq : {0, 1, 2, 3}) box.Add(seq, Bytes(10));
   EXPECT_EQ(box.bytes(), 40u);
   const uint64_t above[] = {3};
-  EXPECT_EQ(box.OnAck(1, above, 1), 2u);  // 0 (below the watermark) and 3
+  EXPECT_EQ(box.OnAck(store::DurableSeqs::From(1, above, 1)), 2u);  // 0 (below the watermark) and 3
   EXPECT_TRUE(box.Has(1));
   EXPECT_TRUE(box.Has(2));
   EXPECT_FALSE(box.Has(3));
   EXPECT_EQ(box.bytes(), 20u);
-  EXPECT_EQ(box.OnAck(3, nullptr, 0), 2u);
+  EXPECT_EQ(box.OnAck(store::DurableSeqs::From(3, nullptr, 0)), 2u);
   EXPECT_TRUE(box.empty());
   EXPECT_EQ(box.bytes(), 0u);
 }
@@ -120,7 +120,7 @@ TEST(Outbox, AnEntryAlreadyAckedWhenItArrivesIsDropped) {
   // reach the box: the ack must not leave it there to be resent forever.
   Outbox box;
   const uint64_t above[] = {9};
-  EXPECT_EQ(box.OnAck(5, above, 1), 0u);
+  EXPECT_EQ(box.OnAck(store::DurableSeqs::From(5, above, 1)), 0u);
   box.Add(4, Bytes(3));  // below the watermark
   box.Add(9, Bytes(3));  // in the ack's list
   EXPECT_TRUE(box.empty());
@@ -129,7 +129,7 @@ TEST(Outbox, AnEntryAlreadyAckedWhenItArrivesIsDropped) {
   box.Add(8, Bytes(2));
   EXPECT_EQ(box.size(), 2u);
   EXPECT_EQ(box.bytes(), 5u);
-  EXPECT_EQ(box.OnAck(6, nullptr, 0), 1u);  // a later ack drops 5 and forgets 9's listing
+  EXPECT_EQ(box.OnAck(store::DurableSeqs::From(6, nullptr, 0)), 1u);  // a later ack drops 5 and forgets 9's listing
   box.Add(9, Bytes(1));
   EXPECT_TRUE(box.Has(9));
 }

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Every file path that README.md and docs/*.md name in backquotes exists.
+"""Every file path that README.md and the docs (docs/**/*.md) name in backquotes exists.
 
 A path is a backquoted token with a '/' that starts at a top-level directory of
 the repository (common/, docs/, tests/, ...) or at ../shared/; runtime paths
@@ -16,7 +16,7 @@ def main():
     tops = {d for d in os.listdir(src) if os.path.isdir(os.path.join(src, d)) and not d.startswith(".")}
     tops -= {"build", "runs"}  # made by running, not committed
     docs = [os.path.join(src, "README.md")] + sorted(
-        os.path.join(src, "docs", f) for f in os.listdir(os.path.join(src, "docs")) if f.endswith(".md"))
+        os.path.join(d, f) for d, _, files in os.walk(os.path.join(src, "docs")) for f in files if f.endswith(".md"))
     missing = []
     named = 0
     for doc in docs:
@@ -45,7 +45,7 @@ def main():
         return 1
     for m in missing:
         print("FAILED:", m)
-    print(f"{named} paths named in README.md and docs/*.md, {len(missing)} missing")
+    print(f"{named} paths named in README.md and {len(docs) - 1} docs, {len(missing)} missing")
     return 1 if missing else 0
 
 

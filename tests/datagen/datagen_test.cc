@@ -219,8 +219,8 @@ TEST_F(GeneratedDataset, ATestSplitHasHousesOfItsOwnAndChangesNoOtherSplit) {
   fs::remove_all(only);
 }
 
-std::map<std::string, double> EvalOracle(const std::string& dir, const std::string& name, bool detours_only,
-                                         const DatasetSummary&) {
+eval::EvalSummary EvalOracle(const std::string& dir, const std::string& name, bool detours_only,
+                             const DatasetSummary&) {
   auto split = std::move(eval::OpenSplit(dir, "train", "", /*require_gt=*/true)).value();
   const auto& d = split.split.data;
   const auto& gt = split.split.gt;
@@ -240,22 +240,22 @@ std::map<std::string, double> EvalOracle(const std::string& dir, const std::stri
     }
     results = kept;
   }
-  return eval::Summary(results);
+  return eval::Summarize(results);
 }
 
 TEST_F(GeneratedDataset, LawOraclesFollowTheReferenceAndTheGoalOracleDoesNot) {
   for (const char* name : {"law-pano", "law-step"}) {
     auto s = EvalOracle(*dir_, name, false, *summary_);
-    EXPECT_EQ(s["errors"], 0) << name;
-    EXPECT_GE(s["success"], 0.97) << name;
-    EXPECT_GE(s["ndtw"], 0.95) << name;
+    EXPECT_EQ(s.errors, 0) << name;
+    EXPECT_GE(s.means.success, 0.97) << name;
+    EXPECT_GE(s.means.ndtw, 0.95) << name;
   }
   auto law = EvalOracle(*dir_, "law-pano", true, *summary_);
   auto goal = EvalOracle(*dir_, "goal", true, *summary_);
-  ASSERT_GT(law["episodes"], 5);
-  EXPECT_GE(goal["success"], 0.97);             // it still reaches the goal ...
-  EXPECT_LT(goal["ndtw"], law["ndtw"] - 0.15);  // ... but not along the described way
-  EXPECT_LT(goal["wa"], law["wa"] - 0.15);
+  ASSERT_GT(law.means.episodes, 5u);
+  EXPECT_GE(goal.means.success, 0.97);                // it still reaches the goal ...
+  EXPECT_LT(goal.means.ndtw, law.means.ndtw - 0.15);  // ... but not along the described way
+  EXPECT_LT(goal.means.wa, law.means.wa - 0.15);
 }
 
 TEST(DatasetPreset, NamesSetTheGenerator) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace law::metrics {
 namespace {
@@ -156,11 +157,21 @@ TEST(Metrics, AggregateIsTheMean) {
   b.ne = 3;
   b.ndtw = 0.4f;
   auto s = Aggregate({a, b});
-  EXPECT_DOUBLE_EQ(s["tl"], 3);
-  EXPECT_DOUBLE_EQ(s["ne"], 2);
-  EXPECT_DOUBLE_EQ(s["success"], 0.5);
-  EXPECT_NEAR(s["ndtw"], 0.6, 1e-6);
-  EXPECT_DOUBLE_EQ(s["episodes"], 2);
+  EXPECT_DOUBLE_EQ(s.tl, 3);
+  EXPECT_DOUBLE_EQ(s.ne, 2);
+  EXPECT_DOUBLE_EQ(s.success, 0.5);
+  EXPECT_NEAR(s.ndtw, 0.6, 1e-6);
+  EXPECT_EQ(s.episodes, 2u);
+  EXPECT_EQ(s.ToMap().at("success"), 0.5);
+  EXPECT_EQ(s.ToMap().at("episodes"), 2);
+  EpisodeMetrics never;  // no finite NE: left out of NE's mean only
+  never.ne = std::numeric_limits<float>::infinity();
+  never.tl = 6;
+  auto t = Aggregate({a, b, never});
+  EXPECT_DOUBLE_EQ(t.ne, 2);
+  EXPECT_DOUBLE_EQ(t.tl, 4);
+  EXPECT_TRUE(std::isinf(Aggregate({never}).ne));
+  EXPECT_EQ(Aggregate({}).episodes, 0u);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "common/core/fileio.h"
 #include "common/core/framing.h"
 #include "common/store/checkpoint.h"
+#include "common/store/durable_seqs.h"
 #include "common/store/trajectory.h"
 #include "common/store/trajectory_store.h"
 
@@ -61,6 +62,32 @@ TrajectoryRecord Sample(int steps) {
   t.oracle = "law-pano";
   t.dagger_iteration = 1;
   return t;
+}
+
+TEST(DurableSeqs, TheWatermarkMovesOverWhatFollowsIt) {
+  DurableSeqs d;
+  d.Add(2);
+  d.Add(1);
+  EXPECT_EQ(d.watermark, 0u);
+  EXPECT_EQ(d.above, (std::set<uint64_t>{1, 2}));
+  EXPECT_FALSE(d.Has(0));
+  d.Add(0);
+  EXPECT_EQ(d.watermark, 3u);
+  EXPECT_TRUE(d.above.empty());
+  d.Add(1);  // already durable: no change
+  d.Add(7);
+  EXPECT_EQ(d, (DurableSeqs{3, {7}}));
+  EXPECT_TRUE(d.Has(2));
+  EXPECT_FALSE(d.Has(3));
+  EXPECT_TRUE(d.Has(7));
+}
+
+TEST(DurableSeqs, AnAcksListIsReadIntoTheSameForm) {
+  // Out of order, a duplicate, one below the watermark, and the watermark
+  // itself (which moves it on): the form Add keeps.
+  const uint64_t above[] = {9, 5, 2, 9, 6};
+  EXPECT_EQ(DurableSeqs::From(5, above, 5), (DurableSeqs{7, {9}}));
+  EXPECT_EQ(DurableSeqs::From(4, nullptr, 0), (DurableSeqs{4, {}}));
 }
 
 TEST(Trajectory, RoundTripKeepsEveryField) {

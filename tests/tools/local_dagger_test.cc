@@ -73,15 +73,15 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   actor::PolicyEvalOptions po;
   po.progress = false;
   po.max_steps = eo.max_steps;
-  auto trained = eval::Summary(*actor::EvaluatePolicy(val, *policy, po));
-  auto forward = eval::Summary(*eval::RunSplit(
+  auto trained = eval::Summarize(*actor::EvaluatePolicy(val, *policy, po));
+  auto forward = eval::Summarize(*eval::RunSplit(
       val,
       [](const sim::World&, const episodes::Episode&, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
         return eval::AgentFn(
             [](const sim::Simulator&) -> core::Result<sim::Action> { return sim::Action::kMoveForward; });
       },
       eo));
-  auto random = eval::Summary(*eval::RunSplit(
+  auto random = eval::Summarize(*eval::RunSplit(
       val,
       [](const sim::World&, const episodes::Episode& ep, const episodes::GroundTruth*) -> core::Result<eval::AgentFn> {
         auto rng = std::make_shared<core::Rng>(std::hash<std::string>()(ep.episode_id));
@@ -91,11 +91,11 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
       },
       eo));
   std::printf("val_seen SR: trained %.3f, forward-only %.3f, random %.3f; nDTW trained %.3f forward %.3f random %.3f\n",
-              trained["success"], forward["success"], random["success"], trained["ndtw"], forward["ndtw"],
-              random["ndtw"]);
-  EXPECT_GE(trained["success"], forward["success"] + 0.1);
-  EXPECT_GE(trained["success"], random["success"] + 0.1);
-  EXPECT_GT(trained["ndtw"], forward["ndtw"]);
+              trained.means.success, forward.means.success, random.means.success, trained.means.ndtw,
+              forward.means.ndtw, random.means.ndtw);
+  EXPECT_GE(trained.means.success, forward.means.success + 0.1);
+  EXPECT_GE(trained.means.success, random.means.success + 0.1);
+  EXPECT_GT(trained.means.ndtw, forward.means.ndtw);
 
   // The run's recorded episodes (the oracle's and the policy's, of every
   // iteration) train step for step alike on the fused kernels and on the eager
