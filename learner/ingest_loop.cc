@@ -102,10 +102,9 @@ void IngestLoop::Once() {
   for (auto* r : {&n, &m, &e})
     if (!r->ok() && s.error.ok()) s.error = r->status();
   s.registry.Sweep(Now());  // an actor whose status stopped (stuck, partitioned, killed) is not waited for
-  // Async: actors collect the next iteration's episodes while this one trains,
-  // up to update_size of them; then they pause until the new weights.
-  if (cfg_.mode == config::ServiceMode::kAsync && s.phase == wire::LearnerPhase::kTrain && !s.async_paused &&
-      schedule_.CollectionComplete(s.iteration + 1, static_cast<int>(store_.size() - s.snapshot))) {
+  // While training (async mode): the next iteration's episodes are in (schedule.h's pause rule).
+  if (s.phase == wire::LearnerPhase::kTrain && !s.async_paused &&
+      schedule_.Pause(s.iteration, /*training=*/true, static_cast<int>(store_.size() - s.snapshot))) {
     s.async_paused = true;
     if (auto st = out_.Control(wire::Command::kPause, s.iteration, version); !st.ok())
       log_->warn("pause: {}", st.ToString());

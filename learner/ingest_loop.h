@@ -38,9 +38,7 @@ struct LearnerState {
   wire::LearnerPhase phase = wire::LearnerPhase::kCollect;
   size_t snapshot = 0;        // records the running training pass covers
   bool async_paused = false;  // async: the next iteration's episodes are in while training runs
-  double loss = 0, train_rate = 0;
-  uint64_t skipped_updates = 0, skipped_records = 0;
-  core::Status error;  // the thread's, or a DDS call's: ends the run
+  core::Status error;         // the thread's, or a DDS call's: ends the run
 };
 
 class IngestLoop {

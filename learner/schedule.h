@@ -26,6 +26,15 @@ class DaggerSchedule {
   uint64_t FirstDraw(int it) const;
   // Iteration `it`'s collection is complete once this many of its episodes are durable.
   bool CollectionComplete(int it, int stored) const { return stored >= UpdateSize(it); }
+  // The one pause rule, `stored` being the records durable since the last
+  // training snapshot. Sync (service.mode, the paper's regime): the actors
+  // pause once iteration `it`'s episodes are in, and its training waits for
+  // them to drain. Async: they collect on while `it` trains, and pause once the
+  // next iteration's episodes are in, until the new weights.
+  bool Pause(int it, bool training, int stored) const {
+    return c_.mode == config::ServiceMode::kSync ? !training && CollectionComplete(it, stored)
+                                                 : training && CollectionComplete(it + 1, stored);
+  }
   // Every iteration trained (`completed` = iterations checkpointed).
   bool Finished(int completed) const { return completed >= c_.iterations; }
 

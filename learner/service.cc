@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/core/clock.h"
+#include "common/core/mutex.h"
 #include "common/core/process.h"
 #include "common/core/rng.h"
 #include "common/episodes/episode.h"
@@ -72,6 +73,16 @@ class Learner : public IterationHooks {
   std::unique_ptr<IngestLoop> loop_;
   std::unique_ptr<monitor::MetricsLog> metrics_;
   std::unique_ptr<monitor::ExporterProcess> exporter_;  // --metrics-port
+
+  // Training's progress for the metrics line, under a lock of its own: every
+  // training step writes it, and the ingest thread holds the LearnerState lock
+  // across each append and its fdatasync, which no training step waits on.
+  struct TrainProgress {
+    double loss = 0, samples_per_s = 0;
+    uint64_t skipped_updates = 0, skipped_records = 0;
+  };
+  core::Mutex progress_mu_;
+  TrainProgress progress_ LAW_GUARDED_BY(progress_mu_);
 };
 
 Status Learner::Open() {
@@ -119,13 +130,16 @@ nlohmann::json Learner::Metrics() {
     n.update_size = static_cast<uint64_t>(schedule_.UpdateSize(s.iteration));
     n.beta = schedule_.Beta(std::min(s.iteration, cfg_.iterations - 1));
     n.phase = s.phase;
-    n.train_samples_per_s = s.train_rate;
-    n.loss = s.loss;
-    n.skipped_updates = s.skipped_updates;
-    n.skipped_records = s.skipped_records;
     s.registry.Fill(&n, Now());  // before the ingest's rates, which fill in the per-actor ones
     s.ingest->Fill(&n);
   });
+  {
+    core::MutexLock lock(progress_mu_);
+    n.train_samples_per_s = progress_.samples_per_s;
+    n.loss = progress_.loss;
+    n.skipped_updates = progress_.skipped_updates;
+    n.skipped_records = progress_.skipped_records;
+  }
   out_->Status(n);
   return ToJson(n);
 }
@@ -145,7 +159,7 @@ Result<CollectReport> Learner::Collect(const IterationStart& it, bool* stopped) 
   CollectReport rep;
   if (*stopped) return rep;
   rep.collect_seconds = core::SecondsSince(t0);
-  if (cfg_.mode == config::ServiceMode::kSync) {
+  if (schedule_.Pause(it.iteration, /*training=*/false, static_cast<int>(run_.store->size() - trained))) {
     // The actors finish their running episodes and send them; training waits
     // until each live actor reports paused with an empty outbox.
     const auto t1 = Now();
@@ -186,21 +200,21 @@ std::vector<uint8_t> Learner::BeginTraining(int, size_t n) {
 }
 
 void Learner::OnTrainStep(const policy::TrainStats& st, double samples_per_s) {
-  loop_->Locked([&](LearnerState& s) {
-    if (!st.skipped) s.loss = st.loss;
-    s.skipped_updates += st.skipped;
-    s.train_rate = samples_per_s;
-  });
+  core::MutexLock lock(progress_mu_);
+  if (!st.skipped) progress_.loss = st.loss;
+  progress_.skipped_updates += st.skipped;
+  progress_.samples_per_s = samples_per_s;
 }
 
 Status Learner::Publish(const store::Checkpoint& state) {
   const IterationLog& last = driver_->iterations().back();
-  loop_->Locked([&](LearnerState& s) {
-    s.iteration = static_cast<int>(state.iteration);
-    s.loss = last.train.loss;
-    s.train_rate = static_cast<double>(last.train.samples) / std::max(1e-6, last.train_seconds);
-    s.skipped_records = last.train.skipped_records;
-  });
+  loop_->Locked([&](LearnerState& s) { s.iteration = static_cast<int>(state.iteration); });
+  {
+    core::MutexLock lock(progress_mu_);
+    progress_.loss = last.train.loss;
+    progress_.samples_per_s = static_cast<double>(last.train.samples) / std::max(1e-6, last.train_seconds);
+    progress_.skipped_records = last.train.skipped_records;
+  }
   return out_->Weights(*run_.policy, state);
 }
 

@@ -114,6 +114,22 @@ TEST(DaggerSchedule, SupervisionSwitchesAndCompletion) {
   EXPECT_DOUBLE_EQ(s.Beta(2), 0.75 * 0.75);  // VLN-CE's p = 0.75
 }
 
+TEST(DaggerSchedule, OnePauseRuleForBothModes) {
+  // Teacher forcing collects 250, the iterations after it 100 each.
+  const char* dagger = "dagger:\n  update_size: 100\n  tf_episodes: 250\n  iterations: 4\n";
+  DaggerSchedule sync(*config::TrainConfig::FromYaml(std::string(dagger) + "service:\n  mode: sync\n"));
+  EXPECT_FALSE(sync.Pause(0, /*training=*/false, 249));
+  EXPECT_TRUE(sync.Pause(0, false, 250));  // iteration 0's episodes are in: pause, drain, train
+  EXPECT_TRUE(sync.Pause(1, false, 100));
+  EXPECT_FALSE(sync.Pause(0, /*training=*/true, 1000));  // paused already: nothing collects while it trains
+  DaggerSchedule async(*config::TrainConfig::FromYaml(std::string(dagger) + "service:\n  mode: async\n"));
+  EXPECT_FALSE(async.Pause(0, false, 1000));  // collecting: never paused
+  EXPECT_FALSE(async.Pause(0, true, 99));     // training 0: iteration 1's 100 are not all in
+  EXPECT_TRUE(async.Pause(0, true, 100));
+  EXPECT_FALSE(async.Pause(1, true, 99));
+  EXPECT_TRUE(async.Pause(1, true, 100));
+}
+
 TEST(DaggerSchedule, TeacherForcingPhaseHasItsOwnSizeAndEpochs) {
   auto c = *config::TrainConfig::FromYaml(
       "dagger:\n  update_size: 100\n  epochs: 3\n  tf_episodes: 250\n  tf_epochs: 8\n  iterations: 4\n");
