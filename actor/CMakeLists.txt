@@ -11,6 +11,6 @@ target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_polic
 # link), the collecting actor and the evaluation actor, and the wiring.
 add_library(law_actor_service learner_link.cc collecting_actor.cc eval_actor.cc service.cc)
 target_link_libraries(law_actor_service PUBLIC law_actor_lib law_config law_wire
-                      PRIVATE law_learner_core law_monitor nlohmann_json::nlohmann_json)
+                      PRIVATE law_wire_contract law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-actor actor_main.cc)
 target_link_libraries(law-actor PRIVATE law_actor_service law_config CLI11::CLI11)

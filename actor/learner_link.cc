@@ -7,7 +7,7 @@
 #include "common/core/fileio.h"
 #include "common/core/rng.h"
 #include "common/core/text.h"
-#include "learner/ingest.h"
+#include "common/wire/contract.h"
 
 namespace law::actor {
 
@@ -56,7 +56,7 @@ void LearnerLink::Refuse(const char* what, const std::string& why) {
 
 Status LearnerLink::Poll(Outbox* outbox) {
   auto c = control_in_->Take([&](const law_wire_Control& s) {
-    if (auto refused = learner::CheckControl(s)) return Refuse("run control", refused->message);
+    if (auto refused = wire::CheckControl(s)) return Refuse("run control", refused->message);
     Control c;
     c.run_id = s.run_id;
     c.incarnation = s.learner_incarnation;

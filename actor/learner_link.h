@@ -4,7 +4,7 @@
 // status it reports at 1 Hz (to DDS and to its metrics file). Both kinds of
 // actor (collecting, evaluating) talk to the learner through it.
 //
-// Every sample read is checked first (learner/ingest.h): a control sample of
+// Every sample read is checked first (common/wire/contract.h): a control sample of
 // another wire version, or one that breaks the contract, is refused with one
 // warning and ignored; weights whose CRC does not match are ignored.
 //

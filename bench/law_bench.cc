@@ -611,7 +611,7 @@ void BM_LoadEpisode(benchmark::State& state) {
   BenchStore s("load_episode.log");
   s.GrowTo(cfg.policy, 40);
   size_t i = 0;
-  const learner::RecordContract contract = learner::TrainingContract(cfg);
+  const store::RecordContract contract = learner::TrainingContract(cfg);
   for (auto _ : state) benchmark::DoNotOptimize(learner::LoadEpisode(s.store, i++ % s.store.size(), contract));
 }
 BENCHMARK(BM_LoadEpisode)->Unit(benchmark::kMillisecond)->MinTime(1.0);

@@ -2,9 +2,9 @@
 # every sample (ingest), the actor registry and the status mapping. Unit-tested
 # without DDS; also compiled by the clang build (tests/fuzz) with its
 # thread-safety analysis, and fuzzed there.
-add_library(law_learner_core ledger.cc ingest.cc ingestor.cc actor_registry.cc status.cc)
+add_library(law_learner_core ledger.cc ingestor.cc actor_registry.cc status.cc)
 target_include_directories(law_learner_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(law_learner_core PUBLIC law_store law_wire law_core PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(law_learner_core PUBLIC law_wire_contract law_store law_wire law_core PRIVATE nlohmann_json::nlohmann_json)
 if(LAW_FUZZ)
   return()  # the clang build (tests/fuzz) takes only the core
 endif()

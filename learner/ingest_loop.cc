@@ -84,13 +84,13 @@ void IngestLoop::Once() {
         for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
       });
   auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
-    if (auto r = CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
+    if (auto r = wire::CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
     if (!s.writers.Speaks(*status_in_, info.writer, a.actor_id)) return;
     if (s.registry.OnStatus(a, info.Arrival()) == ActorRegistry::Seen::kJoined)
       out_.Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
   });
   auto e = eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
-    if (auto refused = CheckEvalResult(r, run, version)) return in.Refuse(r.actor_id, *refused, "an evaluation");
+    if (auto refused = wire::CheckEvalResult(r, run, version)) return in.Refuse(r.actor_id, *refused, "an evaluation");
     if (!s.writers.Speaks(*eval_in_, info.writer, r.actor_id) || s.registry.Evaluated(r.actor_id, r.policy_version))
       return;
     s.registry.OnEvaluation(r.actor_id, r.policy_version);

@@ -2,7 +2,7 @@
 // thread waits on the DDS waitset and hands every sample to its part:
 // trajectories (taken in place) to the Ingestor, whose acks it publishes;
 // actor status to the ActorRegistry; evaluation results, checked, to
-// RUN/eval.jsonl. Each sample is checked first (ingest.h) and each handler is
+// RUN/eval.jsonl. Each sample is checked first (common/wire/contract.h) and each handler is
 // a boundary: what it throws refuses that sample; what escapes the thread's
 // loop ends the run with that error (Error()), never std::terminate.
 //

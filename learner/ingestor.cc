@@ -6,6 +6,14 @@
 
 namespace law::learner {
 
+using store::Refusal;
+using store::Refused;
+using wire::Accepted;
+using wire::CheckSender;
+using wire::CheckTrajectory;
+using wire::TrajectoryContext;
+using wire::Verdict;
+
 Ingestor::Ingestor(store::TrajectoryStore& store, const std::vector<store::TrajectoryKey>& keys, uint64_t run_id,
                    const store::Checkpoint& state, TrajectoryContext context, std::shared_ptr<spdlog::logger> log)
     : store_(store),

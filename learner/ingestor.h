@@ -1,5 +1,5 @@
 // The learner's append-then-ack step: a batch of trajectory samples (read in
-// place from DDS) is checked against the input contract (ingest.h), deduped
+// place from DDS) is checked against the wire contract (common/wire/contract.h), deduped
 // against the ledger, and what is accepted is appended to the durable store
 // with one fdatasync; only then is it in the ledger, and the senders are told
 // (the caller publishes the acks Ingest returns). Nothing refused or failed is
@@ -24,7 +24,7 @@
 #include "common/core/clock.h"
 #include "common/store/checkpoint.h"
 #include "common/store/trajectory_store.h"
-#include "learner/ingest.h"
+#include "common/wire/contract.h"
 #include "learner/ledger.h"
 #include "learner/status.h"
 
@@ -37,7 +37,7 @@ class Ingestor {
   // lag of the records already there). `context` is the contract of a sample;
   // its learner_version and watermark are filled per sample.
   Ingestor(store::TrajectoryStore& store, const std::vector<store::TrajectoryKey>& keys, uint64_t run_id,
-           const store::Checkpoint& state, TrajectoryContext context, std::shared_ptr<spdlog::logger> log);
+           const store::Checkpoint& state, wire::TrajectoryContext context, std::shared_ptr<spdlog::logger> log);
 
   // Checks, dedups and stores `batch` (writer_actor[i]: the actor id the
   // partition of sample i's writer names). `learner_version`: the newest
@@ -48,7 +48,7 @@ class Ingestor {
   // A sample too broken to parse.
   void RefuseUnparsed(const std::string& error);
   // Counts and logs a refusal of another sample type (status, eval).
-  void Refuse(std::optional<uint32_t> sender, const Refused& r, std::string_view what) {
+  void Refuse(std::optional<uint32_t> sender, const store::Refused& r, std::string_view what) {
     refusals_.Refuse(sender, r, what);
   }
 
@@ -58,7 +58,7 @@ class Ingestor {
   // Successful episodes among records [from, to).
   uint64_t Successes(size_t from, size_t to) const;
   uint64_t duplicates() const { return duplicates_; }
-  const RefusalLog& refusals() const { return refusals_; }
+  const wire::RefusalLog& refusals() const { return refusals_; }
   const std::string& store_error() const { return store_error_; }
   uint64_t store_refused_batches() const { return store_refused_batches_; }
   // The counters since the last call (and resets them).
@@ -69,10 +69,10 @@ class Ingestor {
 
  private:
   store::TrajectoryStore& store_;
-  TrajectoryContext context_;
+  wire::TrajectoryContext context_;
   std::shared_ptr<spdlog::logger> log_;
   Ledger ledger_;
-  RefusalLog refusals_;
+  wire::RefusalLog refusals_;
   std::vector<int32_t> lag_;
   std::vector<uint8_t> success_;  // per record: its episode's outcome
   uint64_t duplicates_ = 0;

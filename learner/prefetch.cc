@@ -8,7 +8,8 @@
 namespace law::learner {
 
 core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::TrajectoryStore& store, size_t index,
-                                                             const RecordContract& contract, SkippedRecord* skipped) {
+                                                             const store::RecordContract& contract,
+                                                             SkippedRecord* skipped) {
   auto skip = [&](std::string why) -> std::optional<policy::EpisodeData> {
     if (skipped) *skipped = {index, std::move(why)};
     return std::nullopt;
@@ -23,13 +24,13 @@ core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::Trajec
   const std::string origin = fmt::format("{}: record {}", store.path(), index);
   auto rec = store::DecodeTrajectory(*bytes, origin);
   if (!rec.ok()) return skip(rec.status().ToString());
-  if (auto refused = CheckRecord(store::Summarize(*rec), contract))
+  if (auto refused = store::CheckRecord(store::Summarize(*rec), contract))
     return skip(fmt::format("{}: {} ({})", origin, refused->message, Name(refused->kind)));
   return std::optional<policy::EpisodeData>(ToEpisodeData(*rec));
 }
 
 BatchPrefetcher::BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                                 RecordContract contract, size_t depth, std::vector<uint8_t> held)
+                                 store::RecordContract contract, size_t depth, std::vector<uint8_t> held)
     : store_(store),
       order_(std::move(order)),
       batch_size_(std::max<size_t>(1, batch_size)),

@@ -7,7 +7,7 @@
 // (depth + 2) batches whatever the store's size.
 //
 // Records training cannot use (damaged in a way the store's CRC missed, written
-// by another build, or outside the record contract of learner/ingest.h) are
+// by another build, or outside the record contract of common/store/record_contract.h) are
 // left out of their batch and listed in Batch::skipped; they never stop the
 // stream. A record that cannot be read (an I/O error) ends it: the batches
 // before it are delivered in order, then its Status (naming the store and the
@@ -30,8 +30,8 @@
 
 #include "common/core/status.h"
 #include "common/policy/policy.h"
+#include "common/store/record_contract.h"
 #include "common/store/trajectory_store.h"
-#include "learner/ingest.h"
 
 namespace law::learner {
 
@@ -52,7 +52,7 @@ struct Batch {
 // ahead of the consumer. A record it cannot use is a SkippedRecord in *skipped
 // (and an empty result); a read error is the error.
 core::Result<std::optional<policy::EpisodeData>> LoadEpisode(const store::TrajectoryStore& store, size_t index,
-                                                             const RecordContract& contract,
+                                                             const store::RecordContract& contract,
                                                              SkippedRecord* skipped = nullptr);
 
 class BatchPrefetcher {
@@ -63,7 +63,7 @@ class BatchPrefetcher {
   // shorter). Record i with held[i] != 0 (i < held.size()) is not read: the
   // consumer has it already (the trainer's feature cache). Starts the thread.
   BatchPrefetcher(const store::TrajectoryStore& store, std::vector<size_t> order, size_t batch_size,
-                  RecordContract contract, size_t depth = kDefaultDepth, std::vector<uint8_t> held = {});
+                  store::RecordContract contract, size_t depth = kDefaultDepth, std::vector<uint8_t> held = {});
   ~BatchPrefetcher();
   BatchPrefetcher(const BatchPrefetcher&) = delete;
   BatchPrefetcher& operator=(const BatchPrefetcher&) = delete;
@@ -82,7 +82,7 @@ class BatchPrefetcher {
   const store::TrajectoryStore& store_;
   const std::vector<size_t> order_;
   const size_t batch_size_;
-  const RecordContract contract_;
+  const store::RecordContract contract_;
   const size_t depth_;
   const std::vector<uint8_t> held_;
 

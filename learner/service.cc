@@ -66,7 +66,7 @@ class Learner : public IterationHooks {
   // any readers; the policy and the driver belong to the main thread (the
   // driver's counters, which the ingest thread reads, are atomics).
   OpenedRun run_;
-  EpisodeIndex episodes_;
+  wire::EpisodeIndex episodes_;
   std::unique_ptr<DaggerDriver> driver_;
   std::unique_ptr<wire::Participant> pp_;
   std::unique_ptr<Publisher> out_;
@@ -97,7 +97,7 @@ Status Learner::Open() {
   log_->info("run {:016x} ('{}'): {} trajectories stored, iteration {}, weights version {}; appends {}", run_id,
              opt_.run_name, run_.store->size(), run_.state.iteration, run_.state.policy_version,
              run_.store->direct_io() ? "with O_DIRECT" : "through the page cache");
-  TrajectoryContext context;  // the contract of a trajectory sample (ingest.h)
+  wire::TrajectoryContext context;  // the contract of a trajectory sample (common/wire/contract.h)
   context.max_record_bytes = cfg_.max_record_bytes;
   context.record = TrainingContract(cfg_);
   context.episodes = &episodes_;

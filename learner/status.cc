@@ -48,7 +48,7 @@ void LearnerNumbers::SetIngest(const IngestInterval& iv, double seconds) {
 
 nlohmann::json ToJson(const LearnerNumbers& n) {
   nlohmann::json refused = nlohmann::json::object();
-  for (size_t k = 0; k < kNumRefusals; ++k) refused[Name(static_cast<Refusal>(k))] = n.refused[k];
+  for (size_t k = 0; k < store::kNumRefusals; ++k) refused[store::Name(static_cast<store::Refusal>(k))] = n.refused[k];
   nlohmann::json actors = nlohmann::json::object();
   for (const auto& a : n.actors)
     actors[std::to_string(a.id)] = {

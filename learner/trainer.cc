@@ -11,8 +11,8 @@
 
 namespace law::learner {
 
-RecordContract TrainingContract(const config::TrainConfig& c) {
-  RecordContract r;
+store::RecordContract TrainingContract(const config::TrainConfig& c) {
+  store::RecordContract r;
   r.max_steps = c.max_steps;
   r.vocab_size = c.policy.vocab_size;
   r.depth_size = c.policy.depth_size;
@@ -75,7 +75,7 @@ core::Result<TrainReport> Trainer::TrainIteration(const store::TrajectoryStore& 
   rep.lr = LearningRate(iteration);
   rep.records = m;
   rep.excluded = n - m;
-  const RecordContract contract = TrainingContract(cfg_);
+  const store::RecordContract contract = TrainingContract(cfg_);
   std::set<size_t> skipped;
   std::vector<double> norms;
   double loss_sum = 0, acc_sum = 0, norm_sum = 0;

@@ -15,7 +15,7 @@
 // and one set of encoder weights (dropped when either changes).
 //
 // What it cannot use it leaves out, counted, and never fails for: a record
-// that does not decode or breaks the record contract (learner/ingest.h) is
+// that does not decode or breaks the record contract (common/store/record_contract.h) is
 // skipped (named in one warning per record); a step whose loss or gradient is
 // not finite makes no update (the policy skips it). Only a read error of the
 // store fails an iteration.
@@ -30,8 +30,8 @@
 
 #include "common/config/train_config.h"
 #include "common/policy/policy.h"
+#include "common/store/record_contract.h"
 #include "common/store/trajectory_store.h"
-#include "learner/ingest.h"
 
 namespace law::learner {
 
@@ -59,7 +59,7 @@ struct TrainReport {
 };
 
 // The record contract training applies (the config's collection and policy sizes).
-RecordContract TrainingContract(const config::TrainConfig& config);
+store::RecordContract TrainingContract(const config::TrainConfig& config);
 
 class Trainer {
  public:

@@ -3,7 +3,7 @@
 # decoder, the trajectory store's reader, the VLN-CE dataset reader, the scene loader,
 # and the samples the learner and `law top` read off the wire (the in-place trajectory
 # parser, the actor and learner status and the evaluation result through Cyclone's
-# deserialiser), each followed by the input contract (learner/ingest.h). The build
+# deserialiser), each followed by the input contract (common/wire/contract.h). The build
 # also runs clang's thread-safety analysis (-Werror=thread-safety) over the annotated locks.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]   build build-fuzz/, run each target SECONDS (20)
 #   scripts/fuzz.sh --build                 only build

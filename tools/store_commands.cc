@@ -37,7 +37,7 @@ struct StoreArgs {
   bool labels = false;  // list: each record's oracle labels too
 };
 
-// The records training cannot use (learner/ingest.h CheckRecord against the
+// The records training cannot use (common/store/record_contract.h CheckRecord against the
 // run's RUN/config.yaml): their indices with why, in store order. nullopt
 // without a config.yaml to check against.
 core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusable(const std::string& run_dir,
@@ -46,7 +46,7 @@ core::Result<std::optional<std::vector<std::pair<size_t, std::string>>>> Unusabl
   using Found = std::optional<std::vector<std::pair<size_t, std::string>>>;
   if (!std::filesystem::exists(dir / "config.yaml")) return Found();
   LAW_ASSIGN_OR_RETURN(auto cfg, config::TrainConfig::FromFile((dir / "config.yaml").string()));
-  const learner::RecordContract contract = learner::TrainingContract(cfg);
+  const store::RecordContract contract = learner::TrainingContract(cfg);
   std::vector<std::pair<size_t, std::string>> out;
   for (size_t i = 0; i < s.size(); ++i) {
     learner::SkippedRecord why;

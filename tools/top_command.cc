@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "common/core/process.h"
+#include "common/wire/contract.h"
 #include "common/wire/dds.h"
 #include "common/wire/protocol.h"
-#include "learner/ingest.h"
 #include "tools/commands.h"
 
 namespace law::tools {
@@ -81,17 +81,17 @@ Status RunTop(const TopArgs& a) {
   while (!core::StopRequested()) {
     const auto next = Clock::now() + std::chrono::seconds(1);
     while (Clock::now() < next && !core::StopRequested()) {
-      // Every sample is checked before use (learner/ingest.h); the view keeps
+      // Every sample is checked before use (common/wire/contract.h); the view keeps
       // numbers only, and a refused sample is counted by kind, not shown.
       LAW_RETURN_IF_ERROR(lr.Take([&](const law_wire_LearnerStatus& s) {
-                              if (auto r = learner::CheckLearnerStatus(s))
-                                ++ignored[learner::Name(r->kind)];
+                              if (auto r = wire::CheckLearnerStatus(s))
+                                ++ignored[store::Name(r->kind)];
                               else
                                 learner = s;
                             }).status());
       LAW_RETURN_IF_ERROR(ar.Take([&](const law_wire_ActorStatus& s) {
-                              if (auto r = learner::CheckActorStatus(s, 0))
-                                ++ignored[learner::Name(r->kind)];
+                              if (auto r = wire::CheckActorStatus(s, 0))
+                                ++ignored[store::Name(r->kind)];
                               else if (actors.size() < 4096 || actors.count(s.actor_id))
                                 actors[s.actor_id] = {s, Clock::now()};
                             }).status());

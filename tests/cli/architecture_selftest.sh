@@ -21,9 +21,9 @@ copy "$DIR/nocmake"
 rm "$DIR/nocmake/learner/CMakeLists.txt"
 check "a missing CMakeLists.txt fails" "! python3 $T $DIR/nocmake > $DIR/nocmake.log && grep -q 'learner/CMakeLists.txt: missing' $DIR/nocmake.log"
 copy "$DIR/nolink"
-sed -i 's/target_link_libraries(law_learner_core PUBLIC law_store law_wire law_core/target_link_libraries(law_learner_core PUBLIC law_wire law_core/' "$DIR/nolink/learner/CMakeLists.txt"
+sed -i 's/target_link_libraries(law_wire_contract PUBLIC law_wire law_store law_core)/target_link_libraries(law_wire_contract PUBLIC law_wire law_core)/' "$DIR/nolink/common/wire/CMakeLists.txt"
 check "an include whose link was removed fails" \
-  "! python3 $T $DIR/nolink > $DIR/nolink.log && grep -q 'target law_learner_core includes common/store/' $DIR/nolink.log"
+  "! python3 $T $DIR/nolink > $DIR/nolink.log && grep -q 'target law_wire_contract includes common/store/' $DIR/nolink.log"
 # An upward include with the link that makes it compile: common/store using the learner.
 copy "$DIR/upward"
 sed -i '1a #include "learner/ledger.h"' "$DIR/upward/common/store/trajectory_store.cc"

@@ -68,7 +68,7 @@ def read_targets(src, problems):
             for args in calls(text, call):
                 if not args or not args[0].startswith("law"):
                     continue
-                sources = [a for a in args[1:] if a.endswith(".cc")]
+                sources = [a for a in args[1:] if a.endswith((".cc", ".h"))]
                 targets[args[0]] = {"dir": d, "sources": sources, "executable": exe,
                                     "links": {"PUBLIC": [], "PRIVATE": [], "INTERFACE": []}}
         for args in calls(text, "target_link_libraries"):
@@ -129,15 +129,16 @@ def usable(targets, t):
 
 def owners(src, targets):
     """{header path relative to SRC: owning target}: a header belongs to the
-    target that compiles the .cc of its name, else (header-only code) to the
-    only target of its folder, or to the folder's only executable."""
+    target that compiles the .cc of its name or lists it among its sources,
+    else (header-only code) to the only target of its folder, or to the
+    folder's only executable."""
     own, by_dir, exes = {}, {}, {}
     for t, info in targets.items():
         by_dir.setdefault(info["dir"], []).append(t)
         if info["executable"]:
             exes.setdefault(info["dir"], []).append(t)
-        for s in info["sources"]:
-            h = os.path.join(info["dir"], s[:-3] + ".h")
+        for s in info["sources"]:  # a .cc owns its .h; a header listed as a source is its target's
+            h = os.path.join(info["dir"], s if s.endswith(".h") else s[:-3] + ".h")
             own[os.path.relpath(h, src)] = t
     for d, ts in by_dir.items():
         for f in os.listdir(d):
@@ -203,7 +204,7 @@ def check_includes(src, targets, problems, layers=None):
     for t, info in sorted(targets.items()):
         allowed = usable(targets, t)
         files = [os.path.join(info["dir"], s) for s in info["sources"]]
-        files += [f[:-3] + ".h" for f in files if os.path.isfile(f[:-3] + ".h")]
+        files += [f[:-3] + ".h" for f in files if f.endswith(".cc") and os.path.isfile(f[:-3] + ".h")]
         for f in files:
             if not os.path.isfile(f):
                 problems.append(f"{os.path.relpath(f, src)}: listed by target {t} but missing")

@@ -1,5 +1,5 @@
 // An actor status sample from any bytes, as the learner and `law top` take it
-// (Cyclone's deserialiser), then the contract (learner/ingest.h
+// (Cyclone's deserialiser), then the contract (common/wire/contract.h
 // CheckActorStatus). Beyond "no crash, no leak, no UB": what the contract
 // accepts, every consumer can use: the registry takes it, the state has a
 // name, and the numbers the metrics line and `law top` print are finite.
@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "common/wire/contract.h"
 #include "learner/actor_registry.h"
-#include "learner/ingest.h"
 #include "tests/fuzz/cdr_sample.h"
 #include "tests/fuzz/fuzz_input.h"
 
@@ -32,7 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::QuietLogs();
   law_wire_ActorStatus s;
   if (!Type().FromCdr(fuzz::AsView(data, size), &s)) return 0;
-  if (!learner::CheckActorStatus(s, 0) && !learner::CheckActorStatus(s, s.run_id)) {
+  if (!wire::CheckActorStatus(s, 0) && !wire::CheckActorStatus(s, s.run_id)) {
     if (!wire::FromWire<wire::ActorState>(s.state)) Fail("accepted a state with no name");
     for (double v : {s.steps_per_s, double(s.share_render), double(s.share_label), double(s.share_inference),
                      double(s.share_waiting), s.rss_mb})

@@ -1,5 +1,5 @@
 // An evaluation result from any bytes, as the learner takes it (Cyclone's
-// deserialiser), then the contract (learner/ingest.h CheckEvalResult). What is
+// deserialiser), then the contract (common/wire/contract.h CheckEvalResult). What is
 // accepted must become its RUN/eval.jsonl line (nlohmann::json throws on a
 // string that is not UTF-8: that killed the learner once) and read back with
 // the same split and metrics.
@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
-#include "learner/ingest.h"
+#include "common/wire/contract.h"
 #include "learner/status.h"
 #include "tests/fuzz/cdr_sample.h"
 #include "tests/fuzz/fuzz_input.h"
@@ -38,7 +38,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::QuietLogs();
   law_wire_EvalResult r;
   if (!Type().FromCdr(fuzz::AsView(data, size), &r)) return 0;
-  if (!learner::CheckEvalResult(r, r.run_id, r.policy_version)) {
+  if (!wire::CheckEvalResult(r, r.run_id, r.policy_version)) {
     std::string line;
     try {
       line = learner::EvalLine(r, 1.0);

@@ -1,12 +1,12 @@
 // A learner status sample from any bytes, as `law top` takes it (Cyclone's
-// deserialiser), then the contract (learner/ingest.h CheckLearnerStatus):
+// deserialiser), then the contract (common/wire/contract.h CheckLearnerStatus):
 // what is accepted has a phase with a name and finite numbers to print.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
+#include "common/wire/contract.h"
 #include "common/wire/protocol.h"
-#include "learner/ingest.h"
 #include "tests/fuzz/cdr_sample.h"
 #include "tests/fuzz/fuzz_input.h"
 
@@ -30,7 +30,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::QuietLogs();
   law_wire_LearnerStatus s;
   if (!Type().FromCdr(fuzz::AsView(data, size), &s)) return 0;
-  if (!learner::CheckLearnerStatus(s)) {
+  if (!wire::CheckLearnerStatus(s)) {
     if (!wire::FromWire<wire::LearnerPhase>(s.phase)) Fail("accepted a phase with no name");
     for (double v : {s.beta, s.ingest_trajectories_per_s, s.ingest_steps_per_s, s.ingest_mb_per_s,
                      s.train_samples_per_s, s.loss, s.lag_min, s.lag_mean, s.lag_max, s.rss_mb})

@@ -1,6 +1,6 @@
 // A trajectory sample from any bytes, as the learner takes it: in place
 // (wire::ParseTrajectoryCdr over the serialized sample), then the whole
-// contract (learner/ingest.h CheckTrajectorySample). Beyond "no crash, no
+// contract (common/wire/contract.h CheckTrajectorySample). Beyond "no crash, no
 // leak, no UB": what the contract accepts, training can use: the record
 // decodes in full, satisfies the trainer's record contract, and agrees with
 // the sample's key.
@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "common/wire/cdr.h"
-#include "learner/ingest.h"
+#include "common/wire/contract.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace {
@@ -27,23 +27,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!v.ok()) return 0;
   // The seeds' contract (tests/fuzz/make_seeds.cc): run 7, episodes "100".."104"
   // in the seeds' scene, 4x4 sensors, vocabulary 200, max_steps 20.
-  static const learner::EpisodeIndex episodes = [] {
-    learner::EpisodeIndex e;
+  static const wire::EpisodeIndex episodes = [] {
+    wire::EpisodeIndex e;
     for (int i = 100; i < 105; ++i) e[std::to_string(i)] = "procedural/house_0/house_0.glb";
     return e;
   }();
-  learner::TrajectoryContext c;
+  wire::TrajectoryContext c;
   c.run_id = 7;
   c.learner_version = 3;
   c.watermark = 0;
   c.record = {20, 200, 4, 4};
   c.episodes = &episodes;
   c.split = "the seeds' split";
-  const auto verdict = learner::CheckTrajectorySample(*v, v->actor_id, c);
-  if (const auto* a = std::get_if<learner::Accepted>(&verdict)) {
+  const auto verdict = wire::CheckTrajectorySample(*v, v->actor_id, c);
+  if (const auto* a = std::get_if<wire::Accepted>(&verdict)) {
     auto rec = store::DecodeTrajectory(v->record, "fuzz");
     if (!rec.ok()) Fail("accepted a record that does not decode");
-    if (learner::CheckRecord(store::Summarize(*rec), c.record)) Fail("accepted a record training cannot use");
+    if (store::CheckRecord(store::Summarize(*rec), c.record)) Fail("accepted a record training cannot use");
     if (rec->steps.size() != a->steps || rec->actor_id != v->actor_id || rec->seq != v->seq)
       Fail("the accepted record disagrees with its sample");
   }

@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "common/core/text.h"
+#include "common/wire/contract.h"
 #include "common/wire/protocol.h"
 #include "learner/actor_registry.h"
-#include "learner/ingest.h"
 #include "learner/ingestor.h"
 #include "learner/ledger.h"
 #include "learner/status.h"
@@ -22,6 +22,29 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+// The contracts (common/store/record_contract.h, common/wire/contract.h) are
+// tested here beside the ingestor that applies them.
+using store::CheckRecord;
+using store::kMaxIdBytes;
+using store::kMaxNameBytes;
+using store::kMaxTokens;
+using store::kNumRefusals;
+using store::RecordContract;
+using store::Refusal;
+using store::Refused;
+using wire::Accepted;
+using wire::CheckActorStatus;
+using wire::CheckControl;
+using wire::CheckEvalResult;
+using wire::CheckLearnerStatus;
+using wire::CheckSender;
+using wire::CheckTrajectory;
+using wire::CheckTrajectorySample;
+using wire::EpisodeIndex;
+using wire::kMaxSeqAhead;
+using wire::RefusalLog;
+using wire::TrajectoryContext;
+using wire::Verdict;
 
 // A logger whose lines a test can read back.
 struct CapturedLog {

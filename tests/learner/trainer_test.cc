@@ -73,7 +73,7 @@ store::TrajectoryStore MakeStore(const std::string& path, int n, std::vector<siz
 }
 
 // The contract Record() satisfies (TinyPolicy's 16x16 sensors and 50 words).
-RecordContract Contract() { return {500, 50, 16, 16}; }
+store::RecordContract Contract() { return {500, 50, 16, 16}; }
 
 void ExpectSameEpisode(const policy::EpisodeData& a, const policy::EpisodeData& b, size_t record) {
   SCOPED_TRACE("record " + std::to_string(record));
