@@ -10,12 +10,14 @@
 # evaluates it on val_unseen. It restarts an actor that dies, stops everything
 # cleanly on Ctrl-C (resume with --resume), and plots the run.
 #
-#   deploy/run-local.sh [--quick] [--actors N] [--run-dir DIR] [--config FILE] [--resume] [--eval-actor]
-#                       [--secure] [--no-eval] [--set key=value ...]
+#   deploy/run-local.sh [--quick] [--actors N] [--run-dir DIR] [--run NAME] [--config FILE] [--resume]
+#                       [--eval-actor] [--secure] [--no-eval] [--set key=value ...]
 #
 # --quick: the pipeline check instead (~1 min): the CPU default config on a small
 # generated dataset for two tiny iterations (ITERATIONS, UPDATE_SIZE, EPOCHS, ENVS
 # override them), the last checkpoint evaluated; it does not train a useful agent.
+# --run: the run's name, which prefixes its DDS topics (default: DIR's last part;
+# two runs of one name on one DDS domain would talk to each other's processes).
 # --config: another training config, used as it is with --set on top (DATASET
 # names its dataset). --no-eval: skip the final evaluation. LAW_NO_SETUP=1 skips
 # scripts/setup.sh (already built); LAW_DOMAIN=N puts the run on DDS domain N.
@@ -31,6 +33,7 @@ cd "$(dirname "$0")/.."
 
 ACTORS=2
 RUN_DIR=runs/local/service
+RUN_NAME=""
 RESUME=()
 EVAL_ACTOR=0
 SECURE=0
@@ -43,13 +46,14 @@ while [ $# -gt 0 ]; do
     --quick) QUICK=1; shift ;;
     --actors) ACTORS="$2"; shift 2 ;;
     --run-dir) RUN_DIR="$2"; shift 2 ;;
+    --run) RUN_NAME="$2"; shift 2 ;;
     --resume) RESUME=(--resume); shift ;;
     --eval-actor) EVAL_ACTOR=1; shift ;;
     --secure) SECURE=1; shift ;;
     --config) CONFIG="$2"; shift 2 ;;
     --no-eval) FINAL_EVAL=0; shift ;;
     --set) SETS+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "run-local: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -84,7 +88,7 @@ if [ ${#RESUME[@]} -eq 0 ] && [ -e "$RUN_DIR/run.json" ]; then
   echo "run-local: $RUN_DIR already holds a run: continue it with --resume, or remove it" >&2
   exit 1
 fi
-RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
+RUN_NAME=${RUN_NAME:-$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')}
 LOGS="$RUN_DIR/logs"
 mkdir -p "$LOGS"
 TOP="$BIN/law top --run $RUN_NAME"

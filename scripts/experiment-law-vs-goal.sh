@@ -179,6 +179,9 @@ export LAW_NO_SETUP=1
 BIN=build/bin
 mkdir -p "$OUT"
 OUT_ABS=$(cd "$OUT" && pwd)
+# Every run's DDS name carries this experiment's: two experiments on one machine
+# (or one DDS domain) never reach each other's learners or actors.
+RUN_TAG=$(printf '%s' "$OUT_ABS" | sha256sum | cut -c1-8)
 # One config for the whole experiment: a second call must not mix settings
 # (comments aside).
 settings() { grep -v -e '^[[:space:]]*#' -e '^[[:space:]]*$' "$1"; }
@@ -336,7 +339,8 @@ train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
     note_call
     local t=$(date +%s) enc=()
     [ ${#PRETRAIN[@]} -gt 0 ] && enc=(--set policy.encoders="$OUT_ABS/datasets/$ds/encoders.law" --set policy.freeze_encoders=true)
-    DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --config "$OUT/config.yaml" --actors "$ACTORS" \
+    DATASET="$OUT/datasets/$ds" deploy/run-local.sh --run-dir "$dir" --run "${name//-/_}_$RUN_TAG" \
+      --config "$OUT/config.yaml" --actors "$ACTORS" \
       --no-eval "${resume[@]}" --set seed="$seed" --set dagger.supervision="$sup" "${enc[@]}" \
       --set checkpoints.keep=$((ITERATIONS + 1)) > "$OUT/runs/$name.log" 2>&1 || {
       echo "experiment: run $name failed (see $OUT/runs/$name.log; run the script again to resume it)" >&2
