@@ -9,7 +9,7 @@ target_link_libraries(law_actor_lib PUBLIC law_sim law_oracle law_eval law_polic
 
 # law-actor: the service's collecting / evaluating process: its wire (learner
 # link), the collecting actor and the evaluation actor, and the wiring.
-add_library(law_actor_service learner_link.cc collecting_actor.cc eval_actor.cc service.cc)
+add_library(law_actor_service learner_channel.h learner_link.cc collecting_actor.cc eval_actor.cc service.cc)
 target_link_libraries(law_actor_service PUBLIC law_actor_lib law_config law_wire
                       PRIVATE law_wire_contract law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-actor actor_main.cc)

@@ -4,6 +4,7 @@
 
 #include "common/core/crash_point.h"
 #include "common/core/process.h"
+#include "common/wire/topics.h"
 
 namespace law::actor {
 
@@ -11,7 +12,7 @@ using core::Status;
 using wire::ActorState;
 
 CollectingActor::CollectingActor(const config::TrainConfig& config, const ActorOptions& options,
-                                 std::unique_ptr<LearnerLink> link, eval::SplitWorlds split,
+                                 std::unique_ptr<LearnerChannel> link, eval::SplitWorlds split,
                                  std::shared_ptr<spdlog::logger> log)
     : cfg_(config),
       opt_(options),

@@ -11,16 +11,18 @@
 #include <memory>
 
 #include "actor/collector.h"
-#include "actor/learner_link.h"
+#include "actor/learner_channel.h"
 #include "actor/outbox.h"
 #include "actor/sender.h"
+#include "actor/service.h"
 #include "common/config/train_config.h"
+#include "common/core/log.h"
 
 namespace law::actor {
 
 class CollectingActor {
  public:
-  CollectingActor(const config::TrainConfig& config, const ActorOptions& options, std::unique_ptr<LearnerLink> link,
+  CollectingActor(const config::TrainConfig& config, const ActorOptions& options, std::unique_ptr<LearnerChannel> link,
                   eval::SplitWorlds split, std::shared_ptr<spdlog::logger> log);
   core::Status Run();
 
@@ -35,7 +37,7 @@ class CollectingActor {
 
   const config::TrainConfig cfg_;
   const ActorOptions opt_;
-  std::unique_ptr<LearnerLink> link_;
+  std::unique_ptr<LearnerChannel> link_;
   eval::SplitWorlds split_;
   std::shared_ptr<spdlog::logger> log_;
 

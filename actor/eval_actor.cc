@@ -6,6 +6,7 @@
 
 #include "actor/policy_eval.h"
 #include "common/core/process.h"
+#include "common/wire/topics.h"
 
 namespace law::actor {
 
@@ -14,7 +15,7 @@ using core::Status;
 using wire::ActorState;
 
 EvaluationActor::EvaluationActor(const config::TrainConfig& config, const ActorOptions& options,
-                                 std::unique_ptr<LearnerLink> link, eval::SplitWorlds split,
+                                 std::unique_ptr<LearnerChannel> link, eval::SplitWorlds split,
                                  std::shared_ptr<spdlog::logger> log)
     : cfg_(config), opt_(options), link_(std::move(link)), split_(std::move(split)), log_(std::move(log)) {
   if (opt_.eval_episodes > 0 && static_cast<size_t>(opt_.eval_episodes) < split_.split.data.episodes.size())
@@ -46,26 +47,14 @@ Status EvaluationActor::Run() {
     if (job.valid() && job.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       auto r = job.get();
       if (!r.ok()) return r.status().WithContext(fmt::format("evaluating weights {}", job_version));
-      const metrics::MetricMeans& m = *r;
-      law_wire_EvalResult e{};
-      e.actor_id = opt_.actor_id;
-      e.policy_version = job_version;
+      EvalReport e;
       e.run_id = link_->control()->run_id;
-      e.iteration = static_cast<uint32_t>(job_version);
-      const std::string split = opt_.eval_split;
-      e.split = wire::BorrowString(split);
-      e.episodes = static_cast<uint32_t>(m.episodes);
-      e.tl = m.tl;
-      e.ne = m.ne;
-      e.os = m.os;
-      e.sr = m.success;
-      e.spl = m.spl;
-      e.ndtw = m.ndtw;
-      e.sdtw = m.sdtw;
-      e.wa = m.wa;
+      e.policy_version = job_version;
+      e.split = opt_.eval_split;
+      e.means = *r;
       LAW_RETURN_IF_ERROR(link_->PublishEval(e));
-      log_->info("weights {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", job_version, split, e.episodes,
-                 e.sr, e.spl, e.ndtw);
+      log_->info("weights {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", job_version, e.split,
+                 e.means.episodes, e.means.success, e.means.spl, e.means.ndtw);
       last_done = job_version;
       any_done = true;
     }

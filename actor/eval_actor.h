@@ -8,15 +8,17 @@
 
 #include <memory>
 
-#include "actor/learner_link.h"
+#include "actor/learner_channel.h"
+#include "actor/service.h"
 #include "common/config/train_config.h"
+#include "common/core/log.h"
 #include "common/eval/evaluator.h"
 
 namespace law::actor {
 
 class EvaluationActor {
  public:
-  EvaluationActor(const config::TrainConfig& config, const ActorOptions& options, std::unique_ptr<LearnerLink> link,
+  EvaluationActor(const config::TrainConfig& config, const ActorOptions& options, std::unique_ptr<LearnerChannel> link,
                   eval::SplitWorlds split, std::shared_ptr<spdlog::logger> log);
   core::Status Run();
 
@@ -25,7 +27,7 @@ class EvaluationActor {
 
   const config::TrainConfig cfg_;
   const ActorOptions opt_;
-  std::unique_ptr<LearnerLink> link_;
+  std::unique_ptr<LearnerChannel> link_;
   eval::SplitWorlds split_;
   std::shared_ptr<spdlog::logger> log_;
   TimePoint tick_{};

@@ -163,6 +163,26 @@ void LearnerLink::Report(const ActorReport& r, const Outbox* outbox) {
   status_json_ = std::move(j);
 }
 
+Status LearnerLink::PublishEval(const EvalReport& r) {
+  law_wire_EvalResult e{};
+  e.actor_id = opt_.actor_id;
+  e.policy_version = r.policy_version;
+  e.run_id = r.run_id;
+  e.iteration = static_cast<uint32_t>(r.policy_version);
+  e.split = wire::BorrowString(r.split);
+  const metrics::MetricMeans& m = r.means;
+  e.episodes = static_cast<uint32_t>(m.episodes);
+  e.tl = m.tl;
+  e.ne = m.ne;
+  e.os = m.os;
+  e.sr = m.success;
+  e.spl = m.spl;
+  e.ndtw = m.ndtw;
+  e.sdtw = m.sdtw;
+  e.wa = m.wa;
+  return eval_out_->Write(e);
+}
+
 double LearnerLink::Wait(double seconds) {
   const auto t0 = core::SteadyClock::now();
   ws_->Wait(seconds);

@@ -20,6 +20,7 @@
 #include <set>
 #include <string>
 
+#include "actor/learner_channel.h"
 #include "actor/outbox.h"
 #include "actor/service.h"
 #include "common/core/log.h"
@@ -31,69 +32,37 @@
 
 namespace law::actor {
 
-// The learner's run control, copied out of its DDS sample.
-struct Control {
-  uint64_t run_id = 0, incarnation = 0, policy_version = 0;
-  int iteration = 0, iterations = 0;
-  double beta = 1;
-  std::string supervision;
-  wire::Command phase = wire::Command::kCollect;
-  bool async = false;
-};
-
-struct Weights {
-  uint64_t version = 0;
-  uint32_t crc = 0;
-  std::string config_json, state;
-};
-
-// Where the learner says this actor stands.
-struct AckState {
-  uint64_t incarnation = 0;  // 0: no ack from any learner yet
-  store::DurableSeqs durable;
-};
-
-// What the actor reports each second.
-struct ActorReport {
-  wire::ActorState state = wire::ActorState::kWaitLearner;
-  uint32_t iteration = 0;
-  uint64_t policy_version = 0;
-  uint32_t weights_crc = 0;
-  uint64_t steps = 0, episodes = 0;
-  double steps_per_s = 0;
-  float share_render = 0, share_label = 0, share_inference = 0, share_waiting = 0;
-};
-
-class LearnerLink {
+// The learner channel over DDS.
+class LearnerLink : public LearnerChannel {
  public:
   static core::Result<std::unique_ptr<LearnerLink>> Open(const ActorOptions& options, bool eval_actor,
                                                          std::shared_ptr<spdlog::logger> log);
 
   // Takes what arrived: the newest run control, the newest weights (kept as
   // pending until taken), acks of this actor (applied to `outbox`, if given).
-  core::Status Poll(Outbox* outbox);
-  const std::optional<Control>& control() const { return control_; }
-  bool has_pending_weights() const { return pending_.has_value(); }
-  std::optional<Weights> TakePendingWeights();
+  core::Status Poll(Outbox* outbox) override;
+  const std::optional<Control>& control() const override { return control_; }
+  bool has_pending_weights() const override { return pending_.has_value(); }
+  std::optional<Weights> TakePendingWeights() override;
   // Weights of this version are applied: the same version is not pending again.
-  void AppliedVersion(uint64_t version) { applied_ = version; }
-  const AckState& ack() const { return ack_; }
+  void AppliedVersion(uint64_t version) override { applied_ = version; }
+  const AckState& ack() const override { return ack_; }
 
   // Sends everything in `outbox` that is due again to the current learner.
-  core::Status Resend(Outbox& outbox, double resend_seconds);
+  core::Status Resend(Outbox& outbox, double resend_seconds) override;
   // Writes `e` as trajectory `seq` of run `run_id`. Thread-safe (it reads only
   // what is fixed at Open), for the sending thread.
-  core::Status WriteTrajectory(uint64_t run_id, uint64_t seq, const Outbox::Entry& e) const;
+  core::Status WriteTrajectory(uint64_t run_id, uint64_t seq, const Outbox::Entry& e) const override;
   bool LearnerMatched() const { return traj_out_->Matched() > 0; }
-  core::Status PublishEval(const law_wire_EvalResult& e) { return eval_out_->Write(e); }
+  core::Status PublishEval(const EvalReport& e) override;
   // Publishes `r` (with the outbox's size) on the status topic and as the
   // metrics file's next line.
-  void Report(const ActorReport& r, const Outbox* outbox);
+  void Report(const ActorReport& r, const Outbox* outbox) override;
 
   // Blocks on the DDS waitset (new control, weights, acks) for up to `seconds`;
   // returns the seconds waited.
-  double Wait(double seconds);
-  const std::string& run_name() const { return opt_.run_name; }
+  double Wait(double seconds) override;
+  const std::string& run_name() const override { return opt_.run_name; }
 
  private:
   LearnerLink(ActorOptions opt, bool eval_actor, std::shared_ptr<spdlog::logger> log)

@@ -47,6 +47,7 @@ law_add_test(config_test SOURCES config/config_test.cc LIBS law_config nlohmann_
 law_add_test(learner_core_test SOURCES learner/learner_core_test.cc LIBS law_learner_core nlohmann_json::nlohmann_json)
 law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc learner/dagger_driver_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen)
+law_add_test(actor_service_test SOURCES actor/actor_service_test.cc LIBS law_actor_service law_datagen)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
 law_add_test(experiment_test SOURCES tools/experiment_test.cc LIBS law_experiment nlohmann_json::nlohmann_json)
 law_add_test(local_dagger_test SOURCES tools/local_dagger_test.cc LIBS law_local_dagger law_datagen TIMEOUT 900)
