@@ -19,7 +19,7 @@ target_link_libraries(law_learner_lib PUBLIC law_learner_core law_config law_sto
                       PRIVATE law_image nlohmann_json::nlohmann_json)
 
 # law-learner: the service's central process (DDS ingest, schedule, weights).
-add_library(law_learner_service publisher.cc ingest_loop.cc service.cc)
+add_library(law_learner_service actor_channel.cc publisher.cc ingest_loop.cc service.cc)
 target_link_libraries(law_learner_service PUBLIC law_learner_lib law_learner_core law_wire PRIVATE law_monitor nlohmann_json::nlohmann_json)
 add_executable(law-learner learner_main.cc)
 target_link_libraries(law-learner PRIVATE law_allocator law_learner_service law_config CLI11::CLI11)

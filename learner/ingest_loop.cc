@@ -12,9 +12,9 @@ namespace {
 TimePoint Now() { return core::SteadyClock::now(); }
 }  // namespace
 
-IngestLoop::IngestLoop(Publisher& out, const RunDir& rd, const config::TrainConfig& cfg,
+IngestLoop::IngestLoop(std::unique_ptr<ActorChannel> channel, const RunDir& rd, const config::TrainConfig& cfg,
                        const store::TrajectoryStore& store, std::function<uint64_t()> version)
-    : out_(out),
+    : channel_(std::move(channel)),
       rd_(rd),
       cfg_(cfg),
       schedule_(cfg),
@@ -22,25 +22,19 @@ IngestLoop::IngestLoop(Publisher& out, const RunDir& rd, const config::TrainConf
       version_(std::move(version)),
       log_(core::Logger("learner")) {}
 
-Result<std::unique_ptr<IngestLoop>> IngestLoop::Start(wire::Participant& pp, Publisher& out, const RunDir& rd,
+Result<std::unique_ptr<IngestLoop>> IngestLoop::Start(std::unique_ptr<ActorChannel> channel, const RunDir& rd,
                                                       const config::TrainConfig& cfg,
                                                       const store::TrajectoryStore& store,
                                                       std::unique_ptr<Ingestor> ingest,
                                                       std::function<uint64_t()> version) {
-  std::unique_ptr<IngestLoop> l(new IngestLoop(out, rd, cfg, store, std::move(version)));
-  LAW_ASSIGN_OR_RETURN(l->traj_in_, wire::Reader<law_wire_Trajectory>::Create(pp, wire::kAnyActorPartition));
-  LAW_ASSIGN_OR_RETURN(l->status_in_, wire::Reader<law_wire_ActorStatus>::Create(pp, wire::kAnyActorPartition));
-  LAW_ASSIGN_OR_RETURN(l->eval_in_, wire::Reader<law_wire_EvalResult>::Create(pp, wire::kAnyActorPartition));
-  LAW_ASSIGN_OR_RETURN(l->ws_, wire::WaitSet::Create(pp));
-  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->traj_in_));
-  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->status_in_));
-  LAW_RETURN_IF_ERROR(l->ws_->Attach(*l->eval_in_));
+  std::unique_ptr<IngestLoop> l(new IngestLoop(std::move(channel), rd, cfg, store, std::move(version)));
   {
     core::MutexLock lock(l->mu_);
     l->state_.ingest = std::move(ingest);
     // A restarted actor continues from what is durable: every known actor's
     // state is published before anything else (transient-local).
-    for (uint32_t actor : l->state_.ingest->ledger().Actors()) out.Ack(actor, l->state_.ingest->ledger().Of(actor));
+    for (uint32_t actor : l->state_.ingest->ledger().Actors())
+      l->channel_->Ack(actor, l->state_.ingest->ledger().Of(actor));
   }
   IngestLoop* self = l.get();
   l->thread_ = std::thread([self] { self->Loop(); });
@@ -49,14 +43,14 @@ Result<std::unique_ptr<IngestLoop>> IngestLoop::Start(wire::Participant& pp, Pub
 
 IngestLoop::~IngestLoop() {
   stop_ = true;
-  if (ws_) ws_->Wake();
+  channel_->Wake();
   if (thread_.joinable()) thread_.join();
 }
 
 void IngestLoop::Loop() {
   // The thread's boundary: anything thrown ends the run cleanly with that error.
   while (!stop_) {
-    ws_->Wait(0.2);
+    channel_->Wait(0.2);
     try {
       Once();
     } catch (const std::exception& e) {
@@ -72,27 +66,22 @@ void IngestLoop::Once() {
   LearnerState& s = state_;
   Ingestor& in = *s.ingest;
   const uint64_t version = version_(), run = rd_.run_id();
-  // In place (dds_takecdr): the records are validated and stored from DDS's
-  // receive buffers, without a deserialised copy.
   // The handlers run inside the takes below, with mu_ held.
-  auto n = wire::TakeTrajectories(
-      *traj_in_, [&](const std::vector<wire::TrajectoryView>& b, const std::vector<dds_instance_handle_t>& w,
-                     const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
-        for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
-        std::vector<std::optional<uint32_t>> who;
-        for (auto h : w) who.push_back(s.writers.ActorOf(*traj_in_, h));
-        for (uint32_t actor : in.Ingest(b, who, version)) out_.Ack(actor, in.ledger().Of(actor));
-      });
-  auto m = status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
-    if (auto r = wire::CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
-    if (!s.writers.Speaks(*status_in_, info.writer, a.actor_id)) return;
-    if (s.registry.OnStatus(a, info.Arrival()) == ActorRegistry::Seen::kJoined)
-      out_.Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
+  auto n = channel_->TakeTrajectories([&](const std::vector<wire::TrajectoryView>& b,
+                                          const std::vector<std::optional<uint32_t>>& who,
+                                          const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
+    for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
+    for (uint32_t actor : in.Ingest(b, who, version)) channel_->Ack(actor, in.ledger().Of(actor));
   });
-  auto e = eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) LAW_REQUIRES(mu_) {
+  auto m = channel_->TakeStatus([&](const law_wire_ActorStatus& a, const SampleOrigin& o) LAW_REQUIRES(mu_) {
+    if (auto r = wire::CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
+    if (!o.speaks) return;
+    if (s.registry.OnStatus(a, o.arrival) == ActorRegistry::Seen::kJoined)
+      channel_->Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
+  });
+  auto e = channel_->TakeEvals([&](const law_wire_EvalResult& r, const SampleOrigin& o) LAW_REQUIRES(mu_) {
     if (auto refused = wire::CheckEvalResult(r, run, version)) return in.Refuse(r.actor_id, *refused, "an evaluation");
-    if (!s.writers.Speaks(*eval_in_, info.writer, r.actor_id) || s.registry.Evaluated(r.actor_id, r.policy_version))
-      return;
+    if (!o.speaks || s.registry.Evaluated(r.actor_id, r.policy_version)) return;
     s.registry.OnEvaluation(r.actor_id, r.policy_version);
     if (auto st = rd_.AppendLine("eval.jsonl", EvalLine(r, core::UnixSeconds())); !st.ok())
       log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
@@ -106,7 +95,7 @@ void IngestLoop::Once() {
   if (s.phase == wire::LearnerPhase::kTrain && !s.async_paused &&
       schedule_.Pause(s.iteration, /*training=*/true, static_cast<int>(store_.size() - s.snapshot))) {
     s.async_paused = true;
-    if (auto st = out_.Control(wire::Command::kPause, s.iteration, version); !st.ok())
+    if (auto st = channel_->Control(wire::Command::kPause, s.iteration, version); !st.ok())
       log_->warn("pause: {}", st.ToString());
   }
 }

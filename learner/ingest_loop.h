@@ -1,5 +1,6 @@
 // The learner's ingest thread and the state it shares with the schedule. The
-// thread waits on the DDS waitset and hands every sample to its part:
+// thread waits on its ActorChannel (DDS, or a test's in-memory one) and hands
+// every sample to its part:
 // trajectories (taken in place) to the Ingestor, whose acks it publishes;
 // actor status to the ActorRegistry; evaluation results, checked, to
 // RUN/eval.jsonl. Each sample is checked first (common/wire/contract.h) and each handler is
@@ -20,10 +21,9 @@
 
 #include "common/config/train_config.h"
 #include "common/core/mutex.h"
-#include "common/wire/dds.h"
+#include "learner/actor_channel.h"
 #include "learner/actor_registry.h"
 #include "learner/ingestor.h"
-#include "learner/publisher.h"
 #include "learner/run_dir.h"
 #include "learner/schedule.h"
 
@@ -33,7 +33,6 @@ namespace law::learner {
 struct LearnerState {
   std::unique_ptr<Ingestor> ingest;
   ActorRegistry registry;
-  wire::WriterIdentities writers;
   int iteration = 0;
   wire::LearnerPhase phase = wire::LearnerPhase::kCollect;
   size_t snapshot = 0;        // records the running training pass covers
@@ -43,9 +42,10 @@ struct LearnerState {
 
 class IngestLoop {
  public:
-  // Readers of the actors' partitions on `pp`; `version` says the newest
-  // weights version (the driver's). Starts the thread.
-  static core::Result<std::unique_ptr<IngestLoop>> Start(wire::Participant& pp, Publisher& out, const RunDir& rd,
+  // Reads the actors through `channel`; `version` says the newest weights
+  // version (the driver's). Acks every actor the ingestor's ledger knows, then
+  // starts the thread.
+  static core::Result<std::unique_ptr<IngestLoop>> Start(std::unique_ptr<ActorChannel> channel, const RunDir& rd,
                                                          const config::TrainConfig& cfg,
                                                          const store::TrajectoryStore& store,
                                                          std::unique_ptr<Ingestor> ingest,
@@ -65,23 +65,19 @@ class IngestLoop {
       LAW_EXCLUDES(mu_);
 
  private:
-  IngestLoop(Publisher& out, const RunDir& rd, const config::TrainConfig& cfg, const store::TrajectoryStore& store,
-             std::function<uint64_t()> version);
+  IngestLoop(std::unique_ptr<ActorChannel> channel, const RunDir& rd, const config::TrainConfig& cfg,
+             const store::TrajectoryStore& store, std::function<uint64_t()> version);
   void Loop();
   void Once() LAW_EXCLUDES(mu_);
 
   // Constant after Start.
-  Publisher& out_;
+  std::unique_ptr<ActorChannel> channel_;
   const RunDir& rd_;
   const config::TrainConfig cfg_;
   const DaggerSchedule schedule_;
   const store::TrajectoryStore& store_;
   std::function<uint64_t()> version_;
   std::shared_ptr<spdlog::logger> log_;
-  std::optional<wire::Reader<law_wire_Trajectory>> traj_in_;
-  std::optional<wire::Reader<law_wire_ActorStatus>> status_in_;
-  std::optional<wire::Reader<law_wire_EvalResult>> eval_in_;
-  std::optional<wire::WaitSet> ws_;
 
   core::Mutex mu_;
   core::CondVar cv_;  // a round of samples was taken

@@ -109,7 +109,8 @@ Status Learner::Open() {
                                            std::move(run_.state));
   LAW_ASSIGN_OR_RETURN(pp_, wire::Participant::Create(opt_.domain, opt_.run_name));
   LAW_ASSIGN_OR_RETURN(out_, Publisher::Create(*pp_, run_id, incarnation_, cfg_, log_));
-  LAW_ASSIGN_OR_RETURN(loop_, IngestLoop::Start(*pp_, *out_, *run_.dir, cfg_, *run_.store, std::move(ingest),
+  LAW_ASSIGN_OR_RETURN(auto channel, OpenActorChannel(*pp_, *out_));
+  LAW_ASSIGN_OR_RETURN(loop_, IngestLoop::Start(std::move(channel), *run_.dir, cfg_, *run_.store, std::move(ingest),
                                                 [d = driver_.get()] { return d->policy_version(); }));
   loop_->Locked([&](LearnerState& s) { s.iteration = iteration; });
   return Status::Ok();

@@ -45,6 +45,7 @@ add_test(NAME prometheus_scrape_test COMMAND ${CMAKE_SOURCE_DIR}/tests/monitor/p
 set_tests_properties(prometheus_scrape_test PROPERTIES TIMEOUT 120)
 law_add_test(config_test SOURCES config/config_test.cc LIBS law_config nlohmann_json::nlohmann_json)
 law_add_test(learner_core_test SOURCES learner/learner_core_test.cc LIBS law_learner_core nlohmann_json::nlohmann_json)
+law_add_test(ingest_loop_test SOURCES learner/ingest_loop_test.cc LIBS law_learner_service)
 law_add_test(learner_test SOURCES learner/learner_test.cc learner/trainer_test.cc learner/dagger_driver_test.cc LIBS law_learner_lib law_policy_testing nlohmann_json::nlohmann_json)
 law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datagen)
 law_add_test(actor_service_test SOURCES actor/actor_service_test.cc LIBS law_actor_service law_datagen)

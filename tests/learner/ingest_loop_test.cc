@@ -1,0 +1,208 @@
+// The learner's ingest thread against in-memory actors (fake_actors.h): a
+// joining actor is told where it stands, trajectories are stored once and
+// acked, a sample from a writer that does not speak for its actor is not,
+// evaluations are logged once per version, async mode pauses once the next
+// iteration's episodes are in, and a restarted learner acks every actor the
+// store knows before it reads anything.
+#include "learner/ingest_loop.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/wire/protocol.h"
+#include "tests/learner/fake_actors.h"
+
+namespace law::learner {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::FakeActors;
+
+class IngestLoopTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (fs::temp_directory_path() / ("law_ingest_loop_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+               .string();
+    fs::remove_all(dir_);
+    auto rd = RunDir::Open(dir_, /*resume=*/false);
+    ASSERT_TRUE(rd.ok()) << rd.status().ToString();
+    rd_ = std::make_unique<RunDir>(std::move(*rd));
+    episodes_["ep1"] = "house1";
+  }
+  void TearDown() override {
+    loop_.reset();
+    store_.reset();
+    fs::remove_all(dir_);
+  }
+  // Opens the run's store (with the keys it holds) and starts a loop over `actors`.
+  FakeActors* Start(config::TrainConfig cfg = {}) {
+    std::vector<store::TrajectoryKey> keys;
+    loop_.reset();
+    store_.reset();
+    store_ = std::make_unique<store::TrajectoryStore>(
+        std::move(store::TrajectoryStore::Open(rd_->store_path(), &keys)).value());
+    wire::TrajectoryContext c;
+    c.run_id = rd_->run_id();
+    c.max_record_bytes = 1 << 20;
+    c.record = {10, 50, 4, 4};
+    c.episodes = &episodes_;
+    auto ingest =
+        std::make_unique<Ingestor>(*store_, keys, rd_->run_id(), store::Checkpoint{}, c, core::Logger("ingest-test"));
+    auto owned = std::make_unique<FakeActors>();
+    FakeActors* actors = owned.get();
+    auto l = IngestLoop::Start(std::move(owned), *rd_, cfg, *store_, std::move(ingest), [] { return uint64_t{1}; });
+    EXPECT_TRUE(l.ok()) << l.status().ToString();
+    loop_ = std::move(*l);
+    return actors;
+  }
+  store::TrajectoryRecord Record(uint32_t actor, uint64_t seq) const {
+    store::TrajectoryRecord t;
+    t.episode_id = "ep1";
+    t.scene_id = "house1";
+    t.instruction_tokens = {5, 6, 7};
+    t.depth_size = t.rgb_size = 4;
+    t.actor_id = actor;
+    t.run_id = rd_->run_id();
+    t.seq = seq;
+    t.policy_version = 1;
+    t.beta = 1;
+    t.oracle = "law-pano";
+    for (int s = 0; s < 3; ++s) {
+      store::StepRecord r;
+      r.depth.assign(16, 100);
+      r.rgb.assign(48, 7);
+      r.prev_action = s == 0 ? -1 : 1;
+      r.oracle_action = r.taken_action = s == 2 ? 0 : 1;
+      r.progress = 0.3f * static_cast<float>(s);
+      t.steps.push_back(r);
+    }
+    return t;
+  }
+  law_wire_ActorStatus Status(uint32_t actor) const {
+    law_wire_ActorStatus s{};
+    s.actor_id = actor;
+    s.wire_version = wire::kWireVersion;
+    s.incarnation = 1000 + actor;
+    s.run_id = rd_->run_id();
+    s.state = wire::ToWire(wire::ActorState::kCollecting);
+    return s;
+  }
+  size_t EvalLines() const {
+    std::ifstream f(dir_ + "/eval.jsonl");
+    size_t n = 0;
+    for (std::string line; std::getline(f, line);) n += !line.empty();
+    return n;
+  }
+
+  std::string dir_;
+  std::unique_ptr<RunDir> rd_;
+  wire::EpisodeIndex episodes_;
+  std::unique_ptr<store::TrajectoryStore> store_;
+  std::unique_ptr<IngestLoop> loop_;
+};
+
+TEST_F(IngestLoopTest, AcksJoinsStoresOnceAndHearsOnlyWritersThatSpeakForTheirActor) {
+  FakeActors* actors = Start();
+  // A new actor is told where it stands (nothing durable yet).
+  actors->SendStatus(Status(4));
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.AckOf(4).has_value(); }));
+  EXPECT_EQ(*actors->AckOf(4), store::DurableSeqs{});
+  // A status claiming actor 5 from another actor's writer is not heard.
+  actors->SendStatus(Status(5), /*speaks=*/false);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.drained(); }));
+  EXPECT_FALSE(actors->AckOf(5).has_value());
+  EXPECT_EQ(loop_->Locked([](LearnerState& s) { return s.registry.Live(core::SteadyClock::now()).size(); }), 1u);
+
+  // Out of order, then a duplicate: stored once each, acked with the watermark.
+  actors->SendTrajectory(Record(4, 1), 4);
+  actors->SendTrajectory(Record(4, 0), 4);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) {
+    auto d = a.AckOf(4);
+    return d && d->watermark == 2;
+  }));
+  EXPECT_EQ(store_->size(), 2u);
+  const size_t acks = actors->acks().size();
+  actors->SendTrajectory(Record(4, 0), 4);  // it missed the ack: acked again, not stored again
+  ASSERT_TRUE(actors->WaitUntil([&](const FakeActors& a) { return a.acks().size() > acks; }));
+  EXPECT_EQ(store_->size(), 2u);
+  // Claimed by actor 4, written by actor 7's writer: refused, not acked.
+  actors->SendTrajectory(Record(4, 2), 7);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.drained(); }));
+  EXPECT_EQ(store_->size(), 2u);
+  EXPECT_EQ(actors->AckOf(4)->watermark, 2u);
+  EXPECT_EQ(loop_->Locked([](LearnerState& s) {
+    return std::make_pair(s.ingest->duplicates(), s.ingest->refusals().count(store::Refusal::kIdentity));
+  }),
+            std::make_pair(uint64_t{1}, uint64_t{1}));
+
+  // An evaluation of version 1: logged once, however often it arrives.
+  law_wire_EvalResult e{};
+  e.actor_id = 100;
+  e.policy_version = 1;
+  e.run_id = rd_->run_id();
+  e.episodes = 20;
+  e.sr = 0.25;
+  e.ndtw = 0.5;
+  e.tl = 8;
+  e.ne = 4;
+  actors->SendEval(e, "val_seen");
+  actors->SendEval(e, "val_seen");
+  actors->SendEval(e, "val_seen", /*speaks=*/false);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.drained(); }));
+  EXPECT_EQ(EvalLines(), 1u);
+  EXPECT_TRUE(actors->controls().empty()) << "sync mode pauses from the schedule, not from the ingest thread";
+}
+
+TEST_F(IngestLoopTest, ARestartedLearnerAcksEveryActorTheStoreKnowsFirst) {
+  FakeActors* actors = Start();
+  actors->SendTrajectory(Record(4, 0), 4);
+  actors->SendTrajectory(Record(4, 1), 4);
+  actors->SendTrajectory(Record(6, 0), 6);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) {
+    auto d4 = a.AckOf(4), d6 = a.AckOf(6);
+    return d4 && d4->watermark == 2 && d6 && d6->watermark == 1;
+  }));
+  FakeActors* after = Start();  // the learner restarts on the same store
+  const auto acks = after->acks();
+  ASSERT_EQ(acks.size(), 2u) << "an ack per known actor, before any sample";
+  EXPECT_EQ(acks[0].actor, 4u);
+  EXPECT_EQ(acks[0].durable.watermark, 2u);
+  EXPECT_EQ(acks[1].actor, 6u);
+  EXPECT_EQ(acks[1].durable.watermark, 1u);
+  after->SendTrajectory(Record(4, 1), 4);  // sent again to the new learner: a duplicate
+  ASSERT_TRUE(after->WaitUntil([](const FakeActors& a) { return a.drained(); }));
+  EXPECT_EQ(store_->size(), 3u);
+}
+
+TEST_F(IngestLoopTest, AsyncModePausesOnceTheNextIterationsEpisodesAreIn) {
+  config::TrainConfig cfg;
+  cfg.mode = config::ServiceMode::kAsync;
+  cfg.update_size = 2;
+  FakeActors* actors = Start(cfg);
+  loop_->Locked([&](LearnerState& s) {
+    s.phase = wire::LearnerPhase::kTrain;  // iteration 0 trains on what is stored now (nothing)
+    s.iteration = 0;
+    s.snapshot = store_->size();
+  });
+  actors->SendTrajectory(Record(4, 0), 4);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.AckOf(4).has_value(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(actors->controls().empty()) << "paused with 1 of iteration 1's 2 episodes in";
+  actors->SendTrajectory(Record(4, 1), 4);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return !a.controls().empty(); }));
+  actors->SendTrajectory(Record(4, 2), 4);
+  ASSERT_TRUE(actors->WaitUntil([](const FakeActors& a) { return a.drained(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto c = actors->controls();
+  ASSERT_EQ(c.size(), 1u) << "one pause per training phase";
+  EXPECT_EQ(c[0].phase, wire::Command::kPause);
+  EXPECT_EQ(c[0].iteration, 0);
+  EXPECT_EQ(c[0].policy_version, 1u);
+}
+
+}  // namespace
+}  // namespace law::learner
