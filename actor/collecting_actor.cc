@@ -71,6 +71,7 @@ void CollectingActor::Tick(bool now) {
   r.steps_per_s = static_cast<double>(steps_ - tick_steps_) / std::max(dt, 1e-3);
   r.share_render = share(t.render_step, tick_times_.render_step);
   r.share_label = share(t.label, tick_times_.label);
+  r.share_record = share(t.record, tick_times_.record);
   r.share_inference = share(t.inference, tick_times_.inference);
   r.share_waiting = share(waiting_, tick_waiting_);
   link_->Report(r, &outbox_);

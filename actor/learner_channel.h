@@ -50,7 +50,7 @@ struct ActorReport {
   uint32_t weights_crc = 0;
   uint64_t steps = 0, episodes = 0;
   double steps_per_s = 0;
-  float share_render = 0, share_label = 0, share_inference = 0, share_waiting = 0;
+  float share_render = 0, share_label = 0, share_record = 0, share_inference = 0, share_waiting = 0;
 };
 
 // An evaluation actor's result for one weights version.

@@ -157,6 +157,7 @@ void LearnerLink::Report(const ActorReport& r, const Outbox* outbox) {
                       {"outbox_bytes", s.outbox_bytes},
                       {"share_render", s.share_render},
                       {"share_label", s.share_label},
+                      {"share_record", r.share_record},  // the metrics line's only (not in the status sample)
                       {"share_inference", s.share_inference},
                       {"share_waiting", s.share_waiting}};
   std::lock_guard lock(status_mu_);

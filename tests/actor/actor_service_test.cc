@@ -148,6 +148,15 @@ TEST_F(ActorServiceTest, CollectingActorJoinsCollectsPausesFollowsARestartedLear
     EXPECT_EQ(Seqs(w).size(), w.size()) << "a seq was written twice to one learner";
   }
 
+  // Its status says where the time goes: stepping, labelling and recording all took some.
+  ASSERT_TRUE(learner.WaitUntil([](const FakeLearner& f) {
+    for (const auto& r : f.reports())
+      if (r.report.state == ActorState::kCollecting && r.report.share_render > 0 && r.report.share_label > 0 &&
+          r.report.share_record > 0 && r.report.steps > 0)
+        return true;
+    return false;
+  }));
+
   // Pause: it finishes its running episodes, then reports paused; acks empty its outbox.
   learner.SendControl(MakeControl(11, 0, wire::Command::kPause, 1));
   ASSERT_TRUE(learner.WaitUntil([](const FakeLearner& f) { return LastStateIs(f, ActorState::kPaused); }));
