@@ -94,15 +94,17 @@ check "multicast: the actors start collecting" "wait_for $RUN/logs/actor-1.log '
 for h in L A B; do
   check "multicast: host $h's eth0 joined 239.255.0.1" "ns_groups $h | grep -qw 239.255.0.1"
 done
-# SIGTERM while the learner trains iteration 0 (the actors are paused): the
-# actors stop, then the learner, at iteration 1 with nothing collected yet.
+# SIGTERM once the learner trains iteration 0: the actors stop, then the
+# learner. Training takes under a second, so the actors may already be
+# collecting iteration 1 (or have finished it) when the signal comes: the
+# learner stops at whichever iteration it is in.
 wait_for "$RUN/logs/learner.log" 'train it 0:' 90
 kill -TERM "${PIDS[launch-mc]}"
 wait_exit launch-mc 90
 rc=$?
 check "SIGTERM: the launcher stops and exits 130" "[ $rc -eq 130 ] && grep -q 'launch: stopping' $DIR/launch-mc.log"
 check "SIGTERM: the actors, then the learner were stopped through their pid files" \
-  "grep -q 'signal: finishing' $RUN/logs/actor-0.log && grep -q 'signal: finishing' $RUN/logs/actor-1.log && grep -q 'stopped by a signal at iteration 1' $RUN/logs/learner.log"
+  "grep -q 'signal: finishing' $RUN/logs/actor-0.log && grep -q 'signal: finishing' $RUN/logs/actor-1.log && grep -q 'stopped by a signal at iteration [12]' $RUN/logs/learner.log"
 alive=""
 for f in "$RUN"/pids/*.pid; do kill -0 "$(cat "$f")" 2> /dev/null && alive="$alive $(basename "$f")"; done
 check "SIGTERM: no process of the run is left on any host (${alive:-none})" "[ -z '$alive' ]"
