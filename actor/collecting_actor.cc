@@ -37,8 +37,10 @@ Status CollectingActor::ApplyWeights() {
   auto w = link_->TakePendingWeights();
   if (!w) return Status::Ok();
   if (!policy_) {
-    LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(w->config_json));
-    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg.ForImport(), 0));  // the weights follow
+    // The actor's own policy config (the link takes only weights that fit it);
+    // the embeddings and encoders are part of the weights.
+    const policy::PolicyConfig pcfg = cfg_.policy.ForImport();
+    LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(pcfg, 0));
     policy_ = std::move(p);
     CollectorOptions co = CollectorOptionsFrom(cfg_);
     co.actor_id = opt_.actor_id;

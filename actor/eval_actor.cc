@@ -66,9 +66,8 @@ Status EvaluationActor::Run() {
     const bool stop = core::StopRequested() || (link_->control() && link_->control()->phase == wire::Command::kStop);
     if (!busy && current && current->version >= 1 && (!any_done || current->version > last_done)) {
       state = ActorState::kEvaluating;
-      LAW_ASSIGN_OR_RETURN(auto pcfg, policy::PolicyConfig::FromJson(current->config_json));
-      pcfg = pcfg.ForImport();  // the embeddings and encoders are part of the weights
-      LAW_ASSIGN_OR_RETURN(std::unique_ptr<policy::ActingPolicy> p, policy::Policy::Create(pcfg, 0));
+      // The actor's own policy config; the embeddings and encoders are part of the weights.
+      LAW_ASSIGN_OR_RETURN(std::unique_ptr<policy::ActingPolicy> p, policy::Policy::Create(cfg_.policy.ForImport(), 0));
       LAW_RETURN_IF_ERROR(p->ImportWeights(current->state).WithContext(fmt::format("weights {}", current->version)));
       job_version = current->version;
       job =

@@ -23,6 +23,7 @@ namespace law::actor {
 // The learner's run control.
 struct Control {
   uint64_t run_id = 0, incarnation = 0, policy_version = 0;
+  uint32_t policy_crc = 0;  // the CRC-32 of policy_version's weights
   int iteration = 0, iterations = 0;
   double beta = 1;
   std::string supervision;
@@ -31,7 +32,7 @@ struct Control {
 };
 
 struct Weights {
-  uint64_t version = 0;
+  uint64_t run_id = 0, version = 0;
   uint32_t crc = 0;
   std::string config_json, state;
 };

@@ -1,8 +1,10 @@
 #include "actor/learner_link.h"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 
+#include "actor/collector.h"  // ParseSupervision
 #include "common/core/clock.h"
 #include "common/core/fileio.h"
 #include "common/core/rng.h"
@@ -14,7 +16,18 @@ namespace law::actor {
 using core::Result;
 using core::Status;
 
+namespace {
+
+constexpr size_t kMaxCandidates = 8;  // weights versions held until the control announces one
+
+// A refused sample's kind and message, for the log and the counts.
+using store::Refusal;
+using wire::Refused;
+
+}  // namespace
+
 Result<std::unique_ptr<LearnerLink>> LearnerLink::Open(const ActorOptions& options, bool eval_actor,
+                                                       const policy::PolicyConfig& policy,
                                                        std::shared_ptr<spdlog::logger> log) {
   std::unique_ptr<LearnerLink> l(new LearnerLink(options, eval_actor, std::move(log)));
   auto& opt = l->opt_;
@@ -23,9 +36,17 @@ Result<std::unique_ptr<LearnerLink>> LearnerLink::Open(const ActorOptions& optio
     opt.run_name = wire::RunNameFrom(std::filesystem::path(opt.run_dir).filename());
   }
   LAW_RETURN_IF_ERROR(wire::CheckRunName(opt.run_name));
+  // The weights this actor takes are its own policy's: their size bounds what it takes.
+  l->policy_ = policy.ForImport();
+  {
+    LAW_ASSIGN_OR_RETURN(auto own, policy::Policy::Create(l->policy_, 0));
+    l->max_weights_bytes_ = 2 * own->ExportWeights().size() + wire::kMaxConfigJsonBytes;
+  }
+  const std::string process = fmt::format("{}-{}", eval_actor ? "eval" : "actor", opt.actor_id);
   if (!opt.run_dir.empty()) {
-    const std::string path =
-        fmt::format("{}/metrics/{}-{}.jsonl", opt.run_dir, eval_actor ? "eval" : "actor", opt.actor_id);
+    l->binding_file_ = fmt::format("{}/actors/{}.run_id", opt.run_dir, process);
+    LAW_RETURN_IF_ERROR(l->LoadBinding());
+    const std::string path = fmt::format("{}/metrics/{}.jsonl", opt.run_dir, process);
     LearnerLink* self = l.get();
     LAW_ASSIGN_OR_RETURN(l->metrics_, monitor::MetricsLog::Start(path, [self] {
                            std::lock_guard lock(self->status_mu_);
@@ -49,47 +70,140 @@ Result<std::unique_ptr<LearnerLink>> LearnerLink::Open(const ActorOptions& optio
   return l;
 }
 
-void LearnerLink::Refuse(const char* what, const std::string& why) {
-  if (refused_logged_.size() < 64 && refused_logged_.insert(std::string(what) + ":" + why.substr(0, 24)).second)
-    log_->warn("ignoring {} from the learner: {} (logged once per kind)", what, core::Printable(why, 300));
+Status LearnerLink::LoadBinding() {
+  if (!std::filesystem::exists(binding_file_)) return Status::Ok();
+  LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(binding_file_));
+  std::string_view t = text;
+  while (!t.empty() && (t.back() == '\n' || t.back() == ' ')) t.remove_suffix(1);
+  uint64_t id = 0;
+  auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), id, 16);
+  if (t.size() != 16 || ec != std::errc() || end != t.data() + t.size() || id == 0)
+    return Status::Corruption("{}: '{}' is not a run id (16 hex digits); remove the file to serve any run",
+                              binding_file_, core::Printable(t, 40));
+  run_id_ = id;
+  log_->info("serving run {:016x} (as {} says)", run_id_, binding_file_);
+  return Status::Ok();
+}
+
+void LearnerLink::OnControl(const law_wire_Control& s) {
+  if (auto r = wire::CheckControl(s, run_id_)) return refusals_.Refuse(std::nullopt, *r, "a run control");
+  Control c;
+  c.supervision = s.supervision ? s.supervision : "";
+  if (auto sup = ParseSupervision(c.supervision); !sup.ok())
+    return refusals_.Refuse(std::nullopt, Refused{Refusal::kSupervision, sup.status().message()}, "a run control");
+  c.run_id = s.run_id;
+  c.incarnation = s.learner_incarnation;
+  c.iteration = static_cast<int>(s.iteration);
+  c.iterations = static_cast<int>(s.iterations);
+  c.beta = s.beta;
+  c.policy_version = s.policy_version;
+  c.policy_crc = s.policy_crc;
+  c.phase = *wire::FromWire<wire::Command>(s.phase);
+  c.async = s.async_mode;
+  // One learner's control only moves on: an earlier iteration or phase, or
+  // older weights, from the incarnation it follows is a replay.
+  if (control_ && control_->incarnation == c.incarnation &&
+      (std::make_pair(c.iteration, wire::ToWire(c.phase)) <
+           std::make_pair(control_->iteration, wire::ToWire(control_->phase)) ||
+       c.policy_version < control_->policy_version))
+    return refusals_.Refuse(
+        std::nullopt,
+        Refused{Refusal::kVersion,
+                fmt::format("a run control of iteration {} ({}, weights {}) after the learner's iteration {} ({}, "
+                            "weights {}): a replay",
+                            c.iteration, wire::Name(c.phase), c.policy_version, control_->iteration,
+                            wire::Name(control_->phase), control_->policy_version)},
+        "a run control");
+  if (run_id_ == 0) {
+    run_id_ = c.run_id;
+    if (!binding_file_.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(std::filesystem::path(binding_file_).parent_path(), ec);
+      if (auto st = core::WriteFileAtomic(binding_file_, fmt::format("{:016x}\n", run_id_)); !st.ok())
+        log_->warn("the run served is not kept ({}): a restarted actor takes the first run control it sees",
+                   st.ToString());
+    }
+    log_->info("serving run {:016x}{}", run_id_, binding_file_.empty() ? "" : " (kept in " + binding_file_ + ")");
+  }
+  if (!control_ || control_->incarnation != c.incarnation)
+    log_->info("learner {:016x} of run {:016x}{}: iteration {}, phase {}", c.incarnation, c.run_id,
+               control_ ? " (the run's learner resumed)" : "", c.iteration, wire::Name(c.phase));
+  control_ = std::move(c);
+}
+
+void LearnerLink::OnWeights(const law_wire_Weights& s) {
+  if (auto r = wire::CheckWeights(s, {run_id_, max_weights_bytes_}))
+    return refusals_.Refuse(std::nullopt, *r, "weights");
+  const WeightsKey key{s.version, s.state_crc};
+  if (taken_ && (key == *taken_ || key.first < taken_->first)) return;  // decided on already, or older
+  Weights x;
+  x.run_id = s.run_id;
+  x.version = s.version;
+  x.crc = s.state_crc;
+  x.config_json = s.policy_config_json ? s.policy_config_json : "";
+  x.state.assign(wire::View(s.state));
+  candidates_[key] = std::move(x);
+  if (candidates_.size() > kMaxCandidates) candidates_.erase(std::prev(candidates_.end()));  // the farthest ahead
+}
+
+void LearnerLink::TakeAnnounced() {
+  if (!control_) return;
+  const WeightsKey announced{control_->policy_version, control_->policy_crc};
+  for (auto it = candidates_.begin(); it != candidates_.end();) {
+    const WeightsKey key = it->first;
+    if (key.first > announced.first) break;  // not announced yet
+    Weights w = std::move(it->second);
+    it = candidates_.erase(it);
+    if (w.run_id != control_->run_id || key.first < announced.first || key == taken_) continue;  // superseded
+    if (key != announced) {
+      refusals_.Refuse(std::nullopt,
+                       Refused{Refusal::kVersion, fmt::format("weights {} of CRC {:08x}: the learner announced CRC "
+                                                              "{:08x} for that version (a replay or a forgery)",
+                                                              key.first, key.second, announced.second)},
+                       "weights");
+      continue;
+    }
+    taken_ = key;
+    if (auto st = CheckOwnPolicy(w.state); !st.ok()) {
+      refusals_.Refuse(std::nullopt, Refused{Refusal::kWeights, fmt::format("weights {}: {}", key.first, st.message())},
+                       "weights");
+      continue;
+    }
+    pending_ = std::move(w);
+  }
+}
+
+Status LearnerLink::CheckOwnPolicy(const std::string& state) const {
+  LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(policy_, 0));
+  LAW_RETURN_IF_ERROR(p->ImportWeights(state));
+  return p->CheckFinite();
+}
+
+void LearnerLink::OnAck(const law_wire_Ack& s, Outbox* outbox) {
+  if (s.actor_id != opt_.actor_id) return;  // another actor's (every actor reads the keyed topic)
+  const uint64_t written = written_below_.load();
+  const uint64_t sent_below = written > 0 ? std::max(written, start_below_) : 0;
+  if (auto r = wire::CheckAck(s, {run_id_, sent_below})) return refusals_.Refuse(std::nullopt, *r, "an ack");
+  ack_.incarnation = s.learner_incarnation;
+  ack_.durable = store::DurableSeqs::From(s.watermark, s.above._buffer, s.above._length);
+  if (written == 0)  // where a starting actor stands: every seq it may be told of is below
+    start_below_ = std::max(start_below_, ack_.durable.above.empty() ? s.watermark : *ack_.durable.above.rbegin() + 1);
+  if (outbox) outbox->OnAck(ack_.durable);
 }
 
 Status LearnerLink::Poll(Outbox* outbox) {
-  auto c = control_in_->Take([&](const law_wire_Control& s) {
-    if (auto refused = wire::CheckControl(s)) return Refuse("run control", refused->message);
-    Control c;
-    c.run_id = s.run_id;
-    c.incarnation = s.learner_incarnation;
-    c.iteration = static_cast<int>(s.iteration);
-    c.iterations = static_cast<int>(s.iterations);
-    c.beta = s.beta;
-    c.supervision = s.supervision ? s.supervision : "";
-    c.policy_version = s.policy_version;
-    c.phase = *wire::FromWire<wire::Command>(s.phase);
-    c.async = s.async_mode;
-    if (!control_ || control_->incarnation != c.incarnation)
-      log_->info("learner {:016x} of run {:016x}: iteration {}, phase {}", c.incarnation, c.run_id, c.iteration,
-                 wire::Name(c.phase));
-    control_ = std::move(c);
-  });
-  auto w = weights_in_->Take([&](const law_wire_Weights& s) {
-    if (control_ && s.run_id != control_->run_id) return;
-    Weights x;
-    x.version = s.version;
-    x.crc = s.state_crc;
-    x.config_json = s.policy_config_json ? s.policy_config_json : "";
-    x.state.assign(wire::View(s.state));
-    if (core::Crc32(x.state) != x.crc)
-      return Refuse("weights", fmt::format("version {}: CRC {:08x} does not match the sample's {:08x}", x.version,
-                                           core::Crc32(x.state), x.crc));
-    if (applied_ != x.version) pending_ = std::move(x);
-  });
-  auto a = ack_in_->Take([&](const law_wire_Ack& s) {
-    if (s.actor_id != opt_.actor_id || (control_ && s.run_id != control_->run_id)) return;
-    ack_.incarnation = s.learner_incarnation;
-    ack_.durable = store::DurableSeqs::From(s.watermark, s.above._buffer, s.above._length);
-    if (outbox) outbox->OnAck(ack_.durable);
-  });
+  // Each sample is a boundary: one that makes a check throw is refused, not fatal.
+  auto guarded = [&](const char* what, auto&& fn) {
+    try {
+      fn();
+    } catch (const std::exception& e) {
+      refusals_.Refuse(std::nullopt, Refused{Refusal::kInternal, e.what()}, what);
+    }
+  };
+  auto c = control_in_->Take([&](const law_wire_Control& s) { guarded("a run control", [&] { OnControl(s); }); });
+  auto w = weights_in_->Take([&](const law_wire_Weights& s) { guarded("weights", [&] { OnWeights(s); }); });
+  auto a = ack_in_->Take([&](const law_wire_Ack& s) { guarded("an ack", [&] { OnAck(s, outbox); }); });
+  guarded("weights", [&] { TakeAnnounced(); });
   for (auto* r : {&c, &w, &a})
     if (!r->ok()) return r->status();
   return Status::Ok();
@@ -102,6 +216,9 @@ std::optional<Weights> LearnerLink::TakePendingWeights() {
 }
 
 Status LearnerLink::WriteTrajectory(uint64_t run_id, uint64_t seq, const Outbox::Entry& e) const {
+  // Before the write: the learner may ack the seq as soon as it is on the wire.
+  for (uint64_t w = written_below_.load(); w < seq + 1 && !written_below_.compare_exchange_weak(w, seq + 1);) {
+  }
   law_wire_Trajectory t{};
   t.actor_id = opt_.actor_id;
   t.run_id = run_id;
@@ -144,7 +261,11 @@ void LearnerLink::Report(const ActorReport& r, const Outbox* outbox) {
   s.share_inference = r.share_inference;
   s.share_waiting = r.share_waiting;
   s.rss_mb = std::isfinite(rss) ? rss : 0;  // peers refuse a status with a number that is not finite
+  s.refused = refusals_.total();
   (void)status_out_->Write(s);
+  nlohmann::json by_kind = nlohmann::json::object();
+  for (size_t k = 0; k < store::kNumRefusals; ++k)
+    if (refusals_.counts()[k] > 0) by_kind[store::Name(static_cast<Refusal>(k))] = refusals_.counts()[k];
   nlohmann::json j = {{"process", fmt::format("{}-{}", eval_actor_ ? "eval" : "actor", opt_.actor_id)},
                       {"actor_id", opt_.actor_id},
                       {"state", wire::Describe(r.state)},
@@ -159,7 +280,9 @@ void LearnerLink::Report(const ActorReport& r, const Outbox* outbox) {
                       {"share_label", s.share_label},
                       {"share_record", r.share_record},  // the metrics line's only (not in the status sample)
                       {"share_inference", s.share_inference},
-                      {"share_waiting", s.share_waiting}};
+                      {"share_waiting", s.share_waiting},
+                      {"refused", s.refused},
+                      {"refused_by_kind", std::move(by_kind)}};
   std::lock_guard lock(status_mu_);
   status_json_ = std::move(j);
 }

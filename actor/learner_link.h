@@ -4,21 +4,39 @@
 // status it reports at 1 Hz (to DDS and to its metrics file). Both kinds of
 // actor (collecting, evaluating) talk to the learner through it.
 //
-// Every sample read is checked first (common/wire/contract.h): a control sample of
-// another wire version, or one that breaks the contract, is refused with one
-// warning and ignored; weights whose CRC does not match are ignored.
+// Every sample read is checked first (common/wire/contract.h), and a refused
+// one is ignored, counted by kind (in the status and the metrics line) and
+// logged once per kind:
+//  - the run: the actor serves one run, the one it first took a control of
+//    (kept in RUN/actors/<actor|eval>-<id>.run_id, so a restarted actor serves
+//    it again). A control, weights or ack of another run is refused. A new
+//    learner incarnation with the run's id is that run's learner resumed (the
+//    run id is the learner's run directory's); in plain mode anyone who has
+//    read this run's samples can write one, which --secure's permissions stop.
+//  - control: the contract, a supervision that parses (law-N within bounds),
+//    and from the learner incarnation it follows, never an earlier iteration,
+//    phase or weights version than the last (a replay).
+//  - weights: of at most twice the size of the actor's own policy's, their CRC;
+//    taken only once the run's control announces that version and CRC (so a
+//    replayed or forged version is refused when the learner announces the
+//    real one, and never blocks it), then only if they are weights of the
+//    actor's own policy config (the architecture) and every value is finite.
+//  - acks: none covering a seq the actor has not sent (CheckAck); a refused
+//    ack leaves the outbox as it was.
 //
 // Thread safety: one actor thread, except WriteTrajectory (the sending
 // thread's); the metrics file's thread reads the last status through its own lock.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
 #include <string>
+#include <utility>
 
 #include "actor/learner_channel.h"
 #include "actor/outbox.h"
@@ -26,7 +44,9 @@
 #include "common/core/log.h"
 #include "common/core/rng.h"
 #include "common/monitor/metrics_log.h"
+#include "common/policy/policy.h"
 #include "common/store/durable_seqs.h"
+#include "common/wire/contract.h"
 #include "common/wire/dds.h"
 #include "common/wire/protocol.h"
 
@@ -35,7 +55,9 @@ namespace law::actor {
 // The learner channel over DDS.
 class LearnerLink : public LearnerChannel {
  public:
+  // `policy`: the actor's own policy config, which every weights taken must fit.
   static core::Result<std::unique_ptr<LearnerLink>> Open(const ActorOptions& options, bool eval_actor,
+                                                         const policy::PolicyConfig& policy,
                                                          std::shared_ptr<spdlog::logger> log);
 
   // Takes what arrived: the newest run control, the newest weights (kept as
@@ -44,8 +66,8 @@ class LearnerLink : public LearnerChannel {
   const std::optional<Control>& control() const override { return control_; }
   bool has_pending_weights() const override { return pending_.has_value(); }
   std::optional<Weights> TakePendingWeights() override;
-  // Weights of this version are applied: the same version is not pending again.
-  void AppliedVersion(uint64_t version) override { applied_ = version; }
+  // Weights are taken once (TakePendingWeights): nothing more to note.
+  void AppliedVersion(uint64_t) override {}
   const AckState& ack() const override { return ack_; }
 
   // Sends everything in `outbox` that is due again to the current learner.
@@ -63,11 +85,23 @@ class LearnerLink : public LearnerChannel {
   // returns the seconds waited.
   double Wait(double seconds) override;
   const std::string& run_name() const override { return opt_.run_name; }
+  // Samples refused, by kind.
+  const wire::RefusalLog& refusals() const { return refusals_; }
 
  private:
+  using WeightsKey = std::pair<uint64_t, uint32_t>;  // version, CRC
   LearnerLink(ActorOptions opt, bool eval_actor, std::shared_ptr<spdlog::logger> log)
-      : opt_(std::move(opt)), eval_actor_(eval_actor), log_(std::move(log)), incarnation_(core::RandomId()) {}
-  void Refuse(const char* what, const std::string& why);
+      : opt_(std::move(opt)),
+        eval_actor_(eval_actor),
+        log_(log),
+        incarnation_(core::RandomId()),
+        refusals_(std::move(log), 64, "the learner's topics") {}
+  core::Status LoadBinding();  // the run this actor serves, if it has served one
+  void OnControl(const law_wire_Control& s);
+  void OnWeights(const law_wire_Weights& s);
+  void OnAck(const law_wire_Ack& s, Outbox* outbox);
+  void TakeAnnounced();  // the candidate weights the control announces, checked, become pending
+  core::Status CheckOwnPolicy(const std::string& state) const;
   Outbox::SendFn Writer();  // writes an outbox entry as a trajectory sample
 
   ActorOptions opt_;
@@ -84,11 +118,20 @@ class LearnerLink : public LearnerChannel {
   std::optional<wire::Writer<law_wire_EvalResult>> eval_out_;
   std::optional<wire::WaitSet> ws_;
 
+  policy::PolicyConfig policy_;  // the actor's own, ForImport
+  uint64_t max_weights_bytes_ = 0;
+  uint64_t run_id_ = 0;  // the run served (0: none yet)
+  std::string binding_file_;
   std::optional<Control> control_;
+  std::map<WeightsKey, Weights> candidates_;  // weights not (yet) announced, at most kMaxCandidates
+  std::optional<WeightsKey> taken_;           // the last announced weights decided on (pending or refused)
   std::optional<Weights> pending_;
-  std::optional<uint64_t> applied_;
   AckState ack_;
-  std::set<std::string> refused_logged_;  // kinds of refused samples logged (bounded: a few kinds)
+  // Every seq written is below written_below_ (the sending thread's); the
+  // first ack said every seq this actor may be told of is below start_below_.
+  mutable std::atomic<uint64_t> written_below_{0};
+  uint64_t start_below_ = 0;
+  wire::RefusalLog refusals_;
 
   // The newest status as JSON, for the metrics log's thread.
   std::mutex status_mu_;

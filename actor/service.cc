@@ -15,7 +15,7 @@ core::Status RunActor(const config::TrainConfig& config, const ActorOptions& opt
   // One compute thread for the policy: an actor's parallelism is its simulators
   // (and other actors); LibTorch would otherwise take every core of the host.
   policy::SetComputeThreads(1);
-  LAW_ASSIGN_OR_RETURN(auto link, LearnerLink::Open(options, eval_actor, log));
+  LAW_ASSIGN_OR_RETURN(auto link, LearnerLink::Open(options, eval_actor, config.policy, log));
   if (eval_actor) return EvaluationActor(config, options, std::move(link), std::move(worlds), log).Run();
   return CollectingActor(config, options, std::move(link), std::move(worlds), log).Run();
 }

@@ -15,9 +15,12 @@ bool Stopped(const law_wire_ActorStatus& s) { return s.state == wire::ToWire(wir
 ActorRegistry::Seen ActorRegistry::OnStatus(const law_wire_ActorStatus& s, TimePoint arrival) {
   auto it = actors_.find(s.actor_id);
   if (it == actors_.end()) {
-    if (actors_.size() >= max_actors_) {
+    if (actors_.size() >= max_actors_ && !EvictOne(arrival)) {
       if (!full_logged_)
-        log_->warn("{} actors known: status from actor {} and further new ones is ignored", actors_.size(), s.actor_id);
+        log_->warn(
+            "{} actors known, every one live: status from actor {} (and any new one) is ignored until one "
+            "goes silent",
+            actors_.size(), s.actor_id);
       full_logged_ = true;
       return Seen::kIgnored;
     }
@@ -56,6 +59,37 @@ std::vector<uint32_t> ActorRegistry::Sweep(TimePoint now) {
   return out;
 }
 
+bool ActorRegistry::EvictOne(TimePoint now) {
+  auto oldest = actors_.end();
+  for (auto it = actors_.begin(); it != actors_.end(); ++it)
+    if (!IsLive(it->second, now) && (oldest == actors_.end() || it->second.last < oldest->second.last)) oldest = it;
+  if (oldest == actors_.end()) return false;
+  if (!evict_logged_)
+    log_->warn(
+        "{} actors known: actor {} (not heard for {:.0f} s) makes room for a new one; further evictions are "
+        "counted, not logged",
+        actors_.size(), oldest->first, Seconds(oldest->second.last, now));
+  evict_logged_ = true;
+  evaluated_.erase(oldest->first);
+  actors_.erase(oldest);
+  ++evicted_;
+  return true;
+}
+
+void ActorRegistry::OnEvaluation(uint32_t actor, uint64_t version) {
+  EvaluatedVersions& e = evaluated_[actor];
+  e.versions.insert(version);
+  while (e.versions.size() > kEvaluatedKept) {
+    e.below = *e.versions.begin() + 1;
+    e.versions.erase(e.versions.begin());
+  }
+}
+
+bool ActorRegistry::Evaluated(uint32_t actor, uint64_t version) const {
+  auto it = evaluated_.find(actor);
+  return it != evaluated_.end() && (version < it->second.below || it->second.versions.count(version) > 0);
+}
+
 bool ActorRegistry::IsLive(const Entry& e, TimePoint now) const {
   return Seconds(e.last, now) < wire::kLivenessSeconds && !Stopped(e.status);
 }
@@ -81,7 +115,7 @@ bool ActorRegistry::Drained(uint32_t iteration, TimePoint now) const { return No
 
 bool ActorRegistry::EvaluationPending(uint64_t version, TimePoint now) const {
   for (const auto& [id, e] : actors_)
-    if (e.status.eval_actor && IsLive(e, now) && !evaluated_.count({id, version})) return true;
+    if (e.status.eval_actor && IsLive(e, now) && !Evaluated(id, version)) return true;
   return false;
 }
 
@@ -101,7 +135,7 @@ std::string ActorRegistry::Describe(const std::vector<uint32_t>& ids) const {
 
 void ActorRegistry::Fill(LearnerNumbers* n, TimePoint now) const {
   for (const auto* s : Recent(now, 10))
-    n->actors.push_back({s->actor_id, s->steps_per_s, 0, 0, s->outbox, s->policy_version, s->eval_actor});
+    n->actors.push_back({s->actor_id, s->steps_per_s, 0, 0, s->outbox, s->policy_version, s->eval_actor, s->refused});
 }
 
 std::vector<const law_wire_ActorStatus*> ActorRegistry::Recent(TimePoint now, double max_age) const {

@@ -27,8 +27,11 @@ using TimePoint = core::SteadyClock::time_point;
 
 class ActorRegistry {
  public:
-  // At most `max_actors` distinct actor ids are tracked (status from more is
-  // ignored with one warning): the ids are chosen by senders.
+  // At most `max_actors` distinct actor ids are tracked: the ids are chosen by
+  // senders. A new id when full takes the place of the actor heard longest ago
+  // among those not live (silent or stopped); with every one live, its status
+  // is ignored (one warning) until one goes silent, so ids that fall silent
+  // cannot lock a real actor out.
   explicit ActorRegistry(std::shared_ptr<spdlog::logger> log = core::Logger("learner"), size_t max_actors = 4096)
       : log_(std::move(log)), max_actors_(max_actors) {}
 
@@ -51,9 +54,15 @@ class ActorRegistry {
   bool Flushed(TimePoint now) const { return Live(now).empty(); }
   // A live evaluation actor has not yet reported an evaluation of `version`.
   bool EvaluationPending(uint64_t version, TimePoint now) const;
-  void OnEvaluation(uint32_t actor, uint64_t version) { evaluated_.insert({actor, version}); }
+  // This actor's evaluation of `version` is logged. Per actor the last
+  // kEvaluatedKept versions are kept, and every version below them counts as
+  // evaluated (an actor's results come in version order; DDS redelivers old ones).
+  void OnEvaluation(uint32_t actor, uint64_t version);
   // Whether this actor's evaluation of `version` is already logged.
-  bool Evaluated(uint32_t actor, uint64_t version) const { return evaluated_.count({actor, version}) > 0; }
+  bool Evaluated(uint32_t actor, uint64_t version) const;
+  static constexpr size_t kEvaluatedKept = 64;
+  size_t size() const { return actors_.size(); }
+  uint64_t evicted() const { return evicted_; }
 
   // "actor N (state, K unacked)", for warnings; of several, joined by ", ".
   std::string Describe(uint32_t id) const;
@@ -70,12 +79,18 @@ class ActorRegistry {
     bool silent = false;
   };
   bool IsLive(const Entry& e, TimePoint now) const;
+  bool EvictOne(TimePoint now);  // the actor not live heard longest ago; false: every one is live
+  struct EvaluatedVersions {
+    uint64_t below = 0;  // every version below is evaluated
+    std::set<uint64_t> versions;
+  };
 
   std::shared_ptr<spdlog::logger> log_;
   size_t max_actors_;
   std::map<uint32_t, Entry> actors_;
-  std::set<std::pair<uint32_t, uint64_t>> evaluated_;
-  bool full_logged_ = false;
+  std::map<uint32_t, EvaluatedVersions> evaluated_;
+  uint64_t evicted_ = 0;
+  bool full_logged_ = false, evict_logged_ = false;
 };
 
 }  // namespace law::learner

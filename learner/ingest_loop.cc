@@ -2,6 +2,7 @@
 
 #include "common/core/clock.h"
 #include "common/core/process.h"
+#include "common/core/text.h"
 
 namespace law::learner {
 
@@ -85,8 +86,8 @@ void IngestLoop::Once() {
     s.registry.OnEvaluation(r.actor_id, r.policy_version);
     if (auto st = rd_.AppendLine("eval.jsonl", EvalLine(r, core::UnixSeconds())); !st.ok())
       log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
-    log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version, r.split,
-               r.episodes, r.sr, r.spl, r.ndtw);
+    log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version,
+               core::Printable(r.split ? r.split : ""), r.episodes, r.sr, r.spl, r.ndtw);
   });
   for (auto* r : {&n, &m, &e})
     if (!r->ok() && s.error.ok()) s.error = r->status();

@@ -51,6 +51,11 @@ core::Status Publisher::Weights(const policy::Policy& policy, const store::Check
     if (st.code() != core::StatusCode::kUnavailable) break;
   }
   LAW_RETURN_IF_ERROR(st);
+  {
+    core::MutexLock lock(crc_mu_);
+    published_crc_[state.policy_version] = crc;
+    while (published_crc_.size() > 16) published_crc_.erase(published_crc_.begin());
+  }
   log_->info("published weights version {} ({} bytes, crc {:08x})", state.policy_version, bytes.size(), crc);
   return core::Status::Ok();
 }
@@ -68,6 +73,11 @@ core::Status Publisher::Control(wire::Command phase, int iteration, uint64_t pol
   c.phase = wire::ToWire(phase);
   c.async_mode = cfg_.mode == config::ServiceMode::kAsync;
   c.iterations = static_cast<uint32_t>(cfg_.iterations);
+  {
+    core::MutexLock lock(crc_mu_);
+    auto it = published_crc_.find(policy_version);
+    c.policy_crc = it == published_crc_.end() ? 0 : it->second;
+  }
   return control_->Write(c);
 }
 

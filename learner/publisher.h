@@ -7,11 +7,13 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "common/config/train_config.h"
+#include "common/core/mutex.h"
 #include "common/policy/policy.h"
 #include "common/store/checkpoint.h"
 #include "common/wire/dds.h"
@@ -47,6 +49,10 @@ class Publisher {
   std::optional<wire::Writer<law_wire_Weights>> weights_;
   std::optional<wire::Writer<law_wire_Control>> control_;
   std::optional<wire::Writer<law_wire_LearnerStatus>> status_;
+  // The CRC of the weights of each version published (the newest 16): the
+  // control announces the one the actors are to take.
+  core::Mutex crc_mu_;
+  std::map<uint64_t, uint32_t> published_crc_ LAW_GUARDED_BY(crc_mu_);
 };
 
 }  // namespace law::learner

@@ -53,7 +53,8 @@ nlohmann::json ToJson(const LearnerNumbers& n) {
   for (const auto& a : n.actors)
     actors[std::to_string(a.id)] = {
         {"steps_per_s", a.steps_per_s}, {"trajectories_per_s", a.trajectories_per_s}, {"lag_mean", a.lag_mean},
-        {"outbox", a.outbox},           {"policy_version", a.policy_version},         {"eval", a.eval}};
+        {"outbox", a.outbox},           {"policy_version", a.policy_version},         {"eval", a.eval},
+        {"refused", a.refused}};
   return {{"process", "learner"},
           {"iteration", n.iteration},
           {"iterations", n.iterations},

@@ -65,6 +65,7 @@ struct LearnerNumbers {
     uint32_t outbox = 0;
     uint64_t policy_version = 0;
     bool eval = false;
+    uint64_t refused = 0;  // samples of the learner's topics the actor refused
   };
   std::vector<Actor> actors;
 

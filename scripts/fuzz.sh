@@ -10,7 +10,7 @@
 #   scripts/fuzz.sh --no-build SECONDS T    only run (ctest: the build is its own test)
 #   scripts/fuzz.sh --seeds                 rewrite tests/fuzz/corpus/*/seed-* (law_fuzz_seeds)
 #   scripts/fuzz.sh --merge [TARGET...]     minimise the inputs found so far into tests/fuzz/corpus
-# TARGET: trajectory store dataset scene trajectory_sample actor_status eval_result learner_status (default: all). build-fuzz/ is a clang build
+# TARGET: trajectory store dataset scene trajectory_sample actor_status eval_result learner_status control weights ack (default: all). build-fuzz/ is a clang build
 # (-DLAW_FUZZ=ON: ASan, UBSan, libFuzzer) of only the libraries the targets need. A run
 # reads tests/fuzz/corpus/TARGET and keeps what it finds in build-fuzz/corpus/TARGET
 # (the repo's corpus changes only with --merge); any crash, leak, UB report, or input
@@ -19,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 BUILD="${FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
-ALL=(trajectory store dataset scene trajectory_sample actor_status eval_result learner_status)
+ALL=(trajectory store dataset scene trajectory_sample actor_status eval_result learner_status control weights ack)
 
 build() {
   export CCACHE_DIR="${CCACHE_DIR:-$ROOT/.cache/ccache}"

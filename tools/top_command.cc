@@ -51,18 +51,20 @@ std::string View(const std::string& run, const law_wire_LearnerStatus* l,
         l->stored, l->store_bytes / 1e6, l->ingest_trajectories_per_s, l->ingest_steps_per_s, l->ingest_mb_per_s,
         l->train_samples_per_s, l->loss, l->lag_min, l->lag_mean, l->lag_max, l->refused, l->duplicates, l->rss_mb);
   }
-  out +=
-      fmt::format("{:>6} {:<10} {:>5} {:>8} {:>4} {:>9} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7}\n", "actor", "state",
-                  "iter", "steps/s", "ver", "lag", "episodes", "outbox", "render", "label", "infer", "wait", "RSS MB");
+  out += fmt::format("{:>6} {:<10} {:>5} {:>8} {:>4} {:>9} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7}\n", "actor",
+                     "state", "iter", "steps/s", "ver", "lag", "episodes", "outbox", "render", "label", "infer", "wait",
+                     "RSS MB", "refused");
   for (const auto& [id, a] : actors) {
     const auto& s = a.first;
     const double age = std::chrono::duration<double>(Clock::now() - a.second).count();
     const long lag = l ? static_cast<long>(l->policy_version) - static_cast<long>(s.policy_version) : 0;
     out += fmt::format(
-        "{:>6} {:<10} {:>5} {:>8.1f} {:>4} {:>9} {:>7} {:>7} {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>7.0f}{}\n",
+        "{:>6} {:<10} {:>5} {:>8.1f} {:>4} {:>9} {:>7} {:>7} {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>7.0f} "
+        "{:>7}{}\n",
         fmt::format("{}{}", s.eval_actor ? "e" : "", id), ActorState(s.state), s.iteration, s.steps_per_s,
         s.policy_version, lag, s.episodes, s.outbox, 100 * s.share_render, 100 * s.share_label, 100 * s.share_inference,
-        100 * s.share_waiting, s.rss_mb, age > wire::kLivenessSeconds ? fmt::format("  (silent {:.0f} s)", age) : "");
+        100 * s.share_waiting, s.rss_mb, s.refused,
+        age > wire::kLivenessSeconds ? fmt::format("  (silent {:.0f} s)", age) : "");
   }
   return out;
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "common/core/text.h"
+
 namespace law::oracle {
 
 using core::Result;
@@ -23,6 +25,13 @@ std::string OracleSpec::Name() const {
   return "?";
 }
 
+namespace {
+Status Unknown(const std::string& name) {
+  return Status::InvalidArgument("unknown oracle '{}' (goal, law-pano, law-step or law-N with 1 <= N <= {})",
+                                 core::Printable(name, 80), kMaxLawWaypoints);
+}
+}  // namespace
+
 Result<OracleSpec> ParseOracle(const std::string& name) {
   OracleSpec s;
   if (name == "goal")
@@ -36,12 +45,13 @@ Result<OracleSpec> ParseOracle(const std::string& name) {
     try {
       size_t used = 0;
       s.n = std::stoi(name.substr(4), &used);
-      if (used != name.size() - 4 || s.n < 1) throw std::invalid_argument(name);
+      if (used != name.size() - 4 || s.n < 1 || s.n > kMaxLawWaypoints) throw std::invalid_argument(name);
     } catch (...) {
-      return Status::InvalidArgument("unknown oracle '{}' (goal, law-pano, law-step or law-N with N >= 1)", name);
+      s.n = 0;
     }
+    if (s.n == 0) return Unknown(name);
   } else {
-    return Status::InvalidArgument("unknown oracle '{}' (goal, law-pano, law-step or law-N with N >= 1)", name);
+    return Unknown(name);
   }
   return s;
 }

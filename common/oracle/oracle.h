@@ -25,9 +25,13 @@ using geometry::Vec3;
 // Which expert labels the states (the paper's supervision signals).
 enum class OracleKind { kGoal, kLawPano, kLawStep, kLawN };
 
+// law-N's largest N: more waypoints than an episode has steps (max_steps 500)
+// would add nothing, and an N a sender chose must not size an allocation.
+inline constexpr int kMaxLawWaypoints = 1000;
+
 struct OracleSpec {
   OracleKind kind = OracleKind::kGoal;
-  int n = 4;  // for kLawN: N interior waypoints
+  int n = 4;  // for kLawN: N interior waypoints, 1..kMaxLawWaypoints
   // STOP once the final target (the goal, or the LAW oracle's last waypoint) is
   // within this geodesic distance: VLN-CE's goal radius, 0.5 m (DESIGN.md); a
   // training choice when set otherwise (dagger.stop_radius). Not in Name().

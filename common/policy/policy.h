@@ -235,6 +235,10 @@ class Policy : public ActingPolicy {
 // which weights (0-based) and what differs.
 core::Result<std::string> AverageWeights(const std::vector<std::string>& weights);
 
+// `weights` with every floating-point value NaN (the same architecture and
+// bytes otherwise): what the weights contract's tests send an actor.
+core::Result<std::string> NonFiniteWeights(const std::string& weights);
+
 // The named tensors of weights (ExportWeights bytes), flattened, for tools and tests.
 core::Result<std::vector<std::pair<std::string, std::vector<float>>>> WeightTensors(const std::string& weights);
 

@@ -796,6 +796,14 @@ Result<std::string> AverageWeights(const std::vector<std::string>& weights) {
   return sum.ExportWeights();
 }
 
+Result<std::string> NonFiniteWeights(const std::string& weights) {
+  torch::NoGradGuard no_grad;
+  LAW_ASSIGN_OR_RETURN(auto p, PolicyOf(weights, "policy weights"));
+  for (auto& [name, t] : static_cast<TorchPolicy&>(*p).NamedTensors())
+    if (t.is_floating_point()) t.fill_(std::numeric_limits<float>::quiet_NaN());
+  return p->ExportWeights();
+}
+
 Result<std::vector<std::pair<std::string, std::vector<float>>>> WeightTensors(const std::string& weights) {
   LAW_ASSIGN_OR_RETURN(auto p, PolicyOf(weights, "policy weights"));
   std::vector<std::pair<std::string, std::vector<float>>> out;

@@ -38,6 +38,12 @@ const char* Name(Refusal r) {
       return "tokens";
     case Refusal::kProgress:
       return "progress";
+    case Refusal::kSupervision:
+      return "supervision";
+    case Refusal::kWeights:
+      return "weights";
+    case Refusal::kAck:
+      return "ack";
     case Refusal::kAction:
       return "action";
     case Refusal::kImage:

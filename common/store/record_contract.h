@@ -40,6 +40,9 @@ enum class Refusal : uint8_t {
   kText,         // a string that is not valid UTF-8 or is too long
   kNumber,       // a number that is not finite or outside its range (status, outcome, beta, state)
   kMetrics,      // an evaluation metric that is not finite or outside its range
+  kSupervision,  // a run control's supervision that does not parse (or a law-N beyond its bound)
+  kWeights,      // weights that are not the actor's policy: CRC, architecture, non-finite values
+  kAck,          // an ack covering seqs the actor has not sent
   kInternal,     // checking or storing it threw: a bug, contained to this sample
 };
 inline constexpr size_t kNumRefusals = static_cast<size_t>(Refusal::kInternal) + 1;

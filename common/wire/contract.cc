@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/core/fileio.h"
 #include "common/core/text.h"
 #include "common/wire/protocol.h"
 
@@ -20,6 +21,12 @@ std::optional<Refused> WireVersion(const char* what, uint32_t v) {
   if (v == kWireVersion) return std::nullopt;
   return Refused{Refusal::kWireVersion,
                  fmt::format("{} of wire version {}, this build speaks {}", what, v, kWireVersion)};
+}
+
+std::optional<Refused> SameRun(uint64_t sample_run, uint64_t run_id) {
+  if (sample_run == 0) return Refused{Refusal::kRun, "run id 0 (no run has it)"};
+  if (run_id == 0 || sample_run == run_id) return std::nullopt;
+  return Refused{Refusal::kRun, fmt::format("run id {:016x}, this run is {:016x}", sample_run, run_id)};
 }
 
 }  // namespace
@@ -111,9 +118,10 @@ std::optional<Refused> CheckLearnerStatus(const law_wire_LearnerStatus& s) {
                       [&] { return CheckNumberField("RSS MB", s.rss_mb, 0, 1e9); });
 }
 
-std::optional<Refused> CheckControl(const law_wire_Control& s) {
+std::optional<Refused> CheckControl(const law_wire_Control& s, uint64_t run_id) {
   const std::string_view sup = s.supervision ? std::string_view(s.supervision) : std::string_view();
   return FirstRefusal([&] { return WireVersion("run control", s.wire_version); },
+                      [&] { return SameRun(s.run_id, run_id); },
                       [&]() -> std::optional<Refused> {
                         if (FromWire<Command>(s.phase)) return std::nullopt;
                         return Refused{Refusal::kNumber, fmt::format("control phase {} is not one of the 3", s.phase)};
@@ -122,6 +130,50 @@ std::optional<Refused> CheckControl(const law_wire_Control& s) {
                       [&] { return CheckTextField("supervision", sup, kMaxNameBytes); },
                       [&] { return CheckNumberField("iteration", s.iteration, 0, 1e6); },
                       [&] { return CheckNumberField("iterations", s.iterations, 0, 1e6); });
+}
+
+std::optional<Refused> CheckWeights(const law_wire_Weights& s, const WeightsContext& c) {
+  const std::string_view state(reinterpret_cast<const char*>(s.state._buffer), s.state._length);
+  const std::string_view cfg = s.policy_config_json ? std::string_view(s.policy_config_json) : std::string_view();
+  return FirstRefusal(
+      [&] { return SameRun(s.run_id, c.run_id); },
+      [&]() -> std::optional<Refused> {
+        if (state.size() <= c.max_bytes) return std::nullopt;
+        return Refused{Refusal::kOversized,
+                       fmt::format("weights {}: {} bytes, at most {} are taken", s.version, state.size(), c.max_bytes)};
+      },
+      [&] { return CheckTextField("policy config", cfg, kMaxConfigJsonBytes); },
+      [&]() -> std::optional<Refused> {
+        const uint32_t crc = core::Crc32(state);
+        if (crc == s.state_crc) return std::nullopt;
+        return Refused{Refusal::kWeights, fmt::format("weights {}: CRC {:08x} does not match the sample's {:08x}",
+                                                      s.version, crc, s.state_crc)};
+      });
+}
+
+std::optional<Refused> CheckAck(const law_wire_Ack& s, const AckContext& c) {
+  if (auto r = SameRun(s.run_id, c.run_id)) return r;
+  const uint64_t n = s.above._length;
+  if (n > kMaxSeqAhead)
+    return Refused{Refusal::kAck, fmt::format("{} seqs above the watermark, at most {} are taken", n, kMaxSeqAhead)};
+  const bool started = c.sent_below > 0;
+  if (!started && s.watermark >= kMaxStartSeq)
+    return Refused{Refusal::kAck, fmt::format("a starting actor told its seqs below {} are held (at most {})",
+                                              s.watermark, kMaxStartSeq)};
+  const uint64_t hi = started ? c.sent_below : s.watermark + kMaxSeqAhead;
+  if (s.watermark > hi)
+    return Refused{Refusal::kAck, fmt::format("watermark {}, the actor has sent only seqs below {}", s.watermark, hi)};
+  uint64_t prev = s.watermark;
+  for (uint64_t i = 0; i < n; ++i) {
+    const uint64_t seq = s.above._buffer[i];
+    if (seq <= prev)
+      return Refused{Refusal::kAck,
+                     fmt::format("above[{}] = {} is not above {} (the watermark or the one before)", i, seq, prev)};
+    if (seq >= hi)
+      return Refused{Refusal::kAck, fmt::format("above[{}] = {}, the actor has sent only seqs below {}", i, seq, hi)};
+    prev = seq;
+  }
+  return std::nullopt;
 }
 
 std::optional<Refused> CheckEvalResult(const law_wire_EvalResult& s, uint64_t run_id, uint64_t learner_version) {
@@ -154,17 +206,20 @@ void RefusalLog::Refuse(std::optional<uint32_t> sender, const Refused& r, std::s
   ++counts_[static_cast<size_t>(r.kind)];
   const auto key = std::make_pair(sender, r.kind);
   if (logged_.count(key)) return;
-  if (logged_.size() >= max_logged_) {
+  if (logged_.size() >= max_logged_ && !order_.empty()) {
     if (!full_logged_)
-      log_->warn("refusals from {} (sender, kind) pairs logged: further new ones are counted, not logged",
-                 logged_.size());
+      log_->warn(
+          "refusals from {} (sender, kind) pairs logged: from now on the oldest is forgotten as a new one "
+          "comes (and logged again if it recurs)",
+          logged_.size());
     full_logged_ = true;
-    return;
+    logged_.erase(order_.front());
+    order_.pop_front();
   }
   logged_.insert(key);
+  order_.push_back(key);
   log_->warn("refused {} from {} ({}): {} (logged once per sender and kind)", what,
-             sender ? fmt::format("actor {}", *sender) : std::string("a sender it does not name"), store::Name(r.kind),
-             Printable(r.message, 400));
+             sender ? fmt::format("actor {}", *sender) : unnamed_, store::Name(r.kind), Printable(r.message, 400));
 }
 
 uint64_t RefusalLog::total() const {

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <set>
@@ -63,21 +64,52 @@ Verdict CheckTrajectorySample(const TrajectoryView& s, std::optional<uint32_t> w
                               const TrajectoryContext& c);
 
 // Status and control samples. `run_id` 0 accepts any run (a monitor that does
-// not know it yet).
+// not know it yet; an actor not yet bound to a run).
 std::optional<Refused> CheckActorStatus(const law_wire_ActorStatus& s, uint64_t run_id);
 std::optional<Refused> CheckLearnerStatus(const law_wire_LearnerStatus& s);
-std::optional<Refused> CheckControl(const law_wire_Control& s);
+std::optional<Refused> CheckControl(const law_wire_Control& s, uint64_t run_id = 0);
+
+// What the actor reads of the learner besides its control.
+//
+// Weights: of the run (`run_id` 0: any), at most `max_bytes` of state, a
+// config of at most kMaxConfigJsonBytes, a state whose CRC-32 is the sample's.
+// Whether they are the weights the learner announced, of the actor's own
+// policy and finite is the actor's to check (it holds the policy).
+inline constexpr size_t kMaxConfigJsonBytes = 64 << 10;
+struct WeightsContext {
+  uint64_t run_id = 0;
+  uint64_t max_bytes = 1ull << 30;
+};
+std::optional<Refused> CheckWeights(const law_wire_Weights& s, const WeightsContext& c);
+
+// An ack (already known to be for this actor): of the run (`run_id` 0: any),
+// at most kMaxSeqAhead seqs in `above`, strictly increasing, each above the
+// watermark. Once the actor has sent anything (`sent_below` > 0: every seq it
+// has sent, or was told at its start is held, is below it), no seq the ack
+// covers may be at or above `sent_below`; before that (a starting actor takes
+// the ack as where it stands) the watermark is below kMaxStartSeq and `above`
+// within kMaxSeqAhead of it.
+inline constexpr uint64_t kMaxStartSeq = 1ull << 40;
+struct AckContext {
+  uint64_t run_id = 0;
+  uint64_t sent_below = 0;
+};
+std::optional<Refused> CheckAck(const law_wire_Ack& s, const AckContext& c);
 // An evaluation result for run `run_id` when `learner_version` is the newest
 // weights version (an evaluation of a later one cannot exist).
 std::optional<Refused> CheckEvalResult(const law_wire_EvalResult& s, uint64_t run_id, uint64_t learner_version);
 
-// Refusals counted by kind; each (sender, kind) logged once while the set of
-// logged pairs is below `max_logged` (then one line says so and further new
-// pairs are counted only). Thread safety: none (the owner's lock).
+// Refusals counted by kind; each (sender, kind) logged once, in a set of at
+// most `max_logged` pairs that forgets the oldest when a new one comes (one
+// line says when it first fills; a forgotten pair that recurs is logged
+// again), so later senders' refusals are never hidden by earlier ones.
+// Thread safety: none (the owner's lock).
 class RefusalLog {
  public:
-  explicit RefusalLog(std::shared_ptr<spdlog::logger> log, size_t max_logged = 1024)
-      : log_(std::move(log)), max_logged_(max_logged) {}
+  // `unnamed`: who sent a sample that names no actor ("a sender it does not name").
+  explicit RefusalLog(std::shared_ptr<spdlog::logger> log, size_t max_logged = 1024,
+                      std::string unnamed = "a sender it does not name")
+      : log_(std::move(log)), max_logged_(max_logged), unnamed_(std::move(unnamed)) {}
   // `sender`: the actor the sample claims (nullopt: it does not say); `what`: "a trajectory".
   void Refuse(std::optional<uint32_t> sender, const Refused& r, std::string_view what);
   uint64_t total() const;
@@ -87,8 +119,10 @@ class RefusalLog {
  private:
   std::shared_ptr<spdlog::logger> log_;
   size_t max_logged_;
+  std::string unnamed_;
   std::array<uint64_t, store::kNumRefusals> counts_{};
   std::set<std::pair<std::optional<uint32_t>, Refusal>> logged_;
+  std::deque<std::pair<std::optional<uint32_t>, Refusal>> order_;  // logged_, oldest first
   bool full_logged_ = false;
 };
 

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "common/core/text.h"
 #include "default_config.h"
 
 namespace law::wire {
@@ -100,13 +101,6 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
   return static_cast<int>(views.size() + errors.size());
 }
 
-core::SteadyClockTimePoint SampleInfo::Arrival() const {
-  const auto now = core::SteadyClock::now();
-  const double age = core::UnixSeconds() - static_cast<double>(source_time) / 1e9;
-  if (!(age > 0 && age < 60)) return now;
-  return now - std::chrono::duration_cast<core::SteadyClock::duration>(std::chrono::duration<double>(age));
-}
-
 const WriterIdentities::Identity& WriterIdentities::Lookup(
     dds_instance_handle_t w, const std::function<Result<std::vector<std::string>>()>& partitions) {
   if (auto it = ids_.find(w); it != ids_.end()) return it->second;
@@ -132,7 +126,7 @@ void WriterIdentities::Misattributed(dds_instance_handle_t w, const std::string&
   if (it == ids_.end() || it->second.warned) return;
   it->second.warned = true;
   log_->warn("ignoring samples on {} that say actor {} from a writer in partition {} (logged once per writer)", topic,
-             actor, partitions);
+             actor, core::Printable(partitions, 200));  // a sender's names: never raw into a log line
 }
 
 std::string TopicName(const std::string& run, Topic t) { return "law/" + run + "/" + TopicSuffix(t); }

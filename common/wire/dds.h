@@ -130,15 +130,17 @@ class Writer {
 };
 
 // What a reader knows of a sample besides its data: the writer that sent it,
-// and when it was written (the writer's clock).
+// when it was written (the writer's clock), and when this process took it.
 struct SampleInfo {
   dds_instance_handle_t writer = 0;
-  dds_time_t source_time = 0;  // ns since the epoch, the writer's wall clock
-  // When the sample arrived, on this process's steady clock: now minus its age
-  // by the source timestamp, when that age is plausible (0 to 60 s: clocks in
-  // step); otherwise now. A sample taken late (a busy reader) is not made
-  // younger than it is.
-  core::SteadyClockTimePoint Arrival() const;
+  dds_time_t source_time = 0;  // ns since the epoch, the writer's wall clock (for logs only)
+  core::SteadyClockTimePoint taken = core::SteadyClock::now();
+  // When the sample arrived, on this process's steady clock: when it was
+  // taken. Never the writer's clock: a host whose clock is behind (by 3 s or a
+  // minute) would make every sample of it look old, and its actor silent. The
+  // readers take as samples come, so the take is the arrival to within the
+  // reader's loop (well under kLivenessSeconds).
+  core::SteadyClockTimePoint Arrival() const { return taken; }
 };
 
 template <class T>
@@ -146,6 +148,8 @@ class Reader {
  public:
   static core::Result<Reader> Create(Participant& pp, const std::string& partition = "") {
     LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp, partition));
+    if (const int depth = ReaderDepth(TopicTraits<T>::kTopic); depth > 0)
+      dds_qset_history(e.qos.get(), DDS_HISTORY_KEEP_LAST, depth);
     dds_entity_t r = dds_create_reader(pp.handle(), e.topic, e.qos.get(), nullptr);
     if (r < 0) return DdsError(r, "create reader " + e.name);
     dds_set_status_mask(r, DDS_DATA_AVAILABLE_STATUS);

@@ -14,7 +14,7 @@ namespace law::wire {
 // Bumped whenever a type in idl/law_wire.idl changes. Control and the status
 // samples carry it; a reader refuses a sample of another version with a
 // message naming both.
-inline constexpr uint32_t kWireVersion = 1;
+inline constexpr uint32_t kWireVersion = 2;
 
 // Control.phase: what the learner tells every actor to do now.
 enum class Command : uint8_t { kCollect = 0, kPause = 1, kStop = 2 };

@@ -65,4 +65,6 @@ QosPtr MakeQos(Topic t) {
   return QosPtr(dds_create_qos());
 }
 
+int ReaderDepth(Topic t) { return t == Topic::kControl || t == Topic::kWeights || t == Topic::kAcks ? 4 : 0; }
+
 }  // namespace law::wire

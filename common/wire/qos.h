@@ -33,6 +33,11 @@ QosPtr StatusQos();
 QosPtr EvalQos();
 
 QosPtr MakeQos(Topic t);
+// A reader's own history depth where it differs from the writer's (0: the
+// same): the actor's readers of control, weights and acks keep the last 4, so
+// a sample a stranger writes right after the learner's does not replace the
+// learner's before the actor has taken (and checked) both.
+int ReaderDepth(Topic t);
 
 // How long a reliable write may block when readers are behind.
 inline constexpr double kMaxBlockingSeconds = 1.0;

@@ -35,6 +35,11 @@
       </Peers>
     </Discovery>
     <Internal>
+      <!-- No sample larger than this is assembled (DDS drops it, with a warning):
+           twice the largest a run sends (a record of service.max_record_bytes,
+           64 MiB; weights are 28 MB at paper size), so a stranger's 1 GB sample
+           costs no reader that memory. -->
+      <MaxSampleSize>128MiB</MaxSampleSize>
       <SocketReceiveBufferSize min="default" max="64MiB"/>
       <MaxQueuedRexmitBytes>64MiB</MaxQueuedRexmitBytes>
       <Watermarks>

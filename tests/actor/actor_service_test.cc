@@ -50,8 +50,20 @@ class ActorServiceTest : public ::testing::Test {
     delete setup_;
   }
 
+  // A small policy at the dataset's sensor sizes: the actor's, and the weights'.
+  static policy::PolicyConfig SmallPolicy() {
+    policy::PolicyConfig c;
+    c.hidden = 16;
+    c.text_hidden = 8;
+    c.depth_size = c.rgb_size = 16;
+    c.depth_channels = c.rgb_channels = 4;
+    c.spatial_embed = 2;
+    c.depth_out = c.rgb_out = 4;
+    return c;
+  }
   static config::TrainConfig Config() {
     config::TrainConfig c;
+    c.policy = SmallPolicy();
     c.dataset_dir = *dir_;
     c.split = "train";
     c.envs = 2;
@@ -60,15 +72,8 @@ class ActorServiceTest : public ::testing::Test {
     c.resend_seconds = 1000;  // nothing is resent on a timer here: only to a new learner
     return c;
   }
-  // Weights of a small policy at the dataset's sensor sizes.
   static Weights MakeWeights(uint64_t version, uint64_t seed) {
-    policy::PolicyConfig c;
-    c.hidden = 16;
-    c.text_hidden = 8;
-    c.depth_size = c.rgb_size = 16;
-    c.depth_channels = c.rgb_channels = 4;
-    c.spatial_embed = 2;
-    c.depth_out = c.rgb_out = 4;
+    const policy::PolicyConfig c = SmallPolicy();
     auto p = std::move(policy::Policy::Create(c, seed)).value();
     Weights w;
     w.version = version;
@@ -181,8 +186,11 @@ TEST_F(ActorServiceTest, CollectingActorJoinsCollectsPausesFollowsARestartedLear
     return std::any_of(w.begin(), w.end(), [&](const auto& x) { return x.seq == unacked && x.sent_to == 12; }) &&
            w.size() >= paused_at + 3;
   })) << "the unacked trajectory was not resent to the restarted learner";
-  for (const auto& x : learner.written())
-    if (x.sent_to == 12 && x.seq != unacked) EXPECT_GT(x.seq, unacked) << "iteration 1 reused a draw";
+  for (const auto& x : learner.written()) {
+    if (x.sent_to == 12 && x.seq != unacked) {
+      EXPECT_GT(x.seq, unacked) << "iteration 1 reused a draw";
+    }
+  }
 
   // Stop: running episodes finish and are sent; it returns once all are acked.
   learner.SendControl(MakeControl(12, 1, wire::Command::kStop, 1));

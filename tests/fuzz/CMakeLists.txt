@@ -39,7 +39,7 @@ law_add_fuzzer(trajectory law_store)
 # trajectory parser and the contract (trajectory_sample), and each status and
 # result type through Cyclone's own deserialiser, then the contract.
 law_add_fuzzer(trajectory_sample law_learner_core)
-foreach(t actor_status eval_result learner_status)
+foreach(t actor_status eval_result learner_status control weights ack)
   law_add_fuzzer(${t} law_learner_core)
   target_sources(law_fuzz_${t} PRIVATE cdr_sample.cc)
   target_compile_definitions(law_fuzz_${t} PRIVATE LAW_FUZZ_DDS_CONFIG="file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")

@@ -300,6 +300,42 @@ void WriteSampleSeeds(const fs::path& out) {
   fuzz::WriteFileOrDie(out / "eval_result" / "seed-val-unseen", eval_result.ToCdr(&e));
   e.split = bad;
   fuzz::WriteFileOrDie(out / "eval_result" / "seed-not-utf8", eval_result.ToCdr(&e));
+
+  // What an actor reads: a valid control, weights and ack of run 0x77 each, and one that breaks the contract.
+  char sup[] = "law-pano", huge[] = "law-2147483647";
+  law_wire_Control c{};
+  c.wire_version = wire::kWireVersion;
+  c.run_id = 0x77;
+  c.beta = 0.5;
+  c.supervision = sup;
+  c.policy_version = 3;
+  c.policy_crc = 0x1234;
+  const fuzz::CdrType control(law_wire_Control_desc, &c);
+  fuzz::WriteFileOrDie(out / "control" / "seed-collect", control.ToCdr(&c));
+  c.supervision = huge;
+  c.run_id = 0x78;
+  fuzz::WriteFileOrDie(out / "control" / "seed-other-run", control.ToCdr(&c));
+  std::string state = "LAWW weights bytes", cfg = "{\"hidden\": 128}";
+  law_wire_Weights w{};
+  w.run_id = 0x77;
+  w.version = 3;
+  w.policy_config_json = cfg.data();
+  w.state = {static_cast<uint32_t>(state.size()), static_cast<uint32_t>(state.size()),
+             reinterpret_cast<uint8_t*>(state.data()), false};
+  w.state_crc = core::Crc32(state);
+  const fuzz::CdrType weights(law_wire_Weights_desc, &w);
+  fuzz::WriteFileOrDie(out / "weights" / "seed-good", weights.ToCdr(&w));
+  w.state_crc ^= 1;
+  fuzz::WriteFileOrDie(out / "weights" / "seed-bad-crc", weights.ToCdr(&w));
+  uint64_t above[] = {12, 14};
+  law_wire_Ack k{};
+  k.run_id = 0x77;
+  k.watermark = 10;
+  k.above = {2, 2, above, false};
+  const fuzz::CdrType ack(law_wire_Ack_desc, &k);
+  fuzz::WriteFileOrDie(out / "ack" / "seed-good", ack.ToCdr(&k));
+  k.watermark = 1ull << 40;
+  fuzz::WriteFileOrDie(out / "ack" / "seed-beyond", ack.ToCdr(&k));
 }
 
 }  // namespace
@@ -311,7 +347,7 @@ int main(int argc, char** argv) {
   }
   const fs::path out = argv[1];
   for (const char* t : {"trajectory", "store", "dataset", "scene", "trajectory_sample", "actor_status", "eval_result",
-                        "learner_status"})
+                        "learner_status", "control", "weights", "ack"})
     fs::create_directories(out / t);
   WriteTrajectorySeeds(out / "trajectory");
   WriteStoreSeeds(out / "store");

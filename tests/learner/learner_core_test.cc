@@ -9,8 +9,10 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "common/core/fileio.h"
 #include "common/core/text.h"
 #include "common/wire/contract.h"
+#include "common/wire/dds.h"
 #include "common/wire/protocol.h"
 #include "learner/actor_registry.h"
 #include "learner/ingestor.h"
@@ -388,6 +390,7 @@ TEST(SampleContract, ControlAndLearnerStatus) {
   char sup[] = "law-pano", bad[] = "law\xc3";
   law_wire_Control c{};
   c.wire_version = wire::kWireVersion;
+  c.run_id = 5;
   c.beta = 0.5;
   c.supervision = sup;
   c.phase = wire::ToWire(wire::Command::kPause);
@@ -405,6 +408,18 @@ TEST(SampleContract, ControlAndLearnerStatus) {
   c.beta = 1;
   c.supervision = bad;
   EXPECT_EQ(CheckControl(c)->kind, Refusal::kText);
+  c.supervision = sup;
+  // The run: an actor bound to run 5 refuses run 6's control (a stop from
+  // another run); any run while unbound (0); run id 0 is no run's.
+  EXPECT_FALSE(CheckControl(c, 5));
+  c.run_id = 6;
+  r = CheckControl(c, 5);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kRun);
+  EXPECT_NE(r->message.find("run id 0000000000000006, this run is 0000000000000005"), std::string::npos) << r->message;
+  EXPECT_FALSE(CheckControl(c, 0));
+  c.run_id = 0;
+  EXPECT_EQ(CheckControl(c, 0)->kind, Refusal::kRun);
 
   law_wire_LearnerStatus s{};
   s.wire_version = wire::kWireVersion;
@@ -430,13 +445,19 @@ TEST(RefusalLog, CountsByKindAndLogsOncePerSenderAndKindInABoundedSet) {
   EXPECT_EQ(cap.Count("refused a trajectory from actor 1 (steps): 0 steps"), 1u);
   EXPECT_EQ(cap.Count("from actor 2 (steps)"), 1u);
   EXPECT_EQ(cap.Count("from a sender it does not name (malformed): bad\\x01 cdr"), 1u);
-  // Senders choose their ids: past 3 pairs, one line says so and the rest are counted only.
+  // Senders choose their ids: past 3 pairs, one line says so, and the oldest
+  // pair is forgotten for each new one: every new sender's refusal is logged
+  // (none is hidden by the earlier ones), and actor 1's steps again if it recurs.
   for (uint32_t a = 10; a < 100; ++a) log.Refuse(a, {Refusal::kText, "x"}, "a trajectory");
-  EXPECT_EQ(cap.Count("counted, not logged"), 1u);
-  EXPECT_EQ(cap.Count("(text)"), 0u);
-  EXPECT_EQ(log.count(Refusal::kSteps), 3u);
-  EXPECT_EQ(log.count(Refusal::kText), 90u);
-  EXPECT_EQ(log.total(), 94u);
+  EXPECT_EQ(cap.Count("the oldest is forgotten"), 1u);
+  EXPECT_EQ(cap.Count("(text)"), 90u);
+  log.Refuse(99, {Refusal::kText, "x"}, "a trajectory");  // still in the set
+  EXPECT_EQ(cap.Count("(text)"), 90u);
+  log.Refuse(1, {Refusal::kSteps, "0 steps"}, "a trajectory");
+  EXPECT_EQ(cap.Count("refused a trajectory from actor 1 (steps): 0 steps"), 2u);
+  EXPECT_EQ(log.count(Refusal::kSteps), 4u);
+  EXPECT_EQ(log.count(Refusal::kText), 91u);
+  EXPECT_EQ(log.total(), 96u);
 }
 
 std::string TempStore(const std::string& name) {
@@ -546,13 +567,48 @@ TEST(ActorRegistry, JoinsSilenceAndWhatTheScheduleWaitsFor) {
   reg.OnEvaluation(100, 3);
   EXPECT_TRUE(reg.Evaluated(100, 3));
   EXPECT_FALSE(reg.EvaluationPending(3, t0 + 11s));
-  // Ids are chosen by senders: at most max_actors.
+  // Ids are chosen by senders: at most max_actors (3). A new one takes the
+  // place of the one heard longest ago among those not live (4 stopped).
   auto x = GoodStatus();
   x.actor_id = 7;
   EXPECT_EQ(reg.OnStatus(x, t0 + 12s), ActorRegistry::Seen::kJoined);
   x.actor_id = 8;
+  EXPECT_EQ(reg.OnStatus(x, t0 + 12s), ActorRegistry::Seen::kJoined);
+  EXPECT_EQ(reg.Describe(4), "actor 4 (never heard)");  // evicted
+  EXPECT_EQ(cap.Count("actor 4 (not heard for 1 s) makes room"), 1u);
+  // With every one live (100, 7, 8), a new id waits...
+  x.actor_id = 9;
   EXPECT_EQ(reg.OnStatus(x, t0 + 12s), ActorRegistry::Seen::kIgnored);
-  EXPECT_EQ(cap.Count("is ignored"), 1u);
+  EXPECT_EQ(cap.Count("is ignored until one goes silent"), 1u);
+  // ...until they fall silent: then it is admitted in the place of the oldest
+  // (eval actor 100, heard at 11 s; its evaluations go with it).
+  EXPECT_EQ(reg.OnStatus(x, t0 + 30s), ActorRegistry::Seen::kJoined);
+  EXPECT_EQ(reg.Live(t0 + 30s), (std::vector<uint32_t>{9}));
+  EXPECT_FALSE(reg.Evaluated(100, 3));
+  EXPECT_EQ(reg.evicted(), 2u);
+  // 10,000 ids that each speak once and fall silent: the registry stays at 3
+  // and a real actor that comes after them is admitted (and would be acked).
+  for (uint32_t id = 1000; id < 11000; ++id) {
+    x.actor_id = id;
+    reg.OnStatus(x, t0 + 40s + std::chrono::seconds((id - 1000) / 3) * 10);
+  }
+  EXPECT_EQ(reg.size(), 3u);
+  x.actor_id = 5;
+  EXPECT_EQ(reg.OnStatus(x, t0 + 40s + 40000s), ActorRegistry::Seen::kJoined);
+  EXPECT_EQ(reg.size(), 3u);
+  EXPECT_EQ(reg.evicted(), 2u + 10000u + 1u);  // 4 and 100, the flood, and room for 5: each counted
+}
+
+// An evaluation actor's logged versions: the last kEvaluatedKept kept, every
+// older one counts as evaluated (a redelivered old result is not logged again).
+TEST(ActorRegistry, EvaluatedVersionsAreBounded) {
+  ActorRegistry reg;
+  for (uint64_t v = 1; v <= 200; ++v) reg.OnEvaluation(3, v);
+  EXPECT_TRUE(reg.Evaluated(3, 1));    // below the kept ones
+  EXPECT_TRUE(reg.Evaluated(3, 150));  // kept
+  EXPECT_TRUE(reg.Evaluated(3, 200));
+  EXPECT_FALSE(reg.Evaluated(3, 201));
+  EXPECT_FALSE(reg.Evaluated(4, 1));  // another actor
 }
 
 TEST(Status, OneStructMappedToTheLineAndTheSample) {
@@ -602,6 +658,88 @@ TEST(Status, OneStructMappedToTheLineAndTheSample) {
   EXPECT_EQ(line["split"], "val_unseen");
   EXPECT_EQ(line["sr"], 0.25);
   EXPECT_EQ(line["t"], 1700000000.5);
+}
+
+// Weights: the run, the size bound, the config's text, the CRC (in that order).
+TEST(SampleContract, Weights) {
+  std::string state = "weights bytes";
+  char cfg[] = "{}";
+  law_wire_Weights w{};
+  w.run_id = 5;
+  w.version = 3;
+  w.policy_config_json = cfg;
+  w.state = wire::BorrowBytes(state);
+  w.state_crc = core::Crc32(state);
+  const wire::WeightsContext ctx{5, 100};
+  EXPECT_FALSE(wire::CheckWeights(w, ctx));
+  EXPECT_FALSE(wire::CheckWeights(w, {0, 100}));  // not bound yet: any run
+  w.run_id = 7;
+  EXPECT_EQ(wire::CheckWeights(w, ctx)->kind, Refusal::kRun);
+  w.run_id = 5;
+  auto r = wire::CheckWeights(w, {5, 12});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kOversized);
+  EXPECT_NE(r->message.find("weights 3: 13 bytes, at most 12"), std::string::npos) << r->message;
+  w.state_crc ^= 1;
+  r = wire::CheckWeights(w, ctx);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kWeights);
+  EXPECT_NE(r->message.find("does not match"), std::string::npos) << r->message;
+  w.state_crc ^= 1;
+  char bad_cfg[] = "{\"x\": \"\xff\"}";
+  w.policy_config_json = bad_cfg;
+  EXPECT_EQ(wire::CheckWeights(w, ctx)->kind, Refusal::kText);
+}
+
+// Acks: never a seq the actor has not sent, a bounded and ordered `above`.
+TEST(SampleContract, Acks) {
+  std::vector<uint64_t> above = {12, 14};
+  law_wire_Ack a{};
+  a.actor_id = 0;
+  a.run_id = 5;
+  a.watermark = 10;
+  auto set_above = [&] {
+    a.above = {static_cast<uint32_t>(above.size()), static_cast<uint32_t>(above.size()), above.data(), false};
+  };
+  set_above();
+  // Sent seqs below 15: 12 and 14 are; 10 as the watermark is (all below it).
+  EXPECT_FALSE(wire::CheckAck(a, {5, 15}));
+  a.run_id = 6;
+  EXPECT_EQ(wire::CheckAck(a, {5, 15})->kind, Refusal::kRun);
+  a.run_id = 5;
+  // 14 was not sent when only seqs below 14 were.
+  auto r = wire::CheckAck(a, {5, 14});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kAck);
+  EXPECT_NE(r->message.find("above[1] = 14, the actor has sent only seqs below 14"), std::string::npos) << r->message;
+  // A watermark beyond what was sent (a forged "all of it is durable").
+  a.watermark = 1ull << 40;
+  above.clear();
+  set_above();
+  r = wire::CheckAck(a, {5, 15});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kAck);
+  EXPECT_NE(r->message.find("watermark 1099511627776, the actor has sent only seqs below 15"), std::string::npos)
+      << r->message;
+  // A starting actor (nothing sent yet) takes the ack as where it stands, within kMaxStartSeq.
+  a.watermark = 1000;
+  EXPECT_FALSE(wire::CheckAck(a, {5, 0}));
+  a.watermark = wire::kMaxStartSeq;
+  EXPECT_EQ(wire::CheckAck(a, {5, 0})->kind, Refusal::kAck);
+  // `above`: strictly increasing, above the watermark, at most kMaxSeqAhead entries.
+  a.watermark = 10;
+  above = {12, 12};
+  set_above();
+  EXPECT_EQ(wire::CheckAck(a, {5, 15})->kind, Refusal::kAck);
+  above = {9};
+  set_above();
+  EXPECT_EQ(wire::CheckAck(a, {5, 15})->kind, Refusal::kAck);
+  above.assign(wire::kMaxSeqAhead + 1, 0);  // refused by its count, before any entry is read
+  set_above();
+  r = wire::CheckAck(a, {5, 0});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, Refusal::kAck);
+  EXPECT_NE(r->message.find("1048577 seqs above the watermark"), std::string::npos) << r->message;
 }
 
 }  // namespace

@@ -264,6 +264,15 @@ TEST(Oracle, ParseNames) {
   EXPECT_EQ(ParseOracle("law-4")->Name(), "law-4");
   for (const char* bad : {"law-0", "law-x", "law-4b", "shortest", ""})
     EXPECT_EQ(ParseOracle(bad).status().code(), core::StatusCode::kInvalidArgument) << bad;
+  // law-N's N is bounded (a sender's N sizes the waypoint list): 1000 is the
+  // largest taken; one more, and int's overflow, are refused by name.
+  EXPECT_EQ(ParseOracle("law-1000")->n, kMaxLawWaypoints);
+  for (const char* bad : {"law-1001", "law-2147483647", "law-2147483648", "law-99999999999999999999"}) {
+    auto r = ParseOracle(bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("1 <= N <= 1000"), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find(bad), std::string::npos) << r.status().message();
+  }
 }
 
 TEST(Oracle, UnreachableGoalIsAnError) {

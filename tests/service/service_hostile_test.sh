@@ -45,7 +45,7 @@ done
 check "17 refusals in all" "[ \"$(kind total)\" = 17 ]"
 check "each kind logged once for actor 66" \
   "[ \$(grep -c 'from actor 66 (steps)' $DIR/L.log) -eq 1 ] && [ \$(grep -c 'from actor 66 (metrics)' $DIR/L.log) -eq 1 ]"
-check "the wire version is named, both ways" "grep -q 'actor status of wire version 99, this build speaks 1' $DIR/L.log"
+check "the wire version is named, both ways" "grep -q 'actor status of wire version 99, this build speaks 2' $DIR/L.log"
 check "law store stats: every stored record passes the training contract" \
   "[ \"\$(stat_json $DIR/run | json_get \"['unusable_records']\")\" = 0 ]"
 check "nothing of actor 66 is stored" "[ \"\$(stat_json $DIR/run | json_get \"['per_actor'].get('66', 0)\")\" = 0 ]"

@@ -222,7 +222,7 @@ int main(int argc, char** argv) {
   dds_write(sw, &s);
   printf("sent status wire-version-99\n");
   dds_sleepfor(DDS_MSECS(500)); /* keep-last 1 per actor at the reader: one at a time */
-  s.wire_version = 1;
+  s.wire_version = 2; /* this build's (common/wire/protocol.h kWireVersion) */
   s.steps_per_s = NAN;
   dds_write(sw, &s);
   printf("sent status nan-steps\n");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <optional>
 #include <string>
 #include <thread>
@@ -175,7 +176,7 @@ TEST(Wire, ActorPartitionsNameTheWriter) {
                      got.push_back({x.actor_id, ActorOfPartitions(*parts)});
                      speaks[x.actor_id] = ids.Speaks(*any, info.writer, x.actor_id);
                      EXPECT_EQ(ids.ActorOf(*any, info.writer), ActorOfPartitions(*parts));
-                     // Arrival from the source timestamp: just now, never in the future.
+                     // Arrival is the take: just now, never in the future.
                      EXPECT_LE(info.Arrival(), core::SteadyClock::now());
                      EXPECT_LT(core::SecondsSince(info.Arrival()), 5.0);
                    })
@@ -212,6 +213,40 @@ std::string TrajectoryCdr(unsigned id, bool big, uint32_t actor, uint64_t run, u
   put(iteration, 4);
   put(record.size(), 4);
   return out + record;
+}
+
+// A sample's arrival is when this process took it, whatever the writer's
+// clock says: statuses stamped by hosts a minute and 3 s behind, and 30 s
+// ahead, all arrive now (the writer's stamp is kept, and is as skewed as written).
+TEST(Wire, ArrivalIsTheTakeNotTheWritersClock) {
+  auto pp = Participant::Create(42, "wire_unit_clock");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto w = Writer<law_wire_ActorStatus>::Create(**pp, ActorPartition(1));
+  auto r = Reader<law_wire_ActorStatus>::Create(**pp, kAnyActorPartition);
+  ASSERT_TRUE(w.ok() && r.ok());
+  for (int i = 0; i < 100 && w->Matched() < 1; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(w->Matched(), 1);
+  const std::map<uint32_t, double> skew = {{1, -60}, {2, -3}, {3, 30}};  // actor id -> seconds off
+  for (const auto& [id, off] : skew) {
+    law_wire_ActorStatus s{};
+    s.actor_id = id;
+    const auto stamp = static_cast<dds_time_t>((core::UnixSeconds() + off) * 1e9);
+    ASSERT_EQ(dds_write_ts(w->handle(), &s, stamp), DDS_RETCODE_OK);
+  }
+  std::map<uint32_t, double> age, stamped_off;
+  for (int i = 0; i < 100 && age.size() < skew.size(); ++i) {
+    ASSERT_TRUE(r->Take([&](const law_wire_ActorStatus& x, const SampleInfo& info) {
+                   age[x.actor_id] = core::SecondsSince(info.Arrival());
+                   stamped_off[x.actor_id] = static_cast<double>(info.source_time) / 1e9 - core::UnixSeconds();
+                 }).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(age.size(), skew.size());
+  for (const auto& [id, off] : skew) {
+    EXPECT_GE(age[id], 0.0) << "actor " << id;
+    EXPECT_LT(age[id], 1.0) << "actor " << id << ", clock " << off << " s off, looks " << age[id] << " s old";
+    EXPECT_NEAR(stamped_off[id], off, 2.0) << "actor " << id;
+  }
 }
 
 TEST(Wire, TrajectoryCdrParsesEveryEncodingAndRefusesWhatDoesNotFit) {
