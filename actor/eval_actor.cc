@@ -47,6 +47,8 @@ Status EvaluationActor::Run() {
     if (job.valid() && job.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       auto r = job.get();
       if (!r.ok()) return r.status().WithContext(fmt::format("evaluating weights {}", job_version));
+      if (!link_->control())  // weights are taken only once a control announces them: a control is here
+        return Status::Internal("an evaluation finished with no run control");
       EvalReport e;
       e.run_id = link_->control()->run_id;
       e.policy_version = job_version;

@@ -152,7 +152,11 @@ Result<std::vector<eval::EpisodeResult>> Evaluate(const eval::SplitWorlds& split
         status[w] = Status::Internal("evaluation worker {}: {}", w, e.what());
       }
     });
-  status[0] = RunWorker(sh, *policies[0], K);
+  try {  // this thread's share: what it throws must not leave the workers joinable
+    status[0] = RunWorker(sh, *policies[0], K);
+  } catch (const std::exception& e) {
+    status[0] = Status::Internal("evaluation worker 0: {}", e.what());
+  }
   for (auto& t : threads) t.join();
   for (const auto& st : status) LAW_RETURN_IF_ERROR(st);
   if (opt.progress) sh.progress.Finish();

@@ -66,11 +66,18 @@ void Sender::Loop() {
 
     Done d;
     d.seq = job.record.seq;
-    d.entry.bytes = store::EncodeTrajectory(job.record);
-    d.entry.iteration = static_cast<uint32_t>(job.record.dagger_iteration);
-    d.entry.policy_version = job.record.policy_version;
-    job.record = {};  // the raw record's memory goes before the next one's
-    Status st = write ? write_(job.run_id, d.seq, d.entry) : Status::Ok();
+    Status st;
+    // The thread's boundary: what it throws (out of memory, say) becomes the
+    // sender's error, which the actor's main thread returns; never std::terminate.
+    try {
+      d.entry.bytes = store::EncodeTrajectory(job.record);
+      d.entry.iteration = static_cast<uint32_t>(job.record.dagger_iteration);
+      d.entry.policy_version = job.record.policy_version;
+      job.record = {};  // the raw record's memory goes before the next one's
+      st = write ? write_(job.run_id, d.seq, d.entry) : Status::Ok();
+    } catch (const std::exception& e) {
+      st = Status::Internal("the sending thread: {}", e.what());
+    }
     const auto now = core::SteadyClock::now();
     d.blocked = st.code() == core::StatusCode::kUnavailable;
     if (write && st.ok()) {

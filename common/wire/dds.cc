@@ -80,7 +80,17 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
   std::vector<TrajectoryView> views;
   std::vector<dds_instance_handle_t> writers;
   std::vector<std::string> errors;
-  std::vector<std::pair<ddsi_serdata*, ddsrt_iovec_t>> refs;
+  // The samples go back however this leaves (an exception from fn included).
+  struct Held {
+    ddsi_serdata** sd;
+    int got;
+    std::vector<std::pair<ddsi_serdata*, ddsrt_iovec_t>> refs;
+    ~Held() {
+      for (auto& [held, ref] : refs) ddsi_serdata_to_ser_unref(held, &ref);
+      for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
+    }
+  } held_samples{sd, got, {}};
+  auto& refs = held_samples.refs;
   for (int i = 0; i < got; ++i) {
     if (!info[i].valid_data) continue;
     const uint32_t size = ddsi_serdata_size(sd[i]);
@@ -96,8 +106,6 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
     writers.push_back(info[i].publication_handle);
   }
   if (!views.empty() || !errors.empty()) fn(views, writers, errors);
-  for (auto& [held, ref] : refs) ddsi_serdata_to_ser_unref(held, &ref);
-  for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
   return static_cast<int>(views.size() + errors.size());
 }
 

@@ -167,6 +167,13 @@ class Reader {
     const int n = max > 64 ? 64 : max;
     dds_return_t got = dds_take(r_, buf, info, n, n);
     if (got < 0) return DdsError(got, "take " + name_);
+    // The loan goes back however fn leaves (an exception included).
+    struct Loan {
+      dds_entity_t r;
+      void** buf;
+      int n;
+      ~Loan() { dds_return_loan(r, buf, n); }
+    } loan{r_, buf, got};
     int valid = 0;
     for (int i = 0; i < got; ++i) {
       if (!info[i].valid_data) continue;
@@ -177,7 +184,6 @@ class Reader {
       else
         fn(sample);
     }
-    dds_return_loan(r_, buf, got);
     return valid;
   }
   // The partitions a matched writer of this reader publishes in.
