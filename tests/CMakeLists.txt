@@ -73,6 +73,7 @@ law_regen_test(results_regen_four_hour_test docs/results/four-hour docs/results/
 law_regen_test(results_regen_wide_test docs/results/wide docs/results/wide/RESULTS.md images)
 law_regen_test(results_regen_wide_stop_test docs/results/wide-stop docs/results/wide-stop/RESULTS.md images)
 law_regen_test(results_regen_wide_stop_la_test docs/results/wide-stop-la docs/results/wide-stop-la/RESULTS.md images)
+law_regen_test(results_regen_preregistered_test docs/results/preregistered docs/RESULTS.md images/results)
 add_test(NAME errors_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/errors_test.sh $<TARGET_FILE:law>)
 set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
