@@ -20,7 +20,6 @@ namespace {
 
 constexpr size_t kMaxCandidates = 8;  // weights versions held until the control announces one
 
-// A refused sample's kind and message, for the log and the counts.
 using store::Refusal;
 using wire::Refused;
 
