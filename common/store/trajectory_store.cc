@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 
 #include "common/core/crash_point.h"
 #include "common/core/fileio.h"
@@ -114,7 +115,35 @@ uint64_t NextFrame(int fd, uint64_t from, uint64_t size, const std::string& path
   return size;
 }
 
+std::string AckedPath(const std::string& path) { return path + ".acked"; }
+
+// PATH.acked's end, or nullopt (missing, or not 8 bytes and their CRC: warned).
+std::optional<uint64_t> ReadAcked(const std::string& path) {
+  const std::string p = AckedPath(path);
+  if (::access(p.c_str(), F_OK) != 0) return std::nullopt;
+  auto bytes = core::ReadFile(p);
+  if (bytes.ok() && bytes->size() == 12) {
+    uint64_t end = 0;
+    uint32_t crc = 0;
+    std::memcpy(&end, bytes->data(), 8);
+    std::memcpy(&crc, bytes->data() + 8, 4);
+    if (core::Crc32(std::string_view(bytes->data(), 8)) == crc) return end;
+  }
+  core::Logger("store")->warn("{}: not an acknowledged length (8 bytes and their CRC-32): ignored", p);
+  return std::nullopt;
+}
+
 }  // namespace
+
+void TrajectoryStore::NoteDurable(uint64_t end, bool sync) {
+  if (acked_fd_ < 0) return;
+  char b[12];
+  std::memcpy(b, &end, 8);
+  const uint32_t crc = core::Crc32(std::string_view(b, 8));
+  std::memcpy(b + 8, &crc, 4);
+  if (!PWrite(acked_fd_, b, sizeof(b), 0) || (sync && ::fdatasync(acked_fd_) != 0))
+    core::Logger("store")->warn("{}: {}", AckedPath(path_), std::strerror(errno));
+}
 
 std::string StoreScan::Describe() const {
   std::string s;
@@ -123,6 +152,8 @@ std::string StoreScan::Describe() const {
                      damaged_records, damaged_bytes);
   if (torn_tail_bytes)
     s += fmt::format("{}a torn tail of {} bytes (a crash mid-append)", s.empty() ? "" : "; ", torn_tail_bytes);
+  if (lost_acked_bytes)
+    s += fmt::format("{}{} acknowledged bytes beyond the file's end are gone", s.empty() ? "" : "; ", lost_acked_bytes);
   return s;
 }
 
@@ -131,18 +162,20 @@ void TrajectoryStore::FreeDeleter::operator()(char* p) const { std::free(p); }
 TrajectoryStore::~TrajectoryStore() {
   if (fd_ >= 0) ::close(fd_);
   if (direct_fd_ >= 0) ::close(direct_fd_);
+  if (acked_fd_ >= 0) ::close(acked_fd_);
 }
 
 TrajectoryStore::TrajectoryStore(TrajectoryStore&& o) noexcept
     : path_(std::move(o.path_)),
       fd_(o.fd_),
       direct_fd_(o.direct_fd_),
+      acked_fd_(o.acked_fd_),
       read_only_(o.read_only_),
       scan_(o.scan_),
       staging_(std::move(o.staging_)),
       offsets_(std::move(o.offsets_)),
       end_(o.end_) {
-  o.fd_ = o.direct_fd_ = -1;
+  o.fd_ = o.direct_fd_ = o.acked_fd_ = -1;
 }
 
 size_t TrajectoryStore::size() const {
@@ -218,6 +251,26 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
                                 s.offsets_.size());
     off = next;
   }
+  // Acknowledged bytes are never a torn tail: what does not verify before the
+  // noted durable end is damage (kept; appends go after it).
+  // (A new log has none: a note left from a removed one is not its.)
+  if (const auto acked = existed ? ReadAcked(path) : std::nullopt; acked && *acked > valid_end) {
+    const uint64_t damaged_end = std::min(*acked, size);
+    if (damaged_end > valid_end) {
+      s.scan_.damaged_records++;
+      s.scan_.damaged_bytes += damaged_end - valid_end;
+      core::Logger("store")->warn(
+          "{}: bytes {}..{} after record {} were acknowledged durable but do not verify: damage, kept, skipped "
+          "(not cut as a torn tail)",
+          path, valid_end, damaged_end, s.offsets_.size());
+      valid_end = std::min(RoundUp(damaged_end), size);
+    }
+    if (*acked > size) {
+      s.scan_.lost_acked_bytes = *acked - size;
+      core::Logger("store")->error("{}: {} bytes were acknowledged durable but the file ends at {}: they are gone",
+                                   path, *acked - size, size);
+    }
+  }
   s.end_ = valid_end;
   s.scan_.torn_tail_bytes = size - valid_end;
   if (s.scan_.torn_tail_bytes && !read_only) {
@@ -231,6 +284,11 @@ core::Result<TrajectoryStore> TrajectoryStore::OpenImpl(const std::string& path,
   struct statfs fs;
   const bool tmpfs = ::fstatfs(fd, &fs) == 0 && fs.f_type == TMPFS_MAGIC;
   if (!read_only && direct_io && !tmpfs) s.direct_fd_ = ::open(path.c_str(), O_WRONLY | O_DIRECT);  // -1: refused
+  if (!read_only) {
+    s.acked_fd_ = ::open(AckedPath(path).c_str(), O_WRONLY | O_CREAT, 0644);
+    if (s.acked_fd_ < 0) return core::Status::IoError("cannot open '{}': {}", AckedPath(path), std::strerror(errno));
+    s.NoteDurable(s.end_, /*sync=*/true);  // what this scan found is what is durable now
+  }
   return s;
 }
 
@@ -370,6 +428,7 @@ core::Status TrajectoryStore::AppendBatch(const std::vector<std::string_view>& p
       return st.WithContext(fmt::format("and cutting the file back to {} bytes failed", end_before));
     return st;
   }
+  NoteDurable(end, /*sync=*/false);  // before the caller acks: behind the log at worst, never ahead
   std::lock_guard<std::mutex> lock(mu_);
   offsets_.insert(offsets_.end(), offsets.begin(), offsets.end());
   end_ = end;
@@ -404,6 +463,7 @@ core::Status TrajectoryStore::TruncateTo(size_t count) {
   if (count == offsets_.size()) return core::Status::Ok();
   end_ = offsets_[count];
   offsets_.resize(count);
+  NoteDurable(end_, /*sync=*/true);  // first: the noted end never lies beyond the log
   if (::ftruncate(fd_, static_cast<off_t>(end_)) != 0 || ::fdatasync(fd_) != 0)
     return core::Status::IoError("cannot truncate '{}': {}", path_, std::strerror(errno));
   return core::Status::Ok();

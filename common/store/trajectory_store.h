@@ -7,6 +7,15 @@
 // the file untouched, so no valid record after it is ever lost.
 // Dedup by (actor, run, seq) is the caller's (it knows the keys).
 //
+// What was made durable is also noted beside the log (PATH.acked: the end of
+// the last batch fdatasync'ed, 8 bytes and their CRC-32, rewritten after each
+// batch without a sync of its own: a crash can leave it behind, never ahead
+// of the log). Bytes before that end were acknowledged to their senders, so
+// whatever there does not verify at Open (a flipped header, a zeroed last
+// byte) is damage, counted and kept, never cut as a torn tail; an end beyond
+// the file's is acknowledged data lost (lost_acked_bytes). A missing or
+// unreadable PATH.acked (a store from before it) leaves the scan as it was.
+//
 // Each batch of appends starts on a 4 KiB boundary and is padded with zeros to
 // the next one (padding is not damage), so appends can go through O_DIRECT
 // where the file system takes it: staged in an aligned buffer, written in whole
@@ -36,10 +45,11 @@ namespace law::store {
 
 // What opening found besides the valid records.
 struct StoreScan {
-  uint64_t torn_tail_bytes = 0;  // after the last valid record: cut by Open, only reported by OpenReadOnly
-  uint64_t damaged_records = 0;  // stretches between valid records that fail their CRCs: skipped, kept
-  uint64_t damaged_bytes = 0;    // their total length
-  std::string Describe() const;  // one line, "" when there is nothing to say
+  uint64_t torn_tail_bytes = 0;   // after the last valid record: cut by Open, only reported by OpenReadOnly
+  uint64_t damaged_records = 0;   // stretches between valid records that fail their CRCs: skipped, kept
+  uint64_t damaged_bytes = 0;     // their total length
+  uint64_t lost_acked_bytes = 0;  // acknowledged (PATH.acked) beyond the file's end: gone
+  std::string Describe() const;   // one line, "" when there is nothing to say
 };
 
 class TrajectoryStore {
@@ -91,6 +101,9 @@ class TrajectoryStore {
   std::string path_;
   int fd_ = -1;
   int direct_fd_ = -1;  // O_DIRECT, appends only
+  int acked_fd_ = -1;   // PATH.acked (not read-only)
+  // PATH.acked := `end` (durably when `sync`); a failure is logged: the scan then trusts less.
+  void NoteDurable(uint64_t end, bool sync);
   bool read_only_ = false;
   StoreScan scan_;
   std::unique_ptr<char, FreeDeleter> staging_;  // the appending thread's aligned buffer (direct I/O)

@@ -428,6 +428,94 @@ TEST_P(StoreModes, DamageAtTheTailIsCut) {
   for (int i = 0; i < 10; ++i) EXPECT_EQ(*s->Read(i), Payload(i));
 }
 
+// The store notes beside the log (PATH.acked) the end of what it made durable,
+// so damage in records that were acknowledged is never cut as a torn tail:
+// a flipped header and a zeroed last byte in the last record (each of which
+// alone looks like a crash mid-append) are counted as damage and kept, a real
+// torn tail after the noted end is still cut, a log shorter than the noted end
+// says acknowledged bytes are gone, and an unreadable note changes nothing.
+TEST_P(StoreModes, AcknowledgedRecordsAreNeverCutAsATornTail) {
+  const fs::path dir = Dir(direct() ? "acked-d" : "acked-b");
+  const std::string path = (dir / "t.log").string();
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(s->Append(Payload(i)).ok());
+  }
+  ASSERT_TRUE(fs::exists(path + ".acked"));
+  const std::string clean = *core::ReadFile(path);
+  auto expect_kept = [&](const std::string& bytes, const char* what) {
+    Overwrite(path, bytes);
+    {
+      auto s = TrajectoryStore::Open(path, nullptr, direct());
+      ASSERT_TRUE(s.ok()) << what;
+      EXPECT_EQ(s->size(), 2u) << what;
+      EXPECT_EQ(s->scan().torn_tail_bytes, 0u) << what;
+      EXPECT_EQ(s->scan().damaged_records, 1u) << what;
+      EXPECT_NE(s->scan().Describe().find("damaged"), std::string::npos) << what;
+      EXPECT_EQ(*core::ReadFile(path), bytes) << what << ": nothing cut";
+      ASSERT_TRUE(s->Append(Payload(7)).ok());  // after the damage
+    }
+    auto again = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_EQ(again->size(), 3u) << what;
+    EXPECT_EQ(*again->Read(1), Payload(1)) << what;
+    EXPECT_EQ(*again->Read(2), Payload(7)) << what;
+    EXPECT_EQ(again->scan().damaged_records, 1u) << what;
+    Overwrite(path, clean);
+  };
+  const size_t last = 2 * 4096;  // each batch starts on a block
+  std::string header_flip = clean;
+  header_flip[last + 5] ^= 0x01;  // inside the frame header: its CRC fails
+  expect_kept(header_flip, "a flipped header");
+  // Opening the clean log again notes its end (the Append above had moved the note past it).
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_EQ(s->size(), 3u);
+  }
+  std::string zeroed = clean;
+  auto h = core::DecodeFrameHeader(std::string_view(clean).substr(last, core::kFrameHeaderSize), core::FourCC("LAWT"),
+                                   1, "test");
+  ASSERT_TRUE(h.ok());
+  zeroed[last + core::kFrameHeaderSize + h->length - 1] = '\0';  // its last byte zeroed
+  expect_kept(zeroed, "a zeroed last byte");
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    ASSERT_EQ(s->size(), 3u);
+  }
+  // A torn tail after the noted end (a crash mid-append of a batch never acked) is cut.
+  Overwrite(path, clean + core::EncodeFrame(core::FourCC("LAWT"), 1, std::string(9000, 'x')).substr(0, 5000));
+  {
+    auto s = TrajectoryStore::Open(path, nullptr, direct());
+    EXPECT_EQ(s->size(), 3u);
+    EXPECT_EQ(s->scan().torn_tail_bytes, 5000u);
+    EXPECT_EQ(s->scan().damaged_records, 0u);
+    EXPECT_EQ(fs::file_size(path), clean.size());
+  }
+  // A log that ends before the noted end: acknowledged bytes are gone, and said so.
+  Overwrite(path, clean.substr(0, 2 * 4096));
+  {
+    auto s = TrajectoryStore::OpenReadOnly(path);
+    EXPECT_EQ(s->size(), 2u);
+    EXPECT_EQ(s->scan().lost_acked_bytes, 4096u);
+    EXPECT_NE(s->scan().Describe().find("4096 acknowledged bytes beyond the file's end are gone"), std::string::npos)
+        << s->scan().Describe();
+  }
+  // An unreadable note is ignored: the scan is the one without it (the zeroed
+  // last byte is a torn tail again, as for a store from before the note).
+  Overwrite(path, zeroed);
+  Overwrite(path + ".acked", "garbage");
+  auto s = TrajectoryStore::Open(path, nullptr, direct());
+  EXPECT_EQ(s->size(), 2u);
+  EXPECT_EQ(s->scan().damaged_records, 0u);
+  EXPECT_GT(s->scan().torn_tail_bytes, 0u);
+  // TruncateTo notes the shorter end first: no false damage after it.
+  ASSERT_TRUE(s->Append(Payload(8)).ok());
+  ASSERT_TRUE(s->TruncateTo(1).ok());
+  auto t = TrajectoryStore::Open(path, nullptr, direct());
+  EXPECT_EQ(t->size(), 1u);
+  EXPECT_EQ(t->scan().damaged_records, 0u);
+  EXPECT_EQ(t->scan().torn_tail_bytes, 0u);
+}
+
 TEST(TrajectoryStore, OpenHandsBackEveryKeyAndNamesARecordThatHasNone) {
   std::string path = (Dir("keys") / "t.log").string();
   {
