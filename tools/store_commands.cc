@@ -77,7 +77,8 @@ Status RunStats(const StoreArgs& a) {
                    {"bytes", bytes},
                    {"torn_tail_bytes", scan.torn_tail_bytes},
                    {"damaged_records", scan.damaged_records},
-                   {"damaged_bytes", scan.damaged_bytes}};
+                   {"damaged_bytes", scan.damaged_bytes},
+                   {"lost_acked_bytes", scan.lost_acked_bytes}};
   // Records training leaves out: counted (null when the run has no config.yaml to check them against).
   j["unusable_records"] = unusable ? nlohmann::json(unusable->size()) : nlohmann::json(nullptr);
   if (unusable) {
@@ -108,6 +109,9 @@ Status RunStats(const StoreArgs& a) {
               scan.damaged_records
                   ? fmt::format("{} record(s), {} bytes (skipped)", scan.damaged_records, scan.damaged_bytes).c_str()
                   : "none");
+  if (scan.lost_acked_bytes)
+    std::printf("lost           %llu acknowledged bytes beyond the file's end\n",
+                static_cast<unsigned long long>(scan.lost_acked_bytes));
   if (!unusable)
     std::printf("unusable       not checked (no config.yaml in the run directory)\n");
   else if (unusable->empty())
