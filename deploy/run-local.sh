@@ -77,7 +77,7 @@ if [ $RECIPE -eq 1 ]; then
   banner "visual encoders, pretrained on the training views and frozen ($DATASET/encoders.law)"
   [ -s "$DATASET/encoders.law" ] || {
     $BIN/law pretrain-encoders --config configs/experiment/wide-stop.yaml --set dataset.dir="$DATASET" \
-      --frames 20000 --epochs 8 --out "$DATASET/encoders.law.tmp" && mv "$DATASET/encoders.law.tmp" "$DATASET/encoders.law"
+      --frames 20000 --epochs 8 --out "$DATASET/encoders.law"  # written atomically
   }
 else
   DATASET="${DATASET:-runs/local/dataset}"

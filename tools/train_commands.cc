@@ -176,12 +176,10 @@ Status RunSelect(const SelectArgs& a) {
       e.checkpoint = ckpt;
       e.dataset = a.dataset;
       e.split = a.split;
-      e.out = out + ".tmp";
+      e.out = out;  // written atomically: it exists whole or not at all
       e.first = a.first;
       e.threads = a.threads;
       LAW_RETURN_IF_ERROR(RunEval(e));
-      fs::rename(e.out, out, ec);
-      if (ec) return Status::IoError("cannot rename '{}': {}", e.out, ec.message());
     }
     LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(out));
     const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
