@@ -18,6 +18,7 @@
 #include "common/policy/policy.h"
 #include "common/store/trajectory.h"
 #include "tests/actor/fake_learner.h"
+#include "tests/testing/datasets.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::actor {
@@ -31,16 +32,7 @@ class ActorServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string((fs::temp_directory_path() / ("law_actor_service_" + std::to_string(::getpid()))).string());
-    datagen::DatasetOptions d;
-    d.out_dir = *dir_;
-    d.houses = 1;
-    d.val_unseen_houses = 0;
-    d.episodes_per_house = 6;
-    d.val_episodes_per_house = 0;
-    d.seed = 23;
-    d.two_floor_every = 0;
-    d.vocab_path = law::testing::R2RPath("val_seen/val_seen.json.gz");
-    auto s = datagen::GenerateDataset(d);
+    auto s = datagen::GenerateDataset(law::testing::SmallDataset(*dir_, 1, 6, 0, 23));
     setup_ = new core::Status(s.ok() ? core::Status::Ok() : s.status());
   }
   void SetUp() override { ASSERT_TRUE(setup_->ok()) << setup_->ToString(); }
@@ -50,17 +42,8 @@ class ActorServiceTest : public ::testing::Test {
     delete setup_;
   }
 
-  // A small policy at the dataset's sensor sizes: the actor's, and the weights'.
-  static policy::PolicyConfig SmallPolicy() {
-    policy::PolicyConfig c;
-    c.hidden = 16;
-    c.text_hidden = 8;
-    c.depth_size = c.rgb_size = 16;
-    c.depth_channels = c.rgb_channels = 4;
-    c.spatial_embed = 2;
-    c.depth_out = c.rgb_out = 4;
-    return c;
-  }
+  // The actor's policy, and the weights'.
+  static policy::PolicyConfig SmallPolicy() { return law::testing::SmallDatasetPolicy(); }
   static config::TrainConfig Config() {
     config::TrainConfig c;
     c.policy = SmallPolicy();

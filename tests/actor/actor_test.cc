@@ -18,6 +18,7 @@
 #include "common/core/process.h"
 #include "common/datagen/generator.h"
 #include "common/store/checkpoint.h"
+#include "tests/testing/datasets.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::actor {
@@ -249,16 +250,7 @@ class CollectorTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string((fs::temp_directory_path() / ("law_collector_" + std::to_string(::getpid()))).string());
-    datagen::DatasetOptions d;
-    d.out_dir = *dir_;
-    d.houses = 1;
-    d.val_unseen_houses = 0;
-    d.episodes_per_house = 5;
-    d.val_episodes_per_house = 0;
-    d.seed = 21;
-    d.two_floor_every = 0;
-    d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
-    auto s = datagen::GenerateDataset(d);
+    auto s = datagen::GenerateDataset(testing::SmallDataset(*dir_, 1, 5, 0, 21));
     setup_ = new core::Status(s.ok() ? core::Status::Ok() : s.status());
   }
   // A failed set-up fails every test (gtest would only skip them).
@@ -269,16 +261,7 @@ class CollectorTest : public ::testing::Test {
     delete setup_;
   }
   static eval::SplitWorlds Split() { return std::move(eval::OpenSplit(*dir_, "train")).value(); }
-  static policy::PolicyConfig SmallPolicy() {
-    policy::PolicyConfig c;
-    c.hidden = 16;
-    c.text_hidden = 8;
-    c.depth_size = c.rgb_size = 16;
-    c.depth_channels = c.rgb_channels = 4;
-    c.spatial_embed = 2;
-    c.depth_out = c.rgb_out = 4;
-    return c;
-  }
+  static policy::PolicyConfig SmallPolicy() { return law::testing::SmallDatasetPolicy(); }
   // Steps until idle, swapping in `swap_version` after `swap_after` steps (0 = never).
   static std::vector<store::TrajectoryRecord> RunToIdle(Collector& c, int swap_after = 0, uint64_t swap_version = 0) {
     std::vector<store::TrajectoryRecord> out;

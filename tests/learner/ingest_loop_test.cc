@@ -14,6 +14,7 @@
 
 #include "common/wire/protocol.h"
 #include "tests/learner/fake_actors.h"
+#include "tests/learner/records.h"
 
 namespace law::learner {
 namespace {
@@ -60,27 +61,7 @@ class IngestLoopTest : public ::testing::Test {
     return actors;
   }
   store::TrajectoryRecord Record(uint32_t actor, uint64_t seq) const {
-    store::TrajectoryRecord t;
-    t.episode_id = "ep1";
-    t.scene_id = "house1";
-    t.instruction_tokens = {5, 6, 7};
-    t.depth_size = t.rgb_size = 4;
-    t.actor_id = actor;
-    t.run_id = rd_->run_id();
-    t.seq = seq;
-    t.policy_version = 1;
-    t.beta = 1;
-    t.oracle = "law-pano";
-    for (int s = 0; s < 3; ++s) {
-      store::StepRecord r;
-      r.depth.assign(16, 100);
-      r.rgb.assign(48, 7);
-      r.prev_action = s == 0 ? -1 : 1;
-      r.oracle_action = r.taken_action = s == 2 ? 0 : 1;
-      r.progress = 0.3f * static_cast<float>(s);
-      t.steps.push_back(r);
-    }
-    return t;
+    return law::testing::ContractRecord(actor, seq, rd_->run_id());
   }
   law_wire_ActorStatus Status(uint32_t actor) const {
     law_wire_ActorStatus s{};

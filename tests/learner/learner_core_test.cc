@@ -18,6 +18,7 @@
 #include "learner/ingestor.h"
 #include "learner/ledger.h"
 #include "learner/status.h"
+#include "tests/learner/records.h"
 
 namespace law::learner {
 namespace {
@@ -94,28 +95,7 @@ TEST(Ledger, RebuiltFromTheStoresKeysOfThisRunOnly) {
 
 // A record that satisfies the contract below.
 store::TrajectoryRecord GoodRecord(uint32_t actor = 4, uint64_t seq = 2) {
-  store::TrajectoryRecord t;
-  t.episode_id = "ep1";
-  t.scene_id = "house1";
-  t.instruction_tokens = {5, 6, 7, 0, 0};
-  t.depth_size = t.rgb_size = 4;
-  t.actor_id = actor;
-  t.run_id = 99;
-  t.seq = seq;
-  t.policy_version = 1;
-  t.beta = 0.5f;
-  t.oracle = "law-pano";
-  t.success = true;
-  for (int s = 0; s < 3; ++s) {
-    store::StepRecord r;
-    r.depth.assign(16, 100);
-    r.rgb.assign(48, 7);
-    r.prev_action = s == 0 ? -1 : 1;
-    r.oracle_action = r.taken_action = s == 2 ? 0 : 1;
-    r.progress = 0.3f * static_cast<float>(s);
-    t.steps.push_back(r);
-  }
-  return t;
+  return law::testing::ContractRecord(actor, seq, 99);
 }
 
 class Contract : public ::testing::Test {

@@ -40,14 +40,8 @@ for a in 0 1; do
 done
 # What each actor counted, by kind (its last metrics line).
 for a in 0 1; do
-  python3 - "$DIR/run/metrics/actor-$a.jsonl" > "$DIR/kinds-$a.txt" <<'PY'
-import json, sys
-last = [json.loads(l) for l in open(sys.argv[1])][-1]
-for k, v in sorted(last["refused_by_kind"].items()):
-    print(k, v)
-print("total", last["refused"])
-PY
-  kind() { awk -v k="$1" '$1 == k { print $2 }' "$DIR/kinds-$a.txt"; }
+  refused_kinds "$DIR/run/metrics/actor-$a.jsonl" "$DIR/kinds-$a.txt"
+  kind() { refused_kind "$DIR/kinds-$a.txt" "$1"; }
   # run: the other run's stop; supervision: nope, law-2147483647; weights: NaN,
   # another architecture; oversized: 3x; version: the replay (refused when the
   # learner announces the real next version); ack: both of this actor's.

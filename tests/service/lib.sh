@@ -3,7 +3,8 @@
 # config (make_dataset, make_config NAME [yaml lines]), start NAME CMD... (runs
 # in the background, logs to DIR/NAME.log, remembers the pid), wait_exit NAME
 # SECONDS (its exit code, or 124 after killing it), check_exactly_once (stored =
-# flushed, no duplicates), and a cleanup that kills only the processes this
+# flushed, no duplicates), refused_kinds/refused_kind (a process's refusals by
+# kind, from its metrics), and a cleanup that kills only the processes this
 # test started.
 set -u
 BIN="$1"
@@ -92,4 +93,17 @@ check_exactly_once() {
   check "every episode the actors finished ($sent) is stored exactly once ($n)" \
     "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
 }
+# refused_kinds METRICS OUT: what a process counted as refused, from the last line of
+# its metrics file (RUN/metrics/*.jsonl), into OUT as "KIND COUNT" lines and "total N";
+# refused_kind OUT KIND: one count ("" when the kind is not there).
+refused_kinds() {
+  python3 - "$1" > "$2" <<'PY'
+import json, sys
+last = [json.loads(l) for l in open(sys.argv[1])][-1]
+for k, v in sorted(last["refused_by_kind"].items()):
+    print(k, v)
+print("total", last["refused"])
+PY
+}
+refused_kind() { awk -v k="$2" '$1 == k { print $2 }' "$1"; }
 json_get() { python3 -c "import json,sys; d=json.load(sys.stdin); print(d$1)"; }

@@ -27,14 +27,8 @@ check "the learner finishes the schedule and exits 0" "[ $rc -eq 0 ] && [ -e $DI
 wait_exit A0 60
 M="$DIR/run/metrics/learner.jsonl"
 # What the learner counted, by kind (its last metrics line).
-python3 - "$M" > "$DIR/kinds.txt" <<'PY'
-import json, sys
-last = [json.loads(l) for l in open(sys.argv[1])][-1]
-for k, v in sorted(last["refused_by_kind"].items()):
-    print(k, v)
-print("total", last["refused"])
-PY
-kind() { awk -v k="$1" '$1 == k { print $2 }' "$DIR/kinds.txt"; }
+refused_kinds "$M" "$DIR/kinds.txt"
+kind() { refused_kind "$DIR/kinds.txt" "$1"; }
 # steps 2, tokens 2, progress 2, action 1, image 1, malformed 3 (protobuf refuses
 # invalid UTF-8 in a record), wire_version 1, number 2 (NaN steps/s, state 42),
 # text 1 (the split), metrics 2 (NaN SR, TL 1e300).

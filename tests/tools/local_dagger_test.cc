@@ -13,6 +13,7 @@
 #include "common/store/trajectory_store.h"
 #include "learner/prefetch.h"
 #include "learner/trainer.h"
+#include "tests/testing/datasets.h"
 #include "tests/testing/fixtures.h"
 
 namespace law::tools {
@@ -30,15 +31,8 @@ const auto* const kTrainingProcess = ::testing::AddGlobalTestEnvironment(new Tra
 TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
   const std::string dir = (fs::temp_directory_path() / ("law_learn_" + std::to_string(::getpid()))).string();
   fs::remove_all(dir);
-  datagen::DatasetOptions d;
-  d.out_dir = dir + "/data";
-  d.houses = 3;
-  d.val_unseen_houses = 0;
-  d.episodes_per_house = 30;
-  d.val_episodes_per_house = 20;  // 60 val_seen episodes: one success is 0.017 SR
-  d.seed = 11;
-  d.two_floor_every = 0;
-  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
+  // 60 val_seen episodes: one success is 0.017 SR.
+  const datagen::DatasetOptions d = testing::SmallDataset(dir + "/data", 3, 30, 20, 11);
   ASSERT_TRUE(datagen::GenerateDataset(d).ok());
 
   auto cfg = config::TrainConfig::FromYaml(
@@ -141,15 +135,7 @@ TEST(Dagger, ShortRunBeatsForwardOnlyAndRandomAgents) {
 TEST(Dagger, TheRunOpensWithTheServiceDeviceAndStoreSettings) {
   const std::string dir = (fs::temp_directory_path() / ("law_open_" + std::to_string(::getpid()))).string();
   fs::remove_all(dir);
-  datagen::DatasetOptions d;
-  d.out_dir = dir + "/data";
-  d.houses = 1;
-  d.val_unseen_houses = 0;
-  d.episodes_per_house = 4;
-  d.val_episodes_per_house = 0;
-  d.seed = 12;
-  d.two_floor_every = 0;
-  d.vocab_path = testing::R2RPath("val_seen/val_seen.json.gz");
+  const datagen::DatasetOptions d = testing::SmallDataset(dir + "/data", 1, 4, 0, 12);
   ASSERT_TRUE(datagen::GenerateDataset(d).ok());
   auto config = [&](const std::string& device, bool direct) {
     return *config::TrainConfig::FromYaml(
