@@ -49,7 +49,6 @@ Status CollectingActor::ApplyWeights() {
   }
   LAW_RETURN_IF_ERROR(policy_->ImportWeights(w->state).WithContext(fmt::format("weights {}", w->version)));
   collector_->SetPolicyVersion(w->version);
-  link_->AppliedVersion(w->version);
   applied_ = std::move(*w);
   have_weights_ = true;
   log_->info("applied weights version {} (crc {:08x})", applied_.version, applied_.crc);

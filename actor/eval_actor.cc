@@ -61,10 +61,7 @@ Status EvaluationActor::Run() {
       any_done = true;
     }
     const bool busy = job.valid();
-    if (!busy && link_->has_pending_weights()) {
-      current = link_->TakePendingWeights();
-      link_->AppliedVersion(current->version);
-    }
+    if (!busy && link_->has_pending_weights()) current = link_->TakePendingWeights();
     const bool stop = core::StopRequested() || (link_->control() && link_->control()->phase == wire::Command::kStop);
     if (!busy && current && current->version >= 1 && (!any_done || current->version > last_done)) {
       state = ActorState::kEvaluating;

@@ -34,7 +34,7 @@ struct Control {
 struct Weights {
   uint64_t run_id = 0, version = 0;
   uint32_t crc = 0;
-  std::string config_json, state;
+  std::string state;  // the LAWW frame; the policy config is the actor's own, not the sample's
 };
 
 // Where the learner says this actor stands.
@@ -70,9 +70,8 @@ class LearnerChannel {
   virtual core::Status Poll(Outbox* outbox) = 0;
   virtual const std::optional<Control>& control() const = 0;
   virtual bool has_pending_weights() const = 0;
+  // Weights taken are not pending again.
   virtual std::optional<Weights> TakePendingWeights() = 0;
-  // Weights of this version are applied: the same version is not pending again.
-  virtual void AppliedVersion(uint64_t version) = 0;
   virtual const AckState& ack() const = 0;
 
   // Sends everything in `outbox` that is due again to the current learner.

@@ -139,7 +139,6 @@ void LearnerLink::OnWeights(const law_wire_Weights& s) {
   x.run_id = s.run_id;
   x.version = s.version;
   x.crc = s.state_crc;
-  x.config_json = s.policy_config_json ? s.policy_config_json : "";
   x.state.assign(wire::View(s.state));
   candidates_[key] = std::move(x);
   if (candidates_.size() > kMaxCandidates) candidates_.erase(std::prev(candidates_.end()));  // the farthest ahead

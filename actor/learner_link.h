@@ -66,8 +66,6 @@ class LearnerLink : public LearnerChannel {
   const std::optional<Control>& control() const override { return control_; }
   bool has_pending_weights() const override { return pending_.has_value(); }
   std::optional<Weights> TakePendingWeights() override;
-  // Weights are taken once (TakePendingWeights): nothing more to note.
-  void AppliedVersion(uint64_t) override {}
   const AckState& ack() const override { return ack_; }
 
   // Sends everything in `outbox` that is due again to the current learner.

@@ -62,7 +62,6 @@ class ActorServiceTest : public ::testing::Test {
     w.version = version;
     w.state = p->ExportWeights();
     w.crc = core::Crc32(w.state);
-    w.config_json = c.ToJson();
     return w;
   }
   static Control MakeControl(uint64_t incarnation, int iteration, wire::Command phase, uint64_t policy_version) {

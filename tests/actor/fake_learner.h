@@ -75,7 +75,7 @@ class FakeLearner : public LearnerChannel {
     std::lock_guard lock(mu_);
     if (inbox_control_) control_ = std::exchange(inbox_control_, std::nullopt);
     if (inbox_weights_) {
-      if (applied_ != inbox_weights_->version) pending_ = inbox_weights_;
+      if (taken_ != inbox_weights_->version) pending_ = inbox_weights_;
       inbox_weights_.reset();
     }
     if (inbox_ack_) {
@@ -87,8 +87,10 @@ class FakeLearner : public LearnerChannel {
   }
   const std::optional<Control>& control() const override { return control_; }
   bool has_pending_weights() const override { return pending_.has_value(); }
-  std::optional<Weights> TakePendingWeights() override { return std::exchange(pending_, std::nullopt); }
-  void AppliedVersion(uint64_t version) override { applied_ = version; }
+  std::optional<Weights> TakePendingWeights() override {
+    if (pending_) taken_ = pending_->version;
+    return std::exchange(pending_, std::nullopt);
+  }
   const AckState& ack() const override { return ack_; }
   core::Status Resend(Outbox& outbox, double resend_seconds) override {
     if (!control_) return core::Status::Ok();
@@ -130,7 +132,7 @@ class FakeLearner : public LearnerChannel {
   // The actor's view (its main thread only).
   std::optional<Control> control_;
   std::optional<Weights> pending_;
-  std::optional<uint64_t> applied_;
+  std::optional<uint64_t> taken_;
   AckState ack_;
   const std::string run_name_ = "fake";
 };
