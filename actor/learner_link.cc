@@ -198,9 +198,18 @@ Status LearnerLink::Poll(Outbox* outbox) {
       refusals_.Refuse(std::nullopt, Refused{Refusal::kInternal, e.what()}, what);
     }
   };
-  auto c = control_in_->Take([&](const law_wire_Control& s) { guarded("a run control", [&] { OnControl(s); }); });
-  auto w = weights_in_->Take([&](const law_wire_Weights& s) { guarded("weights", [&] { OnWeights(s); }); });
-  auto a = ack_in_->Take([&](const law_wire_Ack& s) { guarded("an ack", [&] { OnAck(s, outbox); }); });
+  // Samples in an encoding the actor does not deserialise (wire::CheckDeserialisable).
+  auto malformed = [&](const char* what) {
+    return [this, what](const wire::SampleInfo&, const std::string& why) {
+      refusals_.Refuse(std::nullopt, Refused{Refusal::kMalformed, why}, what);
+    };
+  };
+  auto c = control_in_->Take([&](const law_wire_Control& s) { guarded("a run control", [&] { OnControl(s); }); }, 32,
+                             malformed("a run control"));
+  auto w = weights_in_->Take([&](const law_wire_Weights& s) { guarded("weights", [&] { OnWeights(s); }); }, 32,
+                             malformed("weights"));
+  auto a = ack_in_->Take([&](const law_wire_Ack& s) { guarded("an ack", [&] { OnAck(s, outbox); }); }, 32,
+                         malformed("an ack"));
   guarded("weights", [&] { TakeAnnounced(); });
   for (auto* r : {&c, &w, &a})
     if (!r->ok()) return r->status();

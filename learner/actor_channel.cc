@@ -35,15 +35,19 @@ class DdsActorChannel : public ActorChannel {
           fn(b, who, errors);
         });
   }
-  core::Result<int> TakeStatus(const StatusFn& fn) override {
-    return status_in_->Take([&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) {
-      fn(a, {info.Arrival(), writers_.Speaks(*status_in_, info.writer, a.actor_id)});
-    });
+  core::Result<int> TakeStatus(const StatusFn& fn, const UnparsedFn& unparsed) override {
+    return status_in_->Take(
+        [&](const law_wire_ActorStatus& a, const wire::SampleInfo& info) {
+          fn(a, {info.Arrival(), writers_.Speaks(*status_in_, info.writer, a.actor_id)});
+        },
+        32, [&](const wire::SampleInfo&, const std::string& why) { unparsed(why); });
   }
-  core::Result<int> TakeEvals(const EvalFn& fn) override {
-    return eval_in_->Take([&](const law_wire_EvalResult& r, const wire::SampleInfo& info) {
-      fn(r, {info.Arrival(), writers_.Speaks(*eval_in_, info.writer, r.actor_id)});
-    });
+  core::Result<int> TakeEvals(const EvalFn& fn, const UnparsedFn& unparsed) override {
+    return eval_in_->Take(
+        [&](const law_wire_EvalResult& r, const wire::SampleInfo& info) {
+          fn(r, {info.Arrival(), writers_.Speaks(*eval_in_, info.writer, r.actor_id)});
+        },
+        32, [&](const wire::SampleInfo&, const std::string& why) { unparsed(why); });
   }
   void Wait(double seconds) override { ws_->Wait(seconds); }
   void Wake() override { ws_->Wake(); }

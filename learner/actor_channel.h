@@ -46,12 +46,15 @@ class ActorChannel {
                                           const std::vector<std::string>& errors)>;
   using StatusFn = std::function<void(const law_wire_ActorStatus&, const SampleOrigin&)>;
   using EvalFn = std::function<void(const law_wire_EvalResult&, const SampleOrigin&)>;
+  // A status or evaluation sample not deserialised (an encoding the service
+  // does not write: wire::CheckDeserialisable), with why.
+  using UnparsedFn = std::function<void(const std::string& error)>;
 
   virtual ~ActorChannel() = default;
   // Each takes what has arrived (at most a batch of trajectories) and returns how many.
   virtual core::Result<int> TakeTrajectories(const TrajectoryFn& fn) = 0;
-  virtual core::Result<int> TakeStatus(const StatusFn& fn) = 0;
-  virtual core::Result<int> TakeEvals(const EvalFn& fn) = 0;
+  virtual core::Result<int> TakeStatus(const StatusFn& fn, const UnparsedFn& unparsed) = 0;
+  virtual core::Result<int> TakeEvals(const EvalFn& fn, const UnparsedFn& unparsed) = 0;
   // Blocks until samples may have arrived, for up to `seconds`, or until Wake().
   virtual void Wait(double seconds) = 0;
   virtual void Wake() = 0;

@@ -71,7 +71,7 @@ void IngestLoop::Once() {
   auto n = channel_->TakeTrajectories([&](const std::vector<wire::TrajectoryView>& b,
                                           const std::vector<std::optional<uint32_t>>& who,
                                           const std::vector<std::string>& errors) LAW_REQUIRES(mu_) {
-    for (const auto& e : errors) in.RefuseUnparsed(e);  // Cyclone checks CDR on receipt: not seen so far
+    for (const auto& e : errors) in.RefuseUnparsed(e, "a trajectory");
     for (uint32_t actor : in.Ingest(b, who, version)) channel_->Ack(actor, in.ledger().Of(actor));
   });
   // Each status and evaluation sample is a boundary: one whose handling throws
@@ -83,26 +83,30 @@ void IngestLoop::Once() {
       in.Refuse(actor, {store::Refusal::kInternal, x.what()}, what);
     }
   };
-  auto m = channel_->TakeStatus([&](const law_wire_ActorStatus& a, const SampleOrigin& o) LAW_REQUIRES(mu_) {
-    contained(a.actor_id, "an actor status", [&]() LAW_REQUIRES(mu_) {
-      if (auto r = wire::CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
-      if (!o.speaks) return;
-      if (s.registry.OnStatus(a, o.arrival) == ActorRegistry::Seen::kJoined)
-        channel_->Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
-    });
-  });
-  auto e = channel_->TakeEvals([&](const law_wire_EvalResult& r, const SampleOrigin& o) LAW_REQUIRES(mu_) {
-    contained(r.actor_id, "an evaluation", [&]() LAW_REQUIRES(mu_) {
-      if (auto refused = wire::CheckEvalResult(r, run, version))
-        return in.Refuse(r.actor_id, *refused, "an evaluation");
-      if (!o.speaks || s.registry.Evaluated(r.actor_id, r.policy_version)) return;
-      s.registry.OnEvaluation(r.actor_id, r.policy_version);
-      if (auto st = rd_.AppendLine("eval.jsonl", EvalLine(r, core::UnixSeconds())); !st.ok())
-        log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
-      log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version,
-                 core::Printable(r.split ? r.split : ""), r.episodes, r.sr, r.spl, r.ndtw);
-    });
-  });
+  auto m = channel_->TakeStatus(
+      [&](const law_wire_ActorStatus& a, const SampleOrigin& o) LAW_REQUIRES(mu_) {
+        contained(a.actor_id, "an actor status", [&]() LAW_REQUIRES(mu_) {
+          if (auto r = wire::CheckActorStatus(a, run)) return in.Refuse(a.actor_id, *r, "an actor status");
+          if (!o.speaks) return;
+          if (s.registry.OnStatus(a, o.arrival) == ActorRegistry::Seen::kJoined)
+            channel_->Ack(a.actor_id, in.ledger().Of(a.actor_id));  // where it continues (watermark 0 for a new one)
+        });
+      },
+      [&](const std::string& error) LAW_REQUIRES(mu_) { in.RefuseUnparsed(error, "an actor status"); });
+  auto e = channel_->TakeEvals(
+      [&](const law_wire_EvalResult& r, const SampleOrigin& o) LAW_REQUIRES(mu_) {
+        contained(r.actor_id, "an evaluation", [&]() LAW_REQUIRES(mu_) {
+          if (auto refused = wire::CheckEvalResult(r, run, version))
+            return in.Refuse(r.actor_id, *refused, "an evaluation");
+          if (!o.speaks || s.registry.Evaluated(r.actor_id, r.policy_version)) return;
+          s.registry.OnEvaluation(r.actor_id, r.policy_version);
+          if (auto st = rd_.AppendLine("eval.jsonl", EvalLine(r, core::UnixSeconds())); !st.ok())
+            log_->warn("the evaluation of version {} is not in eval.jsonl: {}", r.policy_version, st.ToString());
+          log_->info("eval of version {} on {} ({} episodes): SR {:.3f} SPL {:.3f} nDTW {:.3f}", r.policy_version,
+                     core::Printable(r.split ? r.split : ""), r.episodes, r.sr, r.spl, r.ndtw);
+        });
+      },
+      [&](const std::string& error) LAW_REQUIRES(mu_) { in.RefuseUnparsed(error, "an evaluation"); });
   for (auto* r : {&n, &m, &e})
     if (!r->ok() && s.error.ok()) s.error = r->status();
   s.registry.Sweep(Now());  // an actor whose status stopped (stuck, partitioned, killed) is not waited for

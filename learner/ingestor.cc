@@ -35,8 +35,8 @@ Ingestor::Ingestor(store::TrajectoryStore& store, const std::vector<store::Traje
   }
 }
 
-void Ingestor::RefuseUnparsed(const std::string& error) {
-  refusals_.Refuse(std::nullopt, {Refusal::kMalformed, error}, "a trajectory");
+void Ingestor::RefuseUnparsed(const std::string& error, const char* what) {
+  refusals_.Refuse(std::nullopt, {Refusal::kMalformed, error}, what);
 }
 
 std::set<uint32_t> Ingestor::Ingest(const std::vector<wire::TrajectoryView>& batch,

@@ -45,8 +45,8 @@ class Ingestor {
   // stored, or a duplicate: it missed the ack).
   std::set<uint32_t> Ingest(const std::vector<wire::TrajectoryView>& batch,
                             const std::vector<std::optional<uint32_t>>& writer_actor, uint64_t learner_version);
-  // A sample too broken to parse.
-  void RefuseUnparsed(const std::string& error);
+  // A sample too broken to parse (`what`: which kind, for the log line).
+  void RefuseUnparsed(const std::string& error, const char* what);
   // Counts and logs a refusal of another sample type (status, eval).
   void Refuse(std::optional<uint32_t> sender, const store::Refused& r, std::string_view what) {
     refusals_.Refuse(sender, r, what);

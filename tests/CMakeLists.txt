@@ -79,7 +79,8 @@ set_tests_properties(errors_test PROPERTIES TIMEOUT 900)
 # The DDS wire: unit tests, a separate-process peer (law-wire-check), and the
 # paper-size late-joiner test through the shipped Cyclone configuration.
 law_add_test(wire_test SOURCES wire/wire_test.cc LIBS law_wire)
-target_compile_definitions(wire_test PRIVATE LAW_DDS_CONFIG="file://${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+target_compile_definitions(wire_test PRIVATE LAW_DDS_CONFIG="file://${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml"
+                                            LAW_ACK_XCDR2_BE="${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/ack/regress-xcdr2-be-overread")
 # A hostile peer built on the IDL alone: C, Cyclone and the idlc-generated types, no project code.
 add_executable(law-hostile-peer wire/hostile_peer.c)
 target_link_libraries(law-hostile-peer PRIVATE law_wire_types CycloneDDS::ddsc m)
@@ -152,12 +153,10 @@ if(LAW_FUZZ_SECONDS GREATER 0)
     # One job: the build shares the cores with the other tests ctest runs meanwhile.
     set_tests_properties(fuzz_build PROPERTIES TIMEOUT 1800 FIXTURES_SETUP law_fuzz_build LABELS fuzz
                                                ENVIRONMENT JOBS=1)
-    # Not ack: its fuzzer found a heap over-read (256 bytes) in Cyclone 0.10.2's own
-    # deserializer for an XCDR2 big-endian Ack (tests/fuzz/findings/ack-xcdr2-be-overread,
-    # reproduced by `build-fuzz/bin/law_fuzz_ack tests/fuzz/findings/ack-xcdr2-be-overread`;
-    # the other encodings of the same bytes are clean). Open in issue 30 until the actor
-    # refuses that encoding before Cyclone deserializes (scripts/fuzz.sh still runs it).
-    foreach(t trajectory store dataset scene trajectory_sample actor_status eval_result learner_status control weights)
+    # ack's corpus keeps the input over which Cyclone 0.10.2's deserializer read 256 bytes
+    # past its buffer (an Ack encoded XCDR2 big-endian, regress-xcdr2-be-overread): the
+    # readers refuse every encoding but XCDR1 before deserializing (wire::CheckDeserialisable).
+    foreach(t trajectory store dataset scene trajectory_sample actor_status eval_result learner_status control weights ack)
       add_test(NAME fuzz_${t} COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh --no-build ${LAW_FUZZ_SECONDS} ${t})
       set_tests_properties(fuzz_${t} PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED law_fuzz_build LABELS fuzz)
     endforeach()

@@ -5,7 +5,7 @@
 # into every target that links it: it is linked PRIVATE here, so law_wire alone
 # compiles it, and only the generated header's directory is passed on.
 idlc_generate(TARGET law_wire_types FILES ${PROJECT_SOURCE_DIR}/idl/law_wire.idl)
-add_library(law_wire dds.cc cdr.cc qos.cc protocol.cc topics.h)
+add_library(law_wire dds.cc cdr.cc qos.cc protocol.cc receive_guard.cc topics.h)
 target_include_directories(law_wire PUBLIC ${PROJECT_SOURCE_DIR}
                            $<TARGET_PROPERTY:law_wire_types,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(law_wire PUBLIC law_core CycloneDDS::ddsc PRIVATE law_wire_types)

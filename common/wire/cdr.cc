@@ -70,4 +70,13 @@ Result<TrajectoryView> ParseTrajectoryCdr(std::string_view cdr) {
   return v;
 }
 
+Status CheckDeserialisable(std::string_view cdr, std::string_view what) {
+  if (cdr.size() < 4) return Status::Corruption("{} sample: {} bytes, no encapsulation header", what, cdr.size());
+  const unsigned id = static_cast<unsigned char>(cdr[0]) << 8 | static_cast<unsigned char>(cdr[1]);
+  if (id != 0 && id != 1)
+    return Status::Corruption(
+        "{} sample: encapsulation {:#06x} is not XCDR1 (0x0000 or 0x0001, what the service writes)", what, id);
+  return Status::Ok();
+}
+
 }  // namespace law::wire

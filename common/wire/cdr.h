@@ -24,4 +24,12 @@ struct TrajectoryView {
 // byte order. An error names what does not fit.
 core::Result<TrajectoryView> ParseTrajectoryCdr(std::string_view cdr);
 
+// Whether Cyclone may deserialise `cdr` (a serialized sample, from its 4-byte
+// encapsulation header on) into a sample: only XCDR1 (CDR_BE 0x0000, CDR_LE
+// 0x0001), what the service's writers write. Every other encoding is refused
+// before Cyclone's deserialiser sees it: for XCDR2 big-endian (0x0006) that
+// deserialiser (0.10.2) reads 256 bytes past its buffer on an Ack the fuzzer
+// found (tests/fuzz/corpus/ack/regress-xcdr2-be-overread). `what`: the sample's topic.
+core::Status CheckDeserialisable(std::string_view cdr, std::string_view what);
+
 }  // namespace law::wire

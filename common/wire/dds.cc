@@ -109,6 +109,49 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
   return static_cast<int>(views.size() + errors.size());
 }
 
+Result<int> TakeSamples(dds_entity_t reader, const std::string& name, const dds_topic_descriptor_t& desc, int max,
+                        const std::function<void(const void*, const SampleInfo&)>& each, const RefusedFn& refused) {
+  ddsi_serdata* sd[64] = {};
+  dds_sample_info_t info[64];
+  const uint32_t n = static_cast<uint32_t>(std::clamp(max, 1, 64));
+  const dds_return_t got = dds_takecdr(reader, sd, n, info, DDS_ANY_STATE);
+  if (got < 0) return DdsError(got, "take " + name);
+  // The samples go back however this leaves (an exception from `each` included).
+  struct Held {
+    ddsi_serdata** sd;
+    int got;
+    ~Held() {
+      for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
+    }
+  } held{sd, got};
+  // One deserialised sample, freed (contents and all) as it goes out of scope.
+  struct Sample {
+    const dds_topic_descriptor_t& desc;
+    void* p = std::memset(dds_alloc(desc.m_size), 0, desc.m_size);
+    ~Sample() { dds_sample_free(p, &desc, DDS_FREE_ALL); }
+  };
+  int handed = 0;
+  for (int i = 0; i < got; ++i) {
+    if (!info[i].valid_data) continue;
+    const SampleInfo si{info[i].publication_handle, info[i].source_timestamp};
+    const uint32_t size = ddsi_serdata_size(sd[i]);
+    char header[4] = {};
+    ddsi_serdata_to_ser(sd[i], 0, std::min<uint32_t>(size, 4), header);
+    if (Status st = CheckDeserialisable({header, std::min<size_t>(size, 4)}, name); !st.ok()) {
+      if (refused) refused(si, st.message());
+      continue;
+    }
+    Sample sample{desc};
+    if (!ddsi_serdata_to_sample(sd[i], sample.p, nullptr, nullptr)) {
+      if (refused) refused(si, fmt::format("{} sample: Cyclone cannot deserialise its {} bytes", name, size));
+      continue;
+    }
+    ++handed;
+    each(sample.p, si);
+  }
+  return handed;
+}
+
 const WriterIdentities::Identity& WriterIdentities::Lookup(
     dds_instance_handle_t w, const std::function<Result<std::vector<std::string>>()>& partitions) {
   if (auto it = ids_.find(w); it != ids_.end()) return it->second;

@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "common/wire/receive_guard.h"
+
 namespace law::fuzz {
 namespace {
 
@@ -49,6 +51,8 @@ CdrType::CdrType(const dds_topic_descriptor_t& desc, const void* example) : desc
   if (!sd) Die("no sample taken", desc.m_typename);
   type_ = sd->type;
   ddsi_serdata_unref(sd);
+  // Received bytes pass the service's receive guard first, as a reader's do.
+  if (!wire::GuardType(type_).ok()) Die("the receive guard refuses the type", desc.m_typename);
   dds_delete(r);
   dds_delete(w);
 }

@@ -20,8 +20,9 @@ class CdrType {
   // `example`: any valid sample of the type (written once, locally, to learn
   // the topic's sertype).
   CdrType(const dds_topic_descriptor_t& desc, const void* example);
-  // Deserialises `bytes` into *sample (zeroed first); false when Cyclone
-  // refuses them. A true result must be freed with Free.
+  // Deserialises `bytes` into *sample (zeroed first), as a service reader
+  // receives them (wire::GuardReceipt: XCDR1 only; then Cyclone's
+  // normaliser and deserialiser); false when either refuses them. A true result must be freed with Free.
   bool FromCdr(std::string_view bytes, void* sample) const;
   void Free(void* sample) const;
   // The serialized form of `sample` (as Cyclone writes it).

@@ -98,13 +98,13 @@ class FakeActors : public ActorChannel {
     --taking_;
     return static_cast<int>(batch.size());
   }
-  core::Result<int> TakeStatus(const StatusFn& fn) override {
+  core::Result<int> TakeStatus(const StatusFn& fn, const UnparsedFn&) override {
     auto taken = Take(statuses_);
     for (const auto& [s, speaks] : taken) fn(s, {core::SteadyClock::now(), speaks});
     Done();
     return static_cast<int>(taken.size());
   }
-  core::Result<int> TakeEvals(const EvalFn& fn) override {
+  core::Result<int> TakeEvals(const EvalFn& fn, const UnparsedFn&) override {
     auto taken = Take(evals_);
     for (auto& e : taken) {
       e.sample.split = e.split.data();

@@ -6,7 +6,9 @@
 # "law-2147483647"; NaN weights and weights of another architecture (each
 # announced by a control of this run); weights 3x the size; the current blob
 # replayed as the next version; for each actor, an ack beyond what it sent and
-# one with 10^7 seqs above its watermark. Every actor refuses each, counted by
+# one with 10^7 seqs above its watermark; an ack encoded XCDR2 big-endian (the
+# bytes over which Cyclone 0.10.2's deserialiser reads past its buffer:
+# tests/fuzz/corpus/ack/regress-xcdr2-be-overread). Every actor refuses each, counted by
 # kind in its metrics line, keeps collecting, and the run finishes with exit 0,
 # every actor's seqs stored 0..n-1 without a gap, exactly once.
 # Usage: actor_hostile_test.sh BIN SRC
@@ -27,9 +29,10 @@ for a in 0 1; do
     --domain $D --run $RUN
 done
 check "the actors collect" "wait_for $DIR/A1.log 'collecting from draw' 60"
-"$BIN/law-hostile-learner" $D $RUN 2 "$DIR/nan.law" "$DIR/arch.law" > "$DIR/stranger.log" 2>&1
+"$BIN/law-hostile-learner" $D $RUN 2 "$DIR/nan.law" "$DIR/arch.law" \
+  "$SRC/tests/fuzz/corpus/ack/regress-xcdr2-be-overread" > "$DIR/stranger.log" 2>&1
 rc=$?
-check "the stranger sent its 14 samples" "[ $rc -eq 0 ] && [ \$(grep -c '^sent ' $DIR/stranger.log) -eq 14 ]"
+check "the stranger sent its 15 samples" "[ $rc -eq 0 ] && [ \$(grep -c '^sent ' $DIR/stranger.log) -eq 15 ]"
 wait_exit L 300
 rc=$?
 check "the learner finishes the schedule and exits 0" "[ $rc -eq 0 ] && [ -e $DIR/run/checkpoints/ckpt-000003.law ]"
@@ -44,12 +47,13 @@ for a in 0 1; do
   kind() { refused_kind "$DIR/kinds-$a.txt" "$1"; }
   # run: the other run's stop; supervision: nope, law-2147483647; weights: NaN,
   # another architecture; oversized: 3x; version: the replay (refused when the
-  # learner announces the real next version); ack: both of this actor's.
-  for k in "run 1" "supervision 2" "weights 2" "oversized 1" "version 1" "ack 2"; do
+  # learner announces the real next version); ack: both of this actor's;
+  # malformed: the XCDR2 big-endian ack, refused before Cyclone deserialises it.
+  for k in "run 1" "supervision 2" "weights 2" "oversized 1" "version 1" "ack 2" "malformed 1"; do
     set -- $k
     check "actor $a refused $1: $2 (counted $(kind $1))" "[ \"$(kind $1)\" = $2 ]"
   done
-  check "actor $a: 9 refusals in all" "[ \"$(kind total)\" = 9 ]"
+  check "actor $a: 10 refusals in all" "[ \"$(kind total)\" = 10 ]"
   check "actor $a: each kind logged once (the first), naming the value" \
     "[ \$(grep -c 'from the learner.s topics (supervision)' $DIR/A$a.log) -eq 1 ] && grep -q \"unknown oracle 'nope' (goal, law-pano, law-step or law-N with 1 <= N <= 1000)\" $DIR/A$a.log && grep -q 'weights 1: policy: parameter .* not finite' $DIR/A$a.log && grep -q 'watermark 1099511627776, the actor has sent only seqs below' $DIR/A$a.log"
   check "actor $a collected on after the other run's stop (weights 2 or later at the end)" \

@@ -10,15 +10,18 @@
  *            another architecture's (then a control announcing them); 3x the
  *            size; the current blob replayed as the next version
  *   acks     for each actor: a watermark of 2^40 (beyond what it sent), and
- *            10^7 seqs above the watermark
+ *            10^7 seqs above the watermark; then, for all, the bytes of XBE
+ *            (an Ack encoded XCDR2 big-endian, over which Cyclone 0.10.2's
+ *            deserialiser reads past its buffer) sent as they are
  *
  * and then the run's own control again. NAN and ARCH are weights files
  * (tests/actor/bad_weights.cc writes them).
  *
- * Usage: law-hostile-learner DOMAIN RUN ACTORS NAN ARCH
+ * Usage: law-hostile-learner DOMAIN RUN ACTORS NAN ARCH XBE
  * Prints "sent KIND" per sample and exits 0, or 1 on an error.
  */
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -55,6 +58,43 @@ static char* read_file(const char* path, size_t* n) {
   }
   fclose(f);
   return p;
+}
+
+/* Writes `n` bytes (encapsulation header and all) as a sample of the Ack
+ * writer w, unchanged. The topic's sertype (Cyclone 0.10 has no getter) is that
+ * of a sample written and taken serialized on a private topic of the type
+ * (sertypes of one type are shared within a domain). The serdata is made from
+ * a valid XCDR1 Ack of the same size and then overwritten: made from the bytes
+ * themselves, Cyclone would normalise them here, and with the over-read input
+ * corrupt this process's own heap. */
+static int write_raw_ack(dds_entity_t pp, dds_entity_t w, const char* bytes, size_t n) {
+  if (n < 44) return 0;
+  dds_entity_t t = dds_create_topic(pp, &law_wire_Ack_desc, "law_hostile_probe", NULL, NULL);
+  dds_qos_t* q = latest();
+  dds_entity_t r = dds_create_reader(pp, t, q, NULL), pw = dds_create_writer(pp, t, q, NULL);
+  dds_delete_qos(q);
+  law_wire_Ack example;
+  memset(&example, 0, sizeof example);
+  if (t < 0 || r < 0 || pw < 0 || dds_write(pw, &example) < 0) return 0;
+  struct ddsi_serdata* probe = NULL;
+  dds_sample_info_t info;
+  for (int i = 0; i < 300 && dds_takecdr(r, &probe, 1, &info, DDS_ANY_STATE) != 1; ++i) dds_sleepfor(DDS_MSECS(10));
+  if (!probe) return 0;
+  /* XCDR1 LE: actor_id, pad, run_id, incarnation, watermark, length (all 0), 8-byte elements, then padding. */
+  char* valid = calloc(n, 1);
+  valid[1] = 1;
+  const uint32_t elems = (uint32_t)((n - 44) / 8);
+  memcpy(valid + 4 + 32, &elems, 4);
+  ddsrt_iovec_t iov = {valid, (ddsrt_iov_len_t)n};
+  struct ddsi_serdata* sd = ddsi_serdata_from_ser_iov(probe->type, SDK_DATA, 1, &iov, n);
+  ddsi_serdata_unref(probe);
+  free(valid);
+  if (sd == NULL) return 0;
+  ddsrt_iovec_t ref;
+  struct ddsi_serdata* held = ddsi_serdata_to_ser_ref(sd, 0, n, &ref);
+  memcpy(ref.iov_base, bytes, n);
+  ddsi_serdata_to_ser_unref(held, &ref);
+  return dds_writecdr(w, sd) >= 0; /* the write owns sd */
 }
 
 static uint32_t crc(const void* p, size_t n) { return (uint32_t)crc32(0L, (const Bytef*)p, (uInt)n); }
@@ -114,17 +154,18 @@ static int send_weights(const law_wire_Weights* real, uint64_t version, const ch
 }
 
 int main(int argc, char** argv) {
-  if (argc != 6) {
-    fprintf(stderr, "usage: %s DOMAIN RUN ACTORS NAN ARCH\n", argv[0]);
+  if (argc != 7) {
+    fprintf(stderr, "usage: %s DOMAIN RUN ACTORS NAN ARCH XBE\n", argv[0]);
     return 2;
   }
   const dds_domainid_t domain = (dds_domainid_t)atoi(argv[1]);
   const char* run = argv[2];
   const int actors = atoi(argv[3]);
-  size_t nan_n = 0, arch_n = 0;
+  size_t nan_n = 0, arch_n = 0, xbe_n = 0;
   char* nan_w = read_file(argv[4], &nan_n);
   char* arch_w = read_file(argv[5], &arch_n);
-  if (!nan_w || !arch_w) return fprintf(stderr, "cannot read %s or %s\n", argv[4], argv[5]), 1;
+  char* xbe = read_file(argv[6], &xbe_n);
+  if (!nan_w || !arch_w || !xbe) return fprintf(stderr, "cannot read %s, %s or %s\n", argv[4], argv[5], argv[6]), 1;
 
   dds_entity_t pp = dds_create_participant(domain, NULL, NULL);
   if (pp < 0) return fprintf(stderr, "participant: %s\n", dds_strretcode(pp)), 1;
@@ -206,6 +247,9 @@ int main(int argc, char** argv) {
     dds_sleepfor(DDS_MSECS(1500));
   }
   free(above);
+  if (!write_raw_ack(pp, aw, xbe, xbe_n)) return fprintf(stderr, "write raw ack\n"), 1;
+  printf("sent ack xcdr2-big-endian\n");
+  fflush(stdout);
   dds_sleepfor(DDS_SECS(2)); /* let reliable delivery complete */
   dds_delete(pp);
   return 0;

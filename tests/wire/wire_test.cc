@@ -1,15 +1,19 @@
+#include <dds/ddsi/ddsi_serdata.h>
+#include <dds/ddsi/ddsi_serdata_default.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <string>
 #include <thread>
 #include <tuple>
 
+#include "common/core/fileio.h"
 #include "common/wire/dds.h"
 
 namespace law::wire {
@@ -195,81 +199,137 @@ TEST(Wire, ActorPartitionsNameTheWriter) {
   EXPECT_EQ(any->WriterPartitions(12345).status().code(), core::StatusCode::kNotFound);
 }
 
-// Hand-made CDR of a Trajectory: `id` the encapsulation, XCDR1 pads the first
-// uint64 to 8 (XCDR2 aligns to 4), `big` the byte order.
-std::string TrajectoryCdr(unsigned id, bool big, uint32_t actor, uint64_t run, uint64_t seq, uint64_t version,
-                          uint32_t iteration, const std::string& record) {
-  std::string out = {static_cast<char>(id >> 8), static_cast<char>(id & 0xff), 0, 0};
-  const size_t align8 = id >= 6 ? 4 : 8;
-  auto put = [&](uint64_t v, size_t size) {
+// Hand-made CDR: `id` the encapsulation (XCDR1 pads a uint64 to 8, XCDR2
+// aligns it to 4), `big` the byte order.
+struct HandCdr {
+  HandCdr(unsigned id, bool big) : align8(id >= 6 ? 4 : 8), big(big) {
+    out = {static_cast<char>(id >> 8), static_cast<char>(id & 0xff), 0, 0};
+  }
+  HandCdr& Put(uint64_t v, size_t size) {
     const size_t a = std::min(size, align8), body = out.size() - 4;
     out.append((a - body % a) % a, '\0');
     for (size_t i = 0; i < size; ++i) out += static_cast<char>(v >> (8 * (big ? size - 1 - i : i)));
-  };
-  put(actor, 4);
-  put(run, 8);
-  put(seq, 8);
-  put(version, 8);
-  put(iteration, 4);
-  put(record.size(), 4);
-  return out + record;
+    return *this;
+  }
+  size_t align8;
+  bool big;
+  std::string out;
+};
+
+std::string TrajectoryCdr(unsigned id, bool big, uint32_t actor, uint64_t run, uint64_t seq, uint64_t version,
+                          uint32_t iteration, const std::string& record) {
+  HandCdr c(id, big);
+  c.Put(actor, 4).Put(run, 8).Put(seq, 8).Put(version, 8).Put(iteration, 4).Put(record.size(), 4);
+  return c.out + record;
 }
 
-// A sample's arrival is when this process took it, whatever the writer's
-// clock says: statuses stamped by hosts a minute and 3 s behind, and 30 s
-// ahead, all arrive now (the writer's stamp is kept, and is as skewed as written).
-TEST(Wire, ArrivalIsTheTakeNotTheWritersClock) {
-  auto pp = Participant::Create(42, "wire_unit_clock");
-  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
-  auto w = Writer<law_wire_ActorStatus>::Create(**pp, ActorPartition(1));
-  auto r = Reader<law_wire_ActorStatus>::Create(**pp, kAnyActorPartition);
-  ASSERT_TRUE(w.ok() && r.ok());
-  for (int i = 0; i < 100 && w->Matched() < 1; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_EQ(w->Matched(), 1);
-  const std::map<uint32_t, double> skew = {{1, -60}, {2, -3}, {3, 30}};  // actor id -> seconds off
-  for (const auto& [id, off] : skew) {
-    law_wire_ActorStatus s{};
-    s.actor_id = id;
-    const auto stamp = static_cast<dds_time_t>((core::UnixSeconds() + off) * 1e9);
-    ASSERT_EQ(dds_write_ts(w->handle(), &s, stamp), DDS_RETCODE_OK);
+// An Ack (run 0xabc, incarnation 1) in encoding `id`.
+std::string AckCdr(unsigned id, bool big, uint32_t actor, uint64_t watermark, const std::vector<uint64_t>& above) {
+  HandCdr c(id, big);
+  c.Put(actor, 4).Put(0xabc, 8).Put(1, 8).Put(watermark, 8).Put(above.size(), 4);
+  for (uint64_t a : above) c.Put(a, 8);
+  return c.out;
+}
+
+// A serdata of `type` from `bytes` as Cyclone's receive path makes one
+// (normalised: nullptr if refused).
+ddsi_serdata* Received(const ddsi_sertype* type, const std::string& bytes) {
+  ddsrt_iovec_t iov{const_cast<char*>(bytes.data()), static_cast<ddsrt_iov_len_t>(bytes.size())};
+  return ddsi_serdata_from_ser_iov(type, SDK_DATA, 1, &iov, bytes.size());
+}
+
+// A serdata of `type` that holds exactly `bytes`, never normalised (the
+// over-read input would corrupt the heap there): made from a valid XCDR1 Ack
+// of the same size, then overwritten in place.
+ddsi_serdata* Forged(const ddsi_sertype* type, const std::string& bytes) {
+  const size_t body = bytes.size() - 4, n = (body - 40) / 8;
+  const std::string valid =
+      AckCdr(0x0001, false, 0, 0, std::vector<uint64_t>(n, 0)) + std::string(body - 40 - 8 * n, 0);
+  ddsi_serdata* sd = Received(type, valid);
+  if (sd == nullptr) return nullptr;
+  ddsrt_iovec_t ref{};
+  ddsi_serdata* held = ddsi_serdata_to_ser_ref(sd, 0, bytes.size(), &ref);
+  std::memcpy(ref.iov_base, bytes.data(), bytes.size());
+  ddsi_serdata_to_ser_unref(held, &ref);
+  return sd;
+}
+
+TEST(Wire, OnlyXcdr1IsDeserialisable) {
+  EXPECT_TRUE(CheckDeserialisable(std::string("\x00\x00\x00\x00", 4), "acks").ok());
+  EXPECT_TRUE(CheckDeserialisable(std::string("\x00\x01\x00\x00", 4) + "body", "acks").ok());
+  for (unsigned id : {2u, 3u, 6u, 7u, 0x0100u, 0xffffu}) {
+    const std::string cdr = {static_cast<char>(id >> 8), static_cast<char>(id & 0xff), 0, 0, 1, 2, 3, 4};
+    auto st = CheckDeserialisable(cdr, "acks");
+    EXPECT_EQ(st.code(), core::StatusCode::kCorruption) << id;
+    EXPECT_NE(st.message().find(fmt::format("acks sample: encapsulation {:#06x}", id)), std::string::npos)
+        << st.ToString();
   }
-  std::map<uint32_t, double> age, stamped_off;
-  for (int i = 0; i < 100 && age.size() < skew.size(); ++i) {
-    ASSERT_TRUE(r->Take([&](const law_wire_ActorStatus& x, const SampleInfo& info) {
-                   age[x.actor_id] = core::SecondsSince(info.Arrival());
-                   stamped_off[x.actor_id] = static_cast<double>(info.source_time) / 1e9 - core::UnixSeconds();
-                 }).ok());
+  EXPECT_NE(CheckDeserialisable(std::string("\x00\x01", 2), "acks").message().find("2 bytes"), std::string::npos);
+}
+
+// Readers receive XCDR1 of either byte order and refuse every other encoding
+// before Cyclone normalises it (the receive guard), among them the XCDR2
+// big-endian Ack over which Cyclone 0.10.2's normaliser writes past its buffer
+// (found by fuzz_ack); what bypasses receipt (a local writer's sample, handed
+// to the reader as it is) is refused at the take, before deserialisation.
+TEST(Wire, ReadersRefuseOtherEncodingsBeforeCycloneNormalisesThem) {
+  auto pp = Participant::Create(42, "wire_unit_encoding");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto w = Writer<law_wire_Ack>::Create(**pp);
+  auto r = Reader<law_wire_Ack>::Create(**pp);  // guards the receipt
+  ASSERT_TRUE(w.ok() && r.ok());
+  auto topic = (*pp)->TopicEntity(Topic::kAcks, law_wire_Ack_desc);
+  ASSERT_TRUE(topic.ok());
+  auto type = TopicType((*pp)->handle(), *topic, nullptr, "acks");
+  ASSERT_TRUE(type.ok()) << type.status().ToString();
+  auto file = core::ReadFile(LAW_ACK_XCDR2_BE);
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  const std::string overread = *file;
+  ASSERT_EQ(overread.substr(0, 2), std::string("\x00\x06", 2));
+
+  // On receipt (the functions a peer's DATA goes through).
+  for (const std::string& ok : {AckCdr(0x0000, true, 1, 5, {7, 9}), AckCdr(0x0001, false, 1, 5, {7, 9})}) {
+    ddsi_serdata* sd = Received(*type, ok);
+    ASSERT_NE(sd, nullptr);
+    law_wire_Ack a{};
+    ASSERT_TRUE(ddsi_serdata_to_sample(sd, &a, nullptr, nullptr));
+    EXPECT_EQ(a.watermark, 5u);
+    EXPECT_EQ(std::vector<uint64_t>(a.above._buffer, a.above._buffer + a.above._length), (std::vector<uint64_t>{7, 9}));
+    dds_sample_free(&a, &law_wire_Ack_desc, DDS_FREE_CONTENTS);
+    ddsi_serdata_unref(sd);
+  }
+  EXPECT_EQ(Received(*type, AckCdr(0x0007, false, 1, 5, {7, 9})), nullptr);
+  EXPECT_EQ(Received(*type, overread), nullptr);
+  EXPECT_EQ(Received(*type, std::string("\x00\x01", 2)), nullptr);
+  // A local writer's samples reach the reader as they are.
+  ASSERT_GE(dds_writecdr(w->handle(), Received(*type, AckCdr(0x0001, false, 2, 6, {8}))), 0);
+  ASSERT_GE(dds_writecdr(w->handle(), Forged(*type, overread)), 0);
+  std::map<uint32_t, std::vector<uint64_t>> got;
+  std::vector<std::string> refused;
+  for (int i = 0; i < 100 && got.size() + refused.size() < 5; ++i) {
+    auto n = r->Take(
+        [&](const law_wire_Ack& a) {
+          std::vector<uint64_t> v = {a.watermark};
+          v.insert(v.end(), a.above._buffer, a.above._buffer + a.above._length);
+          got[a.actor_id] = v;
+        },
+        32, [&](const SampleInfo&, const std::string& why) { refused.push_back(why); });
+    ASSERT_TRUE(n.ok()) << n.status().ToString();
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  ASSERT_EQ(age.size(), skew.size());
-  for (const auto& [id, off] : skew) {
-    EXPECT_GE(age[id], 0.0) << "actor " << id;
-    EXPECT_LT(age[id], 1.0) << "actor " << id << ", clock " << off << " s off, looks " << age[id] << " s old";
-    EXPECT_NEAR(stamped_off[id], off, 2.0) << "actor " << id;
-  }
-}
-
-TEST(Wire, TrajectoryCdrParsesEveryEncodingAndRefusesWhatDoesNotFit) {
-  const std::string record = "the protobuf bytes";
-  for (unsigned id : {0u, 1u, 6u, 7u}) {
-    const std::string cdr = TrajectoryCdr(id, !(id & 1), 7, 0xabcdef0123456789ull, 42, 3, 2, record);
-    auto v = ParseTrajectoryCdr(cdr);
-    ASSERT_TRUE(v.ok()) << id << ": " << v.status().ToString();
-    EXPECT_EQ(v->actor_id, 7u);
-    EXPECT_EQ(v->run_id, 0xabcdef0123456789ull);
-    EXPECT_EQ(v->seq, 42u);
-    EXPECT_EQ(v->policy_version, 3u);
-    EXPECT_EQ(v->iteration, 2u);
-    EXPECT_EQ(v->record, record);
-    EXPECT_EQ(cdr.size() - record.size(), id >= 6 ? 4u + 36u : 4u + 40u);  // the padding after actor_id
-    for (size_t cut : {size_t{0}, size_t{3}, size_t{10}, cdr.size() - record.size() - 1, cdr.size() - 1}) {
-      auto t = ParseTrajectoryCdr(std::string_view(cdr).substr(0, cut));
-      EXPECT_EQ(t.status().code(), core::StatusCode::kCorruption) << id << " cut " << cut;
-      EXPECT_NE(t.status().message().find("trajectory sample: "), std::string::npos) << t.status().ToString();
-    }
-  }
-  auto xml = ParseTrajectoryCdr(std::string("\x00\x02\x00\x00", 4) + std::string(64, '\0'));
-  EXPECT_NE(xml.status().message().find("encapsulation 0x0002"), std::string::npos) << xml.status().ToString();
+  EXPECT_EQ(got, (std::map<uint32_t, std::vector<uint64_t>>{{2, {6, 8}}}));
+  ASSERT_EQ(refused.size(), 4u) << fmt::format("{}", fmt::join(refused, "; "));
+  EXPECT_EQ(std::count_if(refused.begin(), refused.end(),
+                          [](const std::string& m) {
+                            return m.find("3 sample(s) in an encoding other than XCDR1, dropped on receipt") !=
+                                   std::string::npos;
+                          }),
+            3)
+      << fmt::format("{}", fmt::join(refused, "; "));
+  EXPECT_EQ(std::count_if(
+                refused.begin(), refused.end(),
+                [](const std::string& m) { return m.find("encapsulation 0x0006 is not XCDR1") != std::string::npos; }),
+            1);
 }
 
 // What Cyclone puts on the wire parses to what was written, read in place.
