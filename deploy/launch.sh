@@ -24,18 +24,25 @@
 # ssh's convention: COMMAND is one string for the host's shell
 # (tests/netns/nsrsh.sh does the same for network namespaces).
 # --dry-run prints the command for each host and starts nothing.
-# --secure: DDS Security on every host. The run's identities are made here
-# (deploy/security/make-identities.sh into RUN/security, over lan.xml, the CA
-# keys staying on this machine), and each host is sent only what its processes
-# need (the CA certificates, the signed governance, the XML, and its own
-# identities' certificate, key and signed permissions) into RUN/security at its
-# run directory's path; each process runs under its own identity (learner,
-# actor-<id>, monitor for law top).
+# --secure: DDS Security on every host. The run's identities are made here, in
+# a directory of this machine's user that is never the run directory (which a
+# shared file system shows every host): LAW_SECRETS_DIR (default
+# ~/.law/secrets)/RUN_NAME-<hash of RUN_DIR>/security, mode 0700, kept for a
+# resume (deploy/security/make-identities.sh over lan.xml). The CA keys never
+# leave it. Each host is sent only what its processes need (the CA
+# certificates, the signed governance, the XML, and its own identities'
+# certificate, key and signed permissions) into a node-local directory of the
+# user running there, /tmp/law-secrets-<uid>/RUN_NAME-<host>, mode 0700,
+# removed when the run ends; each process runs under its own identity
+# (learner, actor-<id>, monitor for law top). On one file system (hosts that
+# are namespaces of one machine) the hosts' directories sit side by side and
+# only their owners' uids keep them apart: run the actors as another user to
+# keep them from the learner's key (tests/netns/netns_secure_test.sh does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD
 
-usage() { sed -n '2,33p' "$0"; }
+usage() { sed -n '2,40p' "$0"; }
 HOSTS_FILE=""
 RUN_DIR=runs/lan/service
 CONFIG=configs/cpu_default.yaml
@@ -106,40 +113,50 @@ ACTOR_PEERS=$LEARNER_ADDR
 DDS_URI="${LAW_DDS_CONFIG:-file://$REMOTE_DIR/deploy/cyclonedds/lan.xml}"
 RRUN=$RUN_DIR  # the run directory's path on the hosts
 [[ "$RUN_DIR" = /* ]] || RRUN=$REMOTE_DIR/$RUN_DIR
-SEC_ENV=""  # with --secure: the XML and where its files are, on every host
-if [ $SECURE -eq 1 ]; then
-  DDS_URI="file://$RRUN/security/cyclonedds.xml"
-  SEC_ENV=$(printf ' LAW_DDS_SECURITY_DIR=%q' "$RRUN/security")
-fi
+# --secure: where the identities are made (this machine, never RUN_DIR), and
+# where a host keeps its part (node-local; `$(id -u)` is expanded by the
+# host's shell: the directory is that of the user the host runs the run as).
+SECRETS="${LAW_SECRETS_DIR:-$HOME/.law/secrets}/$RUN_NAME-$(realpath -m "$RUN_DIR" | cksum | cut -d' ' -f1)"
+host_secrets() { printf '/tmp/law-secrets-$(id -u)/%s-%s' "$RUN_NAME" "$(printf %s "$1" | tr -c 'A-Za-z0-9_.\n-' '_')"; }
 COMMON=(--config "$CONFIG" --run-dir "$RUN_DIR" --run "$RUN_NAME" --domain "$DOMAIN" "${SETS[@]}")
 
-# The command line for process NAME on a host with address ADDR and DDS peers
+# The DDS environment of a process on HOST: the XML, and with --secure its
+# identity and the host's directory (a string for that host's shell).
+dds_env() {
+  local host="$1" identity="$2" sec
+  if [ $SECURE -eq 1 ]; then
+    sec=$(host_secrets "$host")
+    printf 'CYCLONEDDS_URI=file://%s/cyclonedds.xml LAW_DDS_SECURITY_DIR=%s LAW_DDS_IDENTITY=%s' "$sec" "$sec" "$identity"
+  else
+    printf 'CYCLONEDDS_URI=%q' "$DDS_URI"
+  fi
+}
+
+# The command line for process NAME on HOST with address ADDR and DDS peers
 # PEERS: a string for that host's shell, which records the process's pid in
-# RUN/pids/NAME.pid.
+# RUN/pids/NAME.pid. Its DDS identity (secure XML only) is its name; eval-N is actor-N.
 remote_cmd() {
-  local name="$1" addr="$2" peers="$3" q id=""
-  shift 3
+  local host="$1" name="$2" addr="$3" peers="$4" q
+  shift 4
   q=$(printf ' %q' "$@")
-  # Its DDS identity (read by the secure XML only): the process's name, eval-N is actor-N.
-  [ $SECURE -eq 1 ] && id=" LAW_DDS_IDENTITY=${name/#eval-/actor-}$SEC_ENV"
-  printf 'cd %q && mkdir -p %q/pids && echo $$ > %q/pids/%s.pid && exec env CYCLONEDDS_URI=%q LAW_DDS_ADDRESS=%q LAW_DDS_PEERS=%s LAW_DDS_MULTICAST=%s%s%s' \
-    "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$DDS_URI" "$addr" "$peers" "$MULTICAST" "$id" "$q"
+  printf 'cd %q && mkdir -p %q/pids && echo $$ > %q/pids/%s.pid && exec env %s LAW_DDS_ADDRESS=%q LAW_DDS_PEERS=%s LAW_DDS_MULTICAST=%s%s' \
+    "$REMOTE_DIR" "$RRUN" "$RRUN" "$name" "$(dds_env "$host" "${name/#eval-/actor-}")" "$addr" "$peers" "$MULTICAST" "$q"
 }
 
 NAMES=()  # the processes, in start order
 declare -A HOST_OF=() CMD_OF=()
 add_proc() { NAMES+=("$1"); HOST_OF[$1]="$2"; CMD_OF[$1]="$3"; }
-add_proc learner "${HOSTS[0]}" "$(remote_cmd learner "$LEARNER_ADDR" "$LEARNER_PEERS" "$BIN/law-learner" "${COMMON[@]}" "${RESUME[@]}")"
+add_proc learner "${HOSTS[0]}" "$(remote_cmd "${HOSTS[0]}" learner "$LEARNER_ADDR" "$LEARNER_PEERS" "$BIN/law-learner" "${COMMON[@]}" "${RESUME[@]}")"
 ACTOR_IDS=()
 for ((h = 1; h < ${#HOSTS[@]}; h++)); do
   for ((k = 0; k < PER_HOST; k++)); do
     id=$(((h - 1) * PER_HOST + k))
     ACTOR_IDS+=("$id")
-    add_proc "actor-$id" "${HOSTS[$h]}" "$(remote_cmd "actor-$id" "${ADDRS[$h]}" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id "$id")"
+    add_proc "actor-$id" "${HOSTS[$h]}" "$(remote_cmd "${HOSTS[$h]}" "actor-$id" "${ADDRS[$h]}" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id "$id")"
   done
 done
 if [ $EVAL_ACTOR -eq 1 ]; then
-  add_proc eval-100 "${HOSTS[0]}" "$(remote_cmd eval-100 "$LEARNER_ADDR" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id 100 --eval val_seen --eval-episodes 20)"
+  add_proc eval-100 "${HOSTS[0]}" "$(remote_cmd "${HOSTS[0]}" eval-100 "$LEARNER_ADDR" "$ACTOR_PEERS" "$BIN/law-actor" "${COMMON[@]}" --actor-id 100 --eval val_seen --eval-episodes 20)"
 fi
 
 discovery="unicast discovery (actors to $LEARNER_ADDR, the learner to $ACTOR_ADDRS)"
@@ -166,7 +183,8 @@ if [ $SECURE -eq 1 ]; then
   # Identities for every process of the run (kept if they exist: a resume keeps its keys).
   extra=""
   [ $EVAL_ACTOR -eq 1 ] && extra=100
-  deploy/security/make-identities.sh "$RUN_DIR" --run "$RUN_NAME" --actors "${#ACTOR_IDS[@]}" --actor-ids "$extra" \
+  (umask 077 && mkdir -p "$SECRETS")
+  deploy/security/make-identities.sh "$SECRETS" --run "$RUN_NAME" --actors "${#ACTOR_IDS[@]}" --actor-ids "$extra" \
     --domain "$DOMAIN" --base deploy/cyclonedds/lan.xml > "$LOGS/make-identities.log" 2>&1 ||
     { cat "$LOGS/make-identities.log" >&2; exit 1; }
   # Each host gets its part: public CA certificates, the signed governance, the
@@ -174,11 +192,17 @@ if [ $SECURE -eq 1 ]; then
   for host in "${!IDS_OF[@]}"; do
     files=(ca/identity_ca.pem ca/permissions_ca.pem governance.p7s cyclonedds.xml)
     for id in ${IDS_OF[$host]}; do files+=("$id/cert.pem" "$id/key.pem" "$id/permissions.p7s"); done
-    tar -C "$RUN_DIR/security" -cf - "${files[@]}" |
-      "${RSH[@]}" "$host" "mkdir -p $(printf %q "$RRUN/security") && tar -xf - -C $(printf %q "$RRUN/security")" ||
+    sec=$(host_secrets "$host")
+    tar -C "$SECRETS/security" -cf - "${files[@]}" |
+      "${RSH[@]}" "$host" "umask 077 && rm -rf $sec && mkdir -p $sec && tar -xf - -C $sec" ||
       { echo "launch: could not send $host its identities" >&2; exit 1; }
   done
-  echo "launch: DDS Security: identities in $RUN_DIR/security; each host has its own ($(for h in "${!IDS_OF[@]}"; do printf '%s:%s; ' "$h" "${IDS_OF[$h]# }"; done | sed 's/; $//'))"
+  # What each host was sent goes when the run ends (a resume sends it again).
+  remove_host_secrets() {
+    for host in "${!IDS_OF[@]}"; do "${RSH[@]}" "$host" "rm -rf $(host_secrets "$host")" < /dev/null > /dev/null 2>&1 || true; done
+  }
+  trap remove_host_secrets EXIT
+  echo "launch: DDS Security: identities in $SECRETS/security (this machine only); each host has its own in $(host_secrets HOST) ($(for h in "${!IDS_OF[@]}"; do printf '%s:%s; ' "$h" "${IDS_OF[$h]# }"; done | sed 's/; $//'))"
 fi
 declare -A PID=()
 start() {
@@ -232,7 +256,7 @@ stop_all() {
 trap stop_all INT TERM
 
 TOP="$BIN/law top --run $RUN_NAME --domain $DOMAIN"
-[ $SECURE -eq 1 ] && TOP="CYCLONEDDS_URI=$DDS_URI LAW_DDS_IDENTITY=monitor$SEC_ENV $TOP"
+[ $SECURE -eq 1 ] && TOP="$(dds_env "${HOSTS[0]}" monitor) $TOP"
 echo "launch: logs in $LOGS/; watch on ${HOSTS[0]}: $TOP"
 for name in "${NAMES[@]}"; do start "$name"; done
 

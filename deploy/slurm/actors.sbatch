@@ -32,4 +32,4 @@ done
 export LAW_DDS_PEERS=$learner
 [ "$LAW_DDS_MULTICAST" = true ] && LAW_DDS_PEERS=""
 echo "actors.sbatch: actor $ID (task ${SLURM_ARRAY_TASK_ID} of job ${SLURM_ARRAY_JOB_ID:-?}) on $(hostname) at $LAW_DDS_ADDRESS, learner at $learner"
-exec "${LAW_BIN:-build/bin}/law-actor" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id "$ID" "$@"
+run_job "${LAW_BIN:-build/bin}/law-actor" --run-dir "$RUN_DIR" --run "$RUN_NAME" --actor-id "$ID" "$@"

@@ -7,9 +7,15 @@
 #   deploy/slurm/submit.sh RUN_DIR [--actors N] [--config FILE] [--domain D] [--multicast]
 #                          [--secure] [--resume] [--set key=value ...] [--sbatch "ARGS"]
 #
-# --secure: DDS Security. The run's identities are made in RUN_DIR/security
-# (deploy/security/make-identities.sh over lan.xml) before the jobs are
-# submitted; the learner runs as `learner`, actor task K as `actor-K`.
+# --secure: DDS Security. The run's identities are made before the jobs are
+# submitted (deploy/security/make-identities.sh over lan.xml), in a directory of
+# the submitting user, never the run directory: LAW_SECRETS_DIR (default
+# ~/.law/secrets)/RUN_NAME-<hash of RUN_DIR>/security, mode 0700. The learner
+# runs as `learner`, actor task K as `actor-K`, each from a node-local copy of
+# its own identity only (common.sh). Every job runs as the submitting user, who
+# can read that directory: a compromised job of the same user can too. To keep
+# the CA's and the learner's keys from the actor nodes, submit the actors under
+# another account that is given only their identities.
 #
 # Logs: RUN_DIR/logs/learner-JOB.log and actor-TASK.log; watch from any node:
 # build/bin/law top --run NAME --domain D (with the same LAW_DDS_* environment).
@@ -43,12 +49,14 @@ mkdir -p "$RUN_DIR/logs"
 rm -f "$RUN_DIR/learner.addr"
 if [ $SECURE -eq 1 ]; then
   RUN_NAME=$(basename "$RUN_DIR" | tr -c 'A-Za-z0-9_\n' '_')
-  deploy/security/make-identities.sh "$RUN_DIR" --run "$RUN_NAME" --actors "$ACTORS" --domain "$DOMAIN" \
+  SECRETS="${LAW_SECRETS_DIR:-$HOME/.law/secrets}/$RUN_NAME-$(realpath -m "$RUN_DIR" | cksum | cut -d' ' -f1)"
+  (umask 077 && mkdir -p "$SECRETS")
+  deploy/security/make-identities.sh "$SECRETS" --run "$RUN_NAME" --actors "$ACTORS" --domain "$DOMAIN" \
     --base deploy/cyclonedds/lan.xml > "$RUN_DIR/logs/make-identities.log" 2>&1 ||
     { cat "$RUN_DIR/logs/make-identities.log" >&2; exit 1; }
-  # The jobs' environment (sbatch --export=ALL): the secure XML, and that each
-  # job picks its own identity (common.sh).
-  export LAW_DDS_CONFIG="file://$RUN_DIR/security/cyclonedds.xml" LAW_DDS_SECURE=1
+  # The jobs' environment (sbatch --export=ALL): where the identities are, and
+  # that each job copies its own and runs under it (common.sh).
+  export LAW_SECRETS="$SECRETS/security" LAW_DDS_SECURE=1
 fi
 ARGS=(--config "$CONFIG" --domain "$DOMAIN" "${SETS[@]}")
 # shellcheck disable=SC2086  # EXTRA is a list of sbatch options

@@ -11,8 +11,10 @@
 #     finds it there, one DAgger iteration runs end to end, every episode the
 #     actors finished is stored once;
 #  3. an actor whose learner never comes gives up after LAW_WAIT_LEARNER s;
-#  4. submit.sh --secure makes the run's identities before submitting, and the
-#     jobs run under theirs (learner, actor-<task>) with the secure XML.
+#  4. submit.sh --secure makes the run's identities before submitting, outside
+#     the run directory, and each job runs under its own (learner,
+#     actor-<task>) from a node-local 0700 copy of that identity alone,
+#     removed when the job ends.
 # Not tested: Slurm itself (scheduling, --dependency, %a/%j in --output).
 # Needs root and ip netns (else skipped, 77).
 # Usage: netns_slurm_test.sh BIN SRC
@@ -88,25 +90,32 @@ rc=$?
 check "an actor whose learner never comes gives up, saying so" "[ $rc -eq 1 ] && grep -q 'no .*learner.addr of job 77 after 2 s' $DIR/lonely.log"
 # --- 4. --secure: identities first, then each job under its own.
 SRUN="$DIR/slurm-sec"
-printf '#!/bin/sh\necho "$LAW_DDS_SECURE $LAW_DDS_CONFIG" >> "%s/sbatch-sec.env"\necho "4300;cluster"\n' "$DIR" > "$DIR/fakebin/sbatch"
-PATH="$DIR/fakebin:$PATH" "$SRC/deploy/slurm/submit.sh" "$SRUN" --actors 2 --config "$DIR/cfg.yaml" --domain $D --secure \
-  > "$DIR/submit-sec.log" 2>&1
+printf '#!/bin/sh\necho "$LAW_DDS_SECURE $LAW_SECRETS" >> "%s/sbatch-sec.env"\necho "4300;cluster"\n' "$DIR" > "$DIR/fakebin/sbatch"
+PATH="$DIR/fakebin:$PATH" LAW_SECRETS_DIR="$DIR/secrets" "$SRC/deploy/slurm/submit.sh" "$SRUN" --actors 2 \
+  --config "$DIR/cfg.yaml" --domain $D --secure > "$DIR/submit-sec.log" 2>&1
 rc=$?
-check "submit.sh --secure: the identities exist before the jobs are submitted" \
-  "[ $rc -eq 0 ] && [ -s $SRUN/security/learner/key.pem ] && [ -s $SRUN/security/actor-1/key.pem ] && [ -s $SRUN/security/cyclonedds.xml ]"
-check "submit.sh --secure: both jobs get the secure XML" \
-  "[ \$(grep -c '^1 file://$SRUN/security/cyclonedds.xml\$' $DIR/sbatch-sec.env) -eq 2 ]"
-# The jobs' environment as common.sh makes it (the binaries stand-ins that print it).
+MADE=$(ls -d "$DIR"/secrets/slurm_sec-*/security 2> /dev/null)
+check "submit.sh --secure: the identities exist before the jobs are submitted, outside the run directory" \
+  "[ $rc -eq 0 ] && [ -s $MADE/learner/key.pem ] && [ -s $MADE/actor-1/key.pem ] && [ -s $MADE/cyclonedds.xml ] && [ -z \"\$(find $SRUN -name '*key*.pem')\" ] && [ \$(stat -c %a $DIR/secrets/slurm_sec-*) = 700 ]"
+check "submit.sh --secure: both jobs are told where the identities are" \
+  "[ \$(grep -c '^1 $MADE\$' $DIR/sbatch-sec.env) -eq 2 ]"
+# The jobs' environment as common.sh makes it (the binaries stand-ins that print
+# it, and what their security directory holds).
 mkdir -p "$DIR/fakelaw"
-printf '#!/bin/sh\necho "identity=$LAW_DDS_IDENTITY uri=$CYCLONEDDS_URI"\n' > "$DIR/fakelaw/law-actor"
+printf '#!/bin/sh\necho "identity=$LAW_DDS_IDENTITY uri=$CYCLONEDDS_URI mode=$(stat -c %%a "$LAW_DDS_SECURITY_DIR")"\n(cd "$LAW_DDS_SECURITY_DIR" && find . -name "*.pem" | sort | tr "\\n" " ")\n' \
+  > "$DIR/fakelaw/law-actor"
 cp "$DIR/fakelaw/law-actor" "$DIR/fakelaw/law-learner"
 chmod +x "$DIR/fakelaw/law-actor" "$DIR/fakelaw/law-learner"
 echo "4300 127.0.0.1" > "$SRUN/learner.addr"
 for who in learner actors; do
   (cd "$SRC" && env SLURM_SUBMIT_DIR="$SRC" LAW_BIN="$DIR/fakelaw" LAW_DDS_ADDRESS=127.0.0.1 LAW_DDS_SECURE=1 \
-    LAW_DDS_CONFIG="file://$SRUN/security/cyclonedds.xml" SLURM_ARRAY_TASK_ID=1 SLURM_JOB_ID=4300 \
+    LAW_SECRETS="$MADE" TMPDIR="$DIR/node-tmp" SLURM_ARRAY_TASK_ID=1 SLURM_JOB_ID=4300 \
     bash "deploy/slurm/$who.sbatch" "$SRUN") > "$DIR/job-$who.log" 2>&1
 done
-check "the secure jobs run as learner and actor-1, with the secure XML" \
-  "grep -q 'identity=learner uri=file://$SRUN/security/cyclonedds.xml' $DIR/job-learner.log && grep -q 'identity=actor-1 uri=file://$SRUN/security/cyclonedds.xml' $DIR/job-actors.log"
+NODE="$DIR/node-tmp/law-secrets-$(id -u)"
+check "the secure jobs run as learner and actor-1, from node-local 0700 copies" \
+  "grep -q 'identity=learner uri=file://$NODE/4300-learner/cyclonedds.xml mode=700' $DIR/job-learner.log && grep -q 'identity=actor-1 uri=file://$NODE/4300-actor-1/cyclonedds.xml mode=700' $DIR/job-actors.log"
+check "an actor job's copy holds its own identity and the CA certificates, nothing else" \
+  "grep -qx './actor-1/cert.pem ./actor-1/key.pem ./ca/identity_ca.pem ./ca/permissions_ca.pem ' $DIR/job-actors.log"
+check "the jobs' copies are removed when they end" "[ ! -e $NODE/4300-learner ] && [ ! -e $NODE/4300-actor-1 ]"
 finish netns_slurm_test
