@@ -55,10 +55,11 @@ Result<std::unique_ptr<LearnerLink>> LearnerLink::Open(const ActorOptions& optio
   LAW_ASSIGN_OR_RETURN(l->pp_, wire::Participant::Create(opt.domain, opt.run_name));
   LAW_ASSIGN_OR_RETURN(l->control_in_, wire::Reader<law_wire_Control>::Create(*l->pp_));
   LAW_ASSIGN_OR_RETURN(l->weights_in_, wire::Reader<law_wire_Weights>::Create(*l->pp_));
-  LAW_ASSIGN_OR_RETURN(l->ack_in_, wire::Reader<law_wire_Ack>::Create(*l->pp_));
   // In this actor's own partition: the learner refuses samples whose writer's
-  // partition does not name the actor they claim to come from.
+  // partition does not name the actor they claim to come from, and writes each
+  // actor's acks there (with DDS Security, no other actor may read them).
   const std::string mine = wire::ActorPartition(opt.actor_id);
+  LAW_ASSIGN_OR_RETURN(l->ack_in_, wire::Reader<law_wire_Ack>::Create(*l->pp_, mine));
   LAW_ASSIGN_OR_RETURN(l->traj_out_, wire::Writer<law_wire_Trajectory>::Create(*l->pp_, mine));
   LAW_ASSIGN_OR_RETURN(l->status_out_, wire::Writer<law_wire_ActorStatus>::Create(*l->pp_, mine));
   LAW_ASSIGN_OR_RETURN(l->eval_out_, wire::Writer<law_wire_EvalResult>::Create(*l->pp_, mine));

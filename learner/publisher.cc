@@ -1,5 +1,6 @@
 #include "learner/publisher.h"
 
+#include <algorithm>
 #include <vector>
 
 #include "common/core/fileio.h"
@@ -10,9 +11,9 @@ using core::Result;
 
 Result<std::unique_ptr<Publisher>> Publisher::Create(wire::Participant& pp, uint64_t run_id, uint64_t incarnation,
                                                      const config::TrainConfig& config,
-                                                     std::shared_ptr<spdlog::logger> log) {
-  std::unique_ptr<Publisher> p(new Publisher(run_id, incarnation, config, std::move(log)));
-  LAW_ASSIGN_OR_RETURN(p->ack_, wire::Writer<law_wire_Ack>::Create(pp));
+                                                     std::shared_ptr<spdlog::logger> log, size_t max_ack_writers) {
+  std::unique_ptr<Publisher> p(
+      new Publisher(pp, run_id, incarnation, config, std::move(log), std::max<size_t>(max_ack_writers, 1)));
   LAW_ASSIGN_OR_RETURN(p->weights_, wire::Writer<law_wire_Weights>::Create(pp));
   LAW_ASSIGN_OR_RETURN(p->control_, wire::Writer<law_wire_Control>::Create(pp));
   LAW_ASSIGN_OR_RETURN(p->status_, wire::Writer<law_wire_LearnerStatus>::Create(pp));
@@ -27,7 +28,27 @@ void Publisher::Ack(uint32_t actor, const store::DurableSeqs& l) {
   a.learner_incarnation = incarnation_;
   a.watermark = l.watermark;
   a.above = {static_cast<uint32_t>(above.size()), static_cast<uint32_t>(above.size()), above.data(), false};
-  if (auto st = ack_->Write(a); !st.ok()) log_->warn("ack to actor {}: {}", actor, st.ToString());
+  core::MutexLock lock(ack_mu_);
+  auto w = AckWriter(actor);
+  core::Status st = w.ok() ? w->Write(a) : w.status();
+  if (!st.ok()) log_->warn("ack to actor {}: {}", actor, st.ToString());
+}
+
+Result<wire::Writer<law_wire_Ack>> Publisher::AckWriter(uint32_t actor) {
+  if (auto it = acks_.find(actor); it != acks_.end()) {
+    ack_order_.splice(ack_order_.begin(), ack_order_, it->second.second);
+    return it->second.first;
+  }
+  if (acks_.size() >= max_ack_writers_) {
+    const uint32_t oldest = ack_order_.back();
+    dds_delete(acks_.at(oldest).first.handle());
+    acks_.erase(oldest);
+    ack_order_.pop_back();
+  }
+  LAW_ASSIGN_OR_RETURN(auto w, wire::Writer<law_wire_Ack>::Create(pp_, wire::ActorPartition(actor)));
+  ack_order_.push_front(actor);
+  acks_.emplace(actor, std::make_pair(w, ack_order_.begin()));
+  return w;
 }
 
 core::Status Publisher::Weights(const policy::Policy& policy, const store::Checkpoint& state) {

@@ -159,6 +159,11 @@ class Reader {
     LAW_ASSIGN_OR_RETURN(Endpoint e, EndpointOf<T>(pp, partition));
     if (const int depth = ReaderDepth(TopicTraits<T>::kTopic); depth > 0)
       dds_qset_history(e.qos.get(), DDS_HISTORY_KEEP_LAST, depth);
+    if (const int32_t instances = ReaderInstances(TopicTraits<T>::kTopic); instances > 0) {
+      int32_t samples = DDS_LENGTH_UNLIMITED, per_instance = DDS_LENGTH_UNLIMITED, unused = 0;
+      dds_qget_resource_limits(e.qos.get(), &samples, &unused, &per_instance);
+      dds_qset_resource_limits(e.qos.get(), samples, instances, per_instance);
+    }
     // Before the reader exists, so that nothing it receives skips the check.
     LAW_ASSIGN_OR_RETURN(const std::atomic<uint64_t>* refused_on_receipt,
                          GuardReceipt(pp.handle(), e.topic, e.qos.get(), e.name));

@@ -67,4 +67,20 @@ QosPtr MakeQos(Topic t) {
 
 int ReaderDepth(Topic t) { return t == Topic::kControl || t == Topic::kWeights || t == Topic::kAcks ? 4 : 0; }
 
+int32_t ReaderInstances(Topic t) {
+  switch (t) {
+    case Topic::kTrajectories:
+    case Topic::kActorStatus:
+    case Topic::kEvalResults:
+      return 16384;
+    case Topic::kAcks:
+      return 64;
+    case Topic::kWeights:
+    case Topic::kControl:
+    case Topic::kLearnerStatus:
+      return 0;
+  }
+  return 0;
+}
+
 }  // namespace law::wire

@@ -38,6 +38,13 @@ QosPtr MakeQos(Topic t);
 // a sample a stranger writes right after the learner's does not replace the
 // learner's before the actor has taken (and checked) both.
 int ReaderDepth(Topic t);
+// The most instances (actor ids) a reader of a keyed topic keeps (0: no limit,
+// the topic is not keyed). Readers that many actors write to (the learner's
+// trajectories, statuses and eval results) keep 16,384, four times the
+// registry's actors; an actor's ack reader, of its own partition, 64. A sample
+// of a new instance beyond the limit is rejected by DDS; an instance goes when
+// its writers have and its last sample is taken.
+int32_t ReaderInstances(Topic t);
 
 // How long a reliable write may block when readers are behind.
 inline constexpr double kMaxBlockingSeconds = 1.0;

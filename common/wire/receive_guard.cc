@@ -189,7 +189,7 @@ Result<const ddsi_sertype*> TopicType(dds_entity_t participant, dds_entity_t top
   const dds_entity_t r = dds_create_reader_rhc(participant, topic, qos, nullptr, &probe->rhc);
   if (r < 0) {
     delete probe;
-    return DdsError(r, "create the type probe of " + name);
+    return DdsError(r, "create reader " + name + " (the receive guard's probe of its type)");
   }
   dds_delete(r);  // the topic, which stays, keeps the type alive
   if (type == nullptr) return Status::Internal("{}: the type probe did not see the topic's type", name);

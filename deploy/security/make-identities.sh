@@ -20,11 +20,11 @@
 # and finds the files in LAW_DDS_SECURITY_DIR (default: this RUN_DIR/security).
 #
 # Permissions (topics law/<run>/<name>, common/wire/topics.h):
-#   learner   publishes weights, acks, control, learner_status; reads trajectories, actor_status, eval_results
-#             in the partitions actor-*
+#   learner   publishes weights, control, learner_status, and acks in the partitions actor-*; reads
+#             trajectories, actor_status, eval_results in the partitions actor-*
 #   actor-<id> publishes trajectories, actor_status, eval_results in the partition actor-<id> only (the
 #             learner refuses a sample whose writer's partition is not the actor it claims);
-#             reads weights, control, acks
+#             reads weights, control, and acks in the partition actor-<id> only (its own)
 #   monitor   (law top) reads actor_status (actor-*) and learner_status
 # everything else is denied. --run is the run name the grants name (default: RUN_DIR's
 # name made valid, as deploy/run-local.sh names its runs); it may be a pattern
@@ -209,14 +209,15 @@ XML
 }
 
 make_identity learner
-permissions learner "publish::weights acks control learner_status" \
+permissions learner "publish::weights control learner_status" "publish:actor-*:acks" \
   "subscribe:actor-*:trajectories actor_status eval_results"
 make_identity monitor
 permissions monitor "subscribe:actor-*:actor_status" "subscribe::learner_status"
 ids=$(seq 0 $((ACTORS - 1)) 2> /dev/null; for id in $EXTRA_IDS; do echo "$id"; done)
 for id in $(echo "$ids" | sort -nu); do
   make_identity "actor-$id"
-  permissions "actor-$id" "publish:actor-$id:trajectories actor_status eval_results" "subscribe::weights control acks"
+  permissions "actor-$id" "publish:actor-$id:trajectories actor_status eval_results" "subscribe:actor-$id:acks" \
+    "subscribe::weights control"
 done
 
 # The configuration: the base transport settings with the security section added

@@ -11,8 +11,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <thread>
 
+#include "common/wire/dds.h"
 #include "common/wire/protocol.h"
+#include "learner/publisher.h"
 #include "tests/learner/fake_actors.h"
 #include "tests/learner/records.h"
 
@@ -183,6 +187,55 @@ TEST_F(IngestLoopTest, AsyncModePausesOnceTheNextIterationsEpisodesAreIn) {
   EXPECT_EQ(c[0].phase, wire::Command::kPause);
   EXPECT_EQ(c[0].iteration, 0);
   EXPECT_EQ(c[0].policy_version, 1u);
+}
+
+}  // namespace
+}  // namespace law::learner
+
+namespace law::learner {
+namespace {
+
+// Each actor's acks go to its own partition, by writers of which at most
+// max_ack_writers are kept (the least recently acked goes first and is made
+// again at its next ack).
+TEST(Publisher, EachActorsAcksGoToItsPartitionByBoundedWriters) {
+  setenv("CYCLONEDDS_URI", LAW_DDS_CONFIG, 0);
+  auto pp = wire::Participant::Create(42, "publisher_unit");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto pub = Publisher::Create(**pp, 0x77, 1, config::TrainConfig{}, core::Logger("test"), /*max_ack_writers=*/2);
+  ASSERT_TRUE(pub.ok()) << pub.status().ToString();
+  std::map<uint32_t, wire::Reader<law_wire_Ack>> in;
+  for (uint32_t a : {1u, 2u, 3u}) {
+    auto r = wire::Reader<law_wire_Ack>::Create(**pp, wire::ActorPartition(a));
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    in.emplace(a, *r);
+  }
+  // What each partition's reader gets, as (actor, watermark), within 5 s.
+  auto take = [&](uint32_t partition, size_t want, int tries = 500) {
+    std::vector<std::pair<uint32_t, uint64_t>> got;
+    for (int i = 0; i < tries && got.size() < want; ++i) {
+      auto n = in.at(partition).Take([&](const law_wire_Ack& a) { got.emplace_back(a.actor_id, a.watermark); });
+      EXPECT_TRUE(n.ok());
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return got;
+  };
+  using Got = std::vector<std::pair<uint32_t, uint64_t>>;
+  (*pub)->Ack(1, store::DurableSeqs{10, {}});
+  (*pub)->Ack(2, store::DurableSeqs{20, {}});
+  EXPECT_EQ(take(1, 1), (Got{{1, 10}}));
+  EXPECT_EQ(take(2, 1), (Got{{2, 20}}));
+  EXPECT_EQ((*pub)->AckWriters(), 2u);
+  (*pub)->Ack(2, store::DurableSeqs{21, {}});  // 2 is now the most recent: 1's writer goes for 3's
+  (*pub)->Ack(3, store::DurableSeqs{30, {}});
+  EXPECT_EQ(take(3, 1), (Got{{3, 30}}));
+  EXPECT_EQ(take(2, 1), (Got{{2, 21}}));
+  EXPECT_EQ((*pub)->AckWriters(), 2u);
+  (*pub)->Ack(1, store::DurableSeqs{11, {}});  // made again
+  EXPECT_EQ(take(1, 1), (Got{{1, 11}}));
+  EXPECT_EQ((*pub)->AckWriters(), 2u);
+  // No partition ever saw another actor's ack.
+  for (uint32_t a : {1u, 2u, 3u}) EXPECT_TRUE(take(a, 1, 20).empty()) << a;
 }
 
 }  // namespace

@@ -17,7 +17,9 @@
 # identities are made in the launcher's directory (LAW_SECRETS_DIR), never in
 # the run directory; each host holds only its own identity, 0700, which the
 # actors' user cannot read for the CA's or the learner's key (and can for its
-# own: the positive control), and the hosts' copies go when the run ends.
+# own: the positive control), and the hosts' copies go when the run ends. Acks
+# go in each actor's own partition: actor-0's identity may not read actor 1's
+# (and reads its own: the positive control).
 # Needs root and ip netns (else skipped, 77).
 # Usage: netns_secure_test.sh BIN SRC
 source "$2/tests/service/lib.sh"
@@ -108,8 +110,19 @@ for what in acks weights control; do
     --run-id "$RID" --timeout 6 > "$DIR/y-$what.log" 2>&1
   rc=$?
   check "Y (actor-0's certificate): DDS Security refuses it a $what writer" \
-    "[ $rc -eq 3 ] && grep -q 'create writer law/$RUNNAME/$what: Not Allowed By Security' $DIR/y-$what.log"
+    "[ $rc -eq 3 ] && grep -Eq 'create writer law/$RUNNAME/$what( \\[actor-1\\])?: Not Allowed By Security' $DIR/y-$what.log"
 done
+# Acks go in each actor's partition: actor-0's identity may read its own, not actor 1's.
+in_ns Y env "${ACTOR0[@]}" "$BIN/law-wire-check" --domain $D --run $RUNNAME read-acks --actor-id 1 --timeout 3 \
+  > "$DIR/y-acks-1.log" 2>&1
+rc=$?
+check "Y (actor-0's certificate): DDS Security refuses it a reader of actor 1's acks" \
+  "[ $rc -eq 3 ] && grep -q 'create reader law/$RUNNAME/acks \\[actor-1\\].*Not Allowed By Security' $DIR/y-acks-1.log"
+in_ns Y env "${ACTOR0[@]}" "$BIN/law-wire-check" --domain $D --run $RUNNAME read-acks --actor-id 0 --timeout 8 \
+  > "$DIR/y-acks-0.log" 2>&1
+rc=$?
+check "positive control: Y reads actor 0's acks, and only actor 0's" \
+  "[ $rc -eq 0 ] && grep -q '^ack for actor 0 ' $DIR/y-acks-0.log && ! grep -v '^ack for actor 0 ' $DIR/y-acks-0.log | grep -q '^ack for'"
 check "the attempts ran while the learner was up" "[ $live -eq 1 ]"
 wait_exit launch 300
 rc=$?

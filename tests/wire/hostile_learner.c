@@ -1,5 +1,6 @@
 /* A stranger on the learner's topics, written against idl/law_wire.idl alone
  * (no project code: C, Cyclone DDS, the idlc-generated types, zlib's CRC-32).
+ * An actor's acks go in its partition actor-<id>, where it reads them.
  * It reads the run's control and weights off the wire, as anyone on the
  * network can, waits for iteration 1, and sends every actor one sample of each
  * kind an actor must refuse, one at a time:
@@ -10,7 +11,7 @@
  *            another architecture's (then a control announcing them); 3x the
  *            size; the current blob replayed as the next version
  *   acks     for each actor: a watermark of 2^40 (beyond what it sent), and
- *            10^7 seqs above the watermark; then, for all, the bytes of XBE
+ *            10^7 seqs above the watermark; then, to each, the bytes of XBE
  *            (an Ack encoded XCDR2 big-endian, over which Cyclone 0.10.2's
  *            deserialiser reads past its buffer) sent as they are
  *
@@ -128,7 +129,9 @@ static int wait_matched(dds_entity_t w) {
   return 0;
 }
 
-static dds_entity_t cw, ww, aw;
+static dds_entity_t cw, ww;
+#define MAX_ACTORS 16
+static dds_entity_t aw[MAX_ACTORS]; /* one ack writer per actor, in its partition actor-<id> */
 
 static int send_control(const law_wire_Control* c, const char* kind) {
   if (dds_write(cw, c) < 0) return fprintf(stderr, "write control %s\n", kind), 0;
@@ -176,9 +179,18 @@ int main(int argc, char** argv) {
   dds_entity_t cr = dds_create_reader(pp, ct, q, NULL), wr = dds_create_reader(pp, wt, q, NULL);
   cw = dds_create_writer(pp, ct, q, NULL);
   ww = dds_create_writer(pp, wt, q, NULL);
-  aw = dds_create_writer(pp, at, q, NULL);
+  if (actors < 1 || actors > MAX_ACTORS) return fprintf(stderr, "ACTORS must be 1..%d\n", MAX_ACTORS), 2;
+  for (int a = 0; a < actors; ++a) {
+    char part[32];
+    snprintf(part, sizeof part, "actor-%d", a);
+    dds_qos_t* qa = latest();
+    dds_qset_partition1(qa, part);
+    aw[a] = dds_create_writer(pp, at, qa, NULL);
+    dds_delete_qos(qa);
+    if (aw[a] < 0) return fprintf(stderr, "ack writer %s\n", part), 1;
+  }
   dds_delete_qos(q);
-  if (cr < 0 || wr < 0 || cw < 0 || ww < 0 || aw < 0) return fprintf(stderr, "readers or writers\n"), 1;
+  if (cr < 0 || wr < 0 || cw < 0 || ww < 0) return fprintf(stderr, "readers or writers\n"), 1;
 
   /* What anyone on the network reads: the run's control and its weights. */
   law_wire_Control real;
@@ -191,7 +203,9 @@ int main(int argc, char** argv) {
     return fprintf(stderr, "no weights of version %llu\n", (unsigned long long)want_version), 1;
   printf("read control of run %016llx iteration %u, weights %llu (%u bytes)\n", (unsigned long long)real.run_id,
          real.iteration, (unsigned long long)weights.version, weights.state._length);
-  if (!wait_matched(cw) || !wait_matched(ww) || !wait_matched(aw)) return fprintf(stderr, "no actor matched\n"), 1;
+  if (!wait_matched(cw) || !wait_matched(ww)) return fprintf(stderr, "no actor matched\n"), 1;
+  for (int a = 0; a < actors; ++a)
+    if (!wait_matched(aw[a])) return fprintf(stderr, "actor %d's ack reader did not match\n", a), 1;
 
   law_wire_Control c = real;
   c.run_id ^= 0x5a5a5a5a5a5a5a5aull;
@@ -233,7 +247,7 @@ int main(int argc, char** argv) {
     k.run_id = real.run_id;
     k.learner_incarnation = real.learner_incarnation;
     k.watermark = 1ull << 40;
-    if (dds_write(aw, &k) < 0) return fprintf(stderr, "write ack\n"), 1;
+    if (dds_write(aw[a], &k) < 0) return fprintf(stderr, "write ack\n"), 1;
     printf("sent ack beyond-sent actor %d\n", a);
     fflush(stdout);
     dds_sleepfor(DDS_MSECS(700));
@@ -241,13 +255,14 @@ int main(int argc, char** argv) {
     k.above._buffer = above;
     k.above._length = k.above._maximum = n_above;
     k.above._release = false;
-    if (dds_write(aw, &k) < 0) return fprintf(stderr, "write ack\n"), 1;
+    if (dds_write(aw[a], &k) < 0) return fprintf(stderr, "write ack\n"), 1;
     printf("sent ack 10^7-above actor %d\n", a);
     fflush(stdout);
     dds_sleepfor(DDS_MSECS(1500));
   }
   free(above);
-  if (!write_raw_ack(pp, aw, xbe, xbe_n)) return fprintf(stderr, "write raw ack\n"), 1;
+  for (int a = 0; a < actors; ++a)
+    if (!write_raw_ack(pp, aw[a], xbe, xbe_n)) return fprintf(stderr, "write raw ack\n"), 1;
   printf("sent ack xcdr2-big-endian\n");
   fflush(stdout);
   dds_sleepfor(DDS_SECS(2)); /* let reliable delivery complete */

@@ -18,13 +18,22 @@
 //                               print "publish V unix T" for each
 //   read-weights --count K      as above, and keep reading until K versions;
 //                               prints "received version V ... unix T" each
+//   fake-actors --count N       join the run as N actors (ids --first-id..),
+//                               each one status from a writer in its own
+//                               partition (made --batch at a time, matched,
+//                               then deleted); prints the rate
+//   read-acks --actor-id A      read the acks in actor A's partition for
+//                               --timeout s, one line each ("ack for actor I
+//                               watermark W"); exit 3 if the reader cannot be
+//                               made, 4 if none came
 //   forge --what W              a forged learner sample (W: acks, weights,
 //                               control): create a writer of the learner's
 //                               topic (exit 3 if DDS Security refuses it), wait
 //                               --timeout s for a matched reader (exit 4 if
 //                               none: a peer DDS Security does not let in), then
-//                               write what would harm the run (an ack that says
-//                               actor --actor-id's seqs are all durable; weights
+//                               write what would harm the run (an ack, in actor
+//                               --actor-id's partition, that says its seqs are
+//                               all durable; weights
 //                               version 999; control "stop") and exit 0
 #include <unistd.h>
 
@@ -185,6 +194,16 @@ int main(int argc, char** argv) {
   forge->add_option("--actor-id", actor, "the actor a forged ack is for");
   forge->add_option("--run-id", run_id, "run id (hex) the sample claims")->transform(hex_to_decimal);
   forge->add_option("--timeout", timeout, "seconds to wait for a matched reader");
+  auto* read_acks = app.add_subcommand("read-acks", "read the acks in actor --actor-id's partition");
+  read_acks->add_option("--actor-id", actor, "whose partition to read")->required();
+  read_acks->add_option("--timeout", timeout, "seconds to read");
+  auto* fakes = app.add_subcommand("fake-actors", "join the run as --count actors that each send one status");
+  uint32_t first_id = 1000;
+  int batch = 200;
+  fakes->add_option("--first-id", first_id, "the first fake actor id (then consecutive)");
+  fakes->add_option("--count", count, "fake actors");
+  fakes->add_option("--batch", batch, "writers made (and matched) at a time");
+  fakes->add_option("--run-id", run_id, "run id (hex) the statuses claim")->transform(hex_to_decimal);
   CLI11_PARSE(app, argc, argv);
 
   auto pp = wire::Participant::Create(domain, run);
@@ -211,7 +230,7 @@ int main(int argc, char** argv) {
     };
     std::string cfg = "{}", state = "forged", sup = "goal";
     if (what == "acks")
-      return attempt(wire::Writer<law_wire_Ack>::Create(**pp), [&] {
+      return attempt(wire::Writer<law_wire_Ack>::Create(**pp, wire::ActorPartition(actor)), [&] {
         law_wire_Ack a{};
         a.actor_id = actor;
         a.run_id = run_id;
@@ -264,6 +283,58 @@ int main(int argc, char** argv) {
     const double end = Now() + hold;
     while (Now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     return 0;
+  }
+  if (*fakes) {
+    // Each fake speaks for itself: a status writer in its own partition (as a
+    // stranger can make in plain mode), matched before it writes (the topic
+    // is best-effort), then deleted.
+    const double t0 = Now();
+    int sent = 0, unmatched = 0;
+    for (int done = 0; done < count; done += batch) {
+      std::vector<wire::Writer<law_wire_ActorStatus>> ws;
+      for (int i = done; i < std::min(count, done + batch); ++i) {
+        auto w = wire::Writer<law_wire_ActorStatus>::Create(**pp, wire::ActorPartition(first_id + i));
+        if (!w.ok()) return Fail(w.status());
+        ws.push_back(*w);
+      }
+      for (size_t i = 0; i < ws.size(); ++i) {
+        for (int k = 0; k < 200 && ws[i].Matched() < 1; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        law_wire_ActorStatus a{};
+        a.actor_id = first_id + static_cast<uint32_t>(done + i);
+        a.wire_version = wire::kWireVersion;
+        a.incarnation = 1;
+        a.run_id = run_id;
+        a.state = static_cast<uint8_t>(wire::ActorState::kCollecting);
+        if (ws[i].Matched() < 1) ++unmatched;
+        if (ws[i].Write(a).ok()) ++sent;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // delivered before the writers go
+      for (const auto& w : ws) dds_delete(w.handle());
+      if ((done / batch) % 10 == 9 || done + batch >= count)
+        std::printf("fake actors: %d of %d sent (%.0f/s)\n", std::min(count, done + batch), count,
+                    std::min(count, done + batch) / (Now() - t0));
+      std::fflush(stdout);
+    }
+    std::printf("fake actors: %d statuses sent in %.1f s, %d writers unmatched\n", sent, Now() - t0, unmatched);
+    return 0;
+  }
+  if (*read_acks) {
+    auto r = wire::Reader<law_wire_Ack>::Create(**pp, wire::ActorPartition(actor));
+    if (!r.ok()) {
+      Fail(r.status());
+      return 3;
+    }
+    int got = 0;
+    for (const double t0 = Now(); Now() - t0 < timeout;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      auto n = r->Take([&](const law_wire_Ack& a) {
+        std::printf("ack for actor %u watermark %llu\n", a.actor_id, (unsigned long long)a.watermark);
+        ++got;
+      });
+      if (!n.ok()) return Fail(n.status());
+    }
+    std::fflush(stdout);
+    return got > 0 ? 0 : 4;
   }
   if (*read) {
     auto r = wire::Reader<law_wire_Weights>::Create(**pp);
@@ -346,7 +417,7 @@ int main(int argc, char** argv) {
     if (eps.empty()) return Fail(core::Status::InvalidArgument("{}: split '{}' has no episodes", dataset, split));
     auto w = wire::Writer<law_wire_Trajectory>::Create(**pp, wire::ActorPartition(actor));
     if (!w.ok()) return Fail(w.status());
-    auto acks = wire::Reader<law_wire_Ack>::Create(**pp);
+    auto acks = wire::Reader<law_wire_Ack>::Create(**pp, wire::ActorPartition(actor));
     if (!acks.ok()) return Fail(acks.status());
     // Records are encoded on a producer thread, a few ahead of the writer, so
     // the loop measures the wire rather than protobuf (and memory stays bounded);

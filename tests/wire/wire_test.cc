@@ -85,6 +85,28 @@ TEST(Wire, QosProfilesAreWhatTheTableSays) {
 
 // In one process: a keyed topic delivers per key, and a second run name is a
 // different topic.
+// Every keyed reader bounds its instances (and a trajectory reader its samples).
+TEST(Wire, KeyedReadersBoundTheirInstances) {
+  auto pp = Participant::Create(42, "wire_unit_limits");
+  ASSERT_TRUE(pp.ok()) << pp.status().ToString();
+  auto limits = [](dds_entity_t reader) {
+    QosPtr q(dds_create_qos());
+    EXPECT_EQ(dds_get_qos(reader, q.get()), DDS_RETCODE_OK);
+    int32_t samples = 0, instances = 0, per_instance = 0;
+    EXPECT_TRUE(dds_qget_resource_limits(q.get(), &samples, &instances, &per_instance));
+    return std::tuple<int32_t, int32_t>{samples, instances};
+  };
+  auto traj = Reader<law_wire_Trajectory>::Create(**pp, kAnyActorPartition);
+  auto status = Reader<law_wire_ActorStatus>::Create(**pp, kAnyActorPartition);
+  auto evals = Reader<law_wire_EvalResult>::Create(**pp, kAnyActorPartition);
+  auto acks = Reader<law_wire_Ack>::Create(**pp, ActorPartition(0));
+  ASSERT_TRUE(traj.ok() && status.ok() && evals.ok() && acks.ok());
+  EXPECT_EQ(limits(traj->handle()), (std::tuple<int32_t, int32_t>{64, 16384}));
+  EXPECT_EQ(std::get<1>(limits(status->handle())), 16384);
+  EXPECT_EQ(std::get<1>(limits(evals->handle())), 16384);
+  EXPECT_EQ(std::get<1>(limits(acks->handle())), 64);
+}
+
 TEST(Wire, SamplesRoundTripAndRunsDoNotMix) {
   auto a = Participant::Create(42, "wire_unit_a");
   ASSERT_TRUE(a.ok()) << a.status().ToString();
