@@ -13,7 +13,9 @@
 #                                     [--ablation-seeds N|A-B] [--preregistration FILE]
 #                                     [--out DIR] [--actors N] [--report FILE] [--images DIR] [--pack DIR [--merge]]
 #
-# --preset   smoke: the pipeline in minutes (its test; numbers mean nothing).
+# --preset   one of configs/experiment/presets.yaml (each preset's config, dataset
+#            sizes, pretraining, selection and default seeds, parts and pack):
+#            smoke: the pipeline in minutes (its test; numbers mean nothing).
 #            wide-stop (default): 3 seeds of goal, LAW pano, the ablation and the
 #            R2R-like pair (21 runs) on 80 + 20 houses, ~4 h on 2 cores: a
 #            teacher-forcing phase, 5 DAgger iterations, GRUs of 128, the oracles'
@@ -95,41 +97,21 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-# Per preset: the training config, the dataset sizes (law dataset gen flags),
-# the default seeds, the encoder pretraining (frames, epochs; none: random
-# encoders trained end to end) and the val_seen episodes that choose each run's
-# checkpoint.
-case "$PRESET" in
-  smoke)
-    CONFIG=configs/experiment/smoke.yaml
-    GEN=(--houses 2 --val-unseen-houses 1 --episodes-per-house 8 --val-episodes-per-house 6 --two-floor-every 0)
-    PRETRAIN=(--frames 200 --epochs 1) SELECT=6
-    : "${SEEDS:=2}" "${PARTS:=main}" ;;
-  four-hour | wide | wide-stop | wide-stop-la)  # one dataset and encoders; wide*: their own model and length
-    # Checkpoints chosen on 800 val_seen episodes (200 resolve SR to +-0.06, more
-    # than a run's checkpoints differ; docs/RECIPE.md round 6). The committed
-    # four-hour results chose on 200 (their summary.json says so).
-    CONFIG=configs/experiment/$PRESET.yaml
-    GEN=(--houses 80 --val-unseen-houses 20 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=(--frames 20000 --epochs 8) SELECT=800
-    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}"
-    if [ -n "$PREREG" ]; then
-      : "${PACK:=docs/results/preregistered}"
-    else
-      : "${PACK:=docs/results/$PRESET}"
-    fi ;;
-  hour)
-    CONFIG=configs/experiment/hour.yaml
-    GEN=(--houses 10 --val-unseen-houses 8 --episodes-per-house 50 --val-episodes-per-house 20)
-    PRETRAIN=() SELECT=100
-    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  paper)
-    CONFIG=configs/paper.yaml
-    GEN=(--houses 60 --val-unseen-houses 11 --episodes-per-house 180 --val-episodes-per-house 30)
-    PRETRAIN=() SELECT=500
-    : "${SEEDS:=3}" "${PARTS:=main,ablation,r2r-like}" ;;
-  *) echo "experiment: --preset expects smoke, four-hour, wide, wide-stop, wide-stop-la, hour or paper, got '$PRESET'" >&2; exit 2 ;;
-esac
+# The preset (configs/experiment/presets.yaml, the one place presets are
+# defined): CONFIG, the GEN and PRETRAIN flags, SELECT and the call's defaults.
+[ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
+export LAW_NO_SETUP=1
+BIN=build/bin
+PRESET_SH=$($BIN/law experiment-preset "$PRESET") || exit 2
+eval "$PRESET_SH"
+: "${SEEDS:=$PRESET_SEEDS}" "${PARTS:=$PRESET_PARTS}"
+if [ -n "$PRESET_PACK" ]; then
+  if [ -n "$PREREG" ]; then
+    : "${PACK:=docs/results/preregistered}"
+  else
+    : "${PACK:=$PRESET_PACK}"
+  fi
+fi
 [ "$MERGE" = 0 ] || [ -n "$PACK" ] || { echo "experiment: --merge needs --pack DIR (the pack to merge into)" >&2; exit 2; }
 # check_seeds OPTION VALUE: N or A-B with A <= B; then SEEDS_FROM/SEEDS_TO of it.
 check_seeds() {
@@ -174,9 +156,6 @@ if [ -z "$IMAGES" ]; then
   [ "$REPORT" = docs/RESULTS.md ] && IMAGES=docs/images/results
 fi
 
-[ "${LAW_NO_SETUP:-0}" = 1 ] || scripts/setup.sh
-export LAW_NO_SETUP=1
-BIN=build/bin
 mkdir -p "$OUT"
 OUT_ABS=$(cd "$OUT" && pwd)
 # Every run's DDS name carries this experiment's: two experiments on one machine

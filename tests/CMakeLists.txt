@@ -52,6 +52,7 @@ law_add_test(actor_test SOURCES actor/actor_test.cc LIBS law_actor_lib law_datag
 law_add_test(actor_service_test SOURCES actor/actor_service_test.cc LIBS law_actor_service law_datagen)
 # The DAgger learning test trains for a few minutes; under ctest -j2 it shares the cores.
 law_add_test(experiment_test SOURCES tools/experiment_test.cc LIBS law_experiment nlohmann_json::nlohmann_json)
+target_compile_definitions(experiment_test PRIVATE LAW_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 law_add_test(local_dagger_test SOURCES tools/local_dagger_test.cc LIBS law_local_dagger law_datagen TIMEOUT 900)
 add_test(NAME law_cli_test COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/law_cli_test.sh $<TARGET_FILE:law>)
 set_tests_properties(law_cli_test PROPERTIES TIMEOUT 300)

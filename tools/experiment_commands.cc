@@ -6,6 +6,7 @@
 #include "common/episodes/episode.h"
 #include "tools/commands.h"
 #include "tools/experiment_analysis.h"
+#include "tools/experiment_presets.h"
 #include "tools/experiment_report.h"
 #include "tools/preregistration.h"
 
@@ -215,6 +216,18 @@ void RegisterExperimentCommands(CLI::App& app) {
   pc->callback([pw] { Finish(RunExperimentPower(*pw)); });
 
   auto a = std::make_shared<ReportArgs>();
+  auto* ps = app.add_subcommand(
+      "experiment-preset", "print a preset of the experiment (configs/experiment/presets.yaml) as bash assignments");
+  auto pa = std::make_shared<std::pair<std::string, std::string>>("", "configs/experiment/presets.yaml");
+  ps->add_option("name", pa->first, "the preset")->required();
+  ps->add_option("--presets", pa->second, "the presets file");
+  ps->callback([pa] {
+    Finish([&]() -> core::Status {
+      LAW_ASSIGN_OR_RETURN(auto p, experiment::LoadPreset(pa->second, pa->first));
+      std::fputs(experiment::ShellAssignments(p).c_str(), stdout);
+      return core::Status::Ok();
+    }());
+  });
   auto* c = app.add_subcommand("experiment-report",
                                "Markdown report and PNGs of an experiment from its summary.json (every number from "
                                "the files it names)");

@@ -1,6 +1,6 @@
 // The experiment engine (law_experiment) without an experiment on disk: the
-// pre-registration's reading, checking and refusals, and the power estimate
-// from a pilot's pairing.
+// presets, the pre-registration's reading, checking and refusals, and the
+// power estimate from a pilot's pairing.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,6 +9,7 @@
 
 #include "common/core/fileio.h"
 #include "tools/experiment_analysis.h"
+#include "tools/experiment_presets.h"
 #include "tools/preregistration.h"
 
 namespace law::tools::experiment {
@@ -155,6 +156,112 @@ TEST(Power, APilotsComponentsGiveTheDesignsStandardError) {
   EXPECT_DOUBLE_EQ(e.se_design, std::sqrt(1.0 / 3.0 / 100));
   EXPECT_GT(e.se_design_bootstrap, 0);
   EXPECT_GT(e.mde_holm, e.mde);  // a stricter level needs a larger difference
+}
+
+// The shipped presets: each loads, names a config that exists, and says what
+// the experiment script said before they moved into YAML.
+TEST(Presets, TheShippedPresetsLoadAndNameTheirConfigs) {
+  const std::string file = std::string(LAW_SOURCE_DIR) + "/configs/experiment/presets.yaml";
+  auto all = LoadPresets(file);
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  std::vector<std::string> names;
+  for (const auto& [n, p] : *all) {
+    names.push_back(n);
+    EXPECT_TRUE(fs::exists(std::string(LAW_SOURCE_DIR) + "/" + p.config)) << n << ": " << p.config;
+  }
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"four-hour", "hour", "paper", "smoke", "wide", "wide-stop", "wide-stop-la"}));
+  const Preset& smoke = all->at("smoke");
+  EXPECT_EQ(smoke.GenFlags(),
+            (std::vector<std::string>{"--houses", "2", "--val-unseen-houses", "1", "--episodes-per-house", "8",
+                                      "--val-episodes-per-house", "6", "--two-floor-every", "0"}));
+  EXPECT_EQ(smoke.PretrainFlags(), (std::vector<std::string>{"--frames", "200", "--epochs", "1"}));
+  EXPECT_EQ(smoke.select, 6);
+  EXPECT_EQ(smoke.seeds, "2");
+  EXPECT_EQ(smoke.parts, (std::vector<std::string>{"main"}));
+  EXPECT_EQ(smoke.pack, "");
+  const Preset& ws = all->at("wide-stop");
+  EXPECT_EQ(ws.GenFlags(), (std::vector<std::string>{"--houses", "80", "--val-unseen-houses", "20",
+                                                     "--episodes-per-house", "50", "--val-episodes-per-house", "20"}));
+  EXPECT_EQ(ws.select, 800);
+  EXPECT_EQ(ws.parts, (std::vector<std::string>{"main", "ablation", "r2r-like"}));
+  EXPECT_EQ(ws.pack, "docs/results/wide-stop");
+  EXPECT_TRUE(all->at("hour").PretrainFlags().empty());  // random encoders
+}
+
+// What bash makes of the assignments is the preset (a value with a quote in it too).
+TEST(Presets, ShellAssignmentsAreThePresetInBash) {
+  Preset p;
+  p.name = "x";
+  p.config = "configs/it's.yaml";
+  p.dataset = {3, 1, 4, 2, std::nullopt};
+  p.select = 9;
+  p.seeds = "2-4";
+  p.parts = {"main", "r2r-like"};
+  const std::string script = ShellAssignments(p) +
+                             "printf '%s|' \"$CONFIG\" \"${GEN[*]}\" \"${#PRETRAIN[@]}\" \"$SELECT\" \"$PRESET_SEEDS\" "
+                             "\"$PRESET_PARTS\" \"$PRESET_PACK\"\n";
+  const std::string path = (fs::temp_directory_path() / ("law_preset_" + std::to_string(::getpid()) + ".sh")).string();
+  ASSERT_TRUE(core::WriteFileAtomic(path, script).ok());
+  FILE* f = ::popen(("bash " + path).c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  char buf[512] = {};
+  const size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  ::pclose(f);
+  fs::remove(path);
+  EXPECT_EQ(
+      std::string(buf, n),
+      "configs/it's.yaml|--houses 3 --val-unseen-houses 1 --episodes-per-house 4 --val-episodes-per-house 2|0|9|2-4|"
+      "main,r2r-like||");
+}
+
+// Each kind of mistake in a presets file is one error naming the file, the
+// preset, the field and the value.
+TEST(Presets, ABadPresetIsOneErrorNamingFieldAndValue) {
+  const std::string path =
+      (fs::temp_directory_path() / ("law_presets_" + std::to_string(::getpid()) + ".yaml")).string();
+  const std::string good =
+      "config: c.yaml\ndataset: {houses: 2, val_unseen_houses: 1, episodes_per_house: 8, val_episodes_per_house: 6}\n"
+      "select: 6\nseeds: \"2\"\nparts: [main]\n";
+  auto error_of = [&](const std::string& text) {
+    EXPECT_TRUE(core::WriteFileAtomic(path, text).ok());
+    auto r = LoadPresets(path);
+    return r.ok() ? std::string("(loaded)") : r.status().message();
+  };
+  auto indent = [](std::string t) {
+    std::string out = "  ";
+    for (char c : t) out += c == '\n' ? std::string("\n  ") : std::string(1, c);
+    return out;
+  };
+  EXPECT_EQ(error_of("p:\n" + indent(good)), "(loaded)");
+  for (const auto& [text, want] : std::vector<std::pair<std::string, std::string>>{
+           {good + "selct: 5\n", "preset p: unknown field 'selct'"},
+           {"config: c.yaml\nselect: 6\nseeds: \"2\"\nparts: [main]\n", "preset p: missing field 'dataset'"},
+           {good + "pretrain: {frames: 10, epochs: 0}\n", "preset p: pretrain: epochs: 0 must be > 0"},
+           {good + "pretrain: {frames: ten, epochs: 1}\n", "preset p: pretrain: frames: 'ten' is not a whole number"},
+           {"config: c.yaml\ndataset: {houses: 2, val_unseen_houses: 1, episodes_per_house: 8, val_episodes_per_house: "
+            "6, "
+            "floors: 2}\nselect: 6\nseeds: \"2\"\nparts: [main]\n",
+            "preset p: dataset: unknown field 'floors'"},
+           {"config: c.yaml\ndataset: {houses: 2, val_unseen_houses: 1, episodes_per_house: 8, val_episodes_per_house: "
+            "6}\n"
+            "select: 6\nseeds: \"2\"\nparts: [main, extra]\n",
+            "preset p: parts: unknown part 'extra'"},
+           {"config: c.yaml\ndataset: {houses: 2, val_unseen_houses: 1, episodes_per_house: 8, val_episodes_per_house: "
+            "6}\n"
+            "select: 6\nseeds: \"0\"\nparts: [main]\n",
+            "preset p: seeds: '0' is not N or A-B"},
+       }) {
+    const std::string e = error_of("p:\n" + indent(text));
+    EXPECT_NE(e.find(path + ": " + want), std::string::npos) << e << "\nwanted: " << want;
+  }
+  EXPECT_NE(error_of("p: [unclosed\n").find("not valid YAML"), std::string::npos);
+  EXPECT_TRUE(core::WriteFileAtomic(path, "p:\n" + indent(good)).ok());
+  auto missing = LoadPreset(path, "q");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no preset 'q' (presets: p)"), std::string::npos)
+      << missing.status().ToString();
+  fs::remove(path);
 }
 
 }  // namespace
