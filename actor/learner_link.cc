@@ -37,10 +37,8 @@ Result<std::unique_ptr<LearnerLink>> LearnerLink::Open(const ActorOptions& optio
   LAW_RETURN_IF_ERROR(wire::CheckRunName(opt.run_name));
   // The weights this actor takes are its own policy's: their size bounds what it takes.
   l->policy_ = policy.ForImport();
-  {
-    LAW_ASSIGN_OR_RETURN(auto own, policy::Policy::Create(l->policy_, 0));
-    l->max_weights_bytes_ = 2 * own->ExportWeights().size() + wire::kMaxConfigJsonBytes;
-  }
+  LAW_ASSIGN_OR_RETURN(l->scratch_, policy::Policy::Create(l->policy_, 0));
+  l->max_weights_bytes_ = 2 * l->scratch_->ExportWeights().size() + wire::kMaxConfigJsonBytes;
   const std::string process = fmt::format("{}-{}", eval_actor ? "eval" : "actor", opt.actor_id);
   if (!opt.run_dir.empty()) {
     l->binding_file_ = fmt::format("{}/actors/{}.run_id", opt.run_dir, process);
@@ -172,10 +170,12 @@ void LearnerLink::TakeAnnounced() {
   }
 }
 
-Status LearnerLink::CheckOwnPolicy(const std::string& state) const {
-  LAW_ASSIGN_OR_RETURN(auto p, policy::Policy::Create(policy_, 0));
-  LAW_RETURN_IF_ERROR(p->ImportWeights(state));
-  return p->CheckFinite();
+Status LearnerLink::CheckOwnPolicy(const std::string& state) {
+  // Into the scratch policy made once (building a policy per version took
+  // ~40 ms of every weights update: docs/BENCHMARKS.md); what it held before
+  // does not matter, an import replaces every parameter or fails.
+  LAW_RETURN_IF_ERROR(scratch_->ImportWeights(state));
+  return scratch_->CheckFinite();
 }
 
 void LearnerLink::OnAck(const law_wire_Ack& s, Outbox* outbox) {

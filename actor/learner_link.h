@@ -99,7 +99,7 @@ class LearnerLink : public LearnerChannel {
   void OnWeights(const law_wire_Weights& s);
   void OnAck(const law_wire_Ack& s, Outbox* outbox);
   void TakeAnnounced();  // the candidate weights the control announces, checked, become pending
-  core::Status CheckOwnPolicy(const std::string& state) const;
+  core::Status CheckOwnPolicy(const std::string& state);
   Outbox::SendFn Writer();  // writes an outbox entry as a trajectory sample
 
   ActorOptions opt_;
@@ -118,7 +118,8 @@ class LearnerLink : public LearnerChannel {
 
   policy::PolicyConfig policy_;  // the actor's own, ForImport
   uint64_t max_weights_bytes_ = 0;
-  uint64_t run_id_ = 0;  // the run served (0: none yet)
+  std::unique_ptr<policy::Policy> scratch_;  // of policy_: weights are checked by importing them here
+  uint64_t run_id_ = 0;                      // the run served (0: none yet)
   std::string binding_file_;
   std::optional<Control> control_;
   std::map<WeightsKey, Weights> candidates_;  // weights not (yet) announced, at most kMaxCandidates
