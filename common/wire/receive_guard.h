@@ -5,7 +5,7 @@
 // 0.10.2) the bounds check of an 8-byte field in XCDR2 checks 4 bytes: a sample
 // encoded XCDR2 whose uint64 or double fields run past its end makes the
 // normaliser read and, for big-endian input, write past the heap buffer (4 bytes
-// a scalar, 4 bytes an element of a sequence). Fixed upstream in 11.0 (commit
+// for a scalar, up to 4 bytes per element for a sequence). Fixed upstream in 11.0 (commit
 // 9dd9e75, "Fix in cdrstream check_align for XCDR2"), not in 0.10.x. Found by
 // tests/fuzz/ack_fuzz.cc (input tests/fuzz/corpus/ack/regress-xcdr2-be-overread).
 //
