@@ -378,66 +378,10 @@ WALL=$(cat "$OUT/wall_s")
 # ---- summary.json: what was run and where every file is
 COMMIT="$(awk 'NR > 1 { printf ", then " } { printf "%s", $0 }' "$OUT/commits" 2> /dev/null)"
 [ -n "$COMMIT" ] || COMMIT="$CALL_COMMIT (checked out when the summary was written)"
-python3 - "$OUT" "$PRESET" "$COMMIT" "$STARTED" "$WALL" "$CALL_COMMAND" "${GEN[*]}" "$SELECT" "${RUNS[@]}" <<'PY'
-import json, os, sys, glob, platform
-out, preset, commit, started, wall, command, gen, select = sys.argv[1:9]
-runs = [r.split() for r in sys.argv[9:]]
-cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
-def number_in(path):
-    return float(open(path).read()) if os.path.exists(path) else None
-def oracle_settings(path):  # "stop_radius R lookahead L" (none: made at 0.5 m, before the file existed)
-    if not os.path.exists(path):
-        return None
-    w = open(path).read().split()
-    return {k: float(v) for k, v in zip(w[::2], w[1::2])}
-# The calls that made the files (an OUT from before OUT/commands: this call's).
-commands_file = os.path.join(out, "commands")
-commands = [l.strip() for l in open(commands_file) if l.strip()] if os.path.exists(commands_file) else [command]
-summary = {
-    "experiment": "law-vs-goal", "preset": preset, "commit": commit, "started": started, "wall_s": float(wall),
-    "host": {"cores": os.cpu_count(), "cpu": cpu},
-    "commands": commands,
-    "config": "config.yaml", "datasets": [], "runs": []}
-if os.path.exists(os.path.join(out, "preregistration.json")):
-    summary["preregistration"] = "preregistration.json"
-if os.path.exists(os.path.join(out, "test_looks.jsonl")):
-    summary["test_looks"] = "test_looks.jsonl"
-for name in sorted({r[0] for r in runs}):
-    d = f"datasets/{name}"
-    gen_json = json.load(open(os.path.join(out, d, "generation.json")))
-    summary["datasets"].append({
-        "name": name, "dir": d, "r2r_like": gen_json["preset"] == "r2r-like",
-        "gen_command": f"law dataset gen --out {d} --preset {gen_json['preset']} --seed 0 {gen}",
-        "description": gen_json["preset"] + " preset (" + json.dumps(gen_json["generator"]) + ")",
-        "generation": f"{d}/generation.json",
-        "pretrain_wall_s": number_in(os.path.join(out, d, "pretrain_wall_s")),
-        "stats": {s: f"{d}/stats-{s}.json" for s in ("train", "val_seen", "val_unseen", "test")
-                  if os.path.exists(os.path.join(out, d, f"stats-{s}.json"))},
-        "oracle_settings": oracle_settings(os.path.join(out, d, "oracle-settings")),
-        "oracles": [{"oracle": o, "split": s, "results": f"{d}/oracle-{o}-{s}.json"}
-                    for o in ("goal", "law-pano", "law-step") for s in ("val_seen", "val_unseen")]})
-for ds, sup, seed in runs:
-    rd = f"runs/{ds}-{sup}-s{seed}"
-    evals = []
-    for f in sorted(glob.glob(os.path.join(out, rd, "eval", "ckpt-*", "*.json"))):
-        it = os.path.basename(os.path.dirname(f))
-        evals.append({"checkpoint": f"{rd}/checkpoints/{it}.law", "iteration": int(it.split("-")[1]),
-                      "split": os.path.basename(f)[:-5], "results": os.path.relpath(f, out)})
-    selection = [{"checkpoint": f"{rd}/checkpoints/{os.path.basename(f)[:-5]}.law",
-                  "iteration": int(os.path.basename(f)[5:11]), "results": os.path.relpath(f, out)}
-                 for f in sorted(glob.glob(os.path.join(out, rd, "select", "ckpt-*.json")))]
-    sel = number_in(os.path.join(out, rd, "selected_iteration"))
-    summary["runs"].append({
-        "name": f"{ds}/{sup}/seed{seed}", "dataset": ds, "supervision": sup, "seed": int(seed), "run_dir": rd,
-        "wall_s": number_in(os.path.join(out, rd, "train_wall_s")),
-        "eval_wall_s": number_in(os.path.join(out, rd, "eval_wall_s")),
-        "metrics": f"{rd}/metrics/learner.jsonl", "evals": evals,
-        "selection": {"split": "val_seen", "episodes": int(select), "evals": selection,
-                      "selected_iteration": int(sel) if sel is not None else None}})
-tmp = os.path.join(out, "summary.json.tmp")
-json.dump(summary, open(tmp, "w"), indent=1)
-os.replace(tmp, os.path.join(out, "summary.json"))
-PY
+run_args=()
+for r in "${RUNS[@]}"; do run_args+=(--run "$r"); done
+$BIN/law experiment-summary --out "$OUT" --preset "$PRESET" --commit "$COMMIT" --started "$STARTED" --wall "$WALL" \
+  --command "$CALL_COMMAND" --gen "${GEN[*]}" --select "$SELECT" "${run_args[@]}"
 log "wrote $OUT/summary.json ($n runs, ${WALL} s)"
 SUMMARY="$OUT/summary.json"
 REPORT_ARGS=()

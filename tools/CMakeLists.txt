@@ -8,7 +8,8 @@ target_link_libraries(law_local_dagger PUBLIC law_learner_lib law_actor_lib law_
 # pre-registration and its report (`law experiment-preset`, `law experiment-report`,
 # `law experiment-power`, `law preregistration`).
 add_library(law_experiment json_fields.cc experiment.cc experiment_analysis.cc experiment_report.cc
-            experiment_tables.cc experiment_figures.cc experiment_presets.cc preregistration.cc paper_results.cc)
+            experiment_tables.cc experiment_figures.cc experiment_presets.cc experiment_summary.cc preregistration.cc
+            paper_results.cc)
 target_include_directories(law_experiment PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_experiment PUBLIC law_eval law_episodes law_metrics law_sim law_core nlohmann_json::nlohmann_json
                       PRIVATE law_image law_viz law_datagen law_monitor yaml-cpp)

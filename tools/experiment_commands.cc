@@ -1,6 +1,7 @@
 // `law experiment-report`: an experiment's summary.json to a Markdown report
 // with PNGs (tools/experiment_report.h).
 #include <cstdio>
+#include <sstream>
 
 #include "common/core/fileio.h"
 #include "common/episodes/episode.h"
@@ -8,6 +9,7 @@
 #include "tools/experiment_analysis.h"
 #include "tools/experiment_presets.h"
 #include "tools/experiment_report.h"
+#include "tools/experiment_summary.h"
 #include "tools/preregistration.h"
 
 namespace law::tools {
@@ -226,6 +228,32 @@ void RegisterExperimentCommands(CLI::App& app) {
       LAW_ASSIGN_OR_RETURN(auto p, experiment::LoadPreset(pa->second, pa->first));
       std::fputs(experiment::ShellAssignments(p).c_str(), stdout);
       return core::Status::Ok();
+    }());
+  });
+  auto* sm =
+      app.add_subcommand("experiment-summary", "write an experiment directory's summary.json from the files it holds");
+  auto sa = std::make_shared<experiment::SummaryCall>();
+  auto sruns = std::make_shared<std::vector<std::string>>();
+  sm->add_option("--out", sa->out, "the experiment directory")->required();
+  sm->add_option("--preset", sa->preset, "the preset")->required();
+  sm->add_option("--commit", sa->commit, "the commits that made its files");
+  sm->add_option("--started", sa->started, "when the experiment started");
+  sm->add_option("--wall", sa->wall_s, "its wall time so far, seconds");
+  sm->add_option("--command", sa->command, "this call's command line");
+  sm->add_option("--gen", sa->gen, "law dataset gen's size flags");
+  sm->add_option("--select", sa->select, "val_seen episodes that chose each run's checkpoint");
+  sm->add_option("--run", *sruns, "a run: 'DATASET SUPERVISION SEED' (repeatable)");
+  sm->callback([sa, sruns] {
+    Finish([&]() -> core::Status {
+      for (const auto& r : *sruns) {
+        std::istringstream in(r);
+        experiment::SummaryCall::RunId id;
+        std::string rest;
+        if (!(in >> id.dataset >> id.supervision >> id.seed) || (in >> rest))
+          return core::Status::InvalidArgument("--run '{}': expected 'DATASET SUPERVISION SEED'", r);
+        sa->runs.push_back(id);
+      }
+      return experiment::WriteSummary(*sa);
     }());
   });
   auto* c = app.add_subcommand("experiment-report",

@@ -10,6 +10,7 @@
 #include "common/core/fileio.h"
 #include "tools/experiment_analysis.h"
 #include "tools/experiment_presets.h"
+#include "tools/experiment_summary.h"
 #include "tools/preregistration.h"
 
 namespace law::tools::experiment {
@@ -262,6 +263,83 @@ TEST(Presets, ABadPresetIsOneErrorNamingFieldAndValue) {
   EXPECT_NE(missing.status().message().find("no preset 'q' (presets: p)"), std::string::npos)
       << missing.status().ToString();
   fs::remove(path);
+}
+
+// summary.json from an experiment directory: what each file there becomes,
+// checked against the files made here.
+TEST(Summary, NamesWhatTheDirectoryHolds) {
+  const fs::path out = fs::temp_directory_path() / ("law_summary_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  auto put = [&](const std::string& rel, const std::string& text) {
+    fs::create_directories((out / rel).parent_path());
+    ASSERT_TRUE(core::WriteFileAtomic((out / rel).string(), text).ok()) << rel;
+  };
+  put("datasets/benchmark/generation.json", R"({"preset": "benchmark", "generator": {"houses": 2, "sizes": [1, 2]}})");
+  put("datasets/benchmark/stats-train.json", "{}");
+  put("datasets/benchmark/stats-val_seen.json", "{}");
+  put("datasets/benchmark/oracle-settings", "stop_radius 1.5 lookahead 0.5\n");
+  put("datasets/benchmark/pretrain_wall_s", "12.5\n");
+  const std::string rd = "runs/benchmark-goal-s1";
+  put(rd + "/eval/ckpt-000002/val_unseen.json", "{}");
+  put(rd + "/eval/ckpt-000002/val_seen.json", "{}");
+  put(rd + "/select/ckpt-000002.json", "{}");
+  put(rd + "/select/ckpt-000001.json", "{}");
+  put(rd + "/selected_iteration", "2\n");
+  put(rd + "/train_wall_s", "30\n");
+  put("commands", "first call\n\n  second call  \n");
+  put("test_looks.jsonl", "");
+  SummaryCall call;
+  call.out = out.string();
+  call.preset = "smoke";
+  call.commit = "abc, then def";
+  call.started = "2026-12-24T11:00:00Z";
+  call.wall_s = 83;
+  call.command = "not used: OUT/commands exists";
+  call.gen = "--houses 2";
+  call.select = 6;
+  call.runs = {{"benchmark", "goal", 1}};
+  ASSERT_TRUE(WriteSummary(call).ok());
+  auto text = core::ReadFile((out / "summary.json").string());
+  ASSERT_TRUE(text.ok());
+  const auto j = nlohmann::json::parse(*text);
+  EXPECT_EQ(j["preset"], "smoke");
+  EXPECT_EQ(j["commit"], "abc, then def");
+  EXPECT_EQ(j["wall_s"], 83.0);
+  EXPECT_EQ(j["commands"], nlohmann::json({"first call", "second call"}));
+  EXPECT_EQ(j["test_looks"], "test_looks.jsonl");
+  EXPECT_FALSE(j.contains("preregistration"));
+  ASSERT_EQ(j["datasets"].size(), 1u);
+  const auto& d = j["datasets"][0];
+  EXPECT_EQ(d["gen_command"], "law dataset gen --out datasets/benchmark --preset benchmark --seed 0 --houses 2");
+  EXPECT_EQ(d["description"], R"(benchmark preset ({"houses": 2, "sizes": [1, 2]}))");
+  EXPECT_EQ(d["r2r_like"], false);
+  EXPECT_EQ(d["pretrain_wall_s"], 12.5);
+  EXPECT_EQ(d["stats"], nlohmann::json({{"train", "datasets/benchmark/stats-train.json"},
+                                        {"val_seen", "datasets/benchmark/stats-val_seen.json"}}));
+  EXPECT_EQ(d["oracle_settings"], nlohmann::json({{"stop_radius", 1.5}, {"lookahead", 0.5}}));
+  EXPECT_EQ(d["oracles"].size(), 6u);
+  ASSERT_EQ(j["runs"].size(), 1u);
+  const auto& r = j["runs"][0];
+  EXPECT_EQ(r["name"], "benchmark/goal/seed1");
+  EXPECT_EQ(r["wall_s"], 30.0);
+  EXPECT_TRUE(r["eval_wall_s"].is_null());
+  ASSERT_EQ(r["evals"].size(), 2u);  // by path: val_seen before val_unseen
+  EXPECT_EQ(r["evals"][0]["split"], "val_seen");
+  EXPECT_EQ(r["evals"][0]["iteration"], 2);
+  EXPECT_EQ(r["evals"][0]["checkpoint"], rd + "/checkpoints/ckpt-000002.law");
+  EXPECT_EQ(r["evals"][1]["results"], rd + "/eval/ckpt-000002/val_unseen.json");
+  const auto& sel = r["selection"];
+  EXPECT_EQ(sel["episodes"], 6);
+  EXPECT_EQ(sel["selected_iteration"], 2);
+  ASSERT_EQ(sel["evals"].size(), 2u);
+  EXPECT_EQ(sel["evals"][0]["iteration"], 1);
+  EXPECT_EQ(sel["evals"][1]["results"], rd + "/select/ckpt-000002.json");
+  // A dataset without its generation.json is one error naming the file.
+  call.runs.push_back({"r2r-like", "goal", 1});
+  auto st = WriteSummary(call);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("datasets/r2r-like/generation.json"), std::string::npos) << st.ToString();
+  fs::remove_all(out);
 }
 
 }  // namespace
