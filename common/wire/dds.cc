@@ -80,6 +80,7 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
   std::vector<TrajectoryView> views;
   std::vector<dds_instance_handle_t> writers;
   std::vector<std::string> errors;
+  reader.ReportRefusedOnReceipt([&](const SampleInfo&, const std::string& why) { errors.push_back(why); });
   // The samples go back however this leaves (an exception from fn included).
   struct Held {
     ddsi_serdata** sd;

@@ -203,13 +203,10 @@ class Reader {
   }
   dds_entity_t handle() const { return r_; }
   const std::string& name() const { return name_; }
-
- private:
-  Reader(dds_entity_t r, std::string name, const std::atomic<uint64_t>* refused_on_receipt)
-      : r_(r), name_(std::move(name)), on_receipt_(refused_on_receipt), reported_(refused_on_receipt->load()) {}
-  // What the receive guard dropped since the last take, one `refused` call a
+  // What the receive guard dropped since the last call, one `refused` call a
   // sample (the count is the type's, process-wide: every reader of the type
-  // in this process reports the same drops).
+  // in this process reports the same drops). Take calls it; a caller that
+  // takes by handle (TakeTrajectories) calls it itself.
   void ReportRefusedOnReceipt(const RefusedFn& refused) const {
     const uint64_t now = on_receipt_->load();
     if (now == reported_) return;
@@ -219,6 +216,10 @@ class Reader {
     for (; reported_ < now; ++reported_)
       if (refused) refused(SampleInfo{}, why);
   }
+
+ private:
+  Reader(dds_entity_t r, std::string name, const std::atomic<uint64_t>* refused_on_receipt)
+      : r_(r), name_(std::move(name)), on_receipt_(refused_on_receipt), reported_(refused_on_receipt->load()) {}
   dds_entity_t r_;
   std::string name_;
   const std::atomic<uint64_t>* on_receipt_;
@@ -227,7 +228,8 @@ class Reader {
 
 // Takes up to `max` trajectories from `reader` (dds_takecdr) and calls
 // fn(views, writers, errors) once: the parsed samples with their writers'
-// handles, and a message for each sample that did not parse. The views are
+// handles, and a message for each sample that did not parse or that the
+// receive guard dropped since the last take. The views are
 // valid during the call. Returns how many samples were taken.
 using TrajectoryBatchFn = std::function<void(
     const std::vector<TrajectoryView>&, const std::vector<dds_instance_handle_t>&, const std::vector<std::string>&)>;

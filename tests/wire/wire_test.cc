@@ -393,6 +393,19 @@ TEST(Wire, TrajectoriesAreTakenInPlace) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_EQ(got.size(), 3u);
+  // One in XCDR2, dropped on receipt, is among the take's errors (the learner counts it).
+  auto topic = (*pp)->TopicEntity(Topic::kTrajectories, law_wire_Trajectory_desc);
+  ASSERT_TRUE(topic.ok());
+  auto type = TopicType((*pp)->handle(), *topic, nullptr, "trajectories");
+  ASSERT_TRUE(type.ok()) << type.status().ToString();
+  EXPECT_EQ(Received(*type, TrajectoryCdr(7, false, 4, 0x1234, 13, 5, 1, "r")), nullptr);
+  std::vector<std::string> errors;
+  auto n = TakeTrajectories(*r, [&](const std::vector<TrajectoryView>&, const std::vector<dds_instance_handle_t>&,
+                                    const std::vector<std::string>& e) { errors = e; });
+  ASSERT_TRUE(n.ok());
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("1 sample(s) in an encoding other than XCDR1, dropped on receipt"), std::string::npos)
+      << errors[0];
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(std::get<0>(got[i]), 10u + i);
     EXPECT_EQ(std::get<1>(got[i]), records[i]);
