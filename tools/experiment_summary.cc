@@ -60,14 +60,15 @@ std::string PythonDump(const json& j) {
   return j.dump();
 }
 
-// The sorted regular files directly in `dir` matching prefix*suffix.
-std::vector<fs::path> Files(const fs::path& dir, const std::string& prefix, const std::string& suffix) {
+// The sorted regular files (or directories) directly in `dir` matching prefix*suffix.
+std::vector<fs::path> Entries(const fs::path& dir, const std::string& prefix, const std::string& suffix,
+                              bool directories = false) {
   std::vector<fs::path> out;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
-    if (e.is_regular_file() && n.size() >= prefix.size() + suffix.size() && n.rfind(prefix, 0) == 0 &&
-        n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+    if ((directories ? e.is_directory() : e.is_regular_file()) && n.size() >= prefix.size() + suffix.size() &&
+        n.rfind(prefix, 0) == 0 && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
       out.push_back(e.path());
   }
   std::sort(out.begin(), out.end());
@@ -118,27 +119,20 @@ Result<json> DatasetEntry(const fs::path& out, const std::string& name, const st
 json RunEntry(const fs::path& out, const SummaryCall::RunId& r, int select) {
   const std::string rd = fmt::format("runs/{}-{}-s{}", r.dataset, r.supervision, r.seed);
   json evals = json::array();
-  std::vector<fs::path> ckpts;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(out / rd / "eval", ec))
-    if (e.is_directory() && e.path().filename().string().rfind("ckpt-", 0) == 0) ckpts.push_back(e.path());
-  std::sort(ckpts.begin(), ckpts.end());
-  std::vector<std::pair<std::string, json>> sorted;  // by the file's path, as Python's sorted(glob)
-  for (const auto& c : ckpts) {
+  // Directories sorted, then their files: the order of the sorted paths (the
+  // names are ckpt-NNNNNN, of one width).
+  for (const auto& c : Entries(out / rd / "eval", "ckpt-", "", /*directories=*/true)) {
     const std::string it = c.filename().string();
-    for (const auto& f : Files(c, "", ".json")) {
+    for (const auto& f : Entries(c, "", ".json")) {
       const std::string file = f.filename().string();
-      sorted.push_back({f.string(),
-                        {{"checkpoint", fmt::format("{}/checkpoints/{}.law", rd, it)},
-                         {"iteration", std::stoi(it.substr(it.find('-') + 1))},
-                         {"split", file.substr(0, file.size() - 5)},
-                         {"results", fs::relative(f, out).string()}}});
+      evals.push_back({{"checkpoint", fmt::format("{}/checkpoints/{}.law", rd, it)},
+                       {"iteration", std::stoi(it.substr(it.find('-') + 1))},
+                       {"split", file.substr(0, file.size() - 5)},
+                       {"results", fs::relative(f, out).string()}});
     }
   }
-  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (auto& [path, e] : sorted) evals.push_back(std::move(e));
   json selection = json::array();
-  for (const auto& f : Files(out / rd / "select", "ckpt-", ".json")) {
+  for (const auto& f : Entries(out / rd / "select", "ckpt-", ".json")) {
     const std::string file = f.filename().string();
     selection.push_back({{"checkpoint", fmt::format("{}/checkpoints/{}.law", rd, file.substr(0, file.size() - 5))},
                          {"iteration", std::stoi(file.substr(5, 6))},

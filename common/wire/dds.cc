@@ -71,40 +71,52 @@ Result<std::vector<std::string>> MatchedWriterPartitions(dds_entity_t reader, dd
   return out;
 }
 
-Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const TrajectoryBatchFn& fn, int max) {
+namespace {
+
+// Up to `max` (1..64) samples of `reader` taken serialized (dds_takecdr), given
+// back however the caller leaves (an exception from its callback included).
+struct TakenCdr {
+  TakenCdr(dds_entity_t reader, int max)
+      : n(dds_takecdr(reader, sd, static_cast<uint32_t>(std::clamp(max, 1, 64)), info, DDS_ANY_STATE)) {}
+  ~TakenCdr() {
+    for (int i = 0; i < n; ++i) ddsi_serdata_unref(sd[i]);
+  }
+  TakenCdr(const TakenCdr&) = delete;
+  TakenCdr& operator=(const TakenCdr&) = delete;
   ddsi_serdata* sd[64] = {};
   dds_sample_info_t info[64];
-  const uint32_t n = static_cast<uint32_t>(std::clamp(max, 1, 64));
-  const dds_return_t got = dds_takecdr(reader.handle(), sd, n, info, DDS_ANY_STATE);
-  if (got < 0) return DdsError(got, "take " + reader.name());
+  const dds_return_t n;  // how many, or the take's error (< 0)
+};
+
+}  // namespace
+
+Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const TrajectoryBatchFn& fn, int max) {
+  const TakenCdr taken(reader.handle(), max);
+  if (taken.n < 0) return DdsError(taken.n, "take " + reader.name());
   std::vector<TrajectoryView> views;
   std::vector<dds_instance_handle_t> writers;
   std::vector<std::string> errors;
   reader.ReportRefusedOnReceipt([&](const SampleInfo&, const std::string& why) { errors.push_back(why); });
-  // The samples go back however this leaves (an exception from fn included).
-  struct Held {
-    ddsi_serdata** sd;
-    int got;
-    std::vector<std::pair<ddsi_serdata*, ddsrt_iovec_t>> refs;
-    ~Held() {
-      for (auto& [held, ref] : refs) ddsi_serdata_to_ser_unref(held, &ref);
-      for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
+  // The views' buffers go back before the samples do.
+  struct Refs {
+    std::vector<std::pair<ddsi_serdata*, ddsrt_iovec_t>> held;
+    ~Refs() {
+      for (auto& [sd, ref] : held) ddsi_serdata_to_ser_unref(sd, &ref);
     }
-  } held_samples{sd, got, {}};
-  auto& refs = held_samples.refs;
-  for (int i = 0; i < got; ++i) {
-    if (!info[i].valid_data) continue;
-    const uint32_t size = ddsi_serdata_size(sd[i]);
+  } refs;
+  for (int i = 0; i < taken.n; ++i) {
+    if (!taken.info[i].valid_data) continue;
+    const uint32_t size = ddsi_serdata_size(taken.sd[i]);
     ddsrt_iovec_t ref{};
-    ddsi_serdata* held = ddsi_serdata_to_ser_ref(sd[i], 0, size, &ref);
-    refs.push_back({held, ref});
+    ddsi_serdata* held = ddsi_serdata_to_ser_ref(taken.sd[i], 0, size, &ref);
+    refs.held.push_back({held, ref});
     auto v = ParseTrajectoryCdr({static_cast<const char*>(ref.iov_base), static_cast<size_t>(ref.iov_len)});
     if (!v.ok()) {
       errors.push_back(v.status().message());
       continue;
     }
     views.push_back(*v);
-    writers.push_back(info[i].publication_handle);
+    writers.push_back(taken.info[i].publication_handle);
   }
   if (!views.empty() || !errors.empty()) fn(views, writers, errors);
   return static_cast<int>(views.size() + errors.size());
@@ -112,19 +124,8 @@ Result<int> TakeTrajectories(const Reader<law_wire_Trajectory>& reader, const Tr
 
 Result<int> TakeSamples(dds_entity_t reader, const std::string& name, const dds_topic_descriptor_t& desc, int max,
                         const std::function<void(const void*, const SampleInfo&)>& each, const RefusedFn& refused) {
-  ddsi_serdata* sd[64] = {};
-  dds_sample_info_t info[64];
-  const uint32_t n = static_cast<uint32_t>(std::clamp(max, 1, 64));
-  const dds_return_t got = dds_takecdr(reader, sd, n, info, DDS_ANY_STATE);
-  if (got < 0) return DdsError(got, "take " + name);
-  // The samples go back however this leaves (an exception from `each` included).
-  struct Held {
-    ddsi_serdata** sd;
-    int got;
-    ~Held() {
-      for (int i = 0; i < got; ++i) ddsi_serdata_unref(sd[i]);
-    }
-  } held{sd, got};
+  const TakenCdr taken(reader, max);
+  if (taken.n < 0) return DdsError(taken.n, "take " + name);
   // One deserialised sample, freed (contents and all) as it goes out of scope.
   struct Sample {
     const dds_topic_descriptor_t& desc;
@@ -132,18 +133,18 @@ Result<int> TakeSamples(dds_entity_t reader, const std::string& name, const dds_
     ~Sample() { dds_sample_free(p, &desc, DDS_FREE_ALL); }
   };
   int handed = 0;
-  for (int i = 0; i < got; ++i) {
-    if (!info[i].valid_data) continue;
-    const SampleInfo si{info[i].publication_handle, info[i].source_timestamp};
-    const uint32_t size = ddsi_serdata_size(sd[i]);
+  for (int i = 0; i < taken.n; ++i) {
+    if (!taken.info[i].valid_data) continue;
+    const SampleInfo si{taken.info[i].publication_handle, taken.info[i].source_timestamp};
+    const uint32_t size = ddsi_serdata_size(taken.sd[i]);
     char header[4] = {};
-    ddsi_serdata_to_ser(sd[i], 0, std::min<uint32_t>(size, 4), header);
+    ddsi_serdata_to_ser(taken.sd[i], 0, std::min<uint32_t>(size, 4), header);
     if (Status st = CheckDeserialisable({header, std::min<size_t>(size, 4)}, name); !st.ok()) {
       if (refused) refused(si, st.message());
       continue;
     }
     Sample sample{desc};
-    if (!ddsi_serdata_to_sample(sd[i], sample.p, nullptr, nullptr)) {
+    if (!ddsi_serdata_to_sample(taken.sd[i], sample.p, nullptr, nullptr)) {
       if (refused) refused(si, fmt::format("{} sample: Cyclone cannot deserialise its {} bytes", name, size));
       continue;
     }

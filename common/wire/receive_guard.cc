@@ -31,7 +31,8 @@ struct Counter {
   std::atomic<uint64_t> refused{0};
 };
 std::array<Counter, 32> counters;
-std::mutex counters_mu;
+// Taken by GuardType: counters are added, and tables patched, one at a time.
+std::mutex guard_mu;
 
 std::atomic<uint64_t>* CounterOf(const char* type_name) {
   for (auto& c : counters) {
@@ -42,8 +43,7 @@ std::atomic<uint64_t>* CounterOf(const char* type_name) {
   return nullptr;
 }
 
-std::atomic<uint64_t>* AddCounter(const char* type_name) {
-  std::lock_guard lock(counters_mu);
+std::atomic<uint64_t>* AddCounter(const char* type_name) {  // under guard_mu
   if (auto* c = CounterOf(type_name)) return c;
   for (auto& c : counters)
     if (c.type_name.load(std::memory_order_relaxed) == nullptr) {
@@ -102,7 +102,7 @@ ddsi_serdata* GuardedFromSerIov(const ddsi_sertype* type, ddsi_serdata_kind kind
 // Cyclone makes of serdata and types (instance matching, the sertype registry,
 // keyed or not, a writer's derived type) holds as before. The table is in
 // libddsc's relocation-read-only data: made writable for the two stores.
-Status Patch(const ddsi_serdata_ops* table) {
+Status Patch(const ddsi_serdata_ops* table) {  // under guard_mu
   for (const auto& p : patched)
     if (p.table.load(std::memory_order_acquire) == table) return Status::Ok();
   if (table->from_ser == GuardedFromSer) return Status::Ok();
@@ -170,8 +170,7 @@ const dds_rhc_ops kProbeOps = {
 }  // namespace
 
 Result<const std::atomic<uint64_t>*> GuardType(const ddsi_sertype* type) {
-  static std::mutex mu;
-  std::lock_guard lock(mu);
+  std::lock_guard lock(guard_mu);
   if (type->ops != &ddsi_sertype_ops_default)
     return Status::Internal("type {}: not a type of dds_create_topic (no receive guard)", type->type_name);
   auto* counter = AddCounter(type->type_name);

@@ -65,6 +65,6 @@ check_exactly_once "$DIR/run" "$DIR/A0.log" "$DIR/A1.log"
 "$BIN/law" store list --run-dir "$DIR/run" > "$DIR/list.txt"
 for a in 0 1; do
   check "actor $a's seqs are stored 0..n-1 without a gap" \
-    "awk -v a=$a '!/^#/ && \$3 == a { print \$5 }' $DIR/list.txt | sort -n | awk 'BEGIN { n = 0 } \$1 != n { exit 1 } { n++ } END { exit n == 0 }'"
+    "seqs_gapless $DIR/list.txt $a"
 done
 finish actor_hostile_test

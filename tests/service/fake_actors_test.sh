@@ -42,5 +42,5 @@ check "the registry stayed within 4,096 actors (the learner's metrics)" \
 check_exactly_once "$DIR/run" "$DIR/A0.log"
 "$BIN/law" store list --run-dir "$DIR/run" > "$DIR/list.txt"
 check "actor 0's seqs are stored 0..n-1 without a gap, and no fake's" \
-  "[ \$(awk '!/^#/ && \$3 != 0' $DIR/list.txt | wc -l) -eq 0 ] && awk '!/^#/ && \$3 == 0 { print \$5 }' $DIR/list.txt | sort -n | awk 'BEGIN { n = 0 } \$1 != n { exit 1 } { n++ } END { exit n == 0 }'"
+  "[ \$(awk '!/^#/ && \$3 != 0' $DIR/list.txt | wc -l) -eq 0 ] && seqs_gapless $DIR/list.txt 0"
 finish fake_actors_test

@@ -93,6 +93,10 @@ check_exactly_once() {
   check "every episode the actors finished ($sent) is stored exactly once ($n)" \
     "[ $sent -eq $n ] && [ \"\$(echo '$stats' | json_get \"['duplicates']\")\" = 0 ]"
 }
+# seqs_gapless LIST ACTOR: the actor's seqs in LIST (`law store list`'s output) are 0..n-1, n > 0.
+seqs_gapless() {
+  awk -v a="$2" '!/^#/ && $3 == a { print $5 }' "$1" | sort -n | awk 'BEGIN { n = 0 } $1 != n { exit 1 } { n++ } END { exit n == 0 }'
+}
 # refused_kinds METRICS OUT: what a process counted as refused, from the last line of
 # its metrics file (RUN/metrics/*.jsonl), into OUT as "KIND COUNT" lines and "total N";
 # refused_kind OUT KIND: one count ("" when the kind is not there).

@@ -68,27 +68,35 @@ static char* read_file(const char* path, size_t* n) {
  * a valid XCDR1 Ack of the same size and then overwritten: made from the bytes
  * themselves, Cyclone would normalise them here, and with the over-read input
  * corrupt this process's own heap. */
-static int write_raw_ack(dds_entity_t pp, dds_entity_t w, const char* bytes, size_t n) {
-  if (n < 44) return 0;
+static const struct ddsi_sertype* ack_type(dds_entity_t pp) {
+  static const struct ddsi_sertype* type = NULL; /* looked up once; the probe topic, which stays, keeps it */
+  if (type) return type;
   dds_entity_t t = dds_create_topic(pp, &law_wire_Ack_desc, "law_hostile_probe", NULL, NULL);
   dds_qos_t* q = latest();
   dds_entity_t r = dds_create_reader(pp, t, q, NULL), pw = dds_create_writer(pp, t, q, NULL);
   dds_delete_qos(q);
   law_wire_Ack example;
   memset(&example, 0, sizeof example);
-  if (t < 0 || r < 0 || pw < 0 || dds_write(pw, &example) < 0) return 0;
+  if (t < 0 || r < 0 || pw < 0 || dds_write(pw, &example) < 0) return NULL;
   struct ddsi_serdata* probe = NULL;
   dds_sample_info_t info;
   for (int i = 0; i < 300 && dds_takecdr(r, &probe, 1, &info, DDS_ANY_STATE) != 1; ++i) dds_sleepfor(DDS_MSECS(10));
-  if (!probe) return 0;
+  if (!probe) return NULL;
+  type = probe->type;
+  ddsi_serdata_unref(probe);
+  return type;
+}
+
+static int write_raw_ack(dds_entity_t pp, dds_entity_t w, const char* bytes, size_t n) {
+  const struct ddsi_sertype* type = ack_type(pp);
+  if (n < 44 || !type) return 0;
   /* XCDR1 LE: actor_id, pad, run_id, incarnation, watermark, length (all 0), 8-byte elements, then padding. */
   char* valid = calloc(n, 1);
   valid[1] = 1;
   const uint32_t elems = (uint32_t)((n - 44) / 8);
   memcpy(valid + 4 + 32, &elems, 4);
   ddsrt_iovec_t iov = {valid, (ddsrt_iov_len_t)n};
-  struct ddsi_serdata* sd = ddsi_serdata_from_ser_iov(probe->type, SDK_DATA, 1, &iov, n);
-  ddsi_serdata_unref(probe);
+  struct ddsi_serdata* sd = ddsi_serdata_from_ser_iov(type, SDK_DATA, 1, &iov, n);
   free(valid);
   if (sd == NULL) return 0;
   ddsrt_iovec_t ref;
