@@ -63,6 +63,12 @@
 # names them. Interrupted, it continues where it stopped when run again with
 # the same arguments (finished steps are skipped, an unfinished run resumes from
 # its checkpoint). LAW_NO_SETUP=1 skips scripts/setup.sh.
+#
+# Why bash: every step here is a process the script starts, logs, times and skips
+# or resumes by the files it leaves, which is what a shell says most directly;
+# everything with types or rules (the presets, the checkpoint choice, summary.json,
+# the pack, the report) is a `law` subcommand of the experiment engine
+# (tools/experiment*.h, unit-tested in tests/tools/experiment_test.cc).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -302,8 +308,8 @@ eval_into() {
     exit 1
   }
   mv "$f.tmp" "$f"
-  python3 -c "import sys; print(float(sys.argv[1]) + $(date +%s.%N) - $t)" "$(cat "$EVAL_WALL" 2> /dev/null || echo 0)" \
-    > "$EVAL_WALL.tmp" && mv "$EVAL_WALL.tmp" "$EVAL_WALL"
+  awk -v before="$(cat "$EVAL_WALL" 2> /dev/null || echo 0)" -v now="$(date +%s.%N)" -v t="$t" \
+    'BEGIN { printf "%.3f\n", before + now - t }' > "$EVAL_WALL.tmp" && mv "$EVAL_WALL.tmp" "$EVAL_WALL"
 }
 
 train_and_eval() {  # train_and_eval DATASET SUPERVISION SEED
@@ -386,11 +392,11 @@ log "wrote $OUT/summary.json ($n runs, ${WALL} s)"
 SUMMARY="$OUT/summary.json"
 REPORT_ARGS=()
 if [ -n "$PACK" ]; then
-  # The compact copy the repository keeps (scripts/experiment-pack.py): per-episode
-  # results gzipped, train logs, throughput, the datasets' statistics; the report
-  # is written from it, and what it computes from the datasets goes to
+  # The compact copy the repository keeps (law experiment-pack, tools/experiment_pack.h):
+  # per-episode results gzipped, train logs, throughput, the datasets' statistics;
+  # the report is written from it, and what it computes from the datasets goes to
   # PACK/derived.json. --merge keeps the pack's runs of other calls.
-  python3 scripts/experiment-pack.py "$OUT" "$PACK" $([ "$MERGE" = 1 ] && echo --merge) || {
+  $BIN/law experiment-pack "$OUT" "$PACK" $([ "$MERGE" = 1 ] && echo --merge) || {
     echo "experiment: packing $OUT into $PACK failed" >&2
     exit 1
   }
@@ -400,5 +406,5 @@ if [ -n "$PACK" ]; then
 fi
 mkdir -p "$IMAGES"
 $BIN/law experiment-report --summary "$SUMMARY" --out "$REPORT" --images "$IMAGES" "${REPORT_ARGS[@]}" \
-  --image-prefix "$(python3 -c 'import os,sys; print(os.path.relpath(sys.argv[1], os.path.dirname(sys.argv[2]) or "."))' "$IMAGES" "$REPORT")"
+  --image-prefix "$(realpath -m --relative-to="$(dirname "$REPORT")" "$IMAGES")"
 log "wrote $REPORT and its pictures in $IMAGES"

@@ -5,10 +5,12 @@ target_include_directories(law_local_dagger PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_local_dagger PUBLIC law_learner_lib law_actor_lib law_config)
 
 # The experiment engine: its presets, reading an experiment, its statistics, its
-# pre-registration and its report (`law experiment-preset`, `law experiment-report`,
+# pre-registration, its summary, pack and report (`law experiment-preset`,
+# `law experiment-summary`, `law experiment-pack`, `law experiment-report`,
 # `law experiment-power`, `law preregistration`).
 add_library(law_experiment json_fields.cc experiment.cc experiment_analysis.cc experiment_report.cc
-            experiment_tables.cc experiment_figures.cc experiment_presets.cc experiment_summary.cc preregistration.cc
+            experiment_tables.cc experiment_figures.cc experiment_presets.cc experiment_summary.cc experiment_pack.cc
+            preregistration.cc
             paper_results.cc)
 target_include_directories(law_experiment PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(law_experiment PUBLIC law_eval law_episodes law_metrics law_sim law_core nlohmann_json::nlohmann_json

@@ -11,6 +11,7 @@
 
 #include "common/core/fileio.h"
 #include "common/monitor/metrics_log.h"
+#include "tools/experiment_summary.h"
 #include "tools/json_fields.h"
 
 namespace law::tools::experiment {
@@ -216,85 +217,56 @@ Result<SplitStats> LoadStats(const std::string& path, const std::string& named_b
   return s;
 }
 
-Result<Dataset> LoadDatasetEntry(const json& d, const At& at, const std::string& base) {
-  if (!d.is_object()) return WrongType(at, "an object", d);
+Result<Dataset> LoadDataset(const Summary::DatasetEntry& d, const At& at, const std::string& base) {
   Dataset ds;
-  LAW_ASSIGN_OR_RETURN(ds.name, GetString(d, at, "name", true));
-  LAW_ASSIGN_OR_RETURN(std::string dir, GetString(d, at, "dir", true));
-  ds.dir = Resolve(base, dir);
+  ds.name = d.name;
+  ds.dir = Resolve(base, d.dir);
   if (!fs::is_directory(ds.dir))
     return Status::NotFound("{}: {}.dir: '{}' is not a directory", at.file, at.path, ds.dir);
-  LAW_ASSIGN_OR_RETURN(std::string data_dir, GetString(d, at, "data_dir", false));
-  ds.data_dir = data_dir.empty() ? ds.dir : Resolve(base, data_dir);
-  LAW_ASSIGN_OR_RETURN(ds.pretrain_wall_s, GetNumber(d, at, "pretrain_wall_s", false));
-  LAW_ASSIGN_OR_RETURN(ds.gen_command, GetString(d, at, "gen_command", false));
-  LAW_ASSIGN_OR_RETURN(ds.description, GetString(d, at, "description", false));
-  LAW_ASSIGN_OR_RETURN(const json* oracle, Get(d, at, "oracle_settings", false));
-  if (oracle) {
-    if (!oracle->is_object()) return WrongType(at.Field("oracle_settings"), "an object", *oracle);
-    LAW_ASSIGN_OR_RETURN(ds.oracle_stop_radius, GetNumber(*oracle, at.Field("oracle_settings"), "stop_radius", true));
-    LAW_ASSIGN_OR_RETURN(ds.oracle_lookahead, GetNumber(*oracle, at.Field("oracle_settings"), "lookahead", true));
-  }
+  ds.data_dir = d.data_dir.empty() ? ds.dir : Resolve(base, d.data_dir);
+  ds.pretrain_wall_s = d.pretrain_wall_s;
+  ds.gen_command = d.gen_command;
+  ds.description = d.description;
+  ds.oracle_stop_radius = d.oracle_stop_radius;
+  ds.oracle_lookahead = d.oracle_lookahead;
   std::string lower = ds.name;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
-  ds.r2r_like = lower.find("r2r") != std::string::npos;
-  if (auto r = d.find("r2r_like"); r != d.end()) {
-    if (!r->is_boolean()) return WrongType(at.Field("r2r_like"), "a bool", *r);
-    ds.r2r_like = r->get<bool>();
+  ds.r2r_like = d.r2r_like.value_or(lower.find("r2r") != std::string::npos);
+  for (const auto& [split, path] : d.stats) {
+    LAW_ASSIGN_OR_RETURN(ds.stats[split],
+                         LoadStats(Resolve(base, path), at.file + " " + at.Field("stats").Field(split).path));
   }
-  LAW_ASSIGN_OR_RETURN(const json* stats, Get(d, at, "stats", false));
-  if (stats) {
-    if (!stats->is_object()) return WrongType(at.Field("stats"), "an object", *stats);
-    for (const auto& [split, path] : stats->items()) {
-      const At sat = at.Field("stats").Field(split);
-      if (path.is_null()) continue;
-      if (!path.is_string()) return WrongType(sat, "a path", path);
-      LAW_ASSIGN_OR_RETURN(ds.stats[split],
-                           LoadStats(Resolve(base, path.get<std::string>()), at.file + " " + sat.path));
-    }
-  }
-  LAW_ASSIGN_OR_RETURN(const json* oracles, GetArray(d, at, "oracles", false));
-  for (size_t i = 0; oracles && i < oracles->size(); ++i) {
-    const json& o = (*oracles)[i];
-    const At oat = at.Field("oracles").Index(i);
-    if (!o.is_object()) return WrongType(oat, "an object", o);
-    OracleResults r;
-    LAW_ASSIGN_OR_RETURN(r.oracle, GetString(o, oat, "oracle", true));
-    LAW_ASSIGN_OR_RETURN(r.split, GetString(o, oat, "split", true));
-    LAW_ASSIGN_OR_RETURN(std::string results, GetString(o, oat, "results", true));
-    const std::string path = Resolve(base, results);
+  for (size_t i = 0; i < d.oracles.size(); ++i) {
+    const auto& o = d.oracles[i];
+    const std::string path = Resolve(base, o.results);
     if (!fs::is_regular_file(path))
-      return Status::NotFound("{}: no such file (named by {} {}.results)", path, at.file, oat.path);
+      return Status::NotFound("{}: no such file (named by {} {}.results)", path, at.file,
+                              at.Field("oracles").Index(i).path);
+    OracleResults r;
+    r.oracle = o.oracle;
+    r.split = o.split;
     LAW_ASSIGN_OR_RETURN(r.results, LoadResults(path));
     ds.oracles.push_back(std::move(r));
   }
   return ds;
 }
 
-// A run's list of evals: each with an iteration, a split (`split`: the one
-// every entry has, given by the list's owner) and a results file; unique per
-// (split, iteration).
-Result<std::vector<Eval>> LoadEvals(const json& evals, const At& at, const std::string& base,
+// A run's list of evals, each of `split` when the list's owner gives one;
+// unique per (split, iteration).
+Result<std::vector<Eval>> LoadEvals(const std::vector<Summary::EvalEntry>& evals, const At& at, const std::string& base,
                                     const std::string& run_name, const std::string& split) {
   std::vector<Eval> out;
   std::set<std::pair<std::string, int64_t>> seen;
   for (size_t i = 0; i < evals.size(); ++i) {
-    const json& e = evals[i];
     const At eat = at.Index(i);
-    if (!e.is_object()) return WrongType(eat, "an object", e);
     Eval ev;
-    LAW_ASSIGN_OR_RETURN(ev.checkpoint, GetString(e, eat, "checkpoint", false));
-    LAW_ASSIGN_OR_RETURN(ev.iteration, GetInt(e, eat, "iteration", true));
-    if (split.empty()) {
-      LAW_ASSIGN_OR_RETURN(ev.split, GetString(e, eat, "split", true));
-    } else {
-      ev.split = split;
-    }
+    ev.checkpoint = evals[i].checkpoint;
+    ev.iteration = evals[i].iteration;
+    ev.split = split.empty() ? evals[i].split : split;
     if (!seen.insert({ev.split, ev.iteration}).second)
       return Status::InvalidArgument("{}: {}: run '{}' has two evals of iteration {} on {}", at.file, eat.path,
                                      run_name, ev.iteration, ev.split);
-    LAW_ASSIGN_OR_RETURN(std::string results, GetString(e, eat, "results", true));
-    const std::string path = Resolve(base, results);
+    const std::string path = Resolve(base, evals[i].results);
     if (!fs::is_regular_file(path))
       return Status::NotFound("{}: no such file (named by {} {}.results)", path, at.file, eat.path);
     LAW_ASSIGN_OR_RETURN(ev.results, LoadResults(path));
@@ -303,42 +275,35 @@ Result<std::vector<Eval>> LoadEvals(const json& evals, const At& at, const std::
   return out;
 }
 
-Result<Run> LoadRunEntry(const json& r, const At& at, const std::string& base) {
-  if (!r.is_object()) return WrongType(at, "an object", r);
+Result<Run> LoadRun(const Summary::RunEntry& r, const At& at, const std::string& base) {
   Run run;
-  LAW_ASSIGN_OR_RETURN(run.name, GetString(r, at, "name", true));
-  LAW_ASSIGN_OR_RETURN(run.dataset, GetString(r, at, "dataset", true));
-  LAW_ASSIGN_OR_RETURN(run.supervision, GetString(r, at, "supervision", true));
-  LAW_ASSIGN_OR_RETURN(int64_t seed, GetInt(r, at, "seed", true));
-  run.seed = static_cast<int>(seed);
-  LAW_ASSIGN_OR_RETURN(std::string dir, GetString(r, at, "run_dir", true));
-  run.run_dir = Resolve(base, dir);
+  run.name = r.name;
+  run.dataset = r.dataset;
+  run.supervision = r.supervision;
+  run.seed = static_cast<int>(r.seed);
+  run.run_dir = Resolve(base, r.run_dir);
   if (!fs::is_directory(run.run_dir))
     return Status::NotFound("{}: {}.run_dir: '{}' is not a directory", at.file, at.path, run.run_dir);
-  LAW_ASSIGN_OR_RETURN(run.wall_s, GetNumber(r, at, "wall_s", false));
-  LAW_ASSIGN_OR_RETURN(run.time.eval, GetNumber(r, at, "eval_wall_s", false));
-  LAW_ASSIGN_OR_RETURN(const json* evals, GetArray(r, at, "evals", true));
-  if (evals->empty())
+  run.wall_s = r.wall_s;
+  run.time.eval = r.eval_wall_s;
+  if (r.evals.empty())
     return Status::InvalidArgument("{}: {}.evals: run '{}' has no evals (every run needs at least one)", at.file,
                                    at.path, run.name);
-  LAW_ASSIGN_OR_RETURN(run.evals, LoadEvals(*evals, at.Field("evals"), base, run.name, ""));
-  LAW_ASSIGN_OR_RETURN(const json* sel, Get(r, at, "selection", false));
-  if (sel) {
+  LAW_ASSIGN_OR_RETURN(run.evals, LoadEvals(r.evals, at.Field("evals"), base, run.name, ""));
+  if (r.selection) {
     const At sat = at.Field("selection");
-    if (!sel->is_object()) return WrongType(sat, "an object", *sel);
-    LAW_ASSIGN_OR_RETURN(run.selection_split, GetString(*sel, sat, "split", true));
-    LAW_ASSIGN_OR_RETURN(int64_t n, GetInt(*sel, sat, "episodes", true));
-    run.selection_episodes = static_cast<int>(n);
-    LAW_ASSIGN_OR_RETURN(const json* sevals, GetArray(*sel, sat, "evals", true));
-    LAW_ASSIGN_OR_RETURN(run.selection, LoadEvals(*sevals, sat.Field("evals"), base, run.name, run.selection_split));
-    LAW_ASSIGN_OR_RETURN(run.selected_iteration, GetInt(*sel, sat, "selected_iteration", false, -1));
+    run.selection_split = r.selection->split;
+    run.selection_episodes = static_cast<int>(r.selection->episodes);
+    LAW_ASSIGN_OR_RETURN(run.selection,
+                         LoadEvals(r.selection->evals, sat.Field("evals"), base, run.name, run.selection_split));
+    run.selected_iteration = r.selection->selected_iteration;
     if (run.selected_iteration >= 0 && std::none_of(run.evals.begin(), run.evals.end(), [&](const Eval& e) {
           return e.iteration == run.selected_iteration;
         }))
       return Status::InvalidArgument("{}: {}.selected_iteration: run '{}' has no eval of iteration {}", at.file,
                                      sat.path, run.name, run.selected_iteration);
   }
-  LAW_ASSIGN_OR_RETURN(std::string metrics, GetString(r, at, "metrics", false));
+  std::string metrics = r.metrics;
   if (!metrics.empty()) metrics = fs::path(Resolve(base, metrics)).lexically_relative(run.run_dir).string();
   LAW_RETURN_IF_ERROR(LoadRunLogs(run, metrics));
   return run;
@@ -378,49 +343,34 @@ const Dataset* Experiment::FindDataset(const std::string& name) const {
 }
 
 Result<Experiment> LoadExperiment(const std::string& summary_path) {
-  LAW_ASSIGN_OR_RETURN(json j, ParseJsonFile(summary_path, "--summary"));
+  LAW_ASSIGN_OR_RETURN(Summary s, ReadSummary(summary_path, "--summary"));
   Experiment x;
   x.summary_path = summary_path;
   const fs::path parent = fs::path(summary_path).parent_path();
   x.base_dir = parent.empty() ? fs::path(".").string() : parent.string();
   const At at{summary_path, ""};
-  LAW_ASSIGN_OR_RETURN(x.name, GetString(j, at, "experiment", false));
-  LAW_ASSIGN_OR_RETURN(x.preset, GetString(j, at, "preset", false));
-  LAW_ASSIGN_OR_RETURN(x.commit, GetString(j, at, "commit", false));
-  LAW_ASSIGN_OR_RETURN(x.started, GetString(j, at, "started", false));
-  LAW_ASSIGN_OR_RETURN(x.wall_s, GetNumber(j, at, "wall_s", false));
-  LAW_ASSIGN_OR_RETURN(const json* host, Get(j, at, "host", false));
-  if (host) {
-    if (!host->is_object()) return WrongType(at.Field("host"), "an object", *host);
-    LAW_ASSIGN_OR_RETURN(int64_t cores, GetInt(*host, at.Field("host"), "cores", false, -1));
-    LAW_ASSIGN_OR_RETURN(std::string cpu, GetString(*host, at.Field("host"), "cpu", false));
-    if (cores > 0) x.host = fmt::format("{} cores", cores);
-    if (!cpu.empty()) x.host += (x.host.empty() ? "" : ", ") + cpu;
-  }
-  LAW_ASSIGN_OR_RETURN(const json* commands, GetArray(j, at, "commands", false));
-  for (size_t i = 0; commands && i < commands->size(); ++i) {
-    if (!(*commands)[i].is_string()) return WrongType(at.Field("commands").Index(i), "a string", (*commands)[i]);
-    x.commands.push_back((*commands)[i].get<std::string>());
-  }
-  LAW_ASSIGN_OR_RETURN(std::string config, GetString(j, at, "config", false));
-  if (!config.empty()) {
-    x.config_path = Resolve(x.base_dir, config);
+  x.name = s.experiment;
+  x.preset = s.preset;
+  x.commit = s.commit;
+  x.started = s.started;
+  x.wall_s = s.wall_s;
+  if (s.host_cores > 0) x.host = fmt::format("{} cores", s.host_cores);
+  if (!s.host_cpu.empty()) x.host += (x.host.empty() ? "" : ", ") + s.host_cpu;
+  x.commands = s.commands;
+  if (!s.config.empty()) {
+    x.config_path = Resolve(x.base_dir, s.config);
     if (!fs::is_regular_file(x.config_path))
       return Status::NotFound("{}: no such file (named by {} config)", x.config_path, summary_path);
     LAW_ASSIGN_OR_RETURN(x.config_text, core::ReadFile(x.config_path));
   }
-
-  LAW_ASSIGN_OR_RETURN(std::string derived, GetString(j, at, "derived", false));
-  if (!derived.empty()) x.derived_path = Resolve(x.base_dir, derived);
-  LAW_ASSIGN_OR_RETURN(x.positions, GetString(j, at, "positions", false));
-  LAW_ASSIGN_OR_RETURN(std::string prereg, GetString(j, at, "preregistration", false));
-  if (!prereg.empty()) {
-    LAW_ASSIGN_OR_RETURN(auto p, LoadPreregistration(Resolve(x.base_dir, prereg)));
+  if (!s.derived.empty()) x.derived_path = Resolve(x.base_dir, s.derived);
+  x.positions = s.positions;
+  if (!s.preregistration.empty()) {
+    LAW_ASSIGN_OR_RETURN(auto p, LoadPreregistration(Resolve(x.base_dir, s.preregistration)));
     x.preregistration = std::move(p);
   }
-  LAW_ASSIGN_OR_RETURN(std::string looks, GetString(j, at, "test_looks", false));
-  if (!looks.empty()) {
-    const std::string path = Resolve(x.base_dir, looks);
+  if (!s.test_looks.empty()) {
+    const std::string path = Resolve(x.base_dir, s.test_looks);
     LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path));
     std::istringstream in(text);
     size_t line_no = 0;
@@ -445,19 +395,17 @@ Result<Experiment> LoadExperiment(const std::string& summary_path) {
       x.looks.push_back(std::move(k));
     }
   }
-  LAW_ASSIGN_OR_RETURN(const json* datasets, GetArray(j, at, "datasets", true));
-  if (datasets->empty()) return Status::InvalidArgument("{}: datasets: the experiment lists no dataset", summary_path);
-  for (size_t i = 0; i < datasets->size(); ++i) {
-    LAW_ASSIGN_OR_RETURN(Dataset d, LoadDatasetEntry((*datasets)[i], at.Field("datasets").Index(i), x.base_dir));
+  if (s.datasets.empty()) return Status::InvalidArgument("{}: datasets: the experiment lists no dataset", summary_path);
+  for (size_t i = 0; i < s.datasets.size(); ++i) {
+    LAW_ASSIGN_OR_RETURN(Dataset d, LoadDataset(s.datasets[i], at.Field("datasets").Index(i), x.base_dir));
     if (x.FindDataset(d.name))
       return Status::InvalidArgument("{}: datasets[{}].name: '{}' is listed twice", summary_path, i, d.name);
     x.datasets.push_back(std::move(d));
   }
-  LAW_ASSIGN_OR_RETURN(const json* runs, GetArray(j, at, "runs", true));
   std::set<std::tuple<std::string, std::string, int>> keys;
-  for (size_t i = 0; i < runs->size(); ++i) {
+  for (size_t i = 0; i < s.runs.size(); ++i) {
     const At rat = at.Field("runs").Index(i);
-    LAW_ASSIGN_OR_RETURN(Run r, LoadRunEntry((*runs)[i], rat, x.base_dir));
+    LAW_ASSIGN_OR_RETURN(Run r, LoadRun(s.runs[i], rat, x.base_dir));
     if (!x.FindDataset(r.dataset))
       return Status::InvalidArgument("{}: {}.dataset: '{}' is not one of the experiment's datasets", summary_path,
                                      rat.path, r.dataset);

@@ -7,6 +7,7 @@
 #include "common/episodes/episode.h"
 #include "tools/commands.h"
 #include "tools/experiment_analysis.h"
+#include "tools/experiment_pack.h"
 #include "tools/experiment_presets.h"
 #include "tools/experiment_report.h"
 #include "tools/experiment_summary.h"
@@ -256,6 +257,13 @@ void RegisterExperimentCommands(CLI::App& app) {
       return experiment::WriteSummary(*sa);
     }());
   });
+  auto* pk = app.add_subcommand(
+      "experiment-pack", "the compact copy of an experiment directory the repository keeps (tools/experiment_pack.h)");
+  auto pka = std::make_shared<std::tuple<std::string, std::string, bool>>("", "", false);
+  pk->add_option("out", std::get<0>(*pka), "the experiment directory (its summary.json)")->required();
+  pk->add_option("pack", std::get<1>(*pka), "the pack directory")->required();
+  pk->add_flag("--merge", std::get<2>(*pka), "keep the pack's runs of this preset and config that OUT does not hold");
+  pk->callback([pka] { Finish(experiment::PackExperiment(std::get<0>(*pka), std::get<1>(*pka), std::get<2>(*pka))); });
   auto* c = app.add_subcommand("experiment-report",
                                "Markdown report and PNGs of an experiment from its summary.json (every number from "
                                "the files it names)");

@@ -32,4 +32,17 @@ core::Result<const nlohmann::json*> GetArray(const nlohmann::json& obj, const At
 // A JSON object from a file (gzipped or not); `named_by` says who named it, for the error.
 core::Result<nlohmann::json> ParseJsonFile(const std::string& path, const std::string& named_by);
 
+// JSON text as Python's json.dumps writes it, for the files the experiment's
+// earlier Python tools wrote and its reports quote: ASCII (other characters
+// escaped), numbers as Python's repr (the shortest digits that read back the
+// same, "1e-05", "2.0"; NaN as null), fields in the object's order. `indent` < 0:
+// one line with `item` and `key` between items and after keys (json.dumps'
+// separators); else one item a line, indented by `indent` spaces a level.
+struct PythonStyle {
+  int indent = -1;
+  const char* item = ", ";
+  const char* key = ": ";
+};
+std::string PythonJson(const nlohmann::ordered_json& j, const PythonStyle& style = {});
+
 }  // namespace law::tools::experiment

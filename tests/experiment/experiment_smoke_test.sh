@@ -148,13 +148,13 @@ check "the report merged from the three calls has the R2R-like tables" "grep -q 
 before=$(find "$DIR/pack" -type f | sort | xargs md5sum | md5sum)
 cp -r "$EXP2" "$DIR/exp3"
 sed -i "s/epochs: 1/epochs: 2/" "$DIR/exp3/config.yaml"
-python3 scripts/experiment-pack.py "$DIR/exp3" "$DIR/pack" --merge > "$DIR/refused.log" 2>&1
+"$LAW" experiment-pack "$DIR/exp3" "$DIR/pack" --merge > "$DIR/refused.log" 2>&1
 rc=$?
 check "merging another config is refused, naming it (exit $rc), and the pack is unchanged" \
   "[ $rc -ne 0 ] && grep -q 'config.yaml differs' '$DIR/refused.log' && \
    [ \"\$(find '$DIR/pack' -type f | sort | xargs md5sum | md5sum)\" = '$before' ] && [ ! -e '$DIR/pack.new' ]"
 # Packing one call's runs without --merge over a pack holding others of the experiment is refused.
-python3 scripts/experiment-pack.py "$EXP" "$DIR/pack" > "$DIR/refused2.log" 2>&1
+"$LAW" experiment-pack "$EXP" "$DIR/pack" > "$DIR/refused2.log" 2>&1
 rc=$?
 check "packing over the merged pack without --merge is refused (exit $rc), naming the runs it would drop" \
   "[ $rc -ne 0 ] && grep -q '5 run(s) of this preset and config' '$DIR/refused2.log' && grep -q 'law-step' '$DIR/refused2.log' && \

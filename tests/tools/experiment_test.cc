@@ -1,6 +1,7 @@
 // The experiment engine (law_experiment) without an experiment on disk: the
 // presets, the pre-registration's reading, checking and refusals, and the
 // power estimate from a pilot's pairing.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 
 #include "common/core/fileio.h"
 #include "tools/experiment_analysis.h"
+#include "tools/experiment_pack.h"
 #include "tools/experiment_presets.h"
 #include "tools/experiment_summary.h"
 #include "tools/preregistration.h"
@@ -265,39 +267,61 @@ TEST(Presets, ABadPresetIsOneErrorNamingFieldAndValue) {
   fs::remove(path);
 }
 
-// summary.json from an experiment directory: what each file there becomes,
-// checked against the files made here.
-TEST(Summary, NamesWhatTheDirectoryHolds) {
-  const fs::path out = fs::temp_directory_path() / ("law_summary_" + std::to_string(::getpid()));
+void Put(const fs::path& out, const std::string& rel, const std::string& text) {
+  fs::create_directories((out / rel).parent_path());
+  ASSERT_TRUE(core::WriteFileAtomic((out / rel).string(), text).ok()) << rel;
+}
+
+// An experiment directory as the experiment script leaves it, with one run of
+// the benchmark dataset, and the call that writes its summary.json.
+SummaryCall MakeExperiment(const fs::path& out, const std::string& supervision, const std::string& commit = "abc") {
   fs::remove_all(out);
-  auto put = [&](const std::string& rel, const std::string& text) {
-    fs::create_directories((out / rel).parent_path());
-    ASSERT_TRUE(core::WriteFileAtomic((out / rel).string(), text).ok()) << rel;
-  };
-  put("datasets/benchmark/generation.json", R"({"preset": "benchmark", "generator": {"houses": 2, "sizes": [1, 2]}})");
-  put("datasets/benchmark/stats-train.json", "{}");
-  put("datasets/benchmark/stats-val_seen.json", "{}");
-  put("datasets/benchmark/oracle-settings", "stop_radius 1.5 lookahead 0.5\n");
-  put("datasets/benchmark/pretrain_wall_s", "12.5\n");
-  const std::string rd = "runs/benchmark-goal-s1";
-  put(rd + "/eval/ckpt-000002/val_unseen.json", "{}");
-  put(rd + "/eval/ckpt-000002/val_seen.json", "{}");
-  put(rd + "/select/ckpt-000002.json", "{}");
-  put(rd + "/select/ckpt-000001.json", "{}");
-  put(rd + "/selected_iteration", "2\n");
-  put(rd + "/train_wall_s", "30\n");
-  put("commands", "first call\n\n  second call  \n");
-  put("test_looks.jsonl", "");
+  const std::string empty_results = R"({"episodes": []})";
+  Put(out, "config.yaml", "# a comment\nseed: 1\n\ndagger: {iterations: 2}\n");
+  Put(out, "datasets/benchmark/generation.json",
+      R"({"preset": "benchmark", "generator": {"houses": 2, "sizes": [1, 2]}})");
+  Put(out, "datasets/benchmark/stats-train.json", "{}");
+  Put(out, "datasets/benchmark/stats-val_seen.json", "{}");
+  Put(out, "datasets/benchmark/oracle-settings", "stop_radius 1.5 lookahead 0.5\n");
+  Put(out, "datasets/benchmark/pretrain_wall_s", "12.5\n");
+  for (const char* o : {"goal", "law-pano", "law-step"})
+    for (const char* split : {"val_seen", "val_unseen"})
+      Put(out, fmt::format("datasets/benchmark/oracle-{}-{}.json", o, split), empty_results);
+  const std::string rd = "runs/benchmark-" + supervision + "-s1";
+  Put(out, rd + "/eval/ckpt-000002/val_unseen.json", empty_results);
+  Put(out, rd + "/eval/ckpt-000002/val_seen.json", empty_results);
+  Put(out, rd + "/select/ckpt-000002.json", empty_results);
+  Put(out, rd + "/select/ckpt-000001.json", empty_results);
+  Put(out, rd + "/selected_iteration", "2\n");
+  Put(out, rd + "/train_wall_s", "30\n");
+  Put(out, rd + "/metrics/learner.jsonl",
+      "{\"t\": 1.5, \"phase\": \"collect\", \"stored\": 4, \"rss_mb\": 200, \"ingest_steps_per_s\": 10.25}\n");
+  Put(out, "commands", "first call\n\n  second call  \n");
+  Put(out, "test_looks.jsonl", "");
   SummaryCall call;
   call.out = out.string();
   call.preset = "smoke";
-  call.commit = "abc, then def";
-  call.started = "2026-12-24T11:00:00Z";
+  call.commit = commit;
+  call.started = "2026-12-24T11:00:00Z-" + supervision;
   call.wall_s = 83;
   call.command = "not used: OUT/commands exists";
   call.gen = "--houses 2";
   call.select = 6;
-  call.runs = {{"benchmark", "goal", 1}};
+  call.runs = {{"benchmark", supervision, 1}};
+  return call;
+}
+
+fs::path TempDir(const std::string& name) {
+  return fs::temp_directory_path() / ("law_" + name + "_" + std::to_string(::getpid()));
+}
+
+// summary.json from an experiment directory: what each file there becomes,
+// checked against the files made here.
+TEST(Summary, NamesWhatTheDirectoryHolds) {
+  const fs::path out = TempDir("summary");
+  SummaryCall call = MakeExperiment(out, "goal");
+  call.commit = "abc, then def";
+  const std::string rd = "runs/benchmark-goal-s1";
   ASSERT_TRUE(WriteSummary(call).ok());
   auto text = core::ReadFile((out / "summary.json").string());
   ASSERT_TRUE(text.ok());
@@ -321,6 +345,7 @@ TEST(Summary, NamesWhatTheDirectoryHolds) {
   ASSERT_EQ(j["runs"].size(), 1u);
   const auto& r = j["runs"][0];
   EXPECT_EQ(r["name"], "benchmark/goal/seed1");
+  EXPECT_EQ(r["metrics"], rd + "/metrics/learner.jsonl");
   EXPECT_EQ(r["wall_s"], 30.0);
   EXPECT_TRUE(r["eval_wall_s"].is_null());
   ASSERT_EQ(r["evals"].size(), 2u);  // by path: val_seen before val_unseen
@@ -340,6 +365,131 @@ TEST(Summary, NamesWhatTheDirectoryHolds) {
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.message().find("datasets/r2r-like/generation.json"), std::string::npos) << st.ToString();
   fs::remove_all(out);
+}
+
+// What ReadSummary reads is what WriteSummaryFile writes: read back and written
+// again, the same bytes; a field of the wrong type is one error naming it.
+TEST(Summary, ReadsBackWhatItWrote) {
+  const fs::path out = TempDir("summary_rt");
+  ASSERT_TRUE(WriteSummary(MakeExperiment(out, "goal")).ok());
+  auto s = ReadSummary((out / "summary.json").string());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->datasets.at(0).oracle_stop_radius, 1.5);
+  ASSERT_TRUE(s->runs.at(0).selection.has_value());
+  EXPECT_EQ(s->runs[0].selection->selected_iteration, 2);
+  EXPECT_EQ(s->runs[0].selection->evals.at(1).split, "");  // the selection names the split
+  ASSERT_TRUE(WriteSummaryFile((out / "again.json").string(), *s).ok());
+  EXPECT_EQ(*core::ReadFile((out / "summary.json").string()), *core::ReadFile((out / "again.json").string()));
+
+  auto text = *core::ReadFile((out / "summary.json").string());
+  text.replace(text.find("\"seed\": 1"), 9, "\"seed\": \"one\"");
+  ASSERT_TRUE(core::WriteFileAtomic((out / "bad.json").string(), text).ok());
+  auto bad = ReadSummary((out / "bad.json").string());
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("bad.json: runs[0].seed: expected an integer, got \"one\""), std::string::npos)
+      << bad.status().ToString();
+  fs::remove_all(out);
+}
+
+// A results file as the pack keeps it, against values worked out by hand.
+TEST(Pack, ResultsKeepThePathNdtwUsedInMillimetres) {
+  const std::string in = R"({"episodes": [{"actions": [1, 2, 0], "episode_id": "7",
+      "metrics": {"ndtw": 0.123456789, "ne": null, "success": true, "tl": 3},
+      "positions": [[0, 0, 0], [0.0, 0.0, 0.0], [0.0016, 0.2, -1.0], [0.0016, 0.2, -1.0], [1.2346, 0.2, -1.0],
+                    [0.0016, 0.2, -1.0]]}]})";
+  auto out = PackResults(in, "r.json");
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  // Repeats of the position before left out (not a return to an earlier one),
+  // the first point, then differences, in mm.
+  EXPECT_EQ(*out, R"({"episodes":[{"episode_id":"7","metrics":{"ndtw":0.12346,"ne":null,"success":true,"tl":3},)"
+                  R"("path_mm":[0,0,0,2,200,-1000,1233,0,0,-1233,0,0]}]})");
+  auto bad =
+      PackResults(R"({"episodes": [{"episode_id": "7", "metrics": {}, "positions": [[0, 0, 0], [1, 2]]}]})", "r.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("r.json: episodes[0].positions[1]: expected [x, y, z], got [1,2]"),
+            std::string::npos)
+      << bad.status().ToString();
+  EXPECT_FALSE(PackResults(R"({"runs": []})", "r.json").ok());
+}
+
+// Packing: what the pack holds, the calls merged, and what is refused (leaving
+// the pack as it was).
+TEST(Pack, MergesCallsOfOnePresetAndConfigAndRefusesTheRest) {
+  const fs::path dir = TempDir("pack");
+  fs::remove_all(dir);
+  const fs::path pack = dir / "pack";
+  ASSERT_TRUE(WriteSummary(MakeExperiment(dir / "exp1", "goal", "abc")).ok());
+  ASSERT_TRUE(PackExperiment((dir / "exp1").string(), pack.string() + "/", false).ok());
+  auto s = ReadSummary((pack / "summary.json").string());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->positions, "path_mm");
+  EXPECT_EQ(s->derived, "derived.json");
+  EXPECT_EQ(s->datasets.at(0).data_dir, fs::absolute(dir / "exp1" / "datasets" / "benchmark").string());
+  EXPECT_TRUE(fs::is_regular_file(pack / "datasets/benchmark/stats-val_seen.json"));
+  EXPECT_TRUE(fs::is_regular_file(pack / "config.yaml"));
+  EXPECT_EQ(s->datasets[0].oracles.at(5).results, "datasets/benchmark/oracle-law-step-val_unseen.json.gz");
+  const auto& run = s->runs.at(0);
+  EXPECT_EQ(run.evals.at(0).results, "runs/benchmark-goal-s1/eval/ckpt-000002/val_seen.json.gz");
+  EXPECT_EQ(run.selection->evals.at(0).results, "runs/benchmark-goal-s1/select/ckpt-000001.json.gz");
+  EXPECT_EQ(run.made_by, "2026-12-24T11:00:00Z-goal");
+  ASSERT_EQ(run.metrics, "runs/benchmark-goal-s1/metrics/learner.jsonl.gz");
+  EXPECT_EQ(*core::ReadMaybeGzip((pack / run.metrics).string()),
+            "{\"t\":1.5,\"phase\":\"collect\",\"stored\":4,\"ingest_steps_per_s\":10.25}\n");
+  EXPECT_EQ(*core::ReadMaybeGzip((pack / run.evals[0].results).string()), "{\"episodes\":[]}");
+  EXPECT_EQ(s->test_looks, "test_looks.jsonl");
+  EXPECT_TRUE(fs::is_regular_file(pack / "test_looks.jsonl"));
+  ASSERT_EQ(s->calls.size(), 1u);
+
+  auto digest = [&] {
+    std::string all;
+    for (const auto& e : fs::recursive_directory_iterator(pack))
+      if (e.is_regular_file()) all += e.path().string() + "\n" + *core::ReadMaybeGzip(e.path().string());
+    return all;
+  };
+  const std::string before = digest();
+  // Another call's run, without --merge: refused, naming the run it would drop.
+  SummaryCall second = MakeExperiment(dir / "exp2", "law-pano", "def");
+  second.wall_s = 17;
+  ASSERT_TRUE(WriteSummary(second).ok());
+  auto st = PackExperiment((dir / "exp2").string(), pack.string(), false);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("holds 1 run(s) of this preset and config that " + (dir / "exp2").string() +
+                              " does not (benchmark/goal/seed1); pass --merge"),
+            std::string::npos)
+      << st.ToString();
+  EXPECT_EQ(digest(), before);
+  EXPECT_FALSE(fs::exists(pack.string() + ".new"));
+  // Another config, merged: refused, naming it.
+  Put(dir / "exp2", "config.yaml", "seed: 2\n");
+  st = PackExperiment((dir / "exp2").string(), pack.string(), true);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("config.yaml differs from"), std::string::npos) << st.ToString();
+  EXPECT_EQ(digest(), before);
+  // The same config (comments and blank lines aside), merged: both calls' runs.
+  Put(dir / "exp2", "config.yaml", "seed: 1\ndagger: {iterations: 2}\n# another comment\n");
+  st = PackExperiment((dir / "exp2").string(), pack.string(), true);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  s = ReadSummary((pack / "summary.json").string());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  ASSERT_EQ(s->runs.size(), 2u);
+  EXPECT_EQ(s->runs[0].supervision, "goal");  // the script's order of parts
+  EXPECT_EQ(s->runs[1].supervision, "law-pano");
+  EXPECT_EQ(s->runs[0].made_by, "2026-12-24T11:00:00Z-goal");
+  EXPECT_EQ(s->runs[1].made_by, "2026-12-24T11:00:00Z-law-pano");
+  EXPECT_TRUE(fs::is_regular_file(pack / s->runs[0].evals.at(0).results));
+  ASSERT_EQ(s->calls.size(), 2u);
+  EXPECT_EQ(s->commit, "abc, then def");
+  EXPECT_EQ(s->started, "2026-12-24T11:00:00Z-goal");
+  EXPECT_EQ(s->wall_s, 83 + 17);
+  EXPECT_EQ(s->commands.size(), 4u);
+  // A pack of another preset is not merged into.
+  SummaryCall other = MakeExperiment(dir / "exp3", "law-step");
+  other.preset = "wide";
+  ASSERT_TRUE(WriteSummary(other).ok());
+  st = PackExperiment((dir / "exp3").string(), pack.string(), true);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("holds the smoke preset's results, not wide's"), std::string::npos) << st.ToString();
+  fs::remove_all(dir);
 }
 
 }  // namespace
