@@ -13,6 +13,7 @@
 #include "tools/experiment_pack.h"
 #include "tools/experiment_presets.h"
 #include "tools/experiment_summary.h"
+#include "tools/json_fields.h"
 #include "tools/preregistration.h"
 
 namespace law::tools::experiment {
@@ -389,6 +390,20 @@ TEST(Summary, ReadsBackWhatItWrote) {
   EXPECT_NE(bad.status().message().find("bad.json: runs[0].seed: expected an integer, got \"one\""), std::string::npos)
       << bad.status().ToString();
   fs::remove_all(out);
+}
+
+// JSON as Python's json.dumps writes it (the strings are what Python 3.11 printed).
+TEST(Pack, JsonIsWrittenAsPythonWroteIt) {
+  using ojson = nlohmann::ordered_json;
+  const ojson numbers = {1e-05,   0.0001, 100000.0,  1e16, 1234567890123456.0, 0.88377, -0.0,
+                         1.5e300, 2.5e-7, 0.1 + 0.2, 3,    "\u00e9",           NAN};
+  EXPECT_EQ(PythonJson(numbers, {.item = ",", .key = ":"}),
+            R"([1e-05,0.0001,100000.0,1e+16,1234567890123456.0,0.88377,-0.0,1.5e+300,2.5e-07,)"
+            R"(0.30000000000000004,3,"\u00e9",null])");
+  const ojson nested = {{"a", {1, {{"b", ojson::array()}}}}, {"c", ojson::object()}, {"d", 2.0}};
+  EXPECT_EQ(PythonJson(nested, {.indent = 1}),
+            "{\n \"a\": [\n  1,\n  {\n   \"b\": []\n  }\n ],\n \"c\": {},\n \"d\": 2.0\n}");
+  EXPECT_EQ(PythonJson(ojson{{"houses", 2}, {"x", {1.5, "y"}}}), R"({"houses": 2, "x": [1.5, "y"]})");
 }
 
 // A results file as the pack keeps it, against values worked out by hand.
