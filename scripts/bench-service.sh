@@ -348,14 +348,20 @@ if want weights; then
 log "3. weights: real path at the CPU default (4 actors, 2 tiny iterations)"
 weights_real wcpu configs/cpu_default.yaml 2
 read -r CPU_REAL CPU_REAL4 CPU_BYTES CPU_N < <(latency wcpu)
-log "3. weights: real path at the paper's sizes (4 actors, 1 tiny iteration)"
+log "3. weights: real path at the paper's sizes (4 actors, 2 tiny iterations)"
 # Episodes cut at 10 steps: in sync mode every actor's running episode is drained
-# and trained on (13 records here), at ~2-5 samples/s at the paper's sizes.
-weights_real wpaper configs/paper.yaml 1 --set collect.max_steps=10
+# and trained on (13 records here), at ~2-5 samples/s at the paper's sizes. Two
+# iterations, as at the CPU default: the last version is published with the stop,
+# and an actor that takes the stop first flushes without applying it; version 1
+# is applied before the actors collect iteration 1.
+weights_real wpaper configs/paper.yaml 2 --set collect.max_steps=10
 read -r PAPER_REAL PAPER_REAL4 PAPER_BYTES PAPER_N < <(latency wpaper)
 log "3. weights: publish-to-received, 4 law-wire-check readers ($CPU_BYTES and $PAPER_BYTES bytes)"
 read -r CPU_WIRE CPU_WIRE4 _ < <(bcast bcpu "$CPU_BYTES" 5 1)
 read -r PAPER_WIRE PAPER_WIRE4 _ < <(bcast bpaper "$PAPER_BYTES" 5 3)
+for v in "cpu_default $CPU_N" "paper $PAPER_N"; do
+  [ "${v#* }" -gt 0 ] || { log "3. weights: no actor of the ${v% *} real path applied a version >= 1 (logs: $W/w*-actor?.log)"; exit 1; }
+done
 emit service_weights_cpu_default_bytes "$CPU_BYTES" bytes
 emit service_weights_paper_bytes "$PAPER_BYTES" bytes
 emit service_weights_cpu_default_applied_ms "$CPU_REAL" ms "$CPU_WIRE"

@@ -3,7 +3,8 @@
 // whose runtime brings its own allocator). A training step makes and frees
 // thousands of small tensors; a profile of `law train`'s training phase had 12%
 // of its samples in glibc's malloc and free, and with jemalloc the same training
-// runs 1.10x the samples/s (docs/BENCHMARKS.md, "The allocator"). law-actor
+// runs 1.05-1.10x the samples/s (alternated runs, 2026-12-22; docs/BENCHMARKS.md,
+// "A training step", re-measures it in every bench.sh run, not alternated). law-actor
 // stays on glibc: with jemalloc it collected 2-4% fewer labelled steps/s.
 // jemalloc runs with freed pages kept (dirty_decay_ms and muzzy_decay_ms -1),
 // as TuneProcessForPolicy keeps glibc's heap from being trimmed: with its default

@@ -27,7 +27,9 @@ void TuneProcessForPolicy();
 
 // libgomp's threads spin at every barrier waiting for a partner; when another
 // process holds a core that partner is descheduled and a two-thread training
-// step took 2.4-18x longer than on one thread (docs/BENCHMARKS.md, "Threads").
+// step took 2.4-18x longer than on one thread (measured 2026-12-14 and -21: a
+// batch-16 step 1,039 ms on two active-waiting threads beside a busy process,
+// 249 ms on one, 306 ms on two passive ones).
 // OMP_WAIT_POLICY=PASSIVE makes them sleep instead (the same speed on an idle
 // machine here), but libgomp reads it once, when the program loads. So: when
 // the variable is unset, this sets it and re-executes the program (same pid,
