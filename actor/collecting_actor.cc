@@ -47,7 +47,9 @@ Status CollectingActor::ApplyWeights() {
     co.run_id = link_->control()->run_id;
     collector_ = std::make_unique<Collector>(split_, policy_.get(), pcfg.depth_size, pcfg.rgb_size, co);
   }
-  LAW_RETURN_IF_ERROR(policy_->ImportWeights(w->state).WithContext(fmt::format("weights {}", w->version)));
+  // The link's checked copy when it still holds it (one import per version), else the bytes.
+  LAW_ASSIGN_OR_RETURN(const bool copied, link_->CopyCheckedWeights(*w, policy_.get()));
+  if (!copied) LAW_RETURN_IF_ERROR(policy_->ImportWeights(w->state).WithContext(fmt::format("weights {}", w->version)));
   collector_->SetPolicyVersion(w->version);
   applied_ = std::move(*w);
   have_weights_ = true;

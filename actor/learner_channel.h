@@ -18,6 +18,10 @@
 #include "common/store/durable_seqs.h"
 #include "common/wire/protocol.h"
 
+namespace law::policy {
+class ActingPolicy;
+}  // namespace law::policy
+
 namespace law::actor {
 
 // The learner's run control.
@@ -72,6 +76,13 @@ class LearnerChannel {
   virtual bool has_pending_weights() const = 0;
   // Weights taken are not pending again.
   virtual std::optional<Weights> TakePendingWeights() = 0;
+  // When the channel checked `w` by importing it into a policy of the actor's
+  // config and that policy still holds it: copies it into `dst` and returns true
+  // (no second parse of the bytes). False: import w.state.
+  virtual core::Result<bool> CopyCheckedWeights(const Weights& w, policy::ActingPolicy* dst) {
+    (void)w, (void)dst;
+    return false;
+  }
   virtual const AckState& ack() const = 0;
 
   // Sends everything in `outbox` that is due again to the current learner.

@@ -161,7 +161,7 @@ void LearnerLink::TakeAnnounced() {
       continue;
     }
     taken_ = key;
-    if (auto st = CheckOwnPolicy(w.state); !st.ok()) {
+    if (auto st = CheckOwnPolicy(key, w.state); !st.ok()) {
       refusals_.Refuse(std::nullopt, Refused{Refusal::kWeights, fmt::format("weights {}: {}", key.first, st.message())},
                        "weights");
       continue;
@@ -170,12 +170,21 @@ void LearnerLink::TakeAnnounced() {
   }
 }
 
-Status LearnerLink::CheckOwnPolicy(const std::string& state) {
+Status LearnerLink::CheckOwnPolicy(const WeightsKey& key, const std::string& state) {
   // Into the scratch policy made once (building a policy per version took
   // ~40 ms of every weights update: docs/BENCHMARKS.md); what it held before
   // does not matter, an import replaces every parameter or fails.
+  scratch_holds_.reset();
   LAW_RETURN_IF_ERROR(scratch_->ImportWeights(state));
-  return scratch_->CheckFinite();
+  LAW_RETURN_IF_ERROR(scratch_->CheckFinite());
+  scratch_holds_ = key;
+  return Status::Ok();
+}
+
+Result<bool> LearnerLink::CopyCheckedWeights(const Weights& w, policy::ActingPolicy* dst) {
+  if (scratch_holds_ != WeightsKey{w.version, w.crc}) return false;  // a later version was imported since
+  LAW_RETURN_IF_ERROR(dst->CopyWeightsFrom(*scratch_));
+  return true;
 }
 
 void LearnerLink::OnAck(const law_wire_Ack& s, Outbox* outbox) {

@@ -66,6 +66,7 @@ class LearnerLink : public LearnerChannel {
   const std::optional<Control>& control() const override { return control_; }
   bool has_pending_weights() const override { return pending_.has_value(); }
   std::optional<Weights> TakePendingWeights() override;
+  core::Result<bool> CopyCheckedWeights(const Weights& w, policy::ActingPolicy* dst) override;
   const AckState& ack() const override { return ack_; }
 
   // Sends everything in `outbox` that is due again to the current learner.
@@ -99,7 +100,7 @@ class LearnerLink : public LearnerChannel {
   void OnWeights(const law_wire_Weights& s);
   void OnAck(const law_wire_Ack& s, Outbox* outbox);
   void TakeAnnounced();  // the candidate weights the control announces, checked, become pending
-  core::Status CheckOwnPolicy(const std::string& state);
+  core::Status CheckOwnPolicy(const WeightsKey& key, const std::string& state);
   Outbox::SendFn Writer();  // writes an outbox entry as a trajectory sample
 
   ActorOptions opt_;
@@ -119,6 +120,7 @@ class LearnerLink : public LearnerChannel {
   policy::PolicyConfig policy_;  // the actor's own, ForImport
   uint64_t max_weights_bytes_ = 0;
   std::unique_ptr<policy::Policy> scratch_;  // of policy_: weights are checked by importing them here
+  std::optional<WeightsKey> scratch_holds_;  // the checked weights scratch_ holds (none: mid-import or refused)
   uint64_t run_id_ = 0;                      // the run served (0: none yet)
   std::string binding_file_;
   std::optional<Control> control_;

@@ -693,6 +693,33 @@ void BM_PolicyAct(benchmark::State& state) {
 }
 BENCHMARK(BM_PolicyAct)->Arg(1)->Arg(8)->Arg(32)->ArgName("batch")->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
+// What an actor does with each weights version it takes (CPU default, one
+// thread): path 0 imports the bytes (the apply alone, before the actors checked
+// weights), 1 imports them into a scratch policy, checks they are finite and
+// copies them into the acting policy (what the actor does now), 2 checks the
+// same way and imports the bytes a second time.
+void BM_ApplyWeights(benchmark::State& state) {
+  const policy::PolicyConfig cfg;
+  auto source = std::move(policy::Policy::Create(cfg, 1)).value();
+  auto acting = std::move(policy::Policy::Create(cfg, 2)).value();
+  auto scratch = std::move(policy::Policy::Create(cfg, 3)).value();
+  const std::string bytes = source->ExportWeights();
+  const int path = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    core::Status st;
+    if (path == 0) {
+      st = acting->ImportWeights(bytes);
+    } else {
+      st = scratch->ImportWeights(bytes);
+      if (st.ok()) st = scratch->CheckFinite();
+      if (st.ok()) st = path == 1 ? acting->CopyWeightsFrom(*scratch) : acting->ImportWeights(bytes);
+    }
+    if (!st.ok()) std::abort();
+  }
+  state.counters["bytes"] = static_cast<double>(bytes.size());
+}
+BENCHMARK(BM_ApplyWeights)->Arg(0)->Arg(1)->Arg(2)->ArgName("path")->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
 // Collects every run so main can write bench-results.json.
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
@@ -791,6 +818,13 @@ nlohmann::json Results(const std::vector<benchmark::BenchmarkReporter::Run>& run
       add("sgemm_" + std::to_string(n) + "_" + std::to_string(threads) + "thread_gflops", sgemm(n, threads), "GFLOP/s");
   add("train_cpu_default_gflops", "BM_TrainStep/paper:0/min_time:3.000:gflops", "GFLOP/s", sgemm(2048, 2));
   add("train_paper_size_gflops", "BM_TrainStep/paper:1/iterations:2:gflops", "GFLOP/s", sgemm(2048, 2));
+  // Applying a weights version: checked and copied (the actor's path) and checked
+  // and imported again, each against the import alone (baseline).
+  add("weights_apply_import_ms", "BM_ApplyWeights/path:0/min_time:1.000:ms", "ms");
+  add("weights_apply_checked_copy_ms", "BM_ApplyWeights/path:1/min_time:1.000:ms", "ms",
+      "BM_ApplyWeights/path:0/min_time:1.000:ms");
+  add("weights_apply_checked_import_ms", "BM_ApplyWeights/path:2/min_time:1.000:ms", "ms",
+      "BM_ApplyWeights/path:0/min_time:1.000:ms");
   // Batched inference against batch 1 (baseline): the gain of one forward pass for K envs.
   for (int k : {1, 8, 32})
     add("policy_act_batch" + std::to_string(k) + "_steps_per_s",

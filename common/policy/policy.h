@@ -174,6 +174,11 @@ class ActingPolicy {
   // Bytes from Policy::ExportWeights. Refuses a mismatched architecture with an
   // error naming every differing field.
   virtual core::Status ImportWeights(const std::string& bytes) = 0;
+  // Every parameter and buffer of `other`, a policy of the same architecture:
+  // what ImportWeights(other's ExportWeights()) does, without making and parsing
+  // the bytes (an actor applies the weights its link already imported to check
+  // them). Another architecture is refused as ImportWeights refuses it.
+  virtual core::Status CopyWeightsFrom(const ActingPolicy& other) = 0;
 };
 
 // The learner's policy: acting plus training and the bytes it checkpoints.

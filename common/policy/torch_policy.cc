@@ -113,6 +113,13 @@ class TorchPolicy : public Policy {
 
   Status CheckFinite() const override {
     try {
+      // One sum a parameter, in double (no finite float32 values overflow it): a
+      // NaN or an infinity anywhere makes the total non-finite. Only then are the
+      // parameters looked at one by one, for the error.
+      torch::NoGradGuard ng;
+      std::vector<Tensor> sums;
+      for (const auto& p : net_->parameters()) sums.push_back(p.sum(torch::kDouble));
+      if (sums.empty() || std::isfinite(torch::stack(sums).sum().item<double>())) return Status::Ok();
       for (const auto& p : net_->named_parameters()) {
         torch::NoGradGuard ng;
         if (!torch::isfinite(p.value()).all().item<bool>())
@@ -168,6 +175,43 @@ class TorchPolicy : public Policy {
       if (same) generation_ = before_generation;
     } catch (const std::exception& e) {
       return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
+    }
+    return Status::Ok();
+  }
+
+  Status CopyWeightsFrom(const ActingPolicy& other) override {
+    const auto* src = dynamic_cast<const TorchPolicy*>(&other);
+    if (!src) return Status::InvalidArgument("policy weights: copied from a policy of another kind");
+    if (src->cfg_.Architecture() != cfg_.Architecture()) {
+      std::string diff = cfg_.Diff(src->cfg_);
+      if (diff.empty()) diff = "architecture descriptions differ";
+      return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
+                                     diff);
+    }
+    try {
+      torch::NoGradGuard ng;
+      const std::vector<Tensor> before = FixedEncoderParameters();
+      const uint64_t before_generation = generation_;
+      // One architecture: the same tensors in the same order (what ExportWeights saves).
+      std::vector<Tensor> from = src->net_->parameters(), to = net_->parameters();
+      for (const auto& b : src->net_->buffers()) from.push_back(b);
+      for (const auto& b : net_->buffers()) to.push_back(b);
+      if (from.size() != to.size())
+        return Status::Internal("policy weights: {} tensors to copy into {}", from.size(), to.size());
+      generation_ = NextGeneration();
+      for (size_t i = 0; i < to.size(); ++i) {
+        if (!from[i].sizes().equals(to[i].sizes()))
+          return Status::Internal("policy weights: tensor {} of {} elements into {}", i, from[i].numel(),
+                                  to[i].numel());
+        to[i].copy_(from[i]);
+      }
+      // As ImportWeights: features stay current when the fixed encoders did not change.
+      const std::vector<Tensor> after = FixedEncoderParameters();
+      bool same = before.size() == after.size();
+      for (size_t i = 0; same && i < before.size(); ++i) same = torch::equal(before[i], after[i]);
+      if (same) generation_ = before_generation;
+    } catch (const std::exception& e) {
+      return Status::Internal("policy weights: {}", std::string(e.what()).substr(0, 200));
     }
     return Status::Ok();
   }

@@ -614,6 +614,7 @@ class CountingPolicy : public policy::ActingPolicy {
     return p_->Act(envs, depth, rgb, prev, sample, rng);
   }
   core::Status ImportWeights(const std::string& bytes) override { return p_->ImportWeights(bytes); }
+  core::Status CopyWeightsFrom(const policy::ActingPolicy& other) override { return p_->CopyWeightsFrom(other); }
   int starts = 0, acts = 0;
 
  private:

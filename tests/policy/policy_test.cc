@@ -245,6 +245,40 @@ TEST(Policy, WeightsRoundTripAndRefuseAnotherArchitecture) {
   EXPECT_EQ(opt.message().rfind("optimizer state: ", 0), 0u) << opt.ToString();
 }
 
+// A copy of another policy's weights is what importing its bytes gives: the
+// same bytes out, the same loss; another architecture is refused as the import
+// refuses it, naming the fields.
+TEST(Policy, CopyingWeightsIsImportingTheirBytes) {
+  PolicyConfig c = Tiny();
+  auto a = std::move(Policy::Create(c, 1)).value();
+  auto b = std::move(Policy::Create(c, 2)).value();
+  auto eps = ToyEpisodes(c, 2, 5, 3);
+  std::vector<const EpisodeData*> batch = {&eps[0], &eps[1]};
+  ASSERT_NE(b->ExportWeights(), a->ExportWeights());
+  ASSERT_TRUE(b->CopyWeightsFrom(*a).ok());
+  EXPECT_EQ(b->ExportWeights(), a->ExportWeights());
+  EXPECT_DOUBLE_EQ(b->Evaluate(batch, {})->loss, a->Evaluate(batch, {})->loss);
+  // The copy is of the values, not a view of them: training a leaves b as it was.
+  const std::string copied = b->ExportWeights();
+  ASSERT_TRUE(a->TrainStep(batch, {}).ok());
+  EXPECT_NE(a->ExportWeights(), copied);
+  EXPECT_EQ(b->ExportWeights(), copied);
+
+  // What an actor checks before it copies: finite, else the first parameter that is not.
+  EXPECT_TRUE(b->CheckFinite().ok());
+  ASSERT_TRUE(b->ImportWeights(*NonFiniteWeights(a->ExportWeights())).ok());
+  auto nan = b->CheckFinite();
+  EXPECT_EQ(nan.code(), core::StatusCode::kCorruption);
+  EXPECT_NE(nan.message().find("values that are not finite"), std::string::npos) << nan.ToString();
+
+  PolicyConfig wider = c;
+  wider.hidden = 64;
+  auto w = std::move(Policy::Create(wider, 1)).value();
+  auto st = w->CopyWeightsFrom(*a);
+  EXPECT_EQ(st.code(), core::StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("hidden 64 vs 32"), std::string::npos) << st.ToString();
+}
+
 TEST(Policy, GloveEmbeddingsAndBadInput) {
   PolicyConfig c = Tiny();
   c.vocab_size = 2504;
