@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -98,16 +99,28 @@ Result<Summary::DatasetEntry> ScanDataset(const fs::path& out, const std::string
   return ds;
 }
 
-Summary::RunEntry ScanRun(const fs::path& out, const SummaryCall::RunId& r, int select) {
+// The iteration a checkpoint's name says (ckpt-NNNNNN, the name of `path` without
+// `suffix`); anything else there is an error naming it.
+Result<int64_t> CheckpointIteration(const fs::path& path, const std::string& suffix) {
+  const std::string name = path.filename().string();
+  const std::string digits = name.substr(5, name.size() - 5 - suffix.size());
+  int64_t it = -1;
+  const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), it);
+  if (digits.empty() || r.ec != std::errc() || r.ptr != digits.data() + digits.size() || it < 0)
+    return Status::InvalidArgument("{}: not a checkpoint's name (ckpt-NNNNNN{})", path.string(), suffix);
+  return it;
+}
+
+Result<Summary::RunEntry> ScanRun(const fs::path& out, const SummaryCall::RunId& r, int select) {
   Summary::RunEntry run;
   const std::string rd = fmt::format("runs/{}-{}-s{}", r.dataset, r.supervision, r.seed);
   // Directories sorted, then their files: the order of the sorted paths (the
   // names are ckpt-NNNNNN, of one width).
   for (const auto& c : Entries(out / rd / "eval", "ckpt-", "", /*directories=*/true)) {
-    const std::string it = c.filename().string();
+    LAW_ASSIGN_OR_RETURN(const int64_t it, CheckpointIteration(c, ""));
     for (const auto& f : Entries(c, "", ".json")) {
       const std::string file = f.filename().string();
-      run.evals.push_back({fmt::format("{}/checkpoints/{}.law", rd, it), std::stoi(it.substr(it.find('-') + 1)),
+      run.evals.push_back({fmt::format("{}/checkpoints/{}.law", rd, c.filename().string()), it,
                            file.substr(0, file.size() - 5), fs::relative(f, out).string()});
     }
   }
@@ -116,8 +129,9 @@ Summary::RunEntry ScanRun(const fs::path& out, const SummaryCall::RunId& r, int 
   sel.episodes = select;
   for (const auto& f : Entries(out / rd / "select", "ckpt-", ".json")) {
     const std::string file = f.filename().string();
-    sel.evals.push_back({fmt::format("{}/checkpoints/{}.law", rd, file.substr(0, file.size() - 5)),
-                         std::stoi(file.substr(5, 6)), "", fs::relative(f, out).string()});
+    LAW_ASSIGN_OR_RETURN(const int64_t it, CheckpointIteration(f, ".json"));
+    sel.evals.push_back({fmt::format("{}/checkpoints/{}.law", rd, file.substr(0, file.size() - 5)), it, "",
+                         fs::relative(f, out).string()});
   }
   const double chosen = NumberIn(out / rd / "selected_iteration");
   if (std::isfinite(chosen)) sel.selected_iteration = static_cast<int64_t>(chosen);
@@ -403,7 +417,10 @@ Result<Summary> ScanExperiment(const SummaryCall& call) {
     LAW_ASSIGN_OR_RETURN(auto d, ScanDataset(out, n, call.gen));
     s.datasets.push_back(std::move(d));
   }
-  for (const auto& r : call.runs) s.runs.push_back(ScanRun(out, r, call.select));
+  for (const auto& r : call.runs) {
+    LAW_ASSIGN_OR_RETURN(auto run, ScanRun(out, r, call.select));
+    s.runs.push_back(std::move(run));
+  }
   return s;
 }
 

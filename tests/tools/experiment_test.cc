@@ -360,6 +360,13 @@ TEST(Summary, NamesWhatTheDirectoryHolds) {
   ASSERT_EQ(sel["evals"].size(), 2u);
   EXPECT_EQ(sel["evals"][0]["iteration"], 1);
   EXPECT_EQ(sel["evals"][1]["results"], rd + "/select/ckpt-000002.json");
+  // A stray directory among the evaluations is one error naming it, not a crash.
+  fs::create_directories(out / rd / "eval" / "ckpt-old");
+  auto stray = WriteSummary(call);
+  ASSERT_FALSE(stray.ok());
+  EXPECT_NE(stray.message().find("eval/ckpt-old: not a checkpoint's name (ckpt-NNNNNN)"), std::string::npos)
+      << stray.ToString();
+  fs::remove(out / rd / "eval" / "ckpt-old");
   // A dataset without its generation.json is one error naming the file.
   call.runs.push_back({"r2r-like", "goal", 1});
   auto st = WriteSummary(call);
