@@ -19,6 +19,7 @@
 #include "common/monitor/metrics_log.h"
 #include "tools/experiment_summary.h"
 #include "tools/json_fields.h"
+#include "tools/preregistration.h"
 
 namespace law::tools::experiment {
 
@@ -31,16 +32,10 @@ namespace {
 
 const PythonStyle kCompact{.item = ",", .key = ":"};
 
-// A config's settings: its lines without comments and blank lines.
+// A config file's settings (ConfigSettings: its lines without comments and blank lines).
 Result<std::vector<std::string>> Settings(const fs::path& path) {
   LAW_ASSIGN_OR_RETURN(std::string text, core::ReadFile(path.string()));
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    const size_t first = line.find_first_not_of(" \t\r");
-    if (first != std::string::npos && line[first] != '#') out.push_back(line);
-  }
-  return out;
+  return ConfigSettings(text);
 }
 
 // x rounded to 5 decimals as a decimal string would have it (correctly rounded).

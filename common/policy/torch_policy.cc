@@ -154,25 +154,13 @@ class TorchPolicy : public Policy {
     LAW_RETURN_IF_ERROR(r.ExpectEnd());
     if (arch != cfg_.Architecture()) {
       auto other = PolicyConfig::FromJson(std::string(json));
-      std::string diff = other.ok() ? cfg_.Diff(*other) : "the weights' config is unreadable";
-      if (diff.empty()) diff = "architecture descriptions differ";
-      return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
-                                     diff);
+      return OtherArchitecture(other.ok() ? cfg_.Diff(*other) : "the weights' config is unreadable");
     }
     try {
       std::istringstream in{std::string(params)};
       torch::serialize::InputArchive archive;
       archive.load_from(in, device_);  // CPU bytes (or any device's) onto this policy's device
-      const std::vector<Tensor> before = FixedEncoderParameters();
-      const uint64_t before_generation = generation_;
-      generation_ = NextGeneration();  // stays new if the load below fails half-way
-      net_->load(archive);
-      // Features stay current when the fixed encoders' weights did not change (the
-      // learner restoring its weights after a poisoned update, say).
-      const std::vector<Tensor> after = FixedEncoderParameters();
-      bool same = before.size() == after.size();
-      for (size_t i = 0; same && i < before.size(); ++i) same = torch::equal(before[i], after[i]);
-      if (same) generation_ = before_generation;
+      ReplaceWeights([&] { net_->load(archive); });
     } catch (const std::exception& e) {
       return Status::Corruption("policy weights: {}", std::string(e.what()).substr(0, 200));
     }
@@ -182,38 +170,48 @@ class TorchPolicy : public Policy {
   Status CopyWeightsFrom(const ActingPolicy& other) override {
     const auto* src = dynamic_cast<const TorchPolicy*>(&other);
     if (!src) return Status::InvalidArgument("policy weights: copied from a policy of another kind");
-    if (src->cfg_.Architecture() != cfg_.Architecture()) {
-      std::string diff = cfg_.Diff(src->cfg_);
-      if (diff.empty()) diff = "architecture descriptions differ";
-      return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
-                                     diff);
-    }
+    if (src->cfg_.Architecture() != cfg_.Architecture()) return OtherArchitecture(cfg_.Diff(src->cfg_));
     try {
       torch::NoGradGuard ng;
-      const std::vector<Tensor> before = FixedEncoderParameters();
-      const uint64_t before_generation = generation_;
       // One architecture: the same tensors in the same order (what ExportWeights saves).
       std::vector<Tensor> from = src->net_->parameters(), to = net_->parameters();
       for (const auto& b : src->net_->buffers()) from.push_back(b);
       for (const auto& b : net_->buffers()) to.push_back(b);
       if (from.size() != to.size())
         return Status::Internal("policy weights: {} tensors to copy into {}", from.size(), to.size());
-      generation_ = NextGeneration();
-      for (size_t i = 0; i < to.size(); ++i) {
+      for (size_t i = 0; i < to.size(); ++i)
         if (!from[i].sizes().equals(to[i].sizes()))
           return Status::Internal("policy weights: tensor {} of {} elements into {}", i, from[i].numel(),
                                   to[i].numel());
-        to[i].copy_(from[i]);
-      }
-      // As ImportWeights: features stay current when the fixed encoders did not change.
-      const std::vector<Tensor> after = FixedEncoderParameters();
-      bool same = before.size() == after.size();
-      for (size_t i = 0; same && i < before.size(); ++i) same = torch::equal(before[i], after[i]);
-      if (same) generation_ = before_generation;
+      ReplaceWeights([&] {
+        for (size_t i = 0; i < to.size(); ++i) to[i].copy_(from[i]);
+      });
     } catch (const std::exception& e) {
       return Status::Internal("policy weights: {}", std::string(e.what()).substr(0, 200));
     }
     return Status::Ok();
+  }
+
+  // `diff`: the fields of this policy's config against the weights'.
+  static Status OtherArchitecture(std::string diff) {
+    if (diff.empty()) diff = "architecture descriptions differ";
+    return Status::InvalidArgument("policy weights are for another architecture: {} (this policy vs the weights)",
+                                   diff);
+  }
+
+  // Runs `load`, which replaces the weights. Features stay current when the fixed
+  // encoders' weights did not change (the learner restoring its weights after a
+  // poisoned update, say); they are stale if `load` throws half-way.
+  template <typename Load>
+  void ReplaceWeights(Load&& load) {
+    const std::vector<Tensor> before = FixedEncoderParameters();
+    const uint64_t before_generation = generation_;
+    generation_ = NextGeneration();
+    load();
+    const std::vector<Tensor> after = FixedEncoderParameters();
+    bool same = before.size() == after.size();
+    for (size_t i = 0; same && i < before.size(); ++i) same = torch::equal(before[i], after[i]);
+    if (same) generation_ = before_generation;
   }
 
   // Parameters and buffers by name (what ExportWeights saves).
